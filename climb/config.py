@@ -1,0 +1,369 @@
+"""The one validated configuration of a trial. Defaults are the paper's (Table 1).
+
+A trial is fully described by a `TrialConfig`: one frozen dataclass per concern
+(`robot`, `sphere`, `ground`, `physics`, `control`, `start`) plus the trial's own fields.
+Each field is documented where it is declared and validated on construction, so a bad
+value stops the command before any simulation with a one-line `ConfigError` naming the
+field (``start.y0_m``) and the value.
+
+Load from TOML (sections = concerns, unknown keys are errors)::
+
+    [control]
+    strategy = "fa"
+    [start]
+    y0_m = -0.1425
+
+or override single fields with dotted paths: ``with_overrides({"start.y0_m": -0.1})``.
+The trial id is a hash of the fully resolved config, so a recording names what it is.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import math
+import tomllib
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any, get_type_hints
+
+from climb.errors import ConfigError
+
+#: Strategies the recorder knows. `fa` is the paper's Fig. 7 exactly as written;
+#: `baseline` drives both tracks forward; `fa_dwell` is ours (see record/control.py).
+STRATEGIES = ("baseline", "fa", "fa_dwell")
+FRICTION_MODELS = ("pyramid", "cone")
+
+#: The paper's nine initial sphere offsets (m, robot frame y).
+PAPER_Y0_M = (-0.1425, -0.1225, -0.1025, -0.0825, -0.0625, -0.0425, -0.0225, -0.0025, 0.0)
+
+
+def _positive(name: str, value: float) -> None:
+    if not value > 0:
+        raise ConfigError(f"{name} = {value!r}: must be > 0")
+
+
+def _non_negative(name: str, value: float) -> None:
+    if not value >= 0:
+        raise ConfigError(f"{name} = {value!r}: must be >= 0")
+
+
+def _finite_fields(obj: Any, prefix: str) -> None:
+    for f in fields(obj):
+        v = getattr(obj, f.name)
+        if isinstance(v, float) and not math.isfinite(v):
+            raise ConfigError(f"{prefix}.{f.name} = {v!r}: must be a finite number")
+
+
+@dataclass(frozen=True)
+class RobotConfig:
+    """The crawler robot (paper Table 1) and its track model."""
+
+    length_m: float = 0.47
+    """Length of the robot's bottom (ground-contact length of the crawlers)."""
+    width_m: float = 0.33
+    """Width of the bottom: two crawlers side by side, each width_m / 2, no belly."""
+    height_m: float = 0.095
+    """Overall height, grouser tips to top."""
+    mass_kg: float = 19.53
+    """Total mass."""
+    friction: float = 0.85
+    """Friction coefficient of every robot surface. Bullet multiplies the two bodies'
+    coefficients, so ground and sphere use 1.0 and each robot contact gets exactly this."""
+    grouser_height_m: float = 0.02
+    """Height of the plate-like lugs below the belt surface."""
+    grouser_band_m: float = 0.0825
+    """Width of the grousered band on the outer side of each crawler (= paper's b)."""
+    grouser_pitch_m: float = 0.04
+    """Distance between lugs along the track (not given by the paper)."""
+    grouser_thickness_m: float = 0.01
+    """Thickness of a lug along the track."""
+    sprocket_radius_m: float = 0.04
+    """Sprocket radius r: the belt surface moves at omega * r (not given by the paper)."""
+    lateral_friction_ratio: float = 1.0
+    """k = mu_lateral / mu_longitudinal on the belts (pybullet anisotropicFriction).
+    1.0 = isotropic Coulomb friction, as Gazebo/ODE gave the paper's tracks."""
+    max_track_force_n: float = 500.0
+    """Force limit of each belt drive and each sprocket motor (N, N·m / r)."""
+
+    def __post_init__(self) -> None:
+        _finite_fields(self, "robot")
+        for name in ("length_m", "width_m", "height_m", "mass_kg", "friction",
+                     "grouser_pitch_m", "grouser_thickness_m", "sprocket_radius_m",
+                     "lateral_friction_ratio", "max_track_force_n"):
+            _positive(f"robot.{name}", getattr(self, name))
+        _non_negative("robot.grouser_height_m", self.grouser_height_m)
+        if not 0 < self.grouser_band_m <= self.width_m / 2:
+            raise ConfigError(f"robot.grouser_band_m = {self.grouser_band_m!r}: must be in "
+                              f"(0, width_m/2 = {self.width_m / 2}]")
+        if self.grouser_thickness_m >= self.grouser_pitch_m:
+            raise ConfigError("robot.grouser_thickness_m must be smaller than robot.grouser_pitch_m")
+        if self.lateral_friction_ratio > 1.0:
+            raise ConfigError(f"robot.lateral_friction_ratio = {self.lateral_friction_ratio!r}: "
+                              "must be in (0, 1] (lateral friction at most the longitudinal)")
+        if 2 * self.sprocket_radius_m + self.grouser_height_m > self.height_m + 1e-9:
+            raise ConfigError(f"robot.sprocket_radius_m = {self.sprocket_radius_m!r}: the sprocket "
+                              f"(diameter + grousers) must fit in robot.height_m = {self.height_m}")
+
+
+@dataclass(frozen=True)
+class SphereConfig:
+    """The loose spherical obstacle."""
+
+    radius_m: float = 0.05
+    density_kg_m3: float = 3000.0
+    """3 g/cm^3: about 1.57 kg for the default radius."""
+    friction: float = 1.0
+    """Sphere friction coefficient (robot contact = robot.friction x this)."""
+    rolling_friction: float = 0.0
+    """Bullet rolling-friction coefficient of the sphere (m); 0 = ideal rolling."""
+
+    def __post_init__(self) -> None:
+        _finite_fields(self, "sphere")
+        _positive("sphere.radius_m", self.radius_m)
+        _positive("sphere.density_kg_m3", self.density_kg_m3)
+        _positive("sphere.friction", self.friction)
+        _non_negative("sphere.rolling_friction", self.rolling_friction)
+
+    @property
+    def mass_kg(self) -> float:
+        return self.density_kg_m3 * 4.0 / 3.0 * math.pi * self.radius_m ** 3
+
+
+@dataclass(frozen=True)
+class GroundConfig:
+    """The flat ground plane."""
+
+    friction: float = 1.0
+
+    def __post_init__(self) -> None:
+        _finite_fields(self, "ground")
+        _positive("ground.friction", self.friction)
+
+
+@dataclass(frozen=True)
+class PhysicsConfig:
+    """pybullet engine settings."""
+
+    timestep_s: float = 1.0 / 240.0
+    solver_iterations: int = 50
+    friction_model: str = "pyramid"
+    """"pyramid" (enableConeFriction=0, friction directions independent of heading, as ODE's
+    default in Gazebo) or "cone" (pybullet's default implicit cone, which makes skid-steer
+    turning depend on the robot's heading in the world; kept to measure that artefact)."""
+
+    def __post_init__(self) -> None:
+        _finite_fields(self, "physics")
+        _positive("physics.timestep_s", self.timestep_s)
+        if self.timestep_s > 0.01:
+            raise ConfigError(f"physics.timestep_s = {self.timestep_s!r}: must be <= 0.01 s")
+        if not isinstance(self.solver_iterations, int) or self.solver_iterations < 1:
+            raise ConfigError(f"physics.solver_iterations = {self.solver_iterations!r}: must be an integer >= 1")
+        if self.friction_model not in FRICTION_MODELS:
+            raise ConfigError(f"physics.friction_model = {self.friction_model!r}: must be one of "
+                              f"{', '.join(FRICTION_MODELS)}")
+
+
+@dataclass(frozen=True)
+class ControlConfig:
+    """The strategy and its rate."""
+
+    strategy: str = "fa"
+    """baseline | fa (paper Fig. 7 as written) | fa_dwell (ours: fa plus a minimum dwell)."""
+    omega_rad_s: float = 3.0
+    """v: sprocket angular velocity command (paper: 3 rad/s)."""
+    rate_hz: float = 60.0
+    """Control rate; every control step logs /stability and /command (and the states)."""
+    region_b_m: float = 0.0825
+    """b: width of region D2 along the right edge (paper: the grouser band width)."""
+    dwell_s: float = 0.5
+    """fa_dwell only: minimum time a Motion 1/2 choice is kept before switching."""
+
+    def __post_init__(self) -> None:
+        _finite_fields(self, "control")
+        if self.strategy not in STRATEGIES:
+            raise ConfigError(f"control.strategy = {self.strategy!r}: must be one of {', '.join(STRATEGIES)}")
+        _positive("control.omega_rad_s", self.omega_rad_s)
+        _positive("control.rate_hz", self.rate_hz)
+        _positive("control.region_b_m", self.region_b_m)
+        _non_negative("control.dwell_s", self.dwell_s)
+
+
+@dataclass(frozen=True)
+class StartConfig:
+    """Where the sphere starts under the robot, and the seeded perturbations."""
+
+    y0_m: float = -0.1425
+    """Sphere offset along the robot's y axis (left +), the paper's varied parameter."""
+    x0_m: float = 0.15
+    """Sphere offset along the robot's x axis (forward +) at placement; the paper does
+    not give it. 0.15 m puts the sphere under the front third: riding on it (Fig. 1 (1))."""
+    x0_jitter_m: float = 0.005
+    """Seeded uniform perturbation of x0 in [-j, +j] (trials differ only by these)."""
+    yaw_jitter_deg: float = 1.0
+    """Seeded uniform perturbation of the robot's heading in [-j, +j] degrees."""
+    settle_s: float = 1.5
+    """Settling: the sphere is held by a fixed constraint, the level robot (tracks
+    braked) is dropped onto it for settle_s, then the sphere is released."""
+    release_s: float = 0.25
+    """Time after releasing the sphere, tracks still braked, before t = 0."""
+
+    def __post_init__(self) -> None:
+        _finite_fields(self, "start")
+        _non_negative("start.x0_jitter_m", self.x0_jitter_m)
+        _non_negative("start.yaw_jitter_deg", self.yaw_jitter_deg)
+        _positive("start.settle_s", self.settle_s)
+        _non_negative("start.release_s", self.release_s)
+
+
+@dataclass(frozen=True)
+class TrialConfig:
+    """One trial: every parameter of the world, the controller and the run."""
+
+    robot: RobotConfig = field(default_factory=RobotConfig)
+    sphere: SphereConfig = field(default_factory=SphereConfig)
+    ground: GroundConfig = field(default_factory=GroundConfig)
+    physics: PhysicsConfig = field(default_factory=PhysicsConfig)
+    control: ControlConfig = field(default_factory=ControlConfig)
+    start: StartConfig = field(default_factory=StartConfig)
+    seed: int = 0
+    """Seeds the start perturbations (numpy Generator)."""
+    duration_s: float = 20.0
+    """Cap on simulated time after t = 0."""
+    stop_early: bool = True
+    """Stop before duration_s on a documented end condition (see record/runner.py)."""
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.seed, int) or isinstance(self.seed, bool) or self.seed < 0:
+            raise ConfigError(f"seed = {self.seed!r}: must be an integer >= 0")
+        if not (isinstance(self.duration_s, (int, float)) and math.isfinite(self.duration_s)
+                and self.duration_s > 0):
+            raise ConfigError(f"duration_s = {self.duration_s!r}: must be a number > 0")
+        half = self.robot.width_m / 2
+        if not -half <= self.start.y0_m <= half:
+            raise ConfigError(f"start.y0_m = {self.start.y0_m!r}: outside the robot "
+                              f"(must be within +-width_m/2 = +-{half})")
+        half_l = self.robot.length_m / 2
+        if not -half_l <= self.start.x0_m <= half_l:
+            raise ConfigError(f"start.x0_m = {self.start.x0_m!r}: outside the robot "
+                              f"(must be within +-length_m/2 = +-{half_l})")
+        if self.control.region_b_m > self.robot.width_m:
+            raise ConfigError(f"control.region_b_m = {self.control.region_b_m!r}: wider than the robot")
+
+    # ----------------------------------------------------------------- conversions
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+    def canonical_json(self) -> str:
+        return json.dumps(self.to_dict(), sort_keys=True, separators=(",", ":"))
+
+    @property
+    def trial_id(self) -> str:
+        """12 hex digits of the SHA-256 of the fully resolved config (seed included)."""
+        return hashlib.sha256(self.canonical_json().encode()).hexdigest()[:12]
+
+    @property
+    def file_stem(self) -> str:
+        return f"{self.control.strategy}_y{self.start.y0_m:+.4f}_s{self.seed}_{self.trial_id}"
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any], source: str = "config") -> "TrialConfig":
+        """Build from nested dicts (TOML layout); unknown keys and wrong types are errors."""
+        return _build(cls, data, prefix="", source=source)
+
+    def with_overrides(self, overrides: dict[str, Any], source: str = "override") -> "TrialConfig":
+        """Return a copy with dotted-path fields replaced (``{"start.y0_m": -0.1}``)."""
+        data = self.to_dict()
+        for path, value in overrides.items():
+            parts = path.split(".")
+            node = data
+            for i, part in enumerate(parts):
+                if not isinstance(node, dict) or part not in node:
+                    raise ConfigError(f"{source}: unknown config field {path!r} "
+                                      f"(fields: {', '.join(field_paths())})")
+                if i == len(parts) - 1:
+                    if isinstance(node[part], dict):
+                        raise ConfigError(f"{source}: {path!r} is a section, not a field")
+                    node[part] = value
+                else:
+                    node = node[part]
+        return TrialConfig.from_dict(data, source=source)
+
+
+def _type_ok(expected: Any, value: Any) -> tuple[bool, Any]:
+    if expected is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            return False, value
+        return True, float(value)
+    if expected is int:
+        return (isinstance(value, int) and not isinstance(value, bool)), value
+    if expected is bool:
+        return isinstance(value, bool), value
+    if expected is str:
+        return isinstance(value, str), value
+    return True, value
+
+
+def _build(cls: type, data: Any, prefix: str, source: str) -> Any:
+    where = prefix.rstrip(".") or "top level"
+    if not isinstance(data, dict):
+        raise ConfigError(f"{source}: [{where}] must be a table")
+    hints = get_type_hints(cls)
+    known = {f.name for f in fields(cls)}
+    for key in data:
+        if key not in known:
+            raise ConfigError(f"{source}: unknown key {prefix}{key!r} in [{where}] "
+                              f"(known: {', '.join(sorted(known))})")
+    kwargs: dict[str, Any] = {}
+    for f in fields(cls):
+        if f.name not in data:
+            continue
+        expected = hints[f.name]
+        value = data[f.name]
+        if dataclasses.is_dataclass(expected):
+            kwargs[f.name] = _build(expected, value, prefix=f"{prefix}{f.name}.", source=source)
+            continue
+        ok, coerced = _type_ok(expected, value)
+        if not ok:
+            raise ConfigError(f"{source}: {prefix}{f.name} = {value!r}: expected {expected.__name__}")
+        kwargs[f.name] = coerced
+    try:
+        return cls(**kwargs)
+    except ConfigError as exc:
+        raise ConfigError(f"{source}: {exc}") from None
+
+
+def field_paths(cls: type = TrialConfig, prefix: str = "") -> list[str]:
+    """Every dotted field path of the config (``robot.length_m``, ..., ``seed``)."""
+    hints = get_type_hints(cls)
+    out: list[str] = []
+    for f in fields(cls):
+        if dataclasses.is_dataclass(hints[f.name]):
+            out.extend(field_paths(hints[f.name], f"{prefix}{f.name}."))
+        else:
+            out.append(f"{prefix}{f.name}")
+    return out
+
+
+def load_toml(path: str | Path) -> dict[str, Any]:
+    p = Path(path)
+    try:
+        with p.open("rb") as fh:
+            return tomllib.load(fh)
+    except FileNotFoundError:
+        raise ConfigError(f"{p}: no such config file") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{p}: not valid TOML ({exc})") from exc
+    except OSError as exc:
+        raise ConfigError(f"{p}: cannot read ({exc.strerror})") from exc
+
+
+def load_config(path: str | Path | None = None, overrides: dict[str, Any] | None = None) -> TrialConfig:
+    """Defaults, then the TOML file (if any), then dotted overrides."""
+    cfg = TrialConfig()
+    if path is not None:
+        cfg = TrialConfig.from_dict(load_toml(path), source=str(path))
+    if overrides:
+        cfg = cfg.with_overrides(overrides)
+    return cfg

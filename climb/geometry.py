@@ -1,0 +1,124 @@
+"""Robot frame and the paper's regions D1 and D2 (paper Fig. 5), on plain floats.
+
+Robot frame: origin O = foot of the perpendicular from the centre of mass onto the
+robot's bottom plane (the plane of the grouser tips, which touches flat ground); x
+forward, y to the left, z up out of the bottom. The right crawler is y < 0.
+
+- P: where the gravity line through the centre of mass meets the bottom plane.
+- D2: the band along the right edge, -L/2 <= x <= L/2, -W/2 <= y <= -W/2 + b.
+- D1: triangle P1 P4 P3, with P4 where the line P1 -> P meets the right edge y = -W/2.
+  With P2 in D1 the segment P1P2 passes P (S <= 0).
+
+Used by record/ (sensing, every control step) and by analyze/ and replay/ (from the
+recorded points), so it is pure and cheap.
+"""
+
+from __future__ import annotations
+
+import math
+
+Vec2 = tuple[float, float]
+Vec3 = tuple[float, float, float]
+Quat = tuple[float, float, float, float]  # x, y, z, w
+
+
+def quat_rotate(q: Quat, v: Vec3) -> Vec3:
+    """Rotate v by unit quaternion q = (x, y, z, w)."""
+    qx, qy, qz, qw = q
+    vx, vy, vz = v
+    # t = 2 q_vec x v ; v' = v + w t + q_vec x t
+    tx = 2.0 * (qy * vz - qz * vy)
+    ty = 2.0 * (qz * vx - qx * vz)
+    tz = 2.0 * (qx * vy - qy * vx)
+    return (vx + qw * tx + (qy * tz - qz * ty),
+            vy + qw * ty + (qz * tx - qx * tz),
+            vz + qw * tz + (qx * ty - qy * tx))
+
+
+def quat_conj(q: Quat) -> Quat:
+    return (-q[0], -q[1], -q[2], q[3])
+
+
+def quat_to_rpy(q: Quat) -> Vec3:
+    """Roll, pitch, yaw (rad), ZYX convention as pybullet's getEulerFromQuaternion."""
+    x, y, z, w = q
+    sinr = 2.0 * (w * x + y * z)
+    cosr = 1.0 - 2.0 * (x * x + y * y)
+    roll = math.atan2(sinr, cosr)
+    sinp = 2.0 * (w * y - z * x)
+    sinp = 1.0 if sinp > 1.0 else (-1.0 if sinp < -1.0 else sinp)
+    pitch = math.asin(sinp)
+    siny = 2.0 * (w * z + x * y)
+    cosy = 1.0 - 2.0 * (y * y + z * z)
+    yaw = math.atan2(siny, cosy)
+    return roll, pitch, yaw
+
+
+def tilt_rad(q: Quat) -> float:
+    """Angle between the robot's z axis and the world's z axis."""
+    zx, zy, zz = quat_rotate(q, (0.0, 0.0, 1.0))
+    zz = 1.0 if zz > 1.0 else (-1.0 if zz < -1.0 else zz)
+    return math.acos(zz)
+
+
+class RobotFrame:
+    """World <-> robot frame for one instant: origin O (world) and orientation q."""
+
+    __slots__ = ("origin", "q", "q_inv")
+
+    def __init__(self, origin: Vec3, q: Quat) -> None:
+        self.origin = origin
+        self.q = q
+        self.q_inv = quat_conj(q)
+
+    def to_robot(self, p: Vec3) -> Vec3:
+        o = self.origin
+        return quat_rotate(self.q_inv, (p[0] - o[0], p[1] - o[1], p[2] - o[2]))
+
+    def to_world(self, p: Vec3) -> Vec3:
+        r = quat_rotate(self.q, p)
+        o = self.origin
+        return (r[0] + o[0], r[1] + o[1], r[2] + o[2])
+
+    def gravity_foot(self, com_world: Vec3) -> Vec2 | None:
+        """P: where the vertical line through the centre of mass meets the bottom plane."""
+        c = self.to_robot(com_world)
+        g = quat_rotate(self.q_inv, (0.0, 0.0, -1.0))
+        if abs(g[2]) < 1e-9:
+            return None
+        t = -c[2] / g[2]
+        return (c[0] + t * g[0], c[1] + t * g[1])
+
+
+def in_d2(x: float, y: float, length_m: float, width_m: float, b_m: float) -> bool:
+    """P2 = (x, y) (robot frame) in D2, the band of width b along the right edge."""
+    return (-length_m / 2 <= x <= length_m / 2) and (-width_m / 2 <= y <= -width_m / 2 + b_m)
+
+
+def d1_triangle(p1: Vec2, p: Vec2, p3: Vec2, width_m: float) -> tuple[Vec2, Vec2, Vec2] | None:
+    """D1 = triangle (P1, P4, P3); P4 = line P1 -> P meets y = -W/2. None if undefined."""
+    dy = p[1] - p1[1]
+    if abs(dy) < 1e-12:
+        return None
+    t = (-width_m / 2 - p1[1]) / dy
+    if t <= 0:
+        return None
+    p4 = (p1[0] + t * (p[0] - p1[0]), -width_m / 2)
+    return (p1, p4, p3)
+
+
+def _cross(o: Vec2, a: Vec2, b: Vec2) -> float:
+    return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+
+
+def in_triangle(q: Vec2, tri: tuple[Vec2, Vec2, Vec2], eps: float = 1e-12) -> bool:
+    a, b, c = tri
+    d1, d2, d3 = _cross(a, b, q), _cross(b, c, q), _cross(c, a, q)
+    has_neg = d1 < -eps or d2 < -eps or d3 < -eps
+    has_pos = d1 > eps or d2 > eps or d3 > eps
+    return not (has_neg and has_pos)
+
+
+def in_d1(p2: Vec2, p1: Vec2, p: Vec2, p3: Vec2, width_m: float) -> bool:
+    tri = d1_triangle(p1, p, p3, width_m)
+    return tri is not None and in_triangle(p2, tri)

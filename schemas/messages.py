@@ -1,0 +1,259 @@
+"""Message dataclasses of the recording, mirrored one-to-one by ``schemas/climb.*.json``.
+
+These are the contract between record/ (which writes them), analyze/ and replay/ (which
+read them). Every message is JSON; the MCAP schema of each topic is the JSON Schema file
+generated from these classes by `schema_for` (``python -m schemas.generate`` rewrites the
+files; tests/schemas/test_messages.py fails when a file and its class disagree).
+
+Topics (all log times = simulation time, t = 0 when the controller starts):
+
+==================  =========================  ==========================================
+topic               schema                     when
+==================  =========================  ==========================================
+/tf                 foxglove.FrameTransform    every control step: world->robot, world->sphere
+/scene              foxglove.SceneUpdate       once at t = 0: ground, robot, sphere shapes
+/robot/state        climb.BodyState            every control step
+/sphere/state       climb.BodyState            every control step
+/contacts           climb.Contacts             every control step: every contact point
+/stability          climb.Stability            every control step
+/command            climb.Command              every control step (same timestamp)
+/events             foxglove.Log               motion switches, start and end of the trial
+==================  =========================  ==========================================
+
+Units are in the field names (``_m``, ``_rad``, ``_n``, ``_rad_s``, ``_m_s``). Positions
+are in the world frame unless the name says ``_robot`` (the paper's robot frame, see
+`climb.geometry`). A point that does not exist at that instant (no ground contact under
+a crawler, no sphere contact) is ``null``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import types
+import typing
+from dataclasses import dataclass
+from typing import Any, Optional, Union
+
+SCHEMA_VERSION = "1"
+
+
+@dataclass(slots=True)
+class Time:
+    """Simulation time: seconds and nanoseconds (Foxglove's time layout)."""
+
+    sec: int
+    nsec: int
+
+    @classmethod
+    def from_ns(cls, t_ns: int) -> "Time":
+        return cls(t_ns // 1_000_000_000, t_ns % 1_000_000_000)
+
+
+@dataclass(slots=True)
+class Vector3:
+    x: float
+    y: float
+    z: float
+
+
+@dataclass(slots=True)
+class Vector2:
+    x: float
+    y: float
+
+
+@dataclass(slots=True)
+class Quaternion:
+    x: float
+    y: float
+    z: float
+    w: float
+
+
+@dataclass(slots=True)
+class Pose:
+    position: Vector3
+    orientation: Quaternion
+
+
+@dataclass(slots=True)
+class BodyState:
+    """Pose and velocities of one body (topics /robot/state and /sphere/state).
+
+    For the robot the pose is that of the robot frame (origin O under the centre of
+    mass, on the bottom plane); for the sphere, its centre.
+    """
+
+    timestamp: Time
+    body: str
+    frame_id: str
+    pose: Pose
+    linear_velocity_m_s: Vector3
+    angular_velocity_rad_s: Vector3
+    roll_rad: float
+    pitch_rad: float
+    yaw_rad: float
+
+
+@dataclass(slots=True)
+class ContactPoint:
+    """One contact point between body A and body B (pybullet's getContactPoints)."""
+
+    body_a: str
+    link_a: str
+    body_b: str
+    link_b: str
+    position_world: Vector3
+    """On body B's surface (world frame, m)."""
+    position_robot: Vector3
+    """The same point in the robot frame (m)."""
+    normal_world: Vector3
+    """Contact normal on B, pointing from B towards A."""
+    normal_force_n: float
+    friction_1_n: float
+    friction_1_dir: Vector3
+    friction_2_n: float
+    friction_2_dir: Vector3
+    distance_m: float
+    """Signed separation (negative = penetration)."""
+
+
+@dataclass(slots=True)
+class Contacts:
+    """Every contact point of the world at one instant (topic /contacts)."""
+
+    timestamp: Time
+    contacts: list[ContactPoint]
+
+
+@dataclass(slots=True)
+class Stability:
+    """The sensing step: P1, P2, P3, Force-Angle stability and regions (topic /stability).
+
+    P1/P3: force-weighted mean of the robot-ground contacts left/right of the robot's
+    x axis; P2: force-weighted mean of the robot-sphere contacts. theta_rad holds
+    (theta_1, theta_2, theta_3) for axes P1P2, P2P3, P3P1; s_rad = min(theta_1, theta_2)
+    (the paper ignores a3). All null/empty when a point is missing.
+    """
+
+    timestamp: Time
+    s_rad: Optional[float]
+    theta_rad: list[float]
+    p1: Optional[Vector3]
+    p2: Optional[Vector3]
+    p3: Optional[Vector3]
+    com: Optional[Vector3]
+    p1_robot: Optional[Vector2]
+    p2_robot: Optional[Vector2]
+    p3_robot: Optional[Vector2]
+    p_robot: Optional[Vector2]
+    """P: the gravity line through the centre of mass on the bottom plane."""
+    in_d2: bool
+    in_d1: bool
+    in_d1_d2: bool
+
+
+@dataclass(slots=True)
+class Command:
+    """The controller's output for one control step (topic /command)."""
+
+    timestamp: Time
+    strategy: str
+    motion: int
+    """0 = none of Fig. 7's cases (a contact point is missing; drive forward), 1, 2, 3."""
+    c_left_rad_s: float
+    c_right_rad_s: float
+    reason: str
+
+
+#: Our message classes by schema name (the JSON file is ``schemas/<name>.json``).
+MESSAGES: dict[str, type] = {
+    "climb.BodyState": BodyState,
+    "climb.Contacts": Contacts,
+    "climb.Stability": Stability,
+    "climb.Command": Command,
+}
+
+#: Topic -> schema name. Foxglove schemas are vendored in ``schemas/foxglove/``.
+TOPICS: dict[str, str] = {
+    "/tf": "foxglove.FrameTransform",
+    "/scene": "foxglove.SceneUpdate",
+    "/robot/state": "climb.BodyState",
+    "/sphere/state": "climb.BodyState",
+    "/contacts": "climb.Contacts",
+    "/stability": "climb.Stability",
+    "/command": "climb.Command",
+    "/events": "foxglove.Log",
+}
+
+
+# ----------------------------------------------------------------------- encoding
+_FIELDS: dict[type, tuple[str, ...]] = {}
+
+
+def encode(obj: Any) -> Any:
+    """Dataclass -> plain JSON value (faster than dataclasses.asdict). NaN/inf -> None."""
+    cls = type(obj)
+    if cls is float:
+        return obj if math.isfinite(obj) else None
+    if obj is None or cls in (int, str, bool):
+        return obj
+    if cls is list or cls is tuple:
+        return [encode(v) for v in obj]
+    names = _FIELDS.get(cls)
+    if names is None:
+        names = tuple(f.name for f in dataclasses.fields(obj))
+        _FIELDS[cls] = names
+    return {n: encode(getattr(obj, n)) for n in names}
+
+
+# ----------------------------------------------------------------------- JSON Schema
+def _type_schema(tp: Any, defs: dict[str, Any]) -> dict[str, Any]:
+    origin = typing.get_origin(tp)
+    if origin in (Union, types.UnionType):
+        args = [a for a in typing.get_args(tp) if a is not type(None)]
+        inner = _type_schema(args[0], defs)
+        return {"anyOf": [inner, {"type": "null"}]}
+    if origin is list:
+        (item,) = typing.get_args(tp)
+        return {"type": "array", "items": _type_schema(item, defs)}
+    if tp is float:
+        return {"type": "number"}
+    if tp is int:
+        return {"type": "integer"}
+    if tp is str:
+        return {"type": "string"}
+    if tp is bool:
+        return {"type": "boolean"}
+    if dataclasses.is_dataclass(tp):
+        name = tp.__name__
+        if name not in defs:
+            defs[name] = {}  # placeholder against recursion
+            defs[name] = _object_schema(tp, defs)
+        return {"$ref": f"#/$defs/{name}"}
+    raise TypeError(f"no JSON Schema for {tp!r}")
+
+
+def _object_schema(cls: type, defs: dict[str, Any]) -> dict[str, Any]:
+    hints = typing.get_type_hints(cls)
+    props = {f.name: _type_schema(hints[f.name], defs) for f in dataclasses.fields(cls)}
+    out: dict[str, Any] = {"type": "object", "properties": props,
+                           "required": list(props), "additionalProperties": False}
+    if cls.__doc__:
+        out["description"] = " ".join(cls.__doc__.split())
+    return out
+
+
+def schema_for(name: str) -> dict[str, Any]:
+    """The JSON Schema (draft 2020-12) of message `name`, generated from its dataclass."""
+    cls = MESSAGES[name]
+    defs: dict[str, Any] = {}
+    body = _object_schema(cls, defs)
+    schema = {"$schema": "https://json-schema.org/draft/2020-12/schema", "title": name,
+              "$comment": f"climb schema version {SCHEMA_VERSION}; generated from "
+                          f"schemas/messages.py:{cls.__name__}",
+              **body}
+    if defs:
+        schema["$defs"] = dict(sorted(defs.items()))
+    return schema
