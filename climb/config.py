@@ -79,11 +79,15 @@ class RobotConfig:
     """Distance between lugs along the track (not given by the paper)."""
     grouser_thickness_m: float = 0.01
     """Thickness of a lug along the track."""
-    sprocket_radius_m: float = 0.04
+    sprocket_radius_m: float = 0.0375
     """Sprocket radius r: the belt surface moves at omega * r (not given by the paper)."""
-    lateral_friction_ratio: float = 1.0
-    """k = mu_lateral / mu_longitudinal on the belts (pybullet anisotropicFriction).
-    1.0 = isotropic Coulomb friction, as Gazebo/ODE gave the paper's tracks."""
+    lateral_friction_ratio: float = 0.5
+    """k = mu_lateral / mu_longitudinal on the belts (pybullet anisotropicFriction, in the
+    belt's frame: x along the track). A skid-steer vehicle of track gauge B and contact
+    length L can turn at all only if k < 2B/L (Steeds' criterion; 0.70 here); the paper's
+    robot turned in Gazebo, so 0.5 is the default (validated in tests/record/test_tracks.py,
+    swept in data/experiments/sensitivity.toml). 1.0 = isotropic, which pybullet solves in a
+    heading-dependent way (see README)."""
     max_track_force_n: float = 500.0
     """Force limit of each belt drive and each sprocket motor (N, N·m / r)."""
 
@@ -196,7 +200,7 @@ class StartConfig:
 
     y0_m: float = -0.1425
     """Sphere offset along the robot's y axis (left +), the paper's varied parameter."""
-    x0_m: float = 0.15
+    x0_m: float = 0.21
     """Sphere offset along the robot's x axis (forward +) at placement; the paper does
     not give it. 0.15 m puts the sphere under the front third: riding on it (Fig. 1 (1))."""
     x0_jitter_m: float = 0.005

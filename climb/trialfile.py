@@ -9,17 +9,20 @@ Metadata records: ``trial_config`` (written first: config, seed, trial id, versi
 even a crashed file says what it was) and ``trial`` (written last: the same plus the
 termination reason and the start pose). Attachment: ``robot.urdf``.
 
-Reading (analyze/, replay/, doctor): `read_trial` streams the records in file order once,
-keeps every message's raw JSON bytes per topic, and stops at the first damaged record,
-returning what it read with ``complete=False`` and a one-line reason. It never raises for
-a bad file except `TrialFileError` for one that cannot be read at all (not MCAP, empty,
-missing).
+Reading (analyze/, replay/, doctor): `read_trial` streams the records in file order once
+(through the bounded scanner `climb.mcapscan`), keeps every message's raw JSON bytes per
+topic, skips a damaged chunk and stops at damaged framing, returning what it read with
+``complete=False``, ``status`` ``incomplete``/``corrupt`` and a one-line reason. It never
+raises for a bad file except `TrialFileError` for one that cannot be read at all (not
+MCAP, empty, missing, not a regular file). Messages are never decoded here: nothing from a
+file is evaluated.
 """
 
 from __future__ import annotations
 
 import json
 import os
+import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -39,12 +42,20 @@ class TrialWriter:
 
     ``writer.write(topic, log_time_ns, obj)`` takes a JSON-ready dict (see
     `schemas.messages.encode`). Log time = simulation time in ns.
+
+    Crash safety: every message is in a closed chunk, handed to the OS, within
+    `flush_interval_s` of wall time after `write` returned (checked on every write and by
+    a small background thread, so it holds even when writes stop), and the file is
+    fsynced about once per interval, so SIGKILL or a power loss loses at most the last
+    interval. The methods are thread-safe (one lock).
     """
 
     def __init__(self, path: str | Path, *, flush_interval_s: float = 1.0,
                  chunk_size: int = 512 * 1024) -> None:
         from mcap.writer import CompressionType, Writer
 
+        if not flush_interval_s > 0:
+            raise TrialFileError(f"{path}: flush_interval_s must be > 0, got {flush_interval_s}")
         self.path = Path(path)
         self.part_path = self.path.with_name(self.path.name + PART_SUFFIX)
         self.flush_interval_s = flush_interval_s
@@ -64,55 +75,120 @@ class TrialWriter:
             self._channels[topic] = self._writer.register_channel(
                 topic=topic, message_encoding="json", schema_id=schema_ids[schema_name])
         self._seq = 0
+        self._lock = threading.Lock()
+        self._pending_since: float | None = None  # wall time of the oldest unflushed write
+        self._flush_after_s = 0.8 * flush_interval_s
+        self._needs_sync = False
         self._last_flush = time.monotonic()
+        self.flush_times: list[float] = []
+        """Monotonic wall times (s) at which a chunk was closed by the time rule."""
         self._dumps = json.JSONEncoder(separators=(",", ":"), allow_nan=False).encode
         self.closed = False
         self.message_count = 0
+        self._stop = threading.Event()
+        self._flusher = threading.Thread(target=self._flush_loop, name="trialwriter-flush",
+                                         daemon=True)
+        self._flusher.start()
 
     def write(self, topic: str, log_time_ns: int, obj: dict[str, Any]) -> None:
+        channel_id = self._channels.get(topic)
+        if channel_id is None:
+            raise TrialFileError(f"{self.part_path}: unknown topic {topic!r} "
+                                 f"(known: {', '.join(TOPICS)})")
         data = self._dumps(obj).encode()
-        self._writer.add_message(channel_id=self._channels[topic], log_time=log_time_ns,
-                                 data=data, publish_time=log_time_ns, sequence=self._seq)
-        self._seq += 1
-        self.message_count += 1
-        if (self._seq & 63) == 0:
+        with self._lock:
+            self._writer.add_message(channel_id=channel_id, log_time=log_time_ns,
+                                     data=data, publish_time=log_time_ns, sequence=self._seq)
+            self._seq += 1
+            self.message_count += 1
             now = time.monotonic()
-            if now - self._last_flush >= self.flush_interval_s:
-                self._writer.flush()
-                self._last_flush = now
+            if self._pending_since is None:
+                self._pending_since = now
+            elif now - self._pending_since >= self._flush_after_s:
+                self._timed_flush(now)
+
+    def _timed_flush(self, now: float) -> None:
+        """Close the open chunk (caller holds the lock); the flusher thread fsyncs it."""
+        self._writer.flush()
+        self._pending_since = None
+        self._last_flush = now
+        self._needs_sync = True
+        self.flush_times.append(now)
+
+    def _flush_loop(self) -> None:
+        tick_s = self.flush_interval_s / 10
+        while not self._stop.wait(tick_s):
+            sync = False
+            with self._lock:
+                if self.closed:
+                    return
+                since = self._pending_since
+                if since is not None and time.monotonic() - since >= self._flush_after_s:
+                    try:
+                        self._timed_flush(time.monotonic())
+                    except Exception:  # the writing thread will meet the same error
+                        return
+                sync, self._needs_sync = self._needs_sync, False
+                fd = self._fh.fileno()
+            if sync:
+                try:
+                    os.fsync(fd)  # outside the lock: the simulation keeps writing
+                except OSError:
+                    pass
 
     def flush(self) -> None:
         """Close the open chunk and hand it to the OS now."""
-        self._writer.flush()
-        self._last_flush = time.monotonic()
+        with self._lock:
+            self._writer.flush()
+            self._pending_since = None
+            self._last_flush = time.monotonic()
 
     def add_metadata(self, name: str, data: dict[str, str]) -> None:
-        self._writer.add_metadata(name, {k: str(v) for k, v in data.items()})
+        with self._lock:
+            self._writer.add_metadata(name, {k: str(v) for k, v in data.items()})
 
     def add_attachment(self, name: str, media_type: str, data: bytes, log_time_ns: int = 0) -> None:
-        self._writer.add_attachment(create_time=0, log_time=log_time_ns, name=name,
-                                    media_type=media_type, data=data)
+        with self._lock:
+            self._writer.add_attachment(create_time=0, log_time=log_time_ns, name=name,
+                                        media_type=media_type, data=data)
+
+    def _stop_flusher(self) -> None:
+        self._stop.set()
+        if self._flusher.is_alive() and threading.current_thread() is not self._flusher:
+            self._flusher.join(timeout=5)
 
     def close(self) -> Path:
         """Finish the MCAP (summary, indexes), close it and rename .part -> final."""
         if self.closed:
             return self.path
-        self._writer.finish()
-        self._fh.flush()
-        os.fsync(self._fh.fileno())
-        self._fh.close()
-        self.closed = True
+        self._stop_flusher()
+        with self._lock:
+            try:
+                self._writer.finish()
+                self._fh.flush()
+                os.fsync(self._fh.fileno())
+            except OSError as exc:
+                self._fh.close()
+                self.closed = True
+                raise TrialFileError(f"{self.part_path}: cannot finish the recording "
+                                     f"({exc.strerror or exc}); the .part file is kept") from exc
+            self._fh.close()
+            self.closed = True
         os.replace(self.part_path, self.path)
         return self.path
 
     def abort(self) -> Path:
         """Finish the file but keep the ``.part`` name: the trial did not complete."""
-        if not self.closed:
-            try:
-                self._writer.finish()
-            finally:
-                self._fh.close()
-                self.closed = True
+        self._stop_flusher()
+        with self._lock:
+            if not self.closed:
+                try:
+                    self._writer.finish()
+                except Exception:  # best effort: a crashed-looking .part is still readable
+                    pass
+                finally:
+                    self._fh.close()
+                    self.closed = True
         return self.part_path
 
     def __enter__(self) -> "TrialWriter":
@@ -150,9 +226,13 @@ class TrialRecording:
     metadata: dict[str, dict[str, str]]
     attachments: dict[str, bytes]
     complete: bool
-    """True when the file ends with a valid footer (the writer finished)."""
+    """True when the writer finished the trial and the file is undamaged: a valid footer
+    and summary, no damaged record, and not a copy recovered by ``climb doctor``."""
     error: str | None
-    """One-line reason the file could not be read to its end, else None."""
+    """One-line reason the file is not complete (names the damage), else None."""
+    status: str = "ok"
+    """``ok``, ``incomplete`` (the writer did not finish, or a recovered copy) or
+    ``corrupt`` (damage found; ``error`` says where). ``complete`` == (status == "ok")."""
 
     def topic(self, name: str) -> TopicData:
         return self.topics.get(name) or TopicData(TOPICS.get(name, ""))
@@ -174,72 +254,47 @@ class TrialRecording:
         return value if isinstance(value, dict) else None
 
 
-def _one_line(exc: BaseException) -> str:
-    text = " ".join(str(exc).split()) or type(exc).__name__
-    return text[:200]
+#: Metadata record `climb doctor --recover` adds to a recovered copy.
+RECOVERED_METADATA = "recovered"
 
 
 def read_trial(path: str | Path, topics: set[str] | None = None) -> TrialRecording:
-    """Read a trial file once, in file order; tolerate damage after the header.
+    """Read a trial file once, in file order; tolerate any damage after the magic bytes.
 
-    `topics`: keep only these topics' messages (others are skipped cheaply).
-    Raises `TrialFileError` if the file is missing, empty or not MCAP at all.
+    `topics`: keep only these topics' messages (others are skipped cheaply). Messages
+    of damaged chunks are left out, every other chunk is kept (see `climb.mcapscan`).
+    Raises `TrialFileError` (and nothing else) if the file is missing, empty, not a
+    regular file or not MCAP at all; memory and time are bounded by the file size.
     """
-    from mcap.records import Attachment, Channel, Footer, Message, Metadata, Schema
-    from mcap.stream_reader import StreamReader
+    from climb.mcapscan import scan_mcap
 
-    p = Path(path)
-    try:
-        size = p.stat().st_size
-        fh = open(p, "rb")
-    except FileNotFoundError:
-        raise TrialFileError(f"{p}: no such file") from None
-    except OSError as exc:
-        raise TrialFileError(f"{p}: cannot read ({exc.strerror})") from exc
-    with fh:
-        head = fh.read(len(MCAP_MAGIC))
-        if size == 0:
-            raise TrialFileError(f"{p}: empty file (0 bytes), not a recording")
-        if head != MCAP_MAGIC:
-            raise TrialFileError(f"{p}: not an MCAP file (bad magic bytes)")
-        fh.seek(0)
-        schemas: dict[int, str] = {}
-        channels: dict[int, TopicData | None] = {}
-        out: dict[str, TopicData] = {}
-        metadata: dict[str, dict[str, str]] = {}
-        attachments: dict[str, bytes] = {}
-        complete = False
-        error: str | None = None
-        # No record can be longer than the file: bound memory for hostile length fields.
-        reader = StreamReader(fh, record_size_limit=max(size, 1024))
-        try:
-            for rec in reader.records:
-                if isinstance(rec, Message):
-                    td = channels.get(rec.channel_id)
-                    if td is not None:
-                        td.log_time_ns.append(rec.log_time)
-                        td.data.append(rec.data)
-                elif isinstance(rec, Channel):
-                    if topics is not None and rec.topic not in topics:
-                        channels[rec.id] = None
-                    elif rec.topic in out:
-                        channels[rec.id] = out[rec.topic]
-                    else:
-                        td = TopicData(schemas.get(rec.schema_id, ""))
-                        out[rec.topic] = td
-                        channels[rec.id] = td
-                elif isinstance(rec, Schema):
-                    schemas[rec.id] = rec.name
-                elif isinstance(rec, Metadata):
-                    metadata[rec.name] = dict(rec.metadata)
-                elif isinstance(rec, Attachment):
-                    attachments[rec.name] = bytes(rec.data)
-                elif isinstance(rec, Footer):
-                    complete = True
-        except Exception as exc:  # any damage: keep what was read, say why in one line
-            where = fh.tell() if not fh.closed else -1
-            error = f"damaged after byte {where}: {type(exc).__name__}: {_one_line(exc)}"
-        if error is None and not complete:
-            error = "no footer: the writer did not finish (crashed or still running)"
-    return TrialRecording(path=p, topics=out, metadata=metadata, attachments=attachments,
-                          complete=complete, error=error)
+    keep = None if topics is None else (lambda t: t in topics)
+    scan = scan_mcap(path, keep_topic=keep)
+    out: dict[str, TopicData] = {}
+    merged: set[str] = set()
+    for cid, msgs in scan.messages.items():
+        ch = scan.channels[cid]
+        sc = scan.schemas.get(ch.schema_id)
+        td = out.get(ch.topic)
+        if td is None:
+            out[ch.topic] = TopicData(sc.name if sc else "", msgs.log_time_ns, msgs.data)
+        else:  # two channels, one topic: keep one list, ordered by log time
+            td.log_time_ns = td.log_time_ns + msgs.log_time_ns
+            td.data = td.data + msgs.data
+            merged.add(ch.topic)
+    for topic in merged:
+        td = out[topic]
+        order = sorted(range(len(td.data)), key=td.log_time_ns.__getitem__)
+        td.log_time_ns = [td.log_time_ns[i] for i in order]
+        td.data = [td.data[i] for i in order]
+    metadata = {name: values for name, values in scan.metadata}
+    attachments = {a.name: a.data for a in scan.attachments}
+    status, error = scan.status, scan.reason
+    recovered = metadata.get(RECOVERED_METADATA)
+    if status == "ok" and recovered is not None:
+        status = "incomplete"
+        error = ("recovered by climb doctor from a damaged file: "
+                 + " ".join(recovered.get("reason", "unknown reason").split())[:200])
+    return TrialRecording(path=scan.path, topics=out, metadata=metadata,
+                          attachments=attachments, complete=status == "ok", error=error,
+                          status=status)

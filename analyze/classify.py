@@ -1,0 +1,220 @@
+"""Outcome of a trial from the recorded poses (and robot-sphere contact forces) alone.
+
+Never reads the recorder's own opinion (`trial` metadata ``termination_reason`` /
+``recorder_outcome``); `analyze.metrics` only compares against it afterwards.
+
+Definitions (thresholds are the fields of `ClassifyConfig`, documented there and in
+docs/readme/analyze.md). With the sphere centre s = (s_x, s_y) in the robot frame, the
+robot's tilt = angle between its z axis and the world's z axis (covers roll and pitch),
+and z_O = height of the robot frame origin (on the bottom plane) above the ground:
+
+- **tipped**: tilt > ``tip_angle_rad`` at some sample. t_outcome = the first such sample.
+- **climbed**: s_x < -L/2 - ``rear_margin_m`` (sphere behind the rear edge) AND tilt <
+  ``upright_tilt_rad`` AND z_O < ``on_ground_z_m`` (back on the ground, upright), holding
+  for ``hold_s`` or until the recording ends. t_outcome = the first sample of that run.
+  Whichever of climbed / tipped happens first is the outcome.
+- **slid**: neither, in a recording that ended properly (a truncated one that shows
+  neither gets outcome null: undecided). ``failure_mode`` says how, from the final
+  ``final_window_s`` of the trial (medians):
+
+  ===================  ====================================================================
+  ``riding_sphere``    sphere still under the footprint (|s_x| <= L/2, |s_y| <= W/2) and
+                       carrying weight (robot-sphere normal force >= ``riding_load_n``) or
+                       holding the robot up (z_O > ``raised_z_m``): high-centred
+  ``sphere_ahead``     the sphere is in front (s_x > L/2): the robot slid back off it
+  ``slid_sideways``    the sphere left by a side (|s_y| > W/2)
+                       (ahead vs sideways at a front corner: the larger excess decides)
+  ``stalled``          none of these, and the robot moved < ``stall_travel_m`` in the last
+                       ``stall_window_s``
+  ``other``            none of the above (e.g. sphere behind but the robot not level)
+  ===================  ====================================================================
+
+  t_outcome = the start of the final run of that condition (e.g. when the sphere left
+  by the side for good; for ``stalled`` when the robot last was ``stall_travel_m`` from
+  where it ended; for ``other`` the end of the recording).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+OUTCOMES = ("climbed", "slid", "tipped")
+FAILURE_MODES = ("riding_sphere", "sphere_ahead", "slid_sideways", "stalled", "other")
+
+
+@dataclass(frozen=True)
+class ClassifyConfig:
+    """Thresholds of the outcome classification (SI units in the names)."""
+
+    tip_angle_rad: float = math.radians(60.0)
+    """Tilt (robot z vs world z) beyond which the robot has tipped over. The paper's
+    climbing postures stay below ~25 deg (side-tilt onto the other crawler)."""
+    upright_tilt_rad: float = math.radians(10.0)
+    """Tilt below which the robot counts as upright (level on flat ground)."""
+    ground_z_m: float = 0.0
+    """Height of the ground plane (world z)."""
+    on_ground_z_m: float = 0.02
+    """z_O - ground below this: the robot's bottom is on the ground."""
+    rear_margin_m: float = 0.02
+    """The sphere centre must be this far behind the rear edge (-L/2) to count as behind."""
+    hold_s: float = 0.25
+    """The climbed condition must hold this long (or until the recording ends)."""
+    riding_load_n: float = 20.0
+    """Robot-sphere normal force at or above which the sphere carries the robot
+    (~10 % of the paper robot's 192 N weight)."""
+    raised_z_m: float = 0.02
+    """z_O - ground above this with the sphere under the footprint: high-centred."""
+    final_window_s: float = 0.5
+    """Failure modes are judged on the medians over the final window."""
+    stall_window_s: float = 2.0
+    """Window of the stalled test."""
+    stall_travel_m: float = 0.02
+    """Robot displacement (XY) below which it made no progress over `stall_window_s`."""
+    robot_body: str = "robot"
+    """Body name of the robot in /contacts."""
+    sphere_body: str = "sphere"
+    """Body name of the sphere in /contacts."""
+
+    def __post_init__(self) -> None:
+        for name in ("tip_angle_rad", "upright_tilt_rad", "on_ground_z_m", "hold_s",
+                     "final_window_s", "stall_window_s", "stall_travel_m"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise ValueError(f"ClassifyConfig.{name} = {v!r}: must be a number > 0")
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """The classification of one trial."""
+
+    outcome: str | None
+    """climbed | slid | tipped, None when it cannot be decided."""
+    failure_mode: str | None
+    """One of FAILURE_MODES when outcome == "slid", else None."""
+    t_outcome_s: float | None
+    reason: str
+    """One line: why this label (values that decided it)."""
+
+
+# ------------------------------------------------------------------- pose maths
+def rotate_inverse(q: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Rotate vectors v (n, 3) by the inverse of unit quaternions q (n, 4) = (x, y, z, w)."""
+    qv = -q[:, :3]
+    w = q[:, 3:4]
+    t = 2.0 * np.cross(qv, v)
+    return v + w * t + np.cross(qv, t)
+
+
+def tilt_rad(q: np.ndarray) -> np.ndarray:
+    """Angle (rad) between the body z axis and world z, for quaternions q (n, 4)."""
+    zz = 1.0 - 2.0 * (q[:, 0] ** 2 + q[:, 1] ** 2)
+    return np.arccos(np.clip(zz, -1.0, 1.0))
+
+
+def roll_pitch_rad(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Roll and pitch (rad), ZYX convention (pybullet's getEulerFromQuaternion)."""
+    x, y, z, w = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
+    roll = np.arctan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
+    pitch = np.arcsin(np.clip(2.0 * (w * y - z * x), -1.0, 1.0))
+    return roll, pitch
+
+
+def _normalised(q: np.ndarray) -> np.ndarray:
+    n = np.linalg.norm(q, axis=1, keepdims=True)
+    return q / np.where(n > 0, n, 1.0)
+
+
+def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
+    """Inclusive (start, end) index pairs of the True runs of `mask`."""
+    if not mask.any():
+        return []
+    m = np.concatenate([[False], mask, [False]]).astype(np.int8)
+    d = np.diff(m)
+    starts = np.flatnonzero(d == 1)
+    ends = np.flatnonzero(d == -1) - 1
+    return list(zip(starts.tolist(), ends.tolist()))
+
+
+def _final_run_start(mask: np.ndarray) -> int | None:
+    """Index where the run of True that reaches the last sample starts (None if last is False)."""
+    if not len(mask) or not mask[-1]:
+        return None
+    false = np.flatnonzero(~mask)
+    return int(false[-1] + 1) if len(false) else 0
+
+
+# ------------------------------------------------------------------- classification
+def classify(t_s: np.ndarray, robot_xyz: np.ndarray, robot_q: np.ndarray,
+             sphere_xyz: np.ndarray, *, length_m: float, width_m: float,
+             final_load_n: float | None, complete: bool,
+             cfg: ClassifyConfig = ClassifyConfig()) -> Outcome:
+    """Classify one trial from aligned samples (n rows; t in s, positions in m, world).
+
+    final_load_n: median robot-sphere normal force (N) over the final window, None if
+    /contacts is absent (then `riding_sphere` relies on z_O alone). complete: the
+    recording ended properly (a truncated one cannot be labelled `slid`).
+    """
+    n = len(t_s)
+    if n < 2:
+        return Outcome(None, None, None, f"only {n} pose sample(s): nothing to classify")
+    q = _normalised(robot_q)
+    s_robot = rotate_inverse(q, sphere_xyz - robot_xyz)
+    sx, sy = s_robot[:, 0], s_robot[:, 1]
+    tilt = tilt_rad(q)
+    z_o = robot_xyz[:, 2] - cfg.ground_z_m
+    half_l, half_w = length_m / 2, width_m / 2
+
+    t_tip = None
+    tipped = tilt > cfg.tip_angle_rad
+    if tipped.any():
+        i = int(np.argmax(tipped))
+        t_tip = (float(t_s[i]), f"tilt {math.degrees(tilt[i]):.1f} deg > "
+                                f"{math.degrees(cfg.tip_angle_rad):.1f} deg at t = {t_s[i]:.3f} s")
+    t_climb = None
+    behind = sx < -half_l - cfg.rear_margin_m
+    cond = behind & (tilt < cfg.upright_tilt_rad) & (z_o < cfg.on_ground_z_m)
+    for a, b in _runs(cond):
+        if b == n - 1 or t_s[b] - t_s[a] >= cfg.hold_s - 1e-9:
+            t_climb = (float(t_s[a]), f"sphere x = {sx[a]:+.3f} m behind the rear "
+                                      f"(< {-half_l - cfg.rear_margin_m:+.3f}), robot level "
+                                      f"on the ground from t = {t_s[a]:.3f} s")
+            break
+    if t_tip and (not t_climb or t_tip[0] <= t_climb[0]):
+        return Outcome("tipped", None, t_tip[0], t_tip[1])
+    if t_climb:
+        return Outcome("climbed", None, t_climb[0], t_climb[1])
+    t_end = float(t_s[-1])
+    if not complete:
+        return Outcome(None, None, None, f"recording ends at t = {t_end:.3f} s (incomplete) "
+                                         "before the robot climbed or tipped: undecided")
+
+    win = t_s >= t_end - cfg.final_window_s
+    fx, fy = float(np.median(sx[win])), float(np.median(sy[win]))
+    fz = float(np.median(z_o[win]))
+    where = f"final sphere (x, y) = ({fx:+.3f}, {fy:+.3f}) m, z_O = {fz:.3f} m"
+    in_fp = (np.abs(sx) <= half_l) & (np.abs(sy) <= half_w)
+    loaded = final_load_n is not None and final_load_n >= cfg.riding_load_n
+    if abs(fx) <= half_l and abs(fy) <= half_w and (loaded or fz > cfg.raised_z_m):
+        load = "n/a" if final_load_n is None else f"{final_load_n:.0f} N"
+        return _slid("riding_sphere", t_s, in_fp, f"{where}, sphere load {load}: high-centred")
+    ex_front, ex_side = fx - half_l, abs(fy) - half_w
+    if ex_front > 0 and ex_front >= ex_side:
+        return _slid("sphere_ahead", t_s, sx > half_l, f"{where}: sphere in front")
+    if ex_side > 0:
+        return _slid("slid_sideways", t_s, np.abs(sy) > half_w, f"{where}: sphere beside")
+    d = np.hypot(robot_xyz[:, 0] - robot_xyz[-1, 0], robot_xyz[:, 1] - robot_xyz[-1, 1])
+    recent = t_s >= t_end - cfg.stall_window_s
+    if float(d[recent].max()) < cfg.stall_travel_m:
+        return _slid("stalled", t_s, d < cfg.stall_travel_m,
+                     f"{where}: robot moved < {cfg.stall_travel_m} m in the last "
+                     f"{cfg.stall_window_s} s")
+    return Outcome("slid", "other", t_end, f"{where}: none of the failure patterns")
+
+
+def _slid(mode: str, t_s: np.ndarray, mask: np.ndarray, reason: str) -> Outcome:
+    i = _final_run_start(mask)
+    t = float(t_s[i]) if i is not None else float(t_s[-1])
+    return Outcome("slid", mode, t, reason)

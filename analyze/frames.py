@@ -1,0 +1,167 @@
+"""Topic bytes -> polars DataFrames, column-wise (polars parses the JSON in Rust).
+
+Each decoder takes a `TopicData` (raw JSON bytes + log times) and returns a flat
+DataFrame with ``t_ns`` (int, ns) and ``t_s`` (float, s) plus the fields analysis needs,
+named with their units. Only the fields listed in the dtypes below are parsed; others are
+skipped. A message that does not parse or lacks a required field raises `AnalyzeError`
+naming the topic, the message index, its time and the field.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import polars as pl
+
+from climb.errors import AnalyzeError
+from climb.trialfile import TopicData
+
+_V2 = pl.Struct({"x": pl.Float64, "y": pl.Float64})
+_V3 = pl.Struct({"x": pl.Float64, "y": pl.Float64, "z": pl.Float64})
+_Q = pl.Struct({"x": pl.Float64, "y": pl.Float64, "z": pl.Float64, "w": pl.Float64})
+
+BODY_DTYPE = pl.Struct({"pose": pl.Struct({"position": _V3, "orientation": _Q})})
+STABILITY_DTYPE = pl.Struct({"s_rad": pl.Float64, "p1_robot": _V2, "p2_robot": _V2,
+                             "p3_robot": _V2, "p_robot": _V2, "in_d2": pl.Boolean,
+                             "in_d1_d2": pl.Boolean})
+COMMAND_DTYPE = pl.Struct({"motion": pl.Int64})
+CONTACTS_DTYPE = pl.Struct({"contacts": pl.List(pl.Struct({
+    "body_a": pl.String, "body_b": pl.String, "normal_force_n": pl.Float64}))})
+
+
+def _decode(td: TopicData, topic: str, dtype: pl.Struct) -> pl.DataFrame:
+    """Parse every message of `td` with `dtype`; one row per message, struct unnested."""
+    try:
+        series = pl.Series(td.data, dtype=pl.Binary).cast(pl.String).str.json_decode(dtype)
+    except Exception as exc:  # polars names no message: find the first bad one ourselves
+        raise AnalyzeError(_first_bad_message(td, topic, exc)) from exc
+    return series.struct.unnest()
+
+
+def _first_bad_message(td: TopicData, topic: str, exc: BaseException) -> str:
+    for i, raw in enumerate(td.data):
+        where = f"{topic}: message {i} (t = {td.log_time_ns[i] / 1e9:.3f} s)"
+        try:
+            value = json.loads(raw)
+        except (ValueError, UnicodeDecodeError) as e:
+            return f"{where} is not valid JSON ({' '.join(str(e).split())[:120]})"
+        bad = _non_finite(value)
+        if bad:
+            return f"{where}: non-finite number in {bad} (the simulation blew up?)"
+        if not isinstance(value, dict):
+            return f"{where} is not a JSON object, does not match {td.schema_name or 'its schema'}"
+    text = " ".join(str(exc).split())[:160]
+    return f"{topic}: messages do not match {td.schema_name or 'the schema'} ({text})"
+
+
+def _non_finite(value, path: str = "") -> str | None:
+    if isinstance(value, float) and not math.isfinite(value):
+        return path or "value"
+    if isinstance(value, dict):
+        for k, v in value.items():
+            r = _non_finite(v, f"{path}.{k}" if path else k)
+            if r:
+                return r
+    if isinstance(value, list):
+        for i, v in enumerate(value):
+            r = _non_finite(v, f"{path}[{i}]")
+            if r:
+                return r
+    return None
+
+
+def _require(df: pl.DataFrame, td: TopicData, topic: str, columns: dict[str, str]) -> None:
+    """Every column in `columns` (name -> JSON field path) must be non-null everywhere."""
+    for col, field_path in columns.items():
+        nulls = df.get_column(col).is_null()
+        if nulls.any():
+            i = int(nulls.arg_max())
+            raise AnalyzeError(
+                f"{topic}: message {i} (t = {td.log_time_ns[i] / 1e9:.3f} s) lacks a number at "
+                f"{field_path} (missing, null or wrong type; schema {td.schema_name or '?'})")
+
+
+def _times(td: TopicData) -> pl.DataFrame:
+    t_ns = pl.Series("t_ns", td.log_time_ns, dtype=pl.Int64)
+    return pl.DataFrame([t_ns, (t_ns.cast(pl.Float64) / 1e9).alias("t_s")])
+
+
+def _dedup(df: pl.DataFrame) -> pl.DataFrame:
+    """Sort by time; keep the first message of any repeated log time."""
+    if df.height and not df.get_column("t_ns").is_sorted():
+        df = df.sort("t_ns", maintain_order=True)
+    if df.height and df.get_column("t_ns").n_unique() != df.height:
+        df = df.unique(subset="t_ns", keep="first", maintain_order=True)
+    return df
+
+
+def body_frame(td: TopicData, topic: str) -> pl.DataFrame:
+    """/robot/state or /sphere/state -> t_ns, t_s, x_m, y_m, z_m, qx, qy, qz, qw (world)."""
+    raw = _decode(td, topic, BODY_DTYPE)
+    pose = raw.get_column("pose").struct
+    pos = pose.field("position").struct
+    ori = pose.field("orientation").struct
+    cols = {"x_m": pos.field("x"), "y_m": pos.field("y"), "z_m": pos.field("z"),
+            "qx": ori.field("x"), "qy": ori.field("y"), "qz": ori.field("z"), "qw": ori.field("w")}
+    df = pl.DataFrame({k: v.alias(k) for k, v in cols.items()})
+    names = {"x_m": "pose.position.x", "y_m": "pose.position.y", "z_m": "pose.position.z",
+             "qx": "pose.orientation.x", "qy": "pose.orientation.y",
+             "qz": "pose.orientation.z", "qw": "pose.orientation.w"}
+    _require(df, td, topic, names)
+    _require_finite(df, td, topic, names)
+    return _dedup(pl.concat([_times(td), df], how="horizontal"))
+
+
+def _require_finite(df: pl.DataFrame, td: TopicData, topic: str, names: dict[str, str]) -> None:
+    for col, field_path in names.items():
+        bad = ~df.get_column(col).is_finite()
+        if bad.any():
+            i = int(bad.arg_max())
+            raise AnalyzeError(f"{topic}: message {i} (t = {td.log_time_ns[i] / 1e9:.3f} s): "
+                               f"non-finite number at {field_path}")
+
+
+def stability_frame(td: TopicData, topic: str = "/stability") -> pl.DataFrame:
+    """/stability -> t_ns, t_s, s_rad, p{1,2,3}_{x,y}_m, p_{x,y}_m (robot frame, NaN when
+    missing), flag_in_d2, flag_in_d1_d2 (the recorder's own flags)."""
+    raw = _decode(td, topic, STABILITY_DTYPE)
+    cols: dict[str, pl.Series] = {"s_rad": raw.get_column("s_rad").fill_nan(None)}
+    for name, short in (("p1_robot", "p1"), ("p2_robot", "p2"), ("p3_robot", "p3"),
+                        ("p_robot", "p")):
+        st = raw.get_column(name).struct
+        cols[f"{short}_x_m"] = st.field("x")
+        cols[f"{short}_y_m"] = st.field("y")
+    for flag in ("in_d2", "in_d1_d2"):
+        cols[f"flag_{flag}"] = raw.get_column(flag)
+    df = pl.DataFrame({k: v.alias(k) for k, v in cols.items()})
+    _require(df, td, topic, {"flag_in_d2": "in_d2", "flag_in_d1_d2": "in_d1_d2"})
+    return _dedup(pl.concat([_times(td), df], how="horizontal"))
+
+
+def command_frame(td: TopicData, topic: str = "/command") -> pl.DataFrame:
+    """/command -> t_ns, t_s, motion (0..3)."""
+    raw = _decode(td, topic, COMMAND_DTYPE)
+    _require(raw, td, topic, {"motion": "motion"})
+    return _dedup(pl.concat([_times(td), raw], how="horizontal"))
+
+
+def sphere_load_n(td: TopicData, robot_body: str, sphere_body: str,
+                  last: int | None = None, topic: str = "/contacts") -> np.ndarray:
+    """Total robot-sphere normal force (N) per /contacts message (only the `last` ones)."""
+    if last is not None and last < len(td):
+        td = TopicData(td.schema_name, td.log_time_ns[-last:], td.data[-last:])
+    if not len(td):
+        return np.zeros(0)
+    raw = _decode(td, topic, CONTACTS_DTYPE)
+    pts = (raw.with_row_index("msg").explode("contacts").unnest("contacts"))
+    if "body_a" not in pts.columns:
+        return np.zeros(len(td))
+    pair = (((pl.col("body_a") == robot_body) & (pl.col("body_b") == sphere_body))
+            | ((pl.col("body_a") == sphere_body) & (pl.col("body_b") == robot_body)))
+    per = (pts.group_by("msg").agg(pl.col("normal_force_n").filter(pair).fill_null(0.0).sum())
+           .sort("msg"))
+    out = np.zeros(len(td))
+    out[per.get_column("msg").to_numpy()] = per.get_column("normal_force_n").to_numpy()
+    return out

@@ -1,0 +1,538 @@
+"""A bounded, damage-tolerant MCAP scanner: every readable record of a file, in file order.
+
+This is the one place that parses MCAP bytes for reading (`climb.trialfile.read_trial`,
+`climb doctor`, `climb doctor --recover`). It trusts nothing in the file:
+
+* memory is bounded: no record may claim more bytes than remain in the file, no chunk may
+  decompress to more than `MAX_CHUNK_UNCOMPRESSED_BYTES` (decompression stops there, so a
+  "zip bomb" chunk costs at most that much), no record body larger than the file is read;
+* time is linear in the file size (every loop advances through the bytes);
+* a damaged chunk whose record framing is intact (bad compression, bad CRC, garbage inside)
+  is skipped and scanning continues with the next record, so every message of every other
+  chunk is kept; damaged framing (an impossible length, an unknown record type) stops the
+  scan there;
+* nothing from the file is ever evaluated (no pickle, no eval): messages stay raw bytes.
+
+The outcome is a `Scan`: schemas, channels, messages, metadata, attachments and a
+``status`` of ``ok`` (a valid footer, summary and trailing magic, no damage found),
+``incomplete`` (the data ends early: no footer, the writer crashed or is still running)
+or ``corrupt`` (something in the file is wrong; ``problems`` says where and why).
+A file that is missing, empty or does not start with the MCAP magic raises
+`TrialFileError` (the caller reports it as "not mcap").
+"""
+
+from __future__ import annotations
+
+import io
+import stat
+import struct
+import zlib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+
+from climb.errors import TrialFileError
+
+MCAP_MAGIC = b"\x89MCAP0\r\n"
+
+#: No chunk climb writes decompresses to more than a few MiB (TrialWriter uses 512 KiB).
+MAX_CHUNK_UNCOMPRESSED_BYTES = 64 * 2**20
+#: No record climb writes is larger than this; a longer claimed length is damage.
+MAX_RECORD_BYTES = 256 * 2**20
+
+OP_HEADER, OP_FOOTER, OP_SCHEMA, OP_CHANNEL, OP_MESSAGE = 0x01, 0x02, 0x03, 0x04, 0x05
+OP_CHUNK, OP_MESSAGE_INDEX, OP_CHUNK_INDEX, OP_ATTACHMENT = 0x06, 0x07, 0x08, 0x09
+OP_ATTACHMENT_INDEX, OP_STATISTICS, OP_METADATA, OP_METADATA_INDEX = 0x0A, 0x0B, 0x0C, 0x0D
+OP_SUMMARY_OFFSET, OP_DATA_END = 0x0E, 0x0F
+
+OPCODE_NAMES = {
+    0x01: "Header", 0x02: "Footer", 0x03: "Schema", 0x04: "Channel", 0x05: "Message",
+    0x06: "Chunk", 0x07: "MessageIndex", 0x08: "ChunkIndex", 0x09: "Attachment",
+    0x0A: "AttachmentIndex", 0x0B: "Statistics", 0x0C: "Metadata", 0x0D: "MetadataIndex",
+    0x0E: "SummaryOffset", 0x0F: "DataEnd",
+}
+
+_REC_HEAD = struct.Struct("<BQ")
+_MSG_HEAD = struct.Struct("<HIQQ")  # channel id, sequence, log time, publish time
+_U16, _U32, _U64 = struct.Struct("<H"), struct.Struct("<I"), struct.Struct("<Q")
+
+
+class _Bad(Exception):
+    """Damage inside one record (its framing is intact)."""
+
+
+@dataclass
+class SchemaInfo:
+    id: int
+    name: str
+    encoding: str
+    data: bytes
+
+
+@dataclass
+class ChannelInfo:
+    id: int
+    topic: str
+    message_encoding: str
+    schema_id: int
+    metadata: dict[str, str]
+
+
+@dataclass
+class AttachmentInfo:
+    name: str
+    media_type: str
+    log_time_ns: int
+    create_time_ns: int
+    data: bytes
+
+
+@dataclass
+class ChannelMessages:
+    """The kept messages of one channel, in file order: log times (ns) and raw bytes."""
+
+    log_time_ns: list[int] = field(default_factory=list)
+    data: list[bytes] = field(default_factory=list)
+
+
+@dataclass
+class Scan:
+    """What `scan_mcap` could read from one file."""
+
+    path: Path
+    size_bytes: int
+    library: str | None = None
+    schemas: dict[int, SchemaInfo] = field(default_factory=dict)
+    channels: dict[int, ChannelInfo] = field(default_factory=dict)
+    messages: dict[int, ChannelMessages] = field(default_factory=dict)
+    """Kept messages per channel id (see ``keep_topic``)."""
+    message_counts: dict[int, int] = field(default_factory=dict)
+    """Every message seen per channel id, kept or not."""
+    time_span_ns: dict[int, tuple[int, int]] = field(default_factory=dict)
+    """(first, last) log time per channel id, over every message seen."""
+    ordered: list[tuple[int, int, int, int, bytes]] | None = None
+    """With ``keep_order``: (channel id, sequence, log ns, publish ns, data) in file order."""
+    metadata: list[tuple[str, dict[str, str]]] = field(default_factory=list)
+    attachments: list[AttachmentInfo] = field(default_factory=list)
+    chunks_read: int = 0
+    chunks_damaged: int = 0
+    messages_lost_in_damaged_chunks: int | None = None
+    """Messages the summary says exist that were not read (only when a summary exists)."""
+    orphan_messages: int = 0
+    """Messages whose channel record was never read (it sat in a damaged chunk)."""
+    statistics_message_count: int | None = None
+    has_footer: bool = False
+    truncated: str | None = None
+    """Why the data ends early (the file is incomplete), else None."""
+    problems: list[str] = field(default_factory=list)
+    """Damage found, one line each, in file order (the file is corrupt if non-empty)."""
+    end_offset: int = 0
+    """Byte offset where reading stopped."""
+
+    @property
+    def status(self) -> str:
+        if self.problems:
+            return "corrupt"
+        if self.truncated is not None or not self.has_footer:
+            return "incomplete"
+        return "ok"
+
+    @property
+    def reason(self) -> str | None:
+        """One line: the first problem, else why it is incomplete, else None."""
+        if self.problems:
+            extra = f" (+{len(self.problems) - 1} more)" if len(self.problems) > 1 else ""
+            return self.problems[0] + extra
+        if self.truncated is not None:
+            return self.truncated
+        if not self.has_footer:
+            return "no footer: the writer did not finish (crashed or still running)"
+        return None
+
+    @property
+    def message_count(self) -> int:
+        return sum(self.message_counts.values())
+
+    def topic_of(self, channel_id: int) -> str | None:
+        ch = self.channels.get(channel_id)
+        return ch.topic if ch else None
+
+
+# ------------------------------------------------------------------- small parsers
+class _Cursor:
+    """Reads little-endian fields from a bytes-like body; raises `_Bad` past the end."""
+
+    __slots__ = ("buf", "pos", "end")
+
+    def __init__(self, buf: bytes | memoryview, pos: int = 0, end: int | None = None) -> None:
+        self.buf = buf
+        self.pos = pos
+        self.end = len(buf) if end is None else end
+
+    def take(self, n: int) -> bytes:
+        if n < 0 or self.pos + n > self.end:
+            raise _Bad(f"field of {n} bytes overruns the record")
+        out = bytes(self.buf[self.pos:self.pos + n])
+        self.pos += n
+        return out
+
+    def u16(self) -> int:
+        return _U16.unpack(self.take(2))[0]
+
+    def u32(self) -> int:
+        return _U32.unpack(self.take(4))[0]
+
+    def u64(self) -> int:
+        return _U64.unpack(self.take(8))[0]
+
+    def string(self) -> str:
+        raw = self.take(self.u32())
+        try:
+            return raw.decode("utf-8")
+        except UnicodeDecodeError:
+            raise _Bad("a string is not valid UTF-8") from None
+
+    def string_map(self) -> dict[str, str]:
+        n = self.u32()
+        stop = self.pos + n
+        if stop > self.end:
+            raise _Bad(f"a map of {n} bytes overruns the record")
+        out: dict[str, str] = {}
+        saved_end, self.end = self.end, stop
+        while self.pos < stop:
+            key = self.string()
+            out[key] = self.string()
+        self.end = saved_end
+        return out
+
+
+def _parse_schema(c: _Cursor) -> SchemaInfo:
+    sid = c.u16()
+    name = c.string()
+    encoding = c.string()
+    data = c.take(c.u32())
+    return SchemaInfo(sid, name, encoding, data)
+
+
+def _parse_channel(c: _Cursor) -> ChannelInfo:
+    cid = c.u16()
+    sid = c.u16()
+    topic = c.string()
+    encoding = c.string()
+    return ChannelInfo(cid, topic, encoding, sid, c.string_map())
+
+
+def _decompress(compression: str, data: bytes, size: int) -> bytes:
+    if size > MAX_CHUNK_UNCOMPRESSED_BYTES:
+        raise _Bad(f"chunk claims {size} uncompressed bytes "
+                   f"(limit {MAX_CHUNK_UNCOMPRESSED_BYTES})")
+    if compression == "":
+        out = data
+    elif compression == "zstd":
+        import zstandard
+        try:
+            out = zstandard.ZstdDecompressor().stream_reader(data).read(size + 1)
+        except zstandard.ZstdError as exc:
+            raise _Bad(f"zstd data is invalid ({exc})") from None
+    elif compression == "lz4":
+        import lz4.frame
+        try:
+            out = lz4.frame.LZ4FrameDecompressor().decompress(data, max_length=size + 1)
+        except RuntimeError as exc:
+            raise _Bad(f"lz4 data is invalid ({exc})") from None
+    else:
+        raise _Bad(f"unknown chunk compression {compression[:40]!r}")
+    if len(out) != size:
+        raise _Bad(f"chunk decompresses to {len(out)}{'+' if len(out) > size else ''} "
+                   f"bytes, header says {size}")
+    return out
+
+
+# ------------------------------------------------------------------------ scanner
+class _Scanner:
+    def __init__(self, scan: Scan, keep_topic: Callable[[str], bool] | None,
+                 keep_order: bool) -> None:
+        self.s = scan
+        self.keep_topic = keep_topic
+        self.keep: dict[int, ChannelMessages | None] = {}
+        if keep_order:
+            scan.ordered = []
+
+    def channel(self, ch: ChannelInfo) -> None:
+        s = self.s
+        if ch.id in s.channels:
+            return
+        s.channels[ch.id] = ch
+        if self.keep_topic is None or self.keep_topic(ch.topic):
+            self.keep[ch.id] = s.messages.setdefault(ch.id, ChannelMessages())
+        else:
+            self.keep[ch.id] = None
+
+    def messages_in(self, buf: bytes, where: int) -> None:
+        """Parse the records of one decompressed chunk (all or nothing)."""
+        s = self.s
+        pos, n = 0, len(buf)
+        found: list[tuple[int, int, int, int, bytes]] = []
+        schemas: list[SchemaInfo] = []
+        channels: list[ChannelInfo] = []
+        rec_head, msg_head = _REC_HEAD, _MSG_HEAD
+        while pos < n:
+            if pos + 9 > n:
+                raise _Bad(f"a record header overruns the chunk at chunk byte {pos}")
+            op, length = rec_head.unpack_from(buf, pos)
+            body = pos + 9
+            stop = body + length
+            if stop > n:
+                raise _Bad(f"a {OPCODE_NAMES.get(op, hex(op))} record overruns the chunk "
+                           f"at chunk byte {pos}")
+            if op == OP_MESSAGE:
+                if length < 22:
+                    raise _Bad(f"a Message record of {length} bytes at chunk byte {pos}")
+                cid, seq, log_ns, pub_ns = msg_head.unpack_from(buf, body)
+                found.append((cid, seq, log_ns, pub_ns, buf[body + 22:stop]))
+            elif op == OP_SCHEMA:
+                schemas.append(_parse_schema(_Cursor(buf, body, stop)))
+            elif op == OP_CHANNEL:
+                channels.append(_parse_channel(_Cursor(buf, body, stop)))
+            elif op in OPCODE_NAMES or op < 0x80:
+                raise _Bad(f"a {OPCODE_NAMES.get(op, f'unknown (0x{op:02x})')} record "
+                           f"inside a chunk at chunk byte {pos}")
+            pos = stop
+        for sc in schemas:
+            s.schemas.setdefault(sc.id, sc)
+        for ch in channels:
+            self.channel(ch)
+        self.add_messages(found)
+
+    def add_messages(self, found: list[tuple[int, int, int, int, bytes]]) -> None:
+        s = self.s
+        keep, counts, spans, ordered = self.keep, s.message_counts, s.time_span_ns, s.ordered
+        for rec in found:
+            cid, _seq, log_ns, _pub, data = rec
+            if cid not in s.channels:
+                s.orphan_messages += 1
+                continue
+            counts[cid] = counts.get(cid, 0) + 1
+            span = spans.get(cid)
+            if span is None:
+                spans[cid] = (log_ns, log_ns)
+            elif log_ns < span[0] or log_ns > span[1]:
+                spans[cid] = (min(span[0], log_ns), max(span[1], log_ns))
+            td = keep.get(cid)
+            if td is not None:
+                td.log_time_ns.append(log_ns)
+                td.data.append(data)
+            if ordered is not None:
+                ordered.append(rec)
+
+    def record(self, op: int, body: bytes, where: int, fh: io.BufferedReader) -> bool:
+        """Handle one top-level record; return True when it was the footer."""
+        s = self.s
+        c = _Cursor(body)
+        if op == OP_CHUNK:
+            s.chunks_read += 1
+            try:
+                c.u64(), c.u64()  # message start/end time
+                size = c.u64()
+                crc = c.u32()
+                compression = c.string()
+                data = c.take(c.u64())
+                raw = _decompress(compression, data, size)
+                if crc and zlib.crc32(raw) != crc:
+                    raise _Bad("chunk CRC mismatch (the data was altered)")
+                self.messages_in(raw, where)
+            except _Bad as exc:
+                s.chunks_damaged += 1
+                raise _Bad(f"Chunk: {exc}") from None
+        elif op == OP_MESSAGE:
+            if len(body) < 22:
+                raise _Bad(f"a Message record of {len(body)} bytes")
+            cid, seq, log_ns, pub_ns = _MSG_HEAD.unpack_from(body, 0)
+            self.add_messages([(cid, seq, log_ns, pub_ns, body[22:])])
+        elif op == OP_SCHEMA:
+            sc = _parse_schema(c)
+            s.schemas.setdefault(sc.id, sc)
+        elif op == OP_CHANNEL:
+            self.channel(_parse_channel(c))
+        elif op == OP_METADATA:
+            name = c.string()
+            s.metadata.append((name, c.string_map()))
+        elif op == OP_ATTACHMENT:
+            log_ns, create_ns = c.u64(), c.u64()
+            name, media_type = c.string(), c.string()
+            data = c.take(c.u64())
+            crc_pos = c.pos
+            crc = c.u32()
+            if crc and zlib.crc32(body[:crc_pos]) != crc:
+                raise _Bad(f"attachment {name[:60]!r} CRC mismatch")
+            s.attachments.append(AttachmentInfo(name, media_type, log_ns, create_ns, data))
+        elif op == OP_STATISTICS:
+            s.statistics_message_count = c.u64()
+        elif op == OP_HEADER:
+            raise _Bad("a second Header record")
+        elif op == OP_FOOTER:
+            try:
+                summary_start, _offset_start, summary_crc = c.u64(), c.u64(), c.u32()
+                if summary_crc and summary_start:
+                    self.check_summary_crc(fh, summary_start, where, summary_crc)
+            except _Bad as exc:
+                s.problems.append(f"Footer at byte {where}: {exc}")
+            return True
+        # indexes, DataEnd, SummaryOffset, private records (0x80+): nothing to keep
+        return False
+
+    def check_summary_crc(self, fh: io.BufferedReader, start: int, footer_at: int,
+                          expected: int) -> None:
+        if start > footer_at:
+            raise _Bad(f"footer points to a summary at byte {start}, past the footer")
+        here = fh.tell()
+        fh.seek(start)
+        crc, left = 0, footer_at - start + 9 + 16
+        while left > 0:
+            block = fh.read(min(left, 1 << 20))
+            if not block:
+                break
+            crc = zlib.crc32(block, crc)
+            left -= len(block)
+        fh.seek(here)
+        if crc != expected:
+            raise _Bad("summary CRC mismatch (the index section was altered)")
+
+
+def scan_mcap(path: str | Path, *, keep_topic: Callable[[str], bool] | None = None,
+              keep_order: bool = False) -> Scan:
+    """Read every readable record of the MCAP file at `path`, in file order, once.
+
+    `keep_topic(topic)`: keep the messages of that topic (all if None); every message is
+    still counted. `keep_order`: also keep every message in file order (`Scan.ordered`,
+    used by recovery). Raises `TrialFileError` for a missing, empty or non-MCAP file;
+    never raises for damage after the magic bytes.
+    """
+    p = Path(path)
+    try:
+        st = p.stat()
+        if stat.S_ISDIR(st.st_mode):
+            raise TrialFileError(f"{p}: is a directory, not a recording")
+        if not stat.S_ISREG(st.st_mode):
+            raise TrialFileError(f"{p}: not a regular file, not a recording")
+        size = st.st_size
+        fh = open(p, "rb")
+    except FileNotFoundError:
+        raise TrialFileError(f"{p}: no such file") from None
+    except OSError as exc:
+        raise TrialFileError(f"{p}: cannot read ({exc.strerror or exc})") from exc
+    with fh:
+        if size == 0:
+            raise TrialFileError(f"{p}: empty file (0 bytes), not a recording")
+        head = fh.read(len(MCAP_MAGIC))
+        if head != MCAP_MAGIC:
+            if MCAP_MAGIC.startswith(head):
+                raise TrialFileError(f"{p}: not an MCAP file (only {size} bytes, "
+                                     "shorter than the magic)")
+            raise TrialFileError(f"{p}: not an MCAP file (bad magic bytes)")
+        scan = Scan(path=p, size_bytes=size)
+        sc = _Scanner(scan, keep_topic, keep_order)
+        try:
+            _scan_records(fh, size, scan, sc)
+        except (OSError, MemoryError, ValueError, struct.error, _Bad) as exc:
+            # not expected (every parser above is bounded), but a reader must not crash
+            text = " ".join(str(exc).split())[:160] or type(exc).__name__
+            scan.problems.append(f"unreadable after byte {scan.end_offset}: "
+                                 f"{type(exc).__name__}: {text}")
+        if scan.has_footer and scan.statistics_message_count is not None and not scan.problems:
+            seen = scan.message_count + scan.orphan_messages
+            if seen != scan.statistics_message_count:
+                scan.problems.append(f"summary says {scan.statistics_message_count} messages, "
+                                     f"the data holds {seen}")
+        if scan.problems and scan.statistics_message_count is not None:
+            scan.messages_lost_in_damaged_chunks = max(
+                0, scan.statistics_message_count - scan.message_count)
+        if scan.orphan_messages:
+            scan.problems.append(f"{scan.orphan_messages} messages on channels whose "
+                                 "definition was lost")
+    return scan
+
+
+def _scan_records(fh: io.BufferedReader, size: int, scan: Scan, sc: _Scanner) -> None:
+    pos = len(MCAP_MAGIC)
+    first = True
+    while True:
+        scan.end_offset = pos
+        left = size - pos
+        if left == 0:
+            scan.truncated = scan.truncated or (
+                "no footer: the writer did not finish (crashed or still running); "
+                f"data ends cleanly at byte {pos}")
+            return
+        if left < 9:
+            if _all_zero(fh, pos, size):
+                scan.truncated = f"no footer: zero-filled tail from byte {pos}"
+            else:
+                scan.truncated = f"no footer: file ends inside a record header at byte {pos}"
+            return
+        head = fh.read(9)
+        op, length = _REC_HEAD.unpack(head)
+        name = OPCODE_NAMES.get(op)
+        if name is None and op < 0x80:
+            if _all_zero(fh, pos, size):
+                scan.truncated = (f"no footer: zero-filled tail from byte {pos} "
+                                  "(typical after a power loss)")
+            else:
+                scan.problems.append(f"unknown record type 0x{op:02x} at byte {pos}: "
+                                     "the data is garbage from here")
+            return
+        if first and op != OP_HEADER:
+            scan.problems.append(f"first record at byte {pos} is a "
+                                 f"{name or hex(op)}, not a Header")
+            return
+        if length > left - 9:
+            if length > MAX_RECORD_BYTES or name is None:
+                scan.problems.append(f"{name or 'private'} record at byte {pos} claims "
+                                     f"{length} bytes, the file has {left - 9} left")
+            else:
+                scan.truncated = (f"no footer: file ends inside a {name} record at byte "
+                                  f"{pos} ({length} bytes claimed, {left - 9} present)")
+            return
+        body = fh.read(length)
+        try:
+            if first:
+                c = _Cursor(body)
+                c.string()  # profile
+                scan.library = c.string()
+                is_footer = False
+            else:
+                is_footer = sc.record(op, body, pos, fh)
+        except _Bad as exc:
+            scan.problems.append(f"{name or 'record'} at byte {pos}: {exc}")
+            is_footer = False
+        first = False
+        pos += 9 + length
+        if is_footer:
+            scan.end_offset = pos
+            tail = fh.read(len(MCAP_MAGIC) + 1)
+            if tail[:len(MCAP_MAGIC)] != MCAP_MAGIC:
+                if MCAP_MAGIC.startswith(tail):
+                    scan.truncated = f"file ends inside the closing magic at byte {pos}"
+                else:
+                    scan.problems.append(f"bad closing magic after the footer at byte {pos}")
+            elif len(tail) > len(MCAP_MAGIC):
+                scan.problems.append(f"{size - pos - len(MCAP_MAGIC)} unexpected bytes "
+                                     f"after the closing magic at byte {pos + 8}")
+            else:
+                scan.has_footer = True
+            return
+
+
+def _all_zero(fh: io.BufferedReader, start: int, size: int) -> bool:
+    here = fh.tell()
+    fh.seek(start)
+    try:
+        left = size - start
+        while left > 0:
+            block = fh.read(min(left, 1 << 20))
+            if not block or block.count(0) != len(block):
+                return False
+            left -= len(block)
+        return True
+    finally:
+        fh.seek(here)

@@ -1,0 +1,132 @@
+"""Turn one control step's state into the recording's JSON messages (pure).
+
+Foxglove messages (/tf, /scene, /events) are built as dicts in Foxglove's published
+layout (validated against the vendored schemas in tests); ours from the dataclasses of
+`schemas.messages`.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from climb.geometry import quat_to_rpy
+from record.sense import Observation, RawContact
+from record.urdf import SIDES, RobotGeometry
+from schemas.messages import (BodyState, Command, ContactPoint, Contacts, Pose, Quaternion, Stability, Time,
+                              Vector2, Vector3, encode)
+
+LOG_INFO = 2
+LOG_WARNING = 3
+
+
+def _time(t_ns: int) -> dict[str, int]:
+    return {"sec": t_ns // 1_000_000_000, "nsec": t_ns % 1_000_000_000}
+
+
+def _v3(p) -> Vector3 | None:
+    return None if p is None else Vector3(p[0], p[1], p[2])
+
+
+def _v2(p) -> Vector2 | None:
+    return None if p is None else Vector2(p[0], p[1])
+
+
+def frame_transform(t_ns: int, child: str, translation, rotation) -> dict[str, Any]:
+    return {"timestamp": _time(t_ns), "parent_frame_id": "world", "child_frame_id": child,
+            "translation": {"x": translation[0], "y": translation[1], "z": translation[2]},
+            "rotation": {"x": rotation[0], "y": rotation[1], "z": rotation[2], "w": rotation[3]}}
+
+
+def body_state(t_ns: int, body: str, position, q, lin, ang) -> dict[str, Any]:
+    roll, pitch, yaw = quat_to_rpy(q)
+    return encode(BodyState(Time.from_ns(t_ns), body, "world",
+                            Pose(Vector3(*position), Quaternion(*q)), Vector3(*lin), Vector3(*ang),
+                            roll, pitch, yaw))
+
+
+def contacts_msg(t_ns: int, contacts: list[RawContact], obs: Observation) -> dict[str, Any]:
+    to_robot = obs.frame.to_robot
+    pts = [ContactPoint(c.body_a, c.link_a, c.body_b, c.link_b, Vector3(*c.position_on_b),
+                        Vector3(*to_robot(c.position_on_b)), Vector3(*c.normal_on_b), c.normal_force_n,
+                        c.friction_1_n, Vector3(*c.friction_1_dir), c.friction_2_n, Vector3(*c.friction_2_dir),
+                        c.distance_m) for c in contacts]
+    return encode(Contacts(Time.from_ns(t_ns), pts))
+
+
+def stability_msg(t_ns: int, obs: Observation) -> dict[str, Any]:
+    return encode(Stability(Time.from_ns(t_ns), obs.s_rad, list(obs.theta_rad), _v3(obs.p1), _v3(obs.p2),
+                            _v3(obs.p3), _v3(obs.com), _v2(obs.p1_robot), _v2(obs.p2_robot),
+                            _v2(obs.p3_robot), _v2(obs.p_robot), obs.in_d2, obs.in_d1, obs.in_d1_d2))
+
+
+def command_msg(t_ns: int, strategy: str, cmd) -> dict[str, Any]:
+    return encode(Command(Time.from_ns(t_ns), strategy, cmd.motion, cmd.c_left_rad_s, cmd.c_right_rad_s,
+                          cmd.reason))
+
+
+def log_msg(t_ns: int, message: str, level: int = LOG_INFO, name: str = "climb.record") -> dict[str, Any]:
+    return {"timestamp": _time(t_ns), "level": level, "message": message, "name": name, "file": "", "line": 0}
+
+
+# ------------------------------------------------------------------------ /scene
+_IDENTITY = {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}
+_ROT_X_90 = {"x": 0.7071067811865476, "y": 0.0, "z": 0.0, "w": 0.7071067811865476}
+
+
+def _pose(x, y, z, q=_IDENTITY):
+    return {"position": {"x": x, "y": y, "z": z}, "orientation": dict(q)}
+
+
+def _color(r, g, b, a=1.0):
+    return {"r": r, "g": g, "b": b, "a": a}
+
+
+def _cube(x, y, z, sx, sy, sz, color):
+    return {"pose": _pose(x, y, z), "size": {"x": sx, "y": sy, "z": sz}, "color": color}
+
+
+def _entity(t_ns: int, frame_id: str, entity_id: str, **prims) -> dict[str, Any]:
+    ent = {"timestamp": _time(t_ns), "frame_id": frame_id, "id": entity_id, "lifetime": {"sec": 0, "nsec": 0},
+           "frame_locked": True, "metadata": [], "arrows": [], "cubes": [], "spheres": [], "cylinders": [],
+           "lines": [], "triangles": [], "texts": [], "models": []}
+    ent.update(prims)
+    return ent
+
+
+def scene_update(t_ns: int, geom: RobotGeometry, sphere_radius_m: float, region_b_m: float) -> dict[str, Any]:
+    """Ground, robot (chassis, belts, grouser bands, sprockets, region D2) and sphere shapes.
+
+    Robot shapes are in frame "robot" (origin O), the sphere in frame "sphere"; both are
+    frame-locked, so Foxglove's 3D panel moves them with /tf. Lugs are drawn at rest.
+    """
+    L, W = geom.length_m, geom.width_m
+    body = _color(0.85, 0.55, 0.15)
+    belt = _color(0.15, 0.15, 0.15)
+    lug = _color(0.35, 0.35, 0.4)
+    ch_h = geom.height_m - geom.chassis_bottom_m
+    cubes = [_cube(0, 0, geom.chassis_bottom_m + ch_h / 2, L, W, ch_h, body)]
+    cylinders = []
+    r = geom.sprocket_radius_m
+    for side in SIDES:
+        s = geom.side_sign(side)
+        cubes.append(_cube(0, s * W / 4, geom.grouser_height_m + geom.plate_thickness_m / 2, L, W / 2,
+                           geom.plate_thickness_m, belt))
+        for x in geom.lug_positions_x():
+            cubes.append(_cube(x, s * (W / 2 - geom.grouser_band_m / 2), geom.grouser_height_m / 2,
+                               geom.grouser_thickness_m, geom.grouser_band_m, geom.grouser_height_m, lug))
+        for x in (L / 2, -L / 2):
+            cylinders.append({"pose": _pose(x, s * W / 4, geom.grouser_height_m + r, _ROT_X_90),
+                              "size": {"x": 2 * r, "y": 2 * r, "z": W / 2}, "bottom_scale": 1.0,
+                              "top_scale": 1.0, "color": belt})
+    d2 = _cube(0, -W / 2 + region_b_m / 2, 0.0005, L, region_b_m, 0.001, _color(0.1, 0.8, 0.3, 0.5))
+    ground = _cube(0, 0, -0.005, 20.0, 20.0, 0.01, _color(0.6, 0.6, 0.6))
+    sphere = {"pose": _pose(0, 0, 0), "size": {"x": 2 * sphere_radius_m, "y": 2 * sphere_radius_m,
+                                               "z": 2 * sphere_radius_m}, "color": _color(0.55, 0.45, 0.35)}
+    ground_ent = _entity(t_ns, "world", "ground", cubes=[ground])
+    ground_ent["frame_locked"] = False
+    return {"deletions": [], "entities": [
+        ground_ent,
+        _entity(t_ns, "robot", "robot", cubes=cubes, cylinders=cylinders),
+        _entity(t_ns, "robot", "region_d2", cubes=[d2]),
+        _entity(t_ns, "sphere", "sphere", spheres=[sphere]),
+    ]}

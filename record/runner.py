@@ -1,0 +1,214 @@
+"""One trial, start to file: the runner owns the loop and the writer.
+
+    config --> World (pybullet) --> settle --> loop every control step:
+                  readers -> observe (sense.py) -> controller (control.py) -> set_tracks
+                  messages_out -> TrialWriter (/tf, /robot/state, /sphere/state,
+                                               /contacts, /stability, /command, /events)
+               --> end condition --> metadata `trial` --> NAME.mcap
+
+Start (documented settling procedure): the robot frame at t = 0 has the sphere at
+(x0 + dx, y0) (dx, and a heading perturbation dyaw, drawn from the seeded generator).
+The sphere is placed there and held by a fixed constraint; the level robot, tracks
+braked, is dropped from just above the sphere's top, settles for ``start.settle_s``
+(rear on the ground, front on the sphere: Fig. 1 (1)); the sphere is released and the
+world settles for ``start.release_s`` more, tracks still braked. Then t = 0 and the
+controller starts. The pose at t = 0 is recorded (``start_pose`` metadata).
+
+End conditions, checked every control step (the termination reason is recorded):
+- ``tipped_over``: the robot's z axis is more than `TIP_ANGLE_DEG` from vertical;
+- ``climbed_over``: for `CLIMBED_HOLD_S`: no robot–sphere contact, the sphere's centre is
+  behind the rear idler (x < -L/2 - r - R in the robot frame), both crawlers on the
+  ground and the robot within `LEVEL_DEG` of level;
+- ``duration``: ``duration_s`` of simulated time;
+- ``interrupted``: the caller's stop flag (Ctrl-C / SIGTERM in `climb record`).
+The early stops only happen with ``stop_early = true`` (default). They are the recorder's
+opinion; `climb analyze` classifies from the recorded poses on its own.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import platform
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from climb import __version__
+from climb.config import TrialConfig
+from climb.errors import RecordError
+from climb.trialfile import TrialWriter
+from record import messages_out as mo
+from record.control import make_controller
+from record.sense import observe
+from record.world import World
+from schemas.messages import SCHEMA_VERSION
+
+TIP_ANGLE_DEG = 60.0
+LEVEL_DEG = 10.0
+CLIMBED_HOLD_S = 0.5
+DROP_CLEARANCE_M = 0.002
+
+
+@dataclass(frozen=True)
+class StartPerturbation:
+    dx_m: float
+    dyaw_rad: float
+
+
+def draw_perturbation(cfg: TrialConfig) -> StartPerturbation:
+    """The seeded start perturbations: x0 offset and heading (uniform within the jitters)."""
+    rng = np.random.default_rng(cfg.seed)
+    st = cfg.start
+    dx = float(rng.uniform(-st.x0_jitter_m, st.x0_jitter_m))
+    dyaw = math.radians(float(rng.uniform(-st.yaw_jitter_deg, st.yaw_jitter_deg)))
+    return StartPerturbation(dx, dyaw)
+
+
+def control_substeps(cfg: TrialConfig) -> int:
+    """Physics steps per control step (the control period is substeps * timestep)."""
+    n = round(1.0 / (cfg.control.rate_hz * cfg.physics.timestep_s))
+    if n < 1:
+        raise RecordError(f"control.rate_hz = {cfg.control.rate_hz} is faster than the physics "
+                          f"(1 / physics.timestep_s = {1 / cfg.physics.timestep_s:.0f} Hz)")
+    return n
+
+
+def settle(world: World, cfg: TrialConfig, pert: StartPerturbation) -> None:
+    """The settling procedure (module docstring)."""
+    st = cfg.start
+    yaw = pert.dyaw_rad
+    x0 = st.x0_m + pert.dx_m
+    sx = x0 * math.cos(yaw) - st.y0_m * math.sin(yaw)
+    sy = x0 * math.sin(yaw) + st.y0_m * math.cos(yaw)
+    world.place_sphere(sx, sy)
+    hold = world.hold_sphere()
+    world.place_robot(0.0, 0.0, yaw, 2 * cfg.sphere.radius_m + DROP_CLEARANCE_M)
+    world.set_tracks(0.0, 0.0)
+    dt = cfg.physics.timestep_s
+    for _ in range(round(st.settle_s / dt)):
+        world.step()
+    world.release(hold)
+    for _ in range(round(st.release_s / dt)):
+        world.step()
+
+
+def _trial_meta(cfg: TrialConfig, period_s: float) -> dict[str, str]:
+    import pybullet  # noqa: F401  (version below)
+    from importlib.metadata import version
+
+    return {"config": cfg.canonical_json(), "trial_id": cfg.trial_id, "seed": str(cfg.seed),
+            "strategy": cfg.control.strategy, "y0_m": repr(cfg.start.y0_m),
+            "schema_version": SCHEMA_VERSION, "climb_version": __version__,
+            "pybullet_version": version("pybullet"), "mcap_version": version("mcap"),
+            "python_version": platform.python_version(), "physics_step_s": repr(cfg.physics.timestep_s),
+            "control_rate_hz": repr(1.0 / period_s), "log_rate_hz": repr(1.0 / period_s)}
+
+
+def run_trial(cfg: TrialConfig, out_dir: str | Path, *, should_stop: Callable[[], bool] | None = None) -> Path:
+    """Simulate one trial and write ``out_dir / (cfg.file_stem + ".mcap")``; return its path.
+
+    `should_stop` is polled every control step; when it returns True the trial ends with
+    termination reason ``interrupted`` and the file is still finished and named.
+    """
+    out = Path(out_dir) / f"{cfg.file_stem}.mcap"
+    n_sub = control_substeps(cfg)
+    dt = cfg.physics.timestep_s
+    period_s = n_sub * dt
+    pert = draw_perturbation(cfg)
+    wall0 = time.perf_counter()
+    with World(cfg) as world:
+        settle(world, cfg, pert)
+        writer = TrialWriter(out)
+        try:
+            reason, summary = _loop(world, cfg, writer, n_sub, period_s, pert, should_stop)
+        except BaseException:
+            writer.abort()
+            raise
+    meta = _trial_meta(cfg, period_s)
+    meta.update(termination_reason=reason, wall_time_s=f"{time.perf_counter() - wall0:.3f}", **summary)
+    writer.add_metadata("trial", meta)
+    return writer.close()
+
+
+def _loop(world: World, cfg: TrialConfig, writer: TrialWriter, n_sub: int, period_s: float,
+          pert: StartPerturbation, should_stop: Callable[[], bool] | None) -> tuple[str, dict[str, str]]:
+    geom = world.geom
+    rc, cc = cfg.robot, cfg.control
+    meta = _trial_meta(cfg, period_s)
+    writer.add_metadata("trial_config", meta)
+    writer.add_attachment("robot.urdf", "application/xml", world.urdf_text.encode())
+    controller = make_controller(cc, rc.length_m)
+    strategy = cc.strategy
+    writer.write("/scene", 0, mo.scene_update(0, geom, cfg.sphere.radius_m, cc.region_b_m))
+    n_steps = int(math.floor(cfg.duration_s / period_s + 1e-9))
+    period_ns = round(period_s * 1e9)
+    behind_x = -rc.length_m / 2 - rc.sprocket_radius_m - cfg.sphere.radius_m
+    tip_rad, level_rad = math.radians(TIP_ANGLE_DEG), math.radians(LEVEL_DEG)
+    hold_steps = max(1, round(CLIMBED_HOLD_S / period_s))
+    climbed_for = 0
+    last_motion: int | None = None
+    switches = 0
+    reason = "duration"
+    start_pose = None
+    t_end_ns = 0
+    write = writer.write
+    for k in range(n_steps + 1):
+        t_ns = k * period_ns
+        t_end_ns = t_ns
+        com, q = world.robot_com()
+        lin, ang = world.robot_velocity()
+        s_pos, s_q = world.sphere_pose()
+        s_lin, s_ang = world.sphere_velocity()
+        contacts = world.contacts()
+        obs = observe(t_ns * 1e-9, contacts, com, q, s_pos, com_height_m=geom.com_height_m,
+                      length_m=rc.length_m, width_m=rc.width_m, region_b_m=cc.region_b_m)
+        cmd = controller.step(obs)
+        origin = obs.frame.origin
+        if start_pose is None:
+            start_pose = {"robot_origin_m": list(origin), "robot_orientation_xyzw": list(q),
+                          "sphere_center_m": list(s_pos), "sphere_robot_m": list(obs.sphere_robot),
+                          "dx0_m": pert.dx_m, "dyaw_rad": pert.dyaw_rad}
+            write("/events", t_ns, mo.log_msg(t_ns, f"start: sphere at robot-frame ({obs.sphere_robot[0]:.4f}, "
+                                                    f"{obs.sphere_robot[1]:.4f}) m; strategy {strategy}"))
+        write("/tf", t_ns, mo.frame_transform(t_ns, "robot", origin, q))
+        write("/tf", t_ns, mo.frame_transform(t_ns, "sphere", s_pos, s_q))
+        write("/robot/state", t_ns, mo.body_state(t_ns, "robot", origin, q, lin, ang))
+        write("/sphere/state", t_ns, mo.body_state(t_ns, "sphere", s_pos, s_q, s_lin, s_ang))
+        write("/contacts", t_ns, mo.contacts_msg(t_ns, contacts, obs))
+        write("/stability", t_ns, mo.stability_msg(t_ns, obs))
+        write("/command", t_ns, mo.command_msg(t_ns, strategy, cmd))
+        if cmd.motion != last_motion:
+            if last_motion is not None:
+                switches += 1
+            write("/events", t_ns, mo.log_msg(t_ns, f"motion {last_motion} -> {cmd.motion}: {cmd.reason}"))
+            last_motion = cmd.motion
+        # ---- end conditions
+        if should_stop is not None and should_stop():
+            reason = "interrupted"
+            break
+        if cfg.stop_early:
+            if obs.tilt_rad > tip_rad:
+                reason = "tipped_over"
+                break
+            if (not obs.sphere_contact and obs.sphere_robot[0] < behind_x and obs.p1 is not None
+                    and obs.p3 is not None and obs.tilt_rad < level_rad):
+                climbed_for += 1
+                if climbed_for >= hold_steps:
+                    reason = "climbed_over"
+                    break
+            else:
+                climbed_for = 0
+        if k == n_steps:
+            break
+        world.set_tracks(cmd.c_left_rad_s, cmd.c_right_rad_s)
+        for _ in range(n_sub):
+            world.step()
+    write("/events", t_end_ns, mo.log_msg(t_end_ns, f"end: {reason} at t = {t_end_ns * 1e-9:.3f} s"))
+    recorder_outcome = {"climbed_over": "climbed", "tipped_over": "tipped"}.get(reason, "not_climbed")
+    return reason, {"start_pose": json.dumps(start_pose), "sim_duration_s": f"{t_end_ns * 1e-9:.6f}",
+                    "recorder_outcome": recorder_outcome, "motion_switches": str(switches),
+                    "front_guard_fired": str(controller.guard_fired)}

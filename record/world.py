@@ -1,0 +1,208 @@
+"""The simulated world: the only module that talks to pybullet.
+
+`World` builds ground, robot (URDF from `record.urdf`) and sphere in a private DIRECT
+client, and exposes named readers (`robot_pose`, `sphere_pose`, `contacts`, ...) and
+actuators (`set_tracks`), plus `step()` which advances the physics and keeps the belts
+periodic. It never decides anything: the controller reads an `Observation` built from
+these readers and returns a command; `record.runner` owns the loop.
+
+Friction: Bullet combines two bodies' coefficients by multiplying them, so every robot
+link gets `robot.friction` and ground and sphere 1.0 by default, giving each robot
+contact exactly the paper's 0.85 (Gazebo/ODE, which the paper used, takes the minimum).
+The belts may be anisotropic (`robot.lateral_friction_ratio` = mu_lat / mu_long), which
+pybullet applies in the link's frame (x = along the track).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import tempfile
+from climb.config import TrialConfig
+from climb.errors import RecordError
+from record.sense import RawContact
+from record.urdf import SIDES, RobotGeometry, robot_urdf
+
+GROUND = "ground"
+ROBOT = "robot"
+SPHERE = "sphere"
+
+
+class World:
+    """Ground plane, crawler robot and loose sphere in one pybullet DIRECT client."""
+
+    def __init__(self, cfg: TrialConfig) -> None:
+        import pybullet as p
+
+        self._p = p
+        self.cfg = cfg
+        self.geom = RobotGeometry.from_config(cfg.robot)
+        self.urdf_text = robot_urdf(cfg.robot)
+        try:
+            self.client = p.connect(p.DIRECT)
+        except p.error as exc:  # pragma: no cover - pybullet could not start
+            raise RecordError(f"pybullet could not start a DIRECT client: {exc}") from exc
+        self._build()
+
+    # ----------------------------------------------------------------- construction
+    def _build(self) -> None:
+        p, c, cfg = self._p, self.client, self.cfg
+        ph = cfg.physics
+        p.resetSimulation(physicsClientId=c)
+        p.setGravity(0, 0, -9.81, physicsClientId=c)
+        p.setPhysicsEngineParameter(fixedTimeStep=ph.timestep_s, numSolverIterations=ph.solver_iterations,
+                                    enableConeFriction=1 if ph.friction_model == "cone" else 0,
+                                    deterministicOverlappingPairs=1, physicsClientId=c)
+        plane = p.createCollisionShape(p.GEOM_PLANE, physicsClientId=c)
+        self.ground_id = p.createMultiBody(0, plane, physicsClientId=c)
+        p.changeDynamics(self.ground_id, -1, lateralFriction=cfg.ground.friction,
+                         restitution=0.0, physicsClientId=c)
+
+        fd, path = tempfile.mkstemp(suffix=".urdf", prefix="climb_robot_")
+        try:
+            with os.fdopen(fd, "w") as fh:
+                fh.write(self.urdf_text)
+            self.robot_id = p.loadURDF(path, basePosition=[0, 0, 1], useFixedBase=False,
+                                       flags=p.URDF_USE_INERTIA_FROM_FILE, physicsClientId=c)
+        finally:
+            os.unlink(path)
+        self.link_names: dict[int, str] = {-1: "chassis"}
+        self.belt_joints: dict[str, int] = {}
+        self.wheel_joints: dict[str, list[int]] = {s: [] for s in SIDES}
+        for j in range(p.getNumJoints(self.robot_id, physicsClientId=c)):
+            info = p.getJointInfo(self.robot_id, j, physicsClientId=c)
+            name = info[12].decode()
+            self.link_names[j] = name
+            side = name.split("_")[0]
+            if name.endswith("_belt"):
+                self.belt_joints[side] = j
+            elif "sprocket" in name or "idler" in name:
+                self.wheel_joints[side].append(j)
+        rc = cfg.robot
+        for link in self.link_names:
+            p.changeDynamics(self.robot_id, link, lateralFriction=rc.friction, rollingFriction=0.0,
+                             spinningFriction=0.0, restitution=0.0, physicsClientId=c)
+        for side, j in self.belt_joints.items():
+            p.changeDynamics(self.robot_id, j, anisotropicFriction=[1.0, rc.lateral_friction_ratio, 1.0],
+                             physicsClientId=c)
+        # Mass check: the URDF's masses add up to the paper's.
+        total = sum(p.getDynamicsInfo(self.robot_id, link, physicsClientId=c)[0] for link in self.link_names)
+        if abs(total - rc.mass_kg) > 1e-6:  # pragma: no cover - guards the URDF generator
+            raise RecordError(f"robot mass {total} kg != robot.mass_kg {rc.mass_kg}")
+
+        sc = cfg.sphere
+        shape = p.createCollisionShape(p.GEOM_SPHERE, radius=sc.radius_m, physicsClientId=c)
+        vis = p.createVisualShape(p.GEOM_SPHERE, radius=sc.radius_m, rgbaColor=[0.5, 0.45, 0.4, 1],
+                                  physicsClientId=c)
+        self.sphere_id = p.createMultiBody(sc.mass_kg, shape, vis, basePosition=[0, 0, sc.radius_m],
+                                           physicsClientId=c)
+        inertia = 0.4 * sc.mass_kg * sc.radius_m ** 2
+        p.changeDynamics(self.sphere_id, -1, lateralFriction=sc.friction, rollingFriction=sc.rolling_friction,
+                         spinningFriction=0.0, restitution=0.0, localInertiaDiagonal=[inertia] * 3,
+                         linearDamping=0.0, angularDamping=0.0, physicsClientId=c)
+        p.changeDynamics(self.robot_id, -1, linearDamping=0.0, angularDamping=0.0, physicsClientId=c)
+        self.body_names = {self.ground_id: GROUND, self.robot_id: ROBOT, self.sphere_id: SPHERE}
+        self.set_tracks(0.0, 0.0)
+
+    def close(self) -> None:
+        if self.client is not None:
+            try:
+                self._p.disconnect(physicsClientId=self.client)
+            except self._p.error:  # pragma: no cover
+                pass
+            self.client = None
+
+    def __enter__(self) -> "World":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    # ----------------------------------------------------------------- placement
+    def place_robot(self, x_m: float, y_m: float, yaw_rad: float, bottom_z_m: float) -> None:
+        """Put the robot level with its frame origin O at (x, y, bottom_z), at rest."""
+        p, c = self._p, self.client
+        q = p.getQuaternionFromEuler([0, 0, yaw_rad])
+        com = (x_m, y_m, bottom_z_m + self.geom.com_height_m)
+        p.resetBasePositionAndOrientation(self.robot_id, com, q, physicsClientId=c)
+        p.resetBaseVelocity(self.robot_id, [0, 0, 0], [0, 0, 0], physicsClientId=c)
+        for j in self.link_names:
+            if j >= 0:
+                p.resetJointState(self.robot_id, j, 0.0, 0.0, physicsClientId=c)
+
+    def place_sphere(self, x_m: float, y_m: float) -> None:
+        p, c = self._p, self.client
+        r = self.cfg.sphere.radius_m
+        p.resetBasePositionAndOrientation(self.sphere_id, (x_m, y_m, r), (0, 0, 0, 1), physicsClientId=c)
+        p.resetBaseVelocity(self.sphere_id, [0, 0, 0], [0, 0, 0], physicsClientId=c)
+
+    def hold_sphere(self) -> int:
+        """Fix the sphere to the world where it is (a constraint id for `release`)."""
+        p, c = self._p, self.client
+        pos, _ = p.getBasePositionAndOrientation(self.sphere_id, physicsClientId=c)
+        return p.createConstraint(self.sphere_id, -1, -1, -1, p.JOINT_FIXED, [0, 0, 0], [0, 0, 0], pos,
+                                  physicsClientId=c)
+
+    def release(self, constraint_id: int) -> None:
+        self._p.removeConstraint(constraint_id, physicsClientId=self.client)
+
+    # ----------------------------------------------------------------- actuation
+    def set_tracks(self, c_left_rad_s: float, c_right_rad_s: float) -> None:
+        """Sprocket commands (rad/s): belts slide backward at omega*r, end wheels spin at omega."""
+        p, c, rc = self._p, self.client, self.cfg.robot
+        r = rc.sprocket_radius_m
+        joints, targets, forces = [], [], []
+        for side, omega in (("left", c_left_rad_s), ("right", c_right_rad_s)):
+            joints.append(self.belt_joints[side])
+            targets.append(-omega * r)
+            forces.append(rc.max_track_force_n)
+            for j in self.wheel_joints[side]:
+                joints.append(j)
+                targets.append(omega)
+                forces.append(rc.max_track_force_n * r)
+        p.setJointMotorControlArray(self.robot_id, joints, p.VELOCITY_CONTROL, targetVelocities=targets,
+                                    forces=forces, physicsClientId=c)
+
+    def step(self) -> None:
+        """One physics step, then keep each belt within half a grouser pitch of rest."""
+        p, c = self._p, self.client
+        p.stepSimulation(physicsClientId=c)
+        pitch = self.geom.grouser_pitch_m
+        for j in self.belt_joints.values():
+            q, qd = p.getJointState(self.robot_id, j, physicsClientId=c)[:2]
+            if q > pitch / 2 or q < -pitch / 2:
+                p.resetJointState(self.robot_id, j, q - math.copysign(pitch, q), qd, physicsClientId=c)
+
+    # ----------------------------------------------------------------- named readers
+    def robot_com(self) -> tuple[tuple[float, float, float], tuple[float, float, float, float]]:
+        """Centre of mass (world) and orientation (x, y, z, w) of the robot."""
+        pos, q = self._p.getBasePositionAndOrientation(self.robot_id, physicsClientId=self.client)
+        return pos, q
+
+    def robot_velocity(self):
+        return self._p.getBaseVelocity(self.robot_id, physicsClientId=self.client)
+
+    def sphere_pose(self):
+        return self._p.getBasePositionAndOrientation(self.sphere_id, physicsClientId=self.client)
+
+    def sphere_velocity(self):
+        return self._p.getBaseVelocity(self.sphere_id, physicsClientId=self.client)
+
+    def contacts(self) -> list[RawContact]:
+        """Every contact of the robot (with ground and sphere) and of the sphere with the ground."""
+        p, c = self._p, self.client
+        raw = list(p.getContactPoints(bodyA=self.robot_id, physicsClientId=c))
+        raw += p.getContactPoints(bodyA=self.sphere_id, bodyB=self.ground_id, physicsClientId=c)
+        names, links = self.body_names, self.link_names
+        out = []
+        for k in raw:
+            a, b = k[1], k[2]
+            la = links.get(k[3], str(k[3])) if a == self.robot_id else "base"
+            lb = links.get(k[4], str(k[4])) if b == self.robot_id else "base"
+            out.append(RawContact(names.get(a, str(a)), la, names.get(b, str(b)), lb, k[6], k[7], k[8], k[9],
+                                  k[10], k[11], k[12], k[13]))
+        return out
+
+    def belt_positions(self) -> dict[str, float]:
+        p, c = self._p, self.client
+        return {s: p.getJointState(self.robot_id, j, physicsClientId=c)[0] for s, j in self.belt_joints.items()}

@@ -1,0 +1,155 @@
+"""``climb sweep FILE.toml`` and ``climb paper``: record a grid of trials, then analyse it.
+
+Output folder layout (``--out DIR``)::
+
+    DIR/sweep.json        what was asked: experiment name, source, trial ids, backend
+    DIR/runs/*.mcap       one recording per trial (NAME = cfg.file_stem; .part while running)
+    DIR/trials.parquet    one row per trial (analyze/ columns + every swept field)
+    DIR/report.md|.html   the analysis report (paper comparison / heat maps up front)
+
+Re-running the same command resumes: finished trials are skipped, partial ones redone.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+import tomllib
+from pathlib import Path
+from typing import Any
+
+from climb.errors import SweepError
+from sweep.experiment import Experiment, load_experiment
+from sweep.jobs import DEFAULT_TRIAL_FN
+
+
+def parse_set(items: list[str] | None) -> dict[str, Any]:
+    """``["start.y0_m=-0.1", "control.strategy=fa"]`` -> dotted overrides (TOML values;
+    a bare word is a string)."""
+    out: dict[str, Any] = {}
+    for item in items or []:
+        key, sep, raw = item.partition("=")
+        key = key.strip()
+        if not sep or not key:
+            raise SweepError(f"--set {item!r}: expected section.field=value")
+        try:
+            value = tomllib.loads(f"v = {raw.strip()}")["v"]
+        except tomllib.TOMLDecodeError:
+            value = raw.strip()
+        out[key] = value
+    return out
+
+
+def make_backend(args: argparse.Namespace):
+    from sweep.backends import LocalBackend, RayBackend
+
+    if args.ray:
+        if args.workers:
+            raise SweepError("--workers and --ray exclude each other (Ray schedules by CPUs)")
+        return RayBackend(args.ray)
+    return LocalBackend(args.workers)
+
+
+def _add_common(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--out", type=Path, required=True, help="output folder (created; resumable)")
+    p.add_argument("--workers", type=int, default=None,
+                   help="local worker processes (default: one per CPU)")
+    p.add_argument("--ray", metavar="ADDRESS", default=None,
+                   help="run on an existing Ray cluster: 'auto' or HOST:PORT "
+                        "(needs pip install climb[ray])")
+    p.add_argument("--set", action="append", metavar="SECTION.FIELD=VALUE", dest="set_",
+                   help="override a field of the base config (repeatable)")
+    p.add_argument("--no-analyze", action="store_true", help="record only, skip the analysis")
+    p.add_argument("--trial-fn", default=DEFAULT_TRIAL_FN, help=argparse.SUPPRESS)
+
+
+def add_parser(subparsers) -> None:
+    p = subparsers.add_parser(
+        "sweep", help="record and analyse a grid of trials from an experiment file",
+        description="Record every trial of an experiment file (the cartesian product of its "
+                    "[grid] lists over [base]) in parallel, resumably, then analyse them.")
+    p.add_argument("experiment", type=Path, help="experiment file (TOML, see docs/readme/sweep.md)")
+    _add_common(p)
+    p.add_argument("--dry-run", action="store_true",
+                   help="validate the file and list the trials, record nothing")
+    p.set_defaults(func=cmd_sweep)
+
+    q = subparsers.add_parser(
+        "paper", help="the paper's experiment (54 trials) and its report",
+        description="Record the paper's grid (9 offsets x 3 seeds x {baseline, fa}), analyse "
+                    "it and write the report that compares it with the paper's Fig. 9 and "
+                    "Fig. 11. Prints the counts next to the paper's and the report's path.")
+    _add_common(q)
+    q.set_defaults(func=cmd_paper)
+
+
+def _write_manifest(experiment: Experiment, out: Path, backend_desc: str) -> None:
+    out.mkdir(parents=True, exist_ok=True)
+    manifest = {
+        "name": experiment.name, "source": experiment.source,
+        "description": experiment.description,
+        "swept_fields": experiment.swept_fields,
+        "base_overrides": experiment.base_overrides,
+        "grids": [{k: list(v) for k, v in g.items()} for g in experiment.grids],
+        "backend": backend_desc,
+        "trials": [{"trial_id": c.trial_id, "file": c.file_stem + ".mcap"}
+                   for c in experiment.configs],
+    }
+    tmp = out / "sweep.json.part"
+    tmp.write_text(json.dumps(manifest, indent=1))
+    tmp.replace(out / "sweep.json")
+
+
+def _record(experiment: Experiment, args: argparse.Namespace):
+    from sweep.runner import run_sweep
+
+    backend = make_backend(args)
+    try:
+        _write_manifest(experiment, args.out, backend.description)
+        return run_sweep(experiment, args.out / "runs", backend, trial_fn=args.trial_fn)
+    finally:
+        close = getattr(backend, "close", None)
+        if close:
+            close()
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    t0 = time.monotonic()
+    experiment = load_experiment(args.experiment, parse_set(args.set_))
+    if args.dry_run:
+        print(f"{experiment.source}: {experiment.name!r}, {len(experiment)} trials, "
+              f"swept: {', '.join(experiment.swept_fields)}")
+        for cfg in experiment.configs:
+            print(cfg.file_stem)
+        return 0
+    outcome = _record(experiment, args)
+    if args.no_analyze:
+        return 1 if outcome.failed else 0
+    from sweep.analysis import analyze_sweep
+
+    result = analyze_sweep(experiment, outcome.paths, args.out, workers=args.workers)
+    print(result.summary_text)
+    print(f"report: {result.report_path}")
+    print(f"climb sweep: {len(outcome.paths)} trials, {time.monotonic() - t0:.1f} s wall time")
+    return 1 if outcome.failed else 0
+
+
+def cmd_paper(args: argparse.Namespace) -> int:
+    from sweep.paper import paper_experiment
+
+    t0 = time.monotonic()
+    experiment = paper_experiment(parse_set(args.set_))
+    outcome = _record(experiment, args)
+    if args.no_analyze:
+        return 1 if outcome.failed else 0
+    from sweep.analysis import analyze_paper
+
+    result = analyze_paper(experiment, outcome.paths, args.out, workers=args.workers)
+    print(result.summary_text)
+    print(f"report: {result.report_path}")
+    print(f"climb paper: {len(outcome.paths)} trials recorded and analysed in "
+          f"{time.monotonic() - t0:.1f} s wall time")
+    sys.stdout.flush()
+    return 1 if outcome.failed else 0

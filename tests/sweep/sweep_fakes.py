@@ -1,0 +1,47 @@
+"""Stand-in trial functions for the sweep tests (never used by the real CLI).
+
+`fake_trial(cfg, out_dir)` writes a small but real trial file with `TrialWriter`: its
+messages are a deterministic function of the config, its metadata carries the trial id
+and a termination reason, like the recorder's. Set CLIMB_FAKE_SLEEP_S to make each trial
+take that long (wall time, for the interrupt/resume test); seed 13 raises.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from pathlib import Path
+
+from climb.config import TrialConfig
+from climb.trialfile import TrialWriter
+
+
+def fake_outcome(cfg: TrialConfig) -> str:
+    if cfg.control.strategy == "fa" or cfg.start.y0_m < -0.1:
+        return "climbed_over"
+    return "duration"
+
+
+def fake_trial(cfg: TrialConfig, out_dir: Path) -> Path:
+    if cfg.seed == 13:
+        raise RuntimeError("seed 13 is unlucky")
+    sleep_s = float(os.environ.get("CLIMB_FAKE_SLEEP_S", "0"))
+    path = Path(out_dir) / (cfg.file_stem + ".mcap")
+    meta = {"config": cfg.canonical_json(), "trial_id": cfg.trial_id, "seed": cfg.seed,
+            "strategy": cfg.control.strategy, "y0_m": cfg.start.y0_m}
+    with TrialWriter(path, flush_interval_s=0.05) as w:
+        w.add_metadata("trial_config", meta)
+        steps = 10
+        for i in range(steps):
+            t_ns = i * 16_666_667
+            w.write("/command", t_ns, {
+                "timestamp": {"sec": 0, "nsec": t_ns}, "strategy": cfg.control.strategy,
+                "motion": 3 if i > 5 else 1, "c_left_rad_s": cfg.start.y0_m * i,
+                "c_right_rad_s": float(cfg.seed), "reason": "fake"})
+            w.flush()
+            if sleep_s:
+                time.sleep(sleep_s / steps)
+        w.add_metadata("trial", {**meta, "termination_reason": fake_outcome(cfg),
+                                 "sim_duration_s": 0.15, "start_pose": json.dumps([0, 0, 0])})
+    return path
