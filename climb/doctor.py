@@ -309,5 +309,13 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
                    help="with --recover: the output file (one input) or an existing folder")
     p.add_argument("--validate", action="store_true",
                    help="also validate every message against its full JSON Schema (slower)")
-    p.set_defaults(func=lambda a: run(a.paths, recover=a.recover, out=a.out,
-                                      validate=a.validate))
+    p.set_defaults(func=_main)
+
+
+def _main(args: argparse.Namespace) -> int:
+    try:
+        return run(args.paths, recover=args.recover, out=args.out, validate=args.validate)
+    except BrokenPipeError:  # `climb doctor ... | head`: stop quietly
+        import os
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 1

@@ -456,6 +456,8 @@ def scan_mcap(path: str | Path, *, keep_topic: Callable[[str], bool] | None = No
 def _scan_records(fh: io.BufferedReader, size: int, scan: Scan, sc: _Scanner) -> None:
     pos = len(MCAP_MAGIC)
     first = True
+    crc = zlib.crc32(MCAP_MAGIC)  # of the data section so far (the writer's DataEnd CRC)
+    data_end_seen = False
     while True:
         scan.end_offset = pos
         left = size - pos
@@ -494,6 +496,22 @@ def _scan_records(fh: io.BufferedReader, size: int, scan: Scan, sc: _Scanner) ->
                                   f"{pos} ({length} bytes claimed, {left - 9} present)")
             return
         body = fh.read(length)
+        if op == OP_DATA_END and not data_end_seen:
+            data_end_seen = True
+            expected = _U32.unpack_from(body)[0] if length >= 4 else 0
+            if expected and expected != crc:
+                scan.problems.append(f"data section CRC mismatch at the DataEnd record at "
+                                     f"byte {pos}: some byte before it was altered")
+        elif not data_end_seen:
+            crc = zlib.crc32(body, zlib.crc32(head, crc))
+        if name is None:
+            scan.problems.append(f"record type 0x{op:02x} at byte {pos} is not one climb "
+                                 "writes (skipped)")
+            first = False
+            pos += 9 + length
+            continue
+        if op == OP_FOOTER and not data_end_seen:
+            scan.problems.append(f"Footer at byte {pos} without a DataEnd record before it")
         try:
             if first:
                 c = _Cursor(body)

@@ -64,7 +64,8 @@ class TrialWriter:
             self._fh: BinaryIO = open(self.part_path, "wb")
         except OSError as exc:
             raise TrialFileError(f"{self.part_path}: cannot create ({exc.strerror})") from exc
-        self._writer = Writer(self._fh, chunk_size=chunk_size, compression=CompressionType.ZSTD)
+        self._writer = Writer(self._fh, chunk_size=chunk_size, compression=CompressionType.ZSTD,
+                              enable_data_crcs=True)  # any altered byte is detected
         self._writer.start(profile=PROFILE, library="climb")
         self._channels: dict[str, int] = {}
         schema_ids: dict[str, int] = {}
@@ -74,6 +75,7 @@ class TrialWriter:
                     name=schema_name, encoding="jsonschema", data=schema_bytes(schema_name))
             self._channels[topic] = self._writer.register_channel(
                 topic=topic, message_encoding="json", schema_id=schema_ids[schema_name])
+        self._fh.flush()  # the header is on disk at once: even an instant crash is MCAP
         self._seq = 0
         self._lock = threading.Lock()
         self._pending_since: float | None = None  # wall time of the oldest unflushed write
@@ -146,11 +148,13 @@ class TrialWriter:
     def add_metadata(self, name: str, data: dict[str, str]) -> None:
         with self._lock:
             self._writer.add_metadata(name, {k: str(v) for k, v in data.items()})
+            self._fh.flush()  # rare and small: hand it to the OS now
 
     def add_attachment(self, name: str, media_type: str, data: bytes, log_time_ns: int = 0) -> None:
         with self._lock:
             self._writer.add_attachment(create_time=0, log_time=log_time_ns, name=name,
                                         media_type=media_type, data=data)
+            self._fh.flush()
 
     def _stop_flusher(self) -> None:
         self._stop.set()

@@ -1,0 +1,142 @@
+"""Track-model validation experiments (used by tests/record/test_tracks.py and
+benchmarks/track_validation.py, which prints the table the README quotes).
+
+1. `flat_drive`: the robot alone on flat ground, sprocket commands (c_left, c_right),
+   started at a given heading; measures forward speed, yaw rate and the turning centre
+   (instantaneous centre of rotation, lateral offset in the robot frame).
+2. `belt_roll`: the robot held level (it may only move vertically) resting its weight on
+   a sphere on the ground under the smooth inner half of one crawler; the belt runs and
+   the sphere must roll between belt and ground: no-slip rolling predicts a centre speed
+   of v*r/2 and a spin of v*r/(2R).
+`skid_steer` is the kinematic reference: a skid-steer vehicle with track gauge B and
+longitudinal track slips s_l, s_r.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from climb.config import TrialConfig
+from record.world import World
+
+
+@dataclass(frozen=True)
+class FlatMotion:
+    heading_deg: float
+    forward_m_s: float
+    lateral_m_s: float
+    yaw_rate_rad_s: float
+
+    @property
+    def icr_y_m(self) -> float:
+        """Lateral offset of the turning centre in the robot frame (+ = left); inf if straight."""
+        if abs(self.yaw_rate_rad_s) < 1e-6:
+            return math.inf
+        return self.forward_m_s / self.yaw_rate_rad_s
+
+
+@dataclass(frozen=True)
+class SkidSteer:
+    forward_m_s: float
+    yaw_rate_rad_s: float
+    icr_y_m: float
+
+
+def skid_steer(c_left_rad_s: float, c_right_rad_s: float, radius_m: float, gauge_m: float,
+               slip_left: float = 0.0, slip_right: float = 0.0) -> SkidSteer:
+    """Skid-steer kinematics with slip: track i moves over the ground at c_i r (1 - s_i)."""
+    vl = c_left_rad_s * radius_m * (1 - slip_left)
+    vr = c_right_rad_s * radius_m * (1 - slip_right)
+    u = (vl + vr) / 2
+    w = (vr - vl) / gauge_m
+    return SkidSteer(u, w, u / w if abs(w) > 1e-12 else math.inf)
+
+
+def track_gauge_m(cfg: TrialConfig) -> float:
+    """Distance between the crawler centre lines (each crawler is W/2 wide)."""
+    return cfg.robot.width_m / 2
+
+
+def flat_drive(cfg: TrialConfig, c_left_rad_s: float, c_right_rad_s: float, heading_deg: float,
+               settle_s: float = 0.5, spin_up_s: float = 1.0, measure_s: float = 2.0) -> FlatMotion:
+    """Drive on flat ground; measure over `measure_s` after `spin_up_s` of transient."""
+    dt = cfg.physics.timestep_s
+    with World(cfg) as w:
+        w.place_sphere(50.0, 50.0)  # out of the way
+        w.place_robot(0.0, 0.0, math.radians(heading_deg), 0.001)
+        for _ in range(round(settle_s / dt)):
+            w.step()
+        w.set_tracks(c_left_rad_s, c_right_rad_s)
+        for _ in range(round(spin_up_s / dt)):
+            w.step()
+        (x1, y1, _), q1 = w.robot_com()
+        yaw1 = _yaw(q1)
+        unwrapped = 0.0
+        prev = yaw1
+        n = round(measure_s / dt)
+        for _ in range(n):
+            w.step()
+            cur = _yaw(w.robot_com()[1])
+            unwrapped += math.atan2(math.sin(cur - prev), math.cos(cur - prev))
+            prev = cur
+        (x2, y2, _), q2 = w.robot_com()
+    t = n * dt
+    # Mean velocity in the robot frame at the mid-heading.
+    mid = yaw1 + unwrapped / 2
+    dx, dy = x2 - x1, y2 - y1
+    chord = math.hypot(dx, dy)
+    fwd = (dx * math.cos(mid) + dy * math.sin(mid)) / t
+    lat = (-dx * math.sin(mid) + dy * math.cos(mid)) / t
+    w_rate = unwrapped / t
+    # Arc correction: for steady turning the chord underestimates the path length.
+    if abs(unwrapped) > 1e-6 and chord > 0:
+        k = (unwrapped / 2) / math.sin(unwrapped / 2)
+        fwd, lat = fwd * k, lat * k
+    return FlatMotion(heading_deg, fwd, lat, w_rate)
+
+
+def _yaw(q) -> float:
+    x, y, z, w = q
+    return math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+
+
+@dataclass(frozen=True)
+class SphereRoll:
+    belt_speed_m_s: float
+    center_speed_m_s: float
+    spin_rad_s: float
+    predicted_center_m_s: float
+    predicted_spin_rad_s: float
+
+
+def belt_roll(cfg: TrialConfig, omega_rad_s: float = 3.0, side: str = "left",
+              settle_s: float = 0.5, spin_up_s: float = 0.5, measure_s: float = 1.5) -> SphereRoll:
+    """A sphere between the running belt and the ground (module docstring)."""
+    import pybullet as p
+
+    dt = cfg.physics.timestep_s
+    rc, R = cfg.robot, cfg.sphere.radius_m
+    y_s = (1 if side == "left" else -1) * (rc.width_m / 2 - rc.grouser_band_m) / 2  # smooth inner half
+    with World(cfg) as w:
+        w.place_sphere(0.0, y_s)
+        # Robot level, its smooth belt surface (z = grouser height above the bottom plane) on the sphere.
+        w.place_robot(0.0, 0.0, 0.0, 2 * R - rc.grouser_height_m + 1e-4)
+        com, _ = w.robot_com()
+        cid = p.createConstraint(w.robot_id, -1, -1, -1, p.JOINT_PRISMATIC, [0, 0, 1], [0, 0, 0], com,
+                                 physicsClientId=w.client)
+        for _ in range(round(settle_s / dt)):
+            w.step()
+        w.set_tracks(omega_rad_s if side == "left" else 0.0, omega_rad_s if side == "right" else 0.0)
+        for _ in range(round(spin_up_s / dt)):
+            w.step()
+        x1 = w.sphere_pose()[0][0]
+        spins = []
+        n = round(measure_s / dt)
+        for _ in range(n):
+            w.step()
+            spins.append(w.sphere_velocity()[1][1])
+        x2 = w.sphere_pose()[0][0]
+        p.removeConstraint(cid, physicsClientId=w.client)
+    belt = omega_rad_s * rc.sprocket_radius_m
+    return SphereRoll(belt, (x2 - x1) / (n * dt), sum(spins) / len(spins), -belt / 2, -belt / (2 * R))

@@ -1,0 +1,58 @@
+import pytest
+
+from climb.config import TrialConfig, field_paths, load_config
+from climb.errors import ConfigError
+
+
+def test_defaults_are_the_papers():
+    c = TrialConfig()
+    assert (c.robot.length_m, c.robot.width_m, c.robot.height_m, c.robot.mass_kg) == (0.47, 0.33, 0.095, 19.53)
+    assert c.robot.friction == 0.85 and c.robot.grouser_height_m == 0.02 and c.robot.grouser_band_m == 0.0825
+    assert c.sphere.radius_m == 0.05 and c.sphere.mass_kg == pytest.approx(1.5708, abs=1e-3)
+    assert c.control.omega_rad_s == 3.0 and c.control.region_b_m == 0.0825
+
+
+@pytest.mark.parametrize("overrides, field", [
+    ({"sphere.radius_m": -0.05}, "sphere.radius_m"),
+    ({"control.strategy": "magic"}, "control.strategy"),
+    ({"start.y0_m": 0.2}, "start.y0_m"),
+    ({"start.y0_m": -0.1651}, "start.y0_m"),
+    ({"robot.nonsense": 1}, "robot.nonsense"),
+    ({"physics.friction_model": "ice"}, "physics.friction_model"),
+    ({"robot.lateral_friction_ratio": 1.5}, "robot.lateral_friction_ratio"),
+    ({"seed": -1}, "seed"),
+    ({"robot.mass_kg": "heavy"}, "robot.mass_kg"),
+    ({"duration_s": float("nan")}, "duration_s"),
+])
+def test_bad_values_name_the_field(overrides, field):
+    with pytest.raises(ConfigError) as e:
+        TrialConfig().with_overrides(overrides)
+    msg = str(e.value)
+    assert field.split(".")[-1] in msg and "\n" not in msg
+
+
+def test_toml_unknown_key_and_section(tmp_path):
+    f = tmp_path / "c.toml"
+    f.write_text("[robot]\nlenght_m = 0.5\n")
+    with pytest.raises(ConfigError, match=r"c\.toml.*lenght_m"):
+        load_config(f)
+    f.write_text("[robto]\nlength_m = 0.5\n")
+    with pytest.raises(ConfigError, match="robto"):
+        load_config(f)
+    f.write_text("[robot\n")
+    with pytest.raises(ConfigError, match="not valid TOML"):
+        load_config(f)
+
+
+def test_toml_and_overrides_compose(tmp_path):
+    f = tmp_path / "c.toml"
+    f.write_text('seed = 3\n[control]\nstrategy = "baseline"\n[start]\ny0_m = -0.1\n')
+    c = load_config(f, {"start.x0_m": 0.2})
+    assert (c.seed, c.control.strategy, c.start.y0_m, c.start.x0_m) == (3, "baseline", -0.1, 0.2)
+
+
+def test_trial_id_is_a_hash_of_the_resolved_config():
+    a, b = TrialConfig(), TrialConfig().with_overrides({"seed": 1})
+    assert a.trial_id == TrialConfig().trial_id and a.trial_id != b.trial_id
+    assert TrialConfig.from_dict(a.to_dict()).trial_id == a.trial_id
+    assert "start.y0_m" in field_paths() and "seed" in field_paths()

@@ -1,0 +1,73 @@
+"""Track-model validation (issue: each a test). See record/validation.py for the set-ups."""
+
+import math
+
+import pytest
+
+from climb.config import TrialConfig
+from record.validation import belt_roll, flat_drive, skid_steer, track_gauge_m
+
+pytestmark = pytest.mark.slow
+
+V = 3.0
+HEADINGS = (0.0, 30.0, 45.0, 90.0)
+
+
+@pytest.fixture(scope="module")
+def cfg():
+    return TrialConfig()
+
+
+def test_straight_speed_is_omega_r_within_3_percent(cfg):
+    expected = V * cfg.robot.sprocket_radius_m
+    for heading in (0.0, 45.0):
+        m = flat_drive(cfg, V, V, heading)
+        assert m.forward_m_s == pytest.approx(expected, rel=0.03)
+        assert abs(math.degrees(m.yaw_rate_rad_s)) < 0.5
+        assert abs(m.lateral_m_s) < 0.01 * expected + 1e-3
+
+
+@pytest.mark.parametrize("c_right, c_left", [(V, 0.0), (0.0, -V), (V, -V)])
+def test_skid_steer_turns_like_the_model_at_every_heading(cfg, c_right, c_left):
+    r, gauge = cfg.robot.sprocket_radius_m, track_gauge_m(cfg)
+    ref = skid_steer(c_left, c_right, r, gauge)
+    runs = [flat_drive(cfg, c_left, c_right, h) for h in HEADINGS]
+    rates = [m.yaw_rate_rad_s for m in runs]
+    # Same direction as the kinematic model, a physical fraction of its no-slip rate.
+    for m in runs:
+        assert math.copysign(1, m.yaw_rate_rad_s) == math.copysign(1, ref.yaw_rate_rad_s)
+        assert 0.25 * abs(ref.yaw_rate_rad_s) < abs(m.yaw_rate_rad_s) <= 1.02 * abs(ref.yaw_rate_rad_s)
+    # The same command turns the robot the same way whatever its heading in the world.
+    mean = sum(rates) / len(rates)
+    assert max(abs(x - mean) for x in rates) < 0.2 * abs(mean)
+    # Turning centre: on the model's side, and each track moves over the ground no faster
+    # than commanded (slip >= 0 for a driven track; a braked track skids forward, never backward).
+    for m in runs:
+        v_left = m.forward_m_s - m.yaw_rate_rad_s * gauge / 2
+        v_right = m.forward_m_s + m.yaw_rate_rad_s * gauge / 2
+        for v_ground, c in ((v_left, c_left), (v_right, c_right)):
+            if c != 0:
+                slip = 1 - v_ground / (c * r)
+                assert -0.05 <= slip <= 0.8, (m, slip)
+            else:
+                assert abs(v_ground) < 0.5 * V * r, m
+        if ref.icr_y_m == 0:
+            assert abs(m.icr_y_m) < 0.25 * gauge
+        else:
+            assert math.copysign(1, m.icr_y_m) == math.copysign(1, ref.icr_y_m)
+            assert abs(m.icr_y_m) >= 0.9 * abs(ref.icr_y_m)
+
+
+def test_cone_friction_artefact_makes_turning_heading_dependent():
+    """Why `physics.friction_model` defaults to pyramid: with pybullet's implicit cone the
+    same pivot command turns at very different rates depending on the world heading."""
+    cone = TrialConfig().with_overrides({"physics.friction_model": "cone", "robot.lateral_friction_ratio": 1.0})
+    rates = [abs(flat_drive(cone, 0.0, V, h).yaw_rate_rad_s) for h in (0.0, 30.0)]
+    assert rates[1] > 3 * rates[0]
+
+
+@pytest.mark.parametrize("side", ["left", "right"])
+def test_sphere_under_running_belt_rolls_without_slip(cfg, side):
+    roll = belt_roll(cfg, V, side=side)
+    assert roll.center_speed_m_s == pytest.approx(roll.predicted_center_m_s, rel=0.03)
+    assert roll.spin_rad_s == pytest.approx(roll.predicted_spin_rad_s, rel=0.03)
