@@ -12,8 +12,6 @@ from typing import Any
 from climb.geometry import quat_to_rpy
 from record.sense import Observation, RawContact
 from record.urdf import SIDES, RobotGeometry
-from schemas.messages import (BodyState, Command, ContactPoint, Contacts, Pose, Quaternion, Stability, Time,
-                              Vector2, Vector3, encode)
 
 LOG_INFO = 2
 LOG_WARNING = 3
@@ -23,45 +21,53 @@ def _time(t_ns: int) -> dict[str, int]:
     return {"sec": t_ns // 1_000_000_000, "nsec": t_ns % 1_000_000_000}
 
 
-def _v3(p) -> Vector3 | None:
-    return None if p is None else Vector3(p[0], p[1], p[2])
-
-
-def _v2(p) -> Vector2 | None:
-    return None if p is None else Vector2(p[0], p[1])
-
-
 def frame_transform(t_ns: int, child: str, translation, rotation) -> dict[str, Any]:
     return {"timestamp": _time(t_ns), "parent_frame_id": "world", "child_frame_id": child,
             "translation": {"x": translation[0], "y": translation[1], "z": translation[2]},
             "rotation": {"x": rotation[0], "y": rotation[1], "z": rotation[2], "w": rotation[3]}}
 
 
+def _xyz(p) -> dict[str, float] | None:
+    return None if p is None else {"x": p[0], "y": p[1], "z": p[2]}
+
+
+def _xy(p) -> dict[str, float] | None:
+    return None if p is None else {"x": p[0], "y": p[1]}
+
+
+# The builders below write the dicts of `schemas.messages` directly (the hot path runs
+# them every control step); tests/record/test_messages_out.py checks that each equals
+# `encode()` of the corresponding dataclass.
+
 def body_state(t_ns: int, body: str, position, q, lin, ang) -> dict[str, Any]:
     roll, pitch, yaw = quat_to_rpy(q)
-    return encode(BodyState(Time.from_ns(t_ns), body, "world",
-                            Pose(Vector3(*position), Quaternion(*q)), Vector3(*lin), Vector3(*ang),
-                            roll, pitch, yaw))
+    return {"timestamp": _time(t_ns), "body": body, "frame_id": "world",
+            "pose": {"position": _xyz(position), "orientation": {"x": q[0], "y": q[1], "z": q[2], "w": q[3]}},
+            "linear_velocity_m_s": _xyz(lin), "angular_velocity_rad_s": _xyz(ang),
+            "roll_rad": roll, "pitch_rad": pitch, "yaw_rad": yaw}
 
 
 def contacts_msg(t_ns: int, contacts: list[RawContact], obs: Observation) -> dict[str, Any]:
     to_robot = obs.frame.to_robot
-    pts = [ContactPoint(c.body_a, c.link_a, c.body_b, c.link_b, Vector3(*c.position_on_b),
-                        Vector3(*to_robot(c.position_on_b)), Vector3(*c.normal_on_b), c.normal_force_n,
-                        c.friction_1_n, Vector3(*c.friction_1_dir), c.friction_2_n, Vector3(*c.friction_2_dir),
-                        c.distance_m) for c in contacts]
-    return encode(Contacts(Time.from_ns(t_ns), pts))
+    pts = [{"body_a": c.body_a, "link_a": c.link_a, "body_b": c.body_b, "link_b": c.link_b,
+            "position_world": _xyz(c.position_on_b), "position_robot": _xyz(to_robot(c.position_on_b)),
+            "normal_world": _xyz(c.normal_on_b), "normal_force_n": c.normal_force_n,
+            "friction_1_n": c.friction_1_n, "friction_1_dir": _xyz(c.friction_1_dir),
+            "friction_2_n": c.friction_2_n, "friction_2_dir": _xyz(c.friction_2_dir),
+            "distance_m": c.distance_m} for c in contacts]
+    return {"timestamp": _time(t_ns), "contacts": pts}
 
 
 def stability_msg(t_ns: int, obs: Observation) -> dict[str, Any]:
-    return encode(Stability(Time.from_ns(t_ns), obs.s_rad, list(obs.theta_rad), _v3(obs.p1), _v3(obs.p2),
-                            _v3(obs.p3), _v3(obs.com), _v2(obs.p1_robot), _v2(obs.p2_robot),
-                            _v2(obs.p3_robot), _v2(obs.p_robot), obs.in_d2, obs.in_d1, obs.in_d1_d2))
+    return {"timestamp": _time(t_ns), "s_rad": obs.s_rad, "theta_rad": list(obs.theta_rad),
+            "p1": _xyz(obs.p1), "p2": _xyz(obs.p2), "p3": _xyz(obs.p3), "com": _xyz(obs.com),
+            "p1_robot": _xy(obs.p1_robot), "p2_robot": _xy(obs.p2_robot), "p3_robot": _xy(obs.p3_robot),
+            "p_robot": _xy(obs.p_robot), "in_d2": obs.in_d2, "in_d1": obs.in_d1, "in_d1_d2": obs.in_d1_d2}
 
 
 def command_msg(t_ns: int, strategy: str, cmd) -> dict[str, Any]:
-    return encode(Command(Time.from_ns(t_ns), strategy, cmd.motion, cmd.c_left_rad_s, cmd.c_right_rad_s,
-                          cmd.reason))
+    return {"timestamp": _time(t_ns), "strategy": strategy, "motion": cmd.motion,
+            "c_left_rad_s": cmd.c_left_rad_s, "c_right_rad_s": cmd.c_right_rad_s, "reason": cmd.reason}
 
 
 def log_msg(t_ns: int, message: str, level: int = LOG_INFO, name: str = "climb.record") -> dict[str, Any]:
