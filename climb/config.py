@@ -34,6 +34,7 @@ from climb.errors import ConfigError
 #: `baseline` drives both tracks forward; `fa_dwell` is ours (see record/control.py).
 STRATEGIES = ("baseline", "fa", "fa_dwell")
 FRICTION_MODELS = ("pyramid", "cone")
+TRACK_MODELS = ("belt", "wheels")
 
 #: The paper's nine initial sphere offsets (m, robot frame y).
 PAPER_Y0_M = (-0.1425, -0.1225, -0.1025, -0.0825, -0.0625, -0.0425, -0.0225, -0.0025, 0.0)
@@ -90,6 +91,12 @@ class RobotConfig:
     heading-dependent way (see README)."""
     max_track_force_n: float = 500.0
     """Force limit of each belt drive and each sprocket motor (N, N·m / r)."""
+    track_model: str = "belt"
+    """"belt": each crawler a moving plate with lugs (the default, see record/urdf.py);
+    "wheels": each crawler a row of `road_wheels` velocity-driven wheels of the sprocket
+    radius, no lugs (the classic skid-steer approximation, a cross-check)."""
+    road_wheels: int = 8
+    """Wheels per crawler for track_model = "wheels"."""
 
     def __post_init__(self) -> None:
         _finite_fields(self, "robot")
@@ -98,6 +105,10 @@ class RobotConfig:
                      "lateral_friction_ratio", "max_track_force_n"):
             _positive(f"robot.{name}", getattr(self, name))
         _non_negative("robot.grouser_height_m", self.grouser_height_m)
+        if self.track_model not in TRACK_MODELS:
+            raise ConfigError(f"robot.track_model = {self.track_model!r}: must be one of {', '.join(TRACK_MODELS)}")
+        if not isinstance(self.road_wheels, int) or self.road_wheels < 2:
+            raise ConfigError(f"robot.road_wheels = {self.road_wheels!r}: must be an integer >= 2")
         if not 0 < self.grouser_band_m <= self.width_m / 2:
             raise ConfigError(f"robot.grouser_band_m = {self.grouser_band_m!r}: must be in "
                               f"(0, width_m/2 = {self.width_m / 2}]")

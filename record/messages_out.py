@@ -115,6 +115,12 @@ def scene_update(t_ns: int, geom: RobotGeometry, sphere_radius_m: float, region_
     r = geom.sprocket_radius_m
     for side in SIDES:
         s = geom.side_sign(side)
+        if geom.track_model == "wheels":
+            for x in geom.road_wheel_positions_x():
+                cylinders.append({"pose": _pose(x, s * W / 4, r, _ROT_X_90),
+                                  "size": {"x": 2 * r, "y": 2 * r, "z": W / 2}, "bottom_scale": 1.0,
+                                  "top_scale": 1.0, "color": belt})
+            continue
         cubes.append(_cube(0, s * W / 4, geom.grouser_height_m + geom.plate_thickness_m / 2, L, W / 2,
                            geom.plate_thickness_m, belt))
         for x in geom.lug_positions_x():

@@ -47,16 +47,27 @@ class RobotGeometry:
     grouser_pitch_m: float
     grouser_thickness_m: float
     com_height_m: float
+    track_model: str = "belt"
+    road_wheels: int = 8
 
     @classmethod
     def from_config(cls, rc: RobotConfig) -> "RobotGeometry":
         return cls(rc.length_m, rc.width_m, rc.height_m, rc.grouser_height_m,
                    BELT_PLATE_THICKNESS_M, rc.sprocket_radius_m, rc.grouser_band_m,
-                   rc.grouser_pitch_m, rc.grouser_thickness_m, rc.height_m / 2)
+                   rc.grouser_pitch_m, rc.grouser_thickness_m, rc.height_m / 2,
+                   rc.track_model, rc.road_wheels)
 
     @property
     def chassis_bottom_m(self) -> float:
+        if self.track_model == "wheels":
+            return self.sprocket_radius_m  # the axle height: wheels below, chassis above
         return self.grouser_height_m + self.plate_thickness_m
+
+    def road_wheel_positions_x(self) -> list[float]:
+        """Wheel centres along x (track_model = "wheels"): the row spans the bottom's length."""
+        r, n = self.sprocket_radius_m, self.road_wheels
+        span = self.length_m - 2 * r
+        return [-self.length_m / 2 + r + i * span / (n - 1) for i in range(n)]
 
     def lug_positions_x(self) -> list[float]:
         """Lug centres along x (belt at rest), within the bottom's length."""
@@ -88,8 +99,10 @@ def robot_urdf(rc: RobotConfig) -> str:
     """The robot's URDF text. Mass and inertia are explicit (URDF defaults are not the paper's)."""
     g = RobotGeometry.from_config(rc)
     L, W, H = g.length_m, g.width_m, g.height_m
-    n_wheels = 4
-    chassis_mass = rc.mass_kg - 2 * BELT_MASS_KG - n_wheels * WHEEL_MASS_KG
+    if g.track_model == "wheels":
+        chassis_mass = rc.mass_kg - 2 * g.road_wheels * WHEEL_MASS_KG
+    else:
+        chassis_mass = rc.mass_kg - 2 * BELT_MASS_KG - 4 * WHEEL_MASS_KG
     # Inertia of the whole robot as a solid box L x W x H (the belts and wheels are light
     # and symmetric), so the rigid-body behaviour is that of the paper's 19.53 kg robot.
     m = rc.mass_kg
@@ -105,6 +118,10 @@ def robot_urdf(rc: RobotConfig) -> str:
              _box((L, W, ch_h), (0, 0, g.chassis_bottom_m + ch_h / 2)),
              '</link>']
     half_w = W / 2
+    if g.track_model == "wheels":
+        parts += _road_wheels(g, rc.max_track_force_n)
+        parts.append('</robot>')
+        return "\n".join(parts) + "\n"
     for side in SIDES:
         s = g.side_sign(side)
         y_c = s * W / 4
@@ -142,3 +159,29 @@ def robot_urdf(rc: RobotConfig) -> str:
                       f'<axis xyz="0 1 0"/><limit effort="{rc.max_track_force_n * r:.4f}" velocity="50"/></joint>']
     parts.append('</robot>')
     return "\n".join(parts) + "\n"
+
+
+def _wheel_link(link: str, r: float, width: float, xyz: tuple[float, float, float], effort: float) -> list[str]:
+    iw = WHEEL_MASS_KG * r * r / 2
+    return [f'<link name="{link}">',
+            _inertial(WHEEL_MASS_KG, (0, 0, 0), iw, iw, iw),
+            f'<visual><origin rpy="1.5707963 0 0"/><geometry><cylinder radius="{r:.6f}" '
+            f'length="{width:.6f}"/></geometry><material name="belt"/></visual>',
+            f'<collision><origin rpy="1.5707963 0 0"/><geometry><cylinder radius="{r:.6f}" '
+            f'length="{width:.6f}"/></geometry></collision>',
+            '</link>',
+            f'<joint name="{link}_joint" type="continuous"><parent link="chassis"/>'
+            f'<child link="{link}"/><origin xyz="{xyz[0]:.6f} {xyz[1]:.6f} {xyz[2]:.6f}"/>'
+            f'<axis xyz="0 1 0"/><limit effort="{effort:.4f}" velocity="50"/></joint>']
+
+
+def _road_wheels(g: RobotGeometry, max_force_n: float) -> list[str]:
+    """track_model = "wheels": each crawler a row of wheels of the sprocket radius, their
+    bottoms on the bottom plane, each W/2 wide; driven at omega (surface speed omega*r)."""
+    out: list[str] = []
+    r = g.sprocket_radius_m
+    for side in SIDES:
+        y = g.side_sign(side) * g.width_m / 4
+        for i, x in enumerate(g.road_wheel_positions_x()):
+            out += _wheel_link(f"{side}_road_wheel_{i}", r, g.width_m / 2, (x, y, r), max_force_n * r)
+    return out

@@ -76,15 +76,18 @@ class World:
             side = name.split("_")[0]
             if name.endswith("_belt"):
                 self.belt_joints[side] = j
-            elif "sprocket" in name or "idler" in name:
+            elif "sprocket" in name or "idler" in name or "road_wheel" in name:
                 self.wheel_joints[side].append(j)
         rc = cfg.robot
         for link in self.link_names:
             p.changeDynamics(self.robot_id, link, lateralFriction=rc.friction, rollingFriction=0.0,
                              spinningFriction=0.0, restitution=0.0, physicsClientId=c)
-        for side, j in self.belt_joints.items():
-            p.changeDynamics(self.robot_id, j, anisotropicFriction=[1.0, rc.lateral_friction_ratio, 1.0],
-                             physicsClientId=c)
+        # The ground-contact links of the tracks get the lateral/longitudinal ratio (in the
+        # link frame: x along the track; a road wheel spins about its y axis, which keeps y lateral).
+        for j, name in self.link_names.items():
+            if name.endswith("_belt") or "road_wheel" in name:
+                p.changeDynamics(self.robot_id, j, anisotropicFriction=[1.0, rc.lateral_friction_ratio, 1.0],
+                                 physicsClientId=c)
         # Mass check: the URDF's masses add up to the paper's.
         total = sum(p.getDynamicsInfo(self.robot_id, link, physicsClientId=c)[0] for link in self.link_names)
         if abs(total - rc.mass_kg) > 1e-6:  # pragma: no cover - guards the URDF generator
@@ -153,9 +156,10 @@ class World:
         r = rc.sprocket_radius_m
         joints, targets, forces = [], [], []
         for side, omega in (("left", c_left_rad_s), ("right", c_right_rad_s)):
-            joints.append(self.belt_joints[side])
-            targets.append(-omega * r)
-            forces.append(rc.max_track_force_n)
+            if side in self.belt_joints:
+                joints.append(self.belt_joints[side])
+                targets.append(-omega * r)
+                forces.append(rc.max_track_force_n)
             for j in self.wheel_joints[side]:
                 joints.append(j)
                 targets.append(omega)
