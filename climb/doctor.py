@@ -34,10 +34,6 @@ from climb.errors import TrialFileError
 from climb.mcapscan import Scan, scan_mcap
 from climb.trialfile import PART_SUFFIX, RECOVERED_METADATA
 
-#: How many bad messages per topic are described (all are counted).
-MAX_EXAMPLES = 1
-
-
 @dataclass
 class TopicRow:
     """One line of the per-topic table."""
@@ -74,7 +70,16 @@ def _reject_constant(name: str) -> Any:
     raise ValueError(f"{name} is not JSON")
 
 
-_strict_loads: Callable[[bytes], Any] = json.JSONDecoder(parse_constant=_reject_constant).decode
+def _finite_float(text: str) -> float:
+    value = float(text)
+    if value != value or value in (float("inf"), float("-inf")):
+        raise ValueError(f"{text[:20]} is not a finite number")
+    return value
+
+
+#: JSON as the spec has it: no NaN/Infinity, no number that overflows to infinity.
+_strict_loads: Callable[[str], Any] = json.JSONDecoder(parse_constant=_reject_constant,
+                                                       parse_float=_finite_float).decode
 
 
 def _required_fields(schema_name: str) -> tuple[str, ...] | None:
@@ -133,6 +138,8 @@ def check_messages(scan: Scan, *, validate: bool = False) -> list[str]:
                 value = _strict_loads(raw.decode("utf-8"))
             except UnicodeDecodeError:
                 why = "not UTF-8"
+            except RecursionError:
+                why = "not JSON we accept (nested too deeply)"
             except ValueError as exc:
                 why = f"not JSON ({str(exc).split(':')[0]})"
             else:
@@ -289,7 +296,7 @@ def run(paths: list[str], *, recover: bool = False, out: str | None = None,
             continue
         lost = "" if res.messages_lost is None else f", {res.messages_lost} lost"
         print(f"recovered  {printable(str(res.output))}  ({res.messages_saved} messages saved"
-              f"{lost}; {res.metadata_saved} metadata, {res.attachments_saved} attachments; "
+              f"{lost}; {res.metadata_saved} metadata, {res.attachments_saved} attachment(s); "
               f"from {printable(str(path))})", file=stdout)
     return 0 if all_ok else 1
 

@@ -343,7 +343,7 @@ class _Scanner:
                 self.messages_in(raw, where)
             except _Bad as exc:
                 s.chunks_damaged += 1
-                raise _Bad(f"Chunk: {exc}") from None
+                raise
         elif op == OP_MESSAGE:
             if len(body) < 22:
                 raise _Bad(f"a Message record of {len(body)} bytes")

@@ -28,6 +28,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, BinaryIO
 
+import orjson
+
 from climb.errors import TrialFileError
 from schemas import schema_bytes
 from schemas.messages import TOPICS
@@ -84,7 +86,6 @@ class TrialWriter:
         self._last_flush = time.monotonic()
         self.flush_times: list[float] = []
         """Monotonic wall times (s) at which a chunk was closed by the time rule."""
-        self._dumps = json.JSONEncoder(separators=(",", ":"), allow_nan=False).encode
         self.closed = False
         self.message_count = 0
         self._stop = threading.Event()
@@ -97,7 +98,7 @@ class TrialWriter:
         if channel_id is None:
             raise TrialFileError(f"{self.part_path}: unknown topic {topic!r} "
                                  f"(known: {', '.join(TOPICS)})")
-        data = self._dumps(obj).encode()
+        data = orjson.dumps(obj)  # NaN/inf -> null: never invalid JSON
         with self._lock:
             self._writer.add_message(channel_id=channel_id, log_time=log_time_ns,
                                      data=data, publish_time=log_time_ns, sequence=self._seq)

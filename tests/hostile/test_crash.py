@@ -1,0 +1,150 @@
+"""Real recorder processes ended the hard way: SIGTERM / SIGINT (clean end) and SIGKILL.
+
+These run `climb record` in a subprocess (physics: marked slow). The simulator runs about
+15x faster than real time here, so "a few seconds of wall time" needs a long simulated
+trial: ``--duration 300 --set stop_early=false``.
+"""
+
+from __future__ import annotations
+
+import re
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from climb.doctor import diagnose
+from climb.trialfile import read_trial
+
+pytestmark = [pytest.mark.slow,
+              pytest.mark.skipif(not Path(__file__).resolve().parents[2]
+                                 .joinpath("record", "runner.py").exists(),
+                                 reason="record/runner.py not written yet")]
+
+PY = sys.executable
+CLIMB = str(Path(PY).with_name("climb"))
+LONG = ["record", "--strategy", "fa", "--y0", "-0.1425", "--seed", "0", "--duration", "300",
+        "--set", "stop_early=false"]
+
+#: Runs `climb record` in this interpreter after two test hooks: every TrialWriter.write
+#: appends "<monotonic s> <messages written>" to a side log (os.write: in the kernel at
+#: once, so it survives SIGKILL), and the chunk size is 64 MiB so only the 1 s time rule
+#: closes chunks. CLOCK_MONOTONIC is system-wide, so the test compares it with its own.
+DRIVER = r"""
+import os, sys, time
+from climb import trialfile
+from climb.cli import main
+side = os.open(sys.argv[1], os.O_WRONLY | os.O_CREAT | os.O_APPEND)
+init0, write0 = trialfile.TrialWriter.__init__, trialfile.TrialWriter.write
+def init(self, path, **kw):
+    kw.setdefault("chunk_size", 64 * 2**20)
+    init0(self, path, **kw)
+def write(self, topic, t_ns, obj):
+    write0(self, topic, t_ns, obj)
+    os.write(side, b"%.6f %d\n" % (time.monotonic(), self.message_count))
+trialfile.TrialWriter.__init__, trialfile.TrialWriter.write = init, write
+sys.exit(main(sys.argv[2:]))
+"""
+
+
+def _wait_for_part(folder: Path, proc: subprocess.Popen, timeout_s: float = 60) -> Path:
+    t_end = time.monotonic() + timeout_s
+    while time.monotonic() < t_end:
+        parts = list(folder.glob("*.mcap.part"))
+        if parts and parts[0].stat().st_size > 1000:
+            return parts[0]
+        if proc.poll() is not None:
+            raise AssertionError(f"recorder exited early: {proc.communicate()}")
+        time.sleep(0.05)
+    proc.kill()
+    raise AssertionError("no .part file appeared")
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT], ids=["SIGTERM", "SIGINT"])
+def test_signal_ends_the_trial_cleanly_as_interrupted(tmp_path: Path, sig: int) -> None:
+    proc = subprocess.Popen([CLIMB, *LONG, "--out", str(tmp_path)], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    _wait_for_part(tmp_path, proc)
+    time.sleep(2.0)
+    proc.send_signal(sig)
+    out, err = proc.communicate(timeout=60)
+    assert "Traceback" not in err
+    assert proc.returncode == 130, err
+    finished = list(tmp_path.glob("*.mcap"))
+    assert len(finished) == 1 and not list(tmp_path.glob("*.part"))
+    assert out.strip().splitlines()[-1] == str(finished[0])
+    rec = read_trial(finished[0])
+    assert rec.complete and rec.status == "ok"
+    assert rec.metadata["trial"]["termination_reason"] == "interrupted"
+    assert 1.0 < float(rec.metadata["trial"]["sim_duration_s"]) < 300
+    assert diagnose(finished[0]).status == "ok"
+
+
+def test_sigkill_loses_at_most_the_last_second(tmp_path: Path) -> None:
+    """Independent criterion: the side log says how many messages had been written one
+    second (wall) before the kill; the recovered file must hold at least that many."""
+    side = tmp_path / "side.log"
+    out_dir = tmp_path / "runs"
+    proc = subprocess.Popen([PY, "-c", DRIVER, str(side), *LONG, "--out", str(out_dir)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    part = _wait_for_part(out_dir, proc)
+    time.sleep(3.0)
+    t_kill = time.monotonic()
+    proc.send_signal(signal.SIGKILL)
+    proc.communicate(timeout=30)
+    assert proc.returncode == -signal.SIGKILL
+    assert not list(out_dir.glob("*.mcap")), "a killed recorder must not leave a finished name"
+    log = [line.split() for line in side.read_text().splitlines() if line.count(" ") == 1]
+    stamps = [(float(t), int(n)) for t, n in log]
+    written_total = stamps[-1][1]
+    must_keep = max((n for t, n in stamps if t <= t_kill - 1.0), default=0)
+    assert must_keep > 1000, "the recorder should have been writing for seconds"
+
+    d = diagnose(part)
+    assert d.status == "incomplete", d.reason
+    doctor = subprocess.run([CLIMB, "doctor", "--recover", str(part)], capture_output=True,
+                            text=True, timeout=120)
+    assert doctor.returncode == 1 and "Traceback" not in doctor.stderr
+    m = re.search(r"^recovered  (\S+)  \((\d+) messages saved", doctor.stdout, re.M)
+    assert m, doctor.stdout + doctor.stderr
+    recovered, saved = Path(m.group(1)), int(m.group(2))
+    print(f"\nkill test: written {written_total}, written >= 1 s before the kill {must_keep}, "
+          f"recovered {saved} ({written_total - saved} lost)")
+    assert must_keep <= saved <= written_total
+    rec = read_trial(recovered)
+    assert rec.status == "incomplete"
+    steps = rec.topic("/robot/state").log_time_ns
+    assert steps == sorted(steps) and len(steps) > 100
+    period = steps[1] - steps[0]
+    assert all(b - a == period for a, b in zip(steps, steps[1:])), "a gap in the recovered steps"
+
+    ana = subprocess.run([CLIMB, "analyze", str(part), str(recovered), "--workers", "1"],
+                         capture_output=True, text=True, timeout=300)
+    if "invalid choice: 'analyze'" in ana.stderr:
+        pytest.skip("climb analyze not written yet")
+    assert "Traceback" not in ana.stdout + ana.stderr
+    assert ana.returncode == 1
+    for p in (part, recovered):
+        line = next(ln for ln in ana.stderr.splitlines() if str(p) in ln)
+        assert "incomplete" in line, line
+
+
+def test_sigkill_of_plain_climb_record_is_recoverable(tmp_path: Path) -> None:
+    """The real console command, default writer settings: killed mid-run, still readable."""
+    proc = subprocess.Popen([CLIMB, *LONG, "--out", str(tmp_path)], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE)
+    part = _wait_for_part(tmp_path, proc)
+    time.sleep(2.0)
+    proc.kill()
+    proc.communicate(timeout=30)
+    rec = read_trial(part)
+    assert rec.status == "incomplete" and "trial_config" in rec.metadata
+    assert "robot.urdf" in rec.attachments
+    n = len(rec.topic("/robot/state"))
+    assert n > 200
+    for topic in ("/tf", "/sphere/state", "/contacts", "/stability", "/command"):
+        per_step = 2 if topic == "/tf" else 1  # whole chunks: every step has all its topics
+        assert abs(len(rec.topic(topic)) - per_step * n) <= per_step, topic
