@@ -27,6 +27,7 @@ test-fast: install
 
 bench: install
 	$(PY) benchmarks/record_bench.py
+	$(PY) benchmarks/analyze_bench.py
 
 clean:
 	rm -rf $(VENV) .pytest_cache

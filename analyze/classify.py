@@ -122,7 +122,7 @@ def roll_pitch_rad(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return roll, pitch
 
 
-def _normalised(q: np.ndarray) -> np.ndarray:
+def normalised(q: np.ndarray) -> np.ndarray:
     n = np.linalg.norm(q, axis=1, keepdims=True)
     return q / np.where(n > 0, n, 1.0)
 
@@ -160,7 +160,7 @@ def classify(t_s: np.ndarray, robot_xyz: np.ndarray, robot_q: np.ndarray,
     n = len(t_s)
     if n < 2:
         return Outcome(None, None, None, f"only {n} pose sample(s): nothing to classify")
-    q = _normalised(robot_q)
+    q = normalised(robot_q)
     s_robot = rotate_inverse(q, sphere_xyz - robot_xyz)
     sx, sy = s_robot[:, 0], s_robot[:, 1]
     tilt = tilt_rad(q)

@@ -36,15 +36,18 @@ def _decode(td: TopicData, topic: str, dtype: pl.Struct) -> pl.DataFrame:
     try:
         series = pl.Series(td.data, dtype=pl.Binary).cast(pl.String).str.json_decode(dtype)
     except Exception as exc:  # polars names no message: find the first bad one ourselves
-        raise AnalyzeError(_first_bad_message(td, topic, exc)) from exc
+        raise AnalyzeError(_first_bad_message(td, topic, dtype, exc)) from exc
     return series.struct.unnest()
 
 
-def _first_bad_message(td: TopicData, topic: str, exc: BaseException) -> str:
+def _first_bad_message(td: TopicData, topic: str, dtype: pl.Struct, exc: BaseException) -> str:
+    """One line naming the first message that breaks (error path only: may be slow)."""
     for i, raw in enumerate(td.data):
         where = f"{topic}: message {i} (t = {td.log_time_ns[i] / 1e9:.3f} s)"
         try:
             value = json.loads(raw)
+        except RecursionError:
+            return f"{where} is nested too deeply to be a {td.schema_name or 'valid'} message"
         except (ValueError, UnicodeDecodeError) as e:
             return f"{where} is not valid JSON ({' '.join(str(e).split())[:120]})"
         bad = _non_finite(value)
@@ -52,6 +55,11 @@ def _first_bad_message(td: TopicData, topic: str, exc: BaseException) -> str:
             return f"{where}: non-finite number in {bad} (the simulation blew up?)"
         if not isinstance(value, dict):
             return f"{where} is not a JSON object, does not match {td.schema_name or 'its schema'}"
+        try:
+            pl.Series([raw], dtype=pl.Binary).cast(pl.String).str.json_decode(dtype)
+        except Exception as e:  # noqa: BLE001 - polars raises several types
+            text = " ".join(str(e).split()).split(". ")[0][:120]
+            return f"{where} does not match {td.schema_name or 'its schema'} ({text})"
     text = " ".join(str(exc).split())[:160]
     return f"{topic}: messages do not match {td.schema_name or 'the schema'} ({text})"
 
@@ -79,7 +87,7 @@ def _require(df: pl.DataFrame, td: TopicData, topic: str, columns: dict[str, str
         if nulls.any():
             i = int(nulls.arg_max())
             raise AnalyzeError(
-                f"{topic}: message {i} (t = {td.log_time_ns[i] / 1e9:.3f} s) lacks a number at "
+                f"{topic}: message {i} (t = {td.log_time_ns[i] / 1e9:.3f} s) lacks a value at "
                 f"{field_path} (missing, null or wrong type; schema {td.schema_name or '?'})")
 
 
@@ -147,14 +155,30 @@ def command_frame(td: TopicData, topic: str = "/command") -> pl.DataFrame:
     return _dedup(pl.concat([_times(td), raw], how="horizontal"))
 
 
+def check_objects(td: TopicData, topic: str) -> None:
+    """Cheap check of every message of a topic that is only partly decoded: each must
+    look like one JSON object (``{...}``). Raises AnalyzeError naming the first that does not."""
+    if not len(td):
+        return
+    s = pl.Series(td.data, dtype=pl.Binary)
+    bad = ~(s.bin.starts_with(b"{") & s.bin.ends_with(b"}"))
+    if bad.any():
+        i = int(bad.arg_max())
+        raise AnalyzeError(f"{topic}: message {i} (t = {td.log_time_ns[i] / 1e9:.3f} s) is not a "
+                           f"JSON object, does not match {td.schema_name or 'its schema'}")
+
+
 def sphere_load_n(td: TopicData, robot_body: str, sphere_body: str,
                   last: int | None = None, topic: str = "/contacts") -> np.ndarray:
-    """Total robot-sphere normal force (N) per /contacts message (only the `last` ones)."""
+    """Total robot-sphere normal force (N) per /contacts message (only the `last` ones
+    are decoded; every message is checked with `check_objects`)."""
+    check_objects(td, topic)
     if last is not None and last < len(td):
         td = TopicData(td.schema_name, td.log_time_ns[-last:], td.data[-last:])
     if not len(td):
         return np.zeros(0)
     raw = _decode(td, topic, CONTACTS_DTYPE)
+    _require(raw, td, topic, {"contacts": "contacts"})
     pts = (raw.with_row_index("msg").explode("contacts").unnest("contacts"))
     if "body_a" not in pts.columns:
         return np.zeros(len(td))

@@ -27,6 +27,9 @@ class RegionTimes:
     min_s_rad: float | None
     flag_disagreements: int
     """Samples where the recorder's in_d2 / in_d1_d2 flag differs from our recomputation."""
+    t_d2_before_s_negative_s: float | None = None
+    """Start of the last stay of P2 in D2 that began at or before the first S < 0 (the
+    entry that led to Motion 2 and tilting, paper Fig. 11's ~4.5 s); None if S never < 0."""
 
 
 def region_masks(stab: pl.DataFrame, *, length_m: float, width_m: float,
@@ -66,5 +69,15 @@ def region_times(stab: pl.DataFrame, *, length_m: float, width_m: float,
     f_d2 = stab.get_column("flag_in_d2").to_numpy().astype(bool)
     f_d12 = stab.get_column("flag_in_d1_d2").to_numpy().astype(bool)
     disagree = int(((f_d2 != d2) | (f_d12 != d12)).sum())
-    return RegionTimes(_first(t, d2), _first(t, d12), _first(t, neg),
-                       None if min_s is None or not math.isfinite(min_s) else min_s, disagree)
+    t_neg = _first(t, neg)
+    t_last_d2 = None
+    if t_neg is not None:
+        upto = d2 & (t <= t_neg)
+        if upto.any():
+            j = int(np.flatnonzero(upto)[-1])
+            while j > 0 and d2[j - 1]:
+                j -= 1
+            t_last_d2 = float(t[j])
+    return RegionTimes(_first(t, d2), _first(t, d12), t_neg,
+                       None if min_s is None or not math.isfinite(min_s) else min_s, disagree,
+                       t_last_d2)

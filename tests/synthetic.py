@@ -112,7 +112,7 @@ def scenario(kind: str, *, duration_s: float = 8.0, rate_hz: float = 60.0,
     world -> robot transform. Every kind starts riding on the sphere at x = 0.15 m,
     y = y0 (robot frame). "climbed" follows the paper's Fig. 11: P2 enters D2 at 4.5 s,
     S < 0 from 5.2 s, the sphere passes behind the rear at ~6.2 s, the robot is level
-    on the ground from ~6.5 s.
+    on the ground from ~6.5 s (so it needs duration_s >= 7 to reach its outcome).
     """
     if kind not in SCENARIOS:
         raise ValueError(f"unknown scenario {kind!r} (known: {', '.join(SCENARIOS)})")
@@ -143,7 +143,7 @@ def scenario(kind: str, *, duration_s: float = 8.0, rate_hz: float = 60.0,
         motion = np.where(t < 4.5, 1, np.where(t < 5.2, 2, 3))
         sx = _ramp(t, 5.2, 6.2, 0.15, -L / 2 - R - 0.02)
         sx = np.where(t > 6.2, -L / 2 - R - 0.02 - 0.15 * (t - 6.2), sx)
-        sy = np.where(t < 4.5, p2y, _ramp(t, 4.5, 5.2, p2y[int(4.5 * rate_hz)], -0.15))
+        sy = np.where(t < 4.5, p2y, _ramp(t, 4.5, 5.2, -W / 2 + b - 0.002, -0.15))
         roll = np.where(t < 5.2, _ramp(t, 0, 5.2, 0.0, 0.3), _ramp(t, 5.2, 6.5, 0.3, 0.0))
         pitch = _ramp(t, 5.2, 6.5, -0.12, 0.0)
         lift = _ramp(t, 5.2, 6.5, 0.05, 0.0)
@@ -347,9 +347,11 @@ def write_trial(path: str | Path, trial: SyntheticTrial, *,
                                           "message": f"motion {prev_motion} -> {m}",
                                           "name": "controller", "file": "", "line": 0})
             prev_motion = m
-        for topic, t_ns, data in extra_messages:
-            w._writer.add_message(channel_id=w._channels[topic], log_time=t_ns, data=data,
-                                  publish_time=t_ns, sequence=0)
+        for topic, t_ns, data in extra_messages:  # raw bytes: bypass the writer's encoder
+            import contextlib
+            with getattr(w, "_lock", None) or contextlib.nullcontext():
+                w._writer.add_message(channel_id=w._channels[topic], log_time=t_ns, data=data,
+                                      publish_time=t_ns, sequence=0)
         if metadata:
             final = dict(meta, termination_reason=termination_reason,
                          start_pose=json.dumps({"x": float(trial.robot_xyz[0][0]),

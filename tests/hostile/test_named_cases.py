@@ -130,10 +130,6 @@ def _analyze_batch():
 
 #: Gaps found in other packages by these tests (reported to their owners); xfail until fixed.
 KNOWN_GAPS = {
-    ("analyze", "message_deeply_nested"):
-        "analyze reports a trial with a non-object /contacts message as ok",
-    ("analyze", "unknown_schema_version"):
-        "analyze does not check the schema_version metadata (a file of schema '99' is ok)",
     ("replay", "message_deeply_nested"):
         "replay/load.py does not catch RecursionError from json.loads: traceback",
 }

@@ -1,0 +1,71 @@
+"""`climb analyze`: recordings (files or folders, recursively) -> summary table and report.
+
+    climb analyze data/runs --out data/report     # folder: summary table + report files
+    climb analyze data/runs/one.mcap              # one trial: prints its metrics
+
+Exit status: 0 when every file was analysed (status ok), 1 when some were not (listed on
+stderr, one line each: file, status, reason), 2 for a usage error (no such path).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("analyze", help="classify recorded trials, write trials table and report",
+                       description="Analyse trial recordings (*.mcap; folders recursively). One "
+                                   "file without --out: print its metrics. Otherwise print the "
+                                   "outcome counts per strategy and y0, and with --out write "
+                                   "trials.parquet, trials.csv, summary.md, report.html, figures/.")
+    p.add_argument("paths", nargs="+", type=Path, help="recordings or folders of recordings")
+    p.add_argument("--out", type=Path, help="report folder (e.g. data/report)")
+    p.add_argument("--workers", type=int, default=None,
+                   help="processes for a folder (default: every core)")
+    p.add_argument("--fig11", action="append", type=Path, default=None, metavar="FILE",
+                   help="draw Fig. 11 for this recording (repeatable; default: the fa "
+                        "trial(s) at y0 = -0.1425)")
+    p.add_argument("--title", default="climb: trial analysis", help="report title")
+    p.set_defaults(func=run)
+
+
+def clean(text: str) -> str:
+    """Make file-derived text safe for a terminal: control characters become \\xNN."""
+    return "".join(c if c in "\n\t" or (ord(c) >= 0x20 and ord(c) != 0x7F) else f"\\x{ord(c):02x}"
+                   for c in text)
+
+
+def run(args: argparse.Namespace) -> int:
+    from analyze.batch import analyze_paths, find_trials
+    from analyze.metrics import metrics_text
+    from analyze.report import summary_table_text, write_report
+
+    found = find_trials(args.paths)
+    if found.partial:
+        print(f"note: skipped {len(found.partial)} unfinished *.mcap.part file(s) (a recorder "
+              f"still writing, or one that crashed); name one explicitly to analyse it: "
+              f"{clean(', '.join(str(p) for p in found.partial[:5]))}"
+              f"{' ...' if len(found.partial) > 5 else ''}", file=sys.stderr)
+    if not found.files:
+        print("no recordings (*.mcap) found in " + ", ".join(str(p) for p in args.paths),
+              file=sys.stderr)
+        return 1
+    trials = analyze_paths(found.files, workers=args.workers)
+    single = len(found.files) == 1 and args.out is None and not args.paths[0].is_dir()
+    if single:
+        print(clean(metrics_text(trials.row(0, named=True))))
+    else:
+        print(clean(summary_table_text(trials)))
+    if args.out is not None:
+        report = write_report(trials, args.out, title=args.title,
+                              fig11_files=[str(f) for f in args.fig11] if args.fig11 else None)
+        print(f"wrote {args.out}/trials.parquet, trials.csv, summary.md, figures/ and {report}")
+    bad = trials.filter(trials.get_column("status") != "ok")
+    if bad.height:
+        print(f"{bad.height} of {trials.height} file(s) not fully analysed:", file=sys.stderr)
+        for r in bad.select("file", "status", "error").iter_rows(named=True):
+            print(clean(f"  {r['file']}: {r['status']}: {r['error']}"), file=sys.stderr)
+        return 1
+    return 0

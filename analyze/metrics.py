@@ -1,0 +1,301 @@
+"""One trial recording -> one row of metrics (`analyze_recording`), plus the time series
+of Fig. 11 (`trial_series`).
+
+A row always comes back, whatever the file holds: ``status`` is ``ok``, ``incomplete``
+(the file has no footer or is damaged: analysed as far as it goes) or ``error`` (the
+analysis could not run: a required topic is missing or a message breaks its schema), with
+``error`` a one-line reason (null when ok). Column meanings and units: `COLUMNS`.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import polars as pl
+
+from analyze import frames
+from analyze.classify import (ClassifyConfig, Outcome, classify, normalised, roll_pitch_rad,
+                              rotate_inverse, tilt_rad)
+from analyze.regions import region_masks, region_times
+from climb.config import TrialConfig, field_paths
+from climb.errors import AnalyzeError, ClimbError
+from climb.trialfile import TrialRecording, read_trial
+from schemas.messages import SCHEMA_VERSION
+
+#: Topics analysis reads (others are skipped while reading).
+ANALYSIS_TOPICS = frozenset({"/robot/state", "/sphere/state", "/stability", "/command", "/contacts"})
+#: Topics without which a trial cannot be analysed (status error in a complete file).
+REQUIRED_TOPICS = ("/robot/state", "/sphere/state", "/stability", "/command", "/contacts")
+
+_DEFAULT = TrialConfig()
+_DEFAULT_FLAT: dict[str, Any] = {}
+
+
+def _flatten(d: dict[str, Any], prefix: str = "") -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for k, v in d.items():
+        if isinstance(v, dict):
+            out.update(_flatten(v, f"{prefix}{k}."))
+        else:
+            out[f"{prefix}{k}"] = v
+    return out
+
+
+_DEFAULT_FLAT.update(_flatten(_DEFAULT.to_dict()))
+CONFIG_COLUMNS: tuple[str, ...] = tuple(field_paths())
+_PY_DTYPE = {float: pl.Float64, int: pl.Int64, bool: pl.Boolean, str: pl.String}
+
+#: Row columns (name -> polars dtype), in order; config columns follow (dotted paths).
+COLUMNS: dict[str, pl.DataType] = {
+    "file": pl.String,                 # path of the recording
+    "trial_id": pl.String,
+    "strategy": pl.String,
+    "y0_m": pl.Float64,                # initial sphere offset (robot y, m)
+    "seed": pl.Int64,
+    "status": pl.String,               # ok | incomplete | error
+    "error": pl.String,                # one-line reason, null when ok
+    "outcome": pl.String,              # climbed | slid | tipped | null (undecided)
+    "failure_mode": pl.String,         # see analyze.classify.FAILURE_MODES (slid only)
+    "outcome_reason": pl.String,       # the values that decided the label
+    "t_outcome_s": pl.Float64,
+    "t_enter_d2_s": pl.Float64,        # first time P2 in D2 (recomputed)
+    "t_enter_d1_d2_s": pl.Float64,     # first time P2 in D1 ∩ D2 (recomputed)
+    "t_s_negative_s": pl.Float64,      # first time S < 0
+    "t_d2_before_s_negative_s": pl.Float64,  # start of the D2 stay leading to S < 0
+    "min_s_rad": pl.Float64,
+    "max_abs_roll_rad": pl.Float64,
+    "max_abs_pitch_rad": pl.Float64,
+    "max_tilt_rad": pl.Float64,        # max angle robot z vs world z
+    "sphere_travel_m": pl.Float64,     # XY displacement of the sphere, first -> last sample
+    "robot_travel_m": pl.Float64,      # XY displacement of the robot frame origin
+    "motion_switches": pl.Int64,       # changes of /command motion
+    "share_motion_0": pl.Float64,      # share of control steps in motion 0 (none) .. 3
+    "share_motion_1": pl.Float64,
+    "share_motion_2": pl.Float64,
+    "share_motion_3": pl.Float64,
+    "duration_s": pl.Float64,          # last - first /robot/state time
+    "n_steps": pl.Int64,               # aligned robot/sphere samples
+    "flag_disagreements": pl.Int64,    # /stability rows whose recorder flags differ from ours
+    "final_sphere_x_robot_m": pl.Float64,
+    "final_sphere_y_robot_m": pl.Float64,
+    "final_sphere_load_n": pl.Float64,  # median robot-sphere normal force, final window
+    "complete": pl.Boolean,            # the file ends with a valid footer
+    "recorder_termination_reason": pl.String,
+    "recorder_outcome": pl.String,     # the recorder's opinion (never used to classify)
+    "recorder_disagrees": pl.Boolean,  # recorder_outcome vs ours (null if not comparable)
+    "schema_version": pl.String,
+    "climb_version": pl.String,
+    "pybullet_version": pl.String,
+}
+for _path in CONFIG_COLUMNS:
+    COLUMNS[_path] = _PY_DTYPE[type(_DEFAULT_FLAT[_path])]
+
+
+def empty_row(path: str | Path) -> dict[str, Any]:
+    row: dict[str, Any] = {name: None for name in COLUMNS}
+    row["file"] = str(path)
+    return row
+
+
+def _meta_fields(rec: TrialRecording, row: dict[str, Any]) -> dict[str, Any]:
+    """Fill identity and config columns from the metadata; return the flat config."""
+    meta = rec.trial_meta
+    flat: dict[str, Any] = {}
+    cfg = rec.config
+    if cfg is not None:
+        flat = _flatten(cfg)
+    for path in CONFIG_COLUMNS:
+        if path in flat:
+            row[path] = _coerce(flat[path], COLUMNS[path])
+    row["trial_id"] = meta.get("trial_id") or None
+    row["strategy"] = row.get("control.strategy") or meta.get("strategy") or None
+    y0 = row.get("start.y0_m")
+    row["y0_m"] = y0 if y0 is not None else _coerce(meta.get("y0_m"), pl.Float64)
+    seed = row.get("seed")
+    row["seed"] = seed if seed is not None else _coerce(meta.get("seed"), pl.Int64)
+    for key in ("schema_version", "climb_version", "pybullet_version"):
+        row[key] = meta.get(key) or None
+    final = rec.metadata.get("trial", {})
+    row["recorder_termination_reason"] = final.get("termination_reason") or None
+    row["recorder_outcome"] = final.get("recorder_outcome") or None
+    return flat
+
+
+def _coerce(value: Any, dtype: pl.DataType) -> Any:
+    if value is None:
+        return None
+    try:
+        if dtype == pl.Float64:
+            v = float(value)
+            return v if math.isfinite(v) else None
+        if dtype == pl.Int64:
+            return int(value) if not isinstance(value, bool) else None
+        if dtype == pl.Boolean:
+            return value if isinstance(value, bool) else None
+        return str(value)
+    except (TypeError, ValueError):
+        return None
+
+
+def _dims(flat: dict[str, Any]) -> dict[str, float]:
+    def get(path: str) -> float:
+        v = _coerce(flat.get(path), pl.Float64)
+        return v if v is not None and v > 0 else float(_DEFAULT_FLAT[path])
+    return {"length_m": get("robot.length_m"), "width_m": get("robot.width_m"),
+            "b_m": get("control.region_b_m"), "rate_hz": get("control.rate_hz")}
+
+
+def is_finished(rec: TrialRecording) -> bool:
+    """The recording ended properly: a footer, and not left under the ``.part`` name."""
+    return rec.complete and not rec.path.name.endswith(".part")
+
+
+def _missing(rec: TrialRecording) -> list[str]:
+    return [t for t in REQUIRED_TOPICS if not len(rec.topic(t))]
+
+
+def analyze_recording(rec: TrialRecording, cfg: ClassifyConfig = ClassifyConfig()) -> dict[str, Any]:
+    """One row (dict keyed by `COLUMNS`) for a read recording. Never raises for bad data."""
+    row = empty_row(rec.path)
+    row["complete"] = rec.complete
+    finished = is_finished(rec)
+    flat = _meta_fields(rec, row)
+    problems: list[str] = []
+    if not rec.complete:
+        problems.append(rec.error or "incomplete recording")
+    elif not finished:
+        problems.append("unfinished recording (*.mcap.part: the recorder did not finish it)")
+    missing = _missing(rec)
+    fatal = bool(missing)
+    if missing:
+        problems.append(f"topic {', '.join(missing)} missing (no messages)")
+    version = rec.trial_meta.get("schema_version")
+    if version is not None and version != SCHEMA_VERSION:
+        fatal = True
+        problems.append(f"unknown schema version {version!r} (this climb reads "
+                        f"{SCHEMA_VERSION!r}): analyse it with the climb that recorded it")
+    try:
+        _analyze_into(rec, row, flat, cfg)
+    except AnalyzeError as exc:
+        problems.append(str(exc))
+        fatal = True  # what was computed before the bad topic stays (topics are independent)
+    row["status"] = "incomplete" if not finished else ("error" if fatal else "ok")
+    row["error"] = "; ".join(problems)[:400] if problems else None
+    return row
+
+
+def _analyze_into(rec: TrialRecording, row: dict[str, Any], flat: dict[str, Any],
+                  cfg: ClassifyConfig) -> None:
+    dims = _dims(flat)
+    robot_td, sphere_td = rec.topic("/robot/state"), rec.topic("/sphere/state")
+    if len(robot_td) and len(sphere_td):
+        robot = frames.body_frame(robot_td, "/robot/state")
+        sphere = frames.body_frame(sphere_td, "/sphere/state")
+        both = robot.join(sphere, on="t_ns", how="inner", suffix="_sphere")
+        row["n_steps"] = both.height
+        if both.height:
+            t = both.get_column("t_s").to_numpy()
+            rxyz = both.select("x_m", "y_m", "z_m").to_numpy()
+            q = both.select("qx", "qy", "qz", "qw").to_numpy()
+            sxyz = both.select("x_m_sphere", "y_m_sphere", "z_m_sphere").to_numpy()
+            roll, pitch = roll_pitch_rad(q)
+            row["max_abs_roll_rad"] = float(np.abs(roll).max())
+            row["max_abs_pitch_rad"] = float(np.abs(pitch).max())
+            row["max_tilt_rad"] = float(tilt_rad(q).max())
+            row["robot_travel_m"] = float(np.hypot(*(rxyz[-1, :2] - rxyz[0, :2])))
+            row["sphere_travel_m"] = float(np.hypot(*(sxyz[-1, :2] - sxyz[0, :2])))
+            row["duration_s"] = float(t[-1] - t[0])
+            load = _final_load(rec, cfg, dims["rate_hz"])
+            row["final_sphere_load_n"] = load
+            out: Outcome = classify(t, rxyz, q, sxyz, length_m=dims["length_m"],
+                                    width_m=dims["width_m"], final_load_n=load,
+                                    complete=is_finished(rec), cfg=cfg)
+            row["outcome"], row["failure_mode"] = out.outcome, out.failure_mode
+            row["t_outcome_s"], row["outcome_reason"] = out.t_outcome_s, out.reason
+            s_last = rotate_inverse(normalised(q[-1:]), sxyz[-1:] - rxyz[-1:])[0]
+            row["final_sphere_x_robot_m"] = float(s_last[0])
+            row["final_sphere_y_robot_m"] = float(s_last[1])
+    stab_td = rec.topic("/stability")
+    if len(stab_td):
+        stab = frames.stability_frame(stab_td)
+        rt = region_times(stab, length_m=dims["length_m"], width_m=dims["width_m"], b_m=dims["b_m"])
+        row["t_enter_d2_s"], row["t_enter_d1_d2_s"] = rt.t_enter_d2_s, rt.t_enter_d1_d2_s
+        row["t_s_negative_s"], row["min_s_rad"] = rt.t_s_negative_s, rt.min_s_rad
+        row["flag_disagreements"] = rt.flag_disagreements
+        row["t_d2_before_s_negative_s"] = rt.t_d2_before_s_negative_s
+    cmd_td = rec.topic("/command")
+    if len(cmd_td):
+        cmd = frames.command_frame(cmd_td)
+        m = cmd.get_column("motion").to_numpy()
+        row["motion_switches"] = int((m[1:] != m[:-1]).sum()) if len(m) > 1 else 0
+        for k in range(4):
+            row[f"share_motion_{k}"] = float((m == k).mean()) if len(m) else None
+    rec_out = row.get("recorder_outcome")
+    if rec_out and row["outcome"]:
+        ours_climbed = row["outcome"] == "climbed"
+        if rec_out in ("climbed", "tipped"):
+            row["recorder_disagrees"] = rec_out != row["outcome"]
+        else:  # "not_climbed" (or anything else): only climbed-or-not is comparable
+            row["recorder_disagrees"] = ours_climbed
+
+
+def _final_load(rec: TrialRecording, cfg: ClassifyConfig, rate_hz: float) -> float | None:
+    td = rec.topic("/contacts")
+    if not len(td):
+        return None
+    last = max(1, int(math.ceil(cfg.final_window_s * rate_hz)) + 1)
+    loads = frames.sphere_load_n(td, cfg.robot_body, cfg.sphere_body, last=last)
+    return float(np.median(loads)) if len(loads) else None
+
+
+def analyze_file(path: str | Path, cfg: ClassifyConfig = ClassifyConfig()) -> dict[str, Any]:
+    """Read `path` once (only `ANALYSIS_TOPICS`) and return its row; never raises for a bad file."""
+    try:
+        rec = read_trial(path, topics=set(ANALYSIS_TOPICS))
+    except ClimbError as exc:
+        row = empty_row(path)
+        row["status"], row["error"] = "error", str(exc)
+        return row
+    try:
+        return analyze_recording(rec, cfg)
+    except Exception as exc:  # a bug, not bad input: keep the folder going, say so
+        row = empty_row(path)
+        row["status"] = "error"
+        row["error"] = f"analysis failed (internal error, please report): {type(exc).__name__}: " \
+                       f"{' '.join(str(exc).split())[:160]}"
+        return row
+
+
+def trial_series(rec: TrialRecording) -> pl.DataFrame:
+    """Fig. 11's time series: t_s, p2_x_m, p2_y_m (robot frame), s_rad, motion,
+    in_d2, in_d1_d2 (recomputed). Joined on the /stability times."""
+    flat = _flatten(rec.config or {})
+    dims = _dims(flat)
+    stab = frames.stability_frame(rec.topic("/stability"))
+    d2, d12 = region_masks(stab, length_m=dims["length_m"], width_m=dims["width_m"], b_m=dims["b_m"])
+    out = stab.select("t_ns", "t_s", "p2_x_m", "p2_y_m", "s_rad").with_columns(
+        pl.Series("in_d2", d2), pl.Series("in_d1_d2", d12))
+    cmd_td = rec.topic("/command")
+    if len(cmd_td):
+        cmd = frames.command_frame(cmd_td).select("t_ns", "motion")
+        out = out.join(cmd, on="t_ns", how="left")
+    else:
+        out = out.with_columns(pl.lit(None, dtype=pl.Int64).alias("motion"))
+    return out
+
+
+def metrics_text(row: dict[str, Any]) -> str:
+    """Human-readable listing of one row (for `climb analyze ONE.mcap`)."""
+    lines = []
+    for name in COLUMNS:
+        if name in CONFIG_COLUMNS:
+            continue
+        v = row.get(name)
+        if isinstance(v, float):
+            v = f"{v:.4g}"
+        lines.append(f"{name:28s} {v}")
+    return "\n".join(lines)
+

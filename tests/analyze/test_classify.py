@@ -1,0 +1,137 @@
+"""Outcome labels from poses alone: each outcome, each failure mode, and the borders."""
+
+import math
+
+import numpy as np
+import pytest
+
+from analyze.classify import ClassifyConfig, classify, rotate_inverse
+from analyze.metrics import analyze_file
+from tests.synthetic import SCENARIOS, rpy_to_quat, scenario, write_trial
+
+EXPECTED = {"climbed": ("climbed", None), "tipped": ("tipped", None),
+            "slid_sideways": ("slid", "slid_sideways"), "riding_sphere": ("slid", "riding_sphere"),
+            "sphere_ahead": ("slid", "sphere_ahead"), "stalled": ("slid", "stalled")}
+
+
+def _classify(trial, *, complete=True, final_load_n=None, cfg=ClassifyConfig()):
+    q = np.array([rpy_to_quat(*r) for r in trial.robot_rpy])
+    load = float(np.median(trial.sphere_load_n[-31:])) if final_load_n is None else final_load_n
+    return classify(trial.t_s, trial.robot_xyz, q, trial.sphere_xyz,
+                    length_m=trial.config.robot.length_m, width_m=trial.config.robot.width_m,
+                    final_load_n=load, complete=complete, cfg=cfg)
+
+
+@pytest.mark.parametrize("kind", SCENARIOS)
+def test_each_scenario_gets_its_label(kind):
+    out = _classify(scenario(kind))
+    assert (out.outcome, out.failure_mode) == EXPECTED[kind], out.reason
+
+
+@pytest.mark.parametrize("kind", SCENARIOS)
+def test_label_survives_the_file_round_trip(kind, tmp_path):
+    row = analyze_file(write_trial(tmp_path / f"{kind}.mcap", scenario(kind)))
+    assert row["status"] == "ok", row["error"]
+    assert (row["outcome"], row["failure_mode"]) == EXPECTED[kind], row["outcome_reason"]
+
+
+@pytest.mark.parametrize("yaw", [0.0, 1.2, -2.5, math.pi])
+def test_labels_do_not_depend_on_heading_or_position(yaw):
+    for kind in ("climbed", "sphere_ahead", "slid_sideways"):
+        out = _classify(scenario(kind, yaw_rad=yaw, origin_xy=(-3.0, 7.0)))
+        assert (out.outcome, out.failure_mode) == EXPECTED[kind]
+
+
+def test_recorder_opinion_is_not_used(tmp_path):
+    # the file claims climbed_over; the poses say the sphere went out by the side
+    p = write_trial(tmp_path / "liar.mcap", scenario("slid_sideways"),
+                    termination_reason="climbed_over", recorder_outcome="climbed")
+    row = analyze_file(p)
+    assert row["outcome"] == "slid"
+    assert row["recorder_disagrees"] is True
+
+
+def test_climbed_time_is_when_sphere_behind_and_robot_level():
+    tr = scenario("climbed")
+    out = _classify(tr)
+    # sphere passes -L/2 - margin at ~6.1 s; the robot is level (tilt < 10 deg) well before 6.5 s
+    assert 5.9 < out.t_outcome_s < 6.5
+
+
+def _sphere_at_rear(offset_m):
+    """A level robot on the ground with the sphere parked `offset_m` beyond the rear
+    border (-L/2 - rear_margin) from t = 1 s to the end."""
+    tr = scenario("sphere_ahead")  # robot level on the ground at the end
+    cfg = ClassifyConfig()
+    L = tr.config.robot.length_m
+    border = -L / 2 - cfg.rear_margin_m
+    q = np.array([rpy_to_quat(*r) for r in tr.robot_rpy])
+    n = tr.n
+    local = np.tile([0.0, -0.05, tr.config.sphere.radius_m], (n, 1))
+    local[:, 0] = np.where(tr.t_s > 3.0, border + offset_m, 0.1)
+    # place the sphere in the world from its robot-frame position (inverse of rotate_inverse)
+    world = np.empty_like(local)
+    for i in range(n):
+        qi = q[i:i + 1]
+        # rotate forward = inverse of inverse: use conj quaternion
+        qc = qi * np.array([-1, -1, -1, 1])
+        world[i] = tr.robot_xyz[i] + rotate_inverse(qc, local[i:i + 1])[0]
+    world[:, 2] = tr.config.sphere.radius_m
+    tr.sphere_xyz = world
+    return tr
+
+
+def test_border_rear_margin_one_millimetre_each_side():
+    behind = _classify(_sphere_at_rear(-0.001), final_load_n=0.0)
+    assert behind.outcome == "climbed"
+    short = _classify(_sphere_at_rear(+0.001), final_load_n=0.0)
+    assert short.outcome == "slid"
+
+
+def test_border_tip_angle():
+    tr = scenario("tipped")
+    cfg = ClassifyConfig()
+    peak = math.radians(60.0)
+    for factor, expected in ((0.99, "slid"), (1.01, "tipped")):
+        t2 = tr.copy()
+        t2.robot_rpy[:, 0] = np.minimum(t2.robot_rpy[:, 0], peak * factor)
+        out = _classify(t2, cfg=cfg)
+        assert out.outcome == expected, (factor, out.reason)
+
+
+def test_climbed_needs_hold_time_unless_recording_ends():
+    tr = scenario("climbed", duration_s=10.0)
+    # break the climbed condition 0.1 s after it starts: tilt the robot for the rest
+    t_climb = _classify(tr).t_outcome_s
+    t2 = tr.copy()
+    cut = t2.t_s > t_climb + 0.1
+    t2.robot_rpy[cut, 0] = 0.5   # 29 deg: not upright, not tipped
+    out = _classify(t2)
+    assert out.outcome != "climbed"
+    # the same short run at the very end of the recording counts
+    end = int(np.argmax(t2.t_s > t_climb + 0.1))
+    t3 = tr.copy()
+    for name in ("t_s", "robot_xyz", "robot_rpy", "sphere_xyz", "sphere_load_n"):
+        setattr(t3, name, getattr(t3, name)[:end])
+    assert _classify(t3).outcome == "climbed"
+
+
+def test_riding_versus_stalled_by_load():
+    tr = scenario("stalled")
+    assert _classify(tr, final_load_n=19.0).failure_mode == "stalled"
+    assert _classify(tr, final_load_n=21.0).failure_mode == "riding_sphere"
+
+
+def test_incomplete_recording_without_outcome_is_undecided():
+    tr = scenario("slid_sideways")
+    out = _classify(tr, complete=False)
+    assert out.outcome is None and out.failure_mode is None
+    # but a tip-over seen before the cut is still a tip-over
+    assert _classify(scenario("tipped"), complete=False).outcome == "tipped"
+
+
+def test_too_few_samples():
+    tr = scenario("climbed")
+    out = classify(tr.t_s[:1], tr.robot_xyz[:1], np.array([[0, 0, 0, 1.0]]), tr.sphere_xyz[:1],
+                   length_m=0.47, width_m=0.33, final_load_n=None, complete=True)
+    assert out.outcome is None

@@ -1,0 +1,134 @@
+"""The report: files written, HTML self-contained and escaped, paper comparison logic."""
+
+import re
+
+import polars as pl
+import pytest
+
+from analyze.batch import analyze_paths, rows_to_frame
+from analyze.metrics import empty_row
+from analyze.report import Section, counts_table, paper_comparison, write_report
+from climb.config import PAPER_Y0_M, TrialConfig
+from tests.synthetic import scenario, write_trial
+
+
+@pytest.fixture(scope="module")
+def report_dir(tmp_path_factory):
+    tmp_path = tmp_path_factory.mktemp("report")
+    runs = tmp_path / "runs"
+    for seed in range(2):
+        cfg = TrialConfig(seed=seed)
+        write_trial(runs / f"fa_{seed}.mcap", scenario("climbed", config=cfg))
+    cfg = TrialConfig().with_overrides({"control.strategy": "baseline"})
+    write_trial(runs / "base.mcap", scenario("riding_sphere", config=cfg))
+    evil = runs / "<img src=x onerror=alert(1)>.mcap"
+    evil.write_bytes(b"<img src=x onerror=alert(2)>")
+    trials = analyze_paths([runs], workers=1)
+    out = tmp_path / "report"
+    sec = Section("Sensitivity <b>", markdown="a heat map", html="<p>heat</p>",
+                  figures={"heat_friction": _tiny_png()})
+    path = write_report(trials, out, title="t & <t>", extra_sections=[sec])
+    return out, path, trials
+
+
+def _tiny_png():
+    from analyze.figures import _png
+    import matplotlib.pyplot as plt
+    fig = plt.figure(figsize=(1, 1))
+    return _png(fig)
+
+
+def test_writes_every_output(report_dir):
+    out, path, trials = report_dir
+    assert path == out / "report.html"
+    for name in ("trials.parquet", "trials.csv", "summary.md", "report.html",
+                 "figures/fig9_climbed_per_offset.png", "figures/fig11_trial1.png",
+                 "figures/fig11_trial2.png", "figures/heat_friction.png"):
+        assert (out / name).stat().st_size > 0, name
+    back = pl.read_parquet(out / "trials.parquet")
+    assert back.height == 4
+    assert {"robot.sprocket_radius_m", "control.strategy", "start.y0_m", "seed"} <= set(back.columns)
+    assert back.filter(pl.col("control.strategy") == "baseline").height == 1
+    csv = pl.read_csv(out / "trials.csv")
+    assert csv.height == 4 and "t_enter_d2_s" in csv.columns
+
+
+def test_html_is_self_contained_and_escaped(report_dir):
+    out, path, _ = report_dir
+    text = path.read_text()
+    assert "<img src=x" not in text and "&lt;img src=x onerror=alert(1)&gt;" in text
+    assert "Sensitivity &lt;b&gt;" in text and "t &amp; &lt;t&gt;" in text
+    srcs = re.findall(r'src="([^"]*)"', text)
+    assert srcs and all(s.startswith("data:image/png;base64,") for s in srcs)
+    assert "http://" not in text and "https://" not in text
+    assert text.count("<img") == 4  # fig 9, two fig 11, the extra section's figure
+
+
+def test_summary_md_has_counts_and_comparison(report_dir):
+    out, _, _ = report_dir
+    md = (out / "summary.md").read_text()
+    assert "| fa | -0.1425 | 2 | 2 | 0 | 0 | 0 | 0 | 1.00 (0.34-1.00) |" in md
+    assert "Agreement with the paper" in md and "near t = 4.5 s" in md
+    assert "![heat_friction](figures/heat_friction.png)" in md
+
+
+def _rows(strategy, outcomes_by_offset):
+    rows = []
+    for y0, outcomes in outcomes_by_offset.items():
+        for i, o in enumerate(outcomes):
+            r = empty_row(f"{strategy}_{y0}_{i}.mcap")
+            r.update(strategy=strategy, y0_m=y0, seed=i, status="ok", outcome=o)
+            rows.append(r)
+    return rows
+
+
+def test_paper_comparison_fig9_verdicts():
+    fa_all = _rows("fa", {y: ["climbed"] * 3 for y in PAPER_Y0_M})
+    six_fail = {y: (["slid"] * 3 if i < 6 else ["climbed"] * 3) for i, y in enumerate(PAPER_Y0_M)}
+    five_fail = {y: (["slid"] * 3 if i < 5 else ["climbed"] * 3) for i, y in enumerate(PAPER_Y0_M)}
+    comp = paper_comparison(rows_to_frame(fa_all + _rows("baseline", six_fail)))
+    assert comp[0]["verdict"] == "agrees" and comp[1]["verdict"] == "agrees"
+    comp = paper_comparison(rows_to_frame(fa_all[:-1] + _rows("fa", {0.0: ["slid"]})
+                                          + _rows("baseline", five_fail)))
+    assert comp[0]["verdict"] == "disagrees" and comp[1]["verdict"] == "disagrees"
+    comp = paper_comparison(rows_to_frame(_rows("fa", {-0.1425: ["climbed"]})))
+    assert comp[0]["verdict"] == "no data" and comp[1]["verdict"] == "no data"
+
+
+def test_paper_comparison_fig11_timing():
+    r = empty_row("x.mcap")
+    r.update(strategy="fa", y0_m=-0.1425, status="ok", outcome="climbed",
+             t_enter_d2_s=0.0, t_d2_before_s_negative_s=4.2, t_s_negative_s=6.5)
+    comp = {c["item"].split(": ")[-1]: c for c in paper_comparison(rows_to_frame([r]), [r])}
+    assert comp["P2 enters D2"]["verdict"] == "agrees"      # 4.2 within 1 s of 4.5
+    assert comp["S < 0"]["verdict"] == "disagrees"          # 6.5 vs 5.2
+    assert comp["order and result"]["verdict"] == "agrees"
+
+
+def test_counts_table_rates_carry_wilson_intervals():
+    df = rows_to_frame(_rows("fa", {-0.1: ["climbed", "climbed", "slid", None]}))
+    c = counts_table(df).row(0, named=True)
+    assert (c["n_files"], c["n_analysed"], c["climbed"], c["undecided"]) == (4, 3, 2, 1)
+    assert c["rate"] == pytest.approx(2 / 3)
+    assert c["ci_low"] < c["rate"] < c["ci_high"]
+
+
+def test_empty_set_still_writes_a_report(tmp_path):
+    path = write_report(rows_to_frame([]), tmp_path / "r")
+    assert path.exists() and "No fa trial" in path.read_text()
+
+
+def test_baseline_failures_reaching_d1_d2_disagree_with_the_paper():
+    r = empty_row("b.mcap")
+    r.update(strategy="baseline", y0_m=0.0, status="ok", outcome="slid", t_enter_d1_d2_s=2.0)
+    comp = {c["item"]: c for c in paper_comparison(rows_to_frame([r]))}
+    assert comp["Fig. 9, baseline failures"]["verdict"] == "disagrees"
+
+
+def test_fig11_d2_time_zero_is_used_not_skipped():
+    r = empty_row("x.mcap")
+    r.update(strategy="fa", y0_m=-0.1425, status="ok", outcome="climbed",
+             t_enter_d2_s=3.0, t_d2_before_s_negative_s=0.0, t_s_negative_s=5.0)
+    comp = {c["item"].split(": ")[-1]: c for c in paper_comparison(rows_to_frame([r]), [r])}
+    assert comp["P2 enters D2"]["ours"].startswith("0.00 s")
+    assert comp["P2 enters D2"]["verdict"] == "disagrees"
