@@ -35,6 +35,7 @@ from climb.errors import ConfigError
 STRATEGIES = ("baseline", "fa", "fa_dwell")
 FRICTION_MODELS = ("pyramid", "cone")
 TRACK_MODELS = ("belt", "wheels")
+MISSING_POINT_MODES = ("none", "hold")
 
 #: The paper's nine initial sphere offsets (m, robot frame y).
 PAPER_Y0_M = (-0.1425, -0.1225, -0.1025, -0.0825, -0.0625, -0.0425, -0.0225, -0.0025, 0.0)
@@ -193,6 +194,11 @@ class ControlConfig:
     region_b_m: float = 0.0825
     """b: width of region D2 along the right edge (paper: the grouser band width)."""
     dwell_s: float = 0.5
+    missing_point: str = "none"
+    """What sensing does when a crawler has no ground contact (P1 or P3 missing):
+    "none" = the point is missing, S undefined, the controller's motion 0 (default);
+    "hold" = use the last point seen on that side, carried with the robot frame (as a
+    controller reading its latest contact message would; ours, for the sensitivity study)."""
     """fa_dwell only: minimum time a Motion 1/2 choice is kept before switching."""
 
     def __post_init__(self) -> None:
@@ -203,6 +209,9 @@ class ControlConfig:
         _positive("control.rate_hz", self.rate_hz)
         _positive("control.region_b_m", self.region_b_m)
         _non_negative("control.dwell_s", self.dwell_s)
+        if self.missing_point not in MISSING_POINT_MODES:
+            raise ConfigError(f"control.missing_point = {self.missing_point!r}: must be one of "
+                              f"{', '.join(MISSING_POINT_MODES)}")
 
 
 @dataclass(frozen=True)

@@ -156,6 +156,7 @@ def _loop(world: World, cfg: TrialConfig, writer: TrialWriter, n_sub: int, perio
     start_pose = None
     t_end_ns = 0
     write = writer.write
+    held: dict | None = {} if cc.missing_point == "hold" else None
     for k in range(n_steps + 1):
         t_ns = k * period_ns
         t_end_ns = t_ns
@@ -165,7 +166,7 @@ def _loop(world: World, cfg: TrialConfig, writer: TrialWriter, n_sub: int, perio
         s_lin, s_ang = world.sphere_velocity()
         contacts = world.contacts()
         obs = observe(t_ns * 1e-9, contacts, com, q, s_pos, com_height_m=geom.com_height_m,
-                      length_m=rc.length_m, width_m=rc.width_m, region_b_m=cc.region_b_m)
+                      length_m=rc.length_m, width_m=rc.width_m, region_b_m=cc.region_b_m, held=held)
         cmd = controller.step(obs)
         origin = obs.frame.origin
         if start_pose is None:

@@ -131,10 +131,23 @@ def _xy(frame: RobotFrame, p: Vec3 | None) -> Vec2 | None:
 
 def observe(t_s: float, contacts: list[RawContact], com: Vec3, q: tuple[float, float, float, float],
             sphere_pos: Vec3, *, com_height_m: float, length_m: float, width_m: float,
-            region_b_m: float) -> Observation:
-    """Build the Observation of one control step."""
+            region_b_m: float, held: dict[str, Vec3] | None = None) -> Observation:
+    """Build the Observation of one control step.
+
+    `held` (``control.missing_point = "hold"``): robot-frame P1/P3 last seen; a missing
+    ground point is replaced by its held value (moved with the robot frame), and the dict
+    is updated with every point seen now.
+    """
     frame = robot_frame(com, q, com_height_m)
     p1, p2, p3 = contact_points(contacts, frame)
+    if held is not None:
+        for key, pt in (("p1", p1), ("p3", p3)):
+            if pt is not None:
+                held[key] = frame.to_robot(pt)
+        if p1 is None and "p1" in held:
+            p1 = frame.to_world(held["p1"])
+        if p3 is None and "p3" in held:
+            p3 = frame.to_world(held["p3"])
     p1r, p2r, p3r = _xy(frame, p1), _xy(frame, p2), _xy(frame, p3)
     pr = frame.gravity_foot(com)
     s = None

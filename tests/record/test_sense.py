@@ -45,3 +45,16 @@ def test_observation_regions_and_s_sign():
                     (0, 0, 0, 1), (0, 0, 0), **kw)
     assert not ahead.in_d2 and not ahead.in_d1 and ahead.s_rad > 0
     assert len(ahead.theta_rad) == 3 and math.isclose(ahead.s_rad, min(ahead.theta_rad[:2]))
+
+
+def test_hold_replaces_a_missing_crawler_point_with_the_last_one_seen():
+    kw = dict(com_height_m=0.0475, length_m=0.47, width_m=0.33, region_b_m=0.0825)
+    both = [contact("robot", "ground", (-0.2, 0.15, 0), 30.0), contact("robot", "ground", (-0.2, -0.15, 0), 30.0),
+            contact("robot", "sphere", (0.2, 0.0, 0.0), 10.0)]
+    held: dict = {}
+    observe(0.0, both, (0, 0, 0.0475), (0, 0, 0, 1), (0.2, 0, 0.05), held=held, **kw)
+    # The robot moved 0.1 m forward and the right crawler lost contact: P3 carried along.
+    one = [both[0], both[2]]
+    o = observe(0.1, one, (0.1, 0, 0.0475), (0, 0, 0, 1), (0.2, 0, 0.05), held=held, **kw)
+    assert o.p3 == pytest.approx((-0.1, -0.15, 0.0)) and o.s_rad is not None
+    assert observe(0.1, one, (0.1, 0, 0.0475), (0, 0, 0, 1), (0.2, 0, 0.05), **kw).s_rad is None
