@@ -28,6 +28,7 @@ test-fast: install
 bench: install
 	$(PY) benchmarks/record_bench.py
 	$(PY) benchmarks/analyze_bench.py
+	$(PY) benchmarks/replay_bench.py
 
 clean:
 	rm -rf $(VENV) .pytest_cache

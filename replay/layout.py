@@ -18,6 +18,7 @@ Entity tree (all 3D positions in metres, world frame unless under ``/world/robot
     /world/contacts/normal_force   normal-force arrows (m per N: ReplayOptions.force_scale_m_per_n)
     /world/support/p1|p2|p3        P1, P2, P3 (P2 coloured by region)
     /world/support/triangle        P1 P2 P3 outline
+    /world/trajectory/robot|sphere paths of the robot origin O and the sphere centre (static)
     /plots/s/{s,zero}              S (rad) and its zero line
     /plots/theta/{theta_1,theta_2,theta_3}  (rad)
     /plots/p2/{x,y,d2_y_min,d2_y_max}       P2 in the robot frame (m), D2's y bounds
@@ -46,6 +47,7 @@ SUPPORT_P1 = "/world/support/p1"
 SUPPORT_P2 = "/world/support/p2"
 SUPPORT_P3 = "/world/support/p3"
 SUPPORT_TRIANGLE = "/world/support/triangle"
+TRAJECTORY = "/world/trajectory"
 LOG = "/log"
 
 PLOT_S = "/plots/s"
@@ -72,12 +74,22 @@ SERIES: dict[str, str] = {
 
 
 @dataclass(frozen=True)
+class Camera:
+    """Initial eye of the 3D view (world frame, m), orbiting `look_target_m`."""
+
+    position_m: tuple[float, float, float]
+    look_target_m: tuple[float, float, float]
+    tracking_entity: str | None = None
+
+
+@dataclass(frozen=True)
 class ViewSpec:
     """One view: kind is "spatial3d", "timeseries" or "textlog"; origin an entity path."""
 
     kind: str
     name: str
     origin: str
+    camera: Camera | None = None
 
 
 @dataclass(frozen=True)
@@ -95,9 +107,32 @@ class Layout:
     timeline: str = TIMELINE
 
 
-def default_layout() -> Layout:
-    """3D view (with the text log under it) beside a column of time-series panels."""
-    left = Split("vertical", (ViewSpec("spatial3d", "3D", WORLD),
+#: Direction from the scene centre to the eye: behind, to the right, above (unit-free).
+EYE_DIRECTION = (-0.6, -0.75, 0.5)
+#: Closest the eye comes to the scene centre (m): the robot is 0.47 m long.
+MIN_EYE_DISTANCE_M = 1.3
+
+
+def camera_for(bounds_m: tuple[tuple[float, float, float], tuple[float, float, float]] | None) -> Camera:
+    """An eye on the box `bounds_m` = (min xyz, max xyz) the robot travels through (world, m):
+    looking at its centre from behind-right and above, far enough to see all of it."""
+    lo, hi = bounds_m or ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+    centre = tuple((a + b) / 2 for a, b in zip(lo, hi))
+    extent = max(hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2])
+    dist = max(MIN_EYE_DISTANCE_M, 1.1 * extent + 0.5)
+    norm = sum(c * c for c in EYE_DIRECTION) ** 0.5
+    eye = tuple(c + dist * d / norm for c, d in zip(centre, EYE_DIRECTION))
+    return Camera(eye, centre)  # type: ignore[arg-type]
+
+
+def default_layout(robot_bounds_m: tuple[tuple[float, float, float], tuple[float, float, float]]
+                   | None = None) -> Layout:
+    """3D view (with the text log under it) beside a column of time-series panels.
+
+    `robot_bounds_m`: (min xyz, max xyz) of the robot's recorded positions (world, m), which
+    the 3D eye frames (see `camera_for`).
+    """
+    left = Split("vertical", (ViewSpec("spatial3d", "3D", WORLD, camera_for(robot_bounds_m)),
                               ViewSpec("textlog", "Log", LOG)), (4.0, 1.0))
     right = Split("vertical", (
         ViewSpec("timeseries", "S (Force-Angle stability)", PLOT_S),

@@ -37,6 +37,8 @@ def analyze(rec: TrialRecording) -> tuple[dict[str, Any] | None, str | None]:
         return None, f"analyze_recording failed: {type(exc).__name__}: {text}"
     if not isinstance(result, dict):
         return None, f"analyze_recording returned {type(result).__name__}, not a dict"
+    if result.get("status") == "error":
+        return None, f"analysis error: {result.get('error') or 'unknown'}"
     return result, None
 
 
@@ -57,6 +59,9 @@ def load_replay(path: str | Path, *, with_analysis: bool = True) -> ReplayData:
         return replay_data(rec, analysis=analysis, analysis_note=note)
     except ClimbError:
         raise
+    except RecursionError as exc:  # a hostile, absurdly nested message
+        raise ReplayError(f"{p}: a message is nested too deeply to decode; "
+                          "is it a climb recording?") from exc
     except (KeyError, TypeError, ValueError, AttributeError) as exc:
         raise ReplayError(f"{p}: messages do not match the climb schemas ({type(exc).__name__}: "
                           f"{exc}); is it a climb recording?") from exc

@@ -7,9 +7,10 @@
   ``log_time`` timeline is switched off, and the recording id is derived from the trial,
   so the file does not depend on when it was made. Written to a hidden ``.part`` name and
   renamed when finished.
-- `rerun_command(...)`: the argv of the `rerun` CLI (native viewer or web viewer + gRPC
-  server bound to one address; the Python `serve_grpc`/`serve_web_viewer` cannot choose
-  the bind address, the CLI can).
+- `send_grpc(data, url)`: the same data sent to a running rerun gRPC server.
+- `viewer_command` / `serve_command`: the argv of the `rerun` CLI (native viewer; web
+  viewer + gRPC proxy bound to one address: the Python `serve_grpc`/`serve_web_viewer`
+  cannot choose the bind address, the CLI can).
 """
 
 from __future__ import annotations
@@ -41,6 +42,8 @@ P2_RGBA = np.array([[220, 30, 30, 255], [250, 200, 0, 255], [0, 200, 220, 255],
                     [30, 200, 60, 255]], np.uint8)
 P2_REGION_NAMES = ("outside D1 and D2", "in D2 only", "in D1 only", "in D1 ∩ D2")
 
+TRAJECTORY_RGBA = {"robot": (230, 130, 30), "sphere": (120, 90, 60)}
+
 SERIES_RGBA: dict[str, tuple[int, int, int]] = {
     "s": (230, 60, 40), "zero": (150, 150, 150), "theta_1": (230, 60, 40),
     "theta_2": (40, 140, 230), "theta_3": (150, 150, 150), "x": (40, 140, 230),
@@ -60,7 +63,13 @@ class ReplayOptions:
 # ------------------------------------------------------------------------ blueprint
 def _view(spec: L.ViewSpec) -> rrb.View:
     if spec.kind == "spatial3d":
-        return rrb.Spatial3DView(origin=spec.origin, name=spec.name)
+        eye = None
+        if spec.camera is not None:
+            eye = rrb.EyeControls3D(position=spec.camera.position_m,
+                                    look_target=spec.camera.look_target_m,
+                                    eye_up=(0.0, 0.0, 1.0),
+                                    tracking_entity=spec.camera.tracking_entity)
+        return rrb.Spatial3DView(origin=spec.origin, name=spec.name, eye_controls=eye)
     if spec.kind == "timeseries":
         return rrb.TimeSeriesView(origin=spec.origin, name=spec.name)
     if spec.kind == "textlog":
@@ -81,7 +90,7 @@ def build_blueprint(layout: L.Layout) -> rrb.Blueprint:
     """The rerun blueprint of `layout` (pure: builds a value, sends nothing)."""
     return rrb.Blueprint(
         _node(layout.root),
-        rrb.TimePanel(state="expanded", timeline=layout.timeline),
+        rrb.TimePanel(state="collapsed", timeline=layout.timeline),
         rrb.BlueprintPanel(state="collapsed"),
         rrb.SelectionPanel(state="collapsed"),
         auto_views=False,
@@ -102,7 +111,7 @@ def _frame_paths(data: ReplayData) -> dict[str, str]:
             return paths[frame]
         pose = data.poses.get(frame)
         parent = pose.parent if pose is not None and depth < 50 else "world"
-        paths[frame] = f"{path(parent, depth + 1)}/{frame}"
+        paths[frame] = f"{path(parent, depth + 1)}/{_safe(frame)}"
         return paths[frame]
 
     for frame in data.poses:
@@ -189,6 +198,12 @@ def log_replay(rec: rr.RecordingStream, data: ReplayData, opts: ReplayOptions = 
         rec.send_columns(paths[frame], indexes=_time(pose.t_ns),
                          columns=rr.Transform3D.columns(translation=pose.translation_m,
                                                         quaternion=pose.rotation_xyzw))
+    for frame, pose in data.poses.items():
+        if paths[frame].count("/") == 2 and len(pose.t_ns) > 1:  # children of /world only
+            path = pose.translation_m[np.isfinite(pose.translation_m).all(axis=1)]
+            rec.log(f"{L.TRAJECTORY}/{_safe(frame)}",
+                    rr.LineStrips3D([path], colors=[TRAJECTORY_RGBA.get(frame, (90, 90, 90))],
+                                    radii=0.003), static=True)
     robot = paths.get("robot", L.ROBOT)
     d1_path = L.REGION_D1.replace(L.ROBOT, robot)
     d2_path = L.REGION_D2.replace(L.ROBOT, robot)
@@ -256,7 +271,20 @@ def log_replay(rec: rr.RecordingStream, data: ReplayData, opts: ReplayOptions = 
                                                     level=[e.level for e in data.log]))
 
 
-def _recording(data: ReplayData) -> rr.RecordingStream:
+def data_layout(data: ReplayData) -> L.Layout:
+    """The default layout, its 3D eye framing where the robot goes."""
+    robot = data.poses.get("robot")
+    if robot is None or not len(robot.t_ns):
+        return L.default_layout()
+    xyz = robot.translation_m[np.isfinite(robot.translation_m).all(axis=1)]
+    if not len(xyz):
+        return L.default_layout()
+    lo, hi = xyz.min(axis=0), xyz.max(axis=0)
+    return L.default_layout((tuple(map(float, lo)), tuple(map(float, hi))))  # type: ignore[arg-type]
+
+
+def new_recording(data: ReplayData) -> rr.RecordingStream:
+    """A recording stream named after the trial, without the wall-clock log_time timeline."""
     rec = rr.RecordingStream(APP_ID, recording_id=data.title.replace(" ", "-"))
     rec.set_log_time_enabled(False)
     return rec
@@ -274,9 +302,9 @@ def write_rrd(data: ReplayData, path: str | Path, opts: ReplayOptions = ReplayOp
         part.unlink(missing_ok=True)
     except OSError as exc:
         raise ReplayError(f"{out}: cannot write ({exc.strerror})") from exc
-    rec = _recording(data)
+    rec = new_recording(data)
     try:
-        rec.save(part, default_blueprint=build_blueprint(L.default_layout()))
+        rec.save(part, default_blueprint=build_blueprint(data_layout(data)))
         log_replay(rec, data, opts)
         rec.flush()
         rec.disconnect()
@@ -286,6 +314,18 @@ def write_rrd(data: ReplayData, path: str | Path, opts: ReplayOptions = ReplayOp
     finally:
         part.unlink(missing_ok=True)
     return out
+
+
+def send_grpc(data: ReplayData, url: str, opts: ReplayOptions = ReplayOptions()) -> None:
+    """Send `data` with the default blueprint to a running rerun gRPC server at `url`
+    (``rerun+http://HOST:PORT/proxy``); the server keeps it for viewers that connect later."""
+    rec = new_recording(data)
+    try:
+        rec.connect_grpc(url, default_blueprint=build_blueprint(data_layout(data)))
+        log_replay(rec, data, opts)
+        rec.flush()
+    finally:
+        rec.disconnect()
 
 
 # ------------------------------------------------------------------------ viewers
@@ -301,19 +341,27 @@ def rerun_executable() -> str:
 
 
 def viewer_command(rrd: Path) -> list[str]:
-    """Open `rrd` in the native rerun viewer."""
-    return [rerun_executable(), str(rrd)]
+    """Open `rrd` in the native rerun viewer (its own gRPC port on loopback only)."""
+    return [rerun_executable(), str(rrd), "--bind", "127.0.0.1"]
 
 
-def serve_command(rrd: Path, *, bind: str, web_port: int, grpc_port: int) -> list[str]:
-    """Serve `rrd` to browsers: web viewer on `web_port`, gRPC on `grpc_port`, both on `bind`."""
-    return [rerun_executable(), str(rrd), "--serve-web", "--bind", bind,
+def serve_command(*, bind: str, web_port: int, grpc_port: int) -> list[str]:
+    """A web viewer on `web_port` and a gRPC proxy on `grpc_port`, both bound to `bind`.
+
+    No file argument: rerun 0.41 serving a file (``rerun FILE.rrd --serve-web``) keeps
+    one core busy forever after loading it; an empty proxy fed by `send_grpc` idles.
+    """
+    return [rerun_executable(), "--serve-web", "--bind", bind,
             "--web-viewer-port", str(web_port), "--port", str(grpc_port)]
+
+
+def grpc_url(*, host: str, grpc_port: int) -> str:
+    return f"rerun+http://{host}:{grpc_port}/proxy"
 
 
 def viewer_url(*, host: str, web_port: int, grpc_port: int) -> str:
     """The URL a browser opens to see what `serve_command` serves (WebGL renderer)."""
     from urllib.parse import quote
 
-    proxy = quote(f"rerun+http://{host}:{grpc_port}/proxy", safe="")
+    proxy = quote(grpc_url(host=host, grpc_port=grpc_port), safe="")
     return f"http://{host}:{web_port}/?url={proxy}&renderer=webgl"

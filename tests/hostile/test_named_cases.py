@@ -130,8 +130,6 @@ def _analyze_batch():
 
 #: Gaps found in other packages by these tests (reported to their owners); xfail until fixed.
 KNOWN_GAPS = {
-    ("replay", "message_deeply_nested"):
-        "replay/load.py does not catch RecursionError from json.loads: traceback",
 }
 
 
