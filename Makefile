@@ -16,8 +16,7 @@ $(VENV)/.installed: pyproject.toml
 	touch $@
 
 demo: install
-	$(CLIMB) record --strategy baseline --y0 -0.1425 --seed 0 --out data/runs
-	$(CLIMB) record --strategy fa --y0 -0.1425 --seed 0 --out data/runs
+	$(CLIMB) paper --out data/paper
 
 test: install
 	$(PY) -m pytest -q
@@ -29,6 +28,7 @@ bench: install
 	$(PY) benchmarks/record_bench.py
 	$(PY) benchmarks/analyze_bench.py
 	$(PY) benchmarks/replay_bench.py
+	$(PY) benchmarks/sweep_bench.py --trials 27
 
 clean:
 	rm -rf $(VENV) .pytest_cache

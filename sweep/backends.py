@@ -4,7 +4,8 @@ Both take the same jobs (config JSON + trial function name) and yield `TrialResu
 trials finish, so the sweep runner, progress and analysis do not know which one ran.
 
 - `LocalBackend(workers)`: a ``spawn`` process pool, one trial per process at a time,
-  the workers ignore SIGINT so that Ctrl-C reaches only the sweep, which stops them.
+  single-threaded numerical libraries in each; the workers ignore SIGINT so that Ctrl-C
+  reaches only the sweep, which stops them.
 - `RayBackend(address)`: one Ray task per trial (1 CPU each) on an existing cluster
   (``"auto"``, ``"HOST:PORT"``) or on the Ray instance this process already started.
   Each task records into a temporary folder on its node and returns the file's bytes,
@@ -18,6 +19,7 @@ import multiprocessing
 import os
 import signal
 import tempfile
+from contextlib import contextmanager
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from dataclasses import dataclass
 from pathlib import Path
@@ -60,6 +62,24 @@ def _ignore_sigint() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
+#: One thread per library in each worker: the pool already uses every core, and idle
+#: OpenBLAS threads spinning beside the other workers cost about 10 % (measured).
+SINGLE_THREAD_ENV = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1",
+                     "MKL_NUM_THREADS": "1", "POLARS_MAX_THREADS": "1"}
+
+
+@contextmanager
+def _worker_env(env: dict[str, str]):
+    """Set `env` (where not already set) while worker processes are started."""
+    added = {k: v for k, v in env.items() if k not in os.environ}
+    os.environ.update(added)
+    try:
+        yield
+    finally:
+        for k in added:
+            os.environ.pop(k, None)
+
+
 class LocalBackend:
     """A process pool on this machine (default: one worker per CPU)."""
 
@@ -80,8 +100,10 @@ class LocalBackend:
         self._pool = ProcessPoolExecutor(max_workers=min(self.workers, len(jobs)),
                                          mp_context=ctx, initializer=_ignore_sigint)
         try:
-            by_future: dict[Future, Job] = {
-                self._pool.submit(run_job, j.cfg_json, str(out_dir), trial_fn): j for j in jobs}
+            with _worker_env(SINGLE_THREAD_ENV):  # workers start (spawn) on submit
+                by_future: dict[Future, Job] = {
+                    self._pool.submit(run_job, j.cfg_json, str(out_dir), trial_fn): j
+                    for j in jobs}
             pending = set(by_future)
             while pending:
                 done, pending = wait(pending, return_when=FIRST_COMPLETED)
@@ -133,6 +155,8 @@ class RayBackend:
         self._refs: list = []
         self._connected_here = False
         if not self._ray.is_initialized():
+            if address and address != "auto":
+                _check_reachable(address)
             try:
                 self._ray.init(address=address, include_dashboard=False,
                                log_to_driver=False, configure_logging=False)
@@ -178,6 +202,21 @@ class RayBackend:
     def close(self) -> None:
         if self._connected_here and self._ray.is_initialized():
             self._ray.shutdown()
+
+
+def _check_reachable(address: str, timeout_s: float = 3.0) -> None:
+    """Fail fast (one line) when HOST:PORT does not accept connections: ray.init would
+    otherwise retry for minutes."""
+    import socket
+
+    host, sep, port = address.removeprefix("ray://").rpartition(":")
+    if not sep or not port.isdigit():
+        raise SweepError(f"--ray {address}: expected 'auto' or HOST:PORT")
+    try:
+        socket.create_connection((host, int(port)), timeout=timeout_s).close()
+    except OSError as exc:
+        raise SweepError(f"--ray {address}: cannot connect ({exc.strerror or exc}); is a Ray "
+                         f"head running there (`ray start --head`)?") from exc
 
 
 def _write_atomically(path: Path, data: bytes) -> None:

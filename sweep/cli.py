@@ -52,8 +52,13 @@ def make_backend(args: argparse.Namespace):
     return LocalBackend(args.workers)
 
 
-def _add_common(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--out", type=Path, required=True, help="output folder (created; resumable)")
+def _add_common(p: argparse.ArgumentParser, out_default: Path | None = None) -> None:
+    if out_default is None:
+        p.add_argument("--out", type=Path, required=True,
+                       help="output folder (created; re-running resumes)")
+    else:
+        p.add_argument("--out", type=Path, default=out_default,
+                       help=f"output folder (created; re-running resumes; default {out_default})")
     p.add_argument("--workers", type=int, default=None,
                    help="local worker processes (default: one per CPU)")
     p.add_argument("--ray", metavar="ADDRESS", default=None,
@@ -81,7 +86,7 @@ def add_parser(subparsers) -> None:
         description="Record the paper's grid (9 offsets x 3 seeds x {baseline, fa}), analyse "
                     "it and write the report that compares it with the paper's Fig. 9 and "
                     "Fig. 11. Prints the counts next to the paper's and the report's path.")
-    _add_common(q)
+    _add_common(q, out_default=Path("data/paper"))
     q.set_defaults(func=cmd_paper)
 
 
@@ -119,10 +124,14 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     t0 = time.monotonic()
     experiment = load_experiment(args.experiment, parse_set(args.set_))
     if args.dry_run:
-        print(f"{experiment.source}: {experiment.name!r}, {len(experiment)} trials, "
-              f"swept: {', '.join(experiment.swept_fields)}")
-        for cfg in experiment.configs:
-            print(cfg.file_stem)
+        lines = [f"{experiment.source}: {experiment.name!r}, {len(experiment)} trials, "
+                 f"swept: {', '.join(experiment.swept_fields)}"]
+        lines += [cfg.file_stem for cfg in experiment.configs]
+        try:
+            sys.stdout.write("\n".join(lines) + "\n")
+            sys.stdout.flush()
+        except BrokenPipeError:  # `| head`
+            sys.stderr.close()
         return 0
     outcome = _record(experiment, args)
     if args.no_analyze:

@@ -72,13 +72,36 @@ def resolve_trial_fn(spec: str) -> Callable[[TrialConfig, Path], Path]:
         raise SweepError(f"trial function {spec!r}: {module_name} has no {attr}") from None
 
 
-def read_termination_reason(path: Path) -> str:
-    """The recorder's termination_reason of a finished file ('' if unreadable)."""
+def finished_trial_meta(path: Path) -> dict[str, str] | None:
+    """The ``trial`` metadata of a finished trial file, or None (missing, damaged, not
+    finished).
+
+    Fast path (about 1 ms): the MCAP summary's metadata index, present only in a file
+    the writer finished. Anything unexpected falls back to `read_trial`, which reads the
+    whole file (about 10 ms) and tolerates damage.
+    """
+    try:
+        from mcap.reader import make_reader
+
+        with open(path, "rb") as fh:
+            reader = make_reader(fh)
+            if reader.get_summary() is not None:
+                for md in reader.iter_metadata():
+                    if md.name == "trial":
+                        return dict(md.metadata)
+    except Exception:  # damaged summary etc.: let the tolerant reader decide
+        pass
     try:
         rec = read_trial(path, topics=set())
     except TrialFileError:
-        return ""
-    return rec.metadata.get("trial", {}).get("termination_reason", "")
+        return None
+    return rec.metadata.get("trial") if rec.complete else None
+
+
+def read_termination_reason(path: Path) -> str:
+    """The recorder's termination_reason of a finished file ('' if unreadable)."""
+    meta = finished_trial_meta(path)
+    return (meta or {}).get("termination_reason", "")
 
 
 def run_job(cfg_json: str, out_dir: str, trial_fn: str = DEFAULT_TRIAL_FN) -> TrialResult:
@@ -111,12 +134,8 @@ def trial_state(cfg: TrialConfig, out_dir: Path) -> str:
     path = out_dir / trial_file_name(cfg)
     part = path.with_name(path.name + PART_SUFFIX)
     if path.exists():
-        try:
-            rec = read_trial(path, topics=set())
-        except TrialFileError:
-            return "partial"
-        meta = rec.metadata.get("trial", {})
-        if (rec.complete and meta.get("trial_id") == cfg.trial_id
+        meta = finished_trial_meta(path) or {}
+        if (meta.get("trial_id") == cfg.trial_id
                 and meta.get("termination_reason") not in INCOMPLETE_REASONS):
             return "done"
         return "partial"

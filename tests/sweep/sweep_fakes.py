@@ -3,7 +3,8 @@
 `fake_trial(cfg, out_dir)` writes a small but real trial file with `TrialWriter`: its
 messages are a deterministic function of the config, its metadata carries the trial id
 and a termination reason, like the recorder's. Set CLIMB_FAKE_SLEEP_S to make each trial
-take that long (wall time, for the interrupt/resume test); seed 13 raises.
+take that long (wall time, for the interrupt/resume test), CLIMB_FAKE_REASON to force
+the termination reason; seed 13 raises.
 """
 
 from __future__ import annotations
@@ -42,6 +43,13 @@ def fake_trial(cfg: TrialConfig, out_dir: Path) -> Path:
             w.flush()
             if sleep_s:
                 time.sleep(sleep_s / steps)
-        w.add_metadata("trial", {**meta, "termination_reason": fake_outcome(cfg),
+        reason = os.environ.get("CLIMB_FAKE_REASON") or fake_outcome(cfg)
+        w.add_metadata("trial", {**meta, "termination_reason": reason,
                                  "sim_duration_s": 0.15, "start_pose": json.dumps([0, 0, 0])})
     return path
+
+
+def env_trial(cfg: TrialConfig, out_dir: Path) -> Path:
+    """Raise with the worker's thread settings in the message (read back by a test)."""
+    raise RuntimeError("env " + ",".join(f"{k}={os.environ.get(k)}" for k in
+                                        ("OPENBLAS_NUM_THREADS", "POLARS_MAX_THREADS")))

@@ -1,0 +1,150 @@
+"""After the trials: analyse the sweep's recordings and write its report.
+
+`analyze_sweep` / `analyze_paper`: analyze/'s `analyze_paths` over exactly the
+experiment's recordings (not whatever else is in the folder), then make sure every swept
+field is a column (analyze/ adds every config field as a dotted-path column; a row it
+could not read gets the value from the experiment's own config by trial id), then
+`analyze.report.write_report` with the sweep's own section first: the paper comparison
+(Fig. 9 / Fig. 11) or the heat maps.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import polars as pl
+
+from climb.errors import SweepError
+from sweep.experiment import Experiment
+from sweep.heatmap import base_value, heat_map_markdown, heat_maps
+from sweep.tables import STRATEGY, fmt_rate, success_table
+
+
+@dataclass(frozen=True)
+class SweepAnalysis:
+    trials: pl.DataFrame
+    report_path: Path
+    summary_text: str
+    analyze_s: float
+
+
+def swept_columns(trials: pl.DataFrame, experiment: Experiment) -> pl.DataFrame:
+    """Add/complete a column per swept field (values from the experiment's configs) and
+    a ``sweep`` column (the experiment name)."""
+    fields = list(dict.fromkeys(["control.strategy", "start.y0_m", "seed",
+                                 *experiment.swept_fields]))
+    own = pl.DataFrame([{"trial_id": c.trial_id,
+                         **{f"__{f}": base_value(c, f) for f in fields}}
+                        for c in experiment.configs])
+    out = trials.join(own, on="trial_id", how="left")
+    for f in fields:
+        if f in out.columns:
+            out = out.with_columns(pl.coalesce(pl.col(f), pl.col(f"__{f}").cast(out.schema[f]))
+                                   .alias(f))
+        else:
+            out = out.with_columns(pl.col(f"__{f}").alias(f))
+    out = out.drop([f"__{f}" for f in fields])
+    return out.with_columns(pl.lit(experiment.name).alias("sweep"))
+
+
+def _analyze(experiment: Experiment, paths: list[Path], workers: int | None) -> pl.DataFrame:
+    if not paths:
+        raise SweepError(f"sweep {experiment.name!r}: no finished recordings to analyse")
+    from analyze.batch import analyze_paths
+
+    return swept_columns(analyze_paths(paths, workers=workers), experiment)
+
+
+def _write(trials: pl.DataFrame, out_dir: Path, title: str, sections: list[Any]) -> Path:
+    """analyze/'s report (trials.parquet, trials.csv, summary.md, report.html, figures/)
+    with our sections appended; returns report.html."""
+    from analyze.report import write_report
+
+    return Path(write_report(trials, out_dir, title=title, extra_sections=sections))
+
+
+FRONT_BEGIN = "<!-- climb sweep: front matter -->"
+FRONT_END = "<!-- /climb sweep: front matter -->"
+
+
+def put_up_front(out_dir: Path, heading: str, markdown: str, html_body: str,
+                 figures: dict[str, bytes]) -> None:
+    """Insert a section right after the title of summary.md and report.html (which
+    analyze/ wrote), and write its figures to figures/NAME.png.
+
+    `markdown` links figures as ``figures/NAME.png``, `html_body` marks where each goes
+    with ``<!--fig:NAME-->`` (embedded as base64, as analyze/'s report does); figures not
+    placed are appended.
+
+    analyze/'s `write_report` appends extra sections at the end; the paper comparison
+    must lead. The section is delimited by HTML comments, so re-running replaces it.
+    Where no title is found the section goes first.
+    """
+    import base64
+    import html as html_mod
+    import re
+
+    fig_dir = out_dir / "figures"
+    fig_dir.mkdir(parents=True, exist_ok=True)
+    for name, png in figures.items():
+        (fig_dir / f"{name}.png").write_bytes(png)
+    md_block = "\n".join([FRONT_BEGIN, f"## {heading}", "", markdown, "",
+                          *(f"![{n}](figures/{n}.png)" for n in figures
+                            if f"(figures/{n}.png)" not in markdown), FRONT_END, ""])
+    for name, png in figures.items():  # self-contained HTML: embed at <!--fig:NAME-->
+        img = (f'<figure><img alt="{html_mod.escape(name)}" src="data:image/png;base64,'
+               f'{base64.b64encode(png).decode("ascii")}"></figure>')
+        marker = f"<!--fig:{name}-->"
+        html_body = html_body.replace(marker, img) if marker in html_body else html_body + img
+    html_block = f"{FRONT_BEGIN}<h2>{html_mod.escape(heading)}</h2>{html_body}{FRONT_END}"
+    strip = re.compile(re.escape(FRONT_BEGIN) + ".*?" + re.escape(FRONT_END) + "\n?", re.S)
+    md_path, html_path = out_dir / "summary.md", out_dir / "report.html"
+    if md_path.exists():
+        text = strip.sub("", md_path.read_text(encoding="utf-8"))
+        m = re.search(r"^# .*\n(\n[^#\n].*\n)?", text, re.M)
+        at = m.end() if m else 0
+        md_path.write_text(text[:at] + "\n" + md_block + text[at:], encoding="utf-8")
+    if html_path.exists():
+        text = strip.sub("", html_path.read_text(encoding="utf-8"))
+        m = re.search(r"</h1>(<p>[^<]*</p>)?", text)
+        at = m.end() if m else (text.find("<body>") + len("<body>") if "<body>" in text else 0)
+        html_path.write_text(text[:at] + html_block + text[at:], encoding="utf-8")
+
+
+def strategy_lines(trials: pl.DataFrame) -> list[str]:
+    t = success_table(trials, [STRATEGY])
+    return [f"  {r[STRATEGY]}: climbed {fmt_rate(r['k'], r['n'], r['ci_low'], r['ci_high'])}"
+            for r in t.iter_rows(named=True)]
+
+
+def analyze_sweep(experiment: Experiment, paths: list[Path], out_dir: Path,
+                  workers: int | None = None) -> SweepAnalysis:
+    """Analyse a sweep; its report leads with the heat maps of the swept parameters."""
+    t0 = time.monotonic()
+    trials = _analyze(experiment, paths, workers)
+    maps = heat_maps(trials, experiment)
+    header = (f"Experiment {experiment.name!r} ({experiment.source}): {len(experiment)} trials, "
+              f"swept {', '.join(experiment.swept_fields)}. {experiment.description}")
+    report = _write(trials, out_dir, f"climb sweep: {experiment.name}", [])
+    md, html, figures = heat_map_markdown(maps, header)
+    put_up_front(out_dir, "Success rate over the swept parameters (heat maps)", md, html, figures)
+    lines = [f"{trials.height} trials analysed:", *strategy_lines(trials)]
+    return SweepAnalysis(trials, report, "\n".join(lines), time.monotonic() - t0)
+
+
+def analyze_paper(experiment: Experiment, paths: list[Path], out_dir: Path,
+                  workers: int | None = None) -> SweepAnalysis:
+    """Analyse the paper's grid; its report leads with the Fig. 9 / Fig. 11 comparison."""
+    from sweep.paper import paper_comparison
+
+    t0 = time.monotonic()
+    trials = _analyze(experiment, paths, workers)
+    by_id: dict[str, Any] = {p.name.rsplit("_", 1)[-1].removesuffix(".mcap"): p for p in paths}
+    comp = paper_comparison(trials, by_id)
+    report = _write(trials, out_dir, "climb paper: the paper's experiment reproduced", [])
+    put_up_front(out_dir, "Comparison with the paper (Fig. 9, Fig. 11)", comp.markdown,
+                 comp.html, comp.figures)
+    return SweepAnalysis(trials, report, "\n".join(comp.counts), time.monotonic() - t0)

@@ -1,0 +1,153 @@
+"""Success-rate heat maps over swept parameters: where does each half of Fig. 9 hold?
+
+For every swept field F other than the index fields (strategy, y0, seed): one figure,
+one panel per strategy, rows = the values of F, columns = the offsets y0, colour = the
+fraction of trials that climbed, each cell annotated ``k/n`` and its 95 % Wilson interval.
+
+Which trials a heat map of F uses: those whose *other* swept parameters are at the base
+config's value (the one-at-a-time slice through the default). For a parameter whose base
+value is not among its grid values the heat map of F averages over it instead (said in
+the caption). A table beside each map gives the success rate per (strategy, value) over
+all offsets.
+"""
+
+from __future__ import annotations
+
+import io
+from dataclasses import dataclass
+from typing import Any
+
+import polars as pl
+
+from climb.config import TrialConfig
+from sweep.experiment import INDEX_FIELDS, Experiment
+from sweep.tables import STRATEGY, Y0, fmt_rate, html_table, markdown_table, success_table
+
+
+def base_value(cfg: TrialConfig, path: str) -> Any:
+    node: Any = cfg.to_dict()
+    for part in path.split("."):
+        node = node[part]
+    return node
+
+
+def parameter_fields(experiment: Experiment) -> list[str]:
+    return [f for f in experiment.swept_fields if f not in INDEX_FIELDS]
+
+
+def slice_for(trials: pl.DataFrame, experiment: Experiment, field: str) -> tuple[pl.DataFrame, list[str]]:
+    """Trials for the heat map of `field`: the others at base; returns (rows, averaged)."""
+    averaged: list[str] = []
+    out = trials
+    for other in parameter_fields(experiment):
+        if other == field or other not in trials.columns:
+            continue
+        value = base_value(experiment.base, other)
+        sub = out.filter(pl.col(other) == value)
+        if sub.height == 0:
+            averaged.append(other)
+            continue
+        out = sub
+    return out, averaged
+
+
+@dataclass(frozen=True)
+class HeatMap:
+    field: str
+    table: pl.DataFrame
+    """One row per (strategy, value, y0): n, k, rate, ci_low, ci_high."""
+    overall: pl.DataFrame
+    """One row per (strategy, value): over all offsets."""
+    averaged: list[str]
+
+
+def heat_maps(trials: pl.DataFrame, experiment: Experiment) -> list[HeatMap]:
+    maps = []
+    for field in parameter_fields(experiment):
+        if field not in trials.columns:
+            continue
+        rows, averaged = slice_for(trials, experiment, field)
+        if rows.height == 0:
+            continue
+        by = [STRATEGY, field] + ([Y0] if Y0 in rows.columns else [])
+        maps.append(HeatMap(field, success_table(rows, by),
+                            success_table(rows, [STRATEGY, field]), averaged))
+    return maps
+
+
+def _label(v: Any) -> str:
+    return f"{v:g}" if isinstance(v, float) else str(v)
+
+
+def heat_map_png(hm: HeatMap) -> bytes:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    t = hm.table
+    strategies = sorted(t[STRATEGY].unique().to_list())
+    values = sorted(t[hm.field].unique().to_list())
+    ys = sorted(t[Y0].unique().to_list()) if Y0 in t.columns else [None]
+    fig, axes = plt.subplots(1, len(strategies), squeeze=False, dpi=110,
+                             figsize=(1.0 + 0.75 * len(ys) * len(strategies),
+                                      1.4 + 0.45 * len(values)))
+    image = None
+    for ax, s in zip(axes[0], strategies):
+        grid = np.full((len(values), len(ys)), np.nan)
+        for r in t.filter(pl.col(STRATEGY) == s).iter_rows(named=True):
+            i, j = values.index(r[hm.field]), ys.index(r.get(Y0))
+            grid[i, j] = r["rate"]
+            ax.text(j, i, f"{r['k']}/{r['n']}\n{100 * r['ci_low']:.0f}–{100 * r['ci_high']:.0f}%",
+                    ha="center", va="center", fontsize=5.5,
+                    color="white" if r["rate"] < 0.5 else "black")  # viridis: dark low, light high
+        image = ax.imshow(grid, vmin=0, vmax=1, cmap="viridis", aspect="auto")
+        ax.set_title(s, fontsize=9)
+        ax.set_xticks(range(len(ys)), ["all" if y is None else f"{y:+.4f}" for y in ys],
+                      rotation=60, fontsize=6)
+        ax.set_yticks(range(len(values)), [_label(v) for v in values], fontsize=7)
+        ax.set_xlabel("y0 (m)", fontsize=7)
+    axes[0][0].set_ylabel(hm.field, fontsize=7)
+    if image is not None:
+        fig.colorbar(image, ax=axes[0].tolist(), shrink=0.8, label="climbed (fraction)")
+    fig.suptitle(f"success rate over {hm.field} x y0 (cells: climbed/trials, 95 % CI)",
+                 fontsize=8)
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", bbox_inches="tight")
+    plt.close(fig)
+    return buf.getvalue()
+
+
+def figure_name(field: str) -> str:
+    return "heatmap_" + field.replace(".", "_")
+
+
+def heat_map_markdown(maps: list[HeatMap], header: str = "") -> tuple[str, str, dict[str, bytes]]:
+    """(markdown, html, figures) of every heat map with its overall table; figures are
+    linked as figures/NAME.png (markdown) and placed with <!--fig:NAME--> (html)."""
+    from html import escape
+    md: list[str] = []
+    html: list[str] = []
+    figures: dict[str, bytes] = {}
+    intro = ("Each map: rows = the parameter's values, columns = the initial offset y0, "
+             "one panel per strategy; colour = fraction of trials that climbed over (analyze/'s "
+             "classification), cells = climbed/trials and the 95 % Wilson interval. The other "
+             "swept parameters are held at the base config's value. Paper's Fig. 9: without "
+             "the strategy the robot climbed at 3 of 9 offsets, with it at all 9.")
+    if not maps:
+        intro = "No modelling parameter was swept (only strategy, offsets, seeds): no heat map."
+    md += [header, intro] if header else [intro]
+    html += [f"<p>{escape(header)}</p>" if header else "", f"<p>{intro}</p>"]
+    for hm in maps:
+        name = figure_name(hm.field)
+        figures[name] = heat_map_png(hm)
+        head = ["strategy", hm.field, "climbed over all offsets (95 % CI)"]
+        rows = [[r[STRATEGY], _label(r[hm.field]), fmt_rate(r["k"], r["n"], r["ci_low"], r["ci_high"])]
+                for r in hm.overall.iter_rows(named=True)]
+        note = (f" Averaged over {', '.join(hm.averaged)} (base value not in its grid)."
+                if hm.averaged else "")
+        md += [f"### {hm.field}{note}", f"![{hm.field}](figures/{name}.png)",
+               markdown_table(head, rows)]
+        html += [f"<h3>{escape(hm.field)}</h3>", f"<p>{escape(note)}</p>" if note else "",
+                 f"<!--fig:{name}-->", html_table(head, rows)]
+    return "\n\n".join(md), "".join(html), figures

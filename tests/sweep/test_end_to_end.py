@@ -1,0 +1,55 @@
+"""`climb sweep` and `climb paper` end to end: recordings -> analyze/ -> report."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import polars as pl
+import pytest
+
+REPO = Path(__file__).resolve().parents[2]
+CLIMB = [sys.executable, "-m", "climb.cli"]
+
+
+def run(args: list[str], **env) -> subprocess.CompletedProcess:
+    return subprocess.run([*CLIMB, *args], capture_output=True, text=True, timeout=300,
+                          cwd=REPO, env=dict(os.environ, PYTHONPATH=str(REPO), **env))
+
+
+def test_climb_paper_wiring_with_stand_in_trials(tmp_path):
+    # 54 stand-in recordings (no physics): analyze/ cannot classify them (no poses), so
+    # every trial is "not climbed"; what is checked is the grid, the printed table and
+    # the report's front matter.
+    res = run(["paper", "--out", str(tmp_path), "--trial-fn", "tests.sweep.sweep_fakes:fake_trial"])
+    assert res.returncode == 0, res.stderr
+    lines = res.stdout.splitlines()
+    head = next(i for i, ln in enumerate(lines) if ln.startswith("strategy"))
+    assert "paper" in lines[head] and "offsets climbed" in lines[head]
+    assert lines[head + 2].split()[:4] == ["baseline", "0/9", "0/9", "3/9"]
+    assert lines[head + 3].split()[:4] == ["fa", "0/9", "0/9", "9/9"]
+    assert lines[-2] == f"report: {tmp_path / 'report.html'}"
+    assert "54 trials recorded and analysed in" in lines[-1]
+    assert len(list((tmp_path / "runs").glob("*.mcap"))) == 54
+    md = (tmp_path / "summary.md").read_text()
+    assert md.index("Comparison with the paper") < md.index("## Outcomes per strategy")
+    assert "Fig. 11" in md and (tmp_path / "figures" / "paper_fig9.png").exists()
+
+
+@pytest.mark.slow
+def test_climb_sweep_smoke_real_trials(tmp_path):
+    res = run(["sweep", str(REPO / "data/experiments/smoke.toml"), "--out", str(tmp_path)])
+    assert res.returncode == 0, res.stderr
+    trials = pl.read_parquet(tmp_path / "trials.parquet")
+    assert trials.height == 4
+    for col in ("control.strategy", "start.y0_m", "seed", "duration_s", "outcome", "sweep"):
+        assert col in trials.columns
+    assert set(trials["control.strategy"]) == {"baseline", "fa"}
+    assert set(trials["status"]) == {"ok"}
+    assert trials["duration_s"].max() <= 1.5 + 1e-6
+    assert "report:" in res.stdout and "4 trials analysed" in res.stdout
+    # re-running skips every trial and re-analyses
+    again = run(["sweep", str(REPO / "data/experiments/smoke.toml"), "--out", str(tmp_path)])
+    assert again.returncode == 0 and "4 already done" in again.stderr

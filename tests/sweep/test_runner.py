@@ -1,0 +1,196 @@
+"""The sweep runner with the local backend: every trial once, resume, failures, Ctrl-C,
+kill -9 and resume. Uses the stand-in trial function (tests/sweep/sweep_fakes.py)."""
+
+from __future__ import annotations
+
+import io
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+
+from climb.trialfile import read_trial
+from sweep.backends import LocalBackend
+from sweep.experiment import experiment_from_dict
+from sweep.runner import plan, run_sweep
+
+HERE = Path(__file__).resolve().parent
+REPO = HERE.parents[1]
+FAKE = "tests.sweep.sweep_fakes:fake_trial"
+CLIMB = [sys.executable, "-m", "climb.cli"]
+
+
+def small_experiment(seeds=(0, 1, 2)):
+    return experiment_from_dict({"name": "t", "grid": {
+        "control.strategy": ["baseline", "fa"], "start.y0_m": [-0.1425, 0.0],
+        "seed": list(seeds)}}, "test")
+
+
+def files_in(runs: Path) -> list[str]:
+    return sorted(p.name for p in runs.iterdir())
+
+
+def test_every_trial_recorded_once_with_its_id(tmp_path):
+    exp = small_experiment()
+    err = io.StringIO()
+    out = run_sweep(exp, tmp_path, LocalBackend(2), trial_fn=FAKE, progress_stream=err, tty=False)
+    assert len(out.paths) == len(exp) == 12
+    assert files_in(tmp_path) == sorted(c.file_stem + ".mcap" for c in exp.configs)
+    for cfg, path in zip(exp.configs, out.paths):
+        rec = read_trial(path)
+        assert rec.complete and rec.metadata["trial"]["trial_id"] == cfg.trial_id
+        assert path.name.endswith(f"_{cfg.trial_id}.mcap")
+    assert sorted(r.trial_id for r in out.results) == sorted(exp.trial_ids)
+    lines = err.getvalue().splitlines()
+    # plain lines when not a TTY: one per finished trial, with counts and ETA
+    assert sum("ETA" in ln for ln in lines) == 12
+    assert "[12/12]" in err.getvalue()
+    assert "climbed_over" in lines[-1] and "12/12 trials recorded" in lines[-1]
+
+
+def test_second_run_skips_finished_and_redoes_partial(tmp_path):
+    exp = small_experiment(seeds=(0,))
+    run_sweep(exp, tmp_path, LocalBackend(2), trial_fn=FAKE, progress_stream=io.StringIO())
+    victim, gone = exp.configs[0], exp.configs[1]
+    final = tmp_path / (victim.file_stem + ".mcap")
+    final.rename(final.with_name(final.name + ".part"))  # as if killed while writing
+    (tmp_path / (gone.file_stem + ".mcap")).unlink()
+    done, partial, todo = plan(exp.configs, tmp_path)
+    assert [c.trial_id for c in partial] == [victim.trial_id]
+    assert [c.trial_id for c in todo] == [gone.trial_id]
+    out = run_sweep(exp, tmp_path, LocalBackend(2), trial_fn=FAKE, progress_stream=io.StringIO())
+    assert out.skipped == 2 and out.redone == 1
+    assert sorted(r.trial_id for r in out.results) == sorted([victim.trial_id, gone.trial_id])
+    assert files_in(tmp_path) == sorted(c.file_stem + ".mcap" for c in exp.configs)
+
+
+def test_interrupted_finished_file_is_redone(tmp_path, monkeypatch):
+    exp = small_experiment(seeds=(0,))
+    monkeypatch.setenv("CLIMB_FAKE_REASON", "interrupted")  # as `climb record` on Ctrl-C
+    run_sweep(exp, tmp_path, LocalBackend(2), trial_fn=FAKE, progress_stream=io.StringIO())
+    done, partial, todo = plan(exp.configs, tmp_path)
+    assert not done and len(partial) == 4 and not todo
+    monkeypatch.delenv("CLIMB_FAKE_REASON")
+    out = run_sweep(exp, tmp_path, LocalBackend(2), trial_fn=FAKE, progress_stream=io.StringIO())
+    assert out.redone == 4 and len(out.results) == 4
+    assert len(plan(exp.configs, tmp_path)[0]) == 4
+
+
+def test_damaged_finished_file_is_kept_aside_and_redone(tmp_path):
+    exp = small_experiment(seeds=(0,))
+    run_sweep(exp, tmp_path, LocalBackend(1), trial_fn=FAKE, progress_stream=io.StringIO())
+    path = tmp_path / (exp.configs[2].file_stem + ".mcap")
+    path.write_bytes(path.read_bytes()[:300])
+    out = run_sweep(exp, tmp_path, LocalBackend(1), trial_fn=FAKE, progress_stream=io.StringIO())
+    assert [r.trial_id for r in out.results] == [exp.configs[2].trial_id]
+    assert (tmp_path / (path.name + ".invalid")).exists()
+    assert read_trial(path).complete
+
+
+def test_a_failing_trial_is_reported_and_the_rest_run(tmp_path):
+    exp = small_experiment(seeds=(0, 13))
+    err = io.StringIO()
+    out = run_sweep(exp, tmp_path, LocalBackend(2), trial_fn=FAKE, progress_stream=err, tty=False)
+    assert len(out.failed) == 4 and len(out.paths) == 4
+    assert all("RuntimeError: seed 13 is unlucky" in r.error for r in out.failed)
+    assert "4 failed" in err.getvalue()
+    assert not any(n.endswith(".part") for n in files_in(tmp_path))
+
+
+def test_tty_progress_rewrites_one_line(tmp_path):
+    err = io.StringIO()
+    run_sweep(small_experiment(seeds=(0,)), tmp_path, LocalBackend(2), trial_fn=FAKE,
+              progress_stream=err, tty=True)
+    text = err.getvalue()
+    assert text.count("\r\x1b[K") >= 4
+    last_bar, summary = text.split("\r\x1b[K")[-1].splitlines()[:2]
+    assert last_bar.startswith("[4/4] running 0 failed 0")
+    assert summary.startswith("sweep finished")
+
+
+def _cli_env(sleep_s: float) -> dict:
+    env = dict(os.environ, CLIMB_FAKE_SLEEP_S=str(sleep_s),
+               PYTHONPATH=str(REPO))
+    return env
+
+
+def _write_exp(tmp_path: Path) -> Path:
+    exp = tmp_path / "exp.toml"
+    exp.write_text('name = "kill"\n[grid]\n"start.y0_m" = [-0.1, 0.0]\nseed = [0, 1, 2, 3, 4]\n')
+    return exp
+
+
+def _wait_for_finished(runs: Path, n: int, timeout_s: float = 60) -> None:
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < timeout_s:
+        if runs.exists() and sum(p.suffix == ".mcap" for p in runs.iterdir()) >= n:
+            return
+        time.sleep(0.05)
+    raise AssertionError(f"fewer than {n} trials finished in {timeout_s} s")
+
+
+def _resume_and_check(exp_file: Path, out: Path) -> str:
+    res = subprocess.run([*CLIMB, "sweep", str(exp_file), "--out", str(out), "--workers", "2",
+                          "--no-analyze", "--trial-fn", FAKE],
+                         env=_cli_env(0), capture_output=True, text=True, timeout=120)
+    assert res.returncode == 0, res.stderr
+    names = files_in(out / "runs")
+    assert len(names) == 10 and all(n.endswith(".mcap") for n in names), names
+    assert len({n.rsplit("_", 1)[1] for n in names}) == 10  # ten distinct trial ids
+    for p in (out / "runs").iterdir():
+        assert read_trial(p).complete
+    return res.stderr
+
+
+def test_ctrl_c_stops_cleanly_and_the_rerun_completes(tmp_path):
+    exp_file, out = _write_exp(tmp_path), tmp_path / "out"
+    proc = subprocess.Popen([*CLIMB, "sweep", str(exp_file), "--out", str(out), "--workers", "2",
+                             "--no-analyze", "--trial-fn", FAKE], env=_cli_env(1.0),
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        _wait_for_finished(out / "runs", 2)
+        proc.send_signal(signal.SIGINT)
+        _, stderr = proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 130, stderr
+    assert "sweep interrupted" in stderr and "run the same command again to resume" in stderr
+    assert "Traceback" not in stderr
+    finished_before = {p.name for p in (out / "runs").iterdir() if p.suffix == ".mcap"}
+    assert 2 <= len(finished_before) < 10
+    stderr2 = _resume_and_check(exp_file, out)
+    assert f"{len(finished_before)} already done" in stderr2
+
+
+def test_kill_9_part_way_then_resume_loses_and_duplicates_nothing(tmp_path):
+    exp_file, out = _write_exp(tmp_path), tmp_path / "out"
+    proc = subprocess.Popen([*CLIMB, "sweep", str(exp_file), "--out", str(out), "--workers", "2",
+                             "--no-analyze", "--trial-fn", FAKE], env=_cli_env(1.0),
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            start_new_session=True)
+    try:
+        _wait_for_finished(out / "runs", 3)
+        time.sleep(0.3)  # the next trials are mid-write: .part files
+    finally:
+        os.killpg(proc.pid, signal.SIGKILL)  # the sweep and its workers, nothing else
+        proc.wait(timeout=10)
+    leftovers = files_in(out / "runs")
+    assert any(n.endswith(".part") for n in leftovers), leftovers
+    stderr = _resume_and_check(exp_file, out)
+    assert "partial to redo" in stderr
+
+
+def test_workers_run_single_threaded_libraries(tmp_path, monkeypatch):
+    monkeypatch.delenv("OPENBLAS_NUM_THREADS", raising=False)
+    monkeypatch.delenv("POLARS_MAX_THREADS", raising=False)
+    exp = small_experiment(seeds=(0,))
+    out = run_sweep(exp, tmp_path, LocalBackend(2), trial_fn="tests.sweep.sweep_fakes:env_trial",
+                    progress_stream=io.StringIO())
+    errors = {r.error for r in out.failed}
+    assert len(errors) == 1 and len(out.failed) == 4
+    assert errors.pop().startswith("RuntimeError: env OPENBLAS_NUM_THREADS=1,POLARS_MAX_THREADS=1 at ")
+    assert "OPENBLAS_NUM_THREADS" not in os.environ  # the sweep's own process is unchanged
