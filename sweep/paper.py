@@ -188,6 +188,36 @@ class PaperComparison:
     counts: list[str]
 
 
+TIME_LIMITS_S = (5.0, 10.0, 15.0, 20.0)
+
+
+def climbed_within(trials: pl.DataFrame, limits_s: tuple[float, ...] = TIME_LIMITS_S) -> pl.DataFrame:
+    """Per strategy and time limit T: trials that climbed at t_outcome_s <= T (the paper does
+    not give its trial length, and a robot that rides the sphere may still climb later)."""
+    from analyze.stats import wilson_interval
+
+    rows = []
+    for strategy in sorted(trials[STRATEGY].unique().to_list()):
+        sub = trials.filter(pl.col(STRATEGY) == strategy)
+        n = sub.height
+        for limit in limits_s:
+            k = sub.filter((pl.col("outcome") == "climbed") & (pl.col("t_outcome_s") <= limit)).height
+            lo, hi = wilson_interval(k, n)
+            rows.append({STRATEGY: strategy, "limit_s": limit, "k": k, "n": n, "ci_low": lo, "ci_high": hi})
+    return pl.DataFrame(rows)
+
+
+def _within_table(trials: pl.DataFrame) -> tuple[list[str], list[list[str]]]:
+    w = climbed_within(trials)
+    head = ["strategy"] + [f"climbed within {t:g} s" for t in TIME_LIMITS_S]
+    rows = []
+    for strategy in w[STRATEGY].unique(maintain_order=True).to_list():
+        sub = w.filter(pl.col(STRATEGY) == strategy).sort("limit_s")
+        rows.append([strategy] + [fmt_rate(r["k"], r["n"], r["ci_low"], r["ci_high"])
+                                  for r in sub.iter_rows(named=True)])
+    return head, rows
+
+
 def paper_comparison(trials: pl.DataFrame, paths: dict[str, Path]) -> PaperComparison:
     """Markdown/HTML of the Fig. 9 and Fig. 11 comparison, plus the Fig. 9 figure."""
     counts = counts_lines(trials)
@@ -200,6 +230,10 @@ def paper_comparison(trials: pl.DataFrame, paths: dict[str, Path]) -> PaperCompa
               fmt_rate(r["k"], r["n"], r["ci_low"], r["ci_high"])] for r in c.iter_rows(named=True)]
     ho, ro = _offset_rows(trials)
     h11, r11 = _fig11_table(fig11_rows(trials, paths))
+    hw, rw = _within_table(trials)
+    within_intro = ("The paper does not say how long its trials ran. Trials that climbed within "
+                    "a time limit T (t_outcome_s <= T), with 95 % Wilson intervals: a robot "
+                    "riding the sphere may still tip onto a crawler and climb later.")
     intro = ("Outcomes are analyze/'s own classification of the recorded poses. An offset "
              "counts as climbed when at least 2 of its 3 seeded trials climbed. The paper's "
              "text gives per-offset results only for the strategy (climbed at all nine); "
@@ -210,11 +244,13 @@ def paper_comparison(trials: pl.DataFrame, paths: dict[str, Path]) -> PaperCompa
         "### Fig. 9: climbed over, per strategy", intro, markdown_table(head9, rows9),
         "![Fig. 9 per offset](figures/paper_fig9.png)",
         "### Per offset", markdown_table(ho, ro),
+        "### Climbed within a time limit", within_intro, markdown_table(hw, rw),
         "### Fig. 11: y0 = -0.1425 m with the strategy", fig11_intro, markdown_table(h11, r11)])
     html = "".join([
         "<h3>Fig. 9: climbed over, per strategy</h3>", f"<p>{intro}</p>", html_table(head9, rows9),
         "<!--fig:paper_fig9-->",
         "<h3>Per offset</h3>", html_table(ho, ro),
+        "<h3>Climbed within a time limit</h3>", f"<p>{within_intro}</p>", html_table(hw, rw),
         "<h3>Fig. 11: y0 = -0.1425 m with the strategy</h3>", f"<p>{fig11_intro}</p>",
         html_table(h11, r11)])
     return PaperComparison(md, html, {"paper_fig9": fig9_figure_png(trials)}, counts)

@@ -128,3 +128,14 @@ def test_front_matter_goes_right_after_the_title_and_is_replaced_on_rerun(tmp_pa
     assert html.count("<h2>Paper</h2>") == 1 and html.index("<h2>Paper</h2>") < html.index("Outcomes")
     assert "data:image/png;base64," in html and "<!--fig:f-->" not in html
     assert (tmp_path / "figures" / "f.png").read_bytes() == b"\x89PNG fake"
+
+
+def test_climbed_within_counts_only_climbs_before_the_limit():
+    from sweep.paper import climbed_within
+
+    trials = pl.DataFrame({"control.strategy": ["fa", "fa", "fa", "baseline"],
+                           "outcome": ["climbed", "climbed", "slid", "climbed"],
+                           "t_outcome_s": [4.0, 12.0, 3.0, 20.0]})
+    w = climbed_within(trials, (5.0, 20.0))
+    got = {(r["control.strategy"], r["limit_s"]): (r["k"], r["n"]) for r in w.iter_rows(named=True)}
+    assert got == {("fa", 5.0): (1, 3), ("fa", 20.0): (2, 3), ("baseline", 5.0): (0, 1), ("baseline", 20.0): (1, 1)}
