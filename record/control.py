@@ -11,9 +11,10 @@ configured ``control.omega_rad_s``.
     P2 in D2                   -> Motion 2: c_r = v, c_l = 0
   Fig. 7 says nothing for an instant where S cannot be computed (a crawler without
   ground contact, or no sphere contact). We then drive both tracks forward (motion 0,
-  the reason names the missing points). The front guard can never fire while P2 lies
-  on the robot's bottom (|x_P2| <= L/2 there); it is kept as written and every firing is
-  counted (`guard_fired`), so a recording shows whether it ever did.
+  the reason names the missing points). The front guard cannot fire while P2 lies on the
+  flat bottom (|x_P2| <= L/2 there); it can when the sphere touches the front sprocket,
+  whose curve reaches x = L/2 + r. It is kept as written and every firing is counted
+  (`guard_fired`, the `front_guard_fired` metadata), so a recording shows whether it did.
 - `DwellFA` (ours, not the paper's): the same decisions, but a Motion 1 <-> 2 switch, or a
   drop out of Motion 3, is only taken after the current motion has lasted
   ``control.dwell_s``; against the Motion 1/2 chatter on the D2 boundary.
