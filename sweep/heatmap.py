@@ -122,6 +122,42 @@ def figure_name(field: str) -> str:
     return "heatmap_" + field.replace(".", "_")
 
 
+def fig9_halves(maps: list[HeatMap]) -> list[dict[str, Any]]:
+    """Per (parameter, value): at how many offsets each strategy climbed in the majority of
+    its trials, and whether each half of the paper's Fig. 9 holds there (baseline at <= 3
+    of 9 offsets; fa at all of them)."""
+    out = []
+    for hm in maps:
+        if Y0 not in hm.table.columns:
+            continue
+        for value in hm.table[hm.field].unique(maintain_order=True).to_list():
+            sub = hm.table.filter(pl.col(hm.field) == value)
+            n_off = sub[Y0].n_unique()
+            row: dict[str, Any] = {"field": hm.field, "value": value, "offsets": n_off}
+            for strategy in ("baseline", "fa"):
+                st = sub.filter(pl.col(STRATEGY) == strategy)
+                row[strategy] = st.filter(pl.col("k") * 2 > pl.col("n")).height if st.height else None
+            b, f = row["baseline"], row["fa"]
+            row["baseline_half"] = None if b is None else b * 3 <= n_off  # the paper: 3 of 9
+            row["fa_half"] = None if f is None else f == n_off
+            out.append(row)
+    return out
+
+
+def _halves_table(maps: list[HeatMap]) -> tuple[list[str], list[list[str]]]:
+    def yes(v: bool | None) -> str:
+        return "–" if v is None else ("yes" if v else "no")
+
+    head = ["parameter = value", "baseline: offsets climbed", "fa: offsets climbed",
+            "baseline half holds (climbed at <= 1/3 of offsets)", "fa half holds (all offsets)"]
+    rows = []
+    for r in fig9_halves(maps):
+        cnt = (lambda k: "–" if k is None else f"{k}/{r['offsets']}")
+        rows.append([f"{r['field']} = {_label(r['value'])}", cnt(r["baseline"]), cnt(r["fa"]),
+                     yes(r["baseline_half"]), yes(r["fa_half"])])
+    return head, rows
+
+
 def heat_map_markdown(maps: list[HeatMap], header: str = "") -> tuple[str, str, dict[str, bytes]]:
     """(markdown, html, figures) of every heat map with its overall table; figures are
     linked as figures/NAME.png (markdown) and placed with <!--fig:NAME--> (html)."""
@@ -138,6 +174,12 @@ def heat_map_markdown(maps: list[HeatMap], header: str = "") -> tuple[str, str, 
         intro = "No modelling parameter was swept (only strategy, offsets, seeds): no heat map."
     md += [header, intro] if header else [intro]
     html += [f"<p>{escape(header)}</p>" if header else "", f"<p>{intro}</p>"]
+    if maps:
+        hh, hr = _halves_table(maps)
+        halves_intro = ("Where does each half of Fig. 9 hold? An offset counts as climbed when "
+                        "more than half of its trials climbed; the other parameters at the base value.")
+        md += ["### Where each half of Fig. 9 holds", halves_intro, markdown_table(hh, hr)]
+        html += ["<h3>Where each half of Fig. 9 holds</h3>", f"<p>{halves_intro}</p>", html_table(hh, hr)]
     for hm in maps:
         name = figure_name(hm.field)
         figures[name] = heat_map_png(hm)

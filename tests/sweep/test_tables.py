@@ -139,3 +139,18 @@ def test_climbed_within_counts_only_climbs_before_the_limit():
     w = climbed_within(trials, (5.0, 20.0))
     got = {(r["control.strategy"], r["limit_s"]): (r["k"], r["n"]) for r in w.iter_rows(named=True)}
     assert got == {("fa", 5.0): (1, 3), ("fa", 20.0): (2, 3), ("baseline", 5.0): (0, 1), ("baseline", 20.0): (1, 1)}
+
+
+def test_fig9_halves_says_where_each_half_holds():
+    from sweep.heatmap import HeatMap, fig9_halves
+
+    rows = []
+    for k_ratio, base_climbs in ((0.5, 3), (1.0, 1)):  # climbed offsets of 3 for baseline
+        for i, y0 in enumerate((-0.14, -0.08, 0.0)):
+            rows.append({"control.strategy": "baseline", "robot.lateral_friction_ratio": k_ratio, "start.y0_m": y0,
+                         "k": 3 if i < base_climbs else 1, "n": 4})
+            rows.append({"control.strategy": "fa", "robot.lateral_friction_ratio": k_ratio, "start.y0_m": y0,
+                         "k": 4 if k_ratio == 0.5 else (2 if i else 4), "n": 4})
+    hm = HeatMap("robot.lateral_friction_ratio", pl.DataFrame(rows), pl.DataFrame(), [])
+    got = {r["value"]: (r["baseline"], r["fa"], r["baseline_half"], r["fa_half"]) for r in fig9_halves([hm])}
+    assert got == {0.5: (3, 3, False, True), 1.0: (1, 1, True, False)}
