@@ -60,7 +60,11 @@ def counts_table(trials: pl.DataFrame) -> pl.DataFrame:
     Columns: strategy, y0_m, n_files, n_analysed (an outcome was decided), climbed,
     slid, tipped, undecided (no outcome), not_ok (status != ok), rate, ci_low, ci_high.
     """
-    g = (trials.group_by("strategy", "y0_m")
+    return _outcome_counts(trials, ["strategy", "y0_m"])
+
+
+def _outcome_counts(trials: pl.DataFrame, by: list[str]) -> pl.DataFrame:
+    g = (trials.group_by(*by)
          .agg(pl.len().alias("n_files"),
               pl.col("outcome").is_not_null().sum().alias("n_analysed"),
               (pl.col("outcome") == "climbed").sum().alias("climbed"),
@@ -68,7 +72,7 @@ def counts_table(trials: pl.DataFrame) -> pl.DataFrame:
               (pl.col("outcome") == "tipped").sum().alias("tipped"),
               pl.col("outcome").is_null().sum().alias("undecided"),
               (pl.col("status") != "ok").sum().alias("not_ok"))
-         .sort("strategy", "y0_m", nulls_last=True))
+         .sort(*by, nulls_last=True))
     return _with_rates(g)
 
 
@@ -84,16 +88,7 @@ def _with_rates(g: pl.DataFrame) -> pl.DataFrame:
 
 def strategy_totals(trials: pl.DataFrame) -> pl.DataFrame:
     """Counts per strategy over all offsets (same columns as `counts_table`, no y0_m)."""
-    g = (trials.group_by("strategy")
-         .agg(pl.len().alias("n_files"),
-              pl.col("outcome").is_not_null().sum().alias("n_analysed"),
-              (pl.col("outcome") == "climbed").sum().alias("climbed"),
-              (pl.col("outcome") == "slid").sum().alias("slid"),
-              (pl.col("outcome") == "tipped").sum().alias("tipped"),
-              pl.col("outcome").is_null().sum().alias("undecided"),
-              (pl.col("status") != "ok").sum().alias("not_ok"))
-         .sort("strategy", nulls_last=True))
-    return _with_rates(g)
+    return _outcome_counts(trials, ["strategy"])
 
 
 def failure_modes_table(trials: pl.DataFrame) -> pl.DataFrame:
