@@ -33,7 +33,7 @@ import platform
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable
+from typing import Any, Callable
 
 import numpy as np
 
@@ -128,14 +128,16 @@ def run_trial(cfg: TrialConfig, out_dir: str | Path, *, should_stop: Callable[[]
         except BaseException:
             writer.abort()
             raise
-    meta = _trial_meta(cfg, period_s)
+    meta = dict(summary.pop("trial_config"))
     meta.update(termination_reason=reason, wall_time_s=f"{time.perf_counter() - wall0:.3f}", **summary)
     writer.add_metadata("trial", meta)
     return writer.close()
 
 
 def _loop(world: World, cfg: TrialConfig, writer: TrialWriter, n_sub: int, period_s: float,
-          pert: StartPerturbation, should_stop: Callable[[], bool] | None) -> tuple[str, dict[str, str]]:
+          pert: StartPerturbation, should_stop: Callable[[], bool] | None) -> tuple[str, dict[str, Any]]:
+    """Write the trial from t = 0; return the termination reason and the summary for the
+    final `trial` metadata (its "trial_config" entry is the metadata written at the start)."""
     geom = world.geom
     rc, cc = cfg.robot, cfg.control
     meta = _trial_meta(cfg, period_s)
@@ -210,6 +212,6 @@ def _loop(world: World, cfg: TrialConfig, writer: TrialWriter, n_sub: int, perio
             world.step()
     write("/events", t_end_ns, mo.log_msg(t_end_ns, f"end: {reason} at t = {t_end_ns * 1e-9:.3f} s"))
     recorder_outcome = {"climbed_over": "climbed", "tipped_over": "tipped"}.get(reason, "not_climbed")
-    return reason, {"start_pose": json.dumps(start_pose), "sim_duration_s": f"{t_end_ns * 1e-9:.6f}",
+    return reason, {"trial_config": meta, "start_pose": json.dumps(start_pose), "sim_duration_s": f"{t_end_ns * 1e-9:.6f}",
                     "recorder_outcome": recorder_outcome, "motion_switches": str(switches),
                     "front_guard_fired": str(controller.guard_fired)}

@@ -18,6 +18,7 @@ import math
 from dataclasses import dataclass
 
 from climb.config import TrialConfig
+from climb.geometry import quat_to_rpy
 from record.world import World
 
 
@@ -71,13 +72,13 @@ def flat_drive(cfg: TrialConfig, c_left_rad_s: float, c_right_rad_s: float, head
         for _ in range(round(spin_up_s / dt)):
             w.step()
         (x1, y1, _), q1 = w.robot_com()
-        yaw1 = _yaw(q1)
+        yaw1 = quat_to_rpy(q1)[2]
         unwrapped = 0.0
         prev = yaw1
         n = round(measure_s / dt)
         for _ in range(n):
             w.step()
-            cur = _yaw(w.robot_com()[1])
+            cur = quat_to_rpy(w.robot_com()[1])[2]
             unwrapped += math.atan2(math.sin(cur - prev), math.cos(cur - prev))
             prev = cur
         (x2, y2, _), q2 = w.robot_com()
@@ -94,11 +95,6 @@ def flat_drive(cfg: TrialConfig, c_left_rad_s: float, c_right_rad_s: float, head
         k = (unwrapped / 2) / math.sin(unwrapped / 2)
         fwd, lat = fwd * k, lat * k
     return FlatMotion(heading_deg, fwd, lat, w_rate)
-
-
-def _yaw(q) -> float:
-    x, y, z, w = q
-    return math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
 
 
 @dataclass(frozen=True)
