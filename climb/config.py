@@ -1,7 +1,7 @@
 """The one validated configuration of a trial. Defaults are the paper's (Table 1).
 
 A trial is fully described by a `TrialConfig`: one frozen dataclass per concern
-(`robot`, `sphere`, `ground`, `physics`, `control`, `start`) plus the trial's own fields.
+(`robot`, `sphere`, `ground`, `physics`, `control`, `sense`, `start`) plus the trial's own fields.
 Each field is documented where it is declared and validated on construction, so a bad
 value stops the command before any simulation with a one-line `ConfigError` naming the
 field (``start.y0_m``) and the value.
@@ -36,6 +36,9 @@ STRATEGIES = ("baseline", "fa", "fa_dwell")
 FRICTION_MODELS = ("pyramid", "cone")
 TRACK_MODELS = ("belt", "wheels")
 MISSING_POINT_MODES = ("none", "hold")
+#: How sensing picks the ground points P1, P3 (record/sense.py, docs/sensing.md).
+GROUND_POINTS = ("support_hull", "crawler_mean")
+CONTACT_WINDOWS = ("control_period", "last_step")
 
 #: The paper's nine initial sphere offsets (m, robot frame y).
 PAPER_Y0_M = (-0.1425, -0.1225, -0.1025, -0.0825, -0.0625, -0.0425, -0.0225, -0.0025, 0.0)
@@ -215,6 +218,34 @@ class ControlConfig:
 
 
 @dataclass(frozen=True)
+class SenseConfig:
+    """How the controller's sensing turns the contact set into P1, P2, P3 (record/sense.py)."""
+
+    ground_points: str = "support_hull"
+    """"support_hull" (default): P1, P3 = P2's two neighbours on the support polygon, the
+    convex hull of {robot–ground contacts} ∪ {P2} seen along gravity, so that P1P2 and P2P3
+    are the polygon's edges at P2, the tipover axes of the Force-Angle measure
+    (Papadopoulos & Rey 1996, which the paper uses); if P2 lies inside the ground
+    contacts' hull, the edge of that hull nearest to P2; fewer than two ground contacts:
+    missing. "crawler_mean": the force-weighted mean of the ground contacts left / right
+    of the robot's x axis (the earlier choice; a lifted crawler removes its point)."""
+    contact_window: str = "control_period"
+    """Which robot–ground contacts sensing sees: "control_period" (default) = every
+    contact that carried force at any physics step since the last control step (the
+    robot's contacts chatter at the physics rate: in a single step the ground contacts
+    drop out often, see docs/sensing.md); "last_step" = only those of the last physics
+    step (the earlier behaviour). P2 always comes from the last physics step."""
+
+    def __post_init__(self) -> None:
+        if self.ground_points not in GROUND_POINTS:
+            raise ConfigError(f"sense.ground_points = {self.ground_points!r}: must be one of "
+                              f"{', '.join(GROUND_POINTS)}")
+        if self.contact_window not in CONTACT_WINDOWS:
+            raise ConfigError(f"sense.contact_window = {self.contact_window!r}: must be one of "
+                              f"{', '.join(CONTACT_WINDOWS)}")
+
+
+@dataclass(frozen=True)
 class StartConfig:
     """Where the sphere starts under the robot, and the seeded perturbations."""
 
@@ -250,6 +281,7 @@ class TrialConfig:
     ground: GroundConfig = field(default_factory=GroundConfig)
     physics: PhysicsConfig = field(default_factory=PhysicsConfig)
     control: ControlConfig = field(default_factory=ControlConfig)
+    sense: SenseConfig = field(default_factory=SenseConfig)
     start: StartConfig = field(default_factory=StartConfig)
     seed: int = 0
     """Seeds the start perturbations (numpy Generator)."""

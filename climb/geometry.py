@@ -122,3 +122,98 @@ def in_triangle(q: Vec2, tri: tuple[Vec2, Vec2, Vec2], eps: float = 1e-12) -> bo
 def in_d1(p2: Vec2, p1: Vec2, p: Vec2, p3: Vec2, width_m: float) -> bool:
     tri = d1_triangle(p1, p, p3, width_m)
     return tri is not None and in_triangle(p2, tri)
+
+
+# ------------------------------------------------------------------ support polygon
+def convex_hull_cw(points: list[Vec2], eps: float = 0.0) -> list[int]:
+    """Indices of the convex hull's vertices of `points`, clockwise seen from above (x, y
+    right-handed, z up), starting at the lowest-x point. Points on an edge and repeated
+    points are not vertices (the first of a repeated point is kept). Fewer than three
+    non-collinear points give the extreme points only (0, 1 or 2 indices)."""
+    order = sorted(range(len(points)), key=lambda i: (points[i][0], points[i][1], i))
+    uniq: list[int] = []
+    for i in order:
+        if uniq and abs(points[i][0] - points[uniq[-1]][0]) <= eps and abs(points[i][1] - points[uniq[-1]][1]) <= eps:
+            continue
+        uniq.append(i)
+    if len(uniq) < 3:
+        return uniq
+
+    def chain(seq: list[int]) -> list[int]:
+        out: list[int] = []
+        for i in seq:
+            # keep only right turns (clockwise): pop while o->a->i turns left or is straight
+            while len(out) >= 2 and _cross(points[out[-2]], points[out[-1]], points[i]) >= -eps:
+                out.pop()
+            out.append(i)
+        return out
+
+    upper = chain(uniq)            # left -> right over the top: clockwise
+    lower = chain(uniq[::-1])      # right -> left along the bottom
+    hull = upper[:-1] + lower[:-1]
+    if len(hull) < 3:  # all collinear
+        return [uniq[0], uniq[-1]]
+    return hull
+
+
+def point_segment_distance(q: Vec2, a: Vec2, b: Vec2) -> float:
+    """Distance from q to segment ab (plane)."""
+    dx, dy = b[0] - a[0], b[1] - a[1]
+    n2 = dx * dx + dy * dy
+    t = 0.0 if n2 <= 0.0 else max(0.0, min(1.0, ((q[0] - a[0]) * dx + (q[1] - a[1]) * dy) / n2))
+    return math.hypot(q[0] - a[0] - t * dx, q[1] - a[1] - t * dy)
+
+
+#: `support_hull_neighbours` cases (the `support_case` of an observation).
+HULL_VERTEX = "hull_vertex"
+INSIDE_GROUND_HULL = "inside_ground_hull"
+LINE_SUPPORT = "line_support"
+NO_GROUND_CONTACT = "no_ground_contact"
+
+
+def support_hull_neighbours(ground: list[Vec2], p2: Vec2) -> tuple[int | None, int | None, str]:
+    """P1 and P3 as indices into `ground`: P2's neighbours on the support polygon.
+
+    The support polygon is the convex hull of {ground contacts} ∪ {P2} seen along gravity
+    (points given as their (x, y) with gravity along -z). Returns (i1, i3, case):
+    - ``hull_vertex``: P2 is a vertex of a proper polygon; P1 is the vertex before P2 and
+      P3 the vertex after it in clockwise order, so P1P2 and P2P3 are the polygon's two
+      edges at P2.
+    - ``inside_ground_hull``: P2 lies inside (or on an edge of) the hull of the ground
+      contacts alone, so it is no polygon vertex. P1 -> P3 is the ground hull's edge
+      nearest to P2 (clockwise order): the edge P2 crossed to get inside, so P1 and P3
+      continue the hull-vertex case when P2 moves across it.
+    - ``line_support``: the polygon degenerates into a segment (one distinct ground
+      contact, or all ground contacts on one line with P2). If P2 is an end of the
+      segment, i1 = i3 = the other end (P2's only neighbour); if P2 lies between the
+      ends, i1, i3 = the two ends.
+    - ``no_ground_contact``: no ground contact, (None, None).
+    """
+    if not ground:
+        return None, None, NO_GROUND_CONTACT
+    pts = list(ground) + [p2]
+    k = len(ground)
+    hull = convex_hull_cw(pts)
+    if len(hull) == 1:  # every ground contact at P2 (seen along gravity)
+        return None, None, NO_GROUND_CONTACT
+    if len(hull) == 2:
+        a, b = hull
+        if a == k or b == k:
+            other = b if a == k else a
+            return other, other, LINE_SUPPORT
+        if math.hypot(pts[a][0] - p2[0], pts[a][1] - p2[1]) == 0.0:
+            return b, b, LINE_SUPPORT
+        if math.hypot(pts[b][0] - p2[0], pts[b][1] - p2[1]) == 0.0:
+            return a, a, LINE_SUPPORT
+        return a, b, LINE_SUPPORT
+    if k in hull:
+        j = hull.index(k)
+        return hull[j - 1], hull[(j + 1) % len(hull)], HULL_VERTEX
+    best = None
+    for j in range(len(hull)):
+        a, b = hull[j], hull[(j + 1) % len(hull)]
+        d = point_segment_distance(p2, pts[a], pts[b])
+        if best is None or d < best[0]:
+            best = (d, a, b)
+    assert best is not None
+    return best[1], best[2], INSIDE_GROUND_HULL

@@ -91,3 +91,39 @@ def force_angle(p1: Vec3, p2: Vec3, p3: Vec3, com: Vec3, force: Vec3 = GRAVITY) 
     if math.isnan(t1) or math.isnan(t2):
         return math.nan, (t1, t2, t3)
     return (t1 if t1 < t2 else t2), (t1, t2, t3)
+
+
+def force_angle_line(pa: Vec3, pb: Vec3, com: Vec3, force: Vec3 = GRAVITY) -> tuple[float, tuple[float, float]]:
+    """Force-Angle on a line support (the robot rests on two points, or on collinear ones).
+
+    The support polygon degenerates into segment pa-pb, traversed both ways: its two
+    edges are the same axis in opposite directions, so with Papadopoulos & Rey's sign
+    (sigma = +1 if (l x f) . a < 0) their angles are +theta and -theta, and
+    S = min = -|theta| <= 0: on the stability limit when the force line meets the axis,
+    tipping about it otherwise. Returns (S, (theta_ab, theta_ba)); NaN if undefined
+    (zero-length axis or one parallel to the force).
+    """
+    ax, ay, az = pb[0] - pa[0], pb[1] - pa[1], pb[2] - pa[2]
+    n = math.sqrt(ax * ax + ay * ay + az * az)
+    if n < _EPS:
+        return math.nan, (math.nan, math.nan)
+    ax, ay, az = ax / n, ay / n, az / n
+    e = force[0] * ax + force[1] * ay + force[2] * az
+    fx, fy, fz = force[0] - e * ax, force[1] - e * ay, force[2] - e * az
+    fn = math.sqrt(fx * fx + fy * fy + fz * fz)
+    if fn < _EPS:
+        return math.nan, (math.nan, math.nan)  # axis parallel to the force
+    dx, dy, dz = pb[0] - com[0], pb[1] - com[1], pb[2] - com[2]
+    d = dx * ax + dy * ay + dz * az
+    lx, ly, lz = dx - d * ax, dy - d * ay, dz - d * az
+    ln = math.sqrt(lx * lx + ly * ly + lz * lz)
+    if ln < _EPS:
+        return 0.0, (0.0, 0.0)
+    cosv = (lx * fx + ly * fy + lz * fz) / (ln * fn)
+    cosv = 1.0 if cosv > 1.0 else (-1.0 if cosv < -1.0 else cosv)
+    angle = math.acos(cosv)
+    if angle == 0.0:
+        return 0.0, (0.0, 0.0)
+    cx, cy, cz = ly * fz - lz * fy, lz * fx - lx * fz, lx * fy - ly * fx
+    t_ab = angle if (cx * ax + cy * ay + cz * az) < 0 else -angle
+    return -angle, (t_ab, -t_ab)

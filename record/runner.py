@@ -159,6 +159,8 @@ def _loop(world: World, cfg: TrialConfig, writer: TrialWriter, n_sub: int, perio
     t_end_ns = 0
     write = writer.write
     held: dict | None = {} if cc.missing_point == "hold" else None
+    window = cfg.sense.contact_window == "control_period"
+    recent: list = []  # contacts of the control period's earlier physics steps (sense.contact_window)
     for k in range(n_steps + 1):
         t_ns = k * period_ns
         t_end_ns = t_ns
@@ -168,7 +170,8 @@ def _loop(world: World, cfg: TrialConfig, writer: TrialWriter, n_sub: int, perio
         s_lin, s_ang = world.sphere_velocity()
         contacts = world.contacts()
         obs = observe(t_ns * 1e-9, contacts, com, q, s_pos, com_height_m=geom.com_height_m,
-                      length_m=rc.length_m, width_m=rc.width_m, region_b_m=cc.region_b_m, held=held)
+                      length_m=rc.length_m, width_m=rc.width_m, region_b_m=cc.region_b_m, held=held,
+                      ground_points=cfg.sense.ground_points, recent_contacts=recent)
         cmd = controller.step(obs)
         origin = obs.frame.origin
         if start_pose is None:
@@ -197,8 +200,8 @@ def _loop(world: World, cfg: TrialConfig, writer: TrialWriter, n_sub: int, perio
             if obs.tilt_rad > tip_rad:
                 reason = "tipped_over"
                 break
-            if (not obs.sphere_contact and obs.sphere_robot[0] < behind_x and obs.p1 is not None
-                    and obs.p3 is not None and obs.tilt_rad < level_rad):
+            if (not obs.sphere_contact and obs.sphere_robot[0] < behind_x and obs.left_on_ground
+                    and obs.right_on_ground and obs.tilt_rad < level_rad):
                 climbed_for += 1
                 if climbed_for >= hold_steps:
                     reason = "climbed_over"
@@ -208,8 +211,11 @@ def _loop(world: World, cfg: TrialConfig, writer: TrialWriter, n_sub: int, perio
         if k == n_steps:
             break
         world.set_tracks(cmd.c_left_rad_s, cmd.c_right_rad_s)
-        for _ in range(n_sub):
+        recent = []
+        for i in range(n_sub):
             world.step()
+            if window and i < n_sub - 1:
+                recent.extend(world.contacts())
     write("/events", t_end_ns, mo.log_msg(t_end_ns, f"end: {reason} at t = {t_end_ns * 1e-9:.3f} s"))
     recorder_outcome = {"climbed_over": "climbed", "tipped_over": "tipped"}.get(reason, "not_climbed")
     return reason, {"trial_config": meta, "start_pose": json.dumps(start_pose), "sim_duration_s": f"{t_end_ns * 1e-9:.6f}",

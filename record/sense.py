@@ -1,16 +1,32 @@
 """Sensing, pure: contact set + poses -> P1, P2, P3, Force-Angle S, regions D1/D2.
 
-Contact points (documented choice):
-- P2 = the normal-force-weighted mean of all robot–sphere contact points.
-- P1 / P3 = the normal-force-weighted mean of the robot–ground contact points whose
-  robot-frame y is >= 0 (left crawler side) / < 0 (right crawler side). Splitting by the
-  side of the robot's x axis, not by link, keeps a chassis edge or sprocket that touches
-  the ground on the crawler it belongs to.
-- Only contacts carrying force (normal force > `MIN_FORCE_N`) count; Bullet also reports
-  speculative contacts within its margin that carry nothing.
-- A crawler with no force-carrying ground contact, or no sphere contact, leaves that
-  point missing (None); then S and D1 are undefined (None / False) and the controller
-  falls back to its motion 0 (see record/control.py).
+Contact points (documented choices, ``sense.*``; docs/sensing.md):
+- P2 = the normal-force-weighted mean of all robot–sphere contact points (both choices).
+- ``ground_points = "support_hull"`` (default): P1 and P3 are P2's neighbours on the
+  support polygon, the convex hull of {robot–ground contact points} ∪ {P2} seen along
+  gravity (Papadopoulos & Rey's tipover axes are the edges of that polygon): P1 the
+  vertex before P2 in clockwise order seen from above, P3 the one after it, so P1P2 and
+  P2P3 are the polygon's two edges at P2 (the paper's axes a1, a2). Edge cases
+  (`climb.geometry.support_hull_neighbours`, the observation's `support_case`):
+  P2 inside the hull of the ground contacts alone -> P1 -> P3 is that hull's edge nearest
+  to P2 (S < 0 whenever the centre of mass is inside the ground hull but outside that
+  small triangle: the ground, not the sphere, carries the robot); one ground contact
+  (or all on one line with P2) -> a line support, S = -|theta| about the line
+  (`climb.stability.force_angle_line`); no ground contact or no sphere contact -> P1, P3
+  missing.
+- ``ground_points = "crawler_mean"`` (the earlier choice): P1 / P3 = the normal-force-
+  weighted mean of the robot–ground contact points whose robot-frame y is >= 0 (left
+  crawler side) / < 0 (right crawler side). A crawler without ground contact leaves its
+  point missing.
+- Ground contacts: those carrying force (normal force > `MIN_FORCE_N`; Bullet also
+  reports speculative contacts within its margin that carry nothing). With
+  ``contact_window = "control_period"`` (default) a ground contact that carried force at
+  any physics step of the control period counts (the caller passes the earlier steps'
+  contacts as `recent_contacts`); with ``"last_step"`` only the last physics step's.
+- A missing point leaves S and D1 undefined (None / False) and the controller falls back
+  to its motion 0 (see record/control.py). `Observation.left_on_ground` /
+  `right_on_ground` say whether each crawler side has a force-carrying ground contact
+  (same window), whatever the choice.
 
 The robot frame (origin O under the centre of mass on the bottom plane) and the regions
 come from `climb.geometry`; Force-Angle from `climb.stability`. No pybullet here.
@@ -20,10 +36,16 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from climb.geometry import RobotFrame, in_d1, in_d2, quat_rotate, tilt_rad
-from climb.stability import force_angle
+from climb.geometry import (LINE_SUPPORT, RobotFrame, in_d1, in_d2, quat_rotate,
+                            support_hull_neighbours, tilt_rad)
+from climb.stability import force_angle, force_angle_line
 
 MIN_FORCE_N = 1e-6
+
+#: ``sense.ground_points`` choices (climb.config.GROUND_POINTS mirrors this).
+SUPPORT_HULL = "support_hull"
+CRAWLER_MEAN = "crawler_mean"
+NO_SPHERE_CONTACT = "no_sphere_contact"
 
 Vec2 = tuple[float, float]
 Vec3 = tuple[float, float, float]
@@ -69,6 +91,15 @@ class Observation:
     sphere_robot: Vec3
     """Sphere centre in the robot frame."""
     sphere_contact: bool
+    ground_points: str = CRAWLER_MEAN
+    """The rule that chose P1 and P3 (``sense.ground_points``)."""
+    support_case: str | None = None
+    """support_hull only: ``hull_vertex`` | ``inside_ground_hull`` | ``line_support`` |
+    ``no_ground_contact`` | ``no_sphere_contact`` (`climb.geometry.support_hull_neighbours`)."""
+    left_on_ground: bool = False
+    """A force-carrying ground contact at robot-frame y >= 0 (left crawler side)."""
+    right_on_ground: bool = False
+    """A force-carrying ground contact at robot-frame y < 0 (right crawler side)."""
 
     @property
     def in_d1_d2(self) -> bool:
@@ -97,11 +128,10 @@ def _weighted_mean(points: list[tuple[Vec3, float]]) -> Vec3 | None:
     return (sx / total, sy / total, sz / total)
 
 
-def contact_points(contacts: list[RawContact], frame: RobotFrame, robot: str = "robot",
-                   ground: str = "ground", sphere: str = "sphere") -> tuple[Vec3 | None, Vec3 | None, Vec3 | None]:
-    """(P1, P2, P3) in the world frame from the contact set (see module docstring)."""
-    left: list[tuple[Vec3, float]] = []
-    right: list[tuple[Vec3, float]] = []
+def _split(contacts: list[RawContact], robot: str, ground: str, sphere: str
+           ) -> tuple[list[tuple[Vec3, float]], list[tuple[Vec3, float]]]:
+    """(force-carrying robot–ground contacts, robot–sphere contacts) as (point, force)."""
+    on_ground: list[tuple[Vec3, float]] = []
     on_sphere: list[tuple[Vec3, float]] = []
     for c in contacts:
         if c.normal_force_n <= MIN_FORCE_N:
@@ -115,11 +145,41 @@ def contact_points(contacts: list[RawContact], frame: RobotFrame, robot: str = "
         if other == sphere:
             on_sphere.append((c.position_on_b, c.normal_force_n))
         elif other == ground:
-            if frame.to_robot(c.position_on_b)[1] >= 0.0:
-                left.append((c.position_on_b, c.normal_force_n))
-            else:
-                right.append((c.position_on_b, c.normal_force_n))
-    return _weighted_mean(left), _weighted_mean(on_sphere), _weighted_mean(right)
+            on_ground.append((c.position_on_b, c.normal_force_n))
+    return on_ground, on_sphere
+
+
+def _sides(on_ground: list[tuple[Vec3, float]], frame: RobotFrame
+           ) -> tuple[list[tuple[Vec3, float]], list[tuple[Vec3, float]]]:
+    left: list[tuple[Vec3, float]] = []
+    right: list[tuple[Vec3, float]] = []
+    for pf in on_ground:
+        (left if frame.to_robot(pf[0])[1] >= 0.0 else right).append(pf)
+    return left, right
+
+
+def hull_points(on_ground: list[tuple[Vec3, float]], p2: Vec3 | None) -> tuple[Vec3 | None, Vec3 | None, str]:
+    """(P1, P3, support case) for ``support_hull`` from the ground contacts and P2 (world);
+    cases as `climb.geometry.support_hull_neighbours` plus ``no_sphere_contact``."""
+    if p2 is None:
+        return None, None, NO_SPHERE_CONTACT
+    i1, i3, case = support_hull_neighbours([(p[0], p[1]) for p, _ in on_ground], (p2[0], p2[1]))
+    if i1 is None or i3 is None:
+        return None, None, case
+    return on_ground[i1][0], on_ground[i3][0], case
+
+
+def contact_points(contacts: list[RawContact], frame: RobotFrame, robot: str = "robot",
+                   ground: str = "ground", sphere: str = "sphere", *,
+                   ground_points: str = SUPPORT_HULL) -> tuple[Vec3 | None, Vec3 | None, Vec3 | None]:
+    """(P1, P2, P3) in the world frame from the contact set (see module docstring)."""
+    on_ground, on_sphere = _split(contacts, robot, ground, sphere)
+    p2 = _weighted_mean(on_sphere)
+    if ground_points == SUPPORT_HULL:
+        p1, p3, _ = hull_points(on_ground, p2)
+        return p1, p2, p3
+    left, right = _sides(on_ground, frame)
+    return _weighted_mean(left), p2, _weighted_mean(right)
 
 
 def _xy(frame: RobotFrame, p: Vec3 | None) -> Vec2 | None:
@@ -131,34 +191,57 @@ def _xy(frame: RobotFrame, p: Vec3 | None) -> Vec2 | None:
 
 def observe(t_s: float, contacts: list[RawContact], com: Vec3, q: tuple[float, float, float, float],
             sphere_pos: Vec3, *, com_height_m: float, length_m: float, width_m: float,
-            region_b_m: float, held: dict[str, Vec3] | None = None) -> Observation:
+            region_b_m: float, held: dict[str, Vec3] | None = None,
+            ground_points: str = SUPPORT_HULL, recent_contacts: list[RawContact] | None = None) -> Observation:
     """Build the Observation of one control step.
 
+    `ground_points` (``sense.ground_points``): how P1 and P3 are chosen, ``support_hull``
+    (default) or ``crawler_mean`` (module docstring).
+    `recent_contacts` (``sense.contact_window = "control_period"``): the contacts of the
+    control period's earlier physics steps; their force-carrying robot–ground points
+    count as ground contacts too (P2 comes from `contacts` alone).
     `held` (``control.missing_point = "hold"``): robot-frame P1/P3 last seen; a missing
     ground point is replaced by its held value (moved with the robot frame), and the dict
     is updated with every point seen now.
     """
+    if ground_points not in (SUPPORT_HULL, CRAWLER_MEAN):
+        raise ValueError(f"ground_points = {ground_points!r}: must be {SUPPORT_HULL!r} or {CRAWLER_MEAN!r}")
     frame = robot_frame(com, q, com_height_m)
-    p1, p2, p3 = contact_points(contacts, frame)
+    on_ground, on_sphere = _split(contacts, "robot", "ground", "sphere")
+    if recent_contacts:
+        on_ground = _split(recent_contacts, "robot", "ground", "sphere")[0] + on_ground
+    p2 = _weighted_mean(on_sphere)
+    left, right = _sides(on_ground, frame)
+    case: str | None = None
+    if ground_points == SUPPORT_HULL:
+        p1, p3, case = hull_points(on_ground, p2)
+    else:
+        p1, p3 = _weighted_mean(left), _weighted_mean(right)
     if held is not None:
         for key, pt in (("p1", p1), ("p3", p3)):
             if pt is not None:
                 held[key] = frame.to_robot(pt)
-        if p1 is None and "p1" in held:
+        if p1 is None and "p1" in held and (p2 is not None or ground_points == CRAWLER_MEAN):
             p1 = frame.to_world(held["p1"])
-        if p3 is None and "p3" in held:
+        if p3 is None and "p3" in held and (p2 is not None or ground_points == CRAWLER_MEAN):
             p3 = frame.to_world(held["p3"])
     p1r, p2r, p3r = _xy(frame, p1), _xy(frame, p2), _xy(frame, p3)
     pr = frame.gravity_foot(com)
     s = None
     thetas: tuple[float, ...] = ()
     if p1 is not None and p2 is not None and p3 is not None:
-        s_val, thetas = force_angle(p1, p2, p3, com)
+        if case == LINE_SUPPORT:  # P2 and ground contacts on one line: S = -|theta| about it
+            s_val, thetas = force_angle_line(p2 if p1 == p3 else p1, p3, com)
+        else:
+            s_val, thetas = force_angle(p1, p2, p3, com)
         s = None if s_val != s_val else s_val  # NaN (degenerate axis) -> undefined
+        if any(t != t for t in thetas):
+            thetas = ()  # a degenerate triangle: no NaN goes into a message
     d2 = p2r is not None and in_d2(p2r[0], p2r[1], length_m, width_m, region_b_m)
     d1 = (p2r is not None and p1r is not None and p3r is not None and pr is not None
           and in_d1(p2r, p1r, pr, p3r, width_m))
     return Observation(t_s=t_s, frame=frame, com=com, p1=p1, p2=p2, p3=p3, p1_robot=p1r, p2_robot=p2r,
                        p3_robot=p3r, p_robot=pr, s_rad=s, theta_rad=thetas, in_d2=d2, in_d1=d1,
                        tilt_rad=tilt_rad(q), sphere_robot=frame.to_robot(sphere_pos),
-                       sphere_contact=p2 is not None)
+                       sphere_contact=p2 is not None, ground_points=ground_points, support_case=case,
+                       left_on_ground=bool(left), right_on_ground=bool(right))

@@ -131,10 +131,14 @@ class Contacts:
 class Stability:
     """The sensing step: P1, P2, P3, Force-Angle stability and regions (topic /stability).
 
-    P1/P3: force-weighted mean of the robot-ground contacts left/right of the robot's
-    x axis; P2: force-weighted mean of the robot-sphere contacts. theta_rad holds
-    (theta_1, theta_2, theta_3) for axes P1P2, P2P3, P3P1; s_rad = min(theta_1, theta_2)
-    (the paper ignores a3). All null/empty when a point is missing.
+    P2: force-weighted mean of the robot-sphere contacts. P1/P3 as the trial's
+    sense.ground_points says (record/sense.py): support_hull = P2's neighbours on the
+    support polygon (convex hull of ground contacts and P2, clockwise from above);
+    crawler_mean = force-weighted mean of the ground contacts left/right of the robot's x
+    axis. theta_rad holds (theta_1, theta_2, theta_3) for axes P1P2, P2P3, P3P1 (sign by
+    geometry: > 0 when the centre of mass is on the third point's side), or two values
+    for a line support (P1 = P3); s_rad = min(theta_1, theta_2) (the paper ignores a3).
+    All null/empty when a point is missing.
     """
 
     timestamp: Time

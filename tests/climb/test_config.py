@@ -23,12 +23,21 @@ def test_defaults_are_the_papers():
     ({"seed": -1}, "seed"),
     ({"robot.mass_kg": "heavy"}, "robot.mass_kg"),
     ({"duration_s": float("nan")}, "duration_s"),
+    ({"sense.ground_points": "hull"}, "sense.ground_points"),
+    ({"sense.contact_window": "forever"}, "sense.contact_window"),
 ])
 def test_bad_values_name_the_field(overrides, field):
     with pytest.raises(ConfigError) as e:
         TrialConfig().with_overrides(overrides)
     msg = str(e.value)
     assert field.split(".")[-1] in msg and "\n" not in msg
+
+
+def test_sensing_defaults_and_choices_change_the_trial_id():
+    c = TrialConfig()
+    assert (c.sense.ground_points, c.sense.contact_window) == ("support_hull", "control_period")
+    old = c.with_overrides({"sense.ground_points": "crawler_mean", "sense.contact_window": "last_step"})
+    assert old.sense.ground_points == "crawler_mean" and old.trial_id != c.trial_id
 
 
 def test_toml_unknown_key_and_section(tmp_path):

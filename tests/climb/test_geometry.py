@@ -43,3 +43,39 @@ def test_gravity_foot_on_tilted_robot():
     assert foot[0] == pytest.approx(0.0, abs=1e-12)
     assert foot[1] == pytest.approx(-0.1 * math.tan(a))
     assert tilt_rad(q) == pytest.approx(a)
+
+
+# ------------------------------------------------------------- convex hull (issue 9)
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+from climb.geometry import convex_hull_cw, support_hull_neighbours  # noqa: E402
+
+
+def test_hull_is_clockwise_and_drops_interior_and_edge_points():
+    pts = [(0, 0), (1, 0), (1, 1), (0, 1), (0.5, 0.5), (0.5, 0), (1, 1)]
+    assert convex_hull_cw(pts) == [0, 3, 2, 1]  # up the left side first: clockwise from above
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.tuples(st.integers(-1000, 1000), st.integers(-1000, 1000)).map(
+    lambda p: (p[0] / 1000, p[1] / 1000)), min_size=3, max_size=12))  # mm grid: contact-like
+def test_hull_contains_every_point_and_turns_right(pts):
+    hull = convex_hull_cw(pts)
+    if len(hull) < 3:
+        return
+    n = len(hull)
+    for j in range(n):
+        a, b = pts[hull[j]], pts[hull[(j + 1) % n]]
+        c = pts[hull[(j + 2) % n]]
+        assert (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]) < 0  # right turn
+        for q in pts:  # every point on the inner (right) side of every edge, or on it
+            assert (b[0] - a[0]) * (q[1] - a[1]) - (b[1] - a[1]) * (q[0] - a[0]) <= 1e-9
+
+
+def test_neighbours_of_p2_are_the_hull_vertices_around_it():
+    ground = [(-0.2, 0.15), (0.0, 0.15), (-0.2, -0.15), (0.1, -0.15)]
+    assert support_hull_neighbours(ground, (0.3, 0.0)) == (1, 3, "hull_vertex")
+    assert support_hull_neighbours(ground, (0.0, 0.0))[2] == "inside_ground_hull"
+    assert support_hull_neighbours(ground[:1], (0.3, 0.0)) == (0, 0, "line_support")
+    assert support_hull_neighbours([], (0.3, 0.0)) == (None, None, "no_ground_contact")

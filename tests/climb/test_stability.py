@@ -141,3 +141,17 @@ def test_sign_matches_the_vertical_projection(p1, p2, p3, com):
     assert (s > 0) == (sides[0] and sides[1])
     if inside:
         assert s > 0
+
+
+def test_line_support_is_never_positive():
+    from climb.stability import force_angle_line
+    # Robot on two points (one ground contact and the sphere): tipping about the line.
+    pa, pb = (-0.2, 0.15, 0.0), (0.2, -0.1, 0.0)
+    s, (t_ab, t_ba) = force_angle_line(pa, pb, (0.0, 0.0, 0.1))
+    d = abs(0.4 * (0 - 0.15) - (-0.25) * (0 + 0.2)) / math.hypot(0.4, -0.25)  # COM to line
+    assert s == pytest.approx(-math.atan2(d, 0.1)) and t_ab == -t_ba and max(t_ab, t_ba) == -s
+    s_rev, _ = force_angle_line(pb, pa, (0.0, 0.0, 0.1))
+    assert s_rev == pytest.approx(s)
+    on, _ = force_angle_line(pa, pb, (0.0, 0.025, 0.1))  # straight above the line
+    assert on == pytest.approx(0.0, abs=1e-6)
+    assert math.isnan(force_angle_line(pa, pa, (0, 0, 0.1))[0])
