@@ -23,6 +23,8 @@ _V3 = pl.Struct({"x": pl.Float64, "y": pl.Float64, "z": pl.Float64})
 _Q = pl.Struct({"x": pl.Float64, "y": pl.Float64, "z": pl.Float64, "w": pl.Float64})
 
 BODY_DTYPE = pl.Struct({"pose": pl.Struct({"position": _V3, "orientation": _Q})})
+VELOCITY_DTYPE = pl.Struct({"pose": pl.Struct({"orientation": _Q}), "linear_velocity_m_s": _V3,
+                            "angular_velocity_rad_s": _V3})
 STABILITY_DTYPE = pl.Struct({"s_rad": pl.Float64, "p1_robot": _V2, "p2_robot": _V2,
                              "p3_robot": _V2, "p_robot": _V2, "in_d2": pl.Boolean,
                              "in_d1_d2": pl.Boolean})
@@ -122,6 +124,21 @@ def body_frame(td: TopicData, topic: str) -> pl.DataFrame:
     return _dedup(pl.concat([_times(td), df], how="horizontal"))
 
 
+def velocity_frame(td: TopicData, topic: str = "/robot/state") -> pl.DataFrame:
+    """/robot/state -> t_ns, t_s, qx, qy, qz, qw, vx_m_s, vy_m_s, vz_m_s (the base's
+    centre-of-mass velocity), wx_rad_s, wy_rad_s, wz_rad_s (world frame). Not required:
+    a message without velocities gives nulls there (callers skip them)."""
+    raw = _decode(td, topic, VELOCITY_DTYPE)
+    ori = raw.get_column("pose").struct.field("orientation").struct
+    lin = raw.get_column("linear_velocity_m_s").struct
+    ang = raw.get_column("angular_velocity_rad_s").struct
+    cols = {"qx": ori.field("x"), "qy": ori.field("y"), "qz": ori.field("z"), "qw": ori.field("w"),
+            "vx_m_s": lin.field("x"), "vy_m_s": lin.field("y"), "vz_m_s": lin.field("z"),
+            "wx_rad_s": ang.field("x"), "wy_rad_s": ang.field("y"), "wz_rad_s": ang.field("z")}
+    df = pl.DataFrame({k: v.alias(k) for k, v in cols.items()})
+    return _dedup(pl.concat([_times(td), df], how="horizontal"))
+
+
 def _require_finite(df: pl.DataFrame, td: TopicData, topic: str, names: dict[str, str]) -> None:
     for col, field_path in names.items():
         bad = ~df.get_column(col).is_finite()
@@ -166,6 +183,14 @@ def check_objects(td: TopicData, topic: str) -> None:
         i = int(bad.arg_max())
         raise AnalyzeError(f"{topic}: message {i} (t = {td.log_time_ns[i] / 1e9:.3f} s) is not a "
                            f"JSON object, does not match {td.schema_name or 'its schema'}")
+
+
+def sphere_load_frame(td: TopicData, robot_body: str, sphere_body: str,
+                      topic: str = "/contacts") -> pl.DataFrame:
+    """/contacts -> t_ns, sphere_load_n (total robot-sphere normal force, N), every message."""
+    load = sphere_load_n(td, robot_body, sphere_body, topic=topic)
+    return _dedup(pl.DataFrame([pl.Series("t_ns", td.log_time_ns, dtype=pl.Int64),
+                                pl.Series("sphere_load_n", load, dtype=pl.Float64)]))
 
 
 def sphere_load_n(td: TopicData, robot_body: str, sphere_body: str,

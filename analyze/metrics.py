@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 import polars as pl
 
-from analyze import frames
+from analyze import frames, motions
 from analyze.classify import (ClassifyConfig, Outcome, classify, normalised, roll_pitch_rad,
                               rotate_inverse, tilt_rad)
 from analyze.regions import region_masks, region_times
@@ -90,6 +90,8 @@ COLUMNS: dict[str, pl.DataType] = {
     "climb_version": pl.String,
     "pybullet_version": pl.String,
 }
+# s_undefined_share and the motions' mechanisms per motion k (m{k}_*): analyze.motions
+COLUMNS.update(motions.COLUMNS)
 for _path in CONFIG_COLUMNS:
     COLUMNS[_path] = _PY_DTYPE[type(_DEFAULT_FLAT[_path])]
 
@@ -226,6 +228,7 @@ def _analyze_into(rec: TrialRecording, row: dict[str, Any], flat: dict[str, Any]
         row["t_s_negative_s"], row["min_s_rad"] = rt.t_s_negative_s, rt.min_s_rad
         row["flag_disagreements"] = rt.flag_disagreements
         row["t_d2_before_s_negative_s"] = rt.t_d2_before_s_negative_s
+        row["s_undefined_share"], row["n_sphere_contact_steps"] = motions.s_undefined(stab)
     cmd_td = rec.topic("/command")
     if len(cmd_td):
         cmd = frames.command_frame(cmd_td)
@@ -233,6 +236,8 @@ def _analyze_into(rec: TrialRecording, row: dict[str, Any], flat: dict[str, Any]
         row["motion_switches"] = int((m[1:] != m[:-1]).sum()) if len(m) > 1 else 0
         for k in range(4):
             row[f"share_motion_{k}"] = float((m == k).mean()) if len(m) else None
+        if len(stab_td):
+            row.update(_motion_columns(rec, cmd, stab, flat, cfg))
     rec_out = row.get("recorder_outcome")
     if rec_out and row["outcome"]:
         ours_climbed = row["outcome"] == "climbed"
@@ -240,6 +245,19 @@ def _analyze_into(rec: TrialRecording, row: dict[str, Any], flat: dict[str, Any]
             row["recorder_disagrees"] = rec_out != row["outcome"]
         else:  # "not_climbed" (or anything else): only climbed-or-not is comparable
             row["recorder_disagrees"] = ours_climbed
+
+
+def _motion_columns(rec: TrialRecording, cmd: pl.DataFrame, stab: pl.DataFrame,
+                    flat: dict[str, Any], cfg: ClassifyConfig) -> dict[str, Any]:
+    """analyze.motions' per-motion columns (velocities and loads where recorded)."""
+    vel = load = None
+    robot_td, contacts_td = rec.topic("/robot/state"), rec.topic("/contacts")
+    if len(robot_td):
+        vel = frames.velocity_frame(robot_td)
+    if len(contacts_td):
+        load = frames.sphere_load_frame(contacts_td, cfg.robot_body, cfg.sphere_body)
+    mass = _coerce(flat.get("robot.mass_kg"), pl.Float64) or float(_DEFAULT_FLAT["robot.mass_kg"])
+    return motions.trial_motion_columns(motions.steps_frame(cmd, stab, vel, load), mass)
 
 
 def _final_load(rec: TrialRecording, cfg: ClassifyConfig, rate_hz: float) -> float | None:

@@ -24,7 +24,7 @@ from typing import Any, Sequence
 
 import polars as pl
 
-from analyze import figures
+from analyze import figures, motions
 from analyze.metrics import trial_series
 from analyze.stats import wilson_interval
 from climb.config import PAPER_Y0_M
@@ -245,6 +245,20 @@ COUNT_COLUMNS = ("strategy", "y0_m", "n_files", "climbed", "slid", "tipped", "un
                  "not_ok", "climbed rate (95 % CI)")
 
 
+MOTIONS_NOTE = ("Per strategy and commanded motion (0 = S undefined, Fig. 7 has no branch: both "
+                "tracks forward): control steps; the mean rate of the sphere contact P2 in the "
+                "robot frame over consecutive steps with P2 (motion of the earlier step, pairs "
+                "faster than 1 m/s skipped), 95 % cluster-bootstrap interval over trials; whether "
+                "that is Fig. 6's direction; the mean yaw rate (Motion 1's ideal pivot about the "
+                "right crawler: v r / (W/2) = 0.68 rad/s at the defaults); the instantaneous centre "
+                "of rotation (robot frame, weighted median); how often it lies nearer P2 (the "
+                "sphere) than P3; the mean share of the robot's weight on the sphere.")
+UNDEFINED_NOTE = ("Of the control steps with a sphere contact, the share whose Force-Angle S is "
+                  "undefined (pooled over trials; smallest and largest trial).")
+UNDEFINED_COLUMNS = ("strategy", "n_trials", "sphere_contact_steps", "s_undefined_share",
+                     "min_trial_share", "max_trial_share")
+
+
 def summary_table_text(trials: pl.DataFrame) -> str:
     """The counts table as markdown (what `climb analyze` prints)."""
     return _md_table(_ci_rows(counts_table(trials)), COUNT_COLUMNS)
@@ -271,10 +285,13 @@ def write_report(trials: pl.DataFrame, out_dir: Path, *, title: str = "climb: tr
     """
     out_dir = Path(out_dir)
     fig_dir = out_dir / "figures"
+    motion_table = motions.motions_table(trials)
+    undefined = motions.s_undefined_table(trials)
     try:
         fig_dir.mkdir(parents=True, exist_ok=True)
         trials.write_parquet(out_dir / "trials.parquet")
         trials.write_csv(out_dir / "trials.csv")
+        motion_table.write_csv(out_dir / "motions.csv")
     except OSError as exc:
         raise AnalyzeError(f"{out_dir}: cannot write the report ({exc.strerror or exc})") from exc
 
@@ -321,6 +338,8 @@ def write_report(trials: pl.DataFrame, out_dir: Path, *, title: str = "climb: tr
         "file", "outcome", "recorder_outcome", "recorder_termination_reason").to_dicts()
     fm = failure_modes_table(trials).to_dicts()
     ctx = dict(title=title, counts=_ci_rows(counts), totals=_ci_rows(totals), fm=fm,
+               motions=motions.summary_rows(motion_table) if motion_table.height else [],
+               undefined=undefined.to_dicts() if undefined.height else [],
                comparison=comparison, not_ok=not_ok, disagree=disagree, n=trials.height,
                fig11_names=fig11_names, fig11_notes=fig11_notes, extra=list(extra_sections))
     (out_dir / "summary.md").write_text(_summary_md(ctx), encoding="utf-8")
@@ -343,8 +362,15 @@ def _summary_md(c: dict[str, Any]) -> str:
         parts += [f"![{n}](figures/{n}.png)" for n in c["fig11_names"]]
     else:
         parts.append(f"No {FIG11_STRATEGY} trial at y0 = {FIG11_Y0_M} in this set.")
-    parts += [*(f"- {note}" for note in c["fig11_notes"]), "",
-              "## Agreement with the paper", "",
+    parts += [*(f"- {note}" for note in c["fig11_notes"]), ""]
+    if c["motions"]:
+        parts += ["## What each motion does (Fig. 6), measured", "", MOTIONS_NOTE, "",
+                  _md_table(c["motions"], motions.SUMMARY_COLUMNS), "",
+                  "Every column, with intervals: motions.csv.", ""]
+    if c["undefined"]:
+        parts += ["## Where S is undefined", "", UNDEFINED_NOTE, "",
+                  _md_table(c["undefined"], UNDEFINED_COLUMNS), ""]
+    parts += ["## Agreement with the paper", "",
               _md_table(c["comparison"], ["item", "paper", "ours", "verdict"]), ""]
     if c["disagree"]:
         parts += ["## Where the recorder's own opinion differs", "",
@@ -393,6 +419,13 @@ def _report_html(c: dict[str, Any], figs: dict[str, bytes]) -> str:
     else:
         parts.append(f"<p>No {esc(FIG11_STRATEGY)} trial at y0 = {FIG11_Y0_M} in this set.</p>")
     parts += [f"<p>{esc(note)}</p>" for note in c["fig11_notes"]]
+    if c["motions"]:
+        parts += ["<h2>What each motion does (Fig. 6), measured</h2>", f"<p>{esc(MOTIONS_NOTE)}</p>",
+                  _html_table(c["motions"], motions.SUMMARY_COLUMNS),
+                  "<p>Every column, with intervals: motions.csv.</p>"]
+    if c["undefined"]:
+        parts += ["<h2>Where S is undefined</h2>", f"<p>{esc(UNDEFINED_NOTE)}</p>",
+                  _html_table(c["undefined"], UNDEFINED_COLUMNS)]
     parts += ["<h2>Agreement with the paper</h2>",
               "<table><thead><tr><th>item</th><th>paper</th><th>ours</th><th>verdict</th></tr>"
               f"</thead><tbody>{comp_rows}</tbody></table>"]

@@ -24,3 +24,28 @@ def wilson_interval(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
     low = 0.0 if k == 0 else max(0.0, centre - half)
     high = 1.0 if k == n else min(1.0, centre + half)
     return low, high
+
+
+def pooled_mean_interval(sums, weights, n_boot: int = 2000, seed: int = 0,
+                         level: float = 0.95) -> tuple[float | None, float | None, float | None]:
+    """Pooled mean sum(sums) / sum(weights) over clusters (trials) and its percentile
+    bootstrap interval, resampling whole clusters (steps within a trial are correlated,
+    so the trial is the unit). Clusters with weight 0 are dropped. Returns
+    (mean, low, high); (None, None, None) without data; low = high = mean for one cluster.
+    Deterministic (seeded generator)."""
+    import numpy as np
+
+    s = np.asarray(sums, dtype=float)
+    w = np.asarray(weights, dtype=float)
+    keep = (w > 0) & np.isfinite(s) & np.isfinite(w)
+    s, w = s[keep], w[keep]
+    if not len(w):
+        return None, None, None
+    mean = float(s.sum() / w.sum())
+    if len(w) == 1:
+        return mean, mean, mean
+    rng = np.random.default_rng(seed)
+    idx = rng.integers(0, len(w), size=(n_boot, len(w)))
+    boot = s[idx].sum(axis=1) / w[idx].sum(axis=1)
+    a = (1 - level) / 2
+    return mean, float(np.quantile(boot, a)), float(np.quantile(boot, 1 - a))

@@ -51,6 +51,11 @@ def test_writes_every_output(report_dir):
     assert back.filter(pl.col("control.strategy") == "baseline").height == 1
     csv = pl.read_csv(out / "trials.csv")
     assert csv.height == 4 and "t_enter_d2_s" in csv.columns
+    assert {"s_undefined_share", "m1_dy_mm_s", "m1_icr_x_m", "m1_sphere_load_share"} <= set(back.columns)
+    mot = pl.read_csv(out / "motions.csv")
+    assert {"strategy", "motion", "n_steps", "share", "dx_mm_s", "dy_mm_s", "dx_ci_low", "dy_ci_high",
+            "agrees_with_fig6"} <= set(mot.columns) and mot.height > 0
+    assert "What each motion does" in (out / "summary.md").read_text()
 
 
 def test_html_is_self_contained_and_escaped(report_dir):
