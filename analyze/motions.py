@@ -108,7 +108,7 @@ def _finite(a: np.ndarray) -> np.ndarray:
 
 def trial_motion_columns(steps: pl.DataFrame, mass_kg: float) -> dict[str, Any]:
     """The ``m{k}_*`` columns of one trial from its `steps_frame` (module docstring)."""
-    out: dict[str, Any] = {name: None for name in COLUMNS if name != "s_undefined_share"}
+    out: dict[str, Any] = {name: None for name in COLUMNS if name.startswith("m")}
     n = steps.height
     motion = steps.get_column("motion").to_numpy()
     t = steps.get_column("t_s").to_numpy().astype(float)

@@ -111,3 +111,15 @@ def test_pooled_mean_interval():
     assert pooled_mean_interval([5.0, 99.0], [1, 0]) == (5.0, 5.0, 5.0)
     assert pooled_mean_interval([1.0, 3.0], [1, 1]) == pooled_mean_interval([1.0, 3.0], [1, 1])  # seeded
     assert np.isfinite(pooled_mean_interval([1.0, 3.0], [1, 1])[1])
+
+
+def test_real_recording_rows_carry_the_undefined_share_and_the_mechanisms(tmp_path):
+    from pathlib import Path
+
+    from analyze.metrics import analyze_file
+    sample = sorted((Path(__file__).resolve().parents[2] / "data" / "samples").glob("fa_*.mcap"))[0]
+    row = analyze_file(sample)
+    assert row["status"] == "ok"
+    assert row["n_sphere_contact_steps"] > 0 and 0.0 <= row["s_undefined_share"] <= 1.0
+    assert sum(row[f"m{k}_n_steps"] for k in motions.MOTIONS) > 0
+    assert row["m2_sphere_load_share"] is not None and row["m2_yaw_rate_rad_s"] is not None
