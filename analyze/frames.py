@@ -28,9 +28,12 @@ VELOCITY_DTYPE = pl.Struct({"pose": pl.Struct({"orientation": _Q}), "linear_velo
 STABILITY_DTYPE = pl.Struct({"s_rad": pl.Float64, "p1_robot": _V2, "p2_robot": _V2,
                              "p3_robot": _V2, "p_robot": _V2, "in_d2": pl.Boolean,
                              "in_d1_d2": pl.Boolean})
-COMMAND_DTYPE = pl.Struct({"motion": pl.Int64})
+COMMAND_DTYPE = pl.Struct({"motion": pl.Int64, "c_left_rad_s": pl.Float64, "c_right_rad_s": pl.Float64})
 CONTACTS_DTYPE = pl.Struct({"contacts": pl.List(pl.Struct({
     "body_a": pl.String, "body_b": pl.String, "normal_force_n": pl.Float64}))})
+GROUND_CONTACTS_DTYPE = pl.Struct({"contacts": pl.List(pl.Struct({
+    "body_a": pl.String, "body_b": pl.String, "normal_force_n": pl.Float64,
+    "position_robot": _V3}))})
 
 
 def _decode(td: TopicData, topic: str, dtype: pl.Struct) -> pl.DataFrame:
@@ -183,6 +186,42 @@ def check_objects(td: TopicData, topic: str) -> None:
         i = int(bad.arg_max())
         raise AnalyzeError(f"{topic}: message {i} (t = {td.log_time_ns[i] / 1e9:.3f} s) is not a "
                            f"JSON object, does not match {td.schema_name or 'its schema'}")
+
+
+def ground_contact_frame(td: TopicData, robot_body: str, ground_body: str = "ground",
+                         topic: str = "/contacts") -> pl.DataFrame:
+    """/contacts -> t_ns and, per crawler side (robot-frame y >= 0: left, < 0: right), the
+    total robot-ground normal force (``left_load_n``, ``right_load_n``) and the force-weighted
+    mean contact point in the robot frame (``left_x_m``, ``left_y_m``, ``left_z_m``, ``right_*``;
+    null without contact on that side)."""
+    check_objects(td, topic)
+    t = pl.DataFrame([pl.Series("t_ns", td.log_time_ns, dtype=pl.Int64)]).with_row_index("msg")
+    if not len(td):
+        return t.drop("msg")
+    raw = _decode(td, topic, GROUND_CONTACTS_DTYPE)
+    pts = raw.with_row_index("msg").explode("contacts").unnest("contacts")
+    if "body_a" not in pts.columns:
+        return t.drop("msg")
+    pair = (((pl.col("body_a") == robot_body) & (pl.col("body_b") == ground_body))
+            | ((pl.col("body_a") == ground_body) & (pl.col("body_b") == robot_body)))
+    g = (pts.filter(pair & (pl.col("normal_force_n") > 0))
+         .with_columns(pl.col("position_robot").struct.field("x").alias("px"),
+                       pl.col("position_robot").struct.field("y").alias("py"),
+                       pl.col("position_robot").struct.field("z").alias("pz"),
+                       pl.when(pl.col("position_robot").struct.field("y") >= 0).then(pl.lit("left"))
+                       .otherwise(pl.lit("right")).alias("side")))
+    f = pl.col("normal_force_n")
+    per = (g.group_by("msg", "side")
+           .agg(f.sum().alias("load_n"), ((pl.col("px") * f).sum() / f.sum()).alias("x_m"),
+                ((pl.col("py") * f).sum() / f.sum()).alias("y_m"),
+                ((pl.col("pz") * f).sum() / f.sum()).alias("z_m")))
+    out = t
+    for side in ("left", "right"):
+        part = per.filter(pl.col("side") == side).drop("side").rename(
+            {"load_n": f"{side}_load_n", "x_m": f"{side}_x_m", "y_m": f"{side}_y_m", "z_m": f"{side}_z_m"})
+        out = out.join(part, on="msg", how="left")
+    out = out.with_columns(pl.col("left_load_n").fill_null(0.0), pl.col("right_load_n").fill_null(0.0))
+    return _dedup(out.drop("msg"))
 
 
 def sphere_load_frame(td: TopicData, robot_body: str, sphere_body: str,

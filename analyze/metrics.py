@@ -250,14 +250,17 @@ def _analyze_into(rec: TrialRecording, row: dict[str, Any], flat: dict[str, Any]
 def _motion_columns(rec: TrialRecording, cmd: pl.DataFrame, stab: pl.DataFrame,
                     flat: dict[str, Any], cfg: ClassifyConfig) -> dict[str, Any]:
     """analyze.motions' per-motion columns (velocities and loads where recorded)."""
-    vel = load = None
+    vel = load = ground = None
     robot_td, contacts_td = rec.topic("/robot/state"), rec.topic("/contacts")
     if len(robot_td):
         vel = frames.velocity_frame(robot_td)
     if len(contacts_td):
         load = frames.sphere_load_frame(contacts_td, cfg.robot_body, cfg.sphere_body)
+        ground = frames.ground_contact_frame(contacts_td, cfg.robot_body)
     mass = _coerce(flat.get("robot.mass_kg"), pl.Float64) or float(_DEFAULT_FLAT["robot.mass_kg"])
-    return motions.trial_motion_columns(motions.steps_frame(cmd, stab, vel, load), mass)
+    radius = (_coerce(flat.get("robot.sprocket_radius_m"), pl.Float64)
+              or float(_DEFAULT_FLAT["robot.sprocket_radius_m"]))
+    return motions.trial_motion_columns(motions.steps_frame(cmd, stab, vel, load, ground), mass, radius)
 
 
 def _final_load(rec: TrialRecording, cfg: ClassifyConfig, rate_hz: float) -> float | None:

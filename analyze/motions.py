@@ -21,7 +21,19 @@ going rearward (-x). Per trial and motion k (0 = S undefined, 1, 2, 3), from /co
   (the sphere contact) than to P3 (where Fig. 6 puts the pivot), both as recorded;
 - ``sphere_load_share``: mean share of the robot's weight (robot.mass_kg x 9.81 N)
   carried by the sphere (sum of robot-sphere normal forces) during motion k;
-- ``p2_x_m``, ``p2_y_m``: median P2 (robot frame) during motion k.
+- ``vx_m_s``, ``vy_m_s``: mean centre-of-mass velocity in the robot frame during motion
+  k; with the mean yaw rate they give the *net* centre of rotation of the motion
+  (-vy / r, vx / r) in `motions_table` (``net_icr_*``), which differs from the median
+  instantaneous one when the robot rocks in yaw about one point while it drifts;
+- ``p2_x_m``, ``p2_y_m``: median P2 (robot frame) during motion k;
+- ``left_load_share``, ``right_load_share``: mean share of the weight on the ground
+  contacts of each crawler side (robot-frame y >= 0 / < 0);
+- ``left_speed_m_s``, ``right_speed_m_s``: mean robot-frame x velocity over the ground of
+  the robot at each side's force-weighted ground contact (planar rigid-body velocity from
+  the centre-of-mass velocity and the yaw rate), and ``left_slip``, ``right_slip`` =
+  1 - that speed / the commanded belt speed c x r (recorded /command, robot.sprocket_radius_m)
+  over the steps where that track is commanded: 0 = the track grips, 1 = it spins in place
+  (< 0: the ground moves faster than the belt, > 1: the opposite way).
 
 ``s_undefined_share``: of the control steps with a sphere contact (P2 recorded; there are
 ``n_sphere_contact_steps`` of them), the share whose S is undefined.
@@ -54,7 +66,9 @@ FIG6 = {
 }
 
 _STATS = ("n_steps", "n_pairs", "dx_mm_s", "dy_mm_s", "yaw_rate_rad_s", "icr_n", "icr_x_m",
-          "icr_y_m", "icr_near_p2_share", "sphere_load_share", "p2_x_m", "p2_y_m")
+          "icr_y_m", "icr_near_p2_share", "sphere_load_share", "p2_x_m", "p2_y_m",
+          "left_load_share", "right_load_share", "left_speed_m_s", "right_speed_m_s",
+          "left_slip", "right_slip", "vx_m_s", "vy_m_s")
 _INT_STATS = {"n_steps", "n_pairs", "icr_n"}
 
 #: Per-trial columns (name -> dtype) this module adds to trials.parquet.
@@ -90,23 +104,35 @@ def s_undefined_table(trials: pl.DataFrame, by: tuple[str, ...] = ("strategy",))
 
 
 def steps_frame(cmd: pl.DataFrame, stab: pl.DataFrame, vel: pl.DataFrame | None = None,
-                load: pl.DataFrame | None = None) -> pl.DataFrame:
-    """One row per control step (the /command times): motion, P2/P3 (robot frame), and,
-    when given, the robot's velocities (world) and orientation, the sphere load."""
+                load: pl.DataFrame | None = None, ground: pl.DataFrame | None = None) -> pl.DataFrame:
+    """One row per control step (the /command times): motion (and the track commands if
+    recorded), P2/P3 (robot frame), and, when given, the robot's velocities (world) and
+    orientation (`frames.velocity_frame`), the sphere load (`frames.sphere_load_frame`),
+    the ground contacts per side (`frames.ground_contact_frame`)."""
     p = stab.select("t_ns", "p2_x_m", "p2_y_m", "p3_x_m", "p3_y_m")
-    out = cmd.select("t_ns", "t_s", "motion").join(p, on="t_ns", how="left")
+    keep = [c for c in ("t_ns", "t_s", "motion", "c_left_rad_s", "c_right_rad_s") if c in cmd.columns]
+    out = cmd.select(keep).join(p, on="t_ns", how="left")
     if vel is not None:
         out = out.join(vel.drop("t_s"), on="t_ns", how="left")
     if load is not None:
         out = out.join(load.select("t_ns", "sphere_load_n"), on="t_ns", how="left")
+    if ground is not None:
+        out = out.join(ground, on="t_ns", how="left")
     return out.sort("t_ns")
+
+
+def _num(steps: pl.DataFrame, name: str) -> np.ndarray:
+    if name not in steps.columns:
+        return np.full(steps.height, np.nan)
+    return steps.get_column(name).cast(pl.Float64).fill_null(np.nan).to_numpy()
 
 
 def _finite(a: np.ndarray) -> np.ndarray:
     return np.isfinite(a)
 
 
-def trial_motion_columns(steps: pl.DataFrame, mass_kg: float) -> dict[str, Any]:
+def trial_motion_columns(steps: pl.DataFrame, mass_kg: float,
+                         sprocket_radius_m: float | None = None) -> dict[str, Any]:
     """The ``m{k}_*`` columns of one trial from its `steps_frame` (module docstring)."""
     out: dict[str, Any] = {name: None for name in COLUMNS if name.startswith("m")}
     n = steps.height
@@ -137,6 +163,8 @@ def trial_motion_columns(steps: pl.DataFrame, mass_kg: float) -> dict[str, Any]:
         w = steps.select("wx_rad_s", "wy_rad_s", "wz_rad_s").cast(pl.Float64).fill_null(np.nan).to_numpy()
         good = np.all(np.isfinite(q), axis=1) & np.all(np.isfinite(v), axis=1) & np.all(np.isfinite(w), axis=1)
         yaw = np.full(n, np.nan)
+        v_rx = np.full(n, np.nan)
+        v_ry = np.full(n, np.nan)
         icr_x = np.full(n, np.nan)
         icr_y = np.full(n, np.nan)
         if good.any():
@@ -145,11 +173,25 @@ def trial_motion_columns(steps: pl.DataFrame, mass_kg: float) -> dict[str, Any]:
             wr = rotate_inverse(qn, w[good])
             r = wr[:, 2]
             yaw[good] = r
+            v_rx[good], v_ry[good] = vr[:, 0], vr[:, 1]
             turning = np.abs(r) >= MIN_YAW_RATE_RAD_S
             with np.errstate(invalid="ignore", divide="ignore"):
                 ix = np.where(turning, -vr[:, 1] / r, np.nan)
                 iy = np.where(turning, vr[:, 0] / r, np.nan)
             icr_x[good], icr_y[good] = ix, iy
+    # ground speed of the robot at each side's ground contact (robot frame x), planar
+    side_speed: dict[str, np.ndarray] = {}
+    weight = mass_kg * GRAVITY_M_S2 if mass_kg > 0 else float("nan")
+    side_load = {side: _num(steps, f"{side}_load_n") / weight for side in ("left", "right")}
+    belt = {side: _num(steps, f"c_{side}_rad_s") * (sprocket_radius_m or float("nan"))
+            for side in ("left", "right")}
+    if yaw is not None:
+        for side in ("left", "right"):
+            cy = _num(steps, f"{side}_y_m")
+            spd = np.full(n, np.nan)
+            if good.any():
+                spd[good] = vr[:, 0] - wr[:, 2] * cy[good]
+            side_speed[side] = spd
     load = None
     if "sphere_load_n" in steps.columns and mass_kg > 0:
         load = steps.get_column("sphere_load_n").cast(pl.Float64).fill_null(np.nan).to_numpy()
@@ -171,6 +213,10 @@ def trial_motion_columns(steps: pl.DataFrame, mass_kg: float) -> dict[str, Any]:
             if yaw is not None:
                 ys = yaw[sel & _finite(yaw)]
                 out[pre + "yaw_rate_rad_s"] = float(ys.mean()) if len(ys) else None
+                vs = sel & _finite(v_rx)
+                if vs.any():
+                    out[pre + "vx_m_s"] = float(v_rx[vs].mean())
+                    out[pre + "vy_m_s"] = float(v_ry[vs].mean())
                 isel = sel & _finite(icr_x) & _finite(icr_y)
                 out[pre + "icr_n"] = int(isel.sum())
                 if isel.any():
@@ -186,6 +232,17 @@ def trial_motion_columns(steps: pl.DataFrame, mass_kg: float) -> dict[str, Any]:
             if load is not None:
                 ls = load[sel & _finite(load)]
                 out[pre + "sphere_load_share"] = float(ls.mean()) if len(ls) else None
+            for side in ("left", "right"):
+                ld = side_load[side][sel & _finite(side_load[side])]
+                out[f"{pre}{side}_load_share"] = float(ld.mean()) if len(ld) else None
+                if side in side_speed:
+                    spd, bt = side_speed[side], belt[side]
+                    on = sel & _finite(spd)
+                    if on.any():
+                        out[f"{pre}{side}_speed_m_s"] = float(spd[on].mean())
+                    drive = on & _finite(bt) & (np.abs(bt) > 1e-9)
+                    if drive.any():
+                        out[f"{pre}{side}_slip"] = float(1.0 - spd[drive].mean() / bt[drive].mean())
     return out
 
 
@@ -194,8 +251,12 @@ TABLE_COLUMNS = ("strategy", "motion", "n_trials", "n_steps", "share", "n_pairs"
                  "dx_mm_s", "dx_ci_low", "dx_ci_high", "dy_mm_s", "dy_ci_low", "dy_ci_high",
                  "fig6_expects", "agrees_with_fig6",
                  "yaw_rate_rad_s", "yaw_ci_low", "yaw_ci_high",
-                 "icr_x_m", "icr_y_m", "icr_near_p2_share",
-                 "sphere_load_share", "load_ci_low", "load_ci_high", "p2_x_m", "p2_y_m")
+                 "icr_x_m", "icr_y_m", "icr_near_p2_share", "vx_m_s", "vy_m_s",
+                 "net_icr_x_m", "net_icr_y_m",
+                 "sphere_load_share", "load_ci_low", "load_ci_high", "p2_x_m", "p2_y_m",
+                 "left_load_share", "right_load_share", "left_speed_m_s", "right_speed_m_s",
+                 "left_slip", "left_slip_ci_low", "left_slip_ci_high",
+                 "right_slip", "right_slip_ci_low", "right_slip_ci_high")
 
 
 def _col(df: pl.DataFrame, name: str) -> np.ndarray:
@@ -263,10 +324,19 @@ def motions_table(trials: pl.DataFrame, by: tuple[str, ...] = ("strategy",)) -> 
             w = np.where(np.isfinite(ld), n_steps, 0.0)
             row["sphere_load_share"], row["load_ci_low"], row["load_ci_high"] = \
                 pooled_mean_interval(np.nan_to_num(ld) * w, w)
-            for c in ("p2_x_m", "p2_y_m"):
+            for side in ("left", "right"):
+                v = _col(grp, f"{pre}{side}_slip")
+                w = np.where(np.isfinite(v), n_steps, 0.0)
+                row[f"{side}_slip"], row[f"{side}_slip_ci_low"], row[f"{side}_slip_ci_high"] = \
+                    pooled_mean_interval(np.nan_to_num(v) * w, w)
+            for c in ("p2_x_m", "p2_y_m", "left_load_share", "right_load_share",
+                      "left_speed_m_s", "right_speed_m_s", "vx_m_s", "vy_m_s"):
                 v = _col(grp, pre + c)
                 w = np.where(np.isfinite(v), n_steps, 0.0)
                 row[c] = float((np.nan_to_num(v) * w).sum() / w.sum()) if w.sum() else None
+            r = row.get("yaw_rate_rad_s")
+            if r is not None and abs(r) >= 1e-6 and row["vx_m_s"] is not None:
+                row["net_icr_x_m"], row["net_icr_y_m"] = -row["vy_m_s"] / r, row["vx_m_s"] / r
             rows.append(row)
     cols = list(by) + [c for c in TABLE_COLUMNS if c not in by]
     if not rows:
@@ -277,7 +347,13 @@ def motions_table(trials: pl.DataFrame, by: tuple[str, ...] = ("strategy",)) -> 
 #: The compact view for summary.md / report.html.
 SUMMARY_COLUMNS = ("strategy", "motion", "n_steps", "share", "dx (mm/s, 95 % CI)",
                    "dy (mm/s, 95 % CI)", "Fig. 6 expects", "agrees", "yaw rate (rad/s)",
-                   "pivot (ICR x, y m)", "ICR nearer P2 than P3", "weight on sphere")
+                   "velocity x, y (m/s)", "pivot (ICR x, y m): instantaneous / net",
+                   "ICR nearer P2 than P3", "weight on sphere",
+                   "weight on left / right crawler", "track slip left / right")
+
+
+def _f2(v: Any) -> str:
+    return "–" if v is None else f"{v:.2f}"
 
 
 def summary_rows(table: pl.DataFrame) -> list[dict[str, Any]]:
@@ -290,6 +366,9 @@ def summary_rows(table: pl.DataFrame) -> list[dict[str, Any]]:
     out = []
     for r in table.to_dicts():
         icr = "" if r.get("icr_x_m") is None else f"({r['icr_x_m']:.3f}, {r['icr_y_m']:.3f})"
+        if r.get("net_icr_x_m") is not None:
+            icr += f" / ({r['net_icr_x_m']:.2f}, {r['net_icr_y_m']:.2f})"
+        vel = "" if r.get("vx_m_s") is None else f"({r['vx_m_s']:.3f}, {r['vy_m_s']:.3f})"
         out.append({
             "strategy": r.get("strategy"), "motion": r["motion"], "n_steps": r["n_steps"],
             "share": None if r["share"] is None else f"{r['share']:.1%}",
@@ -297,8 +376,10 @@ def summary_rows(table: pl.DataFrame) -> list[dict[str, Any]]:
             "dy (mm/s, 95 % CI)": ci(r["dy_mm_s"], r["dy_ci_low"], r["dy_ci_high"]),
             "Fig. 6 expects": r["fig6_expects"], "agrees": r["agrees_with_fig6"],
             "yaw rate (rad/s)": ci(r["yaw_rate_rad_s"], r["yaw_ci_low"], r["yaw_ci_high"], "{:.3f}"),
-            "pivot (ICR x, y m)": icr,
+            "velocity x, y (m/s)": vel, "pivot (ICR x, y m): instantaneous / net": icr,
             "ICR nearer P2 than P3": "" if r.get("icr_near_p2_share") is None else f"{r['icr_near_p2_share']:.0%}",
             "weight on sphere": ci(r["sphere_load_share"], r["load_ci_low"], r["load_ci_high"], "{:.2f}"),
+            "weight on left / right crawler": f"{_f2(r.get('left_load_share'))} / {_f2(r.get('right_load_share'))}",
+            "track slip left / right": f"{_f2(r.get('left_slip'))} / {_f2(r.get('right_slip'))}",
         })
     return out

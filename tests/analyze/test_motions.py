@@ -61,6 +61,7 @@ def test_instantaneous_centre_of_rotation_in_the_robot_frame(yaw):
     assert (cols["m1_icr_x_m"], cols["m1_icr_y_m"]) == pytest.approx(icr, abs=1e-9)
     assert cols["m1_yaw_rate_rad_s"] == pytest.approx(r) and cols["m1_icr_n"] == 20
     assert cols["m1_icr_near_p2_share"] == 0.0  # nearer P3 than the sphere contact
+    assert (cols["m1_vx_m_s"], cols["m1_vy_m_s"]) == pytest.approx(v_r)
     assert cols["m1_sphere_load_share"] == pytest.approx(0.6)
 
 
@@ -101,7 +102,8 @@ def test_table_pools_trials_and_judges_fig6_direction():
     und = motions.s_undefined_table(rows_to_frame(rows)).row(0, named=True)
     assert und["s_undefined_share"] == pytest.approx(0.02) and und["sphere_contact_steps"] == 450
     summary = {r["motion"]: r for r in motions.summary_rows(table)}
-    assert summary[2]["agrees"] == "yes" and summary[1]["pivot (ICR x, y m)"] == "(-0.200, -0.150)"
+    assert summary[2]["agrees"] == "yes"
+    assert summary[1]["pivot (ICR x, y m): instantaneous / net"] == "(-0.200, -0.150)"
 
 
 def test_pooled_mean_interval():
@@ -123,3 +125,23 @@ def test_real_recording_rows_carry_the_undefined_share_and_the_mechanisms(tmp_pa
     assert row["n_sphere_contact_steps"] > 0 and 0.0 <= row["s_undefined_share"] <= 1.0
     assert sum(row[f"m{k}_n_steps"] for k in motions.MOTIONS) > 0
     assert row["m2_sphere_load_share"] is not None and row["m2_yaw_rate_rad_s"] is not None
+
+
+def test_slip_and_net_centre_of_rotation_from_a_pure_pivot():
+    # Motion 1 as Fig. 6 means it: right track still, left belt backward at v r =
+    # 0.1125 m/s, pivot about the right crawler's contact line (y = -0.0825): no slip.
+    r_s, belt = 0.0375, -3.0 * 0.0375
+    yaw = -belt / (0.0825 + 0.0825)          # left contact at y = +0.0825 moves at belt speed
+    v_r = (yaw * -0.0825 * -1.0, 0.0)        # COM (y = 0) at 0.0825 m from the pivot line
+    st = _steps([1] * 20, [0.15] * 20, [-0.05] * 20, v_world=(-v_r[0], 0.0), w_z=yaw)
+    st = st.with_columns(pl.lit(-3.0).alias("c_left_rad_s"), pl.lit(0.0).alias("c_right_rad_s"),
+                         pl.lit(50.0).alias("left_load_n"), pl.lit(-0.2).alias("left_x_m"),
+                         pl.lit(0.0825).alias("left_y_m"), pl.lit(50.0).alias("right_load_n"),
+                         pl.lit(-0.2).alias("right_x_m"), pl.lit(-0.0825).alias("right_y_m"))
+    cols = motions.trial_motion_columns(st, mass_kg=19.53, sprocket_radius_m=r_s)
+    assert cols["m1_left_speed_m_s"] == pytest.approx(belt) and cols["m1_left_slip"] == pytest.approx(0.0, abs=1e-9)
+    assert cols["m1_right_speed_m_s"] == pytest.approx(0.0, abs=1e-9) and cols["m1_right_slip"] is None
+    assert cols["m1_left_load_share"] == pytest.approx(50.0 / (19.53 * 9.81))
+    row = _trial("fa", **cols)
+    t = motions.motions_table(rows_to_frame([row])).filter(pl.col("motion") == 1).row(0, named=True)
+    assert t["net_icr_y_m"] == pytest.approx(-0.0825) and t["left_slip"] == pytest.approx(0.0, abs=1e-9)
