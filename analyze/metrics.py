@@ -229,6 +229,7 @@ def _analyze_into(rec: TrialRecording, row: dict[str, Any], flat: dict[str, Any]
         row["flag_disagreements"] = rt.flag_disagreements
         row["t_d2_before_s_negative_s"] = rt.t_d2_before_s_negative_s
         row["s_undefined_share"], row["n_sphere_contact_steps"] = motions.s_undefined(stab)
+        row["s_line_support_share"], row["s_ccw_share"] = motions.support_shapes(stab)
     cmd_td = rec.topic("/command")
     if len(cmd_td):
         cmd = frames.command_frame(cmd_td)

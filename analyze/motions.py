@@ -36,7 +36,11 @@ going rearward (-x). Per trial and motion k (0 = S undefined, 1, 2, 3), from /co
   (< 0: the ground moves faster than the belt, > 1: the opposite way).
 
 ``s_undefined_share``: of the control steps with a sphere contact (P2 recorded; there are
-``n_sphere_contact_steps`` of them), the share whose S is undefined.
+``n_sphere_contact_steps`` of them), the share whose S is undefined. Of the steps with S
+defined: ``s_line_support_share`` has P1 = P3 (a line support, sense.ground_points =
+support_hull), ``s_ccw_share`` a triangle P1 -> P2 -> P3 running counter-clockwise seen
+from above (support_hull: P2 inside the ground contacts' hull; crawler_mean: the sphere
+contact behind the ground points, where the sign of S used to be wrong).
 
 `motions_table` pools these over the trials of a strategy (`motions.csv`); intervals are
 95 % cluster-bootstrap intervals with the trial as the unit (`analyze.stats`).
@@ -72,7 +76,8 @@ _STATS = ("n_steps", "n_pairs", "dx_mm_s", "dy_mm_s", "yaw_rate_rad_s", "icr_n",
 _INT_STATS = {"n_steps", "n_pairs", "icr_n"}
 
 #: Per-trial columns (name -> dtype) this module adds to trials.parquet.
-COLUMNS: dict[str, pl.DataType] = {"s_undefined_share": pl.Float64, "n_sphere_contact_steps": pl.Int64}
+COLUMNS: dict[str, pl.DataType] = {"s_undefined_share": pl.Float64, "n_sphere_contact_steps": pl.Int64,
+                                   "s_line_support_share": pl.Float64, "s_ccw_share": pl.Float64}
 for _k in MOTIONS:
     for _s in _STATS:
         COLUMNS[f"m{_k}_{_s}"] = pl.Int64 if _s in _INT_STATS else pl.Float64
@@ -87,6 +92,20 @@ def s_undefined(stab: pl.DataFrame) -> tuple[float | None, int]:
     return float(with_p2.get_column("s_rad").is_null().sum() / with_p2.height), with_p2.height
 
 
+def support_shapes(stab: pl.DataFrame) -> tuple[float | None, float | None]:
+    """(line-support share, counter-clockwise share) of the /stability rows with S defined
+    (robot-frame points; None without such rows)."""
+    d = stab.filter(pl.col("s_rad").is_not_null())
+    if not d.height:
+        return None, None
+    x1, y1 = _num(d, "p1_x_m"), _num(d, "p1_y_m")
+    x2, y2 = _num(d, "p2_x_m"), _num(d, "p2_y_m")
+    x3, y3 = _num(d, "p3_x_m"), _num(d, "p3_y_m")
+    line = (x1 == x3) & (y1 == y3)
+    cross = (x2 - x1) * (y3 - y1) - (y2 - y1) * (x3 - x1)
+    return float(line.mean()), float(((cross > 0) & ~line).mean())
+
+
 def s_undefined_table(trials: pl.DataFrame, by: tuple[str, ...] = ("strategy",)) -> pl.DataFrame:
     """Per group: trials, control steps with a sphere contact, and the pooled share of them
     whose S is undefined (with the smallest and largest per-trial share)."""
@@ -98,7 +117,9 @@ def s_undefined_table(trials: pl.DataFrame, by: tuple[str, ...] = ("strategy",))
                  pl.col("n_sphere_contact_steps").sum().alias("sphere_contact_steps"),
                  (pl.col("s_undefined_share") * pl.col("n_sphere_contact_steps")).sum().alias("_u"),
                  pl.col("s_undefined_share").min().alias("min_trial_share"),
-                 pl.col("s_undefined_share").max().alias("max_trial_share"))
+                 pl.col("s_undefined_share").max().alias("max_trial_share"),
+                 pl.col("s_line_support_share").mean().alias("line_support_share"),
+                 pl.col("s_ccw_share").mean().alias("ccw_share"))
             .with_columns((pl.col("_u") / pl.col("sphere_contact_steps")).alias("s_undefined_share"))
             .drop("_u").sort(list(by)))
 

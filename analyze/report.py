@@ -254,9 +254,13 @@ MOTIONS_NOTE = ("Per strategy and commanded motion (0 = S undefined, Fig. 7 has 
                 "of rotation (robot frame, weighted median); how often it lies nearer P2 (the "
                 "sphere) than P3; the mean share of the robot's weight on the sphere.")
 UNDEFINED_NOTE = ("Of the control steps with a sphere contact, the share whose Force-Angle S is "
-                  "undefined (pooled over trials; smallest and largest trial).")
+                  "undefined (pooled over trials; smallest and largest trial). Of the steps with S "
+                  "defined (mean over trials): a line support (P1 = P3: the robot on one ground "
+                  "point and the sphere), and a counter-clockwise P1 -> P2 -> P3 seen from above "
+                  "(support_hull: P2 inside the ground contacts' hull; crawler_mean: the sphere "
+                  "contact behind the ground points).")
 UNDEFINED_COLUMNS = ("strategy", "n_trials", "sphere_contact_steps", "s_undefined_share",
-                     "min_trial_share", "max_trial_share")
+                     "min_trial_share", "max_trial_share", "line_support_share", "ccw_share")
 
 
 def summary_table_text(trials: pl.DataFrame) -> str:

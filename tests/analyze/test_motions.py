@@ -78,6 +78,16 @@ def test_s_undefined_share_counts_only_steps_with_a_sphere_contact():
     assert motions.s_undefined(stab.filter(pl.col("p2_x_m").is_null())) == (None, 0)
 
 
+def test_support_shapes_line_and_counter_clockwise():
+    stab = pl.DataFrame({"s_rad": [0.1, -0.2, 0.3, None],
+                         "p1_x_m": [-0.2, -0.2, 0.2, 0.0], "p1_y_m": [0.15, 0.15, 0.15, 0.0],
+                         "p2_x_m": [0.2, 0.2, -0.3, 0.0], "p2_y_m": [0.0, 0.0, 0.0, 0.0],
+                         "p3_x_m": [-0.2, -0.2, 0.2, 0.0], "p3_y_m": [-0.15, 0.15, -0.15, 0.0]})
+    line, ccw = motions.support_shapes(stab)
+    # row 2: P1 = P3; row 3: left -> rear -> right (crawler_mean labels, sphere behind): ccw
+    assert line == pytest.approx(1 / 3) and ccw == pytest.approx(1 / 3)
+
+
 def _trial(strategy, **cols):
     row = empty_row(f"{strategy}.mcap")
     row.update(status="ok", strategy=strategy, **cols)
