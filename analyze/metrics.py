@@ -313,11 +313,20 @@ def metrics_text(row: dict[str, Any]) -> str:
     """Human-readable listing of one row (for `climb analyze ONE.mcap`)."""
     lines = []
     for name in COLUMNS:
-        if name in CONFIG_COLUMNS:
+        if name in CONFIG_COLUMNS or (name in motions.COLUMNS and name.startswith("m")):
             continue
         v = row.get(name)
         if isinstance(v, float):
             v = f"{v:.4g}"
         lines.append(f"{name:28s} {v}")
+    for k in motions.MOTIONS:  # the per-motion columns (m{k}_*), one line each
+        if not row.get(f"m{k}_n_steps"):
+            continue
+        parts = []
+        for key in ("n_steps", "dx_mm_s", "dy_mm_s", "yaw_rate_rad_s", "icr_x_m", "icr_y_m",
+                    "sphere_load_share", "left_slip", "right_slip"):
+            v = row.get(f"m{k}_{key}")
+            parts.append(f"{key}={v:.4g}" if isinstance(v, float) else f"{key}={v}")
+        lines.append(f"{f'motion {k}':28s} " + " ".join(parts))
     return "\n".join(lines)
 
