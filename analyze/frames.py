@@ -224,12 +224,41 @@ def ground_contact_frame(td: TopicData, robot_body: str, ground_body: str = "gro
     return _dedup(out.drop("msg"))
 
 
+SPHERE_CONTACTS_DTYPE = pl.Struct({"contacts": pl.List(pl.Struct({
+    "body_a": pl.String, "body_b": pl.String, "normal_force_n": pl.Float64,
+    "friction_1_n": pl.Float64, "friction_1_dir": _V3, "friction_2_n": pl.Float64,
+    "friction_2_dir": _V3}))})
+
+
 def sphere_load_frame(td: TopicData, robot_body: str, sphere_body: str,
                       topic: str = "/contacts") -> pl.DataFrame:
-    """/contacts -> t_ns, sphere_load_n (total robot-sphere normal force, N), every message."""
-    load = sphere_load_n(td, robot_body, sphere_body, topic=topic)
-    return _dedup(pl.DataFrame([pl.Series("t_ns", td.log_time_ns, dtype=pl.Int64),
-                                pl.Series("sphere_load_n", load, dtype=pl.Float64)]))
+    """/contacts -> t_ns, sphere_load_n (total robot-sphere normal force, N) and
+    sphere_friction_h_n (magnitude of the horizontal (world x, y) part of the summed
+    robot-sphere friction forces, N), every message; 0 without robot-sphere contact."""
+    check_objects(td, topic)
+    t = pl.DataFrame([pl.Series("t_ns", td.log_time_ns, dtype=pl.Int64)]).with_row_index("msg")
+    empty = t.with_columns(pl.lit(0.0).alias("sphere_load_n"), pl.lit(0.0).alias("sphere_friction_h_n"))
+    if not len(td):
+        return empty.drop("msg")
+    raw = _decode(td, topic, SPHERE_CONTACTS_DTYPE)
+    pts = raw.with_row_index("msg").explode("contacts").unnest("contacts")
+    if "body_a" not in pts.columns:
+        return empty.drop("msg")
+    pair = (((pl.col("body_a") == robot_body) & (pl.col("body_b") == sphere_body))
+            | ((pl.col("body_a") == sphere_body) & (pl.col("body_b") == robot_body)))
+    f1, f2 = pl.col("friction_1_n").fill_null(0.0), pl.col("friction_2_n").fill_null(0.0)
+    d1, d2 = pl.col("friction_1_dir").struct, pl.col("friction_2_dir").struct
+    per = (pts.filter(pair)
+           .with_columns((f1 * d1.field("x").fill_null(0.0) + f2 * d2.field("x").fill_null(0.0)).alias("fx"),
+                         (f1 * d1.field("y").fill_null(0.0) + f2 * d2.field("y").fill_null(0.0)).alias("fy"))
+           .group_by("msg")
+           .agg(pl.col("normal_force_n").fill_null(0.0).sum().alias("sphere_load_n"),
+                pl.col("fx").sum(), pl.col("fy").sum())
+           .with_columns((pl.col("fx") ** 2 + pl.col("fy") ** 2).sqrt().alias("sphere_friction_h_n"))
+           .select("msg", "sphere_load_n", "sphere_friction_h_n"))
+    out = t.join(per, on="msg", how="left").with_columns(
+        pl.col("sphere_load_n").fill_null(0.0), pl.col("sphere_friction_h_n").fill_null(0.0))
+    return _dedup(out.drop("msg"))
 
 
 def sphere_load_n(td: TopicData, robot_body: str, sphere_body: str,

@@ -26,6 +26,8 @@ going rearward (-x). Per trial and motion k (0 = S undefined, 1, 2, 3), from /co
   (-vy / r, vx / r) in `motions_table` (``net_icr_*``), which differs from the median
   instantaneous one when the robot rocks in yaw about one point while it drifts;
 - ``p2_x_m``, ``p2_y_m``: median P2 (robot frame) during motion k;
+- ``sphere_friction_share``: mean horizontal friction force between robot and sphere, as a
+  share of the robot's weight (how much horizontal force the loose sphere passes on);
 - ``left_load_share``, ``right_load_share``: mean share of the weight on the ground
   contacts of each crawler side (robot-frame y >= 0 / < 0);
 - ``left_speed_m_s``, ``right_speed_m_s``: mean robot-frame x velocity over the ground of
@@ -72,7 +74,7 @@ FIG6 = {
 _STATS = ("n_steps", "n_pairs", "dx_mm_s", "dy_mm_s", "yaw_rate_rad_s", "icr_n", "icr_x_m",
           "icr_y_m", "icr_near_p2_share", "sphere_load_share", "p2_x_m", "p2_y_m",
           "left_load_share", "right_load_share", "left_speed_m_s", "right_speed_m_s",
-          "left_slip", "right_slip", "vx_m_s", "vy_m_s")
+          "left_slip", "right_slip", "vx_m_s", "vy_m_s", "sphere_friction_share")
 _INT_STATS = {"n_steps", "n_pairs", "icr_n"}
 
 #: Per-trial columns (name -> dtype) this module adds to trials.parquet.
@@ -136,7 +138,8 @@ def steps_frame(cmd: pl.DataFrame, stab: pl.DataFrame, vel: pl.DataFrame | None 
     if vel is not None:
         out = out.join(vel.drop("t_s"), on="t_ns", how="left")
     if load is not None:
-        out = out.join(load.select("t_ns", "sphere_load_n"), on="t_ns", how="left")
+        out = out.join(load.select([c for c in ("t_ns", "sphere_load_n", "sphere_friction_h_n")
+                                    if c in load.columns]), on="t_ns", how="left")
     if ground is not None:
         out = out.join(ground, on="t_ns", how="left")
     return out.sort("t_ns")
@@ -213,6 +216,7 @@ def trial_motion_columns(steps: pl.DataFrame, mass_kg: float,
             if good.any():
                 spd[good] = vr[:, 0] - wr[:, 2] * cy[good]
             side_speed[side] = spd
+    fric = _num(steps, "sphere_friction_h_n") / weight
     load = None
     if "sphere_load_n" in steps.columns and mass_kg > 0:
         load = steps.get_column("sphere_load_n").cast(pl.Float64).fill_null(np.nan).to_numpy()
@@ -253,6 +257,8 @@ def trial_motion_columns(steps: pl.DataFrame, mass_kg: float,
             if load is not None:
                 ls = load[sel & _finite(load)]
                 out[pre + "sphere_load_share"] = float(ls.mean()) if len(ls) else None
+            fr = fric[sel & _finite(fric)]
+            out[pre + "sphere_friction_share"] = float(fr.mean()) if len(fr) else None
             for side in ("left", "right"):
                 ld = side_load[side][sel & _finite(side_load[side])]
                 out[f"{pre}{side}_load_share"] = float(ld.mean()) if len(ld) else None
@@ -275,8 +281,8 @@ TABLE_COLUMNS = ("strategy", "motion", "n_trials", "n_steps", "share", "n_pairs"
                  "icr_x_m", "icr_y_m", "icr_near_p2_share", "vx_m_s", "vy_m_s",
                  "net_icr_x_m", "net_icr_y_m",
                  "sphere_load_share", "load_ci_low", "load_ci_high", "p2_x_m", "p2_y_m",
-                 "left_load_share", "right_load_share", "left_speed_m_s", "right_speed_m_s",
-                 "left_slip", "left_slip_ci_low", "left_slip_ci_high",
+                 "sphere_friction_share", "left_load_share", "right_load_share",
+                 "left_speed_m_s", "right_speed_m_s", "left_slip", "left_slip_ci_low", "left_slip_ci_high",
                  "right_slip", "right_slip_ci_low", "right_slip_ci_high")
 
 
@@ -350,7 +356,7 @@ def motions_table(trials: pl.DataFrame, by: tuple[str, ...] = ("strategy",)) -> 
                 w = np.where(np.isfinite(v), n_steps, 0.0)
                 row[f"{side}_slip"], row[f"{side}_slip_ci_low"], row[f"{side}_slip_ci_high"] = \
                     pooled_mean_interval(np.nan_to_num(v) * w, w)
-            for c in ("p2_x_m", "p2_y_m", "left_load_share", "right_load_share",
+            for c in ("p2_x_m", "p2_y_m", "sphere_friction_share", "left_load_share", "right_load_share",
                       "left_speed_m_s", "right_speed_m_s", "vx_m_s", "vy_m_s"):
                 v = _col(grp, pre + c)
                 w = np.where(np.isfinite(v), n_steps, 0.0)

@@ -25,7 +25,8 @@ def _steps(motion, p2x, p2y, *, p3=(-0.2, -0.15), yaw=0.0, v_world=(0.0, 0.0), w
     vel = pl.DataFrame({"t_ns": t_ns, "t_s": [t / 1e9 for t in t_ns], "qx": [0.0] * n, "qy": [0.0] * n,
                         "qz": [qz] * n, "qw": [qw] * n, "vx_m_s": [v_world[0]] * n, "vy_m_s": [v_world[1]] * n,
                         "vz_m_s": [0.0] * n, "wx_rad_s": [0.0] * n, "wy_rad_s": [0.0] * n, "wz_rad_s": [w_z] * n})
-    load = None if load_n is None else pl.DataFrame({"t_ns": t_ns, "sphere_load_n": [load_n] * n})
+    load = None if load_n is None else pl.DataFrame({"t_ns": t_ns, "sphere_load_n": [load_n] * n,
+                                                     "sphere_friction_h_n": [0.1 * load_n] * n})
     return motions.steps_frame(cmd, stab, vel, load)
 
 
@@ -63,6 +64,7 @@ def test_instantaneous_centre_of_rotation_in_the_robot_frame(yaw):
     assert cols["m1_icr_near_p2_share"] == 0.0  # nearer P3 than the sphere contact
     assert (cols["m1_vx_m_s"], cols["m1_vy_m_s"]) == pytest.approx(v_r)
     assert cols["m1_sphere_load_share"] == pytest.approx(0.6)
+    assert cols["m1_sphere_friction_share"] == pytest.approx(0.06)
 
 
 def test_near_straight_motion_has_no_centre_of_rotation():
@@ -135,6 +137,7 @@ def test_real_recording_rows_carry_the_undefined_share_and_the_mechanisms(tmp_pa
     assert row["n_sphere_contact_steps"] > 0 and 0.0 <= row["s_undefined_share"] <= 1.0
     assert sum(row[f"m{k}_n_steps"] for k in motions.MOTIONS) > 0
     assert row["m2_sphere_load_share"] is not None and row["m2_yaw_rate_rad_s"] is not None
+    assert 0.0 <= row["m2_sphere_friction_share"] < row["m2_sphere_load_share"]  # friction < normal here
 
 
 def test_slip_and_net_centre_of_rotation_from_a_pure_pivot():
