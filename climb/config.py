@@ -1,7 +1,7 @@
 """The one validated configuration of a trial. Defaults are the paper's (Table 1).
 
 A trial is fully described by a `TrialConfig`: one frozen dataclass per concern
-(`robot`, `sphere`, `ground`, `physics`, `control`, `start`) plus the trial's own fields.
+(`robot`, `sphere`, `ground`, `physics`, `mujoco`, `control`, `start`) plus the trial's own fields.
 Each field is documented where it is declared and validated on construction, so a bad
 value stops the command before any simulation with a one-line `ConfigError` naming the
 field (``start.y0_m``) and the value.
@@ -34,6 +34,10 @@ from climb.errors import ConfigError
 #: `baseline` drives both tracks forward; `fa_dwell` is ours (see record/control.py).
 STRATEGIES = ("baseline", "fa", "fa_dwell")
 FRICTION_MODELS = ("pyramid", "cone")
+#: Physics engines behind the same recording contract (record/engine.py).
+ENGINES = ("pybullet", "mujoco")
+MUJOCO_INTEGRATORS = ("implicitfast", "implicit", "Euler", "RK4")
+MUJOCO_BELT_DRIVES = ("constraint", "actuator")
 TRACK_MODELS = ("belt", "wheels")
 MISSING_POINT_MODES = ("none", "hold")
 
@@ -160,17 +164,25 @@ class GroundConfig:
 
 @dataclass(frozen=True)
 class PhysicsConfig:
-    """pybullet engine settings."""
+    """Physics engine settings (both engines; MuJoCo-only settings are in `MujocoConfig`)."""
 
+    engine: str = "pybullet"
+    """"pybullet" (record/world.py, the default) or "mujoco" (record/mujoco_world.py, the
+    same robot as MJCF; see docs/engines.md). Both run behind the same recording contract."""
     timestep_s: float = 1.0 / 240.0
     solver_iterations: int = 50
+    """pybullet: numSolverIterations; MuJoCo: opt.iterations (its Newton solver's cap)."""
     friction_model: str = "pyramid"
     """"pyramid" (enableConeFriction=0, friction directions independent of heading, as ODE's
     default in Gazebo) or "cone" (pybullet's default implicit cone, which makes skid-steer
-    turning depend on the robot's heading in the world; kept to measure that artefact)."""
+    turning depend on the robot's heading in the world; kept to measure that artefact).
+    MuJoCo: "pyramid" = cone="pyramidal", "cone" = cone="elliptic" (both with the contact
+    frame aligned to the track, so neither depends on the heading there)."""
 
     def __post_init__(self) -> None:
         _finite_fields(self, "physics")
+        if self.engine not in ENGINES:
+            raise ConfigError(f"physics.engine = {self.engine!r}: must be one of {', '.join(ENGINES)}")
         _positive("physics.timestep_s", self.timestep_s)
         if self.timestep_s > 0.01:
             raise ConfigError(f"physics.timestep_s = {self.timestep_s!r}: must be <= 0.01 s")
@@ -179,6 +191,56 @@ class PhysicsConfig:
         if self.friction_model not in FRICTION_MODELS:
             raise ConfigError(f"physics.friction_model = {self.friction_model!r}: must be one of "
                               f"{', '.join(FRICTION_MODELS)}")
+
+
+@dataclass(frozen=True)
+class MujocoConfig:
+    """MuJoCo-only modelling parameters (used when physics.engine = "mujoco"; see
+    record/mjcf.py and docs/engines.md for why each has its default)."""
+
+    integrator: str = "implicitfast"
+    """MuJoCo's integrator. implicitfast treats the belt drives' velocity feedback
+    implicitly, which keeps the stiff belt servo stable (Euler blew up in the probe)."""
+    belt_drive: str = "constraint"
+    """How each belt is driven along its slide joint: "constraint" = a joint equality
+    constraint whose target position advances at -omega*r every step (solved with the
+    contacts, as pybullet's velocity motor is; no force limit), or "actuator" = a velocity
+    actuator of gain belt_kv_n_s_m clipped at robot.max_track_force_n."""
+    belt_kv_n_s_m: float = 20000.0
+    """Gain of each belt's velocity actuator, N per m/s (force = kv (v_cmd - v), clipped at
+    robot.max_track_force_n). Stiff, so that the belt tracks omega*r under load as
+    pybullet's velocity motor (a hard constraint up to its force limit) does."""
+    belt_armature_kg: float = 0.5
+    """Armature (reflected inertia) of each belt's slide joint: damps the light belt
+    against the stiff servo (probe: stable with 0.5)."""
+    sprocket_kv_n_m_s: float = 50.0
+    """Gain of each sprocket's velocity actuator, N·m per rad/s (torque clipped at
+    robot.max_track_force_n * robot.sprocket_radius_m)."""
+    contact_timeconst_s: float = 0.01
+    """solref time constant of every contact pair and of the belt drive constraints (MuJoCo's
+    default is 0.02 s; it must be >= 2 physics.timestep_s): how soft contacts are. 0.01 s
+    keeps the sphere's penetration under the full robot weight near 1 mm (see
+    docs/engines.md)."""
+    impratio: float = 1.0
+    """Ratio of frictional to normal constraint impedance (elliptic cones only; MuJoCo's
+    default 1)."""
+    noslip_iterations: int = 0
+    """Iterations of MuJoCo's noslip post-solver (0 = off, MuJoCo's default): removes the
+    slip that MuJoCo's soft (velocity-regularised) friction allows below the Coulomb limit."""
+
+    def __post_init__(self) -> None:
+        _finite_fields(self, "mujoco")
+        if self.integrator not in MUJOCO_INTEGRATORS:
+            raise ConfigError(f"mujoco.integrator = {self.integrator!r}: must be one of "
+                              f"{', '.join(MUJOCO_INTEGRATORS)}")
+        if self.belt_drive not in MUJOCO_BELT_DRIVES:
+            raise ConfigError(f"mujoco.belt_drive = {self.belt_drive!r}: must be one of "
+                              f"{', '.join(MUJOCO_BELT_DRIVES)}")
+        for name in ("belt_kv_n_s_m", "belt_armature_kg", "sprocket_kv_n_m_s", "contact_timeconst_s",
+                     "impratio"):
+            _positive(f"mujoco.{name}", getattr(self, name))
+        if not isinstance(self.noslip_iterations, int) or self.noslip_iterations < 0:
+            raise ConfigError(f"mujoco.noslip_iterations = {self.noslip_iterations!r}: must be an integer >= 0")
 
 
 @dataclass(frozen=True)
@@ -249,6 +311,7 @@ class TrialConfig:
     sphere: SphereConfig = field(default_factory=SphereConfig)
     ground: GroundConfig = field(default_factory=GroundConfig)
     physics: PhysicsConfig = field(default_factory=PhysicsConfig)
+    mujoco: MujocoConfig = field(default_factory=MujocoConfig)
     control: ControlConfig = field(default_factory=ControlConfig)
     start: StartConfig = field(default_factory=StartConfig)
     seed: int = 0
@@ -272,6 +335,13 @@ class TrialConfig:
         if not -half_l <= self.start.x0_m <= half_l:
             raise ConfigError(f"start.x0_m = {self.start.x0_m!r}: outside the robot "
                               f"(must be within +-length_m/2 = +-{half_l})")
+        if self.physics.engine == "mujoco":
+            if self.robot.track_model != "belt":
+                raise ConfigError(f"robot.track_model = {self.robot.track_model!r}: only \"belt\" is "
+                                  "modelled in MuJoCo (physics.engine = \"mujoco\"); use pybullet for wheels")
+            if self.mujoco.contact_timeconst_s < 2 * self.physics.timestep_s:
+                raise ConfigError(f"mujoco.contact_timeconst_s = {self.mujoco.contact_timeconst_s!r}: must be "
+                                  f">= 2 physics.timestep_s = {2 * self.physics.timestep_s:.4g} s")
         if self.control.region_b_m > self.robot.width_m:
             raise ConfigError(f"control.region_b_m = {self.control.region_b_m!r}: wider than the robot")
 

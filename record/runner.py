@@ -1,6 +1,6 @@
 """One trial, start to file: the runner owns the loop and the writer.
 
-    config --> World (pybullet) --> settle --> loop every control step:
+    config --> world (make_world: pybullet or MuJoCo) --> settle --> loop every control step:
                   readers -> observe (sense.py) -> controller (control.py) -> set_tracks
                   messages_out -> TrialWriter (/tf, /robot/state, /sphere/state,
                                                /contacts, /stability, /command, /events)
@@ -44,7 +44,8 @@ from climb.trialfile import TrialWriter
 from record import messages_out as mo
 from record.control import make_controller
 from record.sense import observe
-from record.world import World
+from record.engine import Engine as World
+from record.engine import make_world
 from schemas.messages import SCHEMA_VERSION
 
 TIP_ANGLE_DEG = 60.0
@@ -96,11 +97,14 @@ def settle(world: World, cfg: TrialConfig, pert: StartPerturbation) -> None:
         world.step()
 
 
-def _trial_meta(cfg: TrialConfig, period_s: float) -> dict[str, str]:
-    import pybullet  # noqa: F401  (version below)
+def _trial_meta(cfg: TrialConfig, period_s: float, world: World | None = None) -> dict[str, str]:
     from importlib.metadata import version
 
-    return {"config": cfg.canonical_json(), "trial_id": cfg.trial_id, "seed": str(cfg.seed),
+    engine = {} if world is None else {"physics_engine": world.engine_name,
+                                       "physics_engine_version": world.engine_version}
+    if world is not None and world.engine_name == "mujoco":
+        engine["mujoco_version"] = world.engine_version
+    return {**engine, "config": cfg.canonical_json(), "trial_id": cfg.trial_id, "seed": str(cfg.seed),
             "strategy": cfg.control.strategy, "y0_m": repr(cfg.start.y0_m),
             "schema_version": SCHEMA_VERSION, "climb_version": __version__,
             "pybullet_version": version("pybullet"), "mcap_version": version("mcap"),
@@ -120,7 +124,7 @@ def run_trial(cfg: TrialConfig, out_dir: str | Path, *, should_stop: Callable[[]
     period_s = n_sub * dt
     pert = draw_perturbation(cfg)
     wall0 = time.perf_counter()
-    with World(cfg) as world:
+    with make_world(cfg) as world:
         settle(world, cfg, pert)
         writer = TrialWriter(out)
         try:
@@ -140,9 +144,10 @@ def _loop(world: World, cfg: TrialConfig, writer: TrialWriter, n_sub: int, perio
     final `trial` metadata (its "trial_config" entry is the metadata written at the start)."""
     geom = world.geom
     rc, cc = cfg.robot, cfg.control
-    meta = _trial_meta(cfg, period_s)
+    meta = _trial_meta(cfg, period_s, world)
     writer.add_metadata("trial_config", meta)
-    writer.add_attachment("robot.urdf", "application/xml", world.urdf_text.encode())
+    for name, media_type, data in world.attachments():
+        writer.add_attachment(name, media_type, data)
     controller = make_controller(cc, rc.length_m)
     strategy = cc.strategy
     writer.write("/scene", 0, mo.scene_update(0, geom, cfg.sphere.radius_m, cc.region_b_m))

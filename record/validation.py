@@ -8,6 +8,7 @@ benchmarks/track_validation.py, which prints the table the README quotes).
    a sphere on the ground under the smooth inner half of one crawler; the belt runs and
    the sphere must roll between belt and ground: no-slip rolling predicts a centre speed
    of v*r/2 and a spin of v*r/(2R).
+Both run in the engine of ``cfg.physics.engine`` (record/engine.py).
 `skid_steer` is the kinematic reference: a skid-steer vehicle with track gauge B and
 longitudinal track slips s_l, s_r.
 """
@@ -19,7 +20,7 @@ from dataclasses import dataclass
 
 from climb.config import TrialConfig
 from climb.geometry import quat_to_rpy
-from record.world import World
+from record.engine import make_world
 
 
 @dataclass(frozen=True)
@@ -63,7 +64,7 @@ def flat_drive(cfg: TrialConfig, c_left_rad_s: float, c_right_rad_s: float, head
                settle_s: float = 0.5, spin_up_s: float = 1.0, measure_s: float = 2.0) -> FlatMotion:
     """Drive on flat ground; measure over `measure_s` after `spin_up_s` of transient."""
     dt = cfg.physics.timestep_s
-    with World(cfg) as w:
+    with make_world(cfg) as w:
         w.place_sphere(50.0, 50.0)  # out of the way
         w.place_robot(0.0, 0.0, math.radians(heading_deg), 0.001)
         for _ in range(round(settle_s / dt)):
@@ -109,18 +110,14 @@ class SphereRoll:
 def belt_roll(cfg: TrialConfig, omega_rad_s: float = 3.0, side: str = "left",
               settle_s: float = 0.5, spin_up_s: float = 0.5, measure_s: float = 1.5) -> SphereRoll:
     """A sphere between the running belt and the ground (module docstring)."""
-    import pybullet as p
-
     dt = cfg.physics.timestep_s
     rc, R = cfg.robot, cfg.sphere.radius_m
     y_s = (1 if side == "left" else -1) * (rc.width_m / 2 - rc.grouser_band_m) / 2  # smooth inner half
-    with World(cfg) as w:
+    with make_world(cfg) as w:
         w.place_sphere(0.0, y_s)
         # Robot level, its smooth belt surface (z = grouser height above the bottom plane) on the sphere.
         w.place_robot(0.0, 0.0, 0.0, 2 * R - rc.grouser_height_m + 1e-4)
-        com, _ = w.robot_com()
-        cid = p.createConstraint(w.robot_id, -1, -1, -1, p.JOINT_PRISMATIC, [0, 0, 1], [0, 0, 0], com,
-                                 physicsClientId=w.client)
+        hold = w.hold_robot_vertical()
         for _ in range(round(settle_s / dt)):
             w.step()
         w.set_tracks(omega_rad_s if side == "left" else 0.0, omega_rad_s if side == "right" else 0.0)
@@ -133,6 +130,6 @@ def belt_roll(cfg: TrialConfig, omega_rad_s: float = 3.0, side: str = "left",
             w.step()
             spins.append(w.sphere_velocity()[1][1])
         x2 = w.sphere_pose()[0][0]
-        p.removeConstraint(cid, physicsClientId=w.client)
+        w.release(hold)
     belt = omega_rad_s * rc.sprocket_radius_m
     return SphereRoll(belt, (x2 - x1) / (n * dt), sum(spins) / len(spins), -belt / 2, -belt / (2 * R))

@@ -29,12 +29,17 @@ SPHERE = "sphere"
 
 
 class World:
-    """Ground plane, crawler robot and loose sphere in one pybullet DIRECT client."""
+    """Ground plane, crawler robot and loose sphere in one pybullet DIRECT client
+    (implements `record.engine.Engine`)."""
+
+    engine_name = "pybullet"
 
     def __init__(self, cfg: TrialConfig) -> None:
         import pybullet as p
+        from importlib.metadata import version
 
         self._p = p
+        self.engine_version = version("pybullet")
         self.cfg = cfg
         self.geom = RobotGeometry.from_config(cfg.robot)
         self.urdf_text = robot_urdf(cfg.robot)
@@ -146,8 +151,18 @@ class World:
         return p.createConstraint(self.sphere_id, -1, -1, -1, p.JOINT_FIXED, [0, 0, 0], [0, 0, 0], pos,
                                   physicsClientId=c)
 
+    def hold_robot_vertical(self) -> int:
+        """Let the robot's base move only along world z (a prismatic constraint id for `release`)."""
+        p, c = self._p, self.client
+        com, _ = self.robot_com()
+        return p.createConstraint(self.robot_id, -1, -1, -1, p.JOINT_PRISMATIC, [0, 0, 1], [0, 0, 0], com,
+                                  physicsClientId=c)
+
     def release(self, constraint_id: int) -> None:
         self._p.removeConstraint(constraint_id, physicsClientId=self.client)
+
+    def attachments(self) -> list[tuple[str, str, bytes]]:
+        return [("robot.urdf", "application/xml", self.urdf_text.encode())]
 
     # ----------------------------------------------------------------- actuation
     def set_tracks(self, c_left_rad_s: float, c_right_rad_s: float) -> None:

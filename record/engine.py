@@ -1,0 +1,63 @@
+"""The engine seam: what the runner, the validation and the benchmarks ask of a world.
+
+Two implementations: `record.world.World` (pybullet, the only pybullet code) and
+`record.mujoco_world.MujocoWorld` (MuJoCo, the only MuJoCo code). Both build ground,
+robot and sphere from one `TrialConfig`, and report contacts as `RawContact` lists with
+the same body names ("robot", "ground", "sphere") and the URDF's link names
+("chassis", "left_belt", "right_front_sprocket", ...). Sensing, control, messages and the
+writer never learn which engine runs; `make_world(cfg)` picks it from
+``physics.engine``.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Protocol
+
+from climb.config import TrialConfig
+from record.sense import RawContact
+from record.urdf import RobotGeometry
+
+Vec3 = tuple[float, float, float]
+Quat = tuple[float, float, float, float]
+
+
+class Engine(Protocol):
+    """One simulated world (see module docstring); poses are world frame, quaternions (x, y, z, w)."""
+
+    cfg: TrialConfig
+    geom: RobotGeometry
+    urdf_text: str
+    engine_name: str
+    engine_version: str
+
+    def attachments(self) -> list[tuple[str, str, bytes]]:
+        """(name, media type, bytes) to attach to the recording: the robot model(s)."""
+    def place_robot(self, x_m: float, y_m: float, yaw_rad: float, bottom_z_m: float) -> None: ...
+    def place_sphere(self, x_m: float, y_m: float) -> None: ...
+    def hold_sphere(self) -> Any:
+        """Fix the sphere where it is; returns a handle for `release`."""
+    def hold_robot_vertical(self) -> Any:
+        """Let the robot move only along the world z axis; returns a handle for `release`."""
+    def release(self, handle: Any) -> None: ...
+    def set_tracks(self, c_left_rad_s: float, c_right_rad_s: float) -> None: ...
+    def step(self) -> None: ...
+    def robot_com(self) -> tuple[Vec3, Quat]: ...
+    def robot_velocity(self) -> tuple[Vec3, Vec3]: ...
+    def sphere_pose(self) -> tuple[Vec3, Quat]: ...
+    def sphere_velocity(self) -> tuple[Vec3, Vec3]: ...
+    def contacts(self) -> list[RawContact]: ...
+    def belt_positions(self) -> dict[str, float]: ...
+    def close(self) -> None: ...
+    def __enter__(self) -> "Engine": ...
+    def __exit__(self, *exc: object) -> None: ...
+
+
+def make_world(cfg: TrialConfig) -> Engine:
+    """The world of ``cfg.physics.engine`` (imports only that engine)."""
+    if cfg.physics.engine == "mujoco":
+        from record.mujoco_world import MujocoWorld
+
+        return MujocoWorld(cfg)
+    from record.world import World
+
+    return World(cfg)

@@ -1,0 +1,307 @@
+"""The simulated world in MuJoCo: the only module that talks to MuJoCo.
+
+Same contract as `record.world.World` (pybullet), see `record.engine.Engine`: the model
+is the MJCF of `record.mjcf.world_mjcf` (the same geometry and config as the URDF);
+readers return world-frame poses with (x, y, z, w) quaternions and the contact set as
+`RawContact` lists with the URDF's link names.
+
+Notes on the mapping:
+- The robot's pose is that of the ``chassis`` body frame, the robot-frame point
+  (0, 0, H/2), as pybullet's base inertial frame; velocities are world-frame linear
+  velocity of that point and world-frame angular velocity (as pybullet's getBaseVelocity).
+- Poses are read from ``qpos`` (the state after the step); contacts and their forces are
+  those MuJoCo computed during the step, as pybullet's getContactPoints after a step.
+- ``normal_on_b`` points from B towards A, as pybullet's contactNormalOnB; A is the robot
+  (or the sphere, for sphere–ground contacts). MuJoCo reports the contact point midway
+  between the two surfaces; it is used as ``position_on_b`` (the penetration is below
+  a millimetre).
+- Holding the sphere (settling) and holding the robot vertical (belt validation) reset
+  the held coordinates after every step: an infinitely stiff hold, as pybullet's fixed
+  and prismatic constraints are meant to be.
+- Belts are teleported back by one lug pitch when they pass half a pitch, as in pybullet.
+"""
+
+from __future__ import annotations
+
+import math
+
+from climb.config import TrialConfig
+from climb.errors import RecordError
+from record.mjcf import SPROCKETS, geom_links, world_mjcf
+from record.sense import RawContact
+from record.urdf import SIDES, RobotGeometry, robot_urdf
+
+GROUND = "ground"
+ROBOT = "robot"
+SPHERE = "sphere"
+
+
+def _xyzw(q) -> tuple[float, float, float, float]:
+    return (float(q[1]), float(q[2]), float(q[3]), float(q[0]))
+
+
+def _rotate_wxyz(q, v) -> tuple[float, float, float]:
+    w, x, y, z = (float(c) for c in q)
+    vx, vy, vz = v
+    # v + 2 w (u x v) + 2 u x (u x v), u = (x, y, z)
+    cx, cy, cz = y * vz - z * vy, z * vx - x * vz, x * vy - y * vx
+    cx2, cy2, cz2 = y * cz - z * cy, z * cx - x * cz, x * cy - y * cx
+    return (vx + 2 * (w * cx + cx2), vy + 2 * (w * cy + cy2), vz + 2 * (w * cz + cz2))
+
+
+class MujocoWorld:
+    """Ground plane, crawler robot and loose sphere in one MuJoCo model (implements
+    `record.engine.Engine`)."""
+
+    engine_name = "mujoco"
+
+    def __init__(self, cfg: TrialConfig) -> None:
+        import mujoco
+
+        self._mj = mujoco
+        self.engine_version = mujoco.__version__
+        self.cfg = cfg
+        self.geom = RobotGeometry.from_config(cfg.robot)
+        if self.geom.track_model != "belt":
+            raise RecordError(f"robot.track_model = {self.geom.track_model!r} is not modelled in MuJoCo")
+        self.urdf_text = robot_urdf(cfg.robot)
+        self.mjcf_text = world_mjcf(cfg)
+        try:
+            self.model = mujoco.MjModel.from_xml_string(self.mjcf_text)
+        except ValueError as exc:  # pragma: no cover - guards the MJCF generator
+            raise RecordError(f"MuJoCo rejected the generated MJCF: {exc}") from exc
+        self.data = mujoco.MjData(self.model)
+        m = self.model
+        total = sum(float(m.body_mass[b]) for b in range(m.nbody)) - float(m.body_mass[self._body("sphere")])
+        if abs(total - cfg.robot.mass_kg) > 1e-6:  # pragma: no cover - guards the MJCF generator
+            raise RecordError(f"robot mass {total} kg != robot.mass_kg {cfg.robot.mass_kg}")
+        self._robot_q = int(m.jnt_qposadr[self._joint("robot_free")])
+        self._robot_v = int(m.jnt_dofadr[self._joint("robot_free")])
+        self._sphere_q = int(m.jnt_qposadr[self._joint("sphere_free")])
+        self._sphere_v = int(m.jnt_dofadr[self._joint("sphere_free")])
+        self._belt_q = {s: int(m.jnt_qposadr[self._joint(f"{s}_belt_joint")]) for s in SIDES}
+        self._hinge_q = [int(m.jnt_qposadr[self._joint(f"{s}_{w}_joint")]) for s in SIDES for w in SPROCKETS]
+        self._drive = cfg.mujoco.belt_drive
+        if self._drive == "actuator":
+            self._belt_act = {s: self._actuator(f"{s}_belt") for s in SIDES}
+        else:
+            self._belt_eq = {s: self._id(mujoco.mjtObj.mjOBJ_EQUALITY, f"{s}_belt_drive") for s in SIDES}
+        self._belt_v = {s: 0.0 for s in SIDES}
+        self._belt_target = {s: 0.0 for s in SIDES}
+        self._wheel_act = {s: [self._actuator(f"{s}_{w}") for w in SPROCKETS] for s in SIDES}
+        links = geom_links(cfg)
+        # geom id -> (body name, link name)
+        self._geom_owner: dict[int, tuple[str, str]] = {}
+        for gid in range(m.ngeom):
+            name = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, gid) or ""
+            if name == "ground":
+                self._geom_owner[gid] = (GROUND, "base")
+            elif name == "sphere":
+                self._geom_owner[gid] = (SPHERE, "base")
+            else:
+                self._geom_owner[gid] = (ROBOT, links.get(name, name))
+        import numpy as np
+
+        self._np = np
+        self._force = np.zeros(6)
+        self._setup_lug_taper()
+        self._holds: dict[int, tuple[str, tuple]] = {}
+        self._next_hold = 1
+        self.set_tracks(0.0, 0.0)
+
+    # ----------------------------------------------------------------- lug taper
+    def _setup_lug_taper(self) -> None:
+        """The end lugs taper over the last pitch (height g at |x| <= X1 - p, 0 at X1 = n p + p/2),
+        so that the teleport by one pitch maps the set of lug shapes onto itself (see
+        docs/engines.md: without it a full-height lug appears inside a sphere at the front)."""
+        np, m, g = self._np, self.model, self.geom
+        self._taper: list[tuple[int, object, object, object, object]] = []
+        xs = g.lug_positions_x()
+        if g.grouser_height_m <= 0 or not xs:
+            return
+        self._x1 = max(xs) + g.grouser_pitch_m / 2
+        hz, gh = g.com_height_m, g.grouser_height_m
+        self._rl = min(g.grouser_thickness_m, g.grouser_height_m) / 2
+        for side in SIDES:
+            boxes = [self._id(self._mj.mjtObj.mjOBJ_GEOM, f"{side}_belt_lug{i}") for i in range(len(xs))]
+            feet = [self._id(self._mj.mjtObj.mjOBJ_GEOM, f"{side}_belt_lug{i}_foot") for i in range(len(xs))]
+            self._taper.append((self._belt_q[side], np.array(xs), np.array(boxes), np.array(feet), (hz, gh)))
+        self._apply_taper()
+
+    def _apply_taper(self) -> None:
+        np, m, q = self._np, self.model, self.data.qpos
+        p = self.geom.grouser_pitch_m
+        for qa, xs, boxes, feet, (hz, gh) in self._taper:
+            s = np.clip((self._x1 - np.abs(xs + q[qa])) / p, 0.0, 1.0)
+            h = np.maximum(gh * s, 1e-6)
+            m.geom_size[boxes, 2] = h / 2
+            m.geom_pos[boxes, 2] = gh - h / 2 - hz
+            m.geom_pos[feet, 2] = gh - h + self._rl - hz
+
+    # ----------------------------------------------------------------- ids
+    def _id(self, kind, name: str) -> int:
+        i = self._mj.mj_name2id(self.model, kind, name)
+        if i < 0:  # pragma: no cover - guards the MJCF generator
+            raise RecordError(f"MJCF has no {name!r}")
+        return i
+
+    def _body(self, name: str) -> int:
+        return self._id(self._mj.mjtObj.mjOBJ_BODY, name)
+
+    def _joint(self, name: str) -> int:
+        return self._id(self._mj.mjtObj.mjOBJ_JOINT, name)
+
+    def _actuator(self, name: str) -> int:
+        return self._id(self._mj.mjtObj.mjOBJ_ACTUATOR, name)
+
+    def close(self) -> None:
+        self.data = None
+
+    def __enter__(self) -> "MujocoWorld":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def attachments(self) -> list[tuple[str, str, bytes]]:
+        return [("robot.urdf", "application/xml", self.urdf_text.encode()),
+                ("robot.xml", "application/xml", self.mjcf_text.encode())]
+
+    # ----------------------------------------------------------------- placement
+    def place_robot(self, x_m: float, y_m: float, yaw_rad: float, bottom_z_m: float) -> None:
+        """Put the robot level with its frame origin O at (x, y, bottom_z), at rest."""
+        d, a = self.data, self._robot_q
+        d.qpos[a:a + 3] = (x_m, y_m, bottom_z_m + self.geom.com_height_m)
+        d.qpos[a + 3:a + 7] = (math.cos(yaw_rad / 2), 0.0, 0.0, math.sin(yaw_rad / 2))
+        d.qvel[self._robot_v:self._robot_v + 6] = 0.0
+        for q in (*self._belt_q.values(), *self._hinge_q):
+            d.qpos[q] = 0.0
+        for s in self._belt_target:
+            self._belt_target[s] = 0.0
+        if self._taper:
+            self._apply_taper()
+        d.qvel[:] = 0.0
+        d.qacc_warmstart[:] = 0.0
+
+    def place_sphere(self, x_m: float, y_m: float) -> None:
+        d, a = self.data, self._sphere_q
+        d.qpos[a:a + 3] = (x_m, y_m, self.cfg.sphere.radius_m)
+        d.qpos[a + 3:a + 7] = (1.0, 0.0, 0.0, 0.0)
+        d.qvel[self._sphere_v:self._sphere_v + 6] = 0.0
+
+    def _hold(self, kind: str) -> int:
+        d = self.data
+        a = self._sphere_q if kind == "sphere" else self._robot_q
+        handle = self._next_hold
+        self._next_hold += 1
+        self._holds[handle] = (kind, tuple(float(v) for v in d.qpos[a:a + 7]))
+        return handle
+
+    def hold_sphere(self) -> int:
+        """Fix the sphere where it is (a handle for `release`)."""
+        return self._hold("sphere")
+
+    def hold_robot_vertical(self) -> int:
+        """Let the robot move only along world z (a handle for `release`)."""
+        return self._hold("robot_z")
+
+    def release(self, handle: int) -> None:
+        self._holds.pop(handle, None)
+
+    def _apply_holds(self) -> None:
+        d = self.data
+        for kind, pose in self._holds.values():
+            if kind == "sphere":
+                a, v = self._sphere_q, self._sphere_v
+                d.qpos[a:a + 7] = pose
+                d.qvel[v:v + 6] = 0.0
+            else:
+                a, v = self._robot_q, self._robot_v
+                d.qpos[a:a + 2] = pose[:2]
+                d.qpos[a + 3:a + 7] = pose[3:]
+                d.qvel[v:v + 2] = 0.0
+                d.qvel[v + 3:v + 6] = 0.0
+
+    # ----------------------------------------------------------------- actuation
+    def set_tracks(self, c_left_rad_s: float, c_right_rad_s: float) -> None:
+        """Sprocket commands (rad/s): belts slide backward at omega*r, end wheels spin at omega."""
+        ctrl, r = self.data.ctrl, self.cfg.robot.sprocket_radius_m
+        for side, omega in (("left", c_left_rad_s), ("right", c_right_rad_s)):
+            self._belt_v[side] = -omega * r
+            if self._drive == "actuator":
+                ctrl[self._belt_act[side]] = -omega * r
+            for a in self._wheel_act[side]:
+                ctrl[a] = omega
+
+    def step(self) -> None:
+        """One physics step, then keep each belt within half a grouser pitch of rest."""
+        if self._drive == "constraint":
+            dt, eq = self.model.opt.timestep, self.model.eq_data
+            for s, e in self._belt_eq.items():
+                self._belt_target[s] += self._belt_v[s] * dt
+                eq[e, 0] = self._belt_target[s]
+        self._mj.mj_step(self.model, self.data)
+        if self._holds:
+            self._apply_holds()
+        pitch = self.geom.grouser_pitch_m
+        qpos = self.data.qpos
+        for s, a in self._belt_q.items():
+            q = qpos[a]
+            if q > pitch / 2 or q < -pitch / 2:
+                shift = math.copysign(pitch, q)
+                qpos[a] = q - shift
+                self._belt_target[s] -= shift
+        if self._taper:
+            self._apply_taper()
+
+    # ----------------------------------------------------------------- named readers
+    def _pose(self, a: int):
+        q = self.data.qpos
+        return (float(q[a]), float(q[a + 1]), float(q[a + 2])), _xyzw(q[a + 3:a + 7])
+
+    def _velocity(self, a: int, v: int):
+        d = self.data
+        lin = (float(d.qvel[v]), float(d.qvel[v + 1]), float(d.qvel[v + 2]))
+        ang = _rotate_wxyz(d.qpos[a + 3:a + 7], (float(d.qvel[v + 3]), float(d.qvel[v + 4]), float(d.qvel[v + 5])))
+        return lin, ang
+
+    def robot_com(self):
+        """Chassis frame (robot-frame point (0, 0, H/2)) in the world, orientation (x, y, z, w)."""
+        return self._pose(self._robot_q)
+
+    def robot_velocity(self):
+        return self._velocity(self._robot_q, self._robot_v)
+
+    def sphere_pose(self):
+        return self._pose(self._sphere_q)
+
+    def sphere_velocity(self):
+        return self._velocity(self._sphere_q, self._sphere_v)
+
+    def contacts(self) -> list[RawContact]:
+        """Every contact of the robot (with ground and sphere) and of the sphere with the ground."""
+        m, d, f = self.model, self.data, self._force
+        owner = self._geom_owner
+        out = []
+        contact_force = self._mj.mj_contactForce
+        for i in range(d.ncon):
+            c = d.contact[i]
+            g1, g2 = int(c.geom[0]), int(c.geom[1])
+            (b1, l1), (b2, l2) = owner[g1], owner[g2]
+            contact_force(m, d, i, f)
+            fr = c.frame
+            n = (float(fr[0]), float(fr[1]), float(fr[2]))  # from geom1 towards geom2
+            t1 = (float(fr[3]), float(fr[4]), float(fr[5]))
+            t2 = (float(fr[6]), float(fr[7]), float(fr[8]))
+            a_first = b1 == ROBOT or (b1 == SPHERE and b2 == GROUND)
+            if a_first:  # A = geom1, B = geom2: normal on B towards A is -n
+                ba, la, bb, lb, nb = b1, l1, b2, l2, (-n[0], -n[1], -n[2])
+            else:
+                ba, la, bb, lb, nb = b2, l2, b1, l1, n
+            pos = (float(c.pos[0]), float(c.pos[1]), float(c.pos[2]))
+            out.append(RawContact(ba, la, bb, lb, pos, nb, float(c.dist), abs(float(f[0])),
+                                  float(f[1]), t1, float(f[2]), t2))
+        return out
+
+    def belt_positions(self) -> dict[str, float]:
+        return {s: float(self.data.qpos[a]) for s, a in self._belt_q.items()}
