@@ -130,7 +130,15 @@ def analyze_sweep(experiment: Experiment, paths: list[Path], out_dir: Path,
               f"swept {', '.join(experiment.swept_fields)}. {experiment.description}")
     report = _write(trials, out_dir, f"climb sweep: {experiment.name}", [])
     md, html, figures = heat_map_markdown(maps, header)
-    put_up_front(out_dir, "Success rate over the swept parameters (heat maps)", md, html, figures)
+    heading = "Success rate over the swept parameters (heat maps)"
+    if "physics.engine" in experiment.swept_fields and "physics.engine" in trials.columns:
+        from sweep.engines import engine_comparison
+
+        emd, ehtml = engine_comparison(trials, experiment)
+        md, html, figures = heat_map_markdown(maps, "")
+        md, html = f"{header}\n\n{emd}\n\n{md}", f"<p>{header}</p>{ehtml}{html}"
+        heading = "The engines side by side (pybullet, MuJoCo), then the heat maps"
+    put_up_front(out_dir, heading, md, html, figures)
     lines = [f"{trials.height} trials analysed:", *strategy_lines(trials)]
     return SweepAnalysis(trials, report, "\n".join(lines), time.monotonic() - t0)
 

@@ -7,10 +7,15 @@ import pytest
 from climb.config import TrialConfig
 
 
-@pytest.fixture(scope="session")
-def short_fa_recording(tmp_path_factory):
-    """A 1.5 s `fa` trial at the paper's y0 = -0.1425 (real pybullet, real MCAP)."""
+ENGINES = ("pybullet", "mujoco")
+
+
+@pytest.fixture(scope="session", params=ENGINES)
+def short_fa_recording(request, tmp_path_factory):
+    """A 1.5 s `fa` trial at the paper's y0 = -0.1425 (real physics, real MCAP), once per
+    engine: every test using it checks both engines' recordings the same way."""
     from record.runner import run_trial
 
-    cfg = TrialConfig().with_overrides({"control.strategy": "fa", "start.y0_m": -0.1425, "duration_s": 1.5})
-    return run_trial(cfg, tmp_path_factory.mktemp("short_fa"))
+    cfg = TrialConfig().with_overrides({"control.strategy": "fa", "start.y0_m": -0.1425, "duration_s": 1.5,
+                                        "physics.engine": request.param})
+    return run_trial(cfg, tmp_path_factory.mktemp(f"short_fa_{request.param}"))
