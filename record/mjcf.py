@@ -145,6 +145,10 @@ def world_mjcf(cfg: TrialConfig) -> str:
             f'      <inertial pos="0 0 0" mass="{sc.mass_kg:.6f}" diaginertia="{_v(inertia, inertia, inertia)}"/>',
             f'      <geom name="sphere" type="sphere" size="{sc.radius_m:.6g}" rgba="0.5 0.45 0.4 1"/>',
             '    </body>',
+            # Mocap holders for the settling (sphere held) and the belt validation (robot
+            # vertical only): weld constraints, inactive until the world activates them.
+            '    <body name="sphere_holder" mocap="true" pos="0 0 -1"/>',
+            '    <body name="robot_holder" mocap="true" pos="0 0 -1"/>',
             '  </worldbody>']
     mu_g = rc.friction * cfg.ground.friction
     mu_s = rc.friction * sc.friction
@@ -165,12 +169,16 @@ def world_mjcf(cfg: TrialConfig) -> str:
     else:
         out.append(f'    <pair geom1="sphere" geom2="ground" friction="{_v(mu_sg, mu_sg, 0, 0, 0)}"/>')
     out.append('  </contact>')
+    out.append('  <equality>')
+    for body in ("sphere", "robot"):
+        target = "sphere" if body == "sphere" else "chassis"
+        out.append(f'    <weld name="hold_{body}" body1="{target}" body2="{body}_holder" relpose="0 0 0 1 0 0 0" '
+                   f'active="false" solref="{mj.contact_timeconst_s:.6g} 1"/>')
     if mj.belt_drive == "constraint":
-        out.append('  <equality>')
         for side in SIDES:
             out.append(f'    <joint name="{side}_belt_drive" joint1="{side}_belt_joint" polycoef="0 0 0 0 0" '
                        f'solref="{mj.contact_timeconst_s:.6g} 1"/>')
-        out.append('  </equality>')
+    out.append('  </equality>')
     out.append('  <actuator>')
     f_belt = rc.max_track_force_n
     f_wheel = rc.max_track_force_n * g.sprocket_radius_m

@@ -15,9 +15,10 @@ Notes on the mapping:
   (or the sphere, for sphere–ground contacts). MuJoCo reports the contact point midway
   between the two surfaces; it is used as ``position_on_b`` (the penetration is below
   a millimetre).
-- Holding the sphere (settling) and holding the robot vertical (belt validation) reset
-  the held coordinates after every step: an infinitely stiff hold, as pybullet's fixed
-  and prismatic constraints are meant to be.
+- Holding the sphere (settling) and holding the robot vertical (belt validation) are weld
+  constraints to mocap bodies (pybullet: a fixed and a prismatic constraint); for the
+  vertical hold the mocap body follows the robot's height before every step, so the weld
+  holds x, y and the orientation and (up to one step's lag) not z.
 - Belts are teleported back by one lug pitch when they pass half a pitch, as in pybullet.
 """
 
@@ -105,8 +106,8 @@ class MujocoWorld:
         self._np = np
         self._force = np.zeros(6)
         self._setup_lug_taper()
-        self._holds: dict[int, tuple[str, tuple]] = {}
-        self._next_hold = 1
+        self._hold_eq = {k: self._id(mujoco.mjtObj.mjOBJ_EQUALITY, f"hold_{k}") for k in ("sphere", "robot")}
+        self._mocap = {k: int(m.body_mocapid[self._body(f"{k}_holder")]) for k in ("sphere", "robot")}
         self.set_tracks(0.0, 0.0)
 
     # ----------------------------------------------------------------- lug taper
@@ -190,37 +191,27 @@ class MujocoWorld:
         d.qvel[self._sphere_v:self._sphere_v + 6] = 0.0
 
     def _hold(self, kind: str) -> int:
-        d = self.data
+        """Activate the weld of `kind` ("sphere" or "robot") to its mocap holder, placed
+        at the body's current pose."""
+        d, m = self.data, self.model
         a = self._sphere_q if kind == "sphere" else self._robot_q
-        handle = self._next_hold
-        self._next_hold += 1
-        self._holds[handle] = (kind, tuple(float(v) for v in d.qpos[a:a + 7]))
-        return handle
+        mocap = self._mocap[kind]
+        d.mocap_pos[mocap] = d.qpos[a:a + 3]
+        d.mocap_quat[mocap] = d.qpos[a + 3:a + 7]
+        d.eq_active[self._hold_eq[kind]] = 1
+        return kind
 
-    def hold_sphere(self) -> int:
-        """Fix the sphere where it is (a handle for `release`)."""
+    def hold_sphere(self) -> str:
+        """Fix the sphere where it is (a weld to a mocap body; a handle for `release`)."""
         return self._hold("sphere")
 
-    def hold_robot_vertical(self) -> int:
-        """Let the robot move only along world z (a handle for `release`)."""
-        return self._hold("robot_z")
+    def hold_robot_vertical(self) -> str:
+        """Let the robot move only along world z: a weld to a mocap body that follows the
+        robot's height every step (a handle for `release`)."""
+        return self._hold("robot")
 
-    def release(self, handle: int) -> None:
-        self._holds.pop(handle, None)
-
-    def _apply_holds(self) -> None:
-        d = self.data
-        for kind, pose in self._holds.values():
-            if kind == "sphere":
-                a, v = self._sphere_q, self._sphere_v
-                d.qpos[a:a + 7] = pose
-                d.qvel[v:v + 6] = 0.0
-            else:
-                a, v = self._robot_q, self._robot_v
-                d.qpos[a:a + 2] = pose[:2]
-                d.qpos[a + 3:a + 7] = pose[3:]
-                d.qvel[v:v + 2] = 0.0
-                d.qvel[v + 3:v + 6] = 0.0
+    def release(self, handle: str) -> None:
+        self.data.eq_active[self._hold_eq[handle]] = 0
 
     # ----------------------------------------------------------------- actuation
     def set_tracks(self, c_left_rad_s: float, c_right_rad_s: float) -> None:
@@ -233,6 +224,11 @@ class MujocoWorld:
             for a in self._wheel_act[side]:
                 ctrl[a] = omega
 
+    def push_robot(self, fx_n: float, fy_n: float) -> None:
+        """Apply a horizontal world-frame force at the robot's chassis frame from now on
+        (validation only; 0, 0 removes it)."""
+        self.data.xfrc_applied[self._body("chassis"), 0:3] = (fx_n, fy_n, 0.0)
+
     def step(self) -> None:
         """One physics step, then keep each belt within half a grouser pitch of rest."""
         if self._drive == "constraint":
@@ -240,9 +236,10 @@ class MujocoWorld:
             for s, e in self._belt_eq.items():
                 self._belt_target[s] += self._belt_v[s] * dt
                 eq[e, 0] = self._belt_target[s]
-        self._mj.mj_step(self.model, self.data)
-        if self._holds:
-            self._apply_holds()
+        d = self.data
+        if d.eq_active[self._hold_eq["robot"]]:
+            d.mocap_pos[self._mocap["robot"], 2] = d.qpos[self._robot_q + 2]
+        self._mj.mj_step(self.model, d)
         pitch = self.geom.grouser_pitch_m
         qpos = self.data.qpos
         for s, a in self._belt_q.items():

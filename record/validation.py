@@ -9,6 +9,8 @@ benchmarks/track_validation.py, which prints the table the README quotes).
    the sphere must roll between belt and ground: no-slip rolling predicts a centre speed
    of v*r/2 and a spin of v*r/(2R).
 Both run in the engine of ``cfg.physics.engine`` (record/engine.py).
+3. `friction_slide`: the braked robot pushed along or across its tracks: does each
+   robot-ground contact get the configured coefficient (0.85, x k across)?
 `skid_steer` is the kinematic reference: a skid-steer vehicle with track gauge B and
 longitudinal track slips s_l, s_r.
 """
@@ -133,3 +135,35 @@ def belt_roll(cfg: TrialConfig, omega_rad_s: float = 3.0, side: str = "left",
         w.release(hold)
     belt = omega_rad_s * rc.sprocket_radius_m
     return SphereRoll(belt, (x2 - x1) / (n * dt), sum(spins) / len(spins), -belt / 2, -belt / (2 * R))
+
+
+@dataclass(frozen=True)
+class Slide:
+    direction: str
+    force_n: float
+    expected_mu: float
+    displacement_m: float
+
+
+def friction_slide(cfg: TrialConfig, direction: str, force_ratio: float, settle_s: float = 0.5,
+                   push_s: float = 1.0) -> Slide:
+    """The robot alone on flat ground, tracks braked (heading 0), pushed at its centre of mass
+    along its x ("longitudinal") or y ("lateral") axis by force_ratio * mu * m g, mu the
+    coefficient the model should give every robot-ground contact: robot.friction *
+    ground.friction (x k laterally). Returns the displacement over push_s: a few mm below
+    the friction limit (force_ratio < 1), sliding above it."""
+    rc = cfg.robot
+    mu = rc.friction * cfg.ground.friction * (rc.lateral_friction_ratio if direction == "lateral" else 1.0)
+    force = force_ratio * mu * rc.mass_kg * 9.81
+    dt = cfg.physics.timestep_s
+    with make_world(cfg) as w:
+        w.place_sphere(50.0, 50.0)
+        w.place_robot(0.0, 0.0, 0.0, 0.001)
+        for _ in range(round(settle_s / dt)):
+            w.step()
+        (x1, y1, _), _ = w.robot_com()
+        w.push_robot(force if direction == "longitudinal" else 0.0, force if direction == "lateral" else 0.0)
+        for _ in range(round(push_s / dt)):
+            w.step()
+        (x2, y2, _), _ = w.robot_com()
+    return Slide(direction, force, mu, math.hypot(x2 - x1, y2 - y1))

@@ -110,6 +110,7 @@ class World:
                          linearDamping=0.0, angularDamping=0.0, physicsClientId=c)
         p.changeDynamics(self.robot_id, -1, linearDamping=0.0, angularDamping=0.0, physicsClientId=c)
         self.body_names = {self.ground_id: GROUND, self.robot_id: ROBOT, self.sphere_id: SPHERE}
+        self._push = (0.0, 0.0)
         self.set_tracks(0.0, 0.0)
 
     def close(self) -> None:
@@ -182,9 +183,18 @@ class World:
         p.setJointMotorControlArray(self.robot_id, joints, p.VELOCITY_CONTROL, targetVelocities=targets,
                                     forces=forces, physicsClientId=c)
 
+    def push_robot(self, fx_n: float, fy_n: float) -> None:
+        """Apply a horizontal world-frame force at the robot's base centre of mass from now
+        on (validation only; 0, 0 removes it)."""
+        self._push = (fx_n, fy_n)
+
     def step(self) -> None:
         """One physics step, then keep each belt within half a grouser pitch of rest."""
         p, c = self._p, self.client
+        if self._push != (0.0, 0.0):
+            com, _ = p.getBasePositionAndOrientation(self.robot_id, physicsClientId=c)
+            p.applyExternalForce(self.robot_id, -1, [self._push[0], self._push[1], 0.0], com, p.WORLD_FRAME,
+                                 physicsClientId=c)
         p.stepSimulation(physicsClientId=c)
         pitch = self.geom.grouser_pitch_m
         for j in self.belt_joints.values():

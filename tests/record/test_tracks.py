@@ -7,17 +7,12 @@ import math
 import pytest
 
 from climb.config import TrialConfig
-from record.validation import belt_roll, flat_drive, skid_steer, track_gauge_m
+from record.validation import belt_roll, flat_drive, friction_slide, skid_steer, track_gauge_m
 
 pytestmark = pytest.mark.slow
 
 V = 3.0
 HEADINGS = (0.0, 30.0, 45.0, 90.0)
-
-
-ROLL_XFAIL = pytest.mark.xfail(reason="MuJoCo rolls the sphere 3.9 % faster than no-slip rolling (measured "
-                                      "1.039 centre speed, 1.045 spin; benchmarks/track_validation.py --set "
-                                      "physics.engine=mujoco): its soft contacts; see docs/engines.md", strict=False)
 
 
 @pytest.fixture(scope="module", params=["pybullet", "mujoco"])
@@ -75,9 +70,7 @@ def test_cone_friction_artefact_makes_turning_heading_dependent():
 
 
 @pytest.mark.parametrize("side", ["left", "right"])
-def test_sphere_under_running_belt_rolls_without_slip(cfg, side, request):
-    if cfg.physics.engine == "mujoco":
-        request.applymarker(ROLL_XFAIL)
+def test_sphere_under_running_belt_rolls_without_slip(cfg, side):
     roll = belt_roll(cfg, V, side=side)
     assert roll.center_speed_m_s == pytest.approx(roll.predicted_center_m_s, rel=0.03)
     assert roll.spin_rad_s == pytest.approx(roll.predicted_spin_rad_s, rel=0.03)
@@ -90,3 +83,11 @@ def test_mujoco_turning_does_not_depend_on_the_heading_in_either_cone():
         c = TrialConfig().with_overrides({"physics.engine": "mujoco", "physics.friction_model": model})
         rates = [flat_drive(c, 0.0, V, h).yaw_rate_rad_s for h in (0.0, 30.0)]
         assert rates[0] > 0 and rates[1] == pytest.approx(rates[0], rel=0.01)
+
+
+@pytest.mark.parametrize("direction", ["longitudinal", "lateral"])
+def test_every_robot_ground_contact_gets_the_configured_coefficient(cfg, direction):
+    """Bullet multiplies the two coefficients, MuJoCo's explicit pairs carry the product:
+    in both, the braked robot holds at 0.9 x (0.85 m g, laterally x k) and slides at 1.1 x."""
+    assert friction_slide(cfg, direction, 0.9).displacement_m < 0.03
+    assert friction_slide(cfg, direction, 1.1).displacement_m > 0.15
