@@ -38,7 +38,6 @@ FRICTION_MODELS = ("pyramid", "cone")
 #: Physics engines behind the same recording contract (record/engine.py).
 ENGINES = ("pybullet", "mujoco")
 MUJOCO_INTEGRATORS = ("implicitfast", "implicit", "Euler", "RK4")
-MUJOCO_BELT_DRIVES = ("constraint", "actuator")
 TRACK_MODELS = ("belt", "wheels")
 MISSING_POINT_MODES = ("none", "hold")
 #: How sensing picks the ground points P1, P3 (record/sense.py, docs/sensing.md).
@@ -203,25 +202,19 @@ class MujocoConfig:
     record/mjcf.py and docs/engines.md for why each has its default)."""
 
     integrator: str = "implicitfast"
-    """MuJoCo's integrator. implicitfast treats the belt drives' velocity feedback
-    implicitly, which keeps the stiff belt servo stable (Euler blew up in the probe)."""
-    belt_drive: str = "constraint"
-    """How each belt is driven along its slide joint: "constraint" = a joint equality
-    constraint whose target position advances at -omega*r every step (solved with the
-    contacts, as pybullet's velocity motor is; no force limit), or "actuator" = a velocity
-    actuator of gain belt_kv_n_s_m clipped at robot.max_track_force_n."""
-    belt_kv_n_s_m: float = 20000.0
-    """Gain of each belt's velocity actuator, N per m/s (force = kv (v_cmd - v), clipped at
-    robot.max_track_force_n). Stiff, so that the belt tracks omega*r under load as
-    pybullet's velocity motor (a hard constraint up to its force limit) does."""
+    """MuJoCo's integrator (implicitfast: MuJoCo's recommended default for robots; the
+    probe's Euler blew up with stiff belt drives)."""
     belt_armature_kg: float = 0.5
-    """Armature (reflected inertia) of each belt's slide joint: damps the light belt
-    against the stiff servo (probe: stable with 0.5)."""
-    sprocket_kv_n_m_s: float = 50.0
-    """Gain of each sprocket's velocity actuator, N·m per rad/s (torque clipped at
-    robot.max_track_force_n * robot.sprocket_radius_m)."""
+    """Armature (reflected inertia) of each belt's slide joint: the belt's drive inertia
+    (the probe's belts were stable with 0.5; the plate itself weighs 0.3 kg)."""
+    lug_taper_m: float = 0.01
+    """Travel over which a lug appearing at an end of the belt grows from zero to full
+    height (and a leaving one shrinks), at the same end positions as pybullet's lugs: the
+    teleport by one pitch then maps the set of lug shapes onto itself, where otherwise a
+    full-height lug would appear inside a sphere under the robot's front (MuJoCo's soft
+    contact then fires the sphere off at about 2 m/s; docs/engines.md)."""
     contact_timeconst_s: float = 0.01
-    """solref time constant of every contact pair and of the belt drive constraints (MuJoCo's
+    """solref time constant of every contact pair and of the drive and hold constraints (MuJoCo's
     default is 0.02 s; it must be >= 2 physics.timestep_s): how soft contacts are. 0.01 s
     keeps the sphere's penetration under the full robot weight near 1 mm (see
     docs/engines.md)."""
@@ -237,11 +230,7 @@ class MujocoConfig:
         if self.integrator not in MUJOCO_INTEGRATORS:
             raise ConfigError(f"mujoco.integrator = {self.integrator!r}: must be one of "
                               f"{', '.join(MUJOCO_INTEGRATORS)}")
-        if self.belt_drive not in MUJOCO_BELT_DRIVES:
-            raise ConfigError(f"mujoco.belt_drive = {self.belt_drive!r}: must be one of "
-                              f"{', '.join(MUJOCO_BELT_DRIVES)}")
-        for name in ("belt_kv_n_s_m", "belt_armature_kg", "sprocket_kv_n_m_s", "contact_timeconst_s",
-                     "impratio"):
+        for name in ("belt_armature_kg", "lug_taper_m", "contact_timeconst_s", "impratio"):
             _positive(f"mujoco.{name}", getattr(self, name))
         if not isinstance(self.noslip_iterations, int) or self.noslip_iterations < 0:
             raise ConfigError(f"mujoco.noslip_iterations = {self.noslip_iterations!r}: must be an integer >= 0")

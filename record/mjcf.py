@@ -6,10 +6,16 @@ docs/engines.md; in short:
 
 - Bodies as in the URDF: ``chassis`` (free joint, all mass but belts and sprockets,
   inertia of the whole robot as a solid box), ``left_belt`` / ``right_belt`` on slide
-  joints along x, each driven by a velocity actuator and teleported back one lug pitch by
+  joints along x, each driven at -omega*r (see below) and teleported back one lug pitch by
   the world (record/mujoco_world.py), and four sprockets/idlers on hinge joints driven
-  at omega. The body frame of ``chassis`` is the robot frame's point (0, 0, H/2), as the
-  URDF's base inertial frame is in pybullet.
+  at omega. Each driven joint follows a target position that advances at the commanded
+  speed, through a joint equality constraint solved with the contacts (as pybullet's
+  velocity motors are constraints in its solver). MuJoCo's velocity actuators were tried
+  first: a stiff one clips at the force limit and then chatters (it is only implicit while
+  unclipped), a soft one lets the belts lag; both turned the robot far slower than
+  pybullet (docs/engines.md). The equality constraints have no force limit
+  (robot.max_track_force_n is pybullet's only). The body frame of ``chassis`` is the robot
+  frame's point (0, 0, H/2), as the URDF's base inertial frame is in pybullet.
 - Collisions only through explicit ``<contact><pair>`` elements (every geom has
   contype = conaffinity = 0). A pair carries its own friction, so MuJoCo's default rule
   (the maximum of the two geoms' coefficients) never applies: each pair gets the product
@@ -57,7 +63,7 @@ class _Geoms:
 
 
 def world_mjcf(cfg: TrialConfig) -> str:
-    """MJCF text of ground + robot + sphere + contact pairs + actuators for `cfg`."""
+    """MJCF text of ground + robot + sphere + contact pairs + drive constraints for `cfg`."""
     rc, mj, ph = cfg.robot, cfg.mujoco, cfg.physics
     g = RobotGeometry.from_config(rc)
     L, W, H = g.length_m, g.width_m, g.height_m
@@ -174,24 +180,19 @@ def world_mjcf(cfg: TrialConfig) -> str:
         target = "sphere" if body == "sphere" else "chassis"
         out.append(f'    <weld name="hold_{body}" body1="{target}" body2="{body}_holder" relpose="0 0 0 1 0 0 0" '
                    f'active="false" solref="{mj.contact_timeconst_s:.6g} 1"/>')
-    if mj.belt_drive == "constraint":
-        for side in SIDES:
-            out.append(f'    <joint name="{side}_belt_drive" joint1="{side}_belt_joint" polycoef="0 0 0 0 0" '
-                       f'solref="{mj.contact_timeconst_s:.6g} 1"/>')
+    # The drives: each belt/sprocket joint follows a target position that the world
+    # advances at the commanded speed (a joint equality constraint, polycoef[0] = target).
+    for joint in drive_joints():
+        out.append(f'    <joint name="{joint}_drive" joint1="{joint}_joint" polycoef="0 0 0 0 0" '
+                   f'solref="{mj.contact_timeconst_s:.6g} 1"/>')
     out.append('  </equality>')
-    out.append('  <actuator>')
-    f_belt = rc.max_track_force_n
-    f_wheel = rc.max_track_force_n * g.sprocket_radius_m
-    for side in SIDES:
-        if mj.belt_drive == "actuator":
-            out.append(f'    <velocity name="{side}_belt" joint="{side}_belt_joint" kv="{mj.belt_kv_n_s_m:.6g}" '
-                       f'forcerange="{_v(-f_belt, f_belt)}"/>')
-        for wheel in SPROCKETS:
-            out.append(f'    <velocity name="{side}_{wheel}" joint="{side}_{wheel}_joint" '
-                       f'kv="{mj.sprocket_kv_n_m_s:.6g}" forcerange="{_v(-f_wheel, f_wheel)}"/>')
-    out.append('  </actuator>')
     out.append('</mujoco>')
     return "\n".join(out) + "\n"
+
+
+def drive_joints() -> list[str]:
+    """The driven joints (without the ``_joint`` suffix): belts, then sprockets/idlers."""
+    return [f"{side}_belt" for side in SIDES] + [f"{side}_{w}" for side in SIDES for w in SPROCKETS]
 
 
 def geom_links(cfg: TrialConfig) -> dict[str, str]:

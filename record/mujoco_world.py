@@ -28,7 +28,7 @@ import math
 
 from climb.config import TrialConfig
 from climb.errors import RecordError
-from record.mjcf import SPROCKETS, geom_links, world_mjcf
+from record.mjcf import SPROCKETS, drive_joints, geom_links, world_mjcf
 from record.sense import RawContact
 from record.urdf import SIDES, RobotGeometry, robot_urdf
 
@@ -82,14 +82,11 @@ class MujocoWorld:
         self._sphere_v = int(m.jnt_dofadr[self._joint("sphere_free")])
         self._belt_q = {s: int(m.jnt_qposadr[self._joint(f"{s}_belt_joint")]) for s in SIDES}
         self._hinge_q = [int(m.jnt_qposadr[self._joint(f"{s}_{w}_joint")]) for s in SIDES for w in SPROCKETS]
-        self._drive = cfg.mujoco.belt_drive
-        if self._drive == "actuator":
-            self._belt_act = {s: self._actuator(f"{s}_belt") for s in SIDES}
-        else:
-            self._belt_eq = {s: self._id(mujoco.mjtObj.mjOBJ_EQUALITY, f"{s}_belt_drive") for s in SIDES}
-        self._belt_v = {s: 0.0 for s in SIDES}
-        self._belt_target = {s: 0.0 for s in SIDES}
-        self._wheel_act = {s: [self._actuator(f"{s}_{w}") for w in SPROCKETS] for s in SIDES}
+        # Driven joints (belts, sprockets): commanded speed, target position, its constraint.
+        self._joints = drive_joints()
+        self._speed = {j: 0.0 for j in self._joints}
+        self._target = {j: 0.0 for j in self._joints}
+        self._eq = {j: self._id(mujoco.mjtObj.mjOBJ_EQUALITY, f"{j}_drive") for j in self._joints}
         links = geom_links(cfg)
         # geom id -> (body name, link name)
         self._geom_owner: dict[int, tuple[str, str]] = {}
@@ -112,9 +109,10 @@ class MujocoWorld:
 
     # ----------------------------------------------------------------- lug taper
     def _setup_lug_taper(self) -> None:
-        """The end lugs taper over the last pitch (height g at |x| <= X1 - p, 0 at X1 = n p + p/2),
-        so that the teleport by one pitch maps the set of lug shapes onto itself (see
-        docs/engines.md: without it a full-height lug appears inside a sphere at the front)."""
+        """The end lugs taper (height g at |x| <= X1 - w, 0 at X1 = n p + p/2, the position
+        where the teleport exchanges a lug; w = mujoco.lug_taper_m), so that the teleport
+        by one pitch maps the set of lug shapes onto itself (see docs/engines.md: without it
+        a full-height lug appears inside a sphere at the front)."""
         np, m, g = self._np, self.model, self.geom
         self._taper: list[tuple[int, object, object, object, object]] = []
         xs = g.lug_positions_x()
@@ -131,9 +129,9 @@ class MujocoWorld:
 
     def _apply_taper(self) -> None:
         np, m, q = self._np, self.model, self.data.qpos
-        p = self.geom.grouser_pitch_m
+        w = min(self.cfg.mujoco.lug_taper_m, self.geom.grouser_pitch_m)
         for qa, xs, boxes, feet, (hz, gh) in self._taper:
-            s = np.clip((self._x1 - np.abs(xs + q[qa])) / p, 0.0, 1.0)
+            s = np.clip((self._x1 - np.abs(xs + q[qa])) / w, 0.0, 1.0)
             h = np.maximum(gh * s, 1e-6)
             m.geom_size[boxes, 2] = h / 2
             m.geom_pos[boxes, 2] = gh - h / 2 - hz
@@ -151,9 +149,6 @@ class MujocoWorld:
 
     def _joint(self, name: str) -> int:
         return self._id(self._mj.mjtObj.mjOBJ_JOINT, name)
-
-    def _actuator(self, name: str) -> int:
-        return self._id(self._mj.mjtObj.mjOBJ_ACTUATOR, name)
 
     def close(self) -> None:
         self.data = None
@@ -177,8 +172,8 @@ class MujocoWorld:
         d.qvel[self._robot_v:self._robot_v + 6] = 0.0
         for q in (*self._belt_q.values(), *self._hinge_q):
             d.qpos[q] = 0.0
-        for s in self._belt_target:
-            self._belt_target[s] = 0.0
+        for j in self._target:
+            self._target[j] = 0.0
         if self._taper:
             self._apply_taper()
         d.qvel[:] = 0.0
@@ -216,13 +211,12 @@ class MujocoWorld:
     # ----------------------------------------------------------------- actuation
     def set_tracks(self, c_left_rad_s: float, c_right_rad_s: float) -> None:
         """Sprocket commands (rad/s): belts slide backward at omega*r, end wheels spin at omega."""
-        ctrl, r = self.data.ctrl, self.cfg.robot.sprocket_radius_m
+        r = self.cfg.robot.sprocket_radius_m
         for side, omega in (("left", c_left_rad_s), ("right", c_right_rad_s)):
-            self._belt_v[side] = -omega * r
-            if self._drive == "actuator":
-                ctrl[self._belt_act[side]] = -omega * r
-            for a in self._wheel_act[side]:
-                ctrl[a] = omega
+            self._speed[f"{side}_belt"] = -omega * r
+            for w in SPROCKETS:
+                self._speed[f"{side}_{w}"] = omega
+
 
     def push_robot(self, fx_n: float, fy_n: float) -> None:
         """Apply a horizontal world-frame force at the robot's chassis frame from now on
@@ -231,11 +225,10 @@ class MujocoWorld:
 
     def step(self) -> None:
         """One physics step, then keep each belt within half a grouser pitch of rest."""
-        if self._drive == "constraint":
-            dt, eq = self.model.opt.timestep, self.model.eq_data
-            for s, e in self._belt_eq.items():
-                self._belt_target[s] += self._belt_v[s] * dt
-                eq[e, 0] = self._belt_target[s]
+        dt, eq = self.model.opt.timestep, self.model.eq_data
+        for j, e in self._eq.items():
+            self._target[j] += self._speed[j] * dt
+            eq[e, 0] = self._target[j]
         d = self.data
         if d.eq_active[self._hold_eq["robot"]]:
             d.mocap_pos[self._mocap["robot"], 2] = d.qpos[self._robot_q + 2]
@@ -247,7 +240,7 @@ class MujocoWorld:
             if q > pitch / 2 or q < -pitch / 2:
                 shift = math.copysign(pitch, q)
                 qpos[a] = q - shift
-                self._belt_target[s] -= shift
+                self._target[f"{s}_belt"] -= shift
         if self._taper:
             self._apply_taper()
 
