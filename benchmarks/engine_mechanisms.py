@@ -8,15 +8,17 @@ the trials at the base config (or the --where filters), and measures from each r
 
 - ``load``: mean robot–sphere normal force over the first 3 s, as a fraction of the
   robot's weight (19.53 kg x 9.81): how much of the robot rides on the sphere;
-- ``slip``: 1 - (forward speed of the robot over the ground) / (omega r), while both
-  tracks are commanded forward at omega (Motion 3 / the baseline) and the sphere is under
-  the robot: how much the tracks slip instead of driving the robot;
-- ``sphere back``: the sphere's rearward speed in the robot frame while in contact under
-  the same condition, as a fraction of omega r / 2 (a sphere rolled under a belt without
-  slip moves back at omega r / 2 relative to the robot when the robot stands still);
+- ``drive``: the robot's forward speed over the ground / (omega r) while both tracks are
+  commanded forward and the robot rides the sphere (load above half its weight): 1 = the
+  tracks drive the robot, 0 = they only roll the sphere, -1 = the robot is carried
+  backward on the rolling sphere at the belt speed ("riding the ball");
 - ``pivot``: the robot's yaw rate during Motion 1 (c_r = 0, c_l = -v: pivoting about the
   right crawler), deg/s, and ``pivot y``: the lateral position of the turning centre in
   the robot frame (forward speed / yaw rate), m: where the robot pivots;
+- ``riding``: the share of the trial the robot rides the sphere (robot–sphere load above
+  half the robot's weight), and while it rides: ``lateral``, how far the sphere moves
+  sideways under the robot (max |y - y at the start of riding| in the robot frame, m),
+  and ``yaw``, how far the robot turns (max |yaw - yaw at the start of riding|, deg);
 - ``sphere max``: the sphere's largest speed over the trial, m/s (a kicked sphere shows
   up here).
 Prints a markdown table: medians over the trials of each (engine, strategy, outcome).
@@ -72,21 +74,29 @@ def mechanisms(path: str, cfg: TrialConfig) -> dict[str, float | None]:
     wz = robot["wz"][:n]
     # sphere x in the robot frame (yaw only) and its rate
     dx, dy = sphere["x"][:n] - robot["x"][:n], sphere["y"][:n] - robot["y"][:n]
-    sx = dx * c + dy * s
-    sx_rate = np.gradient(sx) * rate
     on = load[:n] > 1.0
     drive = (cl[:n] > 0) & (cr[:n] > 0) & on
     piv = motion[:n] == 1
     first = slice(0, min(n, int(3 * rate)))
     out: dict[str, float | None] = {"load": float(np.mean(load[first])) / weight}
-    out["slip"] = float(1 - np.mean(fwd[drive]) / omega_r) if drive.sum() > 10 else None
-    out["sphere_back"] = float(-np.mean(sx_rate[drive]) / (omega_r / 2)) if drive.sum() > 10 else None
+    ride_drive = drive & (load[:n] > 0.5 * weight)
+    out["drive"] = float(np.mean(fwd[ride_drive]) / omega_r) if ride_drive.sum() > 10 else None
     if piv.sum() > 10:
         w = float(np.mean(wz[piv]))
         out["pivot"] = math.degrees(w)
         out["pivot_y"] = float(np.mean(fwd[piv]) / w) if abs(w) > 1e-3 else None
     else:
         out["pivot"] = out["pivot_y"] = None
+    sy = -dx * s + dy * c
+    ride = load[:n] > 0.5 * weight
+    out["riding"] = float(np.mean(ride))
+    if ride.any():
+        i0 = int(np.argmax(ride))
+        out["lateral"] = float(np.max(np.abs(sy[ride] - sy[i0])))
+        yaw_un = np.unwrap(robot["yaw"][:n])
+        out["yaw"] = math.degrees(float(np.max(np.abs(yaw_un[ride] - yaw_un[i0]))))
+    else:
+        out["lateral"] = out["yaw"] = None
     out["sphere_max"] = float(np.max(np.hypot(sphere["vx"], sphere["vy"])))
     return out
 
@@ -101,6 +111,8 @@ def main() -> None:
     ap.add_argument("folder", type=Path, help="a sweep's output folder (has trials.parquet)")
     ap.add_argument("--where", action="append", default=[], metavar="FIELD=VALUE",
                     help="keep trials with this config value (default: the base config's k, r, friction model)")
+    ap.add_argument("--by-offset", action="store_true",
+                    help="group also by offset band: y0 <= -0.1025 m (sphere under the right grousers) or not")
     args = ap.parse_args()
     df = pl.read_parquet(args.folder / "trials.parquet")
     base = TrialConfig()
@@ -116,16 +128,21 @@ def main() -> None:
             continue
         cfg = base.with_overrides({f: row[f] for f in where} | {"physics.engine": row["physics.engine"]})
         key = (row["physics.engine"], row["control.strategy"], row["outcome"] or "undecided")
+        if args.by_offset:
+            key = (row["physics.engine"], row["control.strategy"],
+                   "y0 <= -0.1025" if row["start.y0_m"] <= -0.1025 else "y0 >= -0.0825", key[2])
         groups.setdefault(key, []).append(mechanisms(row["file"], cfg))
     print(f"trials: {df.height} ({', '.join(f'{k}={v}' for k, v in where.items())})\n")
-    cols = ["load", "slip", "sphere_back", "pivot", "pivot_y", "sphere_max"]
-    print("| engine | strategy | outcome | n | load on sphere, first 3 s (x weight) | track slip in drive | "
-          "sphere rearward speed (x omega r / 2) | Motion 1 yaw rate (deg/s) | pivot point y (m) | "
+    cols = ["load", "drive", "pivot", "pivot_y", "riding", "lateral", "yaw", "sphere_max"]
+    band = "offsets | " if args.by_offset else ""
+    print(f"| engine | strategy | {band}outcome | n | load on sphere, first 3 s (x weight) | "
+          "ground speed riding, both tracks forward (x omega r) | Motion 1 yaw rate (deg/s) | pivot point y (m) | "
+          "riding share | sphere sideways while riding (m) | robot yaw while riding (deg) | "
           "sphere max speed (m/s) |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|" + ("---|" if args.by_offset else ""))
     for key in sorted(groups):
         rows = groups[key]
-        print(f"| {key[0]} | {key[1]} | {key[2]} | {len(rows)} | "
+        print("| " + " | ".join(key) + f" | {len(rows)} | "
               + " | ".join(_med([r[c] for r in rows]) for c in cols) + " |")
 
 
