@@ -58,6 +58,8 @@ def main() -> None:
               f"{b.predicted_center_m_s:+.4f} | {b.center_speed_m_s / b.predicted_center_m_s:.3f} |")
         print(f"| sphere under running {side} belt, spin rad/s | - | {b.spin_rad_s:+.3f} | "
               f"{b.predicted_spin_rad_s:+.3f} | {b.spin_rad_s / b.predicted_spin_rad_s:.3f} |")
+        print(f"| sphere under running {side} belt, deepest sphere contact mm | - | "
+              f"{1000 * b.max_penetration_m:.2f} | 0 | |")
     for direction in ("longitudinal", "lateral"):
         for ratio in (0.9, 1.1):
             sl = friction_slide(cfg, direction, ratio)

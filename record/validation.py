@@ -107,6 +107,8 @@ class SphereRoll:
     spin_rad_s: float
     predicted_center_m_s: float
     predicted_spin_rad_s: float
+    max_penetration_m: float = 0.0
+    """Deepest sphere contact (belt or ground) at the end of the run (positive = overlap)."""
 
 
 def belt_roll(cfg: TrialConfig, omega_rad_s: float = 3.0, side: str = "left",
@@ -132,9 +134,10 @@ def belt_roll(cfg: TrialConfig, omega_rad_s: float = 3.0, side: str = "left",
             w.step()
             spins.append(w.sphere_velocity()[1][1])
         x2 = w.sphere_pose()[0][0]
+        pen = max([-c.distance_m for c in w.contacts() if "sphere" in (c.body_a, c.body_b)] + [0.0])
         w.release(hold)
     belt = omega_rad_s * rc.sprocket_radius_m
-    return SphereRoll(belt, (x2 - x1) / (n * dt), sum(spins) / len(spins), -belt / 2, -belt / (2 * R))
+    return SphereRoll(belt, (x2 - x1) / (n * dt), sum(spins) / len(spins), -belt / 2, -belt / (2 * R), pen)
 
 
 @dataclass(frozen=True)
