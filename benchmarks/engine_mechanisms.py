@@ -144,6 +144,10 @@ def main() -> None:
         rows = groups[key]
         print("| " + " | ".join(key) + f" | {len(rows)} | "
               + " | ".join(_med([r[c] for r in rows]) for c in cols) + " |")
+    for engine in sorted({k[0] for k in groups}):
+        v = [r["sphere_max"] for k, rows in groups.items() if k[0] == engine for r in rows]
+        print(f"\n{engine}: sphere's largest speed over all {len(v)} trials {max(v):.2f} m/s; "
+              f"trials above 0.5 m/s: {sum(x > 0.5 for x in v)}")
 
 
 if __name__ == "__main__":

@@ -271,26 +271,32 @@ class MujocoWorld:
     def contacts(self) -> list[RawContact]:
         """Every contact of the robot (with ground and sphere) and of the sphere with the ground."""
         m, d, f = self.model, self.data, self._force
+        n = d.ncon
+        if n == 0:
+            return []
+        con = d.contact  # struct of arrays: one numpy read per field, not per contact
+        geoms = con.geom[:n].tolist()
+        frames = con.frame[:n].tolist()
+        pos = con.pos[:n].tolist()
+        dist = con.dist[:n].tolist()
         owner = self._geom_owner
-        out = []
         contact_force = self._mj.mj_contactForce
-        for i in range(d.ncon):
-            c = d.contact[i]
-            g1, g2 = int(c.geom[0]), int(c.geom[1])
+        out = []
+        for i in range(n):
+            g1, g2 = geoms[i]
             (b1, l1), (b2, l2) = owner[g1], owner[g2]
             contact_force(m, d, i, f)
-            fr = c.frame
-            n = (float(fr[0]), float(fr[1]), float(fr[2]))  # from geom1 towards geom2
-            t1 = (float(fr[3]), float(fr[4]), float(fr[5]))
-            t2 = (float(fr[6]), float(fr[7]), float(fr[8]))
-            a_first = b1 == ROBOT or (b1 == SPHERE and b2 == GROUND)
-            if a_first:  # A = geom1, B = geom2: normal on B towards A is -n
-                ba, la, bb, lb, nb = b1, l1, b2, l2, (-n[0], -n[1], -n[2])
+            f0, f1, f2 = f[0], f[1], f[2]
+            fr = frames[i]
+            t1 = (fr[3], fr[4], fr[5])
+            t2 = (fr[6], fr[7], fr[8])
+            if b1 == ROBOT or (b1 == SPHERE and b2 == GROUND):
+                # A = geom1, B = geom2: the normal on B towards A is minus MuJoCo's (geom1 -> geom2)
+                ba, la, bb, lb, nb = b1, l1, b2, l2, (-fr[0], -fr[1], -fr[2])
             else:
-                ba, la, bb, lb, nb = b2, l2, b1, l1, n
-            pos = (float(c.pos[0]), float(c.pos[1]), float(c.pos[2]))
-            out.append(RawContact(ba, la, bb, lb, pos, nb, float(c.dist), abs(float(f[0])),
-                                  float(f[1]), t1, float(f[2]), t2))
+                ba, la, bb, lb, nb = b2, l2, b1, l1, (fr[0], fr[1], fr[2])
+            out.append(RawContact(ba, la, bb, lb, tuple(pos[i]), nb, dist[i], abs(float(f0)),
+                                  float(f1), t1, float(f2), t2))
         return out
 
     def belt_positions(self) -> dict[str, float]:
