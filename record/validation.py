@@ -8,6 +8,9 @@ benchmarks/track_validation.py, which prints the table the README quotes).
    a sphere on the ground under the smooth inner half of one crawler; the belt runs and
    the sphere must roll between belt and ground: no-slip rolling predicts a centre speed
    of v*r/2 and a spin of v*r/(2R).
+Both run in the engine of ``cfg.physics.engine`` (record/engine.py).
+3. `friction_slide`: the braked robot pushed along or across its tracks: does each
+   robot-ground contact get the configured coefficient (0.85, x k across)?
 `skid_steer` is the kinematic reference: a skid-steer vehicle with track gauge B and
 longitudinal track slips s_l, s_r.
 """
@@ -19,7 +22,7 @@ from dataclasses import dataclass
 
 from climb.config import TrialConfig
 from climb.geometry import quat_to_rpy
-from record.world import World
+from record.engine import make_world
 
 
 @dataclass(frozen=True)
@@ -63,7 +66,7 @@ def flat_drive(cfg: TrialConfig, c_left_rad_s: float, c_right_rad_s: float, head
                settle_s: float = 0.5, spin_up_s: float = 1.0, measure_s: float = 2.0) -> FlatMotion:
     """Drive on flat ground; measure over `measure_s` after `spin_up_s` of transient."""
     dt = cfg.physics.timestep_s
-    with World(cfg) as w:
+    with make_world(cfg) as w:
         w.place_sphere(50.0, 50.0)  # out of the way
         w.place_robot(0.0, 0.0, math.radians(heading_deg), 0.001)
         for _ in range(round(settle_s / dt)):
@@ -104,23 +107,21 @@ class SphereRoll:
     spin_rad_s: float
     predicted_center_m_s: float
     predicted_spin_rad_s: float
+    max_penetration_m: float = 0.0
+    """Deepest sphere contact (belt or ground) at the end of the run (positive = overlap)."""
 
 
 def belt_roll(cfg: TrialConfig, omega_rad_s: float = 3.0, side: str = "left",
               settle_s: float = 0.5, spin_up_s: float = 0.5, measure_s: float = 1.5) -> SphereRoll:
     """A sphere between the running belt and the ground (module docstring)."""
-    import pybullet as p
-
     dt = cfg.physics.timestep_s
     rc, R = cfg.robot, cfg.sphere.radius_m
     y_s = (1 if side == "left" else -1) * (rc.width_m / 2 - rc.grouser_band_m) / 2  # smooth inner half
-    with World(cfg) as w:
+    with make_world(cfg) as w:
         w.place_sphere(0.0, y_s)
         # Robot level, its smooth belt surface (z = grouser height above the bottom plane) on the sphere.
         w.place_robot(0.0, 0.0, 0.0, 2 * R - rc.grouser_height_m + 1e-4)
-        com, _ = w.robot_com()
-        cid = p.createConstraint(w.robot_id, -1, -1, -1, p.JOINT_PRISMATIC, [0, 0, 1], [0, 0, 0], com,
-                                 physicsClientId=w.client)
+        hold = w.hold_robot_vertical()
         for _ in range(round(settle_s / dt)):
             w.step()
         w.set_tracks(omega_rad_s if side == "left" else 0.0, omega_rad_s if side == "right" else 0.0)
@@ -133,6 +134,39 @@ def belt_roll(cfg: TrialConfig, omega_rad_s: float = 3.0, side: str = "left",
             w.step()
             spins.append(w.sphere_velocity()[1][1])
         x2 = w.sphere_pose()[0][0]
-        p.removeConstraint(cid, physicsClientId=w.client)
+        pen = max([-c.distance_m for c in w.contacts() if "sphere" in (c.body_a, c.body_b)] + [0.0])
+        w.release(hold)
     belt = omega_rad_s * rc.sprocket_radius_m
-    return SphereRoll(belt, (x2 - x1) / (n * dt), sum(spins) / len(spins), -belt / 2, -belt / (2 * R))
+    return SphereRoll(belt, (x2 - x1) / (n * dt), sum(spins) / len(spins), -belt / 2, -belt / (2 * R), pen)
+
+
+@dataclass(frozen=True)
+class Slide:
+    direction: str
+    force_n: float
+    expected_mu: float
+    displacement_m: float
+
+
+def friction_slide(cfg: TrialConfig, direction: str, force_ratio: float, settle_s: float = 0.5,
+                   push_s: float = 1.0) -> Slide:
+    """The robot alone on flat ground, tracks braked (heading 0), pushed at its centre of mass
+    along its x ("longitudinal") or y ("lateral") axis by force_ratio * mu * m g, mu the
+    coefficient the model should give every robot-ground contact: robot.friction *
+    ground.friction (x k laterally). Returns the displacement over push_s: a few mm below
+    the friction limit (force_ratio < 1), sliding above it."""
+    rc = cfg.robot
+    mu = rc.friction * cfg.ground.friction * (rc.lateral_friction_ratio if direction == "lateral" else 1.0)
+    force = force_ratio * mu * rc.mass_kg * 9.81
+    dt = cfg.physics.timestep_s
+    with make_world(cfg) as w:
+        w.place_sphere(50.0, 50.0)
+        w.place_robot(0.0, 0.0, 0.0, 0.001)
+        for _ in range(round(settle_s / dt)):
+            w.step()
+        (x1, y1, _), _ = w.robot_com()
+        w.push_robot(force if direction == "longitudinal" else 0.0, force if direction == "lateral" else 0.0)
+        for _ in range(round(push_s / dt)):
+            w.step()
+        (x2, y2, _), _ = w.robot_com()
+    return Slide(direction, force, mu, math.hypot(x2 - x1, y2 - y1))

@@ -29,12 +29,17 @@ SPHERE = "sphere"
 
 
 class World:
-    """Ground plane, crawler robot and loose sphere in one pybullet DIRECT client."""
+    """Ground plane, crawler robot and loose sphere in one pybullet DIRECT client
+    (implements `record.engine.Engine`)."""
+
+    engine_name = "pybullet"
 
     def __init__(self, cfg: TrialConfig) -> None:
         import pybullet as p
+        from importlib.metadata import version
 
         self._p = p
+        self.engine_version = version("pybullet")
         self.cfg = cfg
         self.geom = RobotGeometry.from_config(cfg.robot)
         self.urdf_text = robot_urdf(cfg.robot)
@@ -105,6 +110,7 @@ class World:
                          linearDamping=0.0, angularDamping=0.0, physicsClientId=c)
         p.changeDynamics(self.robot_id, -1, linearDamping=0.0, angularDamping=0.0, physicsClientId=c)
         self.body_names = {self.ground_id: GROUND, self.robot_id: ROBOT, self.sphere_id: SPHERE}
+        self._push = (0.0, 0.0)
         self.set_tracks(0.0, 0.0)
 
     def close(self) -> None:
@@ -146,8 +152,18 @@ class World:
         return p.createConstraint(self.sphere_id, -1, -1, -1, p.JOINT_FIXED, [0, 0, 0], [0, 0, 0], pos,
                                   physicsClientId=c)
 
+    def hold_robot_vertical(self) -> int:
+        """Let the robot's base move only along world z (a prismatic constraint id for `release`)."""
+        p, c = self._p, self.client
+        com, _ = self.robot_com()
+        return p.createConstraint(self.robot_id, -1, -1, -1, p.JOINT_PRISMATIC, [0, 0, 1], [0, 0, 0], com,
+                                  physicsClientId=c)
+
     def release(self, constraint_id: int) -> None:
         self._p.removeConstraint(constraint_id, physicsClientId=self.client)
+
+    def attachments(self) -> list[tuple[str, str, bytes]]:
+        return [("robot.urdf", "application/xml", self.urdf_text.encode())]
 
     # ----------------------------------------------------------------- actuation
     def set_tracks(self, c_left_rad_s: float, c_right_rad_s: float) -> None:
@@ -167,9 +183,18 @@ class World:
         p.setJointMotorControlArray(self.robot_id, joints, p.VELOCITY_CONTROL, targetVelocities=targets,
                                     forces=forces, physicsClientId=c)
 
+    def push_robot(self, fx_n: float, fy_n: float) -> None:
+        """Apply a horizontal world-frame force at the robot's base centre of mass from now
+        on (validation only; 0, 0 removes it)."""
+        self._push = (fx_n, fy_n)
+
     def step(self) -> None:
         """One physics step, then keep each belt within half a grouser pitch of rest."""
         p, c = self._p, self.client
+        if self._push != (0.0, 0.0):
+            com, _ = p.getBasePositionAndOrientation(self.robot_id, physicsClientId=c)
+            p.applyExternalForce(self.robot_id, -1, [self._push[0], self._push[1], 0.0], com, p.WORLD_FRAME,
+                                 physicsClientId=c)
         p.stepSimulation(physicsClientId=c)
         pitch = self.geom.grouser_pitch_m
         for j in self.belt_joints.values():

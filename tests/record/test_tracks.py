@@ -1,11 +1,13 @@
-"""Track-model validation (issue: each a test). See record/validation.py for the set-ups."""
+"""Track-model validation (issue: each a test), the same acceptance in both engines
+(pybullet and MuJoCo). See record/validation.py for the set-ups, docs/engines.md for the
+MuJoCo numbers."""
 
 import math
 
 import pytest
 
 from climb.config import TrialConfig
-from record.validation import belt_roll, flat_drive, skid_steer, track_gauge_m
+from record.validation import belt_roll, flat_drive, friction_slide, skid_steer, track_gauge_m
 
 pytestmark = pytest.mark.slow
 
@@ -13,9 +15,9 @@ V = 3.0
 HEADINGS = (0.0, 30.0, 45.0, 90.0)
 
 
-@pytest.fixture(scope="module")
-def cfg():
-    return TrialConfig()
+@pytest.fixture(scope="module", params=["pybullet", "mujoco"])
+def cfg(request):
+    return TrialConfig().with_overrides({"physics.engine": request.param})
 
 
 def test_straight_speed_is_omega_r_within_3_percent(cfg):
@@ -60,7 +62,8 @@ def test_skid_steer_turns_like_the_model_at_every_heading(cfg, c_right, c_left):
 
 def test_cone_friction_artefact_makes_turning_heading_dependent():
     """Why `physics.friction_model` defaults to pyramid: with pybullet's implicit cone the
-    same pivot command turns at very different rates depending on the world heading."""
+    same pivot command turns at very different rates depending on the world heading
+    (pybullet only: MuJoCo's belt contacts use frames aligned with the track)."""
     cone = TrialConfig().with_overrides({"physics.friction_model": "cone", "robot.lateral_friction_ratio": 1.0})
     rates = [abs(flat_drive(cone, 0.0, V, h).yaw_rate_rad_s) for h in (0.0, 30.0)]
     assert rates[1] > 3 * rates[0]
@@ -71,3 +74,20 @@ def test_sphere_under_running_belt_rolls_without_slip(cfg, side):
     roll = belt_roll(cfg, V, side=side)
     assert roll.center_speed_m_s == pytest.approx(roll.predicted_center_m_s, rel=0.03)
     assert roll.spin_rad_s == pytest.approx(roll.predicted_spin_rad_s, rel=0.03)
+
+
+def test_mujoco_turning_does_not_depend_on_the_heading_in_either_cone():
+    """MuJoCo's belt-ground contact frames follow the belt (capsule axes), so pyramidal and
+    elliptic cones alike turn at the same rate at every heading (spread < 1 %)."""
+    for model in ("pyramid", "cone"):
+        c = TrialConfig().with_overrides({"physics.engine": "mujoco", "physics.friction_model": model})
+        rates = [flat_drive(c, 0.0, V, h).yaw_rate_rad_s for h in (0.0, 30.0)]
+        assert rates[0] > 0 and rates[1] == pytest.approx(rates[0], rel=0.01)
+
+
+@pytest.mark.parametrize("direction", ["longitudinal", "lateral"])
+def test_every_robot_ground_contact_gets_the_configured_coefficient(cfg, direction):
+    """Bullet multiplies the two coefficients, MuJoCo's explicit pairs carry the product:
+    in both, the braked robot holds at 0.9 x (0.85 m g, laterally x k) and slides at 1.1 x."""
+    assert friction_slide(cfg, direction, 0.9).displacement_m < 0.03
+    assert friction_slide(cfg, direction, 1.1).displacement_m > 0.15

@@ -1,0 +1,303 @@
+"""The simulated world in MuJoCo: the only module that talks to MuJoCo.
+
+Same contract as `record.world.World` (pybullet), see `record.engine.Engine`: the model
+is the MJCF of `record.mjcf.world_mjcf` (the same geometry and config as the URDF);
+readers return world-frame poses with (x, y, z, w) quaternions and the contact set as
+`RawContact` lists with the URDF's link names.
+
+Notes on the mapping:
+- The robot's pose is that of the ``chassis`` body frame, the robot-frame point
+  (0, 0, H/2), as pybullet's base inertial frame; velocities are world-frame linear
+  velocity of that point and world-frame angular velocity (as pybullet's getBaseVelocity).
+- Poses are read from ``qpos`` (the state after the step); contacts and their forces are
+  those MuJoCo computed during the step, as pybullet's getContactPoints after a step.
+- ``normal_on_b`` points from B towards A, as pybullet's contactNormalOnB; A is the robot
+  (or the sphere, for sphere–ground contacts). MuJoCo reports the contact point midway
+  between the two surfaces; it is used as ``position_on_b`` (the penetration is below
+  a millimetre).
+- Holding the sphere (settling) and holding the robot vertical (belt validation) are weld
+  constraints to mocap bodies (pybullet: a fixed and a prismatic constraint); for the
+  vertical hold the mocap body follows the robot's height before every step, so the weld
+  holds x, y and the orientation and (up to one step's lag) not z.
+- Belts are teleported back by one lug pitch when they pass half a pitch, as in pybullet.
+"""
+
+from __future__ import annotations
+
+import math
+
+from climb.config import TrialConfig
+from climb.errors import RecordError
+from record.mjcf import SPROCKETS, drive_joints, geom_links, world_mjcf
+from record.sense import RawContact
+from record.urdf import SIDES, RobotGeometry, robot_urdf
+
+GROUND = "ground"
+ROBOT = "robot"
+SPHERE = "sphere"
+
+
+def _xyzw(q) -> tuple[float, float, float, float]:
+    return (float(q[1]), float(q[2]), float(q[3]), float(q[0]))
+
+
+def _rotate_wxyz(q, v) -> tuple[float, float, float]:
+    w, x, y, z = (float(c) for c in q)
+    vx, vy, vz = v
+    # v + 2 w (u x v) + 2 u x (u x v), u = (x, y, z)
+    cx, cy, cz = y * vz - z * vy, z * vx - x * vz, x * vy - y * vx
+    cx2, cy2, cz2 = y * cz - z * cy, z * cx - x * cz, x * cy - y * cx
+    return (vx + 2 * (w * cx + cx2), vy + 2 * (w * cy + cy2), vz + 2 * (w * cz + cz2))
+
+
+class MujocoWorld:
+    """Ground plane, crawler robot and loose sphere in one MuJoCo model (implements
+    `record.engine.Engine`)."""
+
+    engine_name = "mujoco"
+
+    def __init__(self, cfg: TrialConfig) -> None:
+        import mujoco
+
+        self._mj = mujoco
+        self.engine_version = mujoco.__version__
+        self.cfg = cfg
+        self.geom = RobotGeometry.from_config(cfg.robot)
+        if self.geom.track_model != "belt":
+            raise RecordError(f"robot.track_model = {self.geom.track_model!r} is not modelled in MuJoCo")
+        self.urdf_text = robot_urdf(cfg.robot)
+        self.mjcf_text = world_mjcf(cfg)
+        try:
+            self.model = mujoco.MjModel.from_xml_string(self.mjcf_text)
+        except ValueError as exc:  # pragma: no cover - guards the MJCF generator
+            raise RecordError(f"MuJoCo rejected the generated MJCF: {exc}") from exc
+        self.data = mujoco.MjData(self.model)
+        m = self.model
+        total = sum(float(m.body_mass[b]) for b in range(m.nbody)) - float(m.body_mass[self._body("sphere")])
+        if abs(total - cfg.robot.mass_kg) > 1e-6:  # pragma: no cover - guards the MJCF generator
+            raise RecordError(f"robot mass {total} kg != robot.mass_kg {cfg.robot.mass_kg}")
+        self._robot_q = int(m.jnt_qposadr[self._joint("robot_free")])
+        self._robot_v = int(m.jnt_dofadr[self._joint("robot_free")])
+        self._sphere_q = int(m.jnt_qposadr[self._joint("sphere_free")])
+        self._sphere_v = int(m.jnt_dofadr[self._joint("sphere_free")])
+        self._belt_q = {s: int(m.jnt_qposadr[self._joint(f"{s}_belt_joint")]) for s in SIDES}
+        self._hinge_q = [int(m.jnt_qposadr[self._joint(f"{s}_{w}_joint")]) for s in SIDES for w in SPROCKETS]
+        # Driven joints (belts, sprockets): commanded speed, target position, its constraint.
+        self._joints = drive_joints()
+        self._speed = {j: 0.0 for j in self._joints}
+        self._target = {j: 0.0 for j in self._joints}
+        self._eq = {j: self._id(mujoco.mjtObj.mjOBJ_EQUALITY, f"{j}_drive") for j in self._joints}
+        links = geom_links(cfg)
+        # geom id -> (body name, link name)
+        self._geom_owner: dict[int, tuple[str, str]] = {}
+        for gid in range(m.ngeom):
+            name = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, gid) or ""
+            if name == "ground":
+                self._geom_owner[gid] = (GROUND, "base")
+            elif name == "sphere":
+                self._geom_owner[gid] = (SPHERE, "base")
+            else:
+                self._geom_owner[gid] = (ROBOT, links.get(name, name))
+        import numpy as np
+
+        self._np = np
+        self._force = np.zeros(6)
+        self._setup_lug_taper()
+        self._hold_eq = {k: self._id(mujoco.mjtObj.mjOBJ_EQUALITY, f"hold_{k}") for k in ("sphere", "robot")}
+        self._mocap = {k: int(m.body_mocapid[self._body(f"{k}_holder")]) for k in ("sphere", "robot")}
+        self.set_tracks(0.0, 0.0)
+
+    # ----------------------------------------------------------------- lug taper
+    def _setup_lug_taper(self) -> None:
+        """The end lugs taper (height g at |x| <= X1 - w, 0 at X1 = n p + p/2, the position
+        where the teleport exchanges a lug; w = mujoco.lug_taper_m), so that the teleport
+        by one pitch maps the set of lug shapes onto itself (see docs/engines.md: without it
+        a full-height lug appears inside a sphere at the front)."""
+        np, m, g = self._np, self.model, self.geom
+        self._taper: list[tuple[int, object, object, object, object]] = []
+        xs = g.lug_positions_x()
+        if g.grouser_height_m <= 0 or not xs:
+            return
+        self._x1 = max(xs) + g.grouser_pitch_m / 2
+        hz, gh = g.com_height_m, g.grouser_height_m
+        self._rl = min(g.grouser_thickness_m, g.grouser_height_m) / 2
+        for side in SIDES:
+            boxes = [self._id(self._mj.mjtObj.mjOBJ_GEOM, f"{side}_belt_lug{i}") for i in range(len(xs))]
+            feet = [self._id(self._mj.mjtObj.mjOBJ_GEOM, f"{side}_belt_lug{i}_foot") for i in range(len(xs))]
+            self._taper.append((self._belt_q[side], np.array(xs), np.array(boxes), np.array(feet), (hz, gh)))
+        self._apply_taper()
+
+    def _apply_taper(self) -> None:
+        np, m, q = self._np, self.model, self.data.qpos
+        w = min(self.cfg.mujoco.lug_taper_m, self.geom.grouser_pitch_m)
+        for qa, xs, boxes, feet, (hz, gh) in self._taper:
+            s = np.clip((self._x1 - np.abs(xs + q[qa])) / w, 0.0, 1.0)
+            h = np.maximum(gh * s, 1e-6)
+            m.geom_size[boxes, 2] = h / 2
+            m.geom_pos[boxes, 2] = gh - h / 2 - hz
+            m.geom_pos[feet, 2] = gh - h + self._rl - hz
+
+    # ----------------------------------------------------------------- ids
+    def _id(self, kind, name: str) -> int:
+        i = self._mj.mj_name2id(self.model, kind, name)
+        if i < 0:  # pragma: no cover - guards the MJCF generator
+            raise RecordError(f"MJCF has no {name!r}")
+        return i
+
+    def _body(self, name: str) -> int:
+        return self._id(self._mj.mjtObj.mjOBJ_BODY, name)
+
+    def _joint(self, name: str) -> int:
+        return self._id(self._mj.mjtObj.mjOBJ_JOINT, name)
+
+    def close(self) -> None:
+        self.data = None
+
+    def __enter__(self) -> "MujocoWorld":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def attachments(self) -> list[tuple[str, str, bytes]]:
+        return [("robot.urdf", "application/xml", self.urdf_text.encode()),
+                ("robot.xml", "application/xml", self.mjcf_text.encode())]
+
+    # ----------------------------------------------------------------- placement
+    def place_robot(self, x_m: float, y_m: float, yaw_rad: float, bottom_z_m: float) -> None:
+        """Put the robot level with its frame origin O at (x, y, bottom_z), at rest."""
+        d, a = self.data, self._robot_q
+        d.qpos[a:a + 3] = (x_m, y_m, bottom_z_m + self.geom.com_height_m)
+        d.qpos[a + 3:a + 7] = (math.cos(yaw_rad / 2), 0.0, 0.0, math.sin(yaw_rad / 2))
+        d.qvel[self._robot_v:self._robot_v + 6] = 0.0
+        for q in (*self._belt_q.values(), *self._hinge_q):
+            d.qpos[q] = 0.0
+        for j in self._target:
+            self._target[j] = 0.0
+        if self._taper:
+            self._apply_taper()
+        d.qvel[:] = 0.0
+        d.qacc_warmstart[:] = 0.0
+
+    def place_sphere(self, x_m: float, y_m: float) -> None:
+        d, a = self.data, self._sphere_q
+        d.qpos[a:a + 3] = (x_m, y_m, self.cfg.sphere.radius_m)
+        d.qpos[a + 3:a + 7] = (1.0, 0.0, 0.0, 0.0)
+        d.qvel[self._sphere_v:self._sphere_v + 6] = 0.0
+
+    def _hold(self, kind: str) -> int:
+        """Activate the weld of `kind` ("sphere" or "robot") to its mocap holder, placed
+        at the body's current pose."""
+        d, m = self.data, self.model
+        a = self._sphere_q if kind == "sphere" else self._robot_q
+        mocap = self._mocap[kind]
+        d.mocap_pos[mocap] = d.qpos[a:a + 3]
+        d.mocap_quat[mocap] = d.qpos[a + 3:a + 7]
+        d.eq_active[self._hold_eq[kind]] = 1
+        return kind
+
+    def hold_sphere(self) -> str:
+        """Fix the sphere where it is (a weld to a mocap body; a handle for `release`)."""
+        return self._hold("sphere")
+
+    def hold_robot_vertical(self) -> str:
+        """Let the robot move only along world z: a weld to a mocap body that follows the
+        robot's height every step (a handle for `release`)."""
+        return self._hold("robot")
+
+    def release(self, handle: str) -> None:
+        self.data.eq_active[self._hold_eq[handle]] = 0
+
+    # ----------------------------------------------------------------- actuation
+    def set_tracks(self, c_left_rad_s: float, c_right_rad_s: float) -> None:
+        """Sprocket commands (rad/s): belts slide backward at omega*r, end wheels spin at omega."""
+        r = self.cfg.robot.sprocket_radius_m
+        for side, omega in (("left", c_left_rad_s), ("right", c_right_rad_s)):
+            self._speed[f"{side}_belt"] = -omega * r
+            for w in SPROCKETS:
+                self._speed[f"{side}_{w}"] = omega
+
+
+    def push_robot(self, fx_n: float, fy_n: float) -> None:
+        """Apply a horizontal world-frame force at the robot's chassis frame from now on
+        (validation only; 0, 0 removes it)."""
+        self.data.xfrc_applied[self._body("chassis"), 0:3] = (fx_n, fy_n, 0.0)
+
+    def step(self) -> None:
+        """One physics step, then keep each belt within half a grouser pitch of rest."""
+        dt, eq = self.model.opt.timestep, self.model.eq_data
+        for j, e in self._eq.items():
+            self._target[j] += self._speed[j] * dt
+            eq[e, 0] = self._target[j]
+        d = self.data
+        if d.eq_active[self._hold_eq["robot"]]:
+            d.mocap_pos[self._mocap["robot"], 2] = d.qpos[self._robot_q + 2]
+        self._mj.mj_step(self.model, d)
+        pitch = self.geom.grouser_pitch_m
+        qpos = self.data.qpos
+        for s, a in self._belt_q.items():
+            q = qpos[a]
+            if q > pitch / 2 or q < -pitch / 2:
+                shift = math.copysign(pitch, q)
+                qpos[a] = q - shift
+                self._target[f"{s}_belt"] -= shift
+        if self._taper:
+            self._apply_taper()
+
+    # ----------------------------------------------------------------- named readers
+    def _pose(self, a: int):
+        q = self.data.qpos
+        return (float(q[a]), float(q[a + 1]), float(q[a + 2])), _xyzw(q[a + 3:a + 7])
+
+    def _velocity(self, a: int, v: int):
+        d = self.data
+        lin = (float(d.qvel[v]), float(d.qvel[v + 1]), float(d.qvel[v + 2]))
+        ang = _rotate_wxyz(d.qpos[a + 3:a + 7], (float(d.qvel[v + 3]), float(d.qvel[v + 4]), float(d.qvel[v + 5])))
+        return lin, ang
+
+    def robot_com(self):
+        """Chassis frame (robot-frame point (0, 0, H/2)) in the world, orientation (x, y, z, w)."""
+        return self._pose(self._robot_q)
+
+    def robot_velocity(self):
+        return self._velocity(self._robot_q, self._robot_v)
+
+    def sphere_pose(self):
+        return self._pose(self._sphere_q)
+
+    def sphere_velocity(self):
+        return self._velocity(self._sphere_q, self._sphere_v)
+
+    def contacts(self) -> list[RawContact]:
+        """Every contact of the robot (with ground and sphere) and of the sphere with the ground."""
+        m, d, f = self.model, self.data, self._force
+        n = d.ncon
+        if n == 0:
+            return []
+        con = d.contact  # struct of arrays: one numpy read per field, not per contact
+        geoms = con.geom[:n].tolist()
+        frames = con.frame[:n].tolist()
+        pos = con.pos[:n].tolist()
+        dist = con.dist[:n].tolist()
+        owner = self._geom_owner
+        contact_force = self._mj.mj_contactForce
+        out = []
+        for i in range(n):
+            g1, g2 = geoms[i]
+            (b1, l1), (b2, l2) = owner[g1], owner[g2]
+            contact_force(m, d, i, f)
+            f0, f1, f2 = f[0], f[1], f[2]
+            fr = frames[i]
+            t1 = (fr[3], fr[4], fr[5])
+            t2 = (fr[6], fr[7], fr[8])
+            if b1 == ROBOT or (b1 == SPHERE and b2 == GROUND):
+                # A = geom1, B = geom2: the normal on B towards A is minus MuJoCo's (geom1 -> geom2)
+                ba, la, bb, lb, nb = b1, l1, b2, l2, (-fr[0], -fr[1], -fr[2])
+            else:
+                ba, la, bb, lb, nb = b2, l2, b1, l1, (fr[0], fr[1], fr[2])
+            out.append(RawContact(ba, la, bb, lb, tuple(pos[i]), nb, dist[i], abs(float(f0)),
+                                  float(f1), t1, float(f2), t2))
+        return out
+
+    def belt_positions(self) -> dict[str, float]:
+        return {s: float(self.data.qpos[a]) for s, a in self._belt_q.items()}
