@@ -1,19 +1,28 @@
 """Recording overhead: physics-only steps/s vs full recording steps/s, same world and trial.
 
-    python benchmarks/record_bench.py [--strategy fa] [--y0 -0.1425] [--duration 20] [--repeat 3]
+    python benchmarks/record_bench.py [--strategy fa] [--y0 -0.1425] [--duration 20] [--repeat 5]
 
-1. Full: `record.runner._loop` (readers, sensing, controller, every message encoded and
-   written to MCAP) from the settled start, timed.
-2. Physics only: the same world from the same settled start, replaying the recorded
+1. Full: `record.runner._loop` (readers, sensing, controller, every message handed to
+   `record.recorder.TrialRecorder`, which encodes and writes the MCAP in its writer
+   process) from the settled start, timed until the file is closed and renamed (the
+   writer process's start-up and its backlog included).
+2. Closed loop, nothing recorded: the same `_loop` with a recorder that drops everything
+   (readers, sensing and controller only: what a trial costs before any recording).
+3. Physics only: the same world from the same settled start, replaying the recorded
    commands open-loop (set_tracks + stepSimulation, nothing read or written). pybullet is
    deterministic, so this is exactly the same trajectory.
-Prints JSON: steps/s of both, their ratio (overhead), and the real-time factors.
+Each is repeated and the medians are compared. Prints JSON: steps/s, ``overhead_percent``
+(full over physics only, the headline figure), its split into sensing + control
+(``sensing_control_percent``, 2 over 3) and recording (``recording_percent``, 1 over 2),
+and the CPU seconds the writer process used (it runs beside the simulation, on another
+core when one is free).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import resource
 import statistics
 import sys
 import tempfile
@@ -24,7 +33,26 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from climb.config import TrialConfig  # noqa: E402
 from climb.trialfile import TrialWriter, read_trial  # noqa: E402
+from record.recorder import TrialRecorder, prestart  # noqa: E402
 from record.runner import _loop, control_substeps, draw_perturbation, settle  # noqa: E402
+
+
+class NullRecorder:
+    """Drops every message: the closed loop without recording."""
+
+    message_count = 0
+
+    def step(self, *args) -> None:
+        pass
+
+    def write(self, *args) -> None:
+        pass
+
+    def add_metadata(self, *args) -> None:
+        pass
+
+    def add_attachment(self, *args) -> None:
+        pass
 from record.world import World  # noqa: E402
 
 
@@ -33,7 +61,7 @@ def main() -> None:
     ap.add_argument("--strategy", default="fa")
     ap.add_argument("--y0", type=float, default=-0.1425)
     ap.add_argument("--duration", type=float, default=20.0)
-    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--rate", type=float, default=None, help="control (= log) rate, Hz (default: config)")
     args = ap.parse_args()
     cfg = TrialConfig().with_overrides({"control.strategy": args.strategy, "start.y0_m": args.y0,
@@ -42,20 +70,29 @@ def main() -> None:
     n_sub = control_substeps(cfg)
     period = n_sub * cfg.physics.timestep_s
     pert = draw_perturbation(cfg)
-    full, bare = [], []
+    full, closed, bare, child_cpu = [], [], [], []
     commands = None
     with tempfile.TemporaryDirectory() as tmp:
         for i in range(args.repeat):
             path = Path(tmp) / f"bench{i}.mcap"
+            prestart()  # as run_trial: the writer process starts while the world settles
             with World(cfg) as w:
                 settle(w, cfg, pert)
-                writer = TrialWriter(path)
+                cpu0 = resource.getrusage(resource.RUSAGE_CHILDREN)
                 t0 = time.perf_counter()
+                writer = TrialRecorder(path)
                 _loop(w, cfg, writer, n_sub, period, pert, None)
                 writer.close()
                 full.append(time.perf_counter() - t0)
+                cpu1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+                child_cpu.append(cpu1.ru_utime + cpu1.ru_stime - cpu0.ru_utime - cpu0.ru_stime)
             if commands is None:
                 commands = [(c["c_left_rad_s"], c["c_right_rad_s"]) for c in read_trial(path).topic("/command").decoded()]
+            with World(cfg) as w:
+                settle(w, cfg, pert)
+                t0 = time.perf_counter()
+                _loop(w, cfg, NullRecorder(), n_sub, period, pert, None)
+                closed.append(time.perf_counter() - t0)
             with World(cfg) as w:
                 settle(w, cfg, pert)
                 t0 = time.perf_counter()
@@ -65,7 +102,7 @@ def main() -> None:
                         w.step()
                 bare.append(time.perf_counter() - t0)
     steps = (len(commands) - 1) * n_sub
-    f, b = statistics.median(full), statistics.median(bare)
+    f, c, b = statistics.median(full), statistics.median(closed), statistics.median(bare)
     print(json.dumps({
         "trial": {"strategy": args.strategy, "control_rate_hz": cfg.control.rate_hz, "y0_m": args.y0, "sim_s": steps * cfg.physics.timestep_s,
                   "physics_steps": steps, "control_steps": len(commands)},
@@ -73,6 +110,11 @@ def main() -> None:
         "recording_steps_per_s": round(steps / f),
         "recording_over_physics": round(f / b, 3),
         "overhead_percent": round(100 * (f / b - 1), 1),
+        "sensing_control_percent": round(100 * (c / b - 1), 1),
+        "recording_percent": round(100 * (f / c - 1), 1),
+        "writer_process_cpu_s": round(statistics.median(child_cpu), 3),
+        "wall_s": {"full": [round(x, 3) for x in full], "closed_loop": [round(x, 3) for x in closed],
+                   "physics_only": [round(x, 3) for x in bare]},
         "real_time_factor_physics": round(steps * cfg.physics.timestep_s / b, 1),
         "real_time_factor_recording": round(steps * cfg.physics.timestep_s / f, 1),
         "repeats": args.repeat,

@@ -93,7 +93,8 @@ class TrialWriter:
                                          daemon=True)
         self._flusher.start()
 
-    def write(self, topic: str, log_time_ns: int, obj: dict[str, Any]) -> None:
+    def write(self, topic: str, log_time_ns: int, obj: dict[str, Any]) -> bytes:
+        """Write one message; returns its JSON bytes."""
         channel_id = self._channels.get(topic)
         if channel_id is None:
             raise TrialFileError(f"{self.part_path}: unknown topic {topic!r} "
@@ -109,6 +110,7 @@ class TrialWriter:
                 self._pending_since = now
             elif now - self._pending_since >= self._flush_after_s:
                 self._timed_flush(now)
+        return data
 
     def _timed_flush(self, now: float) -> None:
         """Close the open chunk (caller holds the lock); the flusher thread fsyncs it."""

@@ -2,7 +2,7 @@
 
     config --> World (pybullet) --> settle --> loop every control step:
                   readers -> observe (sense.py) -> controller (control.py) -> set_tracks
-                  messages_out -> TrialWriter (/tf, /robot/state, /sphere/state,
+                  messages_out -> TrialRecorder (/tf, /robot/state, /sphere/state,
                                                /contacts, /stability, /command, /events)
                --> end condition --> metadata `trial` --> NAME.mcap
 
@@ -40,9 +40,10 @@ import numpy as np
 from climb import __version__
 from climb.config import TrialConfig
 from climb.errors import RecordError
-from climb.trialfile import TrialWriter
 from record import messages_out as mo
 from record.control import make_controller
+from record.recorder import TrialRecorder
+from record.recorder import prestart as prestart_writer
 from record.sense import observe
 from record.world import World
 from schemas.messages import SCHEMA_VERSION
@@ -108,11 +109,13 @@ def _trial_meta(cfg: TrialConfig, period_s: float) -> dict[str, str]:
             "control_rate_hz": repr(1.0 / period_s), "log_rate_hz": repr(1.0 / period_s)}
 
 
-def run_trial(cfg: TrialConfig, out_dir: str | Path, *, should_stop: Callable[[], bool] | None = None) -> Path:
+def run_trial(cfg: TrialConfig, out_dir: str | Path, *, should_stop: Callable[[], bool] | None = None,
+              view: dict[str, Any] | None = None) -> Path:
     """Simulate one trial and write ``out_dir / (cfg.file_stem + ".mcap")``; return its path.
 
     `should_stop` is polled every control step; when it returns True the trial ends with
     termination reason ``interrupted`` and the file is still finished and named.
+    `view`: stream the trial live to rerun as well (`record.recorder.TrialRecorder`).
     """
     out = Path(out_dir) / f"{cfg.file_stem}.mcap"
     n_sub = control_substeps(cfg)
@@ -120,9 +123,10 @@ def run_trial(cfg: TrialConfig, out_dir: str | Path, *, should_stop: Callable[[]
     period_s = n_sub * dt
     pert = draw_perturbation(cfg)
     wall0 = time.perf_counter()
+    prestart_writer()  # the writer process starts while the world is built and settles
     with World(cfg) as world:
         settle(world, cfg, pert)
-        writer = TrialWriter(out)
+        writer = TrialRecorder(out, view=view)
         try:
             reason, summary = _loop(world, cfg, writer, n_sub, period_s, pert, should_stop)
         except BaseException:
@@ -134,7 +138,7 @@ def run_trial(cfg: TrialConfig, out_dir: str | Path, *, should_stop: Callable[[]
     return writer.close()
 
 
-def _loop(world: World, cfg: TrialConfig, writer: TrialWriter, n_sub: int, period_s: float,
+def _loop(world: World, cfg: TrialConfig, writer: TrialRecorder, n_sub: int, period_s: float,
           pert: StartPerturbation, should_stop: Callable[[], bool] | None) -> tuple[str, dict[str, Any]]:
     """Write the trial from t = 0; return the termination reason and the summary for the
     final `trial` metadata (its "trial_config" entry is the metadata written at the start)."""
@@ -157,7 +161,7 @@ def _loop(world: World, cfg: TrialConfig, writer: TrialWriter, n_sub: int, perio
     reason = "duration"
     start_pose = None
     t_end_ns = 0
-    write = writer.write
+    write, step = writer.write, writer.step
     held: dict | None = {} if cc.missing_point == "hold" else None
     for k in range(n_steps + 1):
         t_ns = k * period_ns
@@ -177,13 +181,9 @@ def _loop(world: World, cfg: TrialConfig, writer: TrialWriter, n_sub: int, perio
                           "dx0_m": pert.dx_m, "dyaw_rad": pert.dyaw_rad}
             write("/events", t_ns, mo.log_msg(t_ns, f"start: sphere at robot-frame ({obs.sphere_robot[0]:.4f}, "
                                                     f"{obs.sphere_robot[1]:.4f}) m; strategy {strategy}"))
-        write("/tf", t_ns, mo.frame_transform(t_ns, "robot", origin, q))
-        write("/tf", t_ns, mo.frame_transform(t_ns, "sphere", s_pos, s_q))
-        write("/robot/state", t_ns, mo.body_state(t_ns, "robot", origin, q, lin, ang))
-        write("/sphere/state", t_ns, mo.body_state(t_ns, "sphere", s_pos, s_q, s_lin, s_ang))
-        write("/contacts", t_ns, mo.contacts_msg(t_ns, contacts, obs))
-        write("/stability", t_ns, mo.stability_msg(t_ns, obs))
-        write("/command", t_ns, mo.command_msg(t_ns, strategy, cmd))
+        # /tf x2, /robot/state, /sphere/state, /contacts, /stability, /command (built by
+        # record.messages_out in the writer process, see record/recorder.py)
+        step(t_ns, origin, q, lin, ang, s_pos, s_q, s_lin, s_ang, contacts, obs, strategy, cmd)
         if cmd.motion != last_motion:
             if last_motion is not None:
                 switches += 1

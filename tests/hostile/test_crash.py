@@ -7,6 +7,7 @@ trial: ``--duration 300 --set stop_early=false``.
 
 from __future__ import annotations
 
+import os
 import re
 import signal
 import subprocess
@@ -29,23 +30,28 @@ CLIMB = str(Path(PY).with_name("climb"))
 LONG = ["record", "--strategy", "fa", "--y0", "-0.1425", "--seed", "0", "--duration", "300",
         "--set", "stop_early=false"]
 
-#: Runs `climb record` in this interpreter after two test hooks: every TrialWriter.write
-#: appends "<monotonic s> <messages written>" to a side log (os.write: in the kernel at
-#: once, so it survives SIGKILL), and the chunk size is 64 MiB so only the 1 s time rule
-#: closes chunks. CLOCK_MONOTONIC is system-wide, so the test compares it with its own.
+#: Runs `climb record` in this interpreter after two test hooks: every message handed to
+#: the recorder (record.recorder.TrialRecorder: `step` = seven messages, `write` = one)
+#: appends "<monotonic s> <messages handed over>" to a side log (os.write: in the kernel
+#: at once, so it survives SIGKILL), and the chunk size is 64 MiB so only the 1 s time
+#: rule closes chunks. CLOCK_MONOTONIC is system-wide, so the test compares it with its own.
 DRIVER = r"""
 import os, sys, time
-from climb import trialfile
+from record import recorder
 from climb.cli import main
 side = os.open(sys.argv[1], os.O_WRONLY | os.O_CREAT | os.O_APPEND)
-init0, write0 = trialfile.TrialWriter.__init__, trialfile.TrialWriter.write
+R = recorder.TrialRecorder
+init0, step0, write0 = R.__init__, R.step, R.write
 def init(self, path, **kw):
     kw.setdefault("chunk_size", 64 * 2**20)
     init0(self, path, **kw)
-def write(self, topic, t_ns, obj):
-    write0(self, topic, t_ns, obj)
+def step(self, *args):
+    step0(self, *args)
     os.write(side, b"%.6f %d\n" % (time.monotonic(), self.message_count))
-trialfile.TrialWriter.__init__, trialfile.TrialWriter.write = init, write
+def write(self, *args):
+    write0(self, *args)
+    os.write(side, b"%.6f %d\n" % (time.monotonic(), self.message_count))
+R.__init__, R.step, R.write = init, step, write
 sys.exit(main(sys.argv[2:]))
 """
 
@@ -83,17 +89,24 @@ def test_signal_ends_the_trial_cleanly_as_interrupted(tmp_path: Path, sig: int) 
     assert diagnose(finished[0]).status == "ok"
 
 
-def test_sigkill_loses_at_most_the_last_second(tmp_path: Path) -> None:
-    """Independent criterion: the side log says how many messages had been written one
-    second (wall) before the kill; the recovered file must hold at least that many."""
+@pytest.mark.parametrize("group", [False, True], ids=["recorder", "recorder+writer"])
+def test_sigkill_loses_at_most_the_last_second(tmp_path: Path, group: bool) -> None:
+    """Independent criterion: the side log says how many messages had been handed to the
+    recorder one second (wall) before the kill; the recovered file must hold at least
+    that many. Killed: the simulation process alone (its writer process then saves what
+    it was sent), or the whole process group (simulation and writer at once)."""
     side = tmp_path / "side.log"
     out_dir = tmp_path / "runs"
     proc = subprocess.Popen([PY, "-c", DRIVER, str(side), *LONG, "--out", str(out_dir)],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            start_new_session=group)
     part = _wait_for_part(out_dir, proc)
     time.sleep(3.0)
     t_kill = time.monotonic()
-    proc.send_signal(signal.SIGKILL)
+    if group:
+        os.killpg(proc.pid, signal.SIGKILL)
+    else:
+        proc.send_signal(signal.SIGKILL)
     proc.communicate(timeout=30)
     assert proc.returncode == -signal.SIGKILL
     assert not list(out_dir.glob("*.mcap")), "a killed recorder must not leave a finished name"

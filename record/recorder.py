@@ -1,0 +1,397 @@
+"""The trial recorder: the simulation hands over plain values, a writer process encodes.
+
+Why a process: per control step the recording is seven messages. Building their dicts,
+``orjson`` and ``mcap.Writer.add_message`` cost about 100 µs of Python per step, 40 % of
+the physics at 60 Hz (measured with benchmarks/record_bench.py; the Python MCAP writer
+alone is about 8 µs per message). Here the simulation process only packs each step into
+a tuple of plain values (the readers' tuples, the contact rows, the observation's fields:
+a few µs) and every `BATCH_S` of wall time pickles the batch into a pipe. A child process
+(``python -m record.recorder``) rebuilds the step's `RawContact` / `Observation` /
+`Command` values, builds the messages with the same `record.messages_out` builders, and
+writes them through the same `climb.trialfile.TrialWriter` (same topics, schemas, fields,
+sequence numbers, chunking rule): the file's contract is unchanged, only the process that
+writes it moved.
+
+Crash safety, unchanged in effect (at most about one second lost):
+- the simulation sends what it was handed at least every `BATCH_S` (0.1 s); the child's
+  `TrialWriter` closes a chunk within `flush_interval_s` of each write (and fsyncs it);
+- the child ignores SIGINT/SIGTERM (the parent turns those into a clean ``interrupted``
+  end and then closes the file); if the parent dies (SIGKILL), the child reads what
+  the pipe still holds, closes the open chunk, fsyncs and exits, leaving the ``.part``
+  file without its summary: a crashed-looking file that ``climb doctor`` recovers;
+- the ``.part`` file is created by the parent (so a bad output path fails at once with a
+  `TrialFileError`) before the child opens it.
+
+One writer process serves one trial at a time and is kept for the next trial of the same
+process (a sweep worker records many), so its start-up (about 0.15 s of imports here) is
+paid once per worker, not per trial; `run_trial` starts it before the world settles.
+
+Live view (``climb record --view``): the child also feeds every message, as encoded, to
+`replay.live.LiveView` (rerun, through `replay.rerun_io`); the MCAP bytes do not depend
+on it. A view that fails is switched off with one line on stderr; the recording goes on.
+"""
+
+from __future__ import annotations
+
+import atexit
+import dataclasses
+import os
+import pickle
+import signal
+import struct
+import subprocess
+import sys
+import threading
+import time
+from operator import attrgetter
+from pathlib import Path
+from typing import Any
+
+from climb.errors import TrialFileError
+from climb.trialfile import PART_SUFFIX
+
+#: Wall time (s) the simulation keeps handed-over messages before sending them.
+BATCH_S = 0.1
+#: Pipe buffer asked for (bytes; Linux caps it at /proc/sys/fs/pipe-max-size): several
+#: seconds of simulated 60 Hz steps, so the simulation does not wait for the child.
+PIPE_BYTES = 1 << 20
+#: Idle writer processes kept per process for later trials.
+MAX_IDLE = 2
+
+_HEADER = struct.Struct("<I")
+_SPEC, _STEP, _MSG, _META, _ATTACH, _CLOSE, _ABORT = range(7)
+
+
+def _fields(cls) -> tuple[str, ...]:
+    return tuple(f.name for f in dataclasses.fields(cls))
+
+
+def _getter(names: tuple[str, ...]):
+    g = attrgetter(*names)
+    return g if len(names) > 1 else (lambda o: (g(o),))
+
+
+# ------------------------------------------------------------------------ writer processes
+class _Child:
+    """One ``python -m record.recorder --child`` process and its two pipes."""
+
+    def __init__(self) -> None:
+        self.proc = subprocess.Popen([sys.executable, "-m", "record.recorder", "--child"],
+                                     stdin=subprocess.PIPE, stdout=subprocess.PIPE, close_fds=True)
+        self.fd = self.proc.stdin.fileno()
+        try:
+            import fcntl
+
+            fcntl.fcntl(self.fd, fcntl.F_SETPIPE_SZ, PIPE_BYTES)
+        except (ImportError, AttributeError, OSError):
+            pass  # a smaller pipe only means the simulation may wait for the child
+
+    def send(self, payload: bytes) -> None:
+        view = memoryview(_HEADER.pack(len(payload)) + payload)
+        while view:
+            view = view[os.write(self.fd, view):]
+
+    def status(self) -> str:
+        """The child's answer to CLOSE / ABORT (one line), or why there is none."""
+        line = self.proc.stdout.readline().decode(errors="replace").strip()
+        return line or self.stop()
+
+    def stop(self) -> str:
+        for f in (self.proc.stdin, self.proc.stdout):
+            try:
+                f.close()
+            except OSError:
+                pass
+        code = self.proc.wait()
+        return f"error the writer process exited (code {code})"
+
+
+_idle: list[_Child] = []
+_idle_lock = threading.Lock()
+
+
+def _take_child() -> _Child:
+    with _idle_lock:
+        while _idle:
+            child = _idle.pop()
+            if child.proc.poll() is None:
+                return child
+    return _Child()
+
+
+def _give_back(child: _Child) -> None:
+    with _idle_lock:
+        if len(_idle) < MAX_IDLE and child.proc.poll() is None:
+            _idle.append(child)
+            return
+    child.stop()
+
+
+def prestart() -> None:
+    """Start an idle writer process now (its imports run while the caller works)."""
+    with _idle_lock:
+        if _idle:
+            return
+    child = _Child()
+    _give_back(child)
+
+
+def _forget_after_fork() -> None:  # a forked worker must not share its parent's children
+    for child in _idle:
+        for f in (child.proc.stdin, child.proc.stdout):
+            try:
+                os.close(f.fileno())
+            except OSError:
+                pass
+        child.proc.returncode = 0  # not ours to wait for
+    _idle.clear()
+
+
+def _close_idle() -> None:
+    with _idle_lock:
+        for child in _idle:
+            try:
+                child.proc.stdin.close()  # EOF while idle: the child exits
+            except OSError:
+                pass
+        _idle.clear()
+
+
+os.register_at_fork(after_in_child=_forget_after_fork)
+atexit.register(_close_idle)
+
+
+# ------------------------------------------------------------------------ the simulation side
+class TrialRecorder:
+    """The simulation side. API of `climb.trialfile.TrialWriter` (``write``,
+    ``add_metadata``, ``add_attachment``, ``flush``, ``close``, ``abort``,
+    ``message_count``) plus `step`, which takes one control step's values and stands for
+    its seven messages.
+
+    `view`: ``None``, or a dict for `replay.live.LiveView` (``{"save": PATH}``,
+    ``{"url": URL}``, ``{"spawn": True}``): what the writer process also streams to rerun.
+    """
+
+    def __init__(self, path: str | Path, *, flush_interval_s: float = 1.0,
+                 chunk_size: int = 512 * 1024, view: dict[str, Any] | None = None) -> None:
+        from record.control import Command
+        from record.sense import Observation, RawContact
+
+        self.path = Path(path)
+        self.part_path = self.path.with_name(self.path.name + PART_SUFFIX)
+        if not flush_interval_s > 0:
+            raise TrialFileError(f"{path}: flush_interval_s must be > 0, got {flush_interval_s}")
+        try:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            os.close(os.open(self.part_path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644))
+        except OSError as exc:
+            raise TrialFileError(f"{self.part_path}: cannot create ({exc.strerror})") from exc
+        self._contact = _getter(_fields(RawContact))
+        obs_names = tuple(n for n in _fields(Observation) if n != "frame")
+        self._obs = _getter(obs_names)
+        self._cmd = _getter(_fields(Command))
+        try:
+            self._child = _take_child()
+        except OSError as exc:
+            raise TrialFileError(f"{self.part_path}: cannot start the writer process "
+                                 f"({exc.strerror or exc})") from exc
+        spec = {"path": str(self.path), "flush_interval_s": flush_interval_s,
+                "chunk_size": chunk_size, "view": view, "obs_fields": obs_names}
+        self._ops: list[tuple] = [(_SPEC, spec)]
+        self._sent_at = time.monotonic()
+        self.message_count = 0
+        self.closed = False
+        self._send()
+
+    # ------------------------------------------------------------ hot path
+    def step(self, t_ns: int, origin, q, lin, ang, s_pos, s_q, s_lin, s_ang, contacts, obs,
+             strategy: str, cmd) -> None:
+        """One control step: /tf (robot, sphere), /robot/state, /sphere/state, /contacts,
+        /stability, /command, built in the writer process exactly as
+        `record.messages_out` builds them."""
+        c = self._contact
+        self._ops.append((_STEP, t_ns, origin, q, lin, ang, s_pos, s_q, s_lin, s_ang,
+                          [c(k) for k in contacts], self._obs(obs), strategy, self._cmd(cmd)))
+        self.message_count += 7
+        if time.monotonic() - self._sent_at >= BATCH_S:
+            self._send()
+
+    def write(self, topic: str, log_time_ns: int, obj: dict[str, Any]) -> None:
+        """One message (a JSON-ready dict), as `TrialWriter.write`."""
+        self._ops.append((_MSG, topic, log_time_ns, obj))
+        self.message_count += 1
+        if time.monotonic() - self._sent_at >= BATCH_S:
+            self._send()
+
+    # ------------------------------------------------------------ rare records
+    def add_metadata(self, name: str, data: dict[str, str]) -> None:
+        self._ops.append((_META, name, {k: str(v) for k, v in data.items()}))
+        self._send()
+
+    def add_attachment(self, name: str, media_type: str, data: bytes, log_time_ns: int = 0) -> None:
+        self._ops.append((_ATTACH, name, media_type, bytes(data), log_time_ns))
+        self._send()
+
+    def flush(self) -> None:
+        """Hand everything written so far to the writer process now."""
+        self._send()
+
+    # ------------------------------------------------------------ plumbing
+    def _send(self) -> None:
+        ops, self._ops = self._ops, []
+        self._sent_at = time.monotonic()
+        if not ops or self.closed:
+            return
+        try:
+            self._child.send(pickle.dumps(ops, protocol=pickle.HIGHEST_PROTOCOL))
+        except BrokenPipeError as exc:
+            self.closed = True
+            raise TrialFileError(f"{self.part_path}: the writer process stopped "
+                                 f"({self._child.status().removeprefix('error ')})") from exc
+
+    def _end(self, op: int) -> Path:
+        if self.closed:
+            return self.path if op == _CLOSE else self.part_path
+        self._ops.append((op,))
+        self._send()
+        self.closed = True
+        status = self._child.status()
+        if not status.startswith("ok "):
+            self._child.stop()
+            raise TrialFileError(f"{self.part_path}: the writer process failed: "
+                                 f"{status.removeprefix('error ')}; the .part file is kept")
+        _give_back(self._child)
+        return Path(status[3:])
+
+    def close(self) -> Path:
+        """Finish the MCAP (summary, indexes) and rename .part -> final; wait for it."""
+        return self._end(_CLOSE)
+
+    def abort(self) -> Path:
+        """Finish the file but keep the ``.part`` name: the trial did not complete."""
+        try:
+            return self._end(_ABORT)
+        except TrialFileError:
+            return self.part_path
+
+    def __enter__(self) -> "TrialRecorder":
+        return self
+
+    def __exit__(self, exc_type, exc, tb) -> None:
+        if exc_type is None:
+            self.close()
+        else:
+            self.abort()
+
+
+# ------------------------------------------------------------------------ the child
+def _read_exact(fd: int, n: int) -> bytes:
+    buf = bytearray()
+    while len(buf) < n:
+        chunk = os.read(fd, n - len(buf))
+        if not chunk:
+            raise EOFError
+        buf += chunk
+    return bytes(buf)
+
+
+def _child() -> int:
+    """Serve trials from stdin, one at a time, until EOF (the parent closed or died)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent ends the trial and closes us
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    from climb.geometry import RobotFrame
+    from climb.trialfile import TrialWriter
+    from record import messages_out as mo
+    from record.control import Command
+    from record.sense import Observation, RawContact
+
+    status = sys.stdout.buffer
+    writer: TrialWriter | None = None
+    view = None
+    obs_fields: tuple[str, ...] = ()
+
+    def emit(topic: str, t_ns: int, obj: dict) -> None:
+        data = writer.write(topic, t_ns, obj)
+        if view is not None:
+            view.add(topic, t_ns, data)
+
+    try:
+        while True:
+            try:
+                payload = _read_exact(0, _HEADER.unpack(_read_exact(0, _HEADER.size))[0])
+            except EOFError:  # the parent is gone: keep every chunk, leave a crashed .part
+                if writer is None:
+                    return 0
+                writer.flush()
+                os.fsync(writer._fh.fileno())
+                return 3
+            for op in pickle.loads(payload):
+                kind = op[0]
+                if kind == _STEP:
+                    (_, t_ns, origin, q, lin, ang, s_pos, s_q, s_lin, s_ang, rows, obs_row,
+                     strategy, cmd_row) = op
+                    contacts = [RawContact(*r) for r in rows]
+                    obs = Observation(frame=RobotFrame(origin, q), **dict(zip(obs_fields, obs_row)))
+                    cmd = Command(*cmd_row)
+                    emit("/tf", t_ns, mo.frame_transform(t_ns, "robot", origin, q))
+                    emit("/tf", t_ns, mo.frame_transform(t_ns, "sphere", s_pos, s_q))
+                    emit("/robot/state", t_ns, mo.body_state(t_ns, "robot", origin, q, lin, ang))
+                    emit("/sphere/state", t_ns, mo.body_state(t_ns, "sphere", s_pos, s_q, s_lin, s_ang))
+                    emit("/contacts", t_ns, mo.contacts_msg(t_ns, contacts, obs))
+                    emit("/stability", t_ns, mo.stability_msg(t_ns, obs))
+                    emit("/command", t_ns, mo.command_msg(t_ns, strategy, cmd))
+                elif kind == _MSG:
+                    emit(op[1], op[2], op[3])
+                elif kind == _SPEC:
+                    spec = op[1]
+                    obs_fields = tuple(spec["obs_fields"])
+                    writer = TrialWriter(spec["path"], flush_interval_s=spec["flush_interval_s"],
+                                         chunk_size=spec["chunk_size"])
+                    view = _open_view(spec["view"]) if spec.get("view") else None
+                elif kind == _META:
+                    writer.add_metadata(op[1], op[2])
+                    if view is not None:
+                        view.add_metadata(op[1], op[2])
+                elif kind == _ATTACH:
+                    writer.add_attachment(op[1], op[2], op[3], op[4])
+                    if view is not None:
+                        view.add_attachment(op[1], op[3])
+                elif kind in (_CLOSE, _ABORT):
+                    path = writer.close() if kind == _CLOSE else writer.abort()
+                    writer = None
+                    if view is not None:
+                        view.close()
+                        view = None
+                    status.write(f"ok {path}\n".encode())
+                    status.flush()
+                if view is not None and view.failed:
+                    view = None
+    except Exception as exc:  # one line for the parent, which raises TrialFileError
+        text = " ".join(str(exc).split())[:300]
+        status.write(f"error {type(exc).__name__}: {text}\n".encode())
+        status.flush()
+        if writer is not None:
+            try:
+                writer.abort()
+            except Exception:
+                pass
+        return 1
+
+
+def _open_view(spec: dict[str, Any]):
+    try:
+        from replay.live import LiveView
+
+        return LiveView(spec)
+    except Exception as exc:  # the recording matters more than the view
+        print(f"climb record: --view: cannot open the viewer ({type(exc).__name__}: "
+              f"{' '.join(str(exc).split())[:200]}); recording without it", file=sys.stderr)
+        return None
+
+
+if __name__ == "__main__":
+    if sys.argv[1:] == ["--child"]:
+        sys.exit(_child())
+    print("record.recorder is started by climb record (TrialRecorder), not by hand",
+          file=sys.stderr)
+    sys.exit(2)
