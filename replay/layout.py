@@ -125,14 +125,47 @@ def camera_for(bounds_m: tuple[tuple[float, float, float], tuple[float, float, f
     return Camera(eye, centre)  # type: ignore[arg-type]
 
 
+#: Eye distance (m) from the robot–sphere midpoint at the start: the 0.47 m robot and the
+#: 0.1 m sphere fill the middle of the 3D view.
+START_EYE_DISTANCE_M = 1.2
+
+
+@dataclass(frozen=True)
+class StartPose:
+    """Where the trial starts (world, m): robot origin O, robot heading, sphere centre."""
+
+    robot_origin_m: tuple[float, float, float]
+    robot_yaw_rad: float
+    sphere_center_m: tuple[float, float, float]
+
+
+def camera_for_start(start: StartPose, follow: bool = True) -> Camera:
+    """An eye on the robot and the sphere at t = 0, from behind-right and above in the
+    robot's own heading (`EYE_DIRECTION` turned by the start yaw), `START_EYE_DISTANCE_M`
+    from the midpoint of robot origin and sphere centre, so the tip onto the right crawler
+    is seen without zooming. With `follow`, the eye tracks the robot entity as it moves."""
+    import math
+
+    o, c = start.robot_origin_m, start.sphere_center_m
+    target = ((o[0] + c[0]) / 2, (o[1] + c[1]) / 2, (o[2] + c[2]) / 2)
+    cy, sy = math.cos(start.robot_yaw_rad), math.sin(start.robot_yaw_rad)
+    dx, dy, dz = EYE_DIRECTION
+    d = (cy * dx - sy * dy, sy * dx + cy * dy, dz)
+    norm = sum(v * v for v in d) ** 0.5
+    eye = tuple(t + START_EYE_DISTANCE_M * v / norm for t, v in zip(target, d))
+    return Camera(eye, target, ROBOT if follow else None)  # type: ignore[arg-type]
+
+
 def default_layout(robot_bounds_m: tuple[tuple[float, float, float], tuple[float, float, float]]
-                   | None = None) -> Layout:
+                   | None = None, *, start: StartPose | None = None) -> Layout:
     """3D view (with the text log under it) beside a column of time-series panels.
 
-    `robot_bounds_m`: (min xyz, max xyz) of the robot's recorded positions (world, m), which
-    the 3D eye frames (see `camera_for`).
+    The 3D eye: on the robot and the sphere at the start, following the robot
+    (`camera_for_start`) when `start` is known; else framing `robot_bounds_m` = (min xyz,
+    max xyz) of the robot's recorded positions (world, m; see `camera_for`).
     """
-    left = Split("vertical", (ViewSpec("spatial3d", "3D", WORLD, camera_for(robot_bounds_m)),
+    camera = camera_for_start(start) if start is not None else camera_for(robot_bounds_m)
+    left = Split("vertical", (ViewSpec("spatial3d", "3D", WORLD, camera),
                               ViewSpec("textlog", "Log", LOG)), (4.0, 1.0))
     right = Split("vertical", (
         ViewSpec("timeseries", "S (Force-Angle stability)", PLOT_S),

@@ -15,6 +15,7 @@
 
 from __future__ import annotations
 
+import math
 import os
 import shutil
 import sys
@@ -271,8 +272,25 @@ def log_replay(rec: rr.RecordingStream, data: ReplayData, opts: ReplayOptions = 
                                                     level=[e.level for e in data.log]))
 
 
+def start_pose(data: ReplayData) -> L.StartPose | None:
+    """Robot origin, heading and sphere centre at the first recorded step (world), if any."""
+    robot, sphere = data.poses.get("robot"), data.poses.get("sphere")
+    if robot is None or sphere is None or not len(robot.t_ns) or not len(sphere.t_ns):
+        return None
+    o, q, c = robot.translation_m[0], robot.rotation_xyzw[0], sphere.translation_m[0]
+    if not (np.isfinite(o).all() and np.isfinite(q).all() and np.isfinite(c).all()):
+        return None
+    x, y, z, w = map(float, q)
+    yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+    return L.StartPose(tuple(map(float, o)), yaw, tuple(map(float, c)))  # type: ignore[arg-type]
+
+
 def data_layout(data: ReplayData) -> L.Layout:
-    """The default layout, its 3D eye framing where the robot goes."""
+    """The default layout, its 3D eye on the robot and sphere at the start (following the
+    robot); without a start pose, framing where the robot goes."""
+    start = start_pose(data)
+    if start is not None:
+        return L.default_layout(start=start)
     robot = data.poses.get("robot")
     if robot is None or not len(robot.t_ns):
         return L.default_layout()

@@ -1,6 +1,6 @@
 """Screenshot a replayed trial in a real browser (Debian's Chromium, headless, playwright).
 
-    python -m replay.screenshot data/runs/one.mcap docs/replay.png
+    python -m replay.screenshot data/runs/one.mcap docs/replay.png [--at SECONDS]
 
 serves the trial on 127.0.0.1 (`replay.serve.Server`, free ports), opens the rerun web
 viewer in Chromium (``/usr/bin/chromium``, software WebGL via SwiftShader, never a
@@ -77,11 +77,35 @@ def colour_pixels(png: Path, box: tuple[float, float, float, float],
     return int((np.abs(crop - np.asarray(rgb)).max(axis=1) < tol).sum())
 
 
+def time_bar(png: Path) -> tuple[int, int, int] | None:
+    """(x_start, x_end, y) in pixels of the time panel's bar (the collapsed time panel at
+    the bottom: a dark horizontal bar from the first to the last recorded time), or None."""
+    import numpy as np
+    from PIL import Image
+
+    with Image.open(png) as im:
+        lum = np.asarray(im.convert("L"), dtype=np.int32)
+    h, w = lum.shape
+    best = None
+    for y in range(int(0.95 * h), h):
+        dark = np.flatnonzero(lum[y, : int(0.9 * w)] < 60)
+        if not len(dark):
+            continue
+        runs = np.split(dark, np.flatnonzero(np.diff(dark) > 1) + 1)  # contiguous dark runs
+        run = max(runs, key=len)
+        if len(run) > 0.4 * w and (best is None or len(run) > best[3]):
+            best = (int(run[0]), int(run[-1]), y, len(run))
+    return None if best is None else best[:3]
+
+
 def capture(url: str, out_png: Path, *, wait_s: float = 25.0, timeout_s: float = 90.0,
-            viewport: tuple[int, int] = VIEWPORT, executable: Path = CHROMIUM) -> Path:
+            viewport: tuple[int, int] = VIEWPORT, executable: Path = CHROMIUM,
+            at_fraction: float | None = None) -> Path:
     """Open `url` in headless Chromium, let the viewer draw for `wait_s`, save `out_png`.
 
-    Every wait is bounded: page load by `timeout_s`, the canvas by `timeout_s`.
+    `at_fraction` (0-1): first move the time cursor there (a click on the time bar, which
+    spans the recording), then screenshot. Every wait is bounded: page load by
+    `timeout_s`, the canvas by `timeout_s`.
     """
     if not executable.exists():
         raise ReplayError(f"{executable}: Chromium is not installed; run .ci/install-browser.sh "
@@ -102,6 +126,14 @@ def capture(url: str, out_png: Path, *, wait_s: float = 25.0, timeout_s: float =
                 page.wait_for_selector("canvas", state="attached", timeout=timeout_s * 1000)
                 time.sleep(wait_s)
                 page.screenshot(path=str(out_png), timeout=timeout_s * 1000)
+                if at_fraction is not None:
+                    bar = time_bar(out_png)
+                    if bar is None:
+                        raise ReplayError(f"{url}: no time bar found to move the time cursor")
+                    x0, x1, y = bar
+                    page.mouse.click(x0 + at_fraction * (x1 - x0), y)
+                    time.sleep(3.0)
+                    page.screenshot(path=str(out_png), timeout=timeout_s * 1000)
             finally:
                 browser.close()
     except PlaywrightError as exc:
@@ -111,15 +143,22 @@ def capture(url: str, out_png: Path, *, wait_s: float = 25.0, timeout_s: float =
 
 
 def screenshot_trial(mcap: Path, out_png: Path, *, wait_s: float = 25.0,
-                     log_path: Path | None = None) -> dict[str, RegionStats]:
-    """Serve `mcap` on 127.0.0.1, screenshot it, return the pixel stats of both regions."""
+                     log_path: Path | None = None, at_s: float | None = None) -> dict[str, RegionStats]:
+    """Serve `mcap` on 127.0.0.1, screenshot it (at simulation time `at_s`, else at the
+    end, where the viewer opens), return the pixel stats of both regions."""
     from replay.load import load_replay
     from replay.serve import Server, free_port
 
     data = load_replay(mcap)
+    fraction = None
+    if at_s is not None:
+        end_s = data.end_t_ns / 1e9
+        if not 0 <= at_s <= end_s:
+            raise ReplayError(f"--at {at_s}: outside the recording (0 to {end_s:.2f} s)")
+        fraction = at_s / end_s if end_s > 0 else 0.0
     with Server(web_port=free_port(), grpc_port=free_port(), log_path=log_path) as server:
         server.send(data)
-        capture(server.url, out_png, wait_s=wait_s)
+        capture(server.url, out_png, wait_s=wait_s, at_fraction=fraction)
     return {"3d": region_stats(out_png, REGION_3D), "s": region_stats(out_png, REGION_S)}
 
 
@@ -128,9 +167,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("mcap", type=Path)
     ap.add_argument("png", type=Path)
     ap.add_argument("--wait", type=float, default=25.0, help="seconds to let the viewer draw")
+    ap.add_argument("--at", type=float, default=None, metavar="SECONDS",
+                    help="simulation time to show (default: the end, where the viewer opens)")
     args = ap.parse_args(argv)
     try:
-        stats = screenshot_trial(args.mcap, args.png, wait_s=args.wait)
+        stats = screenshot_trial(args.mcap, args.png, wait_s=args.wait, at_s=args.at)
     except ReplayError as exc:
         print(f"replay.screenshot: error: {exc}", file=sys.stderr)
         return 2
