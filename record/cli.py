@@ -42,6 +42,17 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
                    help="override any config field, e.g. --set robot.sprocket_radius_m=0.03")
     p.add_argument("--out", type=Path, default=Path("data/runs"), help="output folder (default data/runs)")
+    v = p.add_argument_group("live view (rerun), while the trial is simulated; the MCAP is the same")
+    v.add_argument("--view", action="store_true",
+                   help="stream to a rerun viewer: the native one with a display, else a web "
+                        "viewer served on 127.0.0.1 (URL on stderr; kept until Ctrl-C)")
+    v.add_argument("--view-save", type=Path, metavar="OUT.rrd",
+                   help="stream the live view into a rerun file (headless)")
+    v.add_argument("--view-url", metavar="URL",
+                   help="stream to a running viewer / rerun --serve-web, e.g. "
+                        "rerun+http://127.0.0.1:9876/proxy")
+    v.add_argument("--web-port", type=int, default=9090, help="--view without a display: web port")
+    v.add_argument("--grpc-port", type=int, default=9876, help="--view without a display: gRPC port")
     p.set_defaults(func=run)
 
 
@@ -55,10 +66,48 @@ def _overrides(args: argparse.Namespace) -> dict[str, Any]:
     return ov
 
 
+def _view_target(args: argparse.Namespace):
+    """(target dict for the recorder or None, the web server to keep serving or None)."""
+    chosen = [n for n in ("view", "view_save", "view_url") if getattr(args, n)]
+    if len(chosen) > 1:
+        raise ConfigError(f"choose one of --view, --view-save, --view-url (got "
+                          f"{', '.join('--' + n.replace('_', '-') for n in chosen)})")
+    if args.view_save is not None:
+        if args.view_save.suffix != ".rrd":
+            raise ConfigError(f"--view-save {args.view_save}: the file name must end in .rrd")
+        if args.view_save.is_dir():
+            raise ConfigError(f"--view-save {args.view_save}: is a folder; give a file name ending in .rrd")
+        return {"save": str(args.view_save)}, None
+    if args.view_url:
+        if not args.view_url.startswith(("rerun+http://", "rerun+https://")):
+            raise ConfigError(f"--view-url {args.view_url}: expected rerun+http://HOST:PORT/proxy")
+        return {"url": args.view_url}, None
+    if not args.view:
+        return None, None
+    from replay import rerun_io
+    from replay.cli import _has_display
+    from replay.serve import LOOPBACK, Server, viewer_process
+
+    if _has_display():
+        return {"url": viewer_process()}, None
+    server = Server(bind=LOOPBACK, web_port=args.web_port, grpc_port=args.grpc_port).start()
+    print(f"climb record: live view on {server.url}", file=sys.stderr, flush=True)
+    return {"url": rerun_io.grpc_url(host=LOOPBACK, grpc_port=args.grpc_port)}, server
+
+
 def run(args: argparse.Namespace) -> int:
+    cfg = load_config(args.config, _overrides(args))
+    view, server = _view_target(args)
+    try:
+        return _record(args, cfg, view, server)
+    finally:
+        if server is not None:
+            server.stop()
+
+
+def _record(args: argparse.Namespace, cfg, view, server) -> int:
     from record.runner import run_trial
 
-    cfg = load_config(args.config, _overrides(args))
     stop = {"flag": False}
 
     def on_signal(signum, frame):  # finish the file cleanly, reason "interrupted"
@@ -68,7 +117,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         print(f"recording {cfg.control.strategy} y0={cfg.start.y0_m} seed={cfg.seed} "
               f"({cfg.duration_s} s max) ...", file=sys.stderr)
-        path = run_trial(cfg, args.out, should_stop=lambda: stop["flag"])
+        path = run_trial(cfg, args.out, should_stop=lambda: stop["flag"], view=view)
     finally:
         for s, h in old.items():
             signal.signal(s, h)
@@ -76,5 +125,12 @@ def run(args: argparse.Namespace) -> int:
 
     reason = read_trial(path, topics=set()).trial_meta.get("termination_reason", "?")
     print(f"termination: {reason}", file=sys.stderr)
-    print(path)
+    print(path, flush=True)
+    if server is not None and not stop["flag"]:
+        print(f"climb record: the trial stays on {server.url} until Ctrl-C", file=sys.stderr,
+              flush=True)
+        try:
+            server.wait()
+        except KeyboardInterrupt:
+            pass
     return 130 if stop["flag"] else 0

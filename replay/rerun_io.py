@@ -192,24 +192,18 @@ def _closed(tri: np.ndarray) -> np.ndarray:
 
 def log_replay(rec: rr.RecordingStream, data: ReplayData, opts: ReplayOptions = ReplayOptions()) -> None:
     """Log every entity of `data` to `rec` (static shapes, then columns per entity)."""
-    rec.log(L.WORLD, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
     paths = _frame_paths(data)
-    _log_shapes(rec, data.shapes, paths)
-    for frame, pose in data.poses.items():
-        rec.send_columns(paths[frame], indexes=_time(pose.t_ns),
-                         columns=rr.Transform3D.columns(translation=pose.translation_m,
-                                                        quaternion=pose.rotation_xyzw))
-    for frame, pose in data.poses.items():
-        if paths[frame].count("/") == 2 and len(pose.t_ns) > 1:  # children of /world only
-            path = pose.translation_m[np.isfinite(pose.translation_m).all(axis=1)]
-            rec.log(f"{L.TRAJECTORY}/{_safe(frame)}",
-                    rr.LineStrips3D([path], colors=[TRAJECTORY_RGBA.get(frame, (90, 90, 90))],
-                                    radii=0.003), static=True)
-    robot = paths.get("robot", L.ROBOT)
-    d1_path = L.REGION_D1.replace(L.ROBOT, robot)
-    d2_path = L.REGION_D2.replace(L.ROBOT, robot)
-    p2r_path = L.REGION_P2.replace(L.ROBOT, robot)
+    _log_static(rec, data, paths)
+    _log_trajectories(rec, {f: p.translation_m for f, p in data.poses.items()}, paths)
+    _log_temporal(rec, data, paths, opts)
 
+
+def _log_static(rec: rr.RecordingStream, data: ReplayData, paths: dict[str, str]) -> None:
+    """What does not change over the trial: axes, shapes, D2 and the bottom outline."""
+    rec.log(L.WORLD, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+    _log_shapes(rec, data.shapes, paths)
+    robot = paths.get("robot", L.ROBOT)
+    d2_path = L.REGION_D2.replace(L.ROBOT, robot)
     # D2 on the robot's bottom: static, it does not depend on the contacts.
     dims = data.dims
     x0, x1 = -dims.length_m / 2, dims.length_m / 2
@@ -221,6 +215,31 @@ def log_replay(rec: rr.RecordingStream, data: ReplayData, opts: ReplayOptions = 
                [x0, dims.width_m / 2, z], [x0, -dims.width_m / 2, z]]
     rec.log(f"{robot}/regions/bottom", rr.LineStrips3D([outline], colors=[(90, 90, 90)], radii=0.002),
             static=True)
+
+
+def _log_trajectories(rec: rr.RecordingStream, translations: dict[str, np.ndarray],
+                      paths: dict[str, str]) -> None:
+    """The path of each child of /world so far (static: one strip, replaced when re-logged)."""
+    for frame, xyz in translations.items():
+        if frame in paths and paths[frame].count("/") == 2 and len(xyz) > 1:  # children of /world
+            path = xyz[np.isfinite(xyz).all(axis=1)]
+            rec.log(f"{L.TRAJECTORY}/{_safe(frame)}",
+                    rr.LineStrips3D([path], colors=[TRAJECTORY_RGBA.get(frame, (90, 90, 90))],
+                                    radii=0.003), static=True)
+
+
+def _log_temporal(rec: rr.RecordingStream, data: ReplayData, paths: dict[str, str],
+                  opts: ReplayOptions) -> None:
+    """The per-step columns of `data` (all of a trial, or one live batch of it)."""
+    for frame, pose in data.poses.items():
+        rec.send_columns(paths[frame], indexes=_time(pose.t_ns),
+                         columns=rr.Transform3D.columns(translation=pose.translation_m,
+                                                        quaternion=pose.rotation_xyzw))
+    robot = paths.get("robot", L.ROBOT)
+    d1_path = L.REGION_D1.replace(L.ROBOT, robot)
+    p2r_path = L.REGION_P2.replace(L.ROBOT, robot)
+    dims = data.dims
+    y0, y1 = -dims.width_m / 2, -dims.width_m / 2 + dims.region_b_m
 
     # Contacts: variable number per step.
     c = data.contacts
@@ -344,6 +363,52 @@ def send_grpc(data: ReplayData, url: str, opts: ReplayOptions = ReplayOptions())
         rec.flush()
     finally:
         rec.disconnect()
+
+
+class LiveStream:
+    """A trial streamed to rerun while it is recorded (``climb record --view``): the same
+    recording id, blueprint and entities as `write_rrd`, sent batch by batch.
+
+    `target`: ``{"save": PATH}`` (a .rrd file, written as a hidden ``.part`` and renamed
+    by `close`) or ``{"url": URL}`` (a running viewer or ``rerun --serve-web``'s gRPC
+    proxy). `first` is the first batch: its start pose places the 3D eye.
+    """
+
+    def __init__(self, target: dict, first: ReplayData, opts: ReplayOptions = ReplayOptions()) -> None:
+        self.opts = opts
+        self.rec = new_recording(first)
+        blueprint = build_blueprint(data_layout(first))
+        self._save: tuple[Path, Path] | None = None
+        if target.get("save"):
+            out = Path(target["save"])
+            part = out.with_name(f".{out.name}.part")
+            out.parent.mkdir(parents=True, exist_ok=True)
+            self._save = (part, out)
+            self.rec.save(part, default_blueprint=blueprint)
+        elif target.get("url"):
+            self.rec.connect_grpc(target["url"], default_blueprint=blueprint)
+        else:
+            raise ReplayError(f"live view: no target in {target!r} (save or url)")
+        self._paths = _frame_paths(first)
+        _log_static(self.rec, first, self._paths)
+        self._trail: dict[str, list[np.ndarray]] = {}
+
+    def send(self, batch: ReplayData) -> None:
+        """Log one batch of steps (and the paths so far)."""
+        for frame in batch.poses:
+            if frame not in self._paths:
+                self._paths.update(_frame_paths(batch))
+        _log_temporal(self.rec, batch, self._paths, self.opts)
+        for frame, pose in batch.poses.items():
+            self._trail.setdefault(frame, []).append(pose.translation_m)
+        _log_trajectories(self.rec, {f: np.concatenate(v) for f, v in self._trail.items()}, self._paths)
+        self.rec.flush()
+
+    def close(self) -> None:
+        self.rec.flush()
+        self.rec.disconnect()
+        if self._save is not None:
+            os.replace(*self._save)
 
 
 # ------------------------------------------------------------------------ viewers

@@ -145,3 +145,22 @@ def open_viewer(rrd: Path) -> int:
         proc.terminate()
         proc.wait(timeout=5)
         raise
+
+
+def viewer_process(timeout_s: float = 30.0) -> str:
+    """Start the native rerun viewer (its gRPC server on 127.0.0.1, a free port), left
+    open for the user; return the URL to stream to."""
+    port = free_port()
+    cmd = [rerun_io.rerun_executable(), "--bind", LOOPBACK, "--port", str(port)]
+    try:
+        proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, env=_env(), start_new_session=True)
+    except OSError as exc:
+        raise ReplayError(f"cannot start {cmd[0]}: {exc.strerror}") from exc
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if proc.poll() is not None:
+            raise ReplayError(f"the rerun viewer exited with code {proc.returncode} at start")
+        if _port_open(LOOPBACK, port):
+            return rerun_io.grpc_url(host=LOOPBACK, grpc_port=port)
+        time.sleep(0.1)
+    raise ReplayError(f"the rerun viewer did not open port {port} within {timeout_s:g} s")

@@ -1,0 +1,81 @@
+"""`climb record --view`: the trial streamed to rerun while it is simulated (headless:
+into a .rrd via --view-save, read back), the MCAP the same with and without it."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from collections import Counter
+from pathlib import Path
+
+import pytest
+
+from climb.trialfile import read_trial
+
+CLIMB = str(Path(sys.executable).with_name("climb"))
+ARGS = ["record", "--strategy", "fa", "--y0", "-0.1425", "--seed", "1", "--duration", "6"]
+
+
+def _rows(rrd: Path) -> Counter:
+    """Temporal rows per entity of a .rrd, read back headless."""
+    from rerun.chunk import RrdReader
+
+    rows: Counter = Counter()
+    for chunk in RrdReader(rrd).stream().to_chunks():
+        if chunk.timeline_names:
+            rows[chunk.entity_path] += chunk.num_rows
+    return rows
+
+
+def _record(out: Path, *extra: str) -> Path:
+    res = subprocess.run([CLIMB, *ARGS, "--out", str(out), *extra], capture_output=True,
+                         text=True, timeout=300)
+    assert res.returncode == 0 and "Traceback" not in res.stderr, res.stderr
+    return Path(res.stdout.strip().splitlines()[-1])
+
+
+@pytest.mark.slow
+def test_view_streams_the_replay_entities_and_leaves_the_mcap_unchanged(tmp_path: Path) -> None:
+    live = tmp_path / "live.rrd"
+    plain = _record(tmp_path / "plain")
+    viewed = _record(tmp_path / "viewed", "--view-save", str(live))
+    assert live.exists() and not list(tmp_path.glob(".*.part"))
+
+    # The MCAP: same messages (bytes, log times, order), metadata and attachments; only
+    # the wall time the trial took differs.
+    a, b = read_trial(plain), read_trial(viewed)
+    assert a.complete and b.complete
+    assert set(a.topics) == set(b.topics)
+    for t in a.topics:
+        assert a.topics[t].data == b.topics[t].data, t
+        assert a.topics[t].log_time_ns == b.topics[t].log_time_ns, t
+    strip = lambda m: {k: v for k, v in m.items() if k != "wall_time_s"}  # noqa: E731
+    assert {k: strip(v) for k, v in a.metadata.items()} == {k: strip(v) for k, v in b.metadata.items()}
+    assert a.attachments == b.attachments
+
+    # The live stream: every entity `climb replay` writes for this file, one row per step.
+    replayed = tmp_path / "replay.rrd"
+    res = subprocess.run([CLIMB, "replay", str(viewed), "--save", str(replayed)],
+                         capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0, res.stderr
+    live_rows = _rows(live)
+    replay_rows = _rows(replayed)
+    assert set(live_rows) == set(replay_rows)
+    n = len(b.topic("/stability"))
+    for entity in ("/world/robot", "/world/sphere", "/world/support/p2", "/world/contacts/points",
+                   "/plots/s/s", "/plots/tracks/c_left"):
+        assert live_rows[entity] >= n and replay_rows[entity] >= n, entity
+        assert live_rows[entity] - replay_rows[entity] <= 10, entity  # style rows per batch
+
+
+@pytest.mark.parametrize("extra, words", [
+    (["--view-save", "live.txt"], "must end in .rrd"),
+    (["--view-url", "http://example.org"], "expected rerun+http://"),
+    (["--view", "--view-save", "a.rrd"], "choose one of"),
+])
+def test_bad_view_options_are_one_line_errors(tmp_path: Path, extra: list[str], words: str) -> None:
+    res = subprocess.run([CLIMB, *ARGS, "--out", str(tmp_path), *extra], capture_output=True,
+                         text=True, timeout=60, cwd=tmp_path)
+    assert res.returncode == 2
+    assert "Traceback" not in res.stderr and words in res.stderr
+    assert not list(tmp_path.glob("*.mcap*"))
