@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import sys
+from pathlib import Path
 
 from climb import __version__
 from climb.errors import ClimbError
@@ -37,6 +38,41 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+#: Output options per command: attribute -> "folder" (created if missing), "file" or
+#: "any" (either; only a path under an existing file is refused).
+#: `check_outputs` refuses, before any work, a path that cannot be that kind of output.
+OUTPUTS: dict[str, dict[str, str]] = {
+    "record": {"out": "folder", "view_save": "file"},
+    "paper": {"out": "folder"},
+    "sweep": {"out": "folder"},
+    "analyze": {"out": "folder"},
+    "replay": {"save": "file"},
+    "doctor": {"out": "any"},
+}
+
+
+def check_outputs(args: argparse.Namespace) -> None:
+    """One-line `ClimbError` for an output path that is the wrong kind of thing: a folder
+    option given an existing file, a file option given an existing folder, or a path under
+    an existing file."""
+    for attr, kind in OUTPUTS.get(getattr(args, "command", None) or "", {}).items():
+        value = getattr(args, attr, None)
+        if value is None:
+            continue
+        path = Path(value)
+        flag = "--" + attr.replace("_", "-")
+        if kind == "folder" and path.exists() and not path.is_dir():
+            raise ClimbError(f"{flag} {path}: exists and is not a folder; give a folder "
+                             "(it is created if missing)")
+        if kind == "file" and path.is_dir():
+            raise ClimbError(f"{flag} {path}: is a folder; give a file name")
+        for parent in path.parents:
+            if parent.exists():
+                if not parent.is_dir():
+                    raise ClimbError(f"{flag} {path}: {parent} is a file, not a folder")
+                break
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -44,6 +80,7 @@ def main(argv: list[str] | None = None) -> int:
         parser.print_help()
         return 2
     try:
+        check_outputs(args)
         code = args.func(args)
     except ClimbError as exc:
         print(f"climb {args.command}: error: {exc}", file=sys.stderr)
