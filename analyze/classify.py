@@ -29,9 +29,13 @@ and z_O = height of the robot frame origin (on the bottom plane) above the groun
   ``other``            none of the above (e.g. sphere behind but the robot not level)
   ===================  ====================================================================
 
-  t_outcome = the start of the final run of that condition (e.g. when the sphere left
-  by the side for good; for ``stalled`` when the robot last was ``stall_travel_m`` from
-  where it ended; for ``other`` the end of the recording).
+  t_outcome = when the failure was decided: for a failure that happened, the start of
+  the final run of that condition (when the sphere left by the side or the front for
+  good; for ``stalled`` when the robot last was ``stall_travel_m`` from where it ended);
+  for ``riding_sphere`` and ``other``, which only the end of the trial decides (the robot
+  still on the sphere at the time limit), the end of the recording. (The start of the
+  final run would be t = 0 for a robot that rode the sphere all along: a failure at the
+  start, which it was not.)
 """
 
 from __future__ import annotations
@@ -195,11 +199,11 @@ def classify(t_s: np.ndarray, robot_xyz: np.ndarray, robot_q: np.ndarray,
     fx, fy = float(np.median(sx[win])), float(np.median(sy[win]))
     fz = float(np.median(z_o[win]))
     where = f"final sphere (x, y) = ({fx:+.3f}, {fy:+.3f}) m, z_O = {fz:.3f} m"
-    in_fp = (np.abs(sx) <= half_l) & (np.abs(sy) <= half_w)
     loaded = final_load_n is not None and final_load_n >= cfg.riding_load_n
     if abs(fx) <= half_l and abs(fy) <= half_w and (loaded or fz > cfg.raised_z_m):
         load = "n/a" if final_load_n is None else f"{final_load_n:.0f} N"
-        return _slid("riding_sphere", t_s, in_fp, f"{where}, sphere load {load}: high-centred")
+        return Outcome("slid", "riding_sphere", t_end,
+                       f"{where}, sphere load {load}: high-centred at the end (t = {t_end:.3f} s)")
     ex_front, ex_side = fx - half_l, abs(fy) - half_w
     if ex_front > 0 and ex_front >= ex_side:
         return _slid("sphere_ahead", t_s, sx > half_l, f"{where}: sphere in front")

@@ -135,3 +135,20 @@ def test_too_few_samples():
     out = classify(tr.t_s[:1], tr.robot_xyz[:1], np.array([[0, 0, 0, 1.0]]), tr.sphere_xyz[:1],
                    length_m=0.47, width_m=0.33, final_load_n=None, complete=True)
     assert out.outcome is None
+
+
+def test_riding_sphere_is_decided_at_the_end_not_at_the_start():
+    """The robot rides the sphere from t = 0 to the time limit: the failure is decided
+    by the end of the trial, so its time is the end (not 0.00 s, a failure at the start)."""
+    tr = scenario("riding_sphere")
+    out = _classify(tr)
+    assert (out.outcome, out.failure_mode) == ("slid", "riding_sphere")
+    assert out.t_outcome_s == pytest.approx(float(tr.t_s[-1]))
+    assert out.t_outcome_s > 0.5 * float(tr.t_s[-1])
+
+
+def test_a_failure_that_happened_keeps_the_time_it_happened():
+    tr = scenario("slid_sideways")
+    out = _classify(tr)
+    assert out.failure_mode == "slid_sideways"
+    assert 0 < out.t_outcome_s < float(tr.t_s[-1])  # when the sphere left by the side
