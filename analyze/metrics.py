@@ -76,7 +76,8 @@ COLUMNS: dict[str, pl.DataType] = {
     "share_motion_1": pl.Float64,
     "share_motion_2": pl.Float64,
     "share_motion_3": pl.Float64,
-    "duration_s": pl.Float64,          # last - first /robot/state time
+    "recorded_duration_s": pl.Float64,  # last - first /robot/state time (measured; the
+                                        # config's time limit is the column duration_s)
     "n_steps": pl.Int64,               # aligned robot/sphere samples
     "flag_disagreements": pl.Int64,    # /stability rows whose recorder flags differ from ours
     "final_sphere_x_robot_m": pl.Float64,
@@ -207,7 +208,7 @@ def _analyze_into(rec: TrialRecording, row: dict[str, Any], flat: dict[str, Any]
             row["max_tilt_rad"] = float(tilt_rad(q).max())
             row["robot_travel_m"] = float(np.hypot(*(rxyz[-1, :2] - rxyz[0, :2])))
             row["sphere_travel_m"] = float(np.hypot(*(sxyz[-1, :2] - sxyz[0, :2])))
-            row["duration_s"] = float(t[-1] - t[0])
+            row["recorded_duration_s"] = float(t[-1] - t[0])
             load = _final_load(rec, cfg, dims["rate_hz"])
             row["final_sphere_load_n"] = load
             out: Outcome = classify(t, rxyz, q, sxyz, length_m=dims["length_m"],

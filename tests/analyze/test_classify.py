@@ -152,3 +152,15 @@ def test_a_failure_that_happened_keeps_the_time_it_happened():
     out = _classify(tr)
     assert out.failure_mode == "slid_sideways"
     assert 0 < out.t_outcome_s < float(tr.t_s[-1])  # when the sphere left by the side
+
+
+def test_measured_duration_and_the_configured_limit_are_two_columns(tmp_path):
+    """A 20 s limit, a trial recorded for 8 s: duration_s (config) says 20, the measured
+    recorded_duration_s says 8 (they used to share one column, the measured one winning)."""
+    from climb.config import TrialConfig
+
+    cfg = TrialConfig().with_overrides({"duration_s": 20.0})
+    tr = scenario("climbed", duration_s=8.0, config=cfg)
+    row = analyze_file(write_trial(tmp_path / "t.mcap", tr))
+    assert row["duration_s"] == pytest.approx(20.0)
+    assert row["recorded_duration_s"] == pytest.approx(8.0)

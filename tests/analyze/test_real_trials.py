@@ -57,7 +57,7 @@ def test_labels_match_an_independent_criterion(recordings):
         else:
             assert row["outcome"] in ("slid", "tipped"), row
         assert row["flag_disagreements"] == 0  # the recorder's D2 flags match our geometry
-        assert row["duration_s"] > 1.0
+        assert row["recorded_duration_s"] > 1.0
 
 
 def test_at_least_one_of_each_kind(recordings):

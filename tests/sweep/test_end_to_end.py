@@ -44,11 +44,12 @@ def test_climb_sweep_smoke_real_trials(tmp_path):
     assert res.returncode == 0, res.stderr
     trials = pl.read_parquet(tmp_path / "trials.parquet")
     assert trials.height == 4
-    for col in ("control.strategy", "start.y0_m", "seed", "duration_s", "outcome", "sweep"):
+    for col in ("control.strategy", "start.y0_m", "seed", "duration_s", "recorded_duration_s",
+                "outcome", "sweep"):
         assert col in trials.columns
     assert set(trials["control.strategy"]) == {"baseline", "fa"}
     assert set(trials["status"]) == {"ok"}
-    assert trials["duration_s"].max() <= 1.5 + 1e-6
+    assert trials["recorded_duration_s"].max() <= trials["duration_s"].min() + 1e-6
     assert "report:" in res.stdout and "4 trials analysed" in res.stdout
     # re-running skips every trial and re-analyses
     again = run(["sweep", str(REPO / "data/experiments/smoke.toml"), "--out", str(tmp_path)])
