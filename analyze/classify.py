@@ -4,7 +4,7 @@ Never reads the recorder's own opinion (`trial` metadata ``termination_reason`` 
 ``recorder_outcome``); `analyze.metrics` only compares against it afterwards.
 
 Definitions (thresholds are the fields of `ClassifyConfig`, documented there and in
-README.md, "Outcome classification"). With the sphere centre s = (s_x, s_y) in the robot frame, the
+docs/analyze.md, "Outcome classification"). With the sphere centre s = (s_x, s_y) in the robot frame, the
 robot's tilt = angle between its z axis and the world's z axis (covers roll and pitch),
 and z_O = height of the robot frame origin (on the bottom plane) above the ground:
 

@@ -1,4 +1,4 @@
-"""Track-model validation table (the numbers the README quotes).
+"""Track-model validation table (the numbers docs/model.md quotes).
 
     python benchmarks/track_validation.py [--set robot.lateral_friction_ratio=0.5 ...]
 

@@ -89,7 +89,7 @@ class RobotConfig:
     length L can turn at all only if k < 2B/L (Steeds' criterion; 0.70 here); the paper's
     robot turned in Gazebo, so 0.5 is the default (validated in tests/record/test_tracks.py,
     swept in data/experiments/sensitivity.toml). 1.0 = isotropic, which pybullet solves in a
-    heading-dependent way (see README)."""
+    heading-dependent way (see docs/model.md)."""
     max_track_force_n: float = 500.0
     """Force limit of each belt drive and each sprocket motor (N, N·m / r)."""
     track_model: str = "belt"

@@ -1,5 +1,5 @@
 """Track-model validation experiments (used by tests/record/test_tracks.py and
-benchmarks/track_validation.py, which prints the table the README quotes).
+benchmarks/track_validation.py, which prints the table docs/model.md quotes).
 
 1. `flat_drive`: the robot alone on flat ground, sprocket commands (c_left, c_right),
    started at a given heading; measures forward speed, yaw rate and the turning centre

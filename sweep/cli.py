@@ -75,7 +75,7 @@ def add_parser(subparsers) -> None:
         "sweep", help="record and analyse a grid of trials from an experiment file",
         description="Record every trial of an experiment file (the cartesian product of its "
                     "[grid] lists over [base]) in parallel, resumably, then analyse them.")
-    p.add_argument("experiment", type=Path, help="experiment file (TOML; see README.md, 'Experiment files')")
+    p.add_argument("experiment", type=Path, help="experiment file (TOML; see docs/sweeps.md, 'Experiment files')")
     _add_common(p)
     p.add_argument("--dry-run", action="store_true",
                    help="validate the file and list the trials, record nothing")
