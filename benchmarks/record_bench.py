@@ -11,18 +11,21 @@
 3. Physics only: the same world from the same settled start, replaying the recorded
    commands open-loop (set_tracks + stepSimulation, nothing read or written). pybullet is
    deterministic, so this is exactly the same trajectory.
-Each is repeated and the medians are compared. Prints JSON: steps/s, ``overhead_percent``
-(full over physics only, the headline figure), its split into sensing + control
-(``sensing_control_percent``, 2 over 3) and recording (``recording_percent``, 1 over 2),
-and the CPU seconds the writer process used (it runs beside the simulation, on another
-core when one is free).
+Each is repeated, interleaved; the figures are given for the best (quietest) and the
+median repeat of each. Prints JSON: steps/s; ``overhead_percent`` (full over physics
+only, wall time, the headline figure); its split into ``sensing_control_percent`` (2 over
+3: readers, sensing and controller, which run without any recording) and
+``recording_percent`` (1 over 2: what recording adds); the CPU the recording costs the
+simulation process (``recording_cpu_in_simulation_percent``, CPU time of 1 minus 2, over
+the CPU time of 3) and the CPU of the writer process (``writer_process_cpu_percent``, same
+denominator; it runs beside the simulation, on another core when one is free).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import resource
+import os
 import statistics
 import sys
 import tempfile
@@ -70,7 +73,8 @@ def main() -> None:
     n_sub = control_substeps(cfg)
     period = n_sub * cfg.physics.timestep_s
     pert = draw_perturbation(cfg)
-    full, closed, bare, child_cpu = [], [], [], []
+    wall: dict[str, list[float]] = {"full": [], "closed_loop": [], "physics_only": []}
+    cpu: dict[str, list[float]] = {"full": [], "closed_loop": [], "physics_only": [], "writer": []}
     commands = None
     with tempfile.TemporaryDirectory() as tmp:
         for i in range(args.repeat):
@@ -78,47 +82,59 @@ def main() -> None:
             prestart()  # as run_trial: the writer process starts while the world settles
             with World(cfg) as w:
                 settle(w, cfg, pert)
-                cpu0 = resource.getrusage(resource.RUSAGE_CHILDREN)
-                t0 = time.perf_counter()
+                c0, t0 = time.process_time(), time.perf_counter()
                 writer = TrialRecorder(path)
+                w0 = _cpu_s(writer._child.proc.pid)
                 _loop(w, cfg, writer, n_sub, period, pert, None)
                 writer.close()
-                full.append(time.perf_counter() - t0)
-                cpu1 = resource.getrusage(resource.RUSAGE_CHILDREN)
-                child_cpu.append(cpu1.ru_utime + cpu1.ru_stime - cpu0.ru_utime - cpu0.ru_stime)
+                wall["full"].append(time.perf_counter() - t0)
+                cpu["full"].append(time.process_time() - c0)
+                cpu["writer"].append(_cpu_s(writer._child.proc.pid) - w0)
             if commands is None:
                 commands = [(c["c_left_rad_s"], c["c_right_rad_s"]) for c in read_trial(path).topic("/command").decoded()]
             with World(cfg) as w:
                 settle(w, cfg, pert)
-                t0 = time.perf_counter()
+                c0, t0 = time.process_time(), time.perf_counter()
                 _loop(w, cfg, NullRecorder(), n_sub, period, pert, None)
-                closed.append(time.perf_counter() - t0)
+                wall["closed_loop"].append(time.perf_counter() - t0)
+                cpu["closed_loop"].append(time.process_time() - c0)
             with World(cfg) as w:
                 settle(w, cfg, pert)
-                t0 = time.perf_counter()
+                c0, t0 = time.process_time(), time.perf_counter()
                 for cl, cr in commands[:-1]:
                     w.set_tracks(cl, cr)
                     for _ in range(n_sub):
                         w.step()
-                bare.append(time.perf_counter() - t0)
+                wall["physics_only"].append(time.perf_counter() - t0)
+                cpu["physics_only"].append(time.process_time() - c0)
     steps = (len(commands) - 1) * n_sub
-    f, c, b = statistics.median(full), statistics.median(closed), statistics.median(bare)
+
+    def figures(pick) -> dict[str, float]:
+        f, c, b = pick(wall["full"]), pick(wall["closed_loop"]), pick(wall["physics_only"])
+        cf, cc, cb = pick(cpu["full"]), pick(cpu["closed_loop"]), pick(cpu["physics_only"])
+        return {"physics_only_steps_per_s": round(steps / b), "recording_steps_per_s": round(steps / f),
+                "overhead_percent": round(100 * (f / b - 1), 1),
+                "sensing_control_percent": round(100 * (c / b - 1), 1),
+                "recording_percent": round(100 * (f / c - 1), 1),
+                "recording_cpu_in_simulation_percent": round(100 * (cf - cc) / cb, 1),
+                "writer_process_cpu_percent": round(100 * pick(cpu["writer"]) / cb, 1)}
+
     print(json.dumps({
-        "trial": {"strategy": args.strategy, "control_rate_hz": cfg.control.rate_hz, "y0_m": args.y0, "sim_s": steps * cfg.physics.timestep_s,
-                  "physics_steps": steps, "control_steps": len(commands)},
-        "physics_only_steps_per_s": round(steps / b),
-        "recording_steps_per_s": round(steps / f),
-        "recording_over_physics": round(f / b, 3),
-        "overhead_percent": round(100 * (f / b - 1), 1),
-        "sensing_control_percent": round(100 * (c / b - 1), 1),
-        "recording_percent": round(100 * (f / c - 1), 1),
-        "writer_process_cpu_s": round(statistics.median(child_cpu), 3),
-        "wall_s": {"full": [round(x, 3) for x in full], "closed_loop": [round(x, 3) for x in closed],
-                   "physics_only": [round(x, 3) for x in bare]},
-        "real_time_factor_physics": round(steps * cfg.physics.timestep_s / b, 1),
-        "real_time_factor_recording": round(steps * cfg.physics.timestep_s / f, 1),
+        "trial": {"strategy": args.strategy, "control_rate_hz": cfg.control.rate_hz, "y0_m": args.y0,
+                  "sim_s": steps * cfg.physics.timestep_s, "physics_steps": steps, "control_steps": len(commands)},
+        "best": figures(min),
+        "median": figures(statistics.median),
+        "wall_s": {k: [round(x, 3) for x in v] for k, v in wall.items()},
+        "cpu_s": {k: [round(x, 3) for x in v] for k, v in cpu.items()},
+        "load_average_1min_after": round(os.getloadavg()[0], 2),
         "repeats": args.repeat,
     }, indent=2))
+
+
+def _cpu_s(pid: int) -> float:
+    """CPU seconds (user + system) a process has used so far (Linux /proc)."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
 if __name__ == "__main__":

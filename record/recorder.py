@@ -50,8 +50,9 @@ from typing import Any
 from climb.errors import TrialFileError
 from climb.trialfile import PART_SUFFIX
 
-#: Wall time (s) the simulation keeps handed-over messages before sending them.
-BATCH_S = 0.1
+#: Wall time (s) the simulation keeps handed-over messages before sending them (small, so
+#: that little is left for the writer to do when the trial ends).
+BATCH_S = 0.02
 #: Pipe buffer asked for (bytes; Linux caps it at /proc/sys/fs/pipe-max-size): several
 #: seconds of simulated 60 Hz steps, so the simulation does not wait for the child.
 PIPE_BYTES = 1 << 20
