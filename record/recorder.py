@@ -13,7 +13,7 @@ sequence numbers, chunking rule): the file's contract is unchanged, only the pro
 writes it moved.
 
 Crash safety, unchanged in effect (at most about one second lost):
-- the simulation sends what it was handed at least every `BATCH_S` (0.1 s); the child's
+- the simulation sends what it was handed at least every `BATCH_S` (0.02 s); the child's
   `TrialWriter` closes a chunk within `flush_interval_s` of each write (and fsyncs it);
 - the child ignores SIGINT/SIGTERM (the parent turns those into a clean ``interrupted``
   end and then closes the file); if the parent dies (SIGKILL), the child reads what
