@@ -59,6 +59,13 @@ PIPE_BYTES = 1 << 20
 #: Idle writer processes kept per process for later trials.
 MAX_IDLE = 2
 
+#: Environment variable choosing where a trial is encoded and written: ``process`` (the
+#: default: a writer process beside the simulation) or ``inline`` (in the simulation
+#: process, as before the writer process existed). Sweep workers that fill every core
+#: use ``inline`` (sweep/backends.py): a writer process only helps when a core is free.
+WRITER_ENV = "CLIMB_RECORD_WRITER"
+WRITER_MODES = ("process", "inline")
+
 _HEADER = struct.Struct("<I")
 _SPEC, _STEP, _MSG, _META, _ATTACH, _CLOSE, _ABORT = range(7)
 
@@ -129,7 +136,10 @@ def _give_back(child: _Child) -> None:
 
 
 def prestart() -> None:
-    """Start an idle writer process now (its imports run while the caller works)."""
+    """Start an idle writer process now (its imports run while the caller works); nothing
+    when trials are written inline (`WRITER_ENV`)."""
+    if os.environ.get(WRITER_ENV) == "inline":
+        return
     with _idle_lock:
         if _idle:
             return
@@ -162,6 +172,61 @@ os.register_at_fork(after_in_child=_forget_after_fork)
 atexit.register(_close_idle)
 
 
+# ------------------------------------------------------------------------ building + writing
+class _Writing:
+    """Builds one trial's messages with `record.messages_out` and writes them with
+    `climb.trialfile.TrialWriter` (and to the live view, if any): in the writer process,
+    or inline in the simulation process. The one place the per-step topics are listed."""
+
+    def __init__(self, path: str, flush_interval_s: float, chunk_size: int,
+                 view: dict[str, Any] | None) -> None:
+        from climb.trialfile import TrialWriter
+        from record import messages_out
+
+        self.mo = messages_out
+        self.writer = TrialWriter(path, flush_interval_s=flush_interval_s, chunk_size=chunk_size)
+        self.view = _open_view(view) if view else None
+
+    def emit(self, topic: str, t_ns: int, obj: dict) -> None:
+        data = self.writer.write(topic, t_ns, obj)
+        if self.view is not None:
+            self.view.add(topic, t_ns, data)
+            if self.view.failed:
+                self.view = None
+
+    def step(self, t_ns, origin, q, lin, ang, s_pos, s_q, s_lin, s_ang, contacts, obs, strategy, cmd) -> None:
+        mo, emit = self.mo, self.emit
+        emit("/tf", t_ns, mo.frame_transform(t_ns, "robot", origin, q))
+        emit("/tf", t_ns, mo.frame_transform(t_ns, "sphere", s_pos, s_q))
+        emit("/robot/state", t_ns, mo.body_state(t_ns, "robot", origin, q, lin, ang))
+        emit("/sphere/state", t_ns, mo.body_state(t_ns, "sphere", s_pos, s_q, s_lin, s_ang))
+        emit("/contacts", t_ns, mo.contacts_msg(t_ns, contacts, obs))
+        emit("/stability", t_ns, mo.stability_msg(t_ns, obs))
+        emit("/command", t_ns, mo.command_msg(t_ns, strategy, cmd))
+
+    def metadata(self, name: str, data: dict[str, str]) -> None:
+        self.writer.add_metadata(name, data)
+        if self.view is not None:
+            self.view.add_metadata(name, data)
+
+    def attachment(self, name: str, media_type: str, data: bytes, log_time_ns: int) -> None:
+        self.writer.add_attachment(name, media_type, data, log_time_ns)
+        if self.view is not None:
+            self.view.add_attachment(name, data)
+
+    def end(self, close: bool) -> Path:
+        path = self.writer.close() if close else self.writer.abort()
+        if self.view is not None:
+            self.view.close()
+            self.view = None
+        return path
+
+    def keep_what_was_written(self) -> None:
+        """The simulation died: close the open chunk and fsync, leave the .part as it is."""
+        self.writer.flush()
+        os.fsync(self.writer._fh.fileno())
+
+
 # ------------------------------------------------------------------------ the simulation side
 class TrialRecorder:
     """The simulation side. API of `climb.trialfile.TrialWriter` (``write``,
@@ -169,15 +234,21 @@ class TrialRecorder:
     ``message_count``) plus `step`, which takes one control step's values and stands for
     its seven messages.
 
-    `view`: ``None``, or a dict for `replay.live.LiveView` (``{"save": PATH}``,
-    ``{"url": URL}``, ``{"spawn": True}``): what the writer process also streams to rerun.
+    `view`: ``None``, or a dict for `replay.live.LiveView` (``{"save": PATH}`` or
+    ``{"url": URL}``): what is also streamed to rerun. `writer`: ``process`` or
+    ``inline`` (default: the `WRITER_ENV` environment variable, else ``process``).
+    Messages, file and crash safety are the same in both modes.
     """
 
     def __init__(self, path: str | Path, *, flush_interval_s: float = 1.0,
-                 chunk_size: int = 512 * 1024, view: dict[str, Any] | None = None) -> None:
+                 chunk_size: int = 512 * 1024, view: dict[str, Any] | None = None,
+                 writer: str | None = None) -> None:
         from record.control import Command
         from record.sense import Observation, RawContact
 
+        self.mode = writer or os.environ.get(WRITER_ENV) or "process"
+        if self.mode not in WRITER_MODES:
+            raise TrialFileError(f"{WRITER_ENV}={self.mode!r}: expected one of {', '.join(WRITER_MODES)}")
         self.path = Path(path)
         self.part_path = self.path.with_name(self.path.name + PART_SUFFIX)
         if not flush_interval_s > 0:
@@ -187,6 +258,13 @@ class TrialRecorder:
             os.close(os.open(self.part_path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644))
         except OSError as exc:
             raise TrialFileError(f"{self.part_path}: cannot create ({exc.strerror})") from exc
+        self._count = 0
+        self.closed = False
+        if self.mode == "inline":
+            self._inline = _Writing(str(self.path), flush_interval_s, chunk_size, view)
+            self.step = self._inline.step  # type: ignore[method-assign]  # no packing at all
+            return
+        self._inline = None
         self._contact = _getter(_fields(RawContact))
         obs_names = tuple(n for n in _fields(Observation) if n != "frame")
         self._obs = _getter(obs_names)
@@ -200,9 +278,12 @@ class TrialRecorder:
                 "chunk_size": chunk_size, "view": view, "obs_fields": obs_names}
         self._ops: list[tuple] = [(_SPEC, spec)]
         self._sent_at = time.monotonic()
-        self.message_count = 0
-        self.closed = False
         self._send()
+
+    @property
+    def message_count(self) -> int:
+        """Messages handed to the recorder so far."""
+        return self._inline.writer.message_count if self._inline is not None else self._count
 
     # ------------------------------------------------------------ hot path
     def step(self, t_ns: int, origin, q, lin, ang, s_pos, s_q, s_lin, s_ang, contacts, obs,
@@ -213,28 +294,38 @@ class TrialRecorder:
         c = self._contact
         self._ops.append((_STEP, t_ns, origin, q, lin, ang, s_pos, s_q, s_lin, s_ang,
                           [c(k) for k in contacts], self._obs(obs), strategy, self._cmd(cmd)))
-        self.message_count += 7
+        self._count += 7
         if time.monotonic() - self._sent_at >= BATCH_S:
             self._send()
 
     def write(self, topic: str, log_time_ns: int, obj: dict[str, Any]) -> None:
         """One message (a JSON-ready dict), as `TrialWriter.write`."""
+        if self._inline is not None:
+            self._inline.emit(topic, log_time_ns, obj)
+            return
         self._ops.append((_MSG, topic, log_time_ns, obj))
-        self.message_count += 1
+        self._count += 1
         if time.monotonic() - self._sent_at >= BATCH_S:
             self._send()
 
     # ------------------------------------------------------------ rare records
     def add_metadata(self, name: str, data: dict[str, str]) -> None:
-        self._ops.append((_META, name, {k: str(v) for k, v in data.items()}))
+        data = {k: str(v) for k, v in data.items()}
+        if self._inline is not None:
+            return self._inline.metadata(name, data)
+        self._ops.append((_META, name, data))
         self._send()
 
     def add_attachment(self, name: str, media_type: str, data: bytes, log_time_ns: int = 0) -> None:
+        if self._inline is not None:
+            return self._inline.attachment(name, media_type, bytes(data), log_time_ns)
         self._ops.append((_ATTACH, name, media_type, bytes(data), log_time_ns))
         self._send()
 
     def flush(self) -> None:
-        """Hand everything written so far to the writer process now."""
+        """Hand everything written so far to the writer process (or the OS) now."""
+        if self._inline is not None:
+            return self._inline.writer.flush()
         self._send()
 
     # ------------------------------------------------------------ plumbing
@@ -253,6 +344,9 @@ class TrialRecorder:
     def _end(self, op: int) -> Path:
         if self.closed:
             return self.path if op == _CLOSE else self.part_path
+        if self._inline is not None:
+            self.closed = True
+            return self._inline.end(close=op == _CLOSE)
         self._ops.append((op,))
         self._send()
         self.closed = True
@@ -301,79 +395,52 @@ def _child() -> int:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent ends the trial and closes us
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
     from climb.geometry import RobotFrame
-    from climb.trialfile import TrialWriter
-    from record import messages_out as mo
     from record.control import Command
     from record.sense import Observation, RawContact
 
     status = sys.stdout.buffer
-    writer: TrialWriter | None = None
-    view = None
+    trial: _Writing | None = None
     obs_fields: tuple[str, ...] = ()
-
-    def emit(topic: str, t_ns: int, obj: dict) -> None:
-        data = writer.write(topic, t_ns, obj)
-        if view is not None:
-            view.add(topic, t_ns, data)
-
     try:
         while True:
             try:
                 payload = _read_exact(0, _HEADER.unpack(_read_exact(0, _HEADER.size))[0])
             except EOFError:  # the parent is gone: keep every chunk, leave a crashed .part
-                if writer is None:
+                if trial is None:
                     return 0
-                writer.flush()
-                os.fsync(writer._fh.fileno())
+                trial.keep_what_was_written()
                 return 3
             for op in pickle.loads(payload):
                 kind = op[0]
                 if kind == _STEP:
                     (_, t_ns, origin, q, lin, ang, s_pos, s_q, s_lin, s_ang, rows, obs_row,
                      strategy, cmd_row) = op
-                    contacts = [RawContact(*r) for r in rows]
                     obs = Observation(frame=RobotFrame(origin, q), **dict(zip(obs_fields, obs_row)))
-                    cmd = Command(*cmd_row)
-                    emit("/tf", t_ns, mo.frame_transform(t_ns, "robot", origin, q))
-                    emit("/tf", t_ns, mo.frame_transform(t_ns, "sphere", s_pos, s_q))
-                    emit("/robot/state", t_ns, mo.body_state(t_ns, "robot", origin, q, lin, ang))
-                    emit("/sphere/state", t_ns, mo.body_state(t_ns, "sphere", s_pos, s_q, s_lin, s_ang))
-                    emit("/contacts", t_ns, mo.contacts_msg(t_ns, contacts, obs))
-                    emit("/stability", t_ns, mo.stability_msg(t_ns, obs))
-                    emit("/command", t_ns, mo.command_msg(t_ns, strategy, cmd))
+                    trial.step(t_ns, origin, q, lin, ang, s_pos, s_q, s_lin, s_ang,
+                               [RawContact(*r) for r in rows], obs, strategy, Command(*cmd_row))
                 elif kind == _MSG:
-                    emit(op[1], op[2], op[3])
+                    trial.emit(op[1], op[2], op[3])
                 elif kind == _SPEC:
                     spec = op[1]
                     obs_fields = tuple(spec["obs_fields"])
-                    writer = TrialWriter(spec["path"], flush_interval_s=spec["flush_interval_s"],
-                                         chunk_size=spec["chunk_size"])
-                    view = _open_view(spec["view"]) if spec.get("view") else None
+                    trial = _Writing(spec["path"], spec["flush_interval_s"], spec["chunk_size"],
+                                     spec.get("view"))
                 elif kind == _META:
-                    writer.add_metadata(op[1], op[2])
-                    if view is not None:
-                        view.add_metadata(op[1], op[2])
+                    trial.metadata(op[1], op[2])
                 elif kind == _ATTACH:
-                    writer.add_attachment(op[1], op[2], op[3], op[4])
-                    if view is not None:
-                        view.add_attachment(op[1], op[3])
+                    trial.attachment(op[1], op[2], op[3], op[4])
                 elif kind in (_CLOSE, _ABORT):
-                    path = writer.close() if kind == _CLOSE else writer.abort()
-                    writer = None
-                    if view is not None:
-                        view.close()
-                        view = None
+                    path = trial.end(close=kind == _CLOSE)
+                    trial = None
                     status.write(f"ok {path}\n".encode())
                     status.flush()
-                if view is not None and view.failed:
-                    view = None
     except Exception as exc:  # one line for the parent, which raises TrialFileError
         text = " ".join(str(exc).split())[:300]
         status.write(f"error {type(exc).__name__}: {text}\n".encode())
         status.flush()
-        if writer is not None:
+        if trial is not None:
             try:
-                writer.abort()
+                trial.writer.abort()
             except Exception:
                 pass
         return 1

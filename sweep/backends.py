@@ -26,6 +26,7 @@ from pathlib import Path
 from typing import Iterator, Protocol
 
 from climb.errors import SweepError
+from record.recorder import WRITER_ENV
 from sweep.jobs import TrialResult, run_job
 
 RAY_INSTALL_HINT = "Ray is not installed: pip install climb[ray] (or pip install 'ray[default]')"
@@ -100,7 +101,10 @@ class LocalBackend:
         self._pool = ProcessPoolExecutor(max_workers=min(self.workers, len(jobs)),
                                          mp_context=ctx, initializer=_ignore_sigint)
         try:
-            with _worker_env(SINGLE_THREAD_ENV):  # workers start (spawn) on submit
+            env = dict(SINGLE_THREAD_ENV)
+            if self.workers >= (os.cpu_count() or 1):  # every core runs a trial: a writer
+                env[WRITER_ENV] = "inline"             # process would only add work
+            with _worker_env(env):  # workers start (spawn) on submit
                 by_future: dict[Future, Job] = {
                     self._pool.submit(run_job, j.cfg_json, str(out_dir), trial_fn): j
                     for j in jobs}
@@ -138,7 +142,9 @@ def _import_ray():
 
 
 def ray_job(cfg_json: str, trial_fn: str) -> tuple[TrialResult, bytes]:
-    """Run one trial on a Ray worker in a scratch folder; return its result and file bytes."""
+    """Run one trial on a Ray worker in a scratch folder; return its result and file bytes.
+    Ray gives each task one CPU of a full cluster, so the trial is written inline."""
+    os.environ.setdefault(WRITER_ENV, "inline")
     with tempfile.TemporaryDirectory(prefix="climb-ray-") as tmp:
         result = run_job(cfg_json, tmp, trial_fn)
         data = (Path(tmp) / result.file_name).read_bytes() if result.ok else b""

@@ -79,3 +79,21 @@ def test_bad_view_options_are_one_line_errors(tmp_path: Path, extra: list[str], 
     assert res.returncode == 2
     assert "Traceback" not in res.stderr and words in res.stderr
     assert not list(tmp_path.glob("*.mcap*"))
+
+
+@pytest.mark.slow
+def test_inline_writer_writes_the_same_file(tmp_path: Path) -> None:
+    """CLIMB_RECORD_WRITER=inline (sweep workers on full cores) and the default writer
+    process give the same messages and metadata."""
+    import os
+
+    env = dict(os.environ, CLIMB_RECORD_WRITER="inline")
+    res = subprocess.run([CLIMB, *ARGS, "--out", str(tmp_path / "inline")], capture_output=True,
+                         text=True, timeout=300, env=env)
+    assert res.returncode == 0, res.stderr
+    a = read_trial(Path(res.stdout.strip().splitlines()[-1]))
+    b = read_trial(_record(tmp_path / "process"))
+    for t in a.topics:
+        assert a.topics[t].data == b.topics[t].data, t
+    strip = lambda m: {k: v for k, v in m.items() if k != "wall_time_s"}  # noqa: E731
+    assert {k: strip(v) for k, v in a.metadata.items()} == {k: strip(v) for k, v in b.metadata.items()}
