@@ -66,6 +66,8 @@ def main() -> None:
     ap.add_argument("--duration", type=float, default=20.0)
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--rate", type=float, default=None, help="control (= log) rate, Hz (default: config)")
+    ap.add_argument("--writer", choices=("process", "inline"), default="process",
+                    help="record.recorder writer mode (default: process, as climb record)")
     args = ap.parse_args()
     cfg = TrialConfig().with_overrides({"control.strategy": args.strategy, "start.y0_m": args.y0,
                                         "duration_s": args.duration, "stop_early": False,
@@ -79,17 +81,19 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         for i in range(args.repeat):
             path = Path(tmp) / f"bench{i}.mcap"
-            prestart()  # as run_trial: the writer process starts while the world settles
+            if args.writer == "process":
+                prestart()  # as run_trial: the writer process starts while the world settles
             with World(cfg) as w:
                 settle(w, cfg, pert)
                 c0, t0 = time.process_time(), time.perf_counter()
-                writer = TrialRecorder(path)
-                w0 = _cpu_s(writer._child.proc.pid)
+                writer = TrialRecorder(path, writer=args.writer)
+                pid = writer._child.proc.pid if args.writer == "process" else None
+                w0 = _cpu_s(pid) if pid else 0.0
                 _loop(w, cfg, writer, n_sub, period, pert, None)
                 writer.close()
                 wall["full"].append(time.perf_counter() - t0)
                 cpu["full"].append(time.process_time() - c0)
-                cpu["writer"].append(_cpu_s(writer._child.proc.pid) - w0)
+                cpu["writer"].append(_cpu_s(pid) - w0 if pid else 0.0)
             if commands is None:
                 commands = [(c["c_left_rad_s"], c["c_right_rad_s"]) for c in read_trial(path).topic("/command").decoded()]
             with World(cfg) as w:
@@ -120,6 +124,7 @@ def main() -> None:
                 "writer_process_cpu_percent": round(100 * pick(cpu["writer"]) / cb, 1)}
 
     print(json.dumps({
+        "writer": args.writer,
         "trial": {"strategy": args.strategy, "control_rate_hz": cfg.control.rate_hz, "y0_m": args.y0,
                   "sim_s": steps * cfg.physics.timestep_s, "physics_steps": steps, "control_steps": len(commands)},
         "best": figures(min),
