@@ -1,0 +1,105 @@
+"""Where a control step's time goes: per-stage microseconds on one recorded trial.
+
+    python benchmarks/record_profile.py [--duration 20] [--y0 -0.1425]
+
+Re-runs the loop of `record.runner._loop` stage by stage on the default config (fa,
+60 Hz) and times each stage with perf_counter: reading poses and velocities, reading
+the contact set (`World.contacts`), sensing (`record.sense.observe`), the controller,
+building the seven per-step dicts (`record.messages_out`), encoding them (orjson),
+writing them with mcap's writer (`climb.trialfile.TrialWriter.write` minus the encoding),
+handing the step over to the writer process (`record.recorder.TrialRecorder.step`, with
+its batched pipe writes), and the physics (set_tracks + the physics steps). Prints one
+line per stage: total ms and µs per control step. Single run: noisy on a busy machine.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+import orjson  # noqa: E402
+
+from climb.config import TrialConfig  # noqa: E402
+from climb.trialfile import TrialWriter  # noqa: E402
+from record import messages_out as mo  # noqa: E402
+from record.control import make_controller  # noqa: E402
+from record.recorder import TrialRecorder  # noqa: E402
+from record.runner import control_substeps, draw_perturbation, settle  # noqa: E402
+from record.sense import observe  # noqa: E402
+from record.world import World  # noqa: E402
+
+STAGES = ("read poses", "read contacts", "sense", "control", "build dicts", "encode (orjson)",
+          "mcap add_message", "hand-over (process)", "physics")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--duration", type=float, default=20.0)
+    ap.add_argument("--y0", type=float, default=-0.1425)
+    args = ap.parse_args()
+    cfg = TrialConfig().with_overrides({"control.strategy": "fa", "start.y0_m": args.y0,
+                                        "duration_s": args.duration, "stop_early": False})
+    n_sub = control_substeps(cfg)
+    period_ns = round(n_sub * cfg.physics.timestep_s * 1e9)
+    acc = dict.fromkeys(STAGES, 0.0)
+    pc = time.perf_counter
+    with tempfile.TemporaryDirectory() as tmp, World(cfg) as w:
+        settle(w, cfg, draw_perturbation(cfg))
+        writer = TrialWriter(Path(tmp) / "a.mcap")
+        handover = TrialRecorder(Path(tmp) / "b.mcap")
+        geom, rc, cc = w.geom, cfg.robot, cfg.control
+        ctrl = make_controller(cc, rc.length_m)
+        n = int(cfg.duration_s * 1e9 // period_ns) + 1
+        for k in range(n):
+            t_ns = k * period_ns
+            t0 = pc()
+            com, q = w.robot_com()
+            lin, ang = w.robot_velocity()
+            s_pos, s_q = w.sphere_pose()
+            s_lin, s_ang = w.sphere_velocity()
+            t1 = pc()
+            contacts = w.contacts()
+            t2 = pc()
+            obs = observe(t_ns * 1e-9, contacts, com, q, s_pos, com_height_m=geom.com_height_m,
+                          length_m=rc.length_m, width_m=rc.width_m, region_b_m=cc.region_b_m)
+            t3 = pc()
+            cmd = ctrl.step(obs)
+            t4 = pc()
+            o = obs.frame.origin
+            msgs = [("/tf", mo.frame_transform(t_ns, "robot", o, q)),
+                    ("/tf", mo.frame_transform(t_ns, "sphere", s_pos, s_q)),
+                    ("/robot/state", mo.body_state(t_ns, "robot", o, q, lin, ang)),
+                    ("/sphere/state", mo.body_state(t_ns, "sphere", s_pos, s_q, s_lin, s_ang)),
+                    ("/contacts", mo.contacts_msg(t_ns, contacts, obs)),
+                    ("/stability", mo.stability_msg(t_ns, obs)),
+                    ("/command", mo.command_msg(t_ns, "fa", cmd))]
+            t5 = pc()
+            for _, m in msgs:
+                orjson.dumps(m)
+            t6 = pc()
+            for topic, m in msgs:
+                writer.write(topic, t_ns, m)
+            t7 = pc()
+            handover.step(t_ns, o, q, lin, ang, s_pos, s_q, s_lin, s_ang, contacts, obs, "fa", cmd)
+            t8 = pc()
+            w.set_tracks(cmd.c_left_rad_s, cmd.c_right_rad_s)
+            for _ in range(n_sub):
+                w.step()
+            t9 = pc()
+            for stage, dt in zip(STAGES, (t1 - t0, t2 - t1, t3 - t2, t4 - t3, t5 - t4, t6 - t5,
+                                          (t7 - t6) - (t6 - t5), t8 - t7, t9 - t8)):
+                acc[stage] += dt
+        writer.close()
+        handover.close()
+    print(f"{n} control steps of {n_sub} physics steps ({cfg.control.rate_hz:g} Hz)")
+    for stage, total in acc.items():
+        print(f"{stage:22s} {total * 1e3:8.1f} ms  {total / n * 1e6:7.1f} us/step")
+
+
+if __name__ == "__main__":
+    main()
