@@ -9,7 +9,8 @@ building the seven per-step dicts (`record.messages_out`), encoding them (orjson
 writing them with mcap's writer (`climb.trialfile.TrialWriter.write` minus the encoding),
 handing the step over to the writer process (`record.recorder.TrialRecorder.step`, with
 its batched pipe writes), and the physics (set_tracks + the physics steps). Prints one
-line per stage: total ms and µs per control step. Single run: noisy on a busy machine.
+line per stage: total ms and µs per control step. Single run: noisy on a busy machine;
+``--cpu`` times the stages with the process's CPU time instead.
 """
 
 from __future__ import annotations
@@ -41,13 +42,16 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--duration", type=float, default=20.0)
     ap.add_argument("--y0", type=float, default=-0.1425)
+    ap.add_argument("--cpu", action="store_true",
+                    help="time each stage with process CPU time instead of wall time (less "
+                         "sensitive to other load; the writer process's own CPU is not counted)")
     args = ap.parse_args()
     cfg = TrialConfig().with_overrides({"control.strategy": "fa", "start.y0_m": args.y0,
                                         "duration_s": args.duration, "stop_early": False})
     n_sub = control_substeps(cfg)
     period_ns = round(n_sub * cfg.physics.timestep_s * 1e9)
     acc = dict.fromkeys(STAGES, 0.0)
-    pc = time.perf_counter
+    pc = time.process_time if args.cpu else time.perf_counter
     with tempfile.TemporaryDirectory() as tmp, World(cfg) as w:
         settle(w, cfg, draw_perturbation(cfg))
         writer = TrialWriter(Path(tmp) / "a.mcap")
@@ -96,7 +100,8 @@ def main() -> None:
                 acc[stage] += dt
         writer.close()
         handover.close()
-    print(f"{n} control steps of {n_sub} physics steps ({cfg.control.rate_hz:g} Hz)")
+    print(f"{n} control steps of {n_sub} physics steps ({cfg.control.rate_hz:g} Hz), "
+          f"{'CPU' if args.cpu else 'wall'} time")
     for stage, total in acc.items():
         print(f"{stage:22s} {total * 1e3:8.1f} ms  {total / n * 1e6:7.1f} us/step")
 
