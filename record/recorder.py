@@ -84,8 +84,12 @@ class _Child:
     """One ``python -m record.recorder --child`` process and its two pipes."""
 
     def __init__(self) -> None:
+        env = dict(os.environ)  # the child imports this very tree, installed or not
+        root = str(Path(__file__).resolve().parents[1])
+        env["PYTHONPATH"] = os.pathsep.join(p for p in (root, env.get("PYTHONPATH")) if p)
         self.proc = subprocess.Popen([sys.executable, "-m", "record.recorder", "--child"],
-                                     stdin=subprocess.PIPE, stdout=subprocess.PIPE, close_fds=True)
+                                     stdin=subprocess.PIPE, stdout=subprocess.PIPE, close_fds=True,
+                                     env=env)
         self.fd = self.proc.stdin.fileno()
         try:
             import fcntl
