@@ -10,8 +10,9 @@ engine, so each row reads "pybullet vs MuJoCo" for the same setting:
 4. failure modes (analyze's ``failure_mode`` of the trials that did not climb);
 5. mechanisms, per engine, strategy and outcome at the base config: median load on the
    sphere in the final window, sphere and robot travel, maximum tilt, motion switches and
-   the share of time in each motion. When analyze/ wrote ``motions.csv`` (the sensing
-   helper's motion-mechanism table) the sweep folder has it for every trial.
+   the share of time in each motion;
+6. the motion mechanisms (analyze.motions, the table of ``motions.csv``) per engine at the
+   base config: what each commanded motion did to P2, the yaw, the pivot, the load.
 """
 
 from __future__ import annotations
@@ -138,6 +139,24 @@ def engine_tables(trials: pl.DataFrame, experiment: Experiment) -> list[tuple[st
                    "Medians per engine, strategy and outcome (motion shares: means). Load on the "
                    "sphere: analyze's median robot–sphere normal force over the final window (the "
                    "robot weighs 191.6 N); travel: XY displacement first to last sample.", header, rows))
+    # 6. motions per engine (analyze.motions), base config
+    try:
+        from analyze import motions
+    except ImportError:  # pragma: no cover - analyze without the motions table
+        motions = None
+    if motions is not None and "m1_n_steps" in base.columns:
+        table = motions.motions_table(base, by=(ENGINE, "strategy"))
+        if table.height:
+            cols = list(motions.SUMMARY_COLUMNS)
+            srows = motions.summary_rows(table.drop(ENGINE))
+            engines_col = table[ENGINE].to_list()
+            header = ["engine", *cols]
+            rows = [[e, *("" if r.get(c) is None else str(r.get(c)) for c in cols)]
+                    for e, r in zip(engines_col, srows)]
+            tables.append(("Motion mechanisms per engine (base config; analyze.motions)",
+                           "What each commanded motion did, pooled over the trials of each engine "
+                           "and strategy (95 % cluster-bootstrap intervals, the trial as unit); "
+                           "columns as in analyze's motions.csv.", header, rows))
     return tables
 
 
