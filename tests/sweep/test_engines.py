@@ -1,0 +1,52 @@
+"""The engines side-by-side section of the sweep report (sweep/engines.py), on a small
+hand-made trials table: one column per engine, one-at-a-time slices, counts right."""
+
+import polars as pl
+
+from sweep.engines import engine_comparison, engine_tables, parameter_slices
+from sweep.experiment import load_experiment
+
+
+def _experiment(tmp_path):
+    p = tmp_path / "e.toml"
+    p.write_text('name = "e"\n[[grid]]\n"physics.engine" = ["pybullet", "mujoco"]\n'
+                 '"robot.lateral_friction_ratio" = [0.5, 1.0]\n"control.strategy" = ["baseline", "fa"]\n'
+                 '"start.y0_m" = [-0.1425, 0.0]\nseed = [0]\n')
+    return load_experiment(p)
+
+
+def _trials(exp):
+    rows = []
+    for c in exp.configs:
+        climbed = (c.physics.engine == "pybullet") == (c.control.strategy == "baseline")
+        rows.append({"trial_id": c.trial_id, "physics.engine": c.physics.engine,
+                     "robot.lateral_friction_ratio": c.robot.lateral_friction_ratio,
+                     "control.strategy": c.control.strategy, "strategy": c.control.strategy,
+                     "start.y0_m": c.start.y0_m, "seed": c.seed, "status": "ok",
+                     "outcome": "climbed" if climbed else "slid",
+                     "failure_mode": None if climbed else "riding_sphere",
+                     "t_outcome_s": 5.0 if climbed else 20.0, "final_sphere_load_n": 0.0 if climbed else 150.0,
+                     "sphere_travel_m": 0.5, "robot_travel_m": 0.4, "max_tilt_rad": 0.3, "motion_switches": 0,
+                     "share_motion_1": 0.0, "share_motion_2": 0.0, "share_motion_3": 0.0})
+    return pl.DataFrame(rows)
+
+
+def test_slices_hold_the_other_parameters_at_base(tmp_path):
+    exp = _experiment(tmp_path)
+    slices = parameter_slices(_trials(exp), exp)
+    assert [(f, v, d.height) for f, v, d in slices] == [("base config", "", 8),
+                                                          ("robot.lateral_friction_ratio", 1.0, 8)]
+
+
+def test_tables_put_the_engines_side_by_side(tmp_path):
+    exp = _experiment(tmp_path)
+    tables = {t[0]: t for t in engine_tables(_trials(exp), exp)}
+    _, _, header, rows = tables["Success per setting, engines side by side"]
+    assert header[2:] == ["pybullet: climbed (95 % CI)", "mujoco: climbed (95 % CI)"]
+    base = {r[1]: r[2:] for r in rows if r[0] == "base config"}
+    assert base["baseline"][0].startswith("2/2") and base["baseline"][1].startswith("0/2")
+    assert base["fa"][0].startswith("0/2") and base["fa"][1].startswith("2/2")
+    _, _, header, rows = tables["Failure modes (base config)"]
+    assert ["baseline", "riding_sphere", "0", "2"] in rows and ["fa", "riding_sphere", "2", "0"] in rows
+    md, html = engine_comparison(_trials(exp), exp)
+    assert "### Per offset (base config)" in md and "<table>" in html
