@@ -30,8 +30,11 @@ from typing import Any, get_type_hints
 
 from climb.errors import ConfigError
 
-#: Strategies the recorder knows. `fa` is the paper's Fig. 7 exactly as written;
-#: `baseline` drives both tracks forward; `fa_dwell` is ours (see record/control.py).
+#: The built-in strategies (registered in `climb.strategy.BUILTIN`). `fa` is the paper's
+#: Fig. 7 exactly as written; `baseline` drives both tracks forward; `fa_dwell` is ours (see
+#: record/control.py). ``control.strategy`` also accepts a name registered by a package
+#: (entry point group ``climb.strategies``) and a reference ``FILE.py:Class`` or
+#: ``package.module:Class`` (see climb/strategy.py).
 STRATEGIES = ("baseline", "fa", "fa_dwell")
 FRICTION_MODELS = ("pyramid", "cone")
 TRACK_MODELS = ("belt", "wheels")
@@ -186,7 +189,8 @@ class ControlConfig:
     """The strategy and its rate."""
 
     strategy: str = "fa"
-    """baseline | fa (paper Fig. 7 as written) | fa_dwell (ours: fa plus a minimum dwell)."""
+    """baseline | fa (paper Fig. 7 as written) | fa_dwell (ours: fa plus a minimum dwell) |
+    a registered name | FILE.py:Class | package.module:Class (climb/strategy.py)."""
     omega_rad_s: float = 3.0
     """v: sprocket angular velocity command (paper: 3 rad/s)."""
     rate_hz: float = 60.0
@@ -204,7 +208,13 @@ class ControlConfig:
     def __post_init__(self) -> None:
         _finite_fields(self, "control")
         if self.strategy not in STRATEGIES:
-            raise ConfigError(f"control.strategy = {self.strategy!r}: must be one of {', '.join(STRATEGIES)}")
+            from climb.errors import StrategyError
+            from climb.strategy import check_name  # imports record/: only when needed
+
+            try:
+                check_name(self.strategy)
+            except StrategyError as exc:
+                raise ConfigError(str(exc)) from None
         _positive("control.omega_rad_s", self.omega_rad_s)
         _positive("control.rate_hz", self.rate_hz)
         _positive("control.region_b_m", self.region_b_m)
@@ -289,7 +299,12 @@ class TrialConfig:
 
     @property
     def file_stem(self) -> str:
-        return f"{self.control.strategy}_y{self.start.y0_m:+.4f}_s{self.seed}_{self.trial_id}"
+        strategy = self.control.strategy
+        if ":" in strategy or "/" in strategy:  # a reference: its short label
+            from climb.strategy import strategy_label
+
+            strategy = strategy_label(strategy)
+        return f"{strategy}_y{self.start.y0_m:+.4f}_s{self.seed}_{self.trial_id}"
 
     @classmethod
     def from_dict(cls, data: dict[str, Any], source: str = "config") -> "TrialConfig":
@@ -384,10 +399,19 @@ def load_toml(path: str | Path) -> dict[str, Any]:
 
 
 def load_config(path: str | Path | None = None, overrides: dict[str, Any] | None = None) -> TrialConfig:
-    """Defaults, then the TOML file (if any), then dotted overrides."""
+    """Defaults, then the TOML file (if any), then dotted overrides.
+
+    A strategy file reference in the TOML file (``strategy = "mine.py:Cautious"``) is
+    resolved against the TOML file's folder (`climb.strategy.resolve_reference`)."""
     cfg = TrialConfig()
     if path is not None:
         cfg = TrialConfig.from_dict(load_toml(path), source=str(path))
+        if ":" in cfg.control.strategy:
+            from climb.strategy import resolve_reference
+
+            resolved = resolve_reference(cfg.control.strategy, Path(path).parent)
+            if resolved != cfg.control.strategy:
+                cfg = cfg.with_overrides({"control.strategy": resolved}, source=str(path))
     if overrides:
         cfg = cfg.with_overrides(overrides)
     return cfg

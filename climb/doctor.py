@@ -206,6 +206,10 @@ def diagnose(path: str | Path, *, validate: bool = False, keep_order: bool = Fal
     if trial is not None:
         notes.append(f"trial {trial.get('trial_id', '?')}: ended by "
                      f"{trial.get('termination_reason', '?')}")
+        if trial.get("termination_reason") == "error" and status == "ok":
+            # the recorder stopped the trial on an error (e.g. a strategy's bad command):
+            # a well-formed file, but not a trial that ran its course
+            status, reason = "incomplete", f"the trial stopped on an error: {trial.get('error', '?')}"
     elif "trial_config" in meta:
         notes.append(f"trial {meta['trial_config'].get('trial_id', '?')}: no final `trial` "
                      "metadata (the recorder did not finish)")

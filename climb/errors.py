@@ -33,3 +33,7 @@ class ReplayError(ClimbError):
 
 class SweepError(ClimbError):
     """A sweep or experiment file is invalid or a sweep failed."""
+
+
+class StrategyError(ClimbError):
+    """A strategy cannot be loaded, built, or returned a bad command (names the strategy)."""

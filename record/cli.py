@@ -33,7 +33,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("record", help="simulate one trial in pybullet and write one MCAP file",
                        description="Simulate one trial and write one MCAP file into --out; "
                                    "the last line of stdout is its path.")
-    p.add_argument("--strategy", choices=STRATEGIES, help="controller (default: config, fa)")
+    p.add_argument("--strategy", metavar="NAME|FILE.py:Class|module:Class",
+                   help=f"strategy: {', '.join(STRATEGIES)}, a registered name, or your own class "
+                        "(FILE.py:Class relative to the current directory, or package.module:Class); "
+                        "default: config, fa")
     p.add_argument("--y0", type=float, help="sphere offset y0 in the robot frame, m (start.y0_m)")
     p.add_argument("--x0", type=float, help="sphere offset x0 in the robot frame, m (start.x0_m)")
     p.add_argument("--seed", type=int, help="seed of the start perturbations")
@@ -52,13 +55,20 @@ def _overrides(args: argparse.Namespace) -> dict[str, Any]:
         value = getattr(args, flag)
         if value is not None:
             ov[path] = value
+    if isinstance(ov.get("control.strategy"), str):
+        from climb.strategy import resolve_reference
+
+        ov["control.strategy"] = resolve_reference(ov["control.strategy"])  # against the cwd
     return ov
 
 
 def run(args: argparse.Namespace) -> int:
     from record.runner import run_trial
 
+    from climb.strategy import load_strategy
+
     cfg = load_config(args.config, _overrides(args))
+    load_strategy(cfg.control.strategy)  # a missing file / class: one line, nothing simulated
     stop = {"flag": False}
 
     def on_signal(signum, frame):  # finish the file cleanly, reason "interrupted"

@@ -39,10 +39,10 @@ import numpy as np
 
 from climb import __version__
 from climb.config import TrialConfig
-from climb.errors import RecordError
+from climb.errors import RecordError, StrategyError
+from climb.strategy import LoadedStrategy, Strategy, check_command, load_strategy
 from climb.trialfile import TrialWriter
 from record import messages_out as mo
-from record.control import make_controller
 from record.sense import observe
 from record.world import World
 from schemas.messages import SCHEMA_VERSION
@@ -96,12 +96,13 @@ def settle(world: World, cfg: TrialConfig, pert: StartPerturbation) -> None:
         world.step()
 
 
-def _trial_meta(cfg: TrialConfig, period_s: float) -> dict[str, str]:
+def _trial_meta(cfg: TrialConfig, period_s: float, loaded: LoadedStrategy) -> dict[str, str]:
     import pybullet  # noqa: F401  (version below)
     from importlib.metadata import version
 
     return {"config": cfg.canonical_json(), "trial_id": cfg.trial_id, "seed": str(cfg.seed),
-            "strategy": cfg.control.strategy, "y0_m": repr(cfg.start.y0_m),
+            "strategy": cfg.control.strategy, "strategy_reference": loaded.reference,
+            "strategy_sha256": loaded.source_sha256, "y0_m": repr(cfg.start.y0_m),
             "schema_version": SCHEMA_VERSION, "climb_version": __version__,
             "pybullet_version": version("pybullet"), "mcap_version": version("mcap"),
             "python_version": platform.python_version(), "physics_step_s": repr(cfg.physics.timestep_s),
@@ -113,7 +114,16 @@ def run_trial(cfg: TrialConfig, out_dir: str | Path, *, should_stop: Callable[[]
 
     `should_stop` is polled every control step; when it returns True the trial ends with
     termination reason ``interrupted`` and the file is still finished and named.
+
+    The strategy (``control.strategy``, see climb/strategy.py) is loaded and constructed
+    before anything is simulated or written: a missing file or class, a class without
+    ``step`` or a failing constructor raise `StrategyError` and no file is created. A step
+    that raises or returns a bad command (`check_command`) stops the trial at that step:
+    the ``trial`` metadata gets ``termination_reason = "error"`` and the message, and the
+    file keeps its ``.part`` name (never a finished-looking recording); the error is raised.
     """
+    loaded = load_strategy(cfg.control.strategy)
+    controller = loaded.build(cfg)
     out = Path(out_dir) / f"{cfg.file_stem}.mcap"
     n_sub = control_substeps(cfg)
     dt = cfg.physics.timestep_s
@@ -124,7 +134,11 @@ def run_trial(cfg: TrialConfig, out_dir: str | Path, *, should_stop: Callable[[]
         settle(world, cfg, pert)
         writer = TrialWriter(out)
         try:
-            reason, summary = _loop(world, cfg, writer, n_sub, period_s, pert, should_stop)
+            reason, summary = _loop(world, cfg, writer, n_sub, period_s, pert, should_stop,
+                                    loaded, controller)
+        except StrategyError as exc:
+            _finalise_error(writer, cfg, period_s, loaded, str(exc))
+            raise
         except BaseException:
             writer.abort()
             raise
@@ -134,17 +148,29 @@ def run_trial(cfg: TrialConfig, out_dir: str | Path, *, should_stop: Callable[[]
     return writer.close()
 
 
+def _finalise_error(writer: TrialWriter, cfg: TrialConfig, period_s: float,
+                    loaded: LoadedStrategy, message: str) -> None:
+    """The strategy failed mid-trial: say so in the file, keep it a ``.part``."""
+    try:
+        meta = _trial_meta(cfg, period_s, loaded)
+        meta.update(termination_reason="error", error=message)
+        writer.add_metadata("trial", meta)
+    finally:
+        writer.abort()
+
+
 def _loop(world: World, cfg: TrialConfig, writer: TrialWriter, n_sub: int, period_s: float,
-          pert: StartPerturbation, should_stop: Callable[[], bool] | None) -> tuple[str, dict[str, Any]]:
+          pert: StartPerturbation, should_stop: Callable[[], bool] | None,
+          loaded: LoadedStrategy, controller: Strategy) -> tuple[str, dict[str, Any]]:
     """Write the trial from t = 0; return the termination reason and the summary for the
     final `trial` metadata (its "trial_config" entry is the metadata written at the start)."""
     geom = world.geom
     rc, cc = cfg.robot, cfg.control
-    meta = _trial_meta(cfg, period_s)
+    meta = _trial_meta(cfg, period_s, loaded)
     writer.add_metadata("trial_config", meta)
     writer.add_attachment("robot.urdf", "application/xml", world.urdf_text.encode())
-    controller = make_controller(cc, rc.length_m)
     strategy = cc.strategy
+    limit_rad_s = cc.omega_rad_s
     writer.write("/scene", 0, mo.scene_update(0, geom, cfg.sphere.radius_m, cc.region_b_m))
     n_steps = int(math.floor(cfg.duration_s / period_s + 1e-9))
     period_ns = round(period_s * 1e9)
@@ -169,7 +195,14 @@ def _loop(world: World, cfg: TrialConfig, writer: TrialWriter, n_sub: int, perio
         contacts = world.contacts()
         obs = observe(t_ns * 1e-9, contacts, com, q, s_pos, com_height_m=geom.com_height_m,
                       length_m=rc.length_m, width_m=rc.width_m, region_b_m=cc.region_b_m, held=held)
-        cmd = controller.step(obs)
+        try:
+            raw_cmd = controller.step(obs)
+        except Exception as exc:
+            from climb.strategy import exception_line
+
+            raise StrategyError(f"strategy {strategy!r} at t = {obs.t_s:.3f} s: step raised "
+                                f"{exception_line(exc)}") from exc
+        cmd = check_command(raw_cmd, strategy, obs.t_s, limit_rad_s)
         origin = obs.frame.origin
         if start_pose is None:
             start_pose = {"robot_origin_m": list(origin), "robot_orientation_xyzw": list(q),
@@ -214,4 +247,4 @@ def _loop(world: World, cfg: TrialConfig, writer: TrialWriter, n_sub: int, perio
     recorder_outcome = {"climbed_over": "climbed", "tipped_over": "tipped"}.get(reason, "not_climbed")
     return reason, {"trial_config": meta, "start_pose": json.dumps(start_pose), "sim_duration_s": f"{t_end_ns * 1e-9:.6f}",
                     "recorder_outcome": recorder_outcome, "motion_switches": str(switches),
-                    "front_guard_fired": str(controller.guard_fired)}
+                    "front_guard_fired": str(getattr(controller, "guard_fired", 0))}

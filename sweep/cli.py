@@ -98,8 +98,13 @@ def _write_manifest(experiment: Experiment, out: Path, backend_desc: str) -> Non
         "swept_fields": experiment.swept_fields,
         "base_overrides": experiment.base_overrides,
         "grids": [{k: list(v) for k, v in g.items()} for g in experiment.grids],
+        "random": None if experiment.random is None else {
+            "samples": experiment.random.samples, "seed": experiment.random.seed,
+            "fields": {k: {d.kind: list(d.params), **({"clip": list(d.clip)} if d.clip else {})}
+                       for k, d in experiment.random.fields.items()}},
         "backend": backend_desc,
-        "trials": [{"trial_id": c.trial_id, "file": c.file_stem + ".mcap"}
+        "trials": [{"trial_id": c.trial_id, "file": c.file_stem + ".mcap",
+                    **({"world": experiment.worlds[c.trial_id]} if experiment.worlds else {})}
                    for c in experiment.configs],
     }
     tmp = out / "sweep.json.part"

@@ -21,6 +21,29 @@ kept once — the natural layout for a one-parameter-at-a-time sensitivity study
 key of a grid is a field path of `climb.config.field_paths()`; unquoted dotted keys
 (``control.strategy = [...]``) mean the same as quoted ones.
 
+Random sampling (a randomized benchmark)::
+
+    [random]
+    samples = 200                        # number of sampled worlds
+    seed = 1                             # the sampler's seed (same seed, same worlds)
+    "sphere.radius_m" = { uniform = [0.04, 0.07] }
+    "robot.track_model" = { choice = ["belt", "wheels"] }
+    "sphere.friction" = { normal = [0.8, 0.1], clip = [0.5, 1.0] }
+
+Each world is one draw of every listed field; world i is drawn from its own generator
+``numpy.random.default_rng([seed, i])``, fields in file order, so adding samples keeps the
+earlier worlds. Unless ``seed`` is listed in [grid] or [random], world i also gets its own
+trial ``seed`` (the start perturbations: x0 jitter, heading within
+``start.yaw_jitter_deg``), drawn last from the same generator. Every world is run with
+every point of the grid(s) (with [random], [grid] is optional): a paired design, the
+same world for each strategy. `Experiment.worlds` maps trial id -> world index.
+Uniform / normal values are rounded to 1e-6.
+
+Strategy references (``control.strategy = "my.py:Cautious"``) in [base] and [grid] are
+resolved against the experiment file's folder; ``--set`` against the current directory
+(`climb.strategy.resolve_reference`), and every strategy is loaded once before any trial
+runs, so a missing file or class stops the sweep at once.
+
 Everything is validated before anything runs: unknown keys or field paths, empty or
 non-list values, repeated values and values a `TrialConfig` refuses all stop with one
 `SweepError` line naming the file and the field.
@@ -29,6 +52,7 @@ non-list values, repeated values and values a `TrialConfig` refuses all stop wit
 from __future__ import annotations
 
 import itertools
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -36,7 +60,8 @@ from typing import Any
 from climb.config import TrialConfig, field_paths, load_toml
 from climb.errors import ConfigError, SweepError
 
-TOP_LEVEL_KEYS = ("name", "description", "base", "grid")
+TOP_LEVEL_KEYS = ("name", "description", "base", "grid", "random")
+DISTRIBUTIONS = ("uniform", "choice", "normal")
 
 #: Fields that index a trial rather than describe a modelling choice: the heat maps put
 #: y0 on one axis and draw one panel per strategy; seeds are the repetitions.
@@ -55,13 +80,24 @@ class Experiment:
     configs: tuple[TrialConfig, ...]
     description: str = ""
     base_overrides: dict[str, Any] = field(default_factory=dict)
+    random: "RandomSpec | None" = None
+    worlds: dict[str, int] = field(default_factory=dict)
+    """trial id -> index of its sampled world (only with [random])."""
+
+    @property
+    def sampled_fields(self) -> list[str]:
+        """The [random] field paths (file order), [] without [random]."""
+        return list(self.random.fields) if self.random else []
 
     @property
     def swept_fields(self) -> list[str]:
-        """Every field path listed in any grid table, first-seen order."""
+        """Every field path listed in any grid table or [random], first-seen order."""
         out: list[str] = []
         for grid in self.grids:
             out.extend(p for p in grid if p not in out)
+        out.extend(p for p in self.sampled_fields if p not in out)
+        if self.random and self.random.draws_trial_seed and "seed" not in out:
+            out.append("seed")
         return out
 
     @property
@@ -113,6 +149,162 @@ def _check_grid(grid: Any, where: str, source: str) -> dict[str, tuple[Any, ...]
     return out
 
 
+@dataclass(frozen=True)
+class Distribution:
+    """One [random] field: ``kind`` uniform (low, high) | normal (mean, sd, clip) | choice."""
+
+    kind: str
+    params: tuple[Any, ...]
+    clip: tuple[float, float] | None = None
+
+    def draw(self, rng: Any) -> Any:
+        if self.kind == "uniform":
+            return round(float(rng.uniform(self.params[0], self.params[1])), 6)
+        if self.kind == "normal":
+            v = float(rng.normal(self.params[0], self.params[1]))
+            if self.clip is not None:
+                v = min(max(v, self.clip[0]), self.clip[1])
+            return round(v, 6)
+        return self.params[int(rng.integers(len(self.params)))]
+
+
+@dataclass(frozen=True)
+class RandomSpec:
+    """The [random] table: `samples` worlds from `seed`, one `Distribution` per field."""
+
+    samples: int
+    seed: int
+    fields: dict[str, Distribution]
+    draws_trial_seed: bool = True
+    """Each world also draws its trial ``seed`` (unless ``seed`` is listed elsewhere)."""
+
+    def world(self, i: int) -> dict[str, Any]:
+        """World i: field path -> value (plus ``seed`` when `draws_trial_seed`)."""
+        import numpy as np
+
+        rng = np.random.default_rng([self.seed, i])
+        out = {path: dist.draw(rng) for path, dist in self.fields.items()}
+        if self.draws_trial_seed:
+            out["seed"] = int(rng.integers(0, 2**31 - 1))
+        return out
+
+    def worlds(self) -> list[dict[str, Any]]:
+        return [self.world(i) for i in range(self.samples)]
+
+
+def _number(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _flatten_random(table: dict[str, Any], prefix: str = "") -> dict[str, Any]:
+    """Like `_flatten`, but a table holding a distribution key is a leaf."""
+    out: dict[str, Any] = {}
+    for key, value in table.items():
+        path = f"{prefix}{key}"
+        if isinstance(value, dict) and not any(k in value for k in DISTRIBUTIONS):
+            out.update(_flatten_random(value, f"{path}."))
+        else:
+            out[path] = value
+    return out
+
+
+def _check_random(raw: Any, source: str, grid_fields: set[str]) -> RandomSpec:
+    where = f"{source}: [random]"
+    if not isinstance(raw, dict):
+        raise SweepError(f"{where} must be a table: samples = N, seed = S, "
+                         f"field = {{ uniform = [low, high] }}, ...")
+    raw = dict(raw)
+    samples, seed = raw.pop("samples", None), raw.pop("seed", None)
+    if isinstance(samples, bool) or not isinstance(samples, int) or samples < 1:
+        raise SweepError(f"{where} samples = {samples!r}: give the number of worlds, an integer >= 1")
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise SweepError(f"{where} seed = {seed!r}: give the sampler's seed, an integer >= 0")
+    flat = _flatten_random(raw)
+    if not flat:
+        raise SweepError(f"{where} lists no field: e.g. \"sphere.radius_m\" = {{ uniform = [0.04, 0.07] }}")
+    known = set(field_paths())
+    fields_: dict[str, Distribution] = {}
+    for path, spec in flat.items():
+        if path not in known:
+            raise SweepError(f"{where} unknown config field {path!r} (see `climb.config.field_paths()`)")
+        if path in grid_fields:
+            raise SweepError(f"{where} {path} is also listed in [grid]: sample it or list it, not both")
+        if not isinstance(spec, dict) or sum(k in spec for k in DISTRIBUTIONS) != 1:
+            raise SweepError(f"{where} {path} = {spec!r}: give exactly one of "
+                             f"{{ uniform = [low, high] }}, {{ normal = [mean, sd] }}, {{ choice = [a, b, ...] }}")
+        kind = next(k for k in DISTRIBUTIONS if k in spec)
+        extra = set(spec) - {kind, "clip"} if kind == "normal" else set(spec) - {kind}
+        if extra:
+            raise SweepError(f"{where} {path}: unknown key(s) {', '.join(sorted(extra))} "
+                             f"({'clip = [low, high] only with normal' if 'clip' in extra else 'not a distribution parameter'})")
+        params = spec[kind]
+        if not isinstance(params, list) or not params:
+            raise SweepError(f"{where} {path}: {kind} = {params!r} must be a non-empty list")
+        clip = None
+        if kind == "uniform":
+            if len(params) != 2 or not all(_number(v) for v in params) or not params[0] < params[1]:
+                raise SweepError(f"{where} {path}: uniform = {params!r}: need [low, high], numbers, low < high")
+        elif kind == "normal":
+            if len(params) != 2 or not all(_number(v) for v in params) or not params[1] > 0:
+                raise SweepError(f"{where} {path}: normal = {params!r}: need [mean, sd], numbers, sd > 0")
+            if "clip" in spec:
+                c = spec["clip"]
+                if (not isinstance(c, list) or len(c) != 2 or not all(_number(v) for v in c)
+                        or not c[0] < c[1]):
+                    raise SweepError(f"{where} {path}: clip = {c!r}: need [low, high], low < high")
+                clip = (float(c[0]), float(c[1]))
+        else:
+            if any(isinstance(v, (list, dict)) for v in params):
+                raise SweepError(f"{where} {path}: choice values must be numbers, strings or booleans")
+        fields_[path] = Distribution(kind, tuple(params), clip)
+    return RandomSpec(samples=samples, seed=seed, fields=fields_,
+                      draws_trial_seed="seed" not in grid_fields and "seed" not in fields_)
+
+
+def expand_random(base: TrialConfig, spec: RandomSpec, grids: list[dict[str, tuple[Any, ...]]],
+                  source: str) -> tuple[tuple[TrialConfig, ...], dict[str, int]]:
+    """World by world: every grid point (in `expand` order) applied to the sampled world.
+    Returns the configs and trial id -> world index."""
+    configs: list[TrialConfig] = []
+    worlds: dict[str, int] = {}
+    for i, world in enumerate(spec.worlds()):
+        try:
+            world_base = base.with_overrides(world, source=source)
+        except ConfigError as exc:
+            raise SweepError(f"{exc} ([random] world {i}: "
+                             + ", ".join(f"{p}={v!r}" for p, v in world.items())
+                             + "; narrow the distribution)") from None
+        for cfg in (expand(world_base, grids, source) if grids else (world_base,)):
+            if cfg.trial_id not in worlds:
+                worlds[cfg.trial_id] = i
+                configs.append(cfg)
+    return tuple(configs), worlds
+
+
+def _resolve_strategy_values(grid: dict[str, tuple[Any, ...]], base_dir: Path) -> dict[str, tuple[Any, ...]]:
+    if "control.strategy" not in grid:
+        return grid
+    from climb.strategy import resolve_reference
+
+    out = dict(grid)
+    out["control.strategy"] = tuple(resolve_reference(v, base_dir) if isinstance(v, str) else v
+                                    for v in grid["control.strategy"])
+    return out
+
+
+def check_strategies(configs: tuple[TrialConfig, ...], source: str) -> None:
+    """Load every strategy of the experiment once (in this process), so a missing file or
+    class stops the sweep before any trial runs."""
+    from climb.errors import StrategyError
+    from climb.strategy import load_strategy
+
+    for name in dict.fromkeys(c.control.strategy for c in configs):
+        try:
+            load_strategy(name)
+        except StrategyError as exc:
+            raise SweepError(f"{source}: {exc}") from None
+
+
 def expand(base: TrialConfig, grids: list[dict[str, tuple[Any, ...]]],
            source: str) -> tuple[TrialConfig, ...]:
     """Every trial of the grids (cartesian product each, union over grids, first wins).
@@ -157,25 +349,47 @@ def experiment_from_dict(data: dict[str, Any], source: str,
     base_table = data.get("base", {})
     if not isinstance(base_table, dict):
         raise SweepError(f"{source}: [base] must be a table (a TrialConfig in TOML layout)")
+    from climb.strategy import resolve_reference
+
+    base_dir = Path(source).parent if source not in ("built-in", "") else Path.cwd()
     try:
         base = TrialConfig.from_dict(base_table, source=f"{source} [base]")
+        if ":" in base.control.strategy:
+            base = base.with_overrides({"control.strategy": resolve_reference(
+                base.control.strategy, base_dir)}, source=f"{source} [base]")
         if base_overrides:
-            base = base.with_overrides(base_overrides, source=f"{source} --set")
+            ov = dict(base_overrides)
+            if isinstance(ov.get("control.strategy"), str):
+                ov["control.strategy"] = resolve_reference(ov["control.strategy"])
+            base = base.with_overrides(ov, source=f"{source} --set")
     except ConfigError as exc:
         raise SweepError(str(exc)) from None
     raw_grid = data.get("grid")
+    raw_random = data.get("random")
+    if raw_grid is None and raw_random is None:
+        raise SweepError(f"{source}: missing [grid] (field path = [values], e.g. seed = [0, 1, 2])"
+                         " or [random]")
     if raw_grid is None:
-        raise SweepError(f"{source}: missing [grid] (field path = [values], e.g. seed = [0, 1, 2])")
-    if isinstance(raw_grid, list):
+        grids = []
+    elif isinstance(raw_grid, list):
         if not raw_grid:
             raise SweepError(f"{source}: [[grid]] is empty")
         grids = [_check_grid(g, f"grid #{i + 1}", source) for i, g in enumerate(raw_grid)]
     else:
         grids = [_check_grid(raw_grid, "grid", source)]
-    configs = expand(base, grids, source)
+    grids = [_resolve_strategy_values(g, base_dir) for g in grids]
+    random_spec = None
+    worlds: dict[str, int] = {}
+    if raw_random is not None:
+        random_spec = _check_random(raw_random, source, {p for g in grids for p in g})
+        configs, worlds = expand_random(base, random_spec, grids, source)
+    else:
+        configs = expand(base, grids, source)
+    check_strategies(configs, source)
     return Experiment(name=name.strip(), source=source, base=base, grids=tuple(grids),
                       configs=configs, description=description.strip(),
-                      base_overrides=dict(base_overrides or {}))
+                      base_overrides=dict(base_overrides or {}), random=random_spec,
+                      worlds=worlds)
 
 
 def load_experiment(path: str | Path, base_overrides: dict[str, Any] | None = None) -> Experiment:

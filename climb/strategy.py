@@ -1,0 +1,280 @@
+"""The strategy API: what a climbing strategy sees, what it returns, and how it is found.
+
+A strategy is a class. The recorder constructs it once per trial as ``Cls(config)``
+(the fully resolved `climb.config.TrialConfig`) and calls ``step(obs) -> Command`` once
+per control step (``control.rate_hz``), starting at t = 0::
+
+    from climb.strategy import Command, Observation
+
+    class Cautious:
+        def __init__(self, config):
+            self.v = config.control.omega_rad_s          # the configured v (rad/s)
+
+        def step(self, obs: Observation) -> Command:
+            if obs.s_rad is not None and obs.s_rad < 0:  # tipping onto the ground
+                return Command(3, self.v, self.v, "S < 0: drive over")
+            return Command(1, -self.v, 0.0, "pivot")
+
+``Observation`` (re-exported from `record.sense`, documented field by field there):
+``t_s``; ``frame`` (the robot frame: ``origin``, quaternion ``q``, ``to_robot``/``to_world``);
+``com``; ``p1``/``p2``/``p3`` (world, m, or None when a contact is missing) and
+``p1_robot``/``p2_robot``/``p3_robot`` (robot frame x, y); ``p_robot`` (gravity foot P);
+``s_rad`` (Force-Angle S, None when undefined) and ``theta_rad`` (theta_1..3);
+``in_d2``, ``in_d1``, ``in_d1_d2``; ``tilt_rad``; ``sphere_robot`` (sphere centre in the
+robot frame); ``sphere_contact``; ``missing()``.
+
+``Command(motion, c_left_rad_s, c_right_rad_s, reason)``: an integer motion label (the
+paper's 1/2/3, 0 = fallback; any int is allowed and recorded), the left / right sprocket
+angular velocities (rad/s, finite, at most ``control.omega_rad_s`` in magnitude) and a
+one-line reason written to the recording's /events when the motion changes.
+
+Naming a strategy (``control.strategy``, ``climb record --strategy``, a sweep's grid):
+
+- a registered name: the built-ins `BUILTIN` (``baseline``, ``fa``, ``fa_dwell``, ...) or a
+  name a package registers in the entry point group ``climb.strategies``
+  (``[project.entry-points."climb.strategies"] cautious = "mypkg.strategies:Cautious"``);
+- ``path/to/file.py:Class``: a Python file (relative paths: see `resolve_reference`);
+- ``package.module:Class``: an importable module.
+
+A registered name is looked up to a ``module:Class`` reference too, so built-ins go
+through the same loader. The trial metadata records the reference and the SHA-256 of the
+source file that defines the class (``strategy_reference``, ``strategy_sha256``).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib
+import importlib.util
+import inspect
+import math
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Protocol, runtime_checkable
+
+from climb.errors import StrategyError
+from climb.geometry import RobotFrame
+from record.control import Command
+from record.sense import Observation
+
+__all__ = ["BUILTIN", "ENTRY_POINT_GROUP", "Command", "LoadedStrategy", "Observation",
+           "RobotFrame", "Strategy", "check_command", "is_reference", "load_strategy",
+           "registered_names", "resolve_reference", "strategy_label"]
+
+ENTRY_POINT_GROUP = "climb.strategies"
+
+#: The built-in strategies: name -> ``module:Class`` (classes taking ``Cls(config)``).
+BUILTIN: dict[str, str] = {
+    "baseline": "record.strategies:Baseline",
+    "fa": "record.strategies:PaperFA",
+    "fa_dwell": "record.strategies:DwellFA",
+}
+
+
+@runtime_checkable
+class Strategy(Protocol):
+    """What the recorder needs of a strategy class's instances."""
+
+    def step(self, obs: Observation) -> Command: ...
+
+
+@dataclass(frozen=True)
+class LoadedStrategy:
+    """A strategy class found from its name or reference."""
+
+    name: str
+    """As given in the config (a registered name or a reference)."""
+    reference: str
+    """``module:Class`` or ``/abs/path/file.py:Class`` actually loaded."""
+    cls: type
+    source_path: str
+    source_sha256: str
+    """SHA-256 (hex) of the source file that defines the class ('' if it has none)."""
+
+    def build(self, config: Any) -> Strategy:
+        """``cls(config)``; any exception becomes a one-line `StrategyError`."""
+        try:
+            obj = self.cls(config)
+        except Exception as exc:
+            raise StrategyError(f"strategy {self.name!r}: {self.cls.__name__}(config) raised "
+                                f"{exception_line(exc)}") from exc
+        if not callable(getattr(obj, "step", None)):
+            raise StrategyError(f"strategy {self.name!r}: {self.cls.__name__} has no step(obs) method")
+        return obj
+
+
+def exception_line(exc: BaseException) -> str:
+    tb = inspect.trace()[-1] if inspect.trace() else None
+    where = f" at {Path(tb.filename).name}:{tb.lineno}" if tb else ""
+    text = str(exc).splitlines()[0] if str(exc) else ""
+    return f"{type(exc).__name__}: {text}{where}" if text else f"{type(exc).__name__}{where}"
+
+
+def is_reference(name: str) -> bool:
+    """True for ``something:Class`` (a file or module reference), False for a plain name."""
+    target, sep, attr = name.rpartition(":")
+    return bool(sep and target and attr)
+
+
+def _is_file_target(target: str) -> bool:
+    return target.endswith(".py") or "/" in target or "\\" in target
+
+
+def registered_names() -> dict[str, str]:
+    """Every registered name -> reference: the built-ins, then entry points (which cannot
+    replace a built-in)."""
+    out = dict(BUILTIN)
+    try:
+        from importlib.metadata import entry_points
+
+        for ep in entry_points(group=ENTRY_POINT_GROUP):
+            out.setdefault(ep.name, ep.value)
+    except Exception:  # broken metadata of some other package: the built-ins still work
+        pass
+    return out
+
+
+def check_name(name: str) -> None:
+    """Syntax check for config validation (nothing imported): a registered name or a
+    ``target:Class`` reference. Raises `StrategyError`."""
+    if not isinstance(name, str) or not name.strip():
+        raise StrategyError(f"control.strategy = {name!r}: give a strategy name or FILE.py:Class")
+    if is_reference(name) or name in BUILTIN:
+        return
+    names = registered_names()
+    if name not in names:
+        raise StrategyError(f"control.strategy = {name!r}: not a registered strategy (known: "
+                            f"{', '.join(names)}) nor a reference FILE.py:Class / package.module:Class")
+
+
+def resolve_reference(name: str, base_dir: str | Path | None = None) -> str:
+    """The canonical form stored in the config: names and module references unchanged; a
+    file reference with a relative path made absolute against `base_dir` (default: the
+    current directory). `climb record` and ``--set`` resolve against the current directory,
+    an experiment file's [base]/[grid] against the experiment file's folder, a ``--config``
+    TOML against its folder."""
+    if not is_reference(name):
+        return name
+    target, _, attr = name.rpartition(":")
+    if not _is_file_target(target):
+        return name
+    p = Path(target).expanduser()
+    if not p.is_absolute():
+        p = Path(base_dir or Path.cwd()) / p
+    return f"{p.resolve()}:{attr}"
+
+
+def strategy_label(name: str) -> str:
+    """Short display name: ``/a/b/my.py:Cautious`` -> ``my.py:Cautious``; names unchanged.
+    Safe in file names (no path separators or colons)."""
+    if not is_reference(name):
+        return name
+    target, _, attr = name.rpartition(":")
+    if _is_file_target(target):
+        return f"{Path(target).stem}.{attr}"
+    return f"{target}.{attr}"
+
+
+def _sha256_file(path: str | Path | None) -> tuple[str, str]:
+    if not path:
+        return "", ""
+    try:
+        return str(path), hashlib.sha256(Path(path).read_bytes()).hexdigest()
+    except OSError:
+        return str(path), ""
+
+
+def _load_file(name: str, target: str, attr: str) -> tuple[type, str]:
+    path = Path(target).expanduser()
+    if not path.is_absolute():
+        path = Path.cwd() / path
+    if not path.is_file():
+        raise StrategyError(f"strategy {name!r}: no such file {path}")
+    digest = hashlib.sha256(path.read_bytes()).hexdigest()
+    mod_name = f"climb_user_strategy_{path.stem}_{digest[:12]}"
+    module = sys.modules.get(mod_name)
+    if module is None:
+        spec = importlib.util.spec_from_file_location(mod_name, path)
+        if spec is None or spec.loader is None:
+            raise StrategyError(f"strategy {name!r}: {path} is not a Python file")
+        module = importlib.util.module_from_spec(spec)
+        sys.modules[mod_name] = module
+        try:
+            spec.loader.exec_module(module)
+        except Exception as exc:
+            sys.modules.pop(mod_name, None)
+            raise StrategyError(f"strategy {name!r}: importing {path.name} raised "
+                                f"{exception_line(exc)}") from exc
+    return _get_class(name, module, attr, path.name), str(path)
+
+
+def _load_module(name: str, target: str, attr: str) -> tuple[type, str]:
+    try:
+        module = importlib.import_module(target)
+    except ImportError as exc:
+        raise StrategyError(f"strategy {name!r}: cannot import module {target} ({exc})") from exc
+    except Exception as exc:
+        raise StrategyError(f"strategy {name!r}: importing {target} raised {exception_line(exc)}") from exc
+    cls = _get_class(name, module, attr, target)
+    try:
+        src = inspect.getsourcefile(cls) or ""
+    except TypeError:
+        src = ""
+    return cls, src
+
+
+def _get_class(name: str, module: Any, attr: str, where: str) -> type:
+    obj = module
+    for part in attr.split("."):
+        obj = getattr(obj, part, None)
+        if obj is None:
+            raise StrategyError(f"strategy {name!r}: {where} defines no {attr}")
+    if not inspect.isclass(obj):
+        raise StrategyError(f"strategy {name!r}: {attr} in {where} is not a class")
+    if not callable(getattr(obj, "step", None)):
+        raise StrategyError(f"strategy {name!r}: class {attr} has no step(obs) method")
+    return obj
+
+
+def load_strategy(name: str) -> LoadedStrategy:
+    """Find the class for a registered name or reference; raises a one-line `StrategyError`
+    naming the strategy (missing file / module / class, no ``step``)."""
+    check_name(name)
+    reference = name if is_reference(name) else registered_names()[name]
+    if not is_reference(reference):
+        raise StrategyError(f"strategy {name!r}: registered as {reference!r}, expected module:Class")
+    target, _, attr = reference.rpartition(":")
+    if _is_file_target(target):
+        cls, src = _load_file(name, target, attr)
+    else:
+        cls, src = _load_module(name, target, attr)
+    path, digest = _sha256_file(src)
+    return LoadedStrategy(name=name, reference=reference, cls=cls, source_path=path,
+                          source_sha256=digest)
+
+
+def check_command(cmd: Any, name: str, t_s: float, limit_rad_s: float) -> Command:
+    """The command a step returned, checked: a `Command` (or an object with its four
+    fields) with an int motion, finite speeds within +-`limit_rad_s` (with 1e-9 relative
+    slack) and a str reason. Raises a one-line `StrategyError` naming the strategy."""
+    where = f"strategy {name!r} at t = {t_s:.3f} s"
+    try:
+        motion, c_l, c_r, reason = cmd.motion, cmd.c_left_rad_s, cmd.c_right_rad_s, cmd.reason
+    except AttributeError:
+        raise StrategyError(f"{where}: step returned {type(cmd).__name__}, expected "
+                            f"climb.strategy.Command(motion, c_left_rad_s, c_right_rad_s, reason)") from None
+    if isinstance(motion, bool) or not isinstance(motion, int):
+        raise StrategyError(f"{where}: Command.motion = {motion!r}: must be an int")
+    tol = limit_rad_s * (1 + 1e-9)
+    for field_name, v in (("c_left_rad_s", c_l), ("c_right_rad_s", c_r)):
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise StrategyError(f"{where}: Command.{field_name} = {v!r}: must be a finite number")
+        if abs(v) > tol:
+            raise StrategyError(f"{where}: Command.{field_name} = {v!r} exceeds the configured "
+                                f"limit |c| <= control.omega_rad_s = {limit_rad_s}")
+    if not isinstance(reason, str):
+        raise StrategyError(f"{where}: Command.reason = {reason!r}: must be a str")
+    if type(cmd) is Command and isinstance(c_l, float) and isinstance(c_r, float):
+        return cmd
+    return Command(int(motion), float(c_l), float(c_r), reason)
