@@ -47,6 +47,11 @@ def swept_columns(trials: pl.DataFrame, experiment: Experiment) -> pl.DataFrame:
         else:
             out = out.with_columns(pl.col(f"__{f}").alias(f))
     out = out.drop([f"__{f}" for f in fields])
+    if experiment.worlds:  # [random]: which sampled world each trial ran (pairs strategies)
+        worlds = pl.DataFrame({"trial_id": list(experiment.worlds),
+                               "world": list(experiment.worlds.values())},
+                              schema={"trial_id": pl.String, "world": pl.Int64})
+        out = out.drop("world", strict=False).join(worlds, on="trial_id", how="left")
     return out.with_columns(pl.lit(experiment.name).alias("sweep"))
 
 
@@ -122,9 +127,21 @@ def strategy_lines(trials: pl.DataFrame) -> list[str]:
 
 def analyze_sweep(experiment: Experiment, paths: list[Path], out_dir: Path,
                   workers: int | None = None) -> SweepAnalysis:
-    """Analyse a sweep; its report leads with the heat maps of the swept parameters."""
+    """Analyse a sweep; its report leads with the heat maps of the swept parameters, or,
+    for an experiment with [random] worlds, with the benchmark (sweep/benchmark.py)."""
     t0 = time.monotonic()
     trials = _analyze(experiment, paths, workers)
+    if experiment.random is not None:
+        from sweep.benchmark import benchmark_section
+
+        header = (f"Experiment {experiment.name!r} ({experiment.source}): {len(experiment)} trials. "
+                  f"{experiment.description}")
+        report = _write(trials, out_dir, f"climb sweep: {experiment.name}", [])
+        md, html, figures, lines = benchmark_section(
+            trials, experiment.sampled_fields, experiment.random.samples, header)
+        put_up_front(out_dir, "Benchmark: strategies on the same random worlds", md, html, figures)
+        text = [f"{trials.height} trials analysed ({experiment.random.samples} worlds):", *lines]
+        return SweepAnalysis(trials, report, "\n".join(text), time.monotonic() - t0)
     maps = heat_maps(trials, experiment)
     header = (f"Experiment {experiment.name!r} ({experiment.source}): {len(experiment)} trials, "
               f"swept {', '.join(experiment.swept_fields)}. {experiment.description}")
