@@ -32,7 +32,8 @@ Random sampling (a randomized benchmark)::
 
 Each world is one draw of every listed field; world i is drawn from its own generator
 ``numpy.random.default_rng([seed, i])``, fields in file order, so adding samples keeps the
-earlier worlds. Unless ``seed`` is listed in [grid] or [random], world i also gets its own
+earlier worlds (``seed`` in [random] is the sampler's; the trial ``seed`` field cannot be
+sampled there). Unless ``seed`` is listed in [grid], world i also gets its own
 trial ``seed`` (the start perturbations: x0 jitter, heading within
 ``start.yaw_jitter_deg``), drawn last from the same generator. Every world is run with
 every point of the grid(s) (with [random], [grid] is optional): a paired design, the
@@ -197,11 +198,13 @@ def _number(v: Any) -> bool:
 
 
 def _flatten_random(table: dict[str, Any], prefix: str = "") -> dict[str, Any]:
-    """Like `_flatten`, but a table holding a distribution key is a leaf."""
+    """Like `_flatten`, but a config field's table (its distribution) is a leaf."""
+    known = set(field_paths())
     out: dict[str, Any] = {}
     for key, value in table.items():
         path = f"{prefix}{key}"
-        if isinstance(value, dict) and not any(k in value for k in DISTRIBUTIONS):
+        if (isinstance(value, dict) and path not in known
+                and not any(k in value for k in DISTRIBUTIONS)):
             out.update(_flatten_random(value, f"{path}."))
         else:
             out[path] = value

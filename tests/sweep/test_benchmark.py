@@ -1,0 +1,84 @@
+"""Benchmark statistics against published / hand values, and the paired tables."""
+
+from __future__ import annotations
+
+import math
+
+import polars as pl
+import pytest
+
+from sweep.benchmark import (benchmark_section, binned_success, mcnemar_exact, median,
+                             paired_difference_ci, pair_results, per_strategy)
+
+
+def test_mcnemar_exact_hand_values():
+    # 6 vs 16 discordant: 2 * sum_{k<=6} C(22, k) / 2^22 = 2 * 110056 / 4194304
+    assert mcnemar_exact(6, 16) == pytest.approx(2 * 110056 / 2 ** 22)
+    assert mcnemar_exact(16, 6) == mcnemar_exact(6, 16)
+    assert mcnemar_exact(0, 5) == pytest.approx(2 / 32)          # 2 * (1/2)^5
+    assert mcnemar_exact(3, 3) == 1.0 and mcnemar_exact(0, 0) == 1.0
+    assert mcnemar_exact(0, 1) == 1.0                            # 2 * 1/2
+
+
+def test_newcombe_paired_interval_published_example():
+    # Fagerland, Lydersen & Laake, Statistical Analysis of Contingency Tables (2017),
+    # ch. 8, Cavo et al. (2012): [[59, 6], [16, 80]] -> -0.0621 (-0.1186 to -0.0046)
+    est, lo, hi = paired_difference_ci(59, 6, 16, 80)
+    assert (round(est, 4), round(lo, 4), round(hi, 4)) == (-0.0621, -0.1186, -0.0046)
+
+
+def test_newcombe_paired_interval_properties():
+    est, lo, hi = paired_difference_ci(10, 0, 0, 10)
+    assert est == 0 and lo < 0 < hi
+    est, lo, hi = paired_difference_ci(0, 20, 0, 0)              # A always, B never
+    assert est == 1.0 and 0 < lo < 1 and hi == pytest.approx(1.0)
+    a = paired_difference_ci(30, 12, 2, 56)
+    b = paired_difference_ci(30, 2, 12, 56)
+    assert a[0] == -b[0] and a[1] == pytest.approx(-b[2]) and a[2] == pytest.approx(-b[1])
+    assert paired_difference_ci(0, 0, 0, 0) == (0.0, -1.0, 1.0)
+
+
+def test_median():
+    assert median([3.0, 1.0, 2.0]) == 2.0 and median([4.0, 1.0]) == 2.5 and median([]) is None
+
+
+def _trials():
+    # world w: A climbs on every world, B on even worlds, C never (times 2 s / 3 s)
+    rows = []
+    for w in range(10):
+        rows.append({"control.strategy": "A", "world": w, "outcome": "climbed", "t_outcome_s": 2.0,
+                     "failure_mode": None, "start.y0_m": -0.1 + 0.02 * w})
+        ok = w % 2 == 0
+        rows.append({"control.strategy": "B", "world": w, "outcome": "climbed" if ok else "slid",
+                     "t_outcome_s": 3.0 if ok else 20.0, "failure_mode": None if ok else "riding_sphere",
+                     "start.y0_m": -0.1 + 0.02 * w})
+        rows.append({"control.strategy": "C", "world": w, "outcome": "tipped", "t_outcome_s": 1.0,
+                     "failure_mode": None, "start.y0_m": -0.1 + 0.02 * w})
+    return pl.DataFrame(rows)
+
+
+def test_pairs_count_each_world_once():
+    pairs = {(p.a, p.b): p for p in pair_results(_trials())}
+    ab = pairs[("A", "B")]
+    assert (ab.both, ab.only_a, ab.only_b, ab.neither) == (5, 5, 0, 0)
+    assert ab.diff == 0.5 and ab.ci_low > 0 and ab.p_mcnemar == pytest.approx(2 / 32)
+    assert ab.median_dt_s == -1.0 and ab.n_both_timed == 5
+    bc = pairs[("B", "C")]
+    assert (bc.only_a, bc.only_b) == (5, 0) and bc.median_dt_s is None
+
+
+def test_per_strategy_rates_times_and_failures():
+    rows = {r["strategy"]: r for r in per_strategy(_trials())}
+    assert (rows["B"]["k"], rows["B"]["n"], rows["B"]["median_t_climb_s"]) == (5, 10, 3.0)
+    assert rows["B"]["failure_modes"] == {"slid: riding_sphere": 5}
+    assert rows["C"]["failure_modes"] == {"tipped": 10} and rows["C"]["median_t_climb_s"] is None
+
+
+def test_binned_success_and_section():
+    t = binned_success(_trials(), "start.y0_m", n_bins=5)
+    a = t.filter(pl.col("control.strategy") == "A")
+    assert a["n"].sum() == 10 and a["rate"].to_list() == [1.0] * 5
+    md, html, figs, lines = benchmark_section(_trials(), ["start.y0_m"], 10)
+    assert "A vs B" in md and "5 / 5 / 0 / 0" in md and "+50.0" in md
+    assert figs["benchmark-binned"].startswith(b"\x89PNG") and "<!--fig:benchmark-binned-->" in html
+    assert any(ln.strip().startswith("A - B: +50.0 points") for ln in lines)

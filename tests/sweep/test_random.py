@@ -1,0 +1,124 @@
+"""[random] worlds in experiment files: seeded, paired with every grid point, validated."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from climb.errors import SweepError
+from sweep.experiment import load_experiment
+
+REPO = Path(__file__).resolve().parents[2]
+EXPERIMENTS = REPO / "data" / "experiments"
+
+BODY = """
+name = "r"
+[base]
+duration_s = 1.0
+[random]
+samples = {samples}
+seed = {seed}
+"sphere.radius_m" = {{ uniform = [0.04, 0.07] }}
+"robot.track_model" = {{ choice = ["belt", "wheels"] }}
+"ground.friction" = {{ normal = [0.8, 0.3], clip = [0.5, 1.0] }}
+[grid]
+"control.strategy" = ["baseline", "fa"]
+"""
+
+
+def write(tmp_path: Path, text: str) -> Path:
+    p = tmp_path / "exp.toml"
+    p.write_text(text)
+    return p
+
+
+def worlds(exp):
+    """world -> the config fields that define it (everything but the strategy)."""
+    out: dict[int, set] = {}
+    for c in exp.configs:
+        d = c.to_dict()
+        d["control"] = {k: v for k, v in d["control"].items() if k != "strategy"}
+        out.setdefault(exp.worlds[c.trial_id], set()).add(repr(sorted(d.items())))
+    return out
+
+
+def test_same_seed_same_worlds_other_seed_other_worlds(tmp_path):
+    a = load_experiment(write(tmp_path, BODY.format(samples=20, seed=3)))
+    b = load_experiment(write(tmp_path, BODY.format(samples=20, seed=3)))
+    c = load_experiment(write(tmp_path, BODY.format(samples=20, seed=4)))
+    assert a.trial_ids == b.trial_ids
+    assert not set(a.trial_ids) & set(c.trial_ids)
+    assert len(a) == 40 and sorted(set(a.worlds.values())) == list(range(20))
+
+
+def test_every_world_is_run_with_every_strategy_identically(tmp_path):
+    exp = load_experiment(write(tmp_path, BODY.format(samples=15, seed=1)))
+    for w, defs in worlds(exp).items():
+        assert len(defs) == 1, f"world {w}: strategies ran different worlds"
+    strategies = {}
+    for c in exp.configs:
+        strategies.setdefault(exp.worlds[c.trial_id], []).append(c.control.strategy)
+    assert all(v == ["baseline", "fa"] for v in strategies.values())
+    # the distributions hold; each world drew its own trial seed
+    assert all(0.04 <= c.sphere.radius_m <= 0.07 for c in exp.configs)
+    assert all(0.5 <= c.ground.friction <= 1.0 for c in exp.configs)
+    assert {c.robot.track_model for c in exp.configs} == {"belt", "wheels"}
+    assert len({c.seed for c in exp.configs}) == 15
+    assert "seed" in exp.swept_fields and "sphere.radius_m" in exp.sampled_fields
+
+
+def test_more_samples_keep_the_earlier_worlds(tmp_path):
+    small = load_experiment(write(tmp_path, BODY.format(samples=5, seed=9)))
+    big = load_experiment(write(tmp_path, BODY.format(samples=12, seed=9)))
+    assert big.trial_ids[:10] == small.trial_ids
+
+
+def test_random_without_grid(tmp_path):
+    exp = load_experiment(write(tmp_path, 'name = "r"\n[random]\nsamples = 4\nseed = 0\n'
+                                          '"start.y0_m" = { uniform = [-0.1, 0.1] }\n'))
+    assert len(exp) == 4 and all(-0.1 <= c.start.y0_m <= 0.1 for c in exp.configs)
+
+
+@pytest.mark.parametrize("table, needle", [
+    ('samples = 0\nseed = 1\n"sphere.radius_m" = { uniform = [0.04, 0.07] }', "samples = 0"),
+    ('samples = 3\n"sphere.radius_m" = { uniform = [0.04, 0.07] }', "seed = None"),
+    ('samples = 3\nseed = 1', "lists no field"),
+    ('samples = 3\nseed = 1\n"sphere.colour" = { uniform = [0, 1] }', "unknown config field 'sphere.colour'"),
+    ('samples = 3\nseed = 1\n"sphere.radius_m" = { uniform = [0.07, 0.04] }', "low < high"),
+    ('samples = 3\nseed = 1\n"sphere.radius_m" = { normal = [0.05, 0] }', "sd > 0"),
+    ('samples = 3\nseed = 1\n"sphere.radius_m" = { uniform = [0.04, 0.07], clip = [0, 1] }', "clip = [low, high] only with normal"),
+    ('samples = 3\nseed = 1\n"sphere.radius_m" = { beta = [1, 2] }', "give exactly one of"),
+    ('samples = 3\nseed = 1\n"sphere.radius_m" = 0.05', "give exactly one of"),
+    ('samples = 3\nseed = 1\n"control.strategy" = { uniform = [0, 1] }', "also listed in [grid]"),
+    ('samples = 30\nseed = 1\n"sphere.radius_m" = { uniform = [-0.01, 0.07] }', "sphere.radius_m"),
+])
+def test_bad_random_tables_are_one_line(tmp_path, table, needle):
+    text = f'name = "r"\n[random]\n{table}\n[grid]\n"control.strategy" = ["fa"]\n'
+    with pytest.raises(SweepError) as err:
+        load_experiment(write(tmp_path, text))
+    assert needle in str(err.value) and "\n" not in str(err.value)
+
+
+def test_sweep_with_a_missing_strategy_file_stops_before_running(tmp_path):
+    with pytest.raises(SweepError, match="no such file"):
+        load_experiment(write(tmp_path, 'name = "r"\n[grid]\n"control.strategy" = ["fa", "nope.py:X"]\n'))
+
+
+@pytest.mark.parametrize("name, samples", [("benchmark.toml", 400), ("benchmark-tune.toml", 200)])
+def test_shipped_benchmarks(name, samples):
+    exp = load_experiment(EXPERIMENTS / name)
+    assert exp.random.samples == samples
+    r = exp.random.fields
+    assert (r["sphere.radius_m"].params, r["start.y0_m"].params) == ((0.04, 0.07), (-0.165, 0.165))
+    assert r["start.x0_m"].params == (0.05, 0.21) and exp.base.start.yaw_jitter_deg == 10.0
+    ys = [c.start.y0_m for c in exp.configs]
+    assert min(ys) < -0.1 and max(ys) > 0.1  # both sides
+    assert len(exp) == samples * len(exp.grids[0]["control.strategy"])
+
+
+def test_evaluation_and_tuning_worlds_differ():
+    ev = load_experiment(EXPERIMENTS / "benchmark.toml")
+    tu = load_experiment(EXPERIMENTS / "benchmark-tune.toml")
+    assert ev.random.seed != tu.random.seed
+    assert not {c.seed for c in ev.configs} & {c.seed for c in tu.configs}
