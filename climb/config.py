@@ -32,10 +32,10 @@ from climb.errors import ConfigError
 
 #: The built-in strategies (registered in `climb.strategy.BUILTIN`). `fa` is the paper's
 #: Fig. 7 exactly as written; `baseline` drives both tracks forward; `fa_dwell` is ours (see
-#: record/control.py). ``control.strategy`` also accepts a name registered by a package
+#: record/control.py); `edge_steer` is ours (record/strategies.py). ``control.strategy`` also accepts a name registered by a package
 #: (entry point group ``climb.strategies``) and a reference ``FILE.py:Class`` or
 #: ``package.module:Class`` (see climb/strategy.py).
-STRATEGIES = ("baseline", "fa", "fa_dwell")
+STRATEGIES = ("baseline", "fa", "fa_dwell", "edge_steer")
 FRICTION_MODELS = ("pyramid", "cone")
 TRACK_MODELS = ("belt", "wheels")
 MISSING_POINT_MODES = ("none", "hold")

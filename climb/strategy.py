@@ -69,6 +69,7 @@ BUILTIN: dict[str, str] = {
     "baseline": "record.strategies:Baseline",
     "fa": "record.strategies:PaperFA",
     "fa_dwell": "record.strategies:DwellFA",
+    "edge_steer": "record.strategies:EdgeSteer",
 }
 
 
