@@ -23,12 +23,17 @@ _V3 = pl.Struct({"x": pl.Float64, "y": pl.Float64, "z": pl.Float64})
 _Q = pl.Struct({"x": pl.Float64, "y": pl.Float64, "z": pl.Float64, "w": pl.Float64})
 
 BODY_DTYPE = pl.Struct({"pose": pl.Struct({"position": _V3, "orientation": _Q})})
+VELOCITY_DTYPE = pl.Struct({"pose": pl.Struct({"orientation": _Q}), "linear_velocity_m_s": _V3,
+                            "angular_velocity_rad_s": _V3})
 STABILITY_DTYPE = pl.Struct({"s_rad": pl.Float64, "p1_robot": _V2, "p2_robot": _V2,
                              "p3_robot": _V2, "p_robot": _V2, "in_d2": pl.Boolean,
                              "in_d1_d2": pl.Boolean})
-COMMAND_DTYPE = pl.Struct({"motion": pl.Int64})
+COMMAND_DTYPE = pl.Struct({"motion": pl.Int64, "c_left_rad_s": pl.Float64, "c_right_rad_s": pl.Float64})
 CONTACTS_DTYPE = pl.Struct({"contacts": pl.List(pl.Struct({
     "body_a": pl.String, "body_b": pl.String, "normal_force_n": pl.Float64}))})
+GROUND_CONTACTS_DTYPE = pl.Struct({"contacts": pl.List(pl.Struct({
+    "body_a": pl.String, "body_b": pl.String, "normal_force_n": pl.Float64,
+    "position_robot": _V3}))})
 
 
 def _decode(td: TopicData, topic: str, dtype: pl.Struct) -> pl.DataFrame:
@@ -122,6 +127,21 @@ def body_frame(td: TopicData, topic: str) -> pl.DataFrame:
     return _dedup(pl.concat([_times(td), df], how="horizontal"))
 
 
+def velocity_frame(td: TopicData, topic: str = "/robot/state") -> pl.DataFrame:
+    """/robot/state -> t_ns, t_s, qx, qy, qz, qw, vx_m_s, vy_m_s, vz_m_s (the base's
+    centre-of-mass velocity), wx_rad_s, wy_rad_s, wz_rad_s (world frame). Not required:
+    a message without velocities gives nulls there (callers skip them)."""
+    raw = _decode(td, topic, VELOCITY_DTYPE)
+    ori = raw.get_column("pose").struct.field("orientation").struct
+    lin = raw.get_column("linear_velocity_m_s").struct
+    ang = raw.get_column("angular_velocity_rad_s").struct
+    cols = {"qx": ori.field("x"), "qy": ori.field("y"), "qz": ori.field("z"), "qw": ori.field("w"),
+            "vx_m_s": lin.field("x"), "vy_m_s": lin.field("y"), "vz_m_s": lin.field("z"),
+            "wx_rad_s": ang.field("x"), "wy_rad_s": ang.field("y"), "wz_rad_s": ang.field("z")}
+    df = pl.DataFrame({k: v.alias(k) for k, v in cols.items()})
+    return _dedup(pl.concat([_times(td), df], how="horizontal"))
+
+
 def _require_finite(df: pl.DataFrame, td: TopicData, topic: str, names: dict[str, str]) -> None:
     for col, field_path in names.items():
         bad = ~df.get_column(col).is_finite()
@@ -166,6 +186,79 @@ def check_objects(td: TopicData, topic: str) -> None:
         i = int(bad.arg_max())
         raise AnalyzeError(f"{topic}: message {i} (t = {td.log_time_ns[i] / 1e9:.3f} s) is not a "
                            f"JSON object, does not match {td.schema_name or 'its schema'}")
+
+
+def ground_contact_frame(td: TopicData, robot_body: str, ground_body: str = "ground",
+                         topic: str = "/contacts") -> pl.DataFrame:
+    """/contacts -> t_ns and, per crawler side (robot-frame y >= 0: left, < 0: right), the
+    total robot-ground normal force (``left_load_n``, ``right_load_n``) and the force-weighted
+    mean contact point in the robot frame (``left_x_m``, ``left_y_m``, ``left_z_m``, ``right_*``;
+    null without contact on that side)."""
+    check_objects(td, topic)
+    t = pl.DataFrame([pl.Series("t_ns", td.log_time_ns, dtype=pl.Int64)]).with_row_index("msg")
+    if not len(td):
+        return t.drop("msg")
+    raw = _decode(td, topic, GROUND_CONTACTS_DTYPE)
+    pts = raw.with_row_index("msg").explode("contacts").unnest("contacts")
+    if "body_a" not in pts.columns:
+        return t.drop("msg")
+    pair = (((pl.col("body_a") == robot_body) & (pl.col("body_b") == ground_body))
+            | ((pl.col("body_a") == ground_body) & (pl.col("body_b") == robot_body)))
+    g = (pts.filter(pair & (pl.col("normal_force_n") > 0))
+         .with_columns(pl.col("position_robot").struct.field("x").alias("px"),
+                       pl.col("position_robot").struct.field("y").alias("py"),
+                       pl.col("position_robot").struct.field("z").alias("pz"),
+                       pl.when(pl.col("position_robot").struct.field("y") >= 0).then(pl.lit("left"))
+                       .otherwise(pl.lit("right")).alias("side")))
+    f = pl.col("normal_force_n")
+    per = (g.group_by("msg", "side")
+           .agg(f.sum().alias("load_n"), ((pl.col("px") * f).sum() / f.sum()).alias("x_m"),
+                ((pl.col("py") * f).sum() / f.sum()).alias("y_m"),
+                ((pl.col("pz") * f).sum() / f.sum()).alias("z_m")))
+    out = t
+    for side in ("left", "right"):
+        part = per.filter(pl.col("side") == side).drop("side").rename(
+            {"load_n": f"{side}_load_n", "x_m": f"{side}_x_m", "y_m": f"{side}_y_m", "z_m": f"{side}_z_m"})
+        out = out.join(part, on="msg", how="left")
+    out = out.with_columns(pl.col("left_load_n").fill_null(0.0), pl.col("right_load_n").fill_null(0.0))
+    return _dedup(out.drop("msg"))
+
+
+SPHERE_CONTACTS_DTYPE = pl.Struct({"contacts": pl.List(pl.Struct({
+    "body_a": pl.String, "body_b": pl.String, "normal_force_n": pl.Float64,
+    "friction_1_n": pl.Float64, "friction_1_dir": _V3, "friction_2_n": pl.Float64,
+    "friction_2_dir": _V3}))})
+
+
+def sphere_load_frame(td: TopicData, robot_body: str, sphere_body: str,
+                      topic: str = "/contacts") -> pl.DataFrame:
+    """/contacts -> t_ns, sphere_load_n (total robot-sphere normal force, N) and
+    sphere_friction_h_n (magnitude of the horizontal (world x, y) part of the summed
+    robot-sphere friction forces, N), every message; 0 without robot-sphere contact."""
+    check_objects(td, topic)
+    t = pl.DataFrame([pl.Series("t_ns", td.log_time_ns, dtype=pl.Int64)]).with_row_index("msg")
+    empty = t.with_columns(pl.lit(0.0).alias("sphere_load_n"), pl.lit(0.0).alias("sphere_friction_h_n"))
+    if not len(td):
+        return empty.drop("msg")
+    raw = _decode(td, topic, SPHERE_CONTACTS_DTYPE)
+    pts = raw.with_row_index("msg").explode("contacts").unnest("contacts")
+    if "body_a" not in pts.columns:
+        return empty.drop("msg")
+    pair = (((pl.col("body_a") == robot_body) & (pl.col("body_b") == sphere_body))
+            | ((pl.col("body_a") == sphere_body) & (pl.col("body_b") == robot_body)))
+    f1, f2 = pl.col("friction_1_n").fill_null(0.0), pl.col("friction_2_n").fill_null(0.0)
+    d1, d2 = pl.col("friction_1_dir").struct, pl.col("friction_2_dir").struct
+    per = (pts.filter(pair)
+           .with_columns((f1 * d1.field("x").fill_null(0.0) + f2 * d2.field("x").fill_null(0.0)).alias("fx"),
+                         (f1 * d1.field("y").fill_null(0.0) + f2 * d2.field("y").fill_null(0.0)).alias("fy"))
+           .group_by("msg")
+           .agg(pl.col("normal_force_n").fill_null(0.0).sum().alias("sphere_load_n"),
+                pl.col("fx").sum(), pl.col("fy").sum())
+           .with_columns((pl.col("fx") ** 2 + pl.col("fy") ** 2).sqrt().alias("sphere_friction_h_n"))
+           .select("msg", "sphere_load_n", "sphere_friction_h_n"))
+    out = t.join(per, on="msg", how="left").with_columns(
+        pl.col("sphere_load_n").fill_null(0.0), pl.col("sphere_friction_h_n").fill_null(0.0))
+    return _dedup(out.drop("msg"))
 
 
 def sphere_load_n(td: TopicData, robot_body: str, sphere_body: str,

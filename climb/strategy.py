@@ -21,7 +21,9 @@ per control step (``control.rate_hz``), starting at t = 0::
 ``p1_robot``/``p2_robot``/``p3_robot`` (robot frame x, y); ``p_robot`` (gravity foot P);
 ``s_rad`` (Force-Angle S, None when undefined) and ``theta_rad`` (theta_1..3);
 ``in_d2``, ``in_d1``, ``in_d1_d2``; ``tilt_rad``; ``sphere_robot`` (sphere centre in the
-robot frame); ``sphere_contact``; ``missing()``.
+robot frame); ``sphere_contact``; ``left_on_ground`` / ``right_on_ground`` (a
+force-carrying ground contact on that side); ``support_case`` and ``ground_points`` (how
+P1/P3 were chosen, ``sense.ground_points``, docs/sensing.md); ``missing()``.
 
 ``Command(motion, c_left_rad_s, c_right_rad_s, reason)``: an integer motion label (the
 paper's 1/2/3, 0 = fallback; any int is allowed and recorded), the left / right sprocket
