@@ -114,7 +114,7 @@ def test_shipped_benchmarks(name, samples):
     assert r["start.x0_m"].params == (0.05, 0.21) and exp.base.start.yaw_jitter_deg == 10.0
     ys = [c.start.y0_m for c in exp.configs]
     assert min(ys) < -0.1 and max(ys) > 0.1  # both sides
-    assert len(exp) == samples * len(exp.grids[0]["control.strategy"])
+    assert len(exp) == samples * 4 and "edge_steer" in exp.grids[0]["control.strategy"]
 
 
 def test_evaluation_and_tuning_worlds_differ():
