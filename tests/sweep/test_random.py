@@ -122,3 +122,26 @@ def test_evaluation_and_tuning_worlds_differ():
     tu = load_experiment(EXPERIMENTS / "benchmark-tune.toml")
     assert ev.random.seed != tu.random.seed
     assert not {c.seed for c in ev.configs} & {c.seed for c in tu.configs}
+
+
+@pytest.mark.slow
+def test_climb_sweep_with_random_worlds_reports_the_paired_benchmark(tmp_path):
+    import os
+    import subprocess
+    import sys
+
+    import polars as pl
+
+    exp = write(tmp_path, 'name = "rb"\n[base]\nduration_s = 1.0\n[random]\nsamples = 3\nseed = 5\n'
+                          '"start.y0_m" = { uniform = [-0.15, 0.15] }\n'
+                          '[grid]\n"control.strategy" = ["baseline", "edge_steer"]\n')
+    res = subprocess.run([sys.executable, "-m", "climb.cli", "sweep", str(exp), "--out",
+                          str(tmp_path / "out"), "--workers", "2"], capture_output=True, text=True,
+                         timeout=300, cwd=REPO, env=dict(os.environ, PYTHONPATH=str(REPO)))
+    assert res.returncode == 0, res.stderr
+    assert "6 trials analysed (3 worlds)" in res.stdout and "baseline - edge_steer:" in res.stdout
+    trials = pl.read_parquet(tmp_path / "out" / "trials.parquet")
+    assert sorted(trials["world"].to_list()) == [0, 0, 1, 1, 2, 2]
+    md = (tmp_path / "out" / "summary.md").read_text()
+    assert md.index("## Benchmark: strategies on the same random worlds") < md.index("## Outcomes per strategy")
+    assert "baseline vs edge_steer" in md and (tmp_path / "out" / "figures" / "benchmark-binned.png").exists()
