@@ -54,6 +54,11 @@ def main() -> None:
     worlds = [(w, c) for w, c in sorted(first.items()) if abs(c.start.y0_m) < 0.07][:args.worlds]
     print(f"{len(worlds)} worlds: " + ", ".join(f"{w} (y0 {c.start.y0_m:+.3f})" for w, c in worlds))
     me = f"{Path(__file__).resolve()}:Const"
+    import sys
+
+    from climb.strategy import load_strategy
+
+    log = sys.modules[load_strategy(me).cls.__module__].LOG  # the loaded copy's log
     for cl, cr in COMMANDS:
         os.environ["CLIMB_PROBE_CMD"] = f"{cl},{cr}"
         dxs, dys = [], []
@@ -61,8 +66,8 @@ def main() -> None:
             cfg = c.with_overrides({"control.strategy": me, "duration_s": 1.5, "stop_early": False})
             with tempfile.TemporaryDirectory() as tmp:
                 run_trial(cfg, tmp)
-            t0 = LOG[0]
-            t1 = min(LOG, key=lambda r: abs(r[0] - 1.0))
+            t0 = log[0]
+            t1 = min(log, key=lambda r: abs(r[0] - 1.0))
             dxs.append(t1[1] - t0[1])
             dys.append(t1[2] - t0[2])
         print(f"command (c_l, c_r) = ({cl:+d}, {cr:+d}) v: median dx {statistics.median(dxs):+.3f} m/s, "
