@@ -23,7 +23,7 @@ from analyze.regions import region_masks, region_times
 from climb.config import TrialConfig, field_paths
 from climb.errors import AnalyzeError, ClimbError
 from climb.trialfile import TrialRecording, read_trial
-from schemas.messages import SCHEMA_VERSION
+from schemas.messages import SCHEMA_VERSION, SCHEMA_VERSIONS
 
 #: Topics analysis reads (others are skipped while reading).
 ANALYSIS_TOPICS = frozenset({"/robot/state", "/sphere/state", "/stability", "/command", "/contacts"})
@@ -175,10 +175,11 @@ def analyze_recording(rec: TrialRecording, cfg: ClassifyConfig = ClassifyConfig(
     if missing:
         problems.append(f"topic {', '.join(missing)} missing (no messages)")
     version = rec.trial_meta.get("schema_version")
-    if version is not None and version != SCHEMA_VERSION:
+    if version is not None and version not in SCHEMA_VERSIONS:
         fatal = True
         problems.append(f"unknown schema version {version!r} (this climb reads "
-                        f"{SCHEMA_VERSION!r}): analyse it with the climb that recorded it")
+                        f"{', '.join(map(repr, SCHEMA_VERSIONS))}; it writes {SCHEMA_VERSION!r}): "
+                        "analyse it with the climb that recorded it")
     try:
         _analyze_into(rec, row, flat, cfg)
     except AnalyzeError as exc:

@@ -1,8 +1,9 @@
 """The one validated configuration of a trial. Defaults are the paper's (Table 1).
 
 A trial is fully described by a `TrialConfig`: one frozen dataclass per concern
-(`robot`, `sphere`, `ground`, `physics`, `mujoco`, `control`, `sense`, `start`) plus the trial's
-own fields.
+(`robot`, `sphere`, `ground`, `physics`, `mujoco`, `control`, `sense`, `start`), the
+scenario's obstacle list (`obstacles`, `[[obstacles]]` in TOML; empty = the paper's single
+sphere of `[sphere]`, see docs/scenarios.md) plus the trial's own fields.
 Each field is documented where it is declared and validated on construction, so a bad
 value stops the command before any simulation with a one-line `ConfigError` naming the
 field (``start.y0_m``) and the value.
@@ -16,6 +17,9 @@ Load from TOML (sections = concerns, unknown keys are errors)::
 
 or override single fields with dotted paths: ``with_overrides({"start.y0_m": -0.1})``.
 The trial id is a hash of the fully resolved config, so a recording names what it is.
+Fields added for scenarios (`obstacles`, `scenario`, `ground.slope_deg`,
+`ground.yaw_deg`) enter that hash only when they differ from their default, so the
+paper's default configs keep the ids (and file names) they had before scenarios existed.
 """
 
 from __future__ import annotations
@@ -40,6 +44,12 @@ ENGINES = ("pybullet", "mujoco")
 MUJOCO_INTEGRATORS = ("implicitfast", "implicit", "Euler", "RK4")
 TRACK_MODELS = ("belt", "wheels")
 MISSING_POINT_MODES = ("none", "hold")
+#: Obstacle shapes of a scenario (docs/scenarios.md).
+OBSTACLE_SHAPES = ("sphere", "cylinder", "box")
+#: The sizes each shape takes (any other size field given is an error).
+SHAPE_SIZES = {"sphere": ("radius_m",), "cylinder": ("radius_m", "length_m"),
+               "box": ("length_m", "width_m", "height_m")}
+MAX_SLOPE_DEG = 40.0
 #: How sensing picks the ground points P1, P3 (record/sense.py, docs/sensing.md).
 GROUND_POINTS = ("support_hull", "crawler_mean")
 CONTACT_WINDOWS = ("control_period", "last_step")
@@ -156,13 +166,135 @@ class SphereConfig:
 
 @dataclass(frozen=True)
 class GroundConfig:
-    """The flat ground plane."""
+    """The ground: a plane, level (the paper) or inclined."""
 
     friction: float = 1.0
+    slope_deg: float = 0.0
+    """Inclination of the ground plane (deg, 0 = level, the paper). The plane rises along
+    the world +x axis; the robot and its obstacles are placed in the plane's own frame, so
+    on a slope the robot starts on the incline, facing `yaw_deg` from straight uphill."""
+    yaw_deg: float = 0.0
+    """Robot heading at the start relative to the uphill direction (deg, 0 = facing
+    uphill, 90 = across the slope with uphill on the robot's right, 180 = downhill).
+    Only meaningful with slope_deg > 0."""
 
     def __post_init__(self) -> None:
         _finite_fields(self, "ground")
         _positive("ground.friction", self.friction)
+        if not 0.0 <= self.slope_deg <= MAX_SLOPE_DEG:
+            raise ConfigError(f"ground.slope_deg = {self.slope_deg!r}: must be in [0, {MAX_SLOPE_DEG}] deg")
+        if not -180.0 <= self.yaw_deg <= 180.0:
+            raise ConfigError(f"ground.yaw_deg = {self.yaw_deg!r}: must be in [-180, 180] deg")
+
+
+@dataclass(frozen=True)
+class ObstacleConfig:
+    """One loose obstacle of the scenario (an ``[[obstacles]]`` table in TOML).
+
+    Its start pose is relative to the robot at placement: the centre (seen from above)
+    lies at robot-frame (start.x0_m + x_m, start.y0_m + y_m), so the first obstacle
+    (x_m = y_m = 0) sits where the paper's sphere would and ``--y0`` / ``start.y0_m``
+    moves the whole group. It rests on the ground (a sphere or lying cylinder on its
+    curved side, a box on its bottom face)."""
+
+    shape: str = "sphere"
+    """sphere | cylinder (lying on the ground, a log) | box."""
+    radius_m: float | None = None
+    """sphere, cylinder: radius (required for them, refused for a box)."""
+    length_m: float | None = None
+    """cylinder: length along its axis; box: edge along its own x axis."""
+    width_m: float | None = None
+    """box only: edge along its own y axis."""
+    height_m: float | None = None
+    """box only: vertical edge."""
+    density_kg_m3: float = 3000.0
+    """The paper's sphere: 3 g/cm^3."""
+    friction: float = 1.0
+    """Friction coefficient (robot contact = robot.friction x this, as for the sphere)."""
+    rolling_friction: float = 0.0
+    """Bullet rolling-friction coefficient (m); 0 = ideal rolling."""
+    x_m: float = 0.0
+    """Offset along the robot's x axis from the start anchor (start.x0_m)."""
+    y_m: float = 0.0
+    """Offset along the robot's y axis from the start anchor (start.y0_m)."""
+    yaw_deg: float = 0.0
+    """Rotation about the ground normal relative to the robot (deg). cylinder: the angle
+    between its axis and the robot's y axis (0 = across the robot's path, the 2D case of
+    the paper's predecessors: it rolls straight back; 90 = along the path); box: the angle
+    between its x edge and the robot's x axis."""
+
+    def __post_init__(self) -> None:
+        if self.shape not in OBSTACLE_SHAPES:
+            raise ConfigError(f"obstacles.shape = {self.shape!r}: must be one of {', '.join(OBSTACLE_SHAPES)}")
+        needs = SHAPE_SIZES[self.shape]
+        for name in ("radius_m", "length_m", "width_m", "height_m"):
+            v = getattr(self, name)
+            if v is None:
+                if name in needs:
+                    raise ConfigError(f"obstacles.{name}: missing, a {self.shape} needs "
+                                      f"{', '.join(needs)}")
+                continue
+            if name not in needs:
+                raise ConfigError(f"obstacles.{name} = {v!r}: a {self.shape} takes only "
+                                  f"{', '.join(needs)} (remove {name})")
+            if isinstance(v, bool) or not isinstance(v, (int, float)):
+                raise ConfigError(f"obstacles.{name} = {v!r}: expected float")
+            object.__setattr__(self, name, float(v))
+            if not (math.isfinite(float(v)) and v > 0):
+                raise ConfigError(f"obstacles.{name} = {v!r}: must be a finite number > 0")
+        _finite_fields(self, "obstacles")
+        _positive("obstacles.density_kg_m3", self.density_kg_m3)
+        _positive("obstacles.friction", self.friction)
+        _non_negative("obstacles.rolling_friction", self.rolling_friction)
+
+    @property
+    def volume_m3(self) -> float:
+        if self.shape == "sphere":
+            return 4.0 / 3.0 * math.pi * self.radius_m ** 3
+        if self.shape == "cylinder":
+            return math.pi * self.radius_m ** 2 * self.length_m
+        return self.length_m * self.width_m * self.height_m
+
+    @property
+    def mass_kg(self) -> float:
+        if self.shape == "sphere":  # the same float as SphereConfig.mass_kg
+            return self.density_kg_m3 * 4.0 / 3.0 * math.pi * self.radius_m ** 3
+        return self.density_kg_m3 * self.volume_m3
+
+    @property
+    def rest_height_m(self) -> float:
+        """Height of the obstacle's centre above the ground when it rests."""
+        return self.height_m / 2 if self.shape == "box" else self.radius_m
+
+    @property
+    def top_m(self) -> float:
+        """Height of its top above the ground at rest."""
+        return 2 * self.rest_height_m
+
+    @property
+    def size_m(self) -> tuple[float, float, float]:
+        """Full extents in the body's own frame (a cylinder's axis is its body z axis, as in
+        pybullet and Foxglove; placed lying, that axis is horizontal)."""
+        if self.shape == "sphere":
+            return (2 * self.radius_m,) * 3
+        if self.shape == "cylinder":
+            return (2 * self.radius_m, 2 * self.radius_m, self.length_m)
+        return (self.length_m, self.width_m, self.height_m)
+
+    @property
+    def footprint_radius_m(self) -> float:
+        """Radius of the circle (seen from above) that holds the obstacle at any yaw."""
+        if self.shape == "sphere":
+            return self.radius_m
+        if self.shape == "cylinder":
+            return math.hypot(self.radius_m, self.length_m / 2)
+        return math.hypot(self.length_m / 2, self.width_m / 2)
+
+    @classmethod
+    def from_sphere(cls, sc: "SphereConfig") -> "ObstacleConfig":
+        """The paper's sphere as an obstacle (the default scenario)."""
+        return cls(shape="sphere", radius_m=sc.radius_m, density_kg_m3=sc.density_kg_m3,
+                   friction=sc.friction, rolling_friction=sc.rolling_friction)
 
 
 @dataclass(frozen=True)
@@ -336,6 +468,12 @@ class TrialConfig:
     control: ControlConfig = field(default_factory=ControlConfig)
     sense: SenseConfig = field(default_factory=SenseConfig)
     start: StartConfig = field(default_factory=StartConfig)
+    obstacles: tuple[ObstacleConfig, ...] = ()
+    """The scenario's loose obstacles (``[[obstacles]]`` tables). Empty (default) = the
+    paper's single sphere, described by ``[sphere]``; giving both a non-default
+    ``[sphere]`` and an obstacles list is an error (which one would count?)."""
+    scenario: str = ""
+    """A label naming the scenario (reports group trials by it; "" = unnamed)."""
     seed: int = 0
     """Seeds the start perturbations (numpy Generator)."""
     duration_s: float = 20.0
@@ -366,13 +504,48 @@ class TrialConfig:
                                   f">= 2 physics.timestep_s = {2 * self.physics.timestep_s:.4g} s")
         if self.control.region_b_m > self.robot.width_m:
             raise ConfigError(f"control.region_b_m = {self.control.region_b_m!r}: wider than the robot")
+        if not isinstance(self.obstacles, tuple) or not all(isinstance(o, ObstacleConfig) for o in self.obstacles):
+            raise ConfigError("obstacles: must be a list of [[obstacles]] tables")
+        if self.obstacles and self.sphere != SphereConfig():
+            raise ConfigError("both [sphere] and [[obstacles]] given: with an obstacles list describe "
+                              "the sphere as an [[obstacles]] entry (shape = \"sphere\") and drop [sphere]")
+        if not isinstance(self.scenario, str):
+            raise ConfigError(f"scenario = {self.scenario!r}: expected a string")
+        if self.physics.engine == "mujoco" and (self.obstacles or self.ground.slope_deg != 0.0):
+            raise ConfigError("physics.engine = \"mujoco\": scenarios (an obstacles list or "
+                              "ground.slope_deg > 0) are modelled in pybullet only; use physics.engine = \"pybullet\"")
+
+    @property
+    def obstacle_list(self) -> tuple[ObstacleConfig, ...]:
+        """The obstacles of the world: `obstacles`, or the paper's sphere when it is empty."""
+        return self.obstacles or (ObstacleConfig.from_sphere(self.sphere),)
+
+    @property
+    def is_paper_scene(self) -> bool:
+        """The paper's world: one sphere from [sphere] on level ground."""
+        return not self.obstacles and self.ground.slope_deg == 0.0
 
     # ----------------------------------------------------------------- conversions
     def to_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)
 
+    def canonical_dict(self) -> dict[str, Any]:
+        """`to_dict` without the scenario fields that hold their default (module docstring):
+        what the trial id hashes and the recording's ``config`` metadata holds."""
+        d = self.to_dict()
+        if not d["obstacles"]:
+            del d["obstacles"]
+        else:
+            d["obstacles"] = [dict(o) for o in d["obstacles"]]
+        if not d["scenario"]:
+            del d["scenario"]
+        for key in ("slope_deg", "yaw_deg"):
+            if d["ground"][key] == 0.0:
+                del d["ground"][key]
+        return d
+
     def canonical_json(self) -> str:
-        return json.dumps(self.to_dict(), sort_keys=True, separators=(",", ":"))
+        return json.dumps(self.canonical_dict(), sort_keys=True, separators=(",", ":"))
 
     @property
     def trial_id(self) -> str:
@@ -391,15 +564,25 @@ class TrialConfig:
     def with_overrides(self, overrides: dict[str, Any], source: str = "override") -> "TrialConfig":
         """Return a copy with dotted-path fields replaced (``{"start.y0_m": -0.1}``)."""
         data = self.to_dict()
+        data["obstacles"] = [dict(o) for o in data["obstacles"]]
         for path, value in overrides.items():
             parts = path.split(".")
+            if parts[0] == "sphere" and self.obstacles:
+                raise ConfigError(f"{source}: {path!r}: this config has an obstacles list; set the "
+                                  f"obstacle's field instead (e.g. obstacles.0.radius_m)")
             node = data
             for i, part in enumerate(parts):
+                if isinstance(node, list) and part.isdigit() and int(part) < len(node):
+                    part = int(part)
+                    if i == len(parts) - 1:
+                        raise ConfigError(f"{source}: {path!r} is an obstacle, not a field")
+                    node = node[part]
+                    continue
                 if not isinstance(node, dict) or part not in node:
                     raise ConfigError(f"{source}: unknown config field {path!r} "
                                       f"(fields: {', '.join(field_paths())})")
                 if i == len(parts) - 1:
-                    if isinstance(node[part], dict):
+                    if isinstance(node[part], (dict, list, tuple)):
                         raise ConfigError(f"{source}: {path!r} is a section, not a field")
                     node[part] = value
                 else:
@@ -437,6 +620,12 @@ def _build(cls: type, data: Any, prefix: str, source: str) -> Any:
             continue
         expected = hints[f.name]
         value = data[f.name]
+        if f.name == "obstacles" and cls is TrialConfig:
+            if not isinstance(value, (list, tuple)):
+                raise ConfigError(f"{source}: obstacles must be a list of [[obstacles]] tables")
+            kwargs[f.name] = tuple(_build(ObstacleConfig, o, prefix=f"obstacles.{i}.", source=source)
+                                   for i, o in enumerate(value))
+            continue
         if dataclasses.is_dataclass(expected):
             kwargs[f.name] = _build(expected, value, prefix=f"{prefix}{f.name}.", source=source)
             continue
@@ -447,7 +636,10 @@ def _build(cls: type, data: Any, prefix: str, source: str) -> Any:
     try:
         return cls(**kwargs)
     except ConfigError as exc:
-        raise ConfigError(f"{source}: {exc}") from None
+        msg = str(exc)
+        if cls is ObstacleConfig:
+            msg = msg.replace("obstacles.", prefix, 1)
+        raise ConfigError(f"{source}: {msg}") from None
 
 
 def field_paths(cls: type = TrialConfig, prefix: str = "") -> list[str]:
@@ -455,6 +647,8 @@ def field_paths(cls: type = TrialConfig, prefix: str = "") -> list[str]:
     hints = get_type_hints(cls)
     out: list[str] = []
     for f in fields(cls):
+        if f.name == "obstacles":
+            continue  # a list: set obstacles.N.field, or sweep whole scenarios (docs/scenarios.md)
         if dataclasses.is_dataclass(hints[f.name]):
             out.extend(field_paths(hints[f.name], f"{prefix}{f.name}."))
         else:

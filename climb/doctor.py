@@ -118,7 +118,7 @@ def _validator(schema_name: str) -> Callable[[Any], str | None] | None:
 
 def check_messages(scan: Scan, *, validate: bool = False) -> list[str]:
     """One line per topic whose messages are not strict JSON objects with their fields."""
-    from schemas.messages import SCHEMA_VERSION, TOPICS
+    from schemas.messages import SCHEMA_VERSION, SCHEMA_VERSIONS, TOPICS
 
     problems: list[str] = []
     for cid, msgs in sorted(scan.messages.items()):
@@ -160,9 +160,10 @@ def check_messages(scan: Scan, *, validate: bool = False) -> list[str]:
     trial = meta.get("trial") or meta.get("trial_config")
     if trial is not None:
         version = trial.get("schema_version")
-        if version is not None and version != SCHEMA_VERSION:
+        if version is not None and version not in SCHEMA_VERSIONS:
             problems.append(f"unknown schema version {version!r} (this climb reads "
-                            f"{SCHEMA_VERSION!r}): use the climb that wrote it")
+                            f"{', '.join(map(repr, SCHEMA_VERSIONS))}; it writes {SCHEMA_VERSION!r}): "
+                            "use the climb that wrote it")
     return problems
 
 

@@ -54,6 +54,41 @@ def quat_to_rpy(q: Quat) -> Vec3:
     return roll, pitch, yaw
 
 
+def quat_mul(a: Quat, b: Quat) -> Quat:
+    """Hamilton product a * b (rotate by b, then by a), quaternions (x, y, z, w)."""
+    ax, ay, az, aw = a
+    bx, by, bz, bw = b
+    return (aw * bx + ax * bw + ay * bz - az * by,
+            aw * by - ax * bz + ay * bw + az * bx,
+            aw * bz + ax * by - ay * bx + az * bw,
+            aw * bw - ax * bx - ay * by - az * bz)
+
+
+def yaw_quat(yaw_rad: float) -> Quat:
+    return (0.0, 0.0, math.sin(yaw_rad / 2), math.cos(yaw_rad / 2))
+
+
+def ground_quat(slope_deg: float) -> Quat:
+    """Orientation of an inclined ground plane rising along world +x by `slope_deg`
+    (a rotation about world y by -slope): the ground frame's x is uphill, z its normal."""
+    a = math.radians(slope_deg)
+    return (0.0, -math.sin(a / 2), 0.0, math.cos(a / 2))
+
+
+def ground_normal(slope_deg: float) -> Vec3:
+    """Unit normal of the ground (`ground_quat`) in the world."""
+    a = math.radians(slope_deg)
+    return (-math.sin(a), 0.0, math.cos(a))
+
+
+def tilt_from_rad(q: Quat, normal: Vec3) -> float:
+    """Angle between the robot's z axis and `normal` (the ground's: tilt relative to it)."""
+    zx, zy, zz = quat_rotate(q, (0.0, 0.0, 1.0))
+    c = zx * normal[0] + zy * normal[1] + zz * normal[2]
+    c = 1.0 if c > 1.0 else (-1.0 if c < -1.0 else c)
+    return math.acos(c)
+
+
 def tilt_rad(q: Quat) -> float:
     """Angle between the robot's z axis and the world's z axis."""
     zx, zy, zz = quat_rotate(q, (0.0, 0.0, 1.0))

@@ -65,6 +65,20 @@ def stability_msg(t_ns: int, obs: Observation) -> dict[str, Any]:
             "p_robot": _xy(obs.p_robot), "in_d2": obs.in_d2, "in_d1": obs.in_d1, "in_d1_d2": obs.in_d1_d2}
 
 
+def obstacle_states_msg(t_ns: int, obstacles: list[tuple[str, str, tuple[float, float, float], tuple, tuple,
+                                                         tuple, tuple]], obs: Observation,
+                        slope_deg: float) -> dict[str, Any]:
+    """/obstacles/state from (body, shape, size, position, q, lin, ang) of every obstacle."""
+    loads = dict(obs.obstacle_loads_n)
+    out = []
+    for body, shape, size, pos, q, lin, ang in obstacles:
+        out.append({"body": body, "shape": shape, "size_m": _xyz(size),
+                    "pose": {"position": _xyz(pos), "orientation": {"x": q[0], "y": q[1], "z": q[2], "w": q[3]}},
+                    "linear_velocity_m_s": _xyz(lin), "angular_velocity_rad_s": _xyz(ang),
+                    "robot_load_n": loads.get(body, 0.0), "supports_p2": obs.p2_body == body})
+    return {"timestamp": _time(t_ns), "obstacles": out, "ground_slope_deg": slope_deg}
+
+
 def command_msg(t_ns: int, strategy: str, cmd) -> dict[str, Any]:
     return {"timestamp": _time(t_ns), "strategy": strategy, "motion": cmd.motion,
             "c_left_rad_s": cmd.c_left_rad_s, "c_right_rad_s": cmd.c_right_rad_s, "reason": cmd.reason}
@@ -99,11 +113,16 @@ def _entity(t_ns: int, frame_id: str, entity_id: str, **prims) -> dict[str, Any]
     return ent
 
 
-def scene_update(t_ns: int, geom: RobotGeometry, sphere_radius_m: float, region_b_m: float) -> dict[str, Any]:
-    """Ground, robot (chassis, belts, grouser bands, sprockets, region D2) and sphere shapes.
+def scene_update(t_ns: int, geom: RobotGeometry, sphere_radius_m: float, region_b_m: float,
+                 obstacles: list[tuple[str, str, tuple[float, float, float]]] | None = None,
+                 ground_q=None) -> dict[str, Any]:
+    """Ground, robot (chassis, belts, grouser bands, sprockets, region D2) and obstacle shapes.
 
-    Robot shapes are in frame "robot" (origin O), the sphere in frame "sphere"; both are
-    frame-locked, so Foxglove's 3D panel moves them with /tf. Lugs are drawn at rest.
+    Robot shapes are in frame "robot" (origin O), each obstacle in its own /tf frame (its
+    body name: "sphere" for obstacle 0, then "obstacle_1", ...); all are frame-locked, so
+    Foxglove's 3D panel moves them with /tf. Lugs are drawn at rest. `obstacles` =
+    (body, shape, full extents in the body frame) each, default the paper's sphere; the
+    ground is drawn as a thin slab with the plane's orientation `ground_q`.
     """
     L, W = geom.length_m, geom.width_m
     body = _color(0.85, 0.55, 0.15)
@@ -131,14 +150,29 @@ def scene_update(t_ns: int, geom: RobotGeometry, sphere_radius_m: float, region_
                               "size": {"x": 2 * r, "y": 2 * r, "z": W / 2}, "bottom_scale": 1.0,
                               "top_scale": 1.0, "color": belt})
     d2 = _cube(0, -W / 2 + region_b_m / 2, 0.0005, L, region_b_m, 0.001, _color(0.1, 0.8, 0.3, 0.5))
-    ground = _cube(0, 0, -0.005, 20.0, 20.0, 0.01, _color(0.6, 0.6, 0.6))
-    sphere = {"pose": _pose(0, 0, 0), "size": {"x": 2 * sphere_radius_m, "y": 2 * sphere_radius_m,
-                                               "z": 2 * sphere_radius_m}, "color": _color(0.55, 0.45, 0.35)}
+    if ground_q is None or tuple(ground_q) == (0.0, 0.0, 0.0, 1.0):
+        ground = _cube(0, 0, -0.005, 20.0, 20.0, 0.01, _color(0.6, 0.6, 0.6))
+    else:  # the slab's top face in the inclined plane through the origin
+        from climb.geometry import quat_rotate
+        c = quat_rotate(tuple(ground_q), (0.0, 0.0, -0.005))
+        gq = {"x": ground_q[0], "y": ground_q[1], "z": ground_q[2], "w": ground_q[3]}
+        ground = {"pose": _pose(c[0], c[1], c[2], gq), "size": {"x": 20.0, "y": 20.0, "z": 0.01},
+                  "color": _color(0.6, 0.6, 0.6)}
+    if obstacles is None:
+        d = 2 * sphere_radius_m
+        obstacles = [("sphere", "sphere", (d, d, d))]
+    rock = _color(0.55, 0.45, 0.35)
     ground_ent = _entity(t_ns, "world", "ground", cubes=[ground])
     ground_ent["frame_locked"] = False
-    return {"deletions": [], "entities": [
-        ground_ent,
-        _entity(t_ns, "robot", "robot", cubes=cubes, cylinders=cylinders),
-        _entity(t_ns, "robot", "region_d2", cubes=[d2]),
-        _entity(t_ns, "sphere", "sphere", spheres=[sphere]),
-    ]}
+    entities = [ground_ent, _entity(t_ns, "robot", "robot", cubes=cubes, cylinders=cylinders),
+                _entity(t_ns, "robot", "region_d2", cubes=[d2])]
+    for name, shape, size in obstacles:
+        prim = {"pose": _pose(0, 0, 0), "size": {"x": size[0], "y": size[1], "z": size[2]}, "color": rock}
+        if shape == "sphere":
+            entities.append(_entity(t_ns, name, name, spheres=[prim]))
+        elif shape == "cylinder":
+            prim.update(bottom_scale=1.0, top_scale=1.0)
+            entities.append(_entity(t_ns, name, name, cylinders=[prim]))
+        else:
+            entities.append(_entity(t_ns, name, name, cubes=[prim]))
+    return {"deletions": [], "entities": entities}

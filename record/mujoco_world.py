@@ -268,6 +268,23 @@ class MujocoWorld:
     def sphere_velocity(self):
         return self._velocity(self._sphere_q, self._sphere_v)
 
+    # Scenarios: MuJoCo models the paper's world only (one sphere, level ground; the config
+    # refuses anything else for physics.engine = "mujoco"), so obstacle 0 is the sphere.
+    obstacle_names = [SPHERE]
+    ground_q = (0.0, 0.0, 0.0, 1.0)
+
+    def place_obstacle(self, i: int, x_m: float, y_m: float, yaw_rad: float) -> None:
+        self.place_sphere(x_m, y_m)
+
+    def hold_obstacle(self, i: int) -> str:
+        return self.hold_sphere()
+
+    def obstacle_pose(self, i: int):
+        return self.sphere_pose()
+
+    def obstacle_velocity(self, i: int):
+        return self.sphere_velocity()
+
     def contacts(self) -> list[RawContact]:
         """Every contact of the robot (with ground and sphere) and of the sphere with the ground."""
         m, d, f = self.model, self.data, self._force

@@ -43,6 +43,7 @@ from climb.errors import RecordError
 from climb.trialfile import TrialWriter
 from record import messages_out as mo
 from record.control import make_controller
+from climb.geometry import ground_normal, quat_conj, quat_mul, quat_rotate, tilt_from_rad
 from record.sense import observe
 from record.engine import Engine as World
 from record.engine import make_world
@@ -79,20 +80,39 @@ def control_substeps(cfg: TrialConfig) -> int:
 
 
 def settle(world: World, cfg: TrialConfig, pert: StartPerturbation) -> None:
-    """The settling procedure (module docstring)."""
+    """The settling procedure (module docstring). Scenarios (docs/scenarios.md): every
+    obstacle is placed at its start pose relative to the robot (in the ground's frame on a
+    slope, the robot heading ``ground.yaw_deg`` from uphill) and held; the robot is dropped
+    from just above the highest obstacle under its footprint; then all are released."""
     st = cfg.start
     yaw = pert.dyaw_rad
-    x0 = st.x0_m + pert.dx_m
-    sx = x0 * math.cos(yaw) - st.y0_m * math.sin(yaw)
-    sy = x0 * math.sin(yaw) + st.y0_m * math.cos(yaw)
-    world.place_sphere(sx, sy)
-    hold = world.hold_sphere()
-    world.place_robot(0.0, 0.0, yaw, 2 * cfg.sphere.radius_m + DROP_CLEARANCE_M)
+    if cfg.is_paper_scene:  # the paper's world, exactly as before scenarios existed
+        x0 = st.x0_m + pert.dx_m
+        sx = x0 * math.cos(yaw) - st.y0_m * math.sin(yaw)
+        sy = x0 * math.sin(yaw) + st.y0_m * math.cos(yaw)
+        world.place_sphere(sx, sy)
+        holds = [world.hold_sphere()]
+        drop_z = 2 * cfg.sphere.radius_m
+    else:
+        yaw += math.radians(cfg.ground.yaw_deg)
+        c, s = math.cos(yaw), math.sin(yaw)
+        holds, drop_z = [], 0.0
+        rc = cfg.robot
+        for i, ob in enumerate(cfg.obstacle_list):
+            x = st.x0_m + pert.dx_m + ob.x_m
+            y = st.y0_m + ob.y_m
+            world.place_obstacle(i, x * c - y * s, x * s + y * c, yaw + math.radians(ob.yaw_deg))
+            holds.append(world.hold_obstacle(i))
+            ext = ob.footprint_radius_m
+            if abs(x) <= rc.length_m / 2 + ext and abs(y) <= rc.width_m / 2 + ext:
+                drop_z = max(drop_z, ob.top_m)
+    world.place_robot(0.0, 0.0, yaw, drop_z + DROP_CLEARANCE_M)
     world.set_tracks(0.0, 0.0)
     dt = cfg.physics.timestep_s
     for _ in range(round(st.settle_s / dt)):
         world.step()
-    world.release(hold)
+    for hold in holds:
+        world.release(hold)
     for _ in range(round(st.release_s / dt)):
         world.step()
 
@@ -138,6 +158,32 @@ def run_trial(cfg: TrialConfig, out_dir: str | Path, *, should_stop: Callable[[]
     return writer.close()
 
 
+def _in_path(frame, state, ob, rc) -> bool:
+    """An obstacle is in the robot's path when, at t = 0, it overlaps the band the robot
+    sweeps driving straight (|y| <= W/2 + its footprint radius, robot frame)."""
+    return abs(frame.to_robot(state[3])[1]) <= rc.width_m / 2 + ob.footprint_radius_m
+
+
+def _behind(frame, state, ob, rc) -> bool:
+    """The obstacle (all of it) is behind the rear idler: centre x + its half-extent along
+    the robot's x < -L/2 - r (for a sphere: centre < -L/2 - r - R, as before)."""
+    x = frame.to_robot(state[3])[0]
+    return x + _half_extent_x(frame.q, state[4], ob) < -rc.length_m / 2 - rc.sprocket_radius_m
+
+
+def _half_extent_x(q_robot, q_obstacle, ob) -> float:
+    """Half of the obstacle's extent along the robot's x axis (its oriented box projected)."""
+    if ob.shape == "sphere":
+        return ob.radius_m
+    rel = quat_mul(quat_conj(q_robot), q_obstacle)
+    if ob.shape == "cylinder":  # axis a (body z): |a_x| L/2 + R sqrt(1 - a_x^2)
+        ax = quat_rotate(rel, (0.0, 0.0, 1.0))[0]
+        return abs(ax) * ob.length_m / 2 + ob.radius_m * math.sqrt(max(0.0, 1.0 - ax * ax))
+    half = [v / 2 for v in ob.size_m]
+    return sum(abs(quat_rotate(rel, axis)[0]) * half[k]
+               for k, axis in enumerate(((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))))
+
+
 def _loop(world: World, cfg: TrialConfig, writer: TrialWriter, n_sub: int, period_s: float,
           pert: StartPerturbation, should_stop: Callable[[], bool] | None) -> tuple[str, dict[str, Any]]:
     """Write the trial from t = 0; return the termination reason and the summary for the
@@ -150,7 +196,15 @@ def _loop(world: World, cfg: TrialConfig, writer: TrialWriter, n_sub: int, perio
         writer.add_attachment(name, media_type, data)
     controller = make_controller(cc, rc.length_m)
     strategy = cc.strategy
-    writer.write("/scene", 0, mo.scene_update(0, geom, cfg.sphere.radius_m, cc.region_b_m))
+    obstacles = cfg.obstacle_list
+    names = list(world.obstacle_names)
+    shapes = [(n, ob.shape, ob.size_m) for n, ob in zip(names, obstacles)]
+    writer.write("/scene", 0, mo.scene_update(0, geom, cfg.sphere.radius_m, cc.region_b_m, shapes,
+                                              world.ground_q))
+    paper = cfg.is_paper_scene
+    normal = ground_normal(cfg.ground.slope_deg)
+    slope_deg = cfg.ground.slope_deg
+    in_path: list[bool] | None = None  # which obstacles lie in the robot's path (set at t = 0)
     n_steps = int(math.floor(cfg.duration_s / period_s + 1e-9))
     period_ns = round(period_s * 1e9)
     behind_x = -rc.length_m / 2 - rc.sprocket_radius_m - cfg.sphere.radius_m
@@ -177,6 +231,11 @@ def _loop(world: World, cfg: TrialConfig, writer: TrialWriter, n_sub: int, perio
         obs = observe(t_ns * 1e-9, contacts, com, q, s_pos, com_height_m=geom.com_height_m,
                       length_m=rc.length_m, width_m=rc.width_m, region_b_m=cc.region_b_m, held=held,
                       ground_points=cfg.sense.ground_points, recent_contacts=recent)
+        states = [(names[0], obstacles[0].shape, obstacles[0].size_m, s_pos, s_q, s_lin, s_ang)]
+        for i in range(1, len(obstacles)):
+            pos_i, q_i = world.obstacle_pose(i)
+            lin_i, ang_i = world.obstacle_velocity(i)
+            states.append((names[i], obstacles[i].shape, obstacles[i].size_m, pos_i, q_i, lin_i, ang_i))
         cmd = controller.step(obs)
         origin = obs.frame.origin
         if start_pose is None:
@@ -187,8 +246,11 @@ def _loop(world: World, cfg: TrialConfig, writer: TrialWriter, n_sub: int, perio
                                                     f"{obs.sphere_robot[1]:.4f}) m; strategy {strategy}"))
         write("/tf", t_ns, mo.frame_transform(t_ns, "robot", origin, q))
         write("/tf", t_ns, mo.frame_transform(t_ns, "sphere", s_pos, s_q))
+        for st_i in states[1:]:
+            write("/tf", t_ns, mo.frame_transform(t_ns, st_i[0], st_i[3], st_i[4]))
         write("/robot/state", t_ns, mo.body_state(t_ns, "robot", origin, q, lin, ang))
         write("/sphere/state", t_ns, mo.body_state(t_ns, "sphere", s_pos, s_q, s_lin, s_ang))
+        write("/obstacles/state", t_ns, mo.obstacle_states_msg(t_ns, states, obs, slope_deg))
         write("/contacts", t_ns, mo.contacts_msg(t_ns, contacts, obs))
         write("/stability", t_ns, mo.stability_msg(t_ns, obs))
         write("/command", t_ns, mo.command_msg(t_ns, strategy, cmd))
@@ -202,11 +264,19 @@ def _loop(world: World, cfg: TrialConfig, writer: TrialWriter, n_sub: int, perio
             reason = "interrupted"
             break
         if cfg.stop_early:
-            if obs.tilt_rad > tip_rad:
+            tilt = obs.tilt_rad if paper else tilt_from_rad(q, normal)
+            if tilt > tip_rad:
                 reason = "tipped_over"
                 break
-            if (not obs.sphere_contact and obs.sphere_robot[0] < behind_x and obs.left_on_ground
-                    and obs.right_on_ground and obs.tilt_rad < level_rad):
+            if paper:
+                behind = obs.sphere_robot[0] < behind_x
+            else:
+                if in_path is None:
+                    in_path = [_in_path(obs.frame, st_i, ob, rc) for st_i, ob in zip(states, obstacles)]
+                behind = all(_behind(obs.frame, st_i, ob, rc) for st_i, ob, on in zip(states, obstacles, in_path)
+                             if on)
+            if (not obs.sphere_contact and behind and obs.left_on_ground
+                    and obs.right_on_ground and tilt < level_rad):
                 climbed_for += 1
                 if climbed_for >= hold_steps:
                     reason = "climbed_over"

@@ -2,6 +2,9 @@
 
 Contact points (documented choices, ``sense.*``; docs/sensing.md):
 - P2 = the normal-force-weighted mean of all robot–sphere contact points (both choices).
+  With several obstacles (docs/scenarios.md) P2 comes from the *most-loaded* obstacle:
+  the one whose robot contacts carry the largest total normal force at this step; its
+  name is `Observation.p2_body`. With the paper's single sphere that is the sphere.
 - ``ground_points = "support_hull"`` (default): P1 and P3 are P2's neighbours on the
   support polygon, the convex hull of {robot–ground contact points} ∪ {P2} seen along
   gravity (Papadopoulos & Rey's tipover axes are the edges of that polygon): P1 the
@@ -96,6 +99,10 @@ class Observation:
     support_case: str | None = None
     """support_hull only: ``hull_vertex`` | ``inside_ground_hull`` | ``line_support`` |
     ``no_ground_contact`` | ``no_sphere_contact`` (`climb.geometry.support_hull_neighbours`)."""
+    p2_body: str | None = None
+    """The obstacle P2 comes from (the most-loaded one), None without obstacle contact."""
+    obstacle_loads_n: tuple[tuple[str, float], ...] = ()
+    """(obstacle, total robot–obstacle normal force) for each obstacle touching the robot."""
     left_on_ground: bool = False
     """A force-carrying ground contact at robot-frame y >= 0 (left crawler side)."""
     right_on_ground: bool = False
@@ -126,6 +133,39 @@ def _weighted_mean(points: list[tuple[Vec3, float]]) -> Vec3 | None:
     if total <= 0.0:
         return None
     return (sx / total, sy / total, sz / total)
+
+
+def _split_obstacles(contacts: list[RawContact], robot: str, ground: str
+                     ) -> tuple[list[tuple[Vec3, float]], dict[str, list[tuple[Vec3, float]]]]:
+    """(force-carrying robot–ground contacts, {obstacle: its robot contacts}) as (point,
+    force); every body other than the robot and the ground is an obstacle."""
+    on_ground: list[tuple[Vec3, float]] = []
+    on_obstacle: dict[str, list[tuple[Vec3, float]]] = {}
+    for c in contacts:
+        if c.normal_force_n <= MIN_FORCE_N:
+            continue
+        if c.body_a == robot:
+            other = c.body_b
+        elif c.body_b == robot:
+            other = c.body_a
+        else:
+            continue
+        if other == ground:
+            on_ground.append((c.position_on_b, c.normal_force_n))
+        else:
+            on_obstacle.setdefault(other, []).append((c.position_on_b, c.normal_force_n))
+    return on_ground, on_obstacle
+
+
+def most_loaded(on_obstacle: dict[str, list[tuple[Vec3, float]]]) -> str | None:
+    """The obstacle whose robot contacts carry the largest total normal force (ties: the
+    first seen)."""
+    best, best_f = None, -1.0
+    for name, pts in on_obstacle.items():
+        f = sum(p[1] for p in pts)
+        if f > best_f:
+            best, best_f = name, f
+    return best
 
 
 def _split(contacts: list[RawContact], robot: str, ground: str, sphere: str
@@ -207,10 +247,13 @@ def observe(t_s: float, contacts: list[RawContact], com: Vec3, q: tuple[float, f
     if ground_points not in (SUPPORT_HULL, CRAWLER_MEAN):
         raise ValueError(f"ground_points = {ground_points!r}: must be {SUPPORT_HULL!r} or {CRAWLER_MEAN!r}")
     frame = robot_frame(com, q, com_height_m)
-    on_ground, on_sphere = _split(contacts, "robot", "ground", "sphere")
+    on_ground, on_obstacle = _split_obstacles(contacts, "robot", "ground")
     if recent_contacts:
-        on_ground = _split(recent_contacts, "robot", "ground", "sphere")[0] + on_ground
-    p2 = _weighted_mean(on_sphere)
+        on_ground = _split_obstacles(recent_contacts, "robot", "ground")[0] + on_ground
+    p2_body = most_loaded(on_obstacle)
+    p2 = _weighted_mean(on_obstacle[p2_body]) if p2_body is not None else None
+    if p2 is None:
+        p2_body = None
     left, right = _sides(on_ground, frame)
     case: str | None = None
     if ground_points == SUPPORT_HULL:
@@ -244,4 +287,6 @@ def observe(t_s: float, contacts: list[RawContact], com: Vec3, q: tuple[float, f
                        p3_robot=p3r, p_robot=pr, s_rad=s, theta_rad=thetas, in_d2=d2, in_d1=d1,
                        tilt_rad=tilt_rad(q), sphere_robot=frame.to_robot(sphere_pos),
                        sphere_contact=p2 is not None, ground_points=ground_points, support_case=case,
+                       p2_body=p2_body,
+                       obstacle_loads_n=tuple((k, sum(f for _, f in v)) for k, v in on_obstacle.items()),
                        left_on_ground=bool(left), right_on_ground=bool(right))

@@ -11,6 +11,15 @@ link gets `robot.friction` and ground and sphere 1.0 by default, giving each rob
 contact exactly the paper's 0.85 (Gazebo/ODE, which the paper used, takes the minimum).
 The belts may be anisotropic (`robot.lateral_friction_ratio` = mu_lat / mu_long), which
 pybullet applies in the link's frame (x = along the track).
+
+Scenarios (docs/scenarios.md): every obstacle of ``cfg.obstacle_list`` is a free body
+(sphere, cylinder = GEOM_CYLINDER with its axis turned onto the body's y axis, box), with
+its exact inertia. Obstacle 0 keeps the body name "sphere" (the paper's name, so every
+v1 reader and the analysis see the first obstacle as before); the others are
+"obstacle_1", "obstacle_2", ... An inclined ground (``ground.slope_deg``) is the plane
+rotated about world y (`climb.geometry.ground_quat`), gravity stays world -z; placement
+(`place_robot`, `place_obstacle`) takes coordinates in the ground's own frame (x
+uphill, z its normal), which is the world frame on level ground.
 """
 
 from __future__ import annotations
@@ -18,14 +27,36 @@ from __future__ import annotations
 import math
 import os
 import tempfile
-from climb.config import TrialConfig
+from climb.config import ObstacleConfig, TrialConfig
 from climb.errors import RecordError
+from climb.geometry import ground_quat, quat_mul, quat_rotate, yaw_quat
 from record.sense import RawContact
 from record.urdf import SIDES, RobotGeometry, robot_urdf
 
 GROUND = "ground"
 ROBOT = "robot"
 SPHERE = "sphere"
+#: The shape's own rotation in its body frame: a pybullet cylinder's axis is its local z;
+#: ours lies along the body's y (rotation about x by -90 deg maps z onto y).
+_CYL_Q = (-0.7071067811865476, 0.0, 0.0, 0.7071067811865476)
+
+
+def obstacle_name(i: int) -> str:
+    """Body name of obstacle i in every recording ("sphere" for the first, see above)."""
+    return SPHERE if i == 0 else f"obstacle_{i}"
+
+
+def obstacle_inertia(ob: ObstacleConfig) -> list[float]:
+    """Principal moments (kg m^2) in the collision shape's frame (cylinder axis = z)."""
+    m = ob.mass_kg
+    if ob.shape == "sphere":
+        return [0.4 * m * ob.radius_m ** 2] * 3
+    if ob.shape == "cylinder":
+        r, h = ob.radius_m, ob.length_m
+        t = m * (3 * r * r + h * h) / 12.0
+        return [t, t, 0.5 * m * r * r]
+    a, b, c = ob.length_m, ob.width_m, ob.height_m
+    return [m * (b * b + c * c) / 12.0, m * (a * a + c * c) / 12.0, m * (a * a + b * b) / 12.0]
 
 
 class World:
@@ -59,7 +90,12 @@ class World:
                                     enableConeFriction=1 if ph.friction_model == "cone" else 0,
                                     deterministicOverlappingPairs=1, physicsClientId=c)
         plane = p.createCollisionShape(p.GEOM_PLANE, physicsClientId=c)
-        self.ground_id = p.createMultiBody(0, plane, physicsClientId=c)
+        self._slope = cfg.ground.slope_deg != 0.0
+        self.ground_q = ground_quat(cfg.ground.slope_deg) if self._slope else (0.0, 0.0, 0.0, 1.0)
+        if self._slope:
+            self.ground_id = p.createMultiBody(0, plane, baseOrientation=self.ground_q, physicsClientId=c)
+        else:
+            self.ground_id = p.createMultiBody(0, plane, physicsClientId=c)
         p.changeDynamics(self.ground_id, -1, lateralFriction=cfg.ground.friction,
                          restitution=0.0, physicsClientId=c)
 
@@ -98,20 +134,42 @@ class World:
         if abs(total - rc.mass_kg) > 1e-6:  # pragma: no cover - guards the URDF generator
             raise RecordError(f"robot mass {total} kg != robot.mass_kg {rc.mass_kg}")
 
-        sc = cfg.sphere
-        shape = p.createCollisionShape(p.GEOM_SPHERE, radius=sc.radius_m, physicsClientId=c)
-        vis = p.createVisualShape(p.GEOM_SPHERE, radius=sc.radius_m, rgbaColor=[0.5, 0.45, 0.4, 1],
-                                  physicsClientId=c)
-        self.sphere_id = p.createMultiBody(sc.mass_kg, shape, vis, basePosition=[0, 0, sc.radius_m],
-                                           physicsClientId=c)
-        inertia = 0.4 * sc.mass_kg * sc.radius_m ** 2
-        p.changeDynamics(self.sphere_id, -1, lateralFriction=sc.friction, rollingFriction=sc.rolling_friction,
-                         spinningFriction=0.0, restitution=0.0, localInertiaDiagonal=[inertia] * 3,
-                         linearDamping=0.0, angularDamping=0.0, physicsClientId=c)
+        self.obstacle_cfgs = cfg.obstacle_list
+        self.obstacle_ids: list[int] = []
+        for ob in self.obstacle_cfgs:
+            self.obstacle_ids.append(self._make_obstacle(ob))
+        self.sphere_id = self.obstacle_ids[0]
         p.changeDynamics(self.robot_id, -1, linearDamping=0.0, angularDamping=0.0, physicsClientId=c)
-        self.body_names = {self.ground_id: GROUND, self.robot_id: ROBOT, self.sphere_id: SPHERE}
+        self.body_names = {self.ground_id: GROUND, self.robot_id: ROBOT}
+        self.obstacle_names = [obstacle_name(i) for i in range(len(self.obstacle_ids))]
+        self.body_names.update(zip(self.obstacle_ids, self.obstacle_names))
         self._push = (0.0, 0.0)
         self.set_tracks(0.0, 0.0)
+
+    def _make_obstacle(self, ob: ObstacleConfig) -> int:
+        p, c = self._p, self.client
+        rgba = [0.5, 0.45, 0.4, 1]
+        if ob.shape == "sphere":
+            shape = p.createCollisionShape(p.GEOM_SPHERE, radius=ob.radius_m, physicsClientId=c)
+            vis = p.createVisualShape(p.GEOM_SPHERE, radius=ob.radius_m, rgbaColor=rgba, physicsClientId=c)
+            body = p.createMultiBody(ob.mass_kg, shape, vis, basePosition=[0, 0, ob.radius_m], physicsClientId=c)
+        else:
+            if ob.shape == "cylinder":
+                shape = p.createCollisionShape(p.GEOM_CYLINDER, radius=ob.radius_m, height=ob.length_m,
+                                               physicsClientId=c)
+            else:
+                half = [ob.length_m / 2, ob.width_m / 2, ob.height_m / 2]
+                shape = p.createCollisionShape(p.GEOM_BOX, halfExtents=half, physicsClientId=c)
+            body = p.createMultiBody(ob.mass_kg, shape, -1, basePosition=[0, 0, ob.rest_height_m],
+                                     physicsClientId=c)
+        p.changeDynamics(body, -1, lateralFriction=ob.friction, rollingFriction=ob.rolling_friction,
+                         spinningFriction=0.0, restitution=0.0, localInertiaDiagonal=obstacle_inertia(ob),
+                         linearDamping=0.0, angularDamping=0.0, physicsClientId=c)
+        return body
+
+    def to_world(self, p_ground: tuple[float, float, float]) -> tuple[float, float, float]:
+        """A point given in the ground's frame, in the world (identity on level ground)."""
+        return quat_rotate(self.ground_q, p_ground) if self._slope else tuple(p_ground)
 
     def close(self) -> None:
         if self.client is not None:
@@ -133,6 +191,9 @@ class World:
         p, c = self._p, self.client
         q = p.getQuaternionFromEuler([0, 0, yaw_rad])
         com = (x_m, y_m, bottom_z_m + self.geom.com_height_m)
+        if self._slope:  # (x, y, bottom_z) and yaw are in the ground's frame
+            q = quat_mul(self.ground_q, q)
+            com = self.to_world(com)
         p.resetBasePositionAndOrientation(self.robot_id, com, q, physicsClientId=c)
         p.resetBaseVelocity(self.robot_id, [0, 0, 0], [0, 0, 0], physicsClientId=c)
         for j in self.link_names:
@@ -140,17 +201,41 @@ class World:
                 p.resetJointState(self.robot_id, j, 0.0, 0.0, physicsClientId=c)
 
     def place_sphere(self, x_m: float, y_m: float) -> None:
+        """Obstacle 0 resting on the ground at ground-frame (x, y)."""
+        self.place_obstacle(0, x_m, y_m, 0.0)
+
+    def place_obstacle(self, i: int, x_m: float, y_m: float, yaw_rad: float) -> None:
+        """Obstacle i resting on the ground, centre over ground-frame (x, y), turned by yaw
+        about the ground normal (a sphere is placed unturned), at rest."""
         p, c = self._p, self.client
-        r = self.cfg.sphere.radius_m
-        p.resetBasePositionAndOrientation(self.sphere_id, (x_m, y_m, r), (0, 0, 0, 1), physicsClientId=c)
-        p.resetBaseVelocity(self.sphere_id, [0, 0, 0], [0, 0, 0], physicsClientId=c)
+        ob, body = self.obstacle_cfgs[i], self.obstacle_ids[i]
+        pos = (x_m, y_m, ob.rest_height_m)
+        if ob.shape == "sphere":
+            q = (0, 0, 0, 1)
+        else:
+            q = yaw_quat(yaw_rad)
+            if ob.shape == "cylinder":
+                q = quat_mul(q, _CYL_Q)
+        if self._slope:
+            q = quat_mul(self.ground_q, q)
+            pos = self.to_world(pos)
+        p.resetBasePositionAndOrientation(body, pos, q, physicsClientId=c)
+        p.resetBaseVelocity(body, [0, 0, 0], [0, 0, 0], physicsClientId=c)
 
     def hold_sphere(self) -> int:
-        """Fix the sphere to the world where it is (a constraint id for `release`)."""
+        """Fix obstacle 0 to the world where it is (a constraint id for `release`)."""
+        return self.hold_obstacle(0)
+
+    def hold_obstacle(self, i: int) -> int:
+        """Fix obstacle i to the world where it is (a constraint id for `release`)."""
         p, c = self._p, self.client
-        pos, _ = p.getBasePositionAndOrientation(self.sphere_id, physicsClientId=c)
-        return p.createConstraint(self.sphere_id, -1, -1, -1, p.JOINT_FIXED, [0, 0, 0], [0, 0, 0], pos,
-                                  physicsClientId=c)
+        body = self.obstacle_ids[i]
+        pos, q = p.getBasePositionAndOrientation(body, physicsClientId=c)
+        if self.obstacle_cfgs[i].shape == "sphere" and not self._slope:
+            return p.createConstraint(body, -1, -1, -1, p.JOINT_FIXED, [0, 0, 0], [0, 0, 0], pos,
+                                      physicsClientId=c)
+        return p.createConstraint(body, -1, -1, -1, p.JOINT_FIXED, [0, 0, 0], [0, 0, 0], pos,
+                                  childFrameOrientation=q, physicsClientId=c)
 
     def hold_robot_vertical(self) -> int:
         """Let the robot's base move only along world z (a prismatic constraint id for `release`)."""
@@ -217,11 +302,22 @@ class World:
     def sphere_velocity(self):
         return self._p.getBaseVelocity(self.sphere_id, physicsClientId=self.client)
 
+    def obstacle_pose(self, i: int):
+        return self._p.getBasePositionAndOrientation(self.obstacle_ids[i], physicsClientId=self.client)
+
+    def obstacle_velocity(self, i: int):
+        return self._p.getBaseVelocity(self.obstacle_ids[i], physicsClientId=self.client)
+
     def contacts(self) -> list[RawContact]:
-        """Every contact of the robot (with ground and sphere) and of the sphere with the ground."""
+        """Every contact of the robot (with ground and obstacles), of each obstacle with the
+        ground and between obstacles (the default world: robot's, then sphere–ground)."""
         p, c = self._p, self.client
         raw = list(p.getContactPoints(bodyA=self.robot_id, physicsClientId=c))
-        raw += p.getContactPoints(bodyA=self.sphere_id, bodyB=self.ground_id, physicsClientId=c)
+        ids = self.obstacle_ids
+        for i, body in enumerate(ids):
+            raw += p.getContactPoints(bodyA=body, bodyB=self.ground_id, physicsClientId=c)
+            for other in ids[i + 1:]:
+                raw += p.getContactPoints(bodyA=body, bodyB=other, physicsClientId=c)
         names, links = self.body_names, self.link_names
         out = []
         for k in raw:

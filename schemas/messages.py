@@ -13,12 +13,16 @@ topic               schema                     when
 /tf                 foxglove.FrameTransform    every control step: world->robot, world->sphere
 /scene              foxglove.SceneUpdate       once at t = 0: ground, robot, sphere shapes
 /robot/state        climb.BodyState            every control step
-/sphere/state       climb.BodyState            every control step
+/sphere/state       climb.BodyState            every control step (obstacle 0, "sphere")
+/obstacles/state    climb.ObstacleStates       every control step: every obstacle (v2)
 /contacts           climb.Contacts             every control step: every contact point
 /stability          climb.Stability            every control step
 /command            climb.Command              every control step (same timestamp)
 /events             foxglove.Log               motion switches, start and end of the trial
 ==================  =========================  ==========================================
+
+Schema versions: "1" had no /obstacles/state (one sphere on level ground); "2" adds it
+(scenarios, docs/scenarios.md). Every reader reads both; a v1 file is the paper's world.
 
 Units are in the field names (``_m``, ``_rad``, ``_n``, ``_rad_s``, ``_m_s``). Positions
 are in the world frame unless the name says ``_robot`` (the paper's robot frame, see
@@ -35,7 +39,9 @@ import typing
 from dataclasses import dataclass
 from typing import Any, Optional, Union
 
-SCHEMA_VERSION = "1"
+SCHEMA_VERSION = "2"
+#: Every schema version this climb reads (v1: before /obstacles/state existed).
+SCHEMA_VERSIONS = ("1", "2")
 
 
 @dataclass(slots=True)
@@ -171,12 +177,42 @@ class Command:
     reason: str
 
 
+@dataclass(slots=True)
+class ObstacleState:
+    """One loose obstacle at one instant (world frame)."""
+
+    body: str
+    """Its body name in /contacts and its /tf frame ("sphere" for obstacle 0)."""
+    shape: str
+    """sphere | cylinder | box."""
+    size_m: Vector3
+    """Full extents in the body's own frame (cylinder: its axis along the body's z)."""
+    pose: Pose
+    linear_velocity_m_s: Vector3
+    angular_velocity_rad_s: Vector3
+    robot_load_n: float
+    """Total normal force of its contacts with the robot (N)."""
+    supports_p2: bool
+    """P2 of this control step comes from this obstacle (the most-loaded one)."""
+
+
+@dataclass(slots=True)
+class ObstacleStates:
+    """Every obstacle of the scenario at one control step (topic /obstacles/state)."""
+
+    timestamp: Time
+    obstacles: list[ObstacleState]
+    ground_slope_deg: float
+    """Inclination of the ground plane (rising along world +x)."""
+
+
 #: Our message classes by schema name (the JSON file is ``schemas/<name>.json``).
 MESSAGES: dict[str, type] = {
     "climb.BodyState": BodyState,
     "climb.Contacts": Contacts,
     "climb.Stability": Stability,
     "climb.Command": Command,
+    "climb.ObstacleStates": ObstacleStates,
 }
 
 #: Topic -> schema name. Foxglove schemas are vendored in ``schemas/foxglove/``.
@@ -185,6 +221,7 @@ TOPICS: dict[str, str] = {
     "/scene": "foxglove.SceneUpdate",
     "/robot/state": "climb.BodyState",
     "/sphere/state": "climb.BodyState",
+    "/obstacles/state": "climb.ObstacleStates",
     "/contacts": "climb.Contacts",
     "/stability": "climb.Stability",
     "/command": "climb.Command",
