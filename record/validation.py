@@ -9,6 +9,10 @@ benchmarks/track_validation.py, which prints the table the README quotes).
    the sphere must roll between belt and ground: no-slip rolling predicts a centre speed
    of v*r/2 and a spin of v*r/(2R).
 Both run in the engine of ``cfg.physics.engine`` (record/engine.py).
+   With a scenario's obstacle list the first obstacle takes the sphere's place (a lying
+   cylinder rolls at the same no-slip rates; a box must not roll at all).
+4. `slope_hold`: the braked robot alone on an incline: it holds below the friction angle
+   atan(mu) and slides above it (mu along the tracks, mu k across them).
 3. `friction_slide`: the braked robot pushed along or across its tracks: does each
    robot-ground contact get the configured coefficient (0.85, x k across)?
 `skid_steer` is the kinematic reference: a skid-steer vehicle with track gauge B and
@@ -109,16 +113,18 @@ class SphereRoll:
     predicted_spin_rad_s: float
     max_penetration_m: float = 0.0
     """Deepest sphere contact (belt or ground) at the end of the run (positive = overlap)."""
+    turned_deg: float = 0.0
+    """Rotation of the obstacle from its start orientation at the end (any axis, deg)."""
 
 
 def belt_roll(cfg: TrialConfig, omega_rad_s: float = 3.0, side: str = "left",
               settle_s: float = 0.5, spin_up_s: float = 0.5, measure_s: float = 1.5) -> SphereRoll:
     """A sphere between the running belt and the ground (module docstring)."""
     dt = cfg.physics.timestep_s
-    rc, R = cfg.robot, cfg.sphere.radius_m
+    rc, R = cfg.robot, cfg.obstacle_list[0].rest_height_m
     y_s = (1 if side == "left" else -1) * (rc.width_m / 2 - rc.grouser_band_m) / 2  # smooth inner half
     with make_world(cfg) as w:
-        w.place_sphere(0.0, y_s)
+        w.place_obstacle(0, 0.0, y_s, 0.0)
         # Robot level, its smooth belt surface (z = grouser height above the bottom plane) on the sphere.
         w.place_robot(0.0, 0.0, 0.0, 2 * R - rc.grouser_height_m + 1e-4)
         hold = w.hold_robot_vertical()
@@ -133,11 +139,13 @@ def belt_roll(cfg: TrialConfig, omega_rad_s: float = 3.0, side: str = "left",
         for _ in range(n):
             w.step()
             spins.append(w.sphere_velocity()[1][1])
-        x2 = w.sphere_pose()[0][0]
+        x2, q_end = w.sphere_pose()
+        x2 = x2[0]
         pen = max([-c.distance_m for c in w.contacts() if "sphere" in (c.body_a, c.body_b)] + [0.0])
         w.release(hold)
     belt = omega_rad_s * rc.sprocket_radius_m
-    return SphereRoll(belt, (x2 - x1) / (n * dt), sum(spins) / len(spins), -belt / 2, -belt / (2 * R), pen)
+    return SphereRoll(belt, (x2 - x1) / (n * dt), sum(spins) / len(spins), -belt / 2, -belt / (2 * R), pen,
+                      math.degrees(2 * math.acos(min(1.0, abs(q_end[3])))) if q_end is not None else 0.0)
 
 
 @dataclass(frozen=True)
@@ -170,3 +178,36 @@ def friction_slide(cfg: TrialConfig, direction: str, force_ratio: float, settle_
             w.step()
         (x2, y2, _), _ = w.robot_com()
     return Slide(direction, force, mu, math.hypot(x2 - x1, y2 - y1))
+
+
+@dataclass(frozen=True)
+class SlopeHold:
+    slope_deg: float
+    yaw_deg: float
+    friction_angle_deg: float
+    """atan(mu) of the direction pulled down the slope (mu, or mu k across the tracks)."""
+    displacement_m: float
+    """How far the braked robot moved along the ground over `hold_s`."""
+
+
+def slope_hold(cfg: TrialConfig, slope_deg: float, yaw_deg: float = 0.0, settle_s: float = 0.3,
+               hold_s: float = 1.0) -> SlopeHold:
+    """The braked robot alone on ground inclined by `slope_deg`, facing `yaw_deg` from
+    uphill (0: gravity pulls along the tracks, 90: across them): displacement over hold_s."""
+    cfg = cfg.with_overrides({"ground.slope_deg": slope_deg, "ground.yaw_deg": yaw_deg})
+    rc = cfg.robot
+    mu = rc.friction * cfg.ground.friction
+    across = abs(math.sin(math.radians(yaw_deg))) > 0.5
+    mu_dir = mu * (rc.lateral_friction_ratio if across else 1.0)
+    dt = cfg.physics.timestep_s
+    with make_world(cfg) as w:
+        w.place_obstacle(0, 50.0, 50.0, 0.0)
+        w.place_robot(0.0, 0.0, math.radians(yaw_deg), 0.0005)
+        for _ in range(round(settle_s / dt)):
+            w.step()
+        (x1, y1, z1), _ = w.robot_com()
+        for _ in range(round(hold_s / dt)):
+            w.step()
+        (x2, y2, z2), _ = w.robot_com()
+    return SlopeHold(slope_deg, yaw_deg, math.degrees(math.atan(mu_dir)),
+                     math.sqrt((x2 - x1) ** 2 + (y2 - y1) ** 2 + (z2 - z1) ** 2))

@@ -21,6 +21,11 @@ kept once — the natural layout for a one-parameter-at-a-time sensitivity study
 key of a grid is a field path of `climb.config.field_paths()`; unquoted dotted keys
 (``control.strategy = [...]``) mean the same as quoted ones.
 
+A grid may list ``scenario = ["slope-10", "log-30deg", ...]``: each value names a scenario
+file (``data/scenarios/<name>.toml``, or a path to a .toml file) whose tables are laid over
+``[base]`` before the grid's other fields (docs/scenarios.md); the trial's ``scenario``
+label is the file's own ``scenario`` key or its name.
+
 Everything is validated before anything runs: unknown keys or field paths, empty or
 non-list values, repeated values and values a `TrialConfig` refuses all stop with one
 `SweepError` line naming the file and the field.
@@ -33,7 +38,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from climb.config import TrialConfig, field_paths, load_toml
+from climb.config import TrialConfig, apply_scenario, field_paths, find_scenario, load_toml
 from climb.errors import ConfigError, SweepError
 
 TOP_LEVEL_KEYS = ("name", "description", "base", "grid")
@@ -122,12 +127,22 @@ def expand(base: TrialConfig, grids: list[dict[str, tuple[Any, ...]]],
     """
     configs: list[TrialConfig] = []
     seen: set[str] = set()
+    scenarios: dict[str, TrialConfig] = {}
+    here = Path(source).resolve().parent
     for grid in grids:
         paths = list(grid)
         for combo in itertools.product(*(grid[p] for p in paths)):
             overrides = dict(zip(paths, combo))
             try:
-                cfg = base.with_overrides(overrides, source=source)
+                start = base
+                name = overrides.pop("scenario", None)
+                if name is not None:
+                    if name not in scenarios:
+                        f = find_scenario(str(name), (here.parent / "scenarios", here))
+                        scenarios[name] = apply_scenario(base, load_toml(f), source=str(f),
+                                                         label=Path(str(name)).stem)
+                    start = scenarios[name]
+                cfg = start.with_overrides(overrides, source=source)
             except ConfigError as exc:
                 raise SweepError(f"{exc} (grid point "
                                  + ", ".join(f"{p}={v!r}" for p, v in overrides.items())
