@@ -32,6 +32,20 @@ and z_O = height of the robot frame origin (on the bottom plane) above the groun
   t_outcome = the start of the final run of that condition (e.g. when the sphere left
   by the side for good; for ``stalled`` when the robot last was ``stall_travel_m`` from
   where it ended; for ``other`` the end of the recording).
+
+Scenarios (`classify_scene`, docs/scenarios.md): several obstacles of any shape, on
+ground that may be inclined. Everything is first expressed in the ground's frame (x
+uphill, z its normal), so tilt is measured from the ground's normal and z_O is the height
+above the inclined plane. An obstacle is *in the path* when at the first sample it
+overlaps the band the robot sweeps driving straight (|s_y| <= W/2 + its footprint
+radius). **climbed** = every obstacle in the path is behind the rear edge (its front,
+x + e_x, at least its own rest height + ``rear_margin_m`` behind -L/2, e_x its half-extent along the
+robot's x; for a sphere that is the rule above), robot upright and on the ground, as
+above. Otherwise the failure mode is judged as above on the *deciding obstacle*: of the
+path obstacles not behind at the end, the one carrying the most robot load over the
+final window (ties: the first); the names keep the sphere's wording (``riding_sphere`` =
+riding that obstacle, ``sphere_ahead`` = it is ahead, ...). With the paper's single
+sphere on level ground `classify_scene` gives what `classify` gives.
 """
 
 from __future__ import annotations
@@ -218,3 +232,138 @@ def _slid(mode: str, t_s: np.ndarray, mask: np.ndarray, reason: str) -> Outcome:
     i = _final_run_start(mask)
     t = float(t_s[i]) if i is not None else float(t_s[-1])
     return Outcome("slid", mode, t, reason)
+
+
+@dataclass(frozen=True)
+class ObstacleTrack:
+    """One obstacle's samples (aligned with the robot's), for `classify_scene`."""
+
+    body: str
+    shape: str
+    size_m: tuple[float, float, float]
+    """Full extents in the body frame (a cylinder's axis = body z)."""
+    xyz: np.ndarray
+    q: np.ndarray
+    final_load_n: float | None = None
+    """Median robot–obstacle normal force over the final window."""
+
+    @property
+    def rest_height_m(self) -> float:
+        return self.size_m[2] / 2 if self.shape == "box" else self.size_m[0] / 2
+
+    @property
+    def footprint_radius_m(self) -> float:
+        if self.shape == "sphere":
+            return self.size_m[0] / 2
+        if self.shape == "cylinder":
+            return math.hypot(self.size_m[0] / 2, self.size_m[2] / 2)
+        return math.hypot(self.size_m[0] / 2, self.size_m[1] / 2)
+
+
+def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    ax, ay, az, aw = a[:, 0], a[:, 1], a[:, 2], a[:, 3]
+    bx, by, bz, bw = b[:, 0], b[:, 1], b[:, 2], b[:, 3]
+    return np.stack([aw * bx + ax * bw + ay * bz - az * by, aw * by - ax * bz + ay * bw + az * bx,
+                     aw * bz + ax * by - ay * bx + az * bw, aw * bw - ax * bx - ay * by - az * bz], axis=1)
+
+
+def _rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
+    return rotate_inverse(np.concatenate([-q[:, :3], q[:, 3:4]], axis=1), v)
+
+
+def half_extent_x(robot_q: np.ndarray, ob: ObstacleTrack) -> np.ndarray:
+    """Half the obstacle's extent along the robot's x axis at each sample."""
+    if ob.shape == "sphere":
+        return np.full(len(robot_q), ob.size_m[0] / 2)
+    inv = np.concatenate([-robot_q[:, :3], robot_q[:, 3:4]], axis=1)
+    rel = _quat_mul(inv, normalised(ob.q))
+    n = len(rel)
+    cols = [_rotate(rel, np.tile(np.eye(3)[k], (n, 1)))[:, 0] for k in range(3)]
+    if ob.shape == "cylinder":
+        ax = cols[2]
+        return np.abs(ax) * ob.size_m[2] / 2 + ob.size_m[0] / 2 * np.sqrt(np.clip(1 - ax * ax, 0, 1))
+    return sum(np.abs(cols[k]) * ob.size_m[k] / 2 for k in range(3))
+
+
+def classify_scene(t_s: np.ndarray, robot_xyz: np.ndarray, robot_q: np.ndarray,
+                   obstacles: list[ObstacleTrack], *, length_m: float, width_m: float,
+                   slope_deg: float, complete: bool,
+                   cfg: ClassifyConfig = ClassifyConfig()) -> tuple[Outcome, str | None]:
+    """Classify a scenario trial (module docstring); returns the outcome and the deciding
+    obstacle's body name (None when climbed or tipped)."""
+    n = len(t_s)
+    if n < 2:
+        return Outcome(None, None, None, f"only {n} pose sample(s): nothing to classify"), None
+    q = normalised(robot_q)
+    rxyz = robot_xyz
+    if slope_deg:
+        a = math.radians(slope_deg)
+        g = np.tile([0.0, -math.sin(a / 2), 0.0, math.cos(a / 2)], (n, 1))  # climb.geometry.ground_quat
+        rxyz = rotate_inverse(g, robot_xyz)
+        q = _quat_mul(np.concatenate([-g[:, :3], g[:, 3:4]], axis=1), q)
+        obstacles = [ObstacleTrack(o.body, o.shape, o.size_m, rotate_inverse(g, o.xyz),
+                                   _quat_mul(np.concatenate([-g[:, :3], g[:, 3:4]], axis=1), normalised(o.q)),
+                                   o.final_load_n) for o in obstacles]
+    half_l, half_w = length_m / 2, width_m / 2
+    tilt = tilt_rad(q)
+    z_o = rxyz[:, 2] - cfg.ground_z_m
+    rel = [rotate_inverse(q, o.xyz - rxyz) for o in obstacles]
+    in_path = [abs(r[0, 1]) <= half_w + o.footprint_radius_m for r, o in zip(rel, obstacles)]
+    if not any(in_path):
+        in_path = [True] * len(obstacles)
+    behind = [r[:, 0] + half_extent_x(q, o) - o.rest_height_m < -half_l - cfg.rear_margin_m
+              for r, o in zip(rel, obstacles)]
+    all_behind = np.ones(n, dtype=bool)
+    for b, on in zip(behind, in_path):
+        if on:
+            all_behind &= b
+    t_tip = None
+    tipped = tilt > cfg.tip_angle_rad
+    if tipped.any():
+        i = int(np.argmax(tipped))
+        t_tip = (float(t_s[i]), f"tilt from the ground normal {math.degrees(tilt[i]):.1f} deg > "
+                                f"{math.degrees(cfg.tip_angle_rad):.1f} deg at t = {t_s[i]:.3f} s")
+    t_climb = None
+    cond = all_behind & (tilt < cfg.upright_tilt_rad) & (z_o < cfg.on_ground_z_m)
+    n_path = sum(in_path)
+    for a_, b_ in _runs(cond):
+        if b_ == n - 1 or t_s[b_] - t_s[a_] >= cfg.hold_s - 1e-9:
+            t_climb = (float(t_s[a_]), f"all {n_path} obstacle(s) in the path behind the rear, robot "
+                                       f"level on the ground from t = {t_s[a_]:.3f} s")
+            break
+    if t_tip and (not t_climb or t_tip[0] <= t_climb[0]):
+        return Outcome("tipped", None, t_tip[0], t_tip[1]), None
+    if t_climb:
+        return Outcome("climbed", None, t_climb[0], t_climb[1]), None
+    t_end = float(t_s[-1])
+    if not complete:
+        return Outcome(None, None, None, f"recording ends at t = {t_end:.3f} s (incomplete) "
+                                         "before the robot climbed or tipped: undecided"), None
+    win = t_s >= t_end - cfg.final_window_s
+    cands = [k for k in range(len(obstacles)) if in_path[k] and not behind[k][win].all()]
+    if not cands:
+        cands = [k for k in range(len(obstacles)) if in_path[k]]
+    k = max(cands, key=lambda j: (obstacles[j].final_load_n or 0.0, -j))
+    ob, r = obstacles[k], rel[k]
+    sx, sy = r[:, 0], r[:, 1]
+    fx, fy = float(np.median(sx[win])), float(np.median(sy[win]))
+    fz = float(np.median(z_o[win]))
+    where = f"{ob.body} ({ob.shape}) final (x, y) = ({fx:+.3f}, {fy:+.3f}) m, z_O = {fz:.3f} m"
+    in_fp = (np.abs(sx) <= half_l) & (np.abs(sy) <= half_w)
+    load_n = ob.final_load_n
+    loaded = load_n is not None and load_n >= cfg.riding_load_n
+    if abs(fx) <= half_l and abs(fy) <= half_w and (loaded or fz > cfg.raised_z_m):
+        load = "n/a" if load_n is None else f"{load_n:.0f} N"
+        return _slid("riding_sphere", t_s, in_fp, f"{where}, load {load}: high-centred"), ob.body
+    ex_front, ex_side = fx - half_l, abs(fy) - half_w
+    if ex_front > 0 and ex_front >= ex_side:
+        return _slid("sphere_ahead", t_s, sx > half_l, f"{where}: obstacle in front"), ob.body
+    if ex_side > 0:
+        return _slid("slid_sideways", t_s, np.abs(sy) > half_w, f"{where}: obstacle beside"), ob.body
+    d = np.hypot(rxyz[:, 0] - rxyz[-1, 0], rxyz[:, 1] - rxyz[-1, 1])
+    recent = t_s >= t_end - cfg.stall_window_s
+    if float(d[recent].max()) < cfg.stall_travel_m:
+        return _slid("stalled", t_s, d < cfg.stall_travel_m,
+                     f"{where}: robot moved < {cfg.stall_travel_m} m in the last "
+                     f"{cfg.stall_window_s} s"), ob.body
+    return Outcome("slid", "other", t_end, f"{where}: none of the failure patterns"), ob.body

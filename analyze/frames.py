@@ -253,3 +253,36 @@ def sphere_load_n(td: TopicData, robot_body: str, sphere_body: str,
     out = np.zeros(len(td))
     out[per.get_column("msg").to_numpy()] = per.get_column("normal_force_n").to_numpy()
     return out
+
+
+OBSTACLES_DTYPE = pl.Struct({"obstacles": pl.List(pl.Struct({
+    "body": pl.String, "shape": pl.String, "size_m": _V3,
+    "pose": pl.Struct({"position": _V3, "orientation": _Q}), "robot_load_n": pl.Float64})),
+    "ground_slope_deg": pl.Float64})
+
+
+def obstacles_frame(td: TopicData, topic: str = "/obstacles/state") -> pl.DataFrame:
+    """/obstacles/state (schema v2) -> one row per obstacle per message: t_ns, t_s, body,
+    shape, size_x_m, size_y_m, size_z_m, x_m, y_m, z_m, qx, qy, qz, qw, load_n,
+    ground_slope_deg (world frame)."""
+    raw = _decode(td, topic, OBSTACLES_DTYPE)
+    _require(raw, td, topic, {"obstacles": "obstacles", "ground_slope_deg": "ground_slope_deg"})
+    df = pl.concat([_times(td), raw], how="horizontal").explode("obstacles").unnest("obstacles")
+    pose = pl.col("pose")
+    df = df.select(
+        "t_ns", "t_s", "body", "shape",
+        pl.col("size_m").struct.field("x").alias("size_x_m"),
+        pl.col("size_m").struct.field("y").alias("size_y_m"),
+        pl.col("size_m").struct.field("z").alias("size_z_m"),
+        pose.struct.field("position").struct.field("x").alias("x_m"),
+        pose.struct.field("position").struct.field("y").alias("y_m"),
+        pose.struct.field("position").struct.field("z").alias("z_m"),
+        pose.struct.field("orientation").struct.field("x").alias("qx"),
+        pose.struct.field("orientation").struct.field("y").alias("qy"),
+        pose.struct.field("orientation").struct.field("z").alias("qz"),
+        pose.struct.field("orientation").struct.field("w").alias("qw"),
+        pl.col("robot_load_n").alias("load_n"), "ground_slope_deg")
+    names = {c: c for c in ("body", "shape", "x_m", "y_m", "z_m", "qx", "qy", "qz", "qw")}
+    if df.height:
+        _require(df, td, topic, names)
+    return df.sort("t_ns", maintain_order=True)

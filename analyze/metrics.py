@@ -17,7 +17,7 @@ import numpy as np
 import polars as pl
 
 from analyze import frames, motions
-from analyze.classify import (ClassifyConfig, Outcome, classify, normalised, roll_pitch_rad,
+from analyze.classify import (ClassifyConfig, ObstacleTrack, Outcome, classify, classify_scene, normalised, roll_pitch_rad,
                               rotate_inverse, tilt_rad)
 from analyze.regions import region_masks, region_times
 from climb.config import TrialConfig, field_paths
@@ -26,7 +26,8 @@ from climb.trialfile import TrialRecording, read_trial
 from schemas.messages import SCHEMA_VERSION, SCHEMA_VERSIONS
 
 #: Topics analysis reads (others are skipped while reading).
-ANALYSIS_TOPICS = frozenset({"/robot/state", "/sphere/state", "/stability", "/command", "/contacts"})
+ANALYSIS_TOPICS = frozenset({"/robot/state", "/sphere/state", "/stability", "/command", "/contacts",
+                             "/obstacles/state"})
 #: Topics without which a trial cannot be analysed (status error in a complete file).
 REQUIRED_TOPICS = ("/robot/state", "/sphere/state", "/stability", "/command", "/contacts")
 
@@ -82,6 +83,8 @@ COLUMNS: dict[str, pl.DataType] = {
     "final_sphere_x_robot_m": pl.Float64,
     "final_sphere_y_robot_m": pl.Float64,
     "final_sphere_load_n": pl.Float64,  # median robot-sphere normal force, final window
+    "n_obstacles": pl.Int64,           # obstacles in the world (1 in a v1 recording)
+    "outcome_obstacle": pl.String,     # the obstacle a failure is judged on (scenarios; null otherwise)
     "complete": pl.Boolean,            # the file ends with a valid footer
     "recorder_termination_reason": pl.String,
     "recorder_outcome": pl.String,     # the recorder's opinion (never used to classify)
@@ -213,9 +216,16 @@ def _analyze_into(rec: TrialRecording, row: dict[str, Any], flat: dict[str, Any]
             row["duration_s"] = float(t[-1] - t[0])
             load = _final_load(rec, cfg, dims["rate_hz"])
             row["final_sphere_load_n"] = load
-            out: Outcome = classify(t, rxyz, q, sxyz, length_m=dims["length_m"],
-                                    width_m=dims["width_m"], final_load_n=load,
-                                    complete=is_finished(rec), cfg=cfg)
+            scene = _scene_tracks(rec, both.get_column("t_ns"), cfg)
+            row["n_obstacles"] = 1 if scene is None else len(scene[0])
+            if scene is None:
+                out: Outcome = classify(t, rxyz, q, sxyz, length_m=dims["length_m"],
+                                        width_m=dims["width_m"], final_load_n=load,
+                                        complete=is_finished(rec), cfg=cfg)
+            else:
+                out, row["outcome_obstacle"] = classify_scene(
+                    t, rxyz, q, scene[0], length_m=dims["length_m"], width_m=dims["width_m"],
+                    slope_deg=scene[1], complete=is_finished(rec), cfg=cfg)
             row["outcome"], row["failure_mode"] = out.outcome, out.failure_mode
             row["t_outcome_s"], row["outcome_reason"] = out.t_outcome_s, out.reason
             s_last = rotate_inverse(normalised(q[-1:]), sxyz[-1:] - rxyz[-1:])[0]
@@ -263,6 +273,37 @@ def _motion_columns(rec: TrialRecording, cmd: pl.DataFrame, stab: pl.DataFrame,
     radius = (_coerce(flat.get("robot.sprocket_radius_m"), pl.Float64)
               or float(_DEFAULT_FLAT["robot.sprocket_radius_m"]))
     return motions.trial_motion_columns(motions.steps_frame(cmd, stab, vel, load, ground), mass, radius)
+
+
+def _scene_tracks(rec: TrialRecording, t_ns: pl.Series, cfg: ClassifyConfig
+                  ) -> tuple[list[ObstacleTrack], float] | None:
+    """The obstacles of /obstacles/state aligned with `t_ns`, and the slope; None for the
+    paper's world (a v1 file, or one sphere on level ground: `classify` decides)."""
+    td = rec.topic("/obstacles/state")
+    if not len(td):
+        return None
+    df = frames.obstacles_frame(td)
+    if not df.height:
+        return None
+    slope = float(df.get_column("ground_slope_deg")[0])
+    bodies = df.get_column("body").unique(maintain_order=True).to_list()
+    first = df.filter(pl.col("body") == bodies[0])
+    if len(bodies) == 1 and first.get_column("shape")[0] == "sphere" and slope == 0.0:
+        return None
+    keys = pl.DataFrame({"t_ns": t_ns})
+    t_end = float(t_ns.max()) / 1e9
+    tracks = []
+    for b in bodies:
+        d = keys.join(df.filter(pl.col("body") == b).unique(subset="t_ns", keep="first"), on="t_ns", how="left")
+        if d.get_column("x_m").null_count():
+            raise AnalyzeError(f"/obstacles/state: obstacle {b!r} missing at some /robot/state times")
+        win = d.filter(pl.col("t_s") >= t_end - cfg.final_window_s)
+        tracks.append(ObstacleTrack(b, d.get_column("shape")[0],
+                                    tuple(float(d.get_column(c)[0]) for c in ("size_x_m", "size_y_m", "size_z_m")),
+                                    d.select("x_m", "y_m", "z_m").to_numpy(),
+                                    d.select("qx", "qy", "qz", "qw").to_numpy(),
+                                    float(win.get_column("load_n").median()) if win.height else None))
+    return tracks, slope
 
 
 def _final_load(rec: TrialRecording, cfg: ClassifyConfig, rate_hz: float) -> float | None:
