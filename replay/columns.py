@@ -25,10 +25,17 @@ from climb.geometry import d1_triangle
 from climb.trialfile import TrialRecording
 from replay.scene import Shape, config_shapes, scene_shapes, urdf_shapes
 
-#: Contact pair kinds (index into CONTACT_KINDS), by the two body names.
+#: Contact pair kinds (index into CONTACT_KINDS), by the two body names. In a scenario
+#: (docs/scenarios.md) every obstacle ("sphere" = obstacle 0, "obstacle_1", ...) counts
+#: as the sphere: robot-obstacle contacts are "robot-sphere", obstacle-ground ones
+#: "sphere-ground", obstacle-obstacle ones "other".
 CONTACT_KINDS = ("robot-ground", "robot-sphere", "sphere-ground", "other")
 _KIND_OF = {frozenset(("robot", "ground")): 0, frozenset(("robot", "sphere")): 1,
             frozenset(("sphere", "ground")): 2}
+
+
+def _obstacle_as_sphere(body: Any) -> Any:
+    return "sphere" if isinstance(body, str) and body.startswith("obstacle_") else body
 
 #: foxglove.LogLevel -> rerun text-log level name.
 _LEVELS = {0: "INFO", 1: "DEBUG", 2: "INFO", 3: "WARN", 4: "ERROR", 5: "CRITICAL"}
@@ -217,7 +224,8 @@ def _contacts(times: list[int], msgs: list[dict]) -> ContactColumns:
             pos.append((p["x"], p["y"], p["z"]))
             nrm.append((n["x"], n["y"], n["z"]))
             force.append(c.get("normal_force_n") or 0.0)
-            kind.append(_KIND_OF.get(frozenset((c.get("body_a"), c.get("body_b"))), 3))
+            kind.append(_KIND_OF.get(frozenset((_obstacle_as_sphere(c.get("body_a")),
+                                                _obstacle_as_sphere(c.get("body_b")))), 3))
     return ContactColumns(np.asarray(times, np.int64), np.asarray(lengths, np.int64),
                           np.asarray(pos, np.float64).reshape(-1, 3),
                           np.asarray(nrm, np.float64).reshape(-1, 3),

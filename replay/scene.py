@@ -175,9 +175,28 @@ def config_shapes(config: dict | None, *, robot: bool = True) -> list[Shape]:
     height = float(r.get("height_m", d.robot.height_m))
     radius = float(s.get("radius_m", d.sphere.radius_m))
     out = [Shape("world", "ground", "box", (0.0, 0.0, -0.005), _IDENTITY, (6.0, 6.0, 0.01),
-                 (200, 200, 190, 255)),
-           Shape("sphere", "sphere", "ellipsoid", (0.0, 0.0, 0.0), _IDENTITY,
-                 (2 * radius, 2 * radius, 2 * radius), (140, 110, 80, 255))]
+                 (200, 200, 190, 255))]
+    obstacles = (config or {}).get("obstacles") or []
+    if not obstacles:
+        out.append(Shape("sphere", "sphere", "ellipsoid", (0.0, 0.0, 0.0), _IDENTITY,
+                         (2 * radius, 2 * radius, 2 * radius), (140, 110, 80, 255)))
+    for i, ob in enumerate(obstacles):  # a scenario (docs/scenarios.md): frames as the recorder names them
+        name = "sphere" if i == 0 else f"obstacle_{i}"
+        shape = ob.get("shape", "sphere")
+        try:
+            if shape == "sphere":
+                dd = 2 * float(ob["radius_m"])
+                out.append(Shape(name, name, "ellipsoid", (0.0, 0.0, 0.0), _IDENTITY, (dd, dd, dd), (140, 110, 80, 255)))
+            elif shape == "cylinder":
+                dd = 2 * float(ob["radius_m"])
+                out.append(Shape(name, name, "cylinder", (0.0, 0.0, 0.0), _IDENTITY,
+                                 (dd, dd, float(ob["length_m"])), (140, 110, 80, 255)))
+            else:
+                out.append(Shape(name, name, "box", (0.0, 0.0, 0.0), _IDENTITY,
+                                 (float(ob["length_m"]), float(ob["width_m"]), float(ob["height_m"])),
+                                 (140, 110, 80, 255)))
+        except (KeyError, TypeError, ValueError):
+            continue
     if robot:
         out.append(Shape("robot", "robot", "box", (0.0, 0.0, height / 2), _IDENTITY,
                          (length, width, height), (230, 130, 30, 255)))
