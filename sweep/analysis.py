@@ -138,6 +138,13 @@ def analyze_sweep(experiment: Experiment, paths: list[Path], out_dir: Path,
         md, html, figures = heat_map_markdown(maps, "")
         md, html = f"{header}\n\n{emd}\n\n{md}", f"<p>{header}</p>{ehtml}{html}"
         heading = "The engines side by side (pybullet, MuJoCo), then the heat maps"
+    if "scenario" in experiment.swept_fields and "scenario" in trials.columns:
+        from sweep.scenarios import scenario_comparison
+
+        smd, shtml = scenario_comparison(trials, experiment)
+        md, html, figures = heat_map_markdown(maps, "")
+        md, html = f"{header}\n\n{smd}\n\n{md}", f"<p>{header}</p>{shtml}{html}"
+        heading = "Scenarios side by side (success and failure modes per scenario and strategy)"
     put_up_front(out_dir, heading, md, html, figures)
     lines = [f"{trials.height} trials analysed:", *strategy_lines(trials)]
     return SweepAnalysis(trials, report, "\n".join(lines), time.monotonic() - t0)

@@ -1,0 +1,82 @@
+"""Scenarios side by side: the sweep report's section when ``scenario`` is swept
+(data/experiments/beyond.toml, docs/scenarios.md).
+
+Pure polars over the trials table (analyze/ columns; the config column ``scenario`` names
+each trial's scenario, null = the paper's world). Tables, one row per scenario in the
+experiment's order:
+
+1. success per strategy (analyze's outcome ``climbed``) with 95 % Wilson intervals;
+2. how the other trials ended, per strategy: tipped, the failure modes of ``slid``
+   (analyze.classify.FAILURE_MODES) and undecided;
+3. median time to climb (analyze's ``t_outcome_s`` over the climbed trials).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import polars as pl
+
+from analyze.classify import FAILURE_MODES
+from sweep.tables import STRATEGY, fmt_rate, html_table, markdown_table, success_table, with_success
+
+SCENARIO = "scenario"
+SHORT = {"riding_sphere": "riding", "sphere_ahead": "ahead", "slid_sideways": "sideways",
+         "stalled": "stalled", "other": "other"}
+
+
+def scenario_order(trials: pl.DataFrame, experiment: Any = None) -> list[str]:
+    listed: list[str] = []
+    if experiment is not None:
+        for grid in experiment.grids:
+            listed += [str(v) for v in grid.get(SCENARIO, ()) if str(v) not in listed]
+    present = [s for s in trials[SCENARIO].unique().to_list() if s is not None]
+    return [s for s in listed if s in present] + sorted(s for s in present if s not in listed)
+
+
+def _strategies(trials: pl.DataFrame) -> list[str]:
+    order = ["baseline", "fa", "fa_dwell"]
+    present = [s for s in trials[STRATEGY].unique().to_list() if s is not None]
+    return [s for s in order if s in present] + sorted(s for s in present if s not in order)
+
+
+def scenario_tables(trials: pl.DataFrame, experiment: Any = None) -> tuple[list[str], list[list[str]],
+                                                                            list[str], list[list[str]]]:
+    """(success header, rows, endings header, rows) as strings."""
+    scen = scenario_order(trials, experiment)
+    strats = _strategies(trials)
+    t = success_table(trials.filter(pl.col(SCENARIO).is_not_null()), [SCENARIO, STRATEGY])
+    cell = {(r[SCENARIO], r[STRATEGY]): fmt_rate(r["k"], r["n"], r["ci_low"], r["ci_high"])
+            for r in t.iter_rows(named=True)}
+    df = with_success(trials)
+    climbed_t = (df.filter(pl.col("success")).group_by([SCENARIO, STRATEGY])
+                 .agg(pl.col("t_outcome_s").median().alias("t")))
+    tmed = {(r[SCENARIO], r[STRATEGY]): r["t"] for r in climbed_t.iter_rows(named=True)}
+    head1 = ["scenario"] + [f"{s}: climbed" for s in strats] + [f"{s}: median t climb (s)" for s in strats]
+    rows1 = [[s] + [cell.get((s, st), "–") for st in strats]
+             + [f"{tmed[(s, st)]:.1f}" if tmed.get((s, st)) is not None else "–" for st in strats] for s in scen]
+    head2 = ["scenario", "strategy", "n", "climbed", "tipped"] + [SHORT[m] for m in FAILURE_MODES] + ["undecided"]
+    rows2 = []
+    for s in scen:
+        for st in strats:
+            g = df.filter((pl.col(SCENARIO) == s) & (pl.col(STRATEGY) == st))
+            if not g.height:
+                continue
+            out = g.get_column("outcome").to_list()
+            fm = g.get_column("failure_mode").to_list()
+            rows2.append([s, st, str(g.height), str(out.count("climbed")), str(out.count("tipped"))]
+                         + [str(sum(1 for o, f in zip(out, fm) if o == "slid" and f == m)) for m in FAILURE_MODES]
+                         + [str(sum(1 for o in out if o is None))])
+    return head1, rows1, head2, rows2
+
+
+def scenario_comparison(trials: pl.DataFrame, experiment: Any = None) -> tuple[str, str]:
+    """(markdown, html) of the section (module docstring)."""
+    h1, r1, h2, r2 = scenario_tables(trials, experiment)
+    intro = ("Success per scenario and strategy (analyze's outcome `climbed`: every obstacle in the "
+             "path behind the robot, robot level on the ground; 95 % Wilson intervals), then how the "
+             "other trials ended (riding = high-centred on the deciding obstacle, ahead = it stayed in "
+             "front, sideways = it left by a side; docs/scenarios.md).")
+    md = f"{intro}\n\n{markdown_table(h1, r1)}\n\n{markdown_table(h2, r2)}"
+    html = f"<p>{intro}</p>{html_table(h1, r1)}{html_table(h2, r2)}"
+    return md, html
