@@ -3,7 +3,8 @@
     config --> world (make_world: pybullet or MuJoCo) --> settle --> loop every control step:
                   readers -> observe (sense.py) -> controller (control.py) -> set_tracks
                   messages_out -> TrialWriter (/tf, /robot/state, /sphere/state,
-                                               /contacts, /stability, /command, /events)
+                                               /obstacles/state, /contacts, /stability,
+                                               /command, /events)
                --> end condition --> metadata `trial` --> NAME.mcap
 
 Start (documented settling procedure): the robot frame at t = 0 has the sphere at
@@ -18,7 +19,9 @@ End conditions, checked every control step (the termination reason is recorded):
 - ``tipped_over``: the robot's z axis is more than `TIP_ANGLE_DEG` from vertical;
 - ``climbed_over``: for `CLIMBED_HOLD_S`: no robot–sphere contact, the sphere's centre is
   behind the rear idler (x < -L/2 - r - R in the robot frame), both crawlers on the
-  ground and the robot within `LEVEL_DEG` of level;
+  ground and the robot within `LEVEL_DEG` of level; in a scenario (docs/scenarios.md):
+  no robot–obstacle contact, every obstacle in the path (`_in_path`) wholly behind the
+  rear idler (`_behind`), level = within `LEVEL_DEG` of the ground's normal;
 - ``duration``: ``duration_s`` of simulated time;
 - ``interrupted``: the caller's stop flag (Ctrl-C / SIGTERM in `climb record`).
 The early stops only happen with ``stop_early = true`` (default). They are the recorder's
