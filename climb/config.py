@@ -511,9 +511,6 @@ class TrialConfig:
                               "the sphere as an [[obstacles]] entry (shape = \"sphere\") and drop [sphere]")
         if not isinstance(self.scenario, str):
             raise ConfigError(f"scenario = {self.scenario!r}: expected a string")
-        if self.physics.engine == "mujoco" and (self.obstacles or self.ground.slope_deg != 0.0):
-            raise ConfigError("physics.engine = \"mujoco\": scenarios (an obstacles list or "
-                              "ground.slope_deg > 0) are modelled in pybullet only; use physics.engine = \"pybullet\"")
 
     @property
     def obstacle_list(self) -> tuple[ObstacleConfig, ...]:

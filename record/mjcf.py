@@ -34,13 +34,21 @@ docs/engines.md; in short:
   lowers the belt's lateral friction against the sphere.
 - Sphere rolling friction (sphere.rolling_friction, m, as Bullet's): condim 6 on the
   sphere–ground pair when > 0 (torsional 0, as Bullet's spinningFriction 0).
+- Scenarios (docs/scenarios.md; the paper's world is written exactly as before): every
+  obstacle of ``cfg.obstacle_list`` is a free body named as in pybullet ("sphere" for the
+  first, then "obstacle_1", ...) with one geom of that name (sphere, cylinder with its
+  axis on the body's z, box), its exact inertia, a mocap holder and a weld for the
+  settling; pairs with every robot geom the sphere may touch (robot.friction x its
+  friction), with the ground and with every other obstacle (products of the
+  coefficients, as Bullet). An inclined ground is the plane turned by `ground_quat`.
 """
 
 from __future__ import annotations
 
 from xml.sax.saxutils import quoteattr
 
-from climb.config import TrialConfig
+from climb.config import ObstacleConfig, TrialConfig
+from climb.geometry import ground_quat
 from record.urdf import BELT_MASS_KG, SIDES, WHEEL_MASS_KG, RobotGeometry
 
 CONE = {"pyramid": "pyramidal", "cone": "elliptic"}
@@ -81,7 +89,7 @@ def world_mjcf(cfg: TrialConfig) -> str:
            f'  <default><geom contype="0" conaffinity="0" condim="3"/>'
            f'<pair condim="3" solref="{mj.contact_timeconst_s:.6g} 1"/></default>',
            '  <worldbody>',
-           '    <geom name="ground" type="plane" size="0 0 1" rgba="0.8 0.8 0.8 1"/>',
+           _ground_geom(cfg),
            f'    <body name="chassis" pos="0 0 {hz + 1.0:.6g}">',
            '      <freejoint name="robot_free"/>',
            f'      <inertial pos="0 0 0" mass="{chassis_mass:.6f}" diaginertia="{_v(ixx, iyy, izz)}"/>',
@@ -144,40 +152,38 @@ def world_mjcf(cfg: TrialConfig) -> str:
             geoms.sphere.append(link)
             geoms.link[link] = link
     out.append('    </body>')
-    sc = cfg.sphere
-    inertia = 0.4 * sc.mass_kg * sc.radius_m ** 2
-    out += [f'    <body name="sphere" pos="0 0 {sc.radius_m:.6g}">',
-            '      <freejoint name="sphere_free"/>',
-            f'      <inertial pos="0 0 0" mass="{sc.mass_kg:.6f}" diaginertia="{_v(inertia, inertia, inertia)}"/>',
-            f'      <geom name="sphere" type="sphere" size="{sc.radius_m:.6g}" rgba="0.5 0.45 0.4 1"/>',
-            '    </body>',
-            # Mocap holders for the settling (sphere held) and the belt validation (robot
-            # vertical only): weld constraints, inactive until the world activates them.
-            '    <body name="sphere_holder" mocap="true" pos="0 0 -1"/>',
-            '    <body name="robot_holder" mocap="true" pos="0 0 -1"/>',
-            '  </worldbody>']
-    mu_g = rc.friction * cfg.ground.friction
-    mu_s = rc.friction * sc.friction
-    k = rc.lateral_friction_ratio
-    out.append('  <contact>')
-    for name in geoms.ground_long:
-        out.append(f'    <pair geom1="{name}" geom2="ground" friction="{_v(mu_g, k * mu_g, 0, 0, 0)}"/>')
-    for name in geoms.ground_lat:
-        out.append(f'    <pair geom1="{name}" geom2="ground" friction="{_v(k * mu_g, mu_g, 0, 0, 0)}"/>')
-    for name in geoms.ground_iso:
-        out.append(f'    <pair geom1="{name}" geom2="ground" friction="{_v(mu_g, mu_g, 0, 0, 0)}"/>')
-    for name in geoms.sphere:
-        out.append(f'    <pair geom1="{name}" geom2="sphere" friction="{_v(mu_s, mu_s, 0, 0, 0)}"/>')
-    mu_sg = sc.friction * cfg.ground.friction
-    if sc.rolling_friction > 0:
-        rf = sc.rolling_friction
-        out.append(f'    <pair geom1="sphere" geom2="ground" condim="6" friction="{_v(mu_sg, mu_sg, 0, rf, rf)}"/>')
+    if not cfg.is_paper_scene:
+        _scenario_bodies(cfg, out, geoms)
     else:
-        out.append(f'    <pair geom1="sphere" geom2="ground" friction="{_v(mu_sg, mu_sg, 0, 0, 0)}"/>')
+        sc = cfg.sphere
+        inertia = 0.4 * sc.mass_kg * sc.radius_m ** 2
+        out += [f'    <body name="sphere" pos="0 0 {sc.radius_m:.6g}">',
+                '      <freejoint name="sphere_free"/>',
+                f'      <inertial pos="0 0 0" mass="{sc.mass_kg:.6f}" diaginertia="{_v(inertia, inertia, inertia)}"/>',
+                f'      <geom name="sphere" type="sphere" size="{sc.radius_m:.6g}" rgba="0.5 0.45 0.4 1"/>',
+                '    </body>',
+                # Mocap holders for the settling (sphere held) and the belt validation (robot
+                # vertical only): weld constraints, inactive until the world activates them.
+                '    <body name="sphere_holder" mocap="true" pos="0 0 -1"/>',
+                '    <body name="robot_holder" mocap="true" pos="0 0 -1"/>',
+                '  </worldbody>']
+        mu_g = rc.friction * cfg.ground.friction
+        mu_s = rc.friction * sc.friction
+        k = rc.lateral_friction_ratio
+        out.append('  <contact>')
+        _ground_pairs(out, geoms, mu_g, k)
+        for name in geoms.sphere:
+            out.append(f'    <pair geom1="{name}" geom2="sphere" friction="{_v(mu_s, mu_s, 0, 0, 0)}"/>')
+        mu_sg = sc.friction * cfg.ground.friction
+        if sc.rolling_friction > 0:
+            rf = sc.rolling_friction
+            out.append(f'    <pair geom1="sphere" geom2="ground" condim="6" friction="{_v(mu_sg, mu_sg, 0, rf, rf)}"/>')
+        else:
+            out.append(f'    <pair geom1="sphere" geom2="ground" friction="{_v(mu_sg, mu_sg, 0, 0, 0)}"/>')
     out.append('  </contact>')
     out.append('  <equality>')
-    for body in ("sphere", "robot"):
-        target = "sphere" if body == "sphere" else "chassis"
+    for body in (*obstacle_body_names(cfg), "robot"):
+        target = "chassis" if body == "robot" else body
         out.append(f'    <weld name="hold_{body}" body1="{target}" body2="{body}_holder" relpose="0 0 0 1 0 0 0" '
                    f'active="false" solref="{mj.contact_timeconst_s:.6g} 1"/>')
     # The drives: each belt/sprocket joint follows a target position that the world
@@ -188,6 +194,70 @@ def world_mjcf(cfg: TrialConfig) -> str:
     out.append('  </equality>')
     out.append('</mujoco>')
     return "\n".join(out) + "\n"
+
+
+def obstacle_body_names(cfg: TrialConfig) -> list[str]:
+    """Body (and geom) names of the obstacles, as pybullet names them (record/world.py)."""
+    return ["sphere" if i == 0 else f"obstacle_{i}" for i in range(len(cfg.obstacle_list))]
+
+
+def _ground_geom(cfg: TrialConfig) -> str:
+    if cfg.ground.slope_deg == 0.0:
+        return '    <geom name="ground" type="plane" size="0 0 1" rgba="0.8 0.8 0.8 1"/>'
+    x, y, z, w = ground_quat(cfg.ground.slope_deg)
+    return (f'    <geom name="ground" type="plane" size="0 0 1" quat="{w:.17g} {x:.17g} {y:.17g} {z:.17g}" '
+            'rgba="0.8 0.8 0.8 1"/>')
+
+
+def _ground_pairs(out: list[str], geoms: "_Geoms", mu_g: float, k: float) -> None:
+    for name in geoms.ground_long:
+        out.append(f'    <pair geom1="{name}" geom2="ground" friction="{_v(mu_g, k * mu_g, 0, 0, 0)}"/>')
+    for name in geoms.ground_lat:
+        out.append(f'    <pair geom1="{name}" geom2="ground" friction="{_v(k * mu_g, mu_g, 0, 0, 0)}"/>')
+    for name in geoms.ground_iso:
+        out.append(f'    <pair geom1="{name}" geom2="ground" friction="{_v(mu_g, mu_g, 0, 0, 0)}"/>')
+
+
+def _shape(ob: ObstacleConfig) -> str:
+    if ob.shape == "sphere":
+        return f'type="sphere" size="{ob.radius_m:.6g}"'
+    if ob.shape == "cylinder":
+        return f'type="cylinder" size="{_v(ob.radius_m, ob.length_m / 2)}"'
+    return f'type="box" size="{_v(ob.length_m / 2, ob.width_m / 2, ob.height_m / 2)}"'
+
+
+def _scenario_bodies(cfg: TrialConfig, out: list[str], geoms: "_Geoms") -> None:
+    """Obstacle bodies, holders, and every contact pair of a scenario (module docstring)."""
+    from record.world import obstacle_inertia
+
+    rc = cfg.robot
+    obstacles = cfg.obstacle_list
+    names = obstacle_body_names(cfg)
+    for name, ob in zip(names, obstacles):
+        out += [f'    <body name="{name}" pos="0 0 {ob.rest_height_m:.6g}">',
+                f'      <freejoint name="{name}_free"/>',
+                f'      <inertial pos="0 0 0" mass="{ob.mass_kg:.6f}" diaginertia="{_v(*obstacle_inertia(ob))}"/>',
+                f'      <geom name="{name}" {_shape(ob)} rgba="0.5 0.45 0.4 1"/>',
+                '    </body>',
+                f'    <body name="{name}_holder" mocap="true" pos="0 0 -1"/>']
+    out += ['    <body name="robot_holder" mocap="true" pos="0 0 -1"/>', '  </worldbody>']
+    mu_g = rc.friction * cfg.ground.friction
+    out.append('  <contact>')
+    _ground_pairs(out, geoms, mu_g, rc.lateral_friction_ratio)
+    for name, ob in zip(names, obstacles):
+        mu_s = rc.friction * ob.friction
+        for robot_geom in geoms.sphere:
+            out.append(f'    <pair geom1="{robot_geom}" geom2="{name}" friction="{_v(mu_s, mu_s, 0, 0, 0)}"/>')
+    for i, (name, ob) in enumerate(zip(names, obstacles)):
+        mu = ob.friction * cfg.ground.friction
+        if ob.rolling_friction > 0:
+            rf = ob.rolling_friction
+            out.append(f'    <pair geom1="{name}" geom2="ground" condim="6" friction="{_v(mu, mu, 0, rf, rf)}"/>')
+        else:
+            out.append(f'    <pair geom1="{name}" geom2="ground" friction="{_v(mu, mu, 0, 0, 0)}"/>')
+        for other, ob2 in zip(names[i + 1:], obstacles[i + 1:]):
+            mu2 = ob.friction * ob2.friction
+            out.append(f'    <pair geom1="{name}" geom2="{other}" friction="{_v(mu2, mu2, 0, 0, 0)}"/>')
 
 
 def drive_joints() -> list[str]:

@@ -28,13 +28,21 @@ import math
 
 from climb.config import TrialConfig
 from climb.errors import RecordError
-from record.mjcf import SPROCKETS, drive_joints, geom_links, world_mjcf
+from climb.geometry import ground_quat, quat_mul, quat_rotate, yaw_quat
+from record.mjcf import SPROCKETS, drive_joints, geom_links, obstacle_body_names, world_mjcf
 from record.sense import RawContact
 from record.urdf import SIDES, RobotGeometry, robot_urdf
+from record.world import _CYL_Q
 
 GROUND = "ground"
 ROBOT = "robot"
 SPHERE = "sphere"
+
+
+def _rank(body: str) -> int:
+    """Obstacle index from its name ("sphere" = 0, "obstacle_k" = k): between two obstacles
+    body A is the first, as pybullet reports them."""
+    return 0 if body == SPHERE else int(body.rsplit("_", 1)[-1])
 
 
 def _xyzw(q) -> tuple[float, float, float, float]:
@@ -73,13 +81,20 @@ class MujocoWorld:
             raise RecordError(f"MuJoCo rejected the generated MJCF: {exc}") from exc
         self.data = mujoco.MjData(self.model)
         m = self.model
-        total = sum(float(m.body_mass[b]) for b in range(m.nbody)) - float(m.body_mass[self._body("sphere")])
+        self.obstacle_cfgs = cfg.obstacle_list
+        self.obstacle_names = obstacle_body_names(cfg)
+        total = sum(float(m.body_mass[b]) for b in range(m.nbody)) - sum(
+            float(m.body_mass[self._body(n)]) for n in self.obstacle_names)
         if abs(total - cfg.robot.mass_kg) > 1e-6:  # pragma: no cover - guards the MJCF generator
             raise RecordError(f"robot mass {total} kg != robot.mass_kg {cfg.robot.mass_kg}")
         self._robot_q = int(m.jnt_qposadr[self._joint("robot_free")])
         self._robot_v = int(m.jnt_dofadr[self._joint("robot_free")])
         self._sphere_q = int(m.jnt_qposadr[self._joint("sphere_free")])
         self._sphere_v = int(m.jnt_dofadr[self._joint("sphere_free")])
+        self._ob_q = [int(m.jnt_qposadr[self._joint(f"{n}_free")]) for n in self.obstacle_names]
+        self._ob_v = [int(m.jnt_dofadr[self._joint(f"{n}_free")]) for n in self.obstacle_names]
+        self._slope = cfg.ground.slope_deg != 0.0
+        self.ground_q = ground_quat(cfg.ground.slope_deg) if self._slope else (0.0, 0.0, 0.0, 1.0)
         self._belt_q = {s: int(m.jnt_qposadr[self._joint(f"{s}_belt_joint")]) for s in SIDES}
         self._hinge_q = [int(m.jnt_qposadr[self._joint(f"{s}_{w}_joint")]) for s in SIDES for w in SPROCKETS]
         # Driven joints (belts, sprockets): commanded speed, target position, its constraint.
@@ -94,8 +109,8 @@ class MujocoWorld:
             name = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, gid) or ""
             if name == "ground":
                 self._geom_owner[gid] = (GROUND, "base")
-            elif name == "sphere":
-                self._geom_owner[gid] = (SPHERE, "base")
+            elif name in self.obstacle_names:
+                self._geom_owner[gid] = (name, "base")
             else:
                 self._geom_owner[gid] = (ROBOT, links.get(name, name))
         import numpy as np
@@ -103,8 +118,10 @@ class MujocoWorld:
         self._np = np
         self._force = np.zeros(6)
         self._setup_lug_taper()
-        self._hold_eq = {k: self._id(mujoco.mjtObj.mjOBJ_EQUALITY, f"hold_{k}") for k in ("sphere", "robot")}
-        self._mocap = {k: int(m.body_mocapid[self._body(f"{k}_holder")]) for k in ("sphere", "robot")}
+        held = (*self.obstacle_names, "robot")
+        self._hold_eq = {k: self._id(mujoco.mjtObj.mjOBJ_EQUALITY, f"hold_{k}") for k in held}
+        self._mocap = {k: int(m.body_mocapid[self._body(f"{k}_holder")]) for k in held}
+        self._hold_q = {**dict(zip(self.obstacle_names, self._ob_q)), "robot": self._robot_q}
         self.set_tracks(0.0, 0.0)
 
     # ----------------------------------------------------------------- lug taper
@@ -167,8 +184,14 @@ class MujocoWorld:
     def place_robot(self, x_m: float, y_m: float, yaw_rad: float, bottom_z_m: float) -> None:
         """Put the robot level with its frame origin O at (x, y, bottom_z), at rest."""
         d, a = self.data, self._robot_q
-        d.qpos[a:a + 3] = (x_m, y_m, bottom_z_m + self.geom.com_height_m)
-        d.qpos[a + 3:a + 7] = (math.cos(yaw_rad / 2), 0.0, 0.0, math.sin(yaw_rad / 2))
+        if self._slope:  # (x, y, bottom_z) and yaw in the ground's frame
+            com = quat_rotate(self.ground_q, (x_m, y_m, bottom_z_m + self.geom.com_height_m))
+            qx, qy, qz, qw = quat_mul(self.ground_q, yaw_quat(yaw_rad))
+            d.qpos[a:a + 3] = com
+            d.qpos[a + 3:a + 7] = (qw, qx, qy, qz)
+        else:
+            d.qpos[a:a + 3] = (x_m, y_m, bottom_z_m + self.geom.com_height_m)
+            d.qpos[a + 3:a + 7] = (math.cos(yaw_rad / 2), 0.0, 0.0, math.sin(yaw_rad / 2))
         d.qvel[self._robot_v:self._robot_v + 6] = 0.0
         for q in (*self._belt_q.values(), *self._hinge_q):
             d.qpos[q] = 0.0
@@ -189,7 +212,7 @@ class MujocoWorld:
         """Activate the weld of `kind` ("sphere" or "robot") to its mocap holder, placed
         at the body's current pose."""
         d, m = self.data, self.model
-        a = self._sphere_q if kind == "sphere" else self._robot_q
+        a = self._hold_q[kind]
         mocap = self._mocap[kind]
         d.mocap_pos[mocap] = d.qpos[a:a + 3]
         d.mocap_quat[mocap] = d.qpos[a + 3:a + 7]
@@ -268,22 +291,33 @@ class MujocoWorld:
     def sphere_velocity(self):
         return self._velocity(self._sphere_q, self._sphere_v)
 
-    # Scenarios: MuJoCo models the paper's world only (one sphere, level ground; the config
-    # refuses anything else for physics.engine = "mujoco"), so obstacle 0 is the sphere.
-    obstacle_names = [SPHERE]
-    ground_q = (0.0, 0.0, 0.0, 1.0)
-
+    # Scenarios (docs/scenarios.md): obstacle i is body self.obstacle_names[i] ("sphere" first).
     def place_obstacle(self, i: int, x_m: float, y_m: float, yaw_rad: float) -> None:
-        self.place_sphere(x_m, y_m)
+        """Obstacle i at rest on the ground over ground-frame (x, y), turned by yaw (a sphere unturned)."""
+        ob, a, v = self.obstacle_cfgs[i], self._ob_q[i], self._ob_v[i]
+        if i == 0 and self.cfg.is_paper_scene:
+            self.place_sphere(x_m, y_m)
+            return
+        q = (0.0, 0.0, 0.0, 1.0) if ob.shape == "sphere" else yaw_quat(yaw_rad)
+        if ob.shape == "cylinder":
+            q = quat_mul(q, _CYL_Q)
+        pos = (x_m, y_m, ob.rest_height_m)
+        if self._slope:
+            q = quat_mul(self.ground_q, q)
+            pos = quat_rotate(self.ground_q, pos)
+        d = self.data
+        d.qpos[a:a + 3] = pos
+        d.qpos[a + 3:a + 7] = (q[3], q[0], q[1], q[2])
+        d.qvel[v:v + 6] = 0.0
 
     def hold_obstacle(self, i: int) -> str:
-        return self.hold_sphere()
+        return self._hold(self.obstacle_names[i])
 
     def obstacle_pose(self, i: int):
-        return self.sphere_pose()
+        return self._pose(self._ob_q[i])
 
     def obstacle_velocity(self, i: int):
-        return self.sphere_velocity()
+        return self._velocity(self._ob_q[i], self._ob_v[i])
 
     def contacts(self) -> list[RawContact]:
         """Every contact of the robot (with ground and sphere) and of the sphere with the ground."""
@@ -307,7 +341,8 @@ class MujocoWorld:
             fr = frames[i]
             t1 = (fr[3], fr[4], fr[5])
             t2 = (fr[6], fr[7], fr[8])
-            if b1 == ROBOT or (b1 == SPHERE and b2 == GROUND):
+            if b1 == ROBOT or (b2 == GROUND and b1 != GROUND) or (
+                    b1 != GROUND and b2 != ROBOT and _rank(b1) < _rank(b2)):
                 # A = geom1, B = geom2: the normal on B towards A is minus MuJoCo's (geom1 -> geom2)
                 ba, la, bb, lb, nb = b1, l1, b2, l2, (-fr[0], -fr[1], -fr[2])
             else:

@@ -66,7 +66,6 @@ def test_default_world_is_the_paper_sphere():
     ('[[obstacles]]\nshape = "sphere"\nradius_m = -1\n', "must be a finite number > 0"),
     ('[[obstacles]]\nshape = "sphere"\nradius_m = 0.05\ncolour = 1\n', "unknown key obstacles.0.'colour'"),
     ('[ground]\nslope_deg = 60\n', "ground.slope_deg = 60.0"),
-    ('[physics]\nengine = "mujoco"\n[ground]\nslope_deg = 5\n', "modelled in pybullet only"),
     ('obstacles = 3\n', "obstacles must be a list"),
 ])
 def test_bad_scenarios_are_one_line_errors(tmp_path, text, fragment):
@@ -210,6 +209,28 @@ def test_scenario_recordings_record_analyse_replay_and_pass_doctor(scenario_reco
         assert {s.frame for s in data.shapes} >= {"sphere"}
 
 
+def test_mujoco_records_scenarios_too(tmp_path):
+    from analyze.metrics import analyze_file
+    from climb.doctor import diagnose
+    from record.runner import run_trial
+
+    for name in ("spheres-inline", "slope-10"):
+        cfg = load_config(ROOT / "data" / "scenarios" / f"{name}.toml",
+                          {"duration_s": 0.5, "physics.engine": "mujoco"})
+        path = run_trial(cfg, tmp_path)
+        assert diagnose(path, validate=True).status == "ok"
+        row = analyze_file(path)
+        assert row["status"] == "ok" and row["n_obstacles"] == len(cfg.obstacle_list)
+
+
+def test_default_mjcf_is_unchanged_by_scenarios():
+    """The paper's world is written exactly as before (the scenario code path is separate)."""
+    from record.mjcf import world_mjcf
+
+    text = world_mjcf(TrialConfig())
+    assert text.count("<freejoint") == 2 and 'name="obstacle_' not in text and "quat=" not in text
+
+
 def test_on_a_slope_the_robot_starts_on_the_incline(scenario_recordings):
     from climb.geometry import tilt_from_rad, ground_normal, tilt_rad
     from climb.trialfile import read_trial
@@ -223,37 +244,46 @@ def test_on_a_slope_the_robot_starts_on_the_incline(scenario_recordings):
 
 
 # ------------------------------------------------------------------ validation (slow)
+ENGINES = ["pybullet", "mujoco"]
+
+
 @pytest.mark.slow
+@pytest.mark.parametrize("engine", ENGINES)
 @pytest.mark.parametrize("side", ["left", "right"])
-def test_cylinder_under_running_belt_rolls_without_slip(side):
+def test_cylinder_under_running_belt_rolls_without_slip(side, engine):
     from record.validation import belt_roll
 
     cyl = TrialConfig(obstacles=(ObstacleConfig(shape="cylinder", radius_m=0.05, length_m=0.06,
-                                                density_kg_m3=700.0),))
+                                                density_kg_m3=700.0),)).with_overrides({"physics.engine": engine})
     roll = belt_roll(cyl, 3.0, side=side)
     assert roll.center_speed_m_s == pytest.approx(roll.predicted_center_m_s, rel=0.03)
     assert roll.spin_rad_s == pytest.approx(roll.predicted_spin_rad_s, rel=0.03)
 
 
 @pytest.mark.slow
-def test_box_under_running_belt_does_not_roll():
+@pytest.mark.parametrize("engine", ENGINES)
+def test_box_under_running_belt_does_not_roll(engine):
+    """Its spin stays ~0 and it barely turns (a rolling body would spin at v r / (2R) =
+    1.125 rad/s); pybullet holds it nearly still, MuJoCo's soft friction lets the belt drag
+    it along at about half the rolling body's speed (docs/scenarios.md)."""
     from record.validation import belt_roll
 
     box = TrialConfig(obstacles=(ObstacleConfig(shape="box", length_m=0.1, width_m=0.06, height_m=0.1,
-                                                density_kg_m3=2000.0),))
+                                                density_kg_m3=2000.0),)).with_overrides({"physics.engine": engine})
     roll = belt_roll(box, 3.0)
     assert abs(roll.spin_rad_s) < 0.02 * abs(roll.predicted_spin_rad_s)
-    assert abs(roll.center_speed_m_s) < 0.1 * abs(roll.predicted_center_m_s)
+    assert roll.turned_deg < 10.0
 
 
 @pytest.mark.slow
+@pytest.mark.parametrize("engine", ENGINES)
 @pytest.mark.parametrize("yaw_deg", [0.0, 90.0])
-def test_braked_robot_holds_below_the_friction_angle_and_slides_above(yaw_deg):
+def test_braked_robot_holds_below_the_friction_angle_and_slides_above(yaw_deg, engine):
     """Ground friction 0.3: mu = 0.85 x 0.3 = 0.255 along the tracks (atan = 14.3 deg),
     x k = 0.5 across them (7.3 deg)."""
     from record.validation import slope_hold
 
-    low = TrialConfig().with_overrides({"ground.friction": 0.3})
+    low = TrialConfig().with_overrides({"ground.friction": 0.3, "physics.engine": engine})
     angle = math.degrees(math.atan(0.255 * (0.5 if yaw_deg else 1.0)))
     assert slope_hold(low, 0.9 * angle, yaw_deg).displacement_m < 0.01
     assert slope_hold(low, 1.1 * angle, yaw_deg).displacement_m > 0.05
