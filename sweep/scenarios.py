@@ -8,7 +8,10 @@ experiment's order:
 1. success per strategy (analyze's outcome ``climbed``) with 95 % Wilson intervals;
 2. how the other trials ended, per strategy: tipped, the failure modes of ``slid``
    (analyze.classify.FAILURE_MODES) and undecided;
-3. median time to climb (analyze's ``t_outcome_s`` over the climbed trials).
+3. median time to climb (analyze's ``t_outcome_s`` over the climbed trials);
+4. mechanisms, medians per scenario and strategy: share of the control steps in Motion 0
+   (a contact point missing: drive forward), 1 (pivot), 2 and 3 (drive over), motion
+   switches per trial, the first obstacle's travel and the robot's (XY, m), max tilt.
 """
 
 from __future__ import annotations
@@ -70,6 +73,36 @@ def scenario_tables(trials: pl.DataFrame, experiment: Any = None) -> tuple[list[
     return head1, rows1, head2, rows2
 
 
+MECH = (("share_motion_0", "m0", "{:.0%}"), ("share_motion_1", "m1", "{:.0%}"), ("share_motion_2", "m2", "{:.0%}"),
+        ("share_motion_3", "m3", "{:.0%}"), ("motion_switches", "switches", "{:.0f}"),
+        ("sphere_travel_m", "obstacle 0 travel m", "{:.2f}"), ("robot_travel_m", "robot travel m", "{:.2f}"),
+        ("max_tilt_rad", "max tilt deg", "deg"))
+
+
+def mechanism_table(trials: pl.DataFrame, experiment: Any = None) -> tuple[list[str], list[list[str]]]:
+    import math
+
+    head = ["scenario", "strategy"] + [m[1] for m in MECH]
+    rows = []
+    cols = [m[0] for m in MECH if m[0] in trials.columns]
+    for s in scenario_order(trials, experiment):
+        for st in _strategies(trials):
+            g = trials.filter((pl.col(SCENARIO) == s) & (pl.col(STRATEGY) == st))
+            if not g.height:
+                continue
+            row = [s, st]
+            for col, _, fmt in MECH:
+                v = g.get_column(col).median() if col in cols else None
+                if v is None:
+                    row.append("–")
+                elif fmt == "deg":
+                    row.append(f"{math.degrees(v):.0f}")
+                else:
+                    row.append(fmt.format(v))
+            rows.append(row)
+    return head, rows
+
+
 def scenario_comparison(trials: pl.DataFrame, experiment: Any = None) -> tuple[str, str]:
     """(markdown, html) of the section (module docstring)."""
     h1, r1, h2, r2 = scenario_tables(trials, experiment)
@@ -77,6 +110,11 @@ def scenario_comparison(trials: pl.DataFrame, experiment: Any = None) -> tuple[s
              "path behind the robot, robot level on the ground; 95 % Wilson intervals), then how the "
              "other trials ended (riding = high-centred on the deciding obstacle, ahead = it stayed in "
              "front, sideways = it left by a side; docs/scenarios.md).")
-    md = f"{intro}\n\n{markdown_table(h1, r1)}\n\n{markdown_table(h2, r2)}"
-    html = f"<p>{intro}</p>{html_table(h1, r1)}{html_table(h2, r2)}"
+    h3, r3 = mechanism_table(trials, experiment)
+    mech = ("Mechanisms (medians over the trials): share of control steps in each of Fig. 7's "
+            "motions (m0 = a contact point missing, drive forward; the baseline reports m0 always"
+            "), motion switches, travel of the first obstacle and of the robot, "
+            "maximum tilt from the world's vertical.")
+    md = f"{intro}\n\n{markdown_table(h1, r1)}\n\n{markdown_table(h2, r2)}\n\n{mech}\n\n{markdown_table(h3, r3)}"
+    html = f"<p>{intro}</p>{html_table(h1, r1)}{html_table(h2, r2)}<p>{mech}</p>{html_table(h3, r3)}"
     return md, html
