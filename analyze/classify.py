@@ -41,7 +41,10 @@ overlaps the band the robot sweeps driving straight (|s_y| <= W/2 + its footprin
 radius). **climbed** = every obstacle in the path is behind the rear edge (its front,
 x + e_x, at least its own rest height + ``rear_margin_m`` behind -L/2, e_x its half-extent along the
 robot's x; for a sphere that is the rule above), robot upright and on the ground, as
-above. Otherwise the failure mode is judged as above on the *deciding obstacle*: of the
+above, *and* the robot ahead of where it started (its origin's displacement along its
+start heading > 0): otherwise it did not cross the obstacle, it was carried back with it
+(on a slope the loose obstacle rolls downhill with the robot on it, the paper's Fig. 1
+slide), failure mode ``carried_back``. Otherwise the failure mode is judged as above on the *deciding obstacle*: of the
 path obstacles not behind at the end, the one carrying the most robot load over the
 final window (ties: the first); the names keep the sphere's wording (``riding_sphere`` =
 riding that obstacle, ``sphere_ahead`` = it is ahead, ...). With the paper's single
@@ -57,6 +60,9 @@ import numpy as np
 
 OUTCOMES = ("climbed", "slid", "tipped")
 FAILURE_MODES = ("riding_sphere", "sphere_ahead", "slid_sideways", "stalled", "other")
+#: `classify_scene` adds ``carried_back``: every path obstacle ended behind the robot, but
+#: only because the robot was carried backward (downhill) with it.
+SCENE_FAILURE_MODES = (*FAILURE_MODES, "carried_back")
 
 
 @dataclass(frozen=True)
@@ -324,17 +330,30 @@ def classify_scene(t_s: np.ndarray, robot_xyz: np.ndarray, robot_q: np.ndarray,
         t_tip = (float(t_s[i]), f"tilt from the ground normal {math.degrees(tilt[i]):.1f} deg > "
                                 f"{math.degrees(cfg.tip_angle_rad):.1f} deg at t = {t_s[i]:.3f} s")
     t_climb = None
+    t_carried = None
     cond = all_behind & (tilt < cfg.upright_tilt_rad) & (z_o < cfg.on_ground_z_m)
     n_path = sum(in_path)
+    fwd0 = _rotate(q[:1], np.array([[1.0, 0.0, 0.0]]))[0, :2]
+    fwd0 = fwd0 / max(float(np.hypot(*fwd0)), 1e-12)
+    progress = (rxyz[:, :2] - rxyz[0, :2]) @ fwd0
     for a_, b_ in _runs(cond):
         if b_ == n - 1 or t_s[b_] - t_s[a_] >= cfg.hold_s - 1e-9:
+            if progress[a_] <= 0.0:
+                if t_carried is None:
+                    t_carried = (float(t_s[a_]), f"all {n_path} obstacle(s) in the path behind the rear "
+                                                 f"at t = {t_s[a_]:.3f} s, but the robot is "
+                                                 f"{-progress[a_]:.3f} m behind its start: carried back")
+                continue
             t_climb = (float(t_s[a_]), f"all {n_path} obstacle(s) in the path behind the rear, robot "
-                                       f"level on the ground from t = {t_s[a_]:.3f} s")
+                                       f"level on the ground {progress[a_]:.3f} m ahead of its start "
+                                       f"from t = {t_s[a_]:.3f} s")
             break
     if t_tip and (not t_climb or t_tip[0] <= t_climb[0]):
         return Outcome("tipped", None, t_tip[0], t_tip[1]), None
     if t_climb:
         return Outcome("climbed", None, t_climb[0], t_climb[1]), None
+    if t_carried and complete:
+        return Outcome("slid", "carried_back", t_carried[0], t_carried[1]), None
     t_end = float(t_s[-1])
     if not complete:
         return Outcome(None, None, None, f"recording ends at t = {t_end:.3f} s (incomplete) "

@@ -7,7 +7,7 @@ experiment's order:
 
 1. success per strategy (analyze's outcome ``climbed``) with 95 % Wilson intervals;
 2. how the other trials ended, per strategy: tipped, the failure modes of ``slid``
-   (analyze.classify.FAILURE_MODES) and undecided;
+   (analyze.classify.SCENE_FAILURE_MODES) and undecided;
 3. median time to climb (analyze's ``t_outcome_s`` over the climbed trials);
 4. mechanisms, medians per scenario and strategy: share of the control steps in Motion 0
    (a contact point missing: drive forward), 1 (pivot), 2 and 3 (drive over), motion
@@ -20,12 +20,12 @@ from typing import Any
 
 import polars as pl
 
-from analyze.classify import FAILURE_MODES
+from analyze.classify import SCENE_FAILURE_MODES as FAILURE_MODES
 from sweep.tables import STRATEGY, fmt_rate, html_table, markdown_table, success_table, with_success
 
 SCENARIO = "scenario"
 SHORT = {"riding_sphere": "riding", "sphere_ahead": "ahead", "slid_sideways": "sideways",
-         "stalled": "stalled", "other": "other"}
+         "stalled": "stalled", "other": "other", "carried_back": "carried back"}
 
 
 def scenario_order(trials: pl.DataFrame, experiment: Any = None) -> list[str]:
