@@ -41,8 +41,9 @@ overlaps the band the robot sweeps driving straight (|s_y| <= W/2 + its footprin
 radius). **climbed** = every obstacle in the path is behind the rear edge (its front,
 x + e_x, at least its own rest height + ``rear_margin_m`` behind -L/2, e_x its half-extent along the
 robot's x; for a sphere that is the rule above), robot upright and on the ground, as
-above, *and* the robot ahead of where it started (its origin's displacement along its
-start heading > 0): otherwise it did not cross the obstacle, it was carried back with it
+above, *and* the robot not more than ``carried_back_m`` behind where it started (its
+origin's displacement along its start heading): otherwise it did not cross the obstacle,
+it was carried back with it
 (on a slope the loose obstacle rolls downhill with the robot on it, the paper's Fig. 1
 slide), failure mode ``carried_back``. Otherwise the failure mode is judged as above on the *deciding obstacle*: of the
 path obstacles not behind at the end, the one carrying the most robot load over the
@@ -97,6 +98,12 @@ class ClassifyConfig:
     """Body name of the robot in /contacts."""
     sphere_body: str = "sphere"
     """Body name of the sphere in /contacts."""
+    carried_back_m: float = 0.1
+    """`classify_scene` only: a robot that ends up more than this behind its start (along
+    its start heading) has not climbed over, whatever lies behind it: it was carried back
+    with the obstacle (``carried_back``). 0.1 m = the paper's sphere's diameter and the
+    height of every obstacle of the study: conveying an obstacle under a robot that holds
+    its ground moves the robot back less than that."""
 
     def __post_init__(self) -> None:
         for name in ("tip_angle_rad", "upright_tilt_rad", "on_ground_z_m", "hold_s",
@@ -338,14 +345,14 @@ def classify_scene(t_s: np.ndarray, robot_xyz: np.ndarray, robot_q: np.ndarray,
     progress = (rxyz[:, :2] - rxyz[0, :2]) @ fwd0
     for a_, b_ in _runs(cond):
         if b_ == n - 1 or t_s[b_] - t_s[a_] >= cfg.hold_s - 1e-9:
-            if progress[a_] <= 0.0:
+            if progress[a_] < -cfg.carried_back_m:
                 if t_carried is None:
                     t_carried = (float(t_s[a_]), f"all {n_path} obstacle(s) in the path behind the rear "
                                                  f"at t = {t_s[a_]:.3f} s, but the robot is "
                                                  f"{-progress[a_]:.3f} m behind its start: carried back")
                 continue
             t_climb = (float(t_s[a_]), f"all {n_path} obstacle(s) in the path behind the rear, robot "
-                                       f"level on the ground {progress[a_]:.3f} m ahead of its start "
+                                       f"level on the ground {progress[a_]:+.3f} m from its start "
                                        f"from t = {t_s[a_]:.3f} s")
             break
     if t_tip and (not t_climb or t_tip[0] <= t_climb[0]):

@@ -49,7 +49,7 @@ def test_every_obstacle_in_the_path_must_be_behind():
 
 def test_carried_back_with_the_obstacle_is_not_a_climb():
     """The obstacle ends behind the robot only because both went backward (downhill)."""
-    rob, sph = _robot(-1.0), _sphere(0.21, -1.5)
+    rob, sph = _robot(-1.0), _sphere(0.21, -1.5)  # 1 m back > carried_back_m
     out, _ = classify_scene(T, rob, Q_LEVEL, [sph], length_m=L, width_m=W, slope_deg=0.0, complete=True)
     assert out.outcome == "slid" and out.failure_mode == "carried_back"
 
