@@ -59,6 +59,7 @@ def main() -> None:
         geom, rc, cc = w.geom, cfg.robot, cfg.control
         ctrl = make_controller(cc, rc.length_m)
         n = int(cfg.duration_s * 1e9 // period_ns) + 1
+        sphere_size = cfg.obstacle_list[0].size_m
         for k in range(n):
             t_ns = k * period_ns
             t0 = pc()
@@ -75,10 +76,12 @@ def main() -> None:
             cmd = ctrl.step(obs)
             t4 = pc()
             o = obs.frame.origin
+            states = [("sphere", "sphere", sphere_size, s_pos, s_q, s_lin, s_ang)]
             msgs = [("/tf", mo.frame_transform(t_ns, "robot", o, q)),
                     ("/tf", mo.frame_transform(t_ns, "sphere", s_pos, s_q)),
                     ("/robot/state", mo.body_state(t_ns, "robot", o, q, lin, ang)),
                     ("/sphere/state", mo.body_state(t_ns, "sphere", s_pos, s_q, s_lin, s_ang)),
+                    ("/obstacles/state", mo.obstacle_states_msg(t_ns, states, obs, 0.0)),
                     ("/contacts", mo.contacts_msg(t_ns, contacts, obs)),
                     ("/stability", mo.stability_msg(t_ns, obs)),
                     ("/command", mo.command_msg(t_ns, "fa", cmd))]
@@ -89,7 +92,8 @@ def main() -> None:
             for topic, m in msgs:
                 writer.write(topic, t_ns, m)
             t7 = pc()
-            handover.step(t_ns, o, q, lin, ang, s_pos, s_q, s_lin, s_ang, contacts, obs, "fa", cmd)
+            handover.step(t_ns, o, q, lin, ang, s_pos, s_q, s_lin, s_ang, contacts, obs, "fa", cmd,
+                          states, 0.0)
             t8 = pc()
             w.set_tracks(cmd.c_left_rad_s, cmd.c_right_rad_s)
             for _ in range(n_sub):

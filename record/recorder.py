@@ -1,6 +1,6 @@
 """The trial recorder: the simulation hands over plain values, a writer process encodes.
 
-Why a process: per control step the recording is seven messages. Building their dicts,
+Why a process: per control step the recording is eight messages (seven before /obstacles/state; one more /tf per extra obstacle). Building their dicts,
 ``orjson`` and ``mcap.Writer.add_message`` cost about 100 µs of Python per step, 40 % of
 the physics at 60 Hz (measured with benchmarks/record_bench.py; the Python MCAP writer
 alone is about 8 µs per message). Here the simulation process only packs each step into
@@ -198,12 +198,16 @@ class _Writing:
             if self.view.failed:
                 self.view = None
 
-    def step(self, t_ns, origin, q, lin, ang, s_pos, s_q, s_lin, s_ang, contacts, obs, strategy, cmd) -> None:
+    def step(self, t_ns, origin, q, lin, ang, s_pos, s_q, s_lin, s_ang, contacts, obs, strategy, cmd,
+             states, slope_deg) -> None:
         mo, emit = self.mo, self.emit
         emit("/tf", t_ns, mo.frame_transform(t_ns, "robot", origin, q))
         emit("/tf", t_ns, mo.frame_transform(t_ns, "sphere", s_pos, s_q))
+        for st in states[1:]:  # the other obstacles (body, shape, size, position, q, ...)
+            emit("/tf", t_ns, mo.frame_transform(t_ns, st[0], st[3], st[4]))
         emit("/robot/state", t_ns, mo.body_state(t_ns, "robot", origin, q, lin, ang))
         emit("/sphere/state", t_ns, mo.body_state(t_ns, "sphere", s_pos, s_q, s_lin, s_ang))
+        emit("/obstacles/state", t_ns, mo.obstacle_states_msg(t_ns, states, obs, slope_deg))
         emit("/contacts", t_ns, mo.contacts_msg(t_ns, contacts, obs))
         emit("/stability", t_ns, mo.stability_msg(t_ns, obs))
         emit("/command", t_ns, mo.command_msg(t_ns, strategy, cmd))
@@ -236,7 +240,7 @@ class TrialRecorder:
     """The simulation side. API of `climb.trialfile.TrialWriter` (``write``,
     ``add_metadata``, ``add_attachment``, ``flush``, ``close``, ``abort``,
     ``message_count``) plus `step`, which takes one control step's values and stands for
-    its seven messages.
+    its messages (eight for the paper's single sphere).
 
     `view`: ``None``, or a dict for `replay.live.LiveView` (``{"save": PATH}`` or
     ``{"url": URL}``): what is also streamed to rerun. `writer`: ``process`` or
@@ -291,14 +295,16 @@ class TrialRecorder:
 
     # ------------------------------------------------------------ hot path
     def step(self, t_ns: int, origin, q, lin, ang, s_pos, s_q, s_lin, s_ang, contacts, obs,
-             strategy: str, cmd) -> None:
-        """One control step: /tf (robot, sphere), /robot/state, /sphere/state, /contacts,
-        /stability, /command, built in the writer process exactly as
-        `record.messages_out` builds them."""
+             strategy: str, cmd, states, slope_deg: float) -> None:
+        """One control step: /tf (robot, sphere, every other obstacle), /robot/state,
+        /sphere/state, /obstacles/state, /contacts, /stability, /command, built in the
+        writer process exactly as `record.messages_out` builds them. `states`: one
+        (body, shape, size_m, position, q, lin, ang) tuple per obstacle, the first the sphere."""
         c = self._contact
         self._ops.append((_STEP, t_ns, origin, q, lin, ang, s_pos, s_q, s_lin, s_ang,
-                          [c(k) for k in contacts], self._obs(obs), strategy, self._cmd(cmd)))
-        self._count += 7
+                          [c(k) for k in contacts], self._obs(obs), strategy, self._cmd(cmd),
+                          states, slope_deg))
+        self._count += 7 + len(states)
         if time.monotonic() - self._sent_at >= BATCH_S:
             self._send()
 
@@ -418,10 +424,11 @@ def _child() -> int:
                 kind = op[0]
                 if kind == _STEP:
                     (_, t_ns, origin, q, lin, ang, s_pos, s_q, s_lin, s_ang, rows, obs_row,
-                     strategy, cmd_row) = op
+                     strategy, cmd_row, states, slope_deg) = op
                     obs = Observation(frame=RobotFrame(origin, q), **dict(zip(obs_fields, obs_row)))
                     trial.step(t_ns, origin, q, lin, ang, s_pos, s_q, s_lin, s_ang,
-                               [RawContact(*r) for r in rows], obs, strategy, Command(*cmd_row))
+                               [RawContact(*r) for r in rows], obs, strategy, Command(*cmd_row),
+                               states, slope_deg)
                 elif kind == _MSG:
                     trial.emit(op[1], op[2], op[3])
                 elif kind == _SPEC:

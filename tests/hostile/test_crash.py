@@ -31,7 +31,7 @@ LONG = ["record", "--strategy", "fa", "--y0", "-0.1425", "--seed", "0", "--durat
         "--set", "stop_early=false"]
 
 #: Runs `climb record` in this interpreter after two test hooks: every message handed to
-#: the recorder (record.recorder.TrialRecorder: `step` = seven messages, `write` = one)
+#: the recorder (record.recorder.TrialRecorder: `step` = eight messages for one obstacle, `write` = one)
 #: appends "<monotonic s> <messages handed over>" to a side log (os.write: in the kernel
 #: at once, so it survives SIGKILL), and the chunk size is 64 MiB so only the 1 s time
 #: rule closes chunks. CLOCK_MONOTONIC is system-wide, so the test compares it with its own.

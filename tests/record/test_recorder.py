@@ -34,11 +34,13 @@ def _trial(path: Path, writer: str, steps: int = 50) -> Path:
                       com_height_m=0.0475, length_m=0.47, width_m=0.33, region_b_m=0.0825)
         cmd = Command(k % 4, 3.0, -3.0 * (k % 2), f"step {k}")
         rec.step(t_ns, obs.frame.origin, Q, (0.1, 0, 0), (0, 0, 0.2), (0.2, -0.12, 0.05),
-                 (0, 0, 0, 1), (0, 0, 0), (0, 0, 0), CONTACTS, obs, "fa", cmd)
+                 (0, 0, 0, 1), (0, 0, 0), (0, 0, 0), CONTACTS, obs, "fa", cmd,
+                 [("sphere", "sphere", (0.1, 0.1, 0.1), (0.2, -0.12, 0.05), (0, 0, 0, 1), (0, 0, 0),
+                   (0, 0, 0))], 0.0)
         if k == 10:
             rec.write("/events", t_ns, {"timestamp": {"sec": 0, "nsec": t_ns}, "level": 2,
                                         "message": "ten", "name": "test", "file": "", "line": 0})
-    assert rec.message_count == 7 * steps + 1
+    assert rec.message_count == 8 * steps + 1
     rec.add_metadata("trial", {"termination_reason": "duration"})
     return rec.close()
 
