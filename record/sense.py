@@ -168,27 +168,6 @@ def most_loaded(on_obstacle: dict[str, list[tuple[Vec3, float]]]) -> str | None:
     return best
 
 
-def _split(contacts: list[RawContact], robot: str, ground: str, sphere: str
-           ) -> tuple[list[tuple[Vec3, float]], list[tuple[Vec3, float]]]:
-    """(force-carrying robot–ground contacts, robot–sphere contacts) as (point, force)."""
-    on_ground: list[tuple[Vec3, float]] = []
-    on_sphere: list[tuple[Vec3, float]] = []
-    for c in contacts:
-        if c.normal_force_n <= MIN_FORCE_N:
-            continue
-        if c.body_a == robot:
-            other = c.body_b
-        elif c.body_b == robot:
-            other = c.body_a
-        else:
-            continue
-        if other == sphere:
-            on_sphere.append((c.position_on_b, c.normal_force_n))
-        elif other == ground:
-            on_ground.append((c.position_on_b, c.normal_force_n))
-    return on_ground, on_sphere
-
-
 def _sides(on_ground: list[tuple[Vec3, float]], frame: RobotFrame
            ) -> tuple[list[tuple[Vec3, float]], list[tuple[Vec3, float]]]:
     left: list[tuple[Vec3, float]] = []
@@ -213,8 +192,8 @@ def contact_points(contacts: list[RawContact], frame: RobotFrame, robot: str = "
                    ground: str = "ground", sphere: str = "sphere", *,
                    ground_points: str = SUPPORT_HULL) -> tuple[Vec3 | None, Vec3 | None, Vec3 | None]:
     """(P1, P2, P3) in the world frame from the contact set (see module docstring)."""
-    on_ground, on_sphere = _split(contacts, robot, ground, sphere)
-    p2 = _weighted_mean(on_sphere)
+    on_ground, on_obstacle = _split_obstacles(contacts, robot, ground)
+    p2 = _weighted_mean(on_obstacle.get(sphere, []))
     if ground_points == SUPPORT_HULL:
         p1, p3, _ = hull_points(on_ground, p2)
         return p1, p2, p3

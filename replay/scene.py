@@ -12,6 +12,8 @@ import math
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 
+from climb.geometry import quat_mul, quat_rotate
+
 Vec3 = tuple[float, float, float]
 Quat = tuple[float, float, float, float]
 
@@ -66,20 +68,6 @@ def scene_shapes(update: dict) -> list[Shape]:
 
 
 # ------------------------------------------------------------------------ URDF
-def quat_mul(a: Quat, b: Quat) -> Quat:
-    ax, ay, az, aw = a
-    bx, by, bz, bw = b
-    return (aw * bx + ax * bw + ay * bz - az * by,
-            aw * by - ax * bz + ay * bw + az * bx,
-            aw * bz + ax * by - ay * bx + az * bw,
-            aw * bw - ax * bx - ay * by - az * bz)
-
-
-def quat_rotate(q: Quat, v: Vec3) -> Vec3:
-    r = quat_mul(quat_mul(q, (v[0], v[1], v[2], 0.0)), (-q[0], -q[1], -q[2], q[3]))
-    return (r[0], r[1], r[2])
-
-
 def rpy_to_quat(roll: float, pitch: float, yaw: float) -> Quat:
     """URDF rpy (fixed axes X, Y, Z) -> quaternion (x, y, z, w)."""
     cr, sr = math.cos(roll / 2), math.sin(roll / 2)
