@@ -27,7 +27,9 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from climb.config import TrialConfig  # noqa: E402
-from climb.trialfile import TrialWriter, read_trial  # noqa: E402
+from climb.strategy import load_strategy  # noqa: E402
+from climb.trialfile import read_trial  # noqa: E402
+from record.recorder import TrialRecorder  # noqa: E402
 from record.engine import make_world  # noqa: E402
 from record.runner import _loop, control_substeps, draw_perturbation, settle  # noqa: E402
 
@@ -36,6 +38,7 @@ def bench(cfg: TrialConfig, repeat: int) -> dict:
     n_sub = control_substeps(cfg)
     period = n_sub * cfg.physics.timestep_s
     pert = draw_perturbation(cfg)
+    loaded = load_strategy(cfg.control.strategy)
     full, bare, setup = [], [], []
     commands = None
     version = ""
@@ -47,9 +50,9 @@ def bench(cfg: TrialConfig, repeat: int) -> dict:
                 version = w.engine_version
                 settle(w, cfg, pert)
                 setup.append(time.perf_counter() - t0)
-                writer = TrialWriter(path)
+                writer = TrialRecorder(path)
                 t0 = time.perf_counter()
-                _loop(w, cfg, writer, n_sub, period, pert, None)
+                _loop(w, cfg, writer, n_sub, period, pert, None, loaded, loaded.build(cfg))
                 writer.close()
                 full.append(time.perf_counter() - t0)
             if commands is None:

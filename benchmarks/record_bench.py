@@ -35,6 +35,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from climb.config import TrialConfig  # noqa: E402
+from climb.strategy import load_strategy  # noqa: E402
 from climb.trialfile import TrialWriter, read_trial  # noqa: E402
 from record.recorder import TrialRecorder, prestart  # noqa: E402
 from record.runner import _loop, control_substeps, draw_perturbation, settle  # noqa: E402
@@ -75,6 +76,7 @@ def main() -> None:
     n_sub = control_substeps(cfg)
     period = n_sub * cfg.physics.timestep_s
     pert = draw_perturbation(cfg)
+    loaded = load_strategy(cfg.control.strategy)
     wall: dict[str, list[float]] = {"full": [], "closed_loop": [], "physics_only": []}
     cpu: dict[str, list[float]] = {"full": [], "closed_loop": [], "physics_only": [], "writer": []}
     commands = None
@@ -89,7 +91,7 @@ def main() -> None:
                 writer = TrialRecorder(path, writer=args.writer)
                 pid = writer._child.proc.pid if args.writer == "process" else None
                 w0 = _cpu_s(pid) if pid else 0.0
-                _loop(w, cfg, writer, n_sub, period, pert, None)
+                _loop(w, cfg, writer, n_sub, period, pert, None, loaded, loaded.build(cfg))
                 writer.close()
                 wall["full"].append(time.perf_counter() - t0)
                 cpu["full"].append(time.process_time() - c0)
@@ -99,7 +101,7 @@ def main() -> None:
             with World(cfg) as w:
                 settle(w, cfg, pert)
                 c0, t0 = time.process_time(), time.perf_counter()
-                _loop(w, cfg, NullRecorder(), n_sub, period, pert, None)
+                _loop(w, cfg, NullRecorder(), n_sub, period, pert, None, loaded, loaded.build(cfg))
                 wall["closed_loop"].append(time.perf_counter() - t0)
                 cpu["closed_loop"].append(time.process_time() - c0)
             with World(cfg) as w:
