@@ -30,7 +30,7 @@ from climb.config import TrialConfig
 from climb.errors import RecordError
 from climb.geometry import ground_quat, quat_mul, quat_rotate, yaw_quat
 from record.mjcf import SPROCKETS, drive_joints, geom_links, obstacle_body_names, world_mjcf
-from record.sense import RawContact
+from record.sense import MIN_FORCE_N, RawContact
 from record.urdf import SIDES, RobotGeometry, robot_urdf
 from record.world import _CYL_Q
 
@@ -318,6 +318,12 @@ class MujocoWorld:
 
     def obstacle_velocity(self, i: int):
         return self._velocity(self._ob_q[i], self._ob_v[i])
+
+    def ground_contacts(self) -> list[RawContact]:
+        """The force-carrying robot–ground contacts, in `contacts()`'s order
+        (``sense.contact_window``; MuJoCo reads its contact arrays at once, so this filters)."""
+        return [c for c in self.contacts()
+                if c.body_a == ROBOT and c.body_b == GROUND and c.normal_force_n > MIN_FORCE_N]
 
     def contacts(self) -> list[RawContact]:
         """Every contact of the robot (with ground and sphere) and of the sphere with the ground."""

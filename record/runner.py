@@ -326,7 +326,7 @@ def _loop(world: World, cfg: TrialConfig, writer: TrialRecorder, n_sub: int, per
         for i in range(n_sub):
             world.step()
             if window and i < n_sub - 1:
-                recent.extend(world.contacts())
+                recent.extend(world.ground_contacts())  # all that sensing reads of these steps
     write("/events", t_end_ns, mo.log_msg(t_end_ns, f"end: {reason} at t = {t_end_ns * 1e-9:.3f} s"))
     recorder_outcome = {"climbed_over": "climbed", "tipped_over": "tipped"}.get(reason, "not_climbed")
     return reason, {"trial_config": meta, "start_pose": json.dumps(start_pose), "sim_duration_s": f"{t_end_ns * 1e-9:.6f}",

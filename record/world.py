@@ -30,7 +30,7 @@ import tempfile
 from climb.config import ObstacleConfig, TrialConfig
 from climb.errors import RecordError
 from climb.geometry import ground_quat, quat_mul, quat_rotate, yaw_quat
-from record.sense import RawContact
+from record.sense import MIN_FORCE_N, RawContact
 from record.urdf import SIDES, RobotGeometry, robot_urdf
 
 GROUND = "ground"
@@ -327,6 +327,16 @@ class World:
             out.append(RawContact(names.get(a, str(a)), la, names.get(b, str(b)), lb, k[6], k[7], k[8], k[9],
                                   k[10], k[11], k[12], k[13]))
         return out
+
+    def ground_contacts(self) -> list[RawContact]:
+        """The force-carrying robot–ground contacts, in `contacts()`'s order: all that sensing
+        reads of a control period's earlier physics steps (``sense.contact_window``), without
+        building the rest of the contact set after every physics step."""
+        p, ground, links = self._p, self.ground_id, self.link_names
+        return [RawContact(ROBOT, links.get(k[3], str(k[3])), GROUND, "base", k[6], k[7], k[8], k[9],
+                           k[10], k[11], k[12], k[13])
+                for k in p.getContactPoints(bodyA=self.robot_id, physicsClientId=self.client)
+                if k[2] == ground and k[9] > MIN_FORCE_N]
 
     def belt_positions(self) -> dict[str, float]:
         p, c = self._p, self.client

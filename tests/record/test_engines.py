@@ -144,6 +144,26 @@ def test_both_engines_report_the_same_names_on_the_sphere():
     assert seen["pybullet"] == seen["mujoco"] == {("robot", "ground"), ("robot", "sphere"), ("sphere", "ground")}
 
 
+@pytest.mark.slow
+@pytest.mark.parametrize("engine", ["pybullet", "mujoco"])
+def test_ground_contacts_are_the_force_carrying_robot_ground_part_of_contacts(engine):
+    from record.engine import make_world
+    from record.runner import draw_perturbation, settle
+
+    cfg = TrialConfig().with_overrides({"physics.engine": engine})
+    with make_world(cfg) as w:
+        settle(w, cfg, draw_perturbation(cfg))
+        w.set_tracks(3.0, 3.0)
+        seen = 0
+        for _ in range(60):
+            w.step()
+            want = [c for c in w.contacts()
+                    if c.body_a == "robot" and c.body_b == "ground" and c.normal_force_n > 1e-6]
+            assert w.ground_contacts() == want
+            seen += len(want)
+        assert seen > 0
+
+
 # ------------------------------------------------------------------------ recordings
 @pytest.fixture(scope="module")
 def mujoco_recording(tmp_path_factory):
