@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Install Debian's Chromium for the browser test (tests/replay/test_browser.py) and the
-# replay screenshot script (python -m replay.screenshot). Run as root; idempotent.
+# replay screenshot script (python -m climb.replay.screenshot). Run as root; idempotent.
 # The Python `playwright` package drives /usr/bin/chromium directly: never run
 # `playwright install` (it would download a browser of its own).
 set -euo pipefail

@@ -65,7 +65,7 @@ def _init_worker() -> None:
 
 
 def _analyze_one(path: str) -> dict[str, Any]:
-    from analyze.metrics import analyze_file
+    from climb.analyze.metrics import analyze_file
     return analyze_file(path)
 
 
@@ -83,7 +83,7 @@ def analyze_paths(paths: list[Path], workers: int | None = None) -> "polars.Data
     """
     import polars as pl
 
-    from analyze.metrics import COLUMNS
+    from climb.analyze.metrics import COLUMNS
 
     files = [str(f) for f in find_trials([Path(p) for p in paths]).files]
     n_workers = default_workers() if workers is None else int(workers)
@@ -104,7 +104,7 @@ def rows_to_frame(rows: list[dict[str, Any]]) -> "polars.DataFrame":  # noqa: F8
     """Rows (dicts keyed by COLUMNS) -> DataFrame with the fixed schema, column-wise."""
     import polars as pl
 
-    from analyze.metrics import COLUMNS
+    from climb.analyze.metrics import COLUMNS
 
     data = {name: pl.Series(name, [r.get(name) for r in rows], dtype=dtype, strict=False)
             for name, dtype in COLUMNS.items()}

@@ -38,9 +38,9 @@ def clean(text: str) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    from analyze.batch import analyze_paths, find_trials
-    from analyze.metrics import metrics_text
-    from analyze.report import summary_table_text, write_report
+    from climb.analyze.batch import analyze_paths, find_trials
+    from climb.analyze.metrics import metrics_text
+    from climb.analyze.report import summary_table_text, write_report
 
     found = find_trials(args.paths)
     if found.partial:

@@ -16,14 +16,14 @@ from typing import Any
 import numpy as np
 import polars as pl
 
-from analyze import frames, motions
-from analyze.classify import (ClassifyConfig, ObstacleTrack, Outcome, classify, classify_scene, normalised, roll_pitch_rad,
+from climb.analyze import frames, motions
+from climb.analyze.classify import (ClassifyConfig, ObstacleTrack, Outcome, classify, classify_scene, normalised, roll_pitch_rad,
                               rotate_inverse, tilt_rad)
-from analyze.regions import region_masks, region_times
+from climb.analyze.regions import region_masks, region_times
 from climb.config import TrialConfig, field_paths
 from climb.errors import AnalyzeError, ClimbError
 from climb.trialfile import TrialRecording, read_trial
-from schemas.messages import SCHEMA_VERSION, SCHEMA_VERSIONS
+from climb.schemas.messages import SCHEMA_VERSION, SCHEMA_VERSIONS
 
 #: Topics analysis reads (others are skipped while reading).
 ANALYSIS_TOPICS = frozenset({"/robot/state", "/sphere/state", "/stability", "/command", "/contacts",
@@ -262,7 +262,7 @@ def _analyze_into(rec: TrialRecording, row: dict[str, Any], flat: dict[str, Any]
 
 def _motion_columns(rec: TrialRecording, cmd: pl.DataFrame, stab: pl.DataFrame,
                     flat: dict[str, Any], cfg: ClassifyConfig) -> dict[str, Any]:
-    """analyze.motions' per-motion columns (velocities and loads where recorded)."""
+    """climb.analyze.motions' per-motion columns (velocities and loads where recorded)."""
     vel = load = ground = None
     robot_td, contacts_td = rec.topic("/robot/state"), rec.topic("/contacts")
     if len(robot_td):

@@ -55,8 +55,8 @@ from typing import Any
 import numpy as np
 import polars as pl
 
-from analyze.classify import normalised, rotate_inverse
-from analyze.stats import pooled_mean_interval
+from climb.analyze.classify import normalised, rotate_inverse
+from climb.analyze.stats import pooled_mean_interval
 
 MOTIONS = (0, 1, 2, 3)
 MAX_P2_SPEED_M_S = 1.0

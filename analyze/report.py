@@ -24,9 +24,9 @@ from typing import Any, Sequence
 
 import polars as pl
 
-from analyze import figures, motions
-from analyze.metrics import trial_series
-from analyze.stats import wilson_interval
+from climb.analyze import figures, motions
+from climb.analyze.metrics import trial_series
+from climb.analyze.stats import wilson_interval
 from climb.config import PAPER_Y0_M
 from climb.errors import AnalyzeError
 from climb.trialfile import read_trial

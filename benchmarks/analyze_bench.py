@@ -75,7 +75,7 @@ def main() -> int:
     ap.add_argument("--repeat", type=int, default=3, help="interleaved rounds (median reported)")
     args = ap.parse_args()
 
-    from analyze.batch import analyze_paths, find_trials
+    from climb.analyze.batch import analyze_paths, find_trials
 
     if args.dir:
         folder, source = args.dir, f"recorded trials in {args.dir}"

@@ -36,10 +36,10 @@ import polars as pl
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from analyze.frames import _decode, sphere_load_n  # noqa: E402
+from climb.analyze.frames import _decode, sphere_load_n  # noqa: E402
 from climb.config import TrialConfig  # noqa: E402
 from climb.trialfile import read_trial  # noqa: E402
-from record.cli import parse_set  # noqa: E402
+from climb.record.cli import parse_set  # noqa: E402
 
 _V3 = pl.Struct({"x": pl.Float64, "y": pl.Float64, "z": pl.Float64})
 STATE = pl.Struct({"pose": pl.Struct({"position": _V3, "orientation": pl.Struct(

@@ -44,8 +44,8 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--worlds", type=int, default=14)
     args = ap.parse_args()
-    from record.runner import run_trial
-    from sweep.experiment import load_experiment
+    from climb.record.runner import run_trial
+    from climb.sweep.experiment import load_experiment
 
     exp = load_experiment(REPO / "data" / "experiments" / "benchmark-tune.toml")
     first: dict[int, object] = {}

@@ -37,8 +37,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from climb.config import TrialConfig  # noqa: E402
 from climb.strategy import load_strategy  # noqa: E402
 from climb.trialfile import TrialWriter, read_trial  # noqa: E402
-from record.recorder import TrialRecorder, prestart  # noqa: E402
-from record.runner import _loop, control_substeps, draw_perturbation, settle  # noqa: E402
+from climb.record.recorder import TrialRecorder, prestart  # noqa: E402
+from climb.record.runner import _loop, control_substeps, draw_perturbation, settle  # noqa: E402
 
 
 class NullRecorder:
@@ -57,7 +57,7 @@ class NullRecorder:
 
     def add_attachment(self, *args) -> None:
         pass
-from record.world import World  # noqa: E402
+from climb.record.world import World  # noqa: E402
 
 
 def main() -> None:
@@ -68,7 +68,7 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--rate", type=float, default=None, help="control (= log) rate, Hz (default: config)")
     ap.add_argument("--writer", choices=("process", "inline"), default="process",
-                    help="record.recorder writer mode (default: process, as climb record)")
+                    help="climb.record.recorder writer mode (default: process, as climb record)")
     args = ap.parse_args()
     cfg = TrialConfig().with_overrides({"control.strategy": args.strategy, "start.y0_m": args.y0,
                                         "duration_s": args.duration, "stop_early": False,

@@ -27,12 +27,12 @@ import orjson  # noqa: E402
 
 from climb.config import TrialConfig  # noqa: E402
 from climb.trialfile import TrialWriter  # noqa: E402
-from record import messages_out as mo  # noqa: E402
-from record.control import make_controller  # noqa: E402
-from record.recorder import TrialRecorder  # noqa: E402
-from record.runner import control_substeps, draw_perturbation, settle  # noqa: E402
-from record.sense import observe  # noqa: E402
-from record.world import World  # noqa: E402
+from climb.record import messages_out as mo  # noqa: E402
+from climb.record.control import make_controller  # noqa: E402
+from climb.record.recorder import TrialRecorder  # noqa: E402
+from climb.record.runner import control_substeps, draw_perturbation, settle  # noqa: E402
+from climb.record.sense import observe  # noqa: E402
+from climb.record.world import World  # noqa: E402
 
 STAGES = ("read poses", "read contacts", "sense", "control", "build dicts", "encode (orjson)",
           "mcap add_message", "hand-over (process)", "physics")

@@ -26,7 +26,7 @@ sys.path.insert(0, str(ROOT))
 def make_trial(out_dir: Path) -> tuple[Path, str]:
     try:
         from climb.config import TrialConfig
-        from record.runner import run_trial
+        from climb.record.runner import run_trial
     except ImportError:
         sys.path.insert(0, str(ROOT / "tests" / "replay"))
         import trialgen
@@ -44,9 +44,9 @@ def main() -> int:
     args = ap.parse_args()
 
     from climb.trialfile import read_trial
-    from replay.columns import replay_data
-    from replay.load import analyze
-    from replay.rerun_io import write_rrd
+    from climb.replay.columns import replay_data
+    from climb.replay.load import analyze
+    from climb.replay.rerun_io import write_rrd
 
     with tempfile.TemporaryDirectory(prefix="replay-bench-") as tmp:
         tmpdir = Path(tmp)

@@ -16,7 +16,7 @@ import math
 import sys
 
 from climb.config import ObstacleConfig, TrialConfig
-from record.validation import belt_roll, slope_hold
+from climb.record.validation import belt_roll, slope_hold
 
 
 def main(engines: list[str]) -> None:

@@ -25,9 +25,9 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
-from sweep.backends import LocalBackend  # noqa: E402
-from sweep.paper import paper_experiment  # noqa: E402
-from sweep.runner import run_sweep  # noqa: E402
+from climb.sweep.backends import LocalBackend  # noqa: E402
+from climb.sweep.paper import paper_experiment  # noqa: E402
+from climb.sweep.runner import run_sweep  # noqa: E402
 
 
 def machine_busy_s() -> float:

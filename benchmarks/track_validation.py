@@ -19,8 +19,8 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from climb.config import TrialConfig  # noqa: E402
-from record.cli import parse_set  # noqa: E402
-from record.validation import belt_roll, flat_drive, friction_slide, skid_steer, track_gauge_m  # noqa: E402
+from climb.record.cli import parse_set  # noqa: E402
+from climb.record.validation import belt_roll, flat_drive, friction_slide, skid_steer, track_gauge_m  # noqa: E402
 
 
 def main() -> None:

@@ -17,7 +17,7 @@ from climb import __version__
 from climb.errors import ClimbError
 
 #: Modules that provide subcommands, in the order `climb --help` lists them.
-SUBCOMMAND_MODULES = ("record.cli", "analyze.cli", "replay.cli", "sweep.cli", "climb.doctor")
+SUBCOMMAND_MODULES = ("climb.record.cli", "climb.analyze.cli", "climb.replay.cli", "climb.sweep.cli", "climb.doctor")
 
 
 def build_parser() -> argparse.ArgumentParser:

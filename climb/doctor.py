@@ -84,7 +84,7 @@ _strict_loads: Callable[[str], Any] = json.JSONDecoder(parse_constant=_reject_co
 
 def _required_fields(schema_name: str) -> tuple[str, ...] | None:
     """Top-level required fields of a schema this climb knows, else None."""
-    from schemas import schema_bytes
+    from climb.schemas import schema_bytes
     try:
         schema = json.loads(schema_bytes(schema_name))
     except Exception:  # unknown schema name
@@ -95,7 +95,7 @@ def _required_fields(schema_name: str) -> tuple[str, ...] | None:
 
 def _validator(schema_name: str) -> Callable[[Any], str | None] | None:
     """A full JSON Schema check (needs the ``jsonschema`` package), else None."""
-    from schemas import schema_bytes
+    from climb.schemas import schema_bytes
     try:
         import jsonschema
     except ImportError:
@@ -118,7 +118,7 @@ def _validator(schema_name: str) -> Callable[[Any], str | None] | None:
 
 def check_messages(scan: Scan, *, validate: bool = False) -> list[str]:
     """One line per topic whose messages are not strict JSON objects with their fields."""
-    from schemas.messages import SCHEMA_VERSION, SCHEMA_VERSIONS, TOPICS
+    from climb.schemas.messages import SCHEMA_VERSION, SCHEMA_VERSIONS, TOPICS
 
     problems: list[str] = []
     for cid, msgs in sorted(scan.messages.items()):

@@ -57,8 +57,8 @@ from typing import Any, Protocol, runtime_checkable
 
 from climb.errors import StrategyError
 from climb.geometry import RobotFrame
-from record.control import Command
-from record.sense import Observation
+from climb.record.control import Command
+from climb.record.sense import Observation
 
 __all__ = ["BUILTIN", "ENTRY_POINT_GROUP", "Command", "LoadedStrategy", "Observation",
            "RobotFrame", "Strategy", "check_command", "is_reference", "load_strategy",
@@ -68,10 +68,10 @@ ENTRY_POINT_GROUP = "climb.strategies"
 
 #: The built-in strategies: name -> ``module:Class`` (classes taking ``Cls(config)``).
 BUILTIN: dict[str, str] = {
-    "baseline": "record.strategies:Baseline",
-    "fa": "record.strategies:PaperFA",
-    "fa_dwell": "record.strategies:DwellFA",
-    "edge_steer": "record.strategies:EdgeSteer",
+    "baseline": "climb.record.strategies:Baseline",
+    "fa": "climb.record.strategies:PaperFA",
+    "fa_dwell": "climb.record.strategies:DwellFA",
+    "edge_steer": "climb.record.strategies:EdgeSteer",
 }
 
 

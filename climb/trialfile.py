@@ -31,8 +31,8 @@ from typing import Any, BinaryIO
 import orjson
 
 from climb.errors import TrialFileError
-from schemas import schema_bytes
-from schemas.messages import TOPICS
+from climb.schemas import schema_bytes
+from climb.schemas.messages import TOPICS
 
 MCAP_MAGIC = b"\x89MCAP0\r\n"
 PART_SUFFIX = ".part"

@@ -91,9 +91,9 @@ def _view_target(args: argparse.Namespace):
         return {"url": args.view_url}, None
     if not args.view:
         return None, None
-    from replay import rerun_io
-    from replay.cli import _has_display
-    from replay.serve import LOOPBACK, Server, viewer_process
+    from climb.replay import rerun_io
+    from climb.replay.cli import _has_display
+    from climb.replay.serve import LOOPBACK, Server, viewer_process
 
     if _has_display():
         return {"url": viewer_process()}, None
@@ -113,7 +113,7 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _record(args: argparse.Namespace, cfg, view, server) -> int:
-    from record.runner import run_trial
+    from climb.record.runner import run_trial
 
     from climb.strategy import load_strategy
 

@@ -25,7 +25,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from climb.config import ControlConfig
-from record.sense import Observation
+from climb.record.sense import Observation
 
 
 @dataclass(frozen=True, slots=True)

@@ -14,8 +14,8 @@ from __future__ import annotations
 from typing import Any, Protocol
 
 from climb.config import TrialConfig
-from record.sense import RawContact
-from record.urdf import RobotGeometry
+from climb.record.sense import RawContact
+from climb.record.urdf import RobotGeometry
 
 Vec3 = tuple[float, float, float]
 Quat = tuple[float, float, float, float]
@@ -68,9 +68,9 @@ class Engine(Protocol):
 def make_world(cfg: TrialConfig) -> Engine:
     """The world of ``cfg.physics.engine`` (imports only that engine)."""
     if cfg.physics.engine == "mujoco":
-        from record.mujoco_world import MujocoWorld
+        from climb.record.mujoco_world import MujocoWorld
 
         return MujocoWorld(cfg)
-    from record.world import World
+    from climb.record.world import World
 
     return World(cfg)

@@ -10,8 +10,8 @@ from __future__ import annotations
 from typing import Any
 
 from climb.geometry import quat_to_rpy
-from record.sense import Observation, RawContact
-from record.urdf import SIDES, RobotGeometry
+from climb.record.sense import Observation, RawContact
+from climb.record.urdf import SIDES, RobotGeometry
 
 LOG_INFO = 2
 LOG_WARNING = 3

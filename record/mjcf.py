@@ -49,7 +49,7 @@ from xml.sax.saxutils import quoteattr
 
 from climb.config import ObstacleConfig, TrialConfig
 from climb.geometry import ground_quat
-from record.urdf import BELT_MASS_KG, SIDES, WHEEL_MASS_KG, RobotGeometry
+from climb.record.urdf import BELT_MASS_KG, SIDES, WHEEL_MASS_KG, RobotGeometry
 
 CONE = {"pyramid": "pyramidal", "cone": "elliptic"}
 SPROCKETS = ("front_sprocket", "rear_idler")
@@ -228,7 +228,7 @@ def _shape(ob: ObstacleConfig) -> str:
 
 def _scenario_bodies(cfg: TrialConfig, out: list[str], geoms: "_Geoms") -> None:
     """Obstacle bodies, holders, and every contact pair of a scenario (module docstring)."""
-    from record.world import obstacle_inertia
+    from climb.record.world import obstacle_inertia
 
     rc = cfg.robot
     obstacles = cfg.obstacle_list

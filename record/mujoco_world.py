@@ -29,10 +29,10 @@ import math
 from climb.config import TrialConfig
 from climb.errors import RecordError
 from climb.geometry import ground_quat, quat_mul, quat_rotate, yaw_quat
-from record.mjcf import SPROCKETS, drive_joints, geom_links, obstacle_body_names, world_mjcf
-from record.sense import MIN_FORCE_N, RawContact
-from record.urdf import SIDES, RobotGeometry, robot_urdf
-from record.world import _CYL_Q
+from climb.record.mjcf import SPROCKETS, drive_joints, geom_links, obstacle_body_names, world_mjcf
+from climb.record.sense import MIN_FORCE_N, RawContact
+from climb.record.urdf import SIDES, RobotGeometry, robot_urdf
+from climb.record.world import _CYL_Q
 
 GROUND = "ground"
 ROBOT = "robot"

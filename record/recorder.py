@@ -6,7 +6,7 @@ the physics at 60 Hz (measured with benchmarks/record_bench.py; the Python MCAP 
 alone is about 8 µs per message). Here the simulation process only packs each step into
 a tuple of plain values (the readers' tuples, the contact rows, the observation's fields:
 a few µs) and every `BATCH_S` of wall time pickles the batch into a pipe. A child process
-(``python -m record.recorder``) rebuilds the step's `RawContact` / `Observation` /
+(``python -m climb.record.recorder``) rebuilds the step's `RawContact` / `Observation` /
 `Command` values, builds the messages with the same `record.messages_out` builders, and
 writes them through the same `climb.trialfile.TrialWriter` (same topics, schemas, fields,
 sequence numbers, chunking rule): the file's contract is unchanged, only the process that
@@ -81,13 +81,13 @@ def _getter(names: tuple[str, ...]):
 
 # ------------------------------------------------------------------------ writer processes
 class _Child:
-    """One ``python -m record.recorder --child`` process and its two pipes."""
+    """One ``python -m climb.record.recorder --child`` process and its two pipes."""
 
     def __init__(self) -> None:
         env = dict(os.environ)  # the child imports this very tree, installed or not
         root = str(Path(__file__).resolve().parents[1])
         env["PYTHONPATH"] = os.pathsep.join(p for p in (root, env.get("PYTHONPATH")) if p)
-        self.proc = subprocess.Popen([sys.executable, "-m", "record.recorder", "--child"],
+        self.proc = subprocess.Popen([sys.executable, "-m", "climb.record.recorder", "--child"],
                                      stdin=subprocess.PIPE, stdout=subprocess.PIPE, close_fds=True,
                                      env=env)
         self.fd = self.proc.stdin.fileno()
@@ -185,7 +185,7 @@ class _Writing:
     def __init__(self, path: str, flush_interval_s: float, chunk_size: int,
                  view: dict[str, Any] | None) -> None:
         from climb.trialfile import TrialWriter
-        from record import messages_out
+        from climb.record import messages_out
 
         self.mo = messages_out
         self.writer = TrialWriter(path, flush_interval_s=flush_interval_s, chunk_size=chunk_size)
@@ -251,8 +251,8 @@ class TrialRecorder:
     def __init__(self, path: str | Path, *, flush_interval_s: float = 1.0,
                  chunk_size: int = 512 * 1024, view: dict[str, Any] | None = None,
                  writer: str | None = None) -> None:
-        from record.control import Command
-        from record.sense import Observation, RawContact
+        from climb.record.control import Command
+        from climb.record.sense import Observation, RawContact
 
         self.mode = writer or os.environ.get(WRITER_ENV) or "process"
         if self.mode not in WRITER_MODES:
@@ -405,8 +405,8 @@ def _child() -> int:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent ends the trial and closes us
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
     from climb.geometry import RobotFrame
-    from record.control import Command
-    from record.sense import Observation, RawContact
+    from climb.record.control import Command
+    from climb.record.sense import Observation, RawContact
 
     status = sys.stdout.buffer
     trial: _Writing | None = None
@@ -459,7 +459,7 @@ def _child() -> int:
 
 def _open_view(spec: dict[str, Any]):
     try:
-        from replay.live import LiveView
+        from climb.replay.live import LiveView
 
         return LiveView(spec)
     except Exception as exc:  # the recording matters more than the view
@@ -471,6 +471,6 @@ def _open_view(spec: dict[str, Any]):
 if __name__ == "__main__":
     if sys.argv[1:] == ["--child"]:
         sys.exit(_child())
-    print("record.recorder is started by climb record (TrialRecorder), not by hand",
+    print("climb.record.recorder is started by climb record (TrialRecorder), not by hand",
           file=sys.stderr)
     sys.exit(2)

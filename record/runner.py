@@ -44,14 +44,14 @@ from climb import __version__
 from climb.config import TrialConfig
 from climb.errors import RecordError, StrategyError
 from climb.strategy import LoadedStrategy, Strategy, check_command, load_strategy
-from record import messages_out as mo
-from record.recorder import TrialRecorder
-from record.recorder import prestart as prestart_writer
+from climb.record import messages_out as mo
+from climb.record.recorder import TrialRecorder
+from climb.record.recorder import prestart as prestart_writer
 from climb.geometry import ground_normal, quat_conj, quat_mul, quat_rotate, tilt_from_rad
-from record.sense import observe
-from record.engine import Engine as World
-from record.engine import make_world
-from schemas.messages import SCHEMA_VERSION
+from climb.record.sense import observe
+from climb.record.engine import Engine as World
+from climb.record.engine import make_world
+from climb.schemas.messages import SCHEMA_VERSION
 
 TIP_ANGLE_DEG = 60.0
 LEVEL_DEG = 10.0

@@ -9,7 +9,7 @@ are registered in `climb.strategy.BUILTIN`.
 from __future__ import annotations
 
 from climb.config import TrialConfig
-from record import control
+from climb.record import control
 
 
 class Baseline(control.Baseline):

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 from climb.config import TrialConfig
 from climb.geometry import quat_to_rpy
-from record.engine import make_world
+from climb.record.engine import make_world
 
 
 @dataclass(frozen=True)

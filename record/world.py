@@ -30,8 +30,8 @@ import tempfile
 from climb.config import ObstacleConfig, TrialConfig
 from climb.errors import RecordError
 from climb.geometry import ground_quat, quat_mul, quat_rotate, yaw_quat
-from record.sense import MIN_FORCE_N, RawContact
-from record.urdf import SIDES, RobotGeometry, robot_urdf
+from climb.record.sense import MIN_FORCE_N, RawContact
+from climb.record.urdf import SIDES, RobotGeometry, robot_urdf
 
 GROUND = "ground"
 ROBOT = "robot"

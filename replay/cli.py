@@ -44,8 +44,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
-    from replay.load import load_replay
-    from replay.rerun_io import write_rrd
+    from climb.replay.load import load_replay
+    from climb.replay.rerun_io import write_rrd
 
     for name in ("web_port", "grpc_port"):
         port = getattr(args, name)
@@ -75,7 +75,7 @@ def run(args: argparse.Namespace) -> int:
         return _serve(data, args)
     with tempfile.TemporaryDirectory(prefix="climb-replay-") as tmp:
         rrd = write_rrd(data, Path(tmp) / f"{args.mcap.stem}.rrd")
-        from replay.serve import open_viewer
+        from climb.replay.serve import open_viewer
 
         code = open_viewer(rrd)
         if code != 0:
@@ -96,7 +96,7 @@ def _raise_interrupt(signum, frame) -> None:
 
 
 def _serve(data, args: argparse.Namespace) -> int:
-    from replay.serve import Server
+    from climb.replay.serve import Server
 
     # SIGTERM (kill, a supervisor) stops the server as cleanly as Ctrl-C does.
     previous = signal.signal(signal.SIGTERM, _raise_interrupt)

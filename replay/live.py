@@ -19,8 +19,8 @@ from pathlib import Path
 from typing import Any
 
 from climb.trialfile import TopicData, TrialRecording
-from replay.columns import LogEntry, replay_data
-from schemas.messages import TOPICS
+from climb.replay.columns import LogEntry, replay_data
+from climb.schemas.messages import TOPICS
 
 #: Wall time (s) between two batches sent to the viewer.
 BATCH_S = 0.2
@@ -64,7 +64,7 @@ class LiveView:
             data = replay_data(rec)
             data.log = self._log(data)
             if self._stream is None:
-                from replay.rerun_io import LiveStream
+                from climb.replay.rerun_io import LiveStream
 
                 self._stream = LiveStream(self.target, data)
             self._stream.send(data)

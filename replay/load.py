@@ -15,7 +15,7 @@ from typing import Any
 
 from climb.errors import ClimbError, ReplayError
 from climb.trialfile import TrialRecording, read_trial
-from replay.columns import ReplayData, replay_data
+from climb.replay.columns import ReplayData, replay_data
 
 #: Topics the replay draws.
 TOPICS = frozenset({"/tf", "/scene", "/contacts", "/stability", "/command", "/events"})
@@ -24,12 +24,12 @@ TOPICS = frozenset({"/tf", "/scene", "/contacts", "/stability", "/command", "/ev
 def analyze(rec: TrialRecording) -> tuple[dict[str, Any] | None, str | None]:
     """(analysis, None) or (None, one-line reason there is none)."""
     try:
-        metrics = importlib.import_module("analyze.metrics")
+        metrics = importlib.import_module("climb.analyze.metrics")
     except ImportError as exc:
-        return None, f"analyze.metrics not importable ({exc})"
+        return None, f"climb.analyze.metrics not importable ({exc})"
     fn = getattr(metrics, "analyze_recording", None)
     if fn is None:
-        return None, "analyze.metrics has no analyze_recording"
+        return None, "climb.analyze.metrics has no analyze_recording"
     try:
         result = fn(rec)
     except Exception as exc:  # the analysis is an extra: never let it stop a replay

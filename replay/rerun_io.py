@@ -27,9 +27,9 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from climb.errors import ReplayError
-from replay import layout as L
-from replay.columns import CONTACT_KINDS, ReplayData
-from replay.scene import Shape
+from climb.replay import layout as L
+from climb.replay.columns import CONTACT_KINDS, ReplayData
+from climb.replay.scene import Shape
 
 APP_ID = "climb"
 

@@ -1,6 +1,6 @@
 """Screenshot a replayed trial in a real browser (Debian's Chromium, headless, playwright).
 
-    python -m replay.screenshot data/runs/one.mcap docs/replay.png [--at SECONDS]
+    python -m climb.replay.screenshot data/runs/one.mcap docs/replay.png [--at SECONDS]
 
 serves the trial on 127.0.0.1 (`replay.serve.Server`, free ports), opens the rerun web
 viewer in Chromium (``/usr/bin/chromium``, software WebGL via SwiftShader, never a
@@ -146,8 +146,8 @@ def screenshot_trial(mcap: Path, out_png: Path, *, wait_s: float = 25.0,
                      log_path: Path | None = None, at_s: float | None = None) -> dict[str, RegionStats]:
     """Serve `mcap` on 127.0.0.1, screenshot it (at simulation time `at_s`, else at the
     end, where the viewer opens), return the pixel stats of both regions."""
-    from replay.load import load_replay
-    from replay.serve import Server, free_port
+    from climb.replay.load import load_replay
+    from climb.replay.serve import Server, free_port
 
     data = load_replay(mcap)
     fraction = None
@@ -163,7 +163,7 @@ def screenshot_trial(mcap: Path, out_png: Path, *, wait_s: float = 25.0,
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m replay.screenshot", description=__doc__.split("\n")[0])
+    ap = argparse.ArgumentParser(prog="python -m climb.replay.screenshot", description=__doc__.split("\n")[0])
     ap.add_argument("mcap", type=Path)
     ap.add_argument("png", type=Path)
     ap.add_argument("--wait", type=float, default=25.0, help="seconds to let the viewer draw")
@@ -173,7 +173,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         stats = screenshot_trial(args.mcap, args.png, wait_s=args.wait, at_s=args.at)
     except ReplayError as exc:
-        print(f"replay.screenshot: error: {exc}", file=sys.stderr)
+        print(f"climb.replay.screenshot: error: {exc}", file=sys.stderr)
         return 2
     for name, st in stats.items():
         print(f"{name}: {st.distinct_colours} colours, luminance std {st.luminance_std:.1f}, "

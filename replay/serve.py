@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from climb.errors import ReplayError
-from replay import rerun_io
+from climb.replay import rerun_io
 
 LOOPBACK = "127.0.0.1"
 

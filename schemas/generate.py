@@ -1,11 +1,11 @@
-"""Rewrite ``schemas/climb.*.json`` from the dataclasses: ``python -m schemas.generate``."""
+"""Rewrite ``schemas/climb.*.json`` from the dataclasses: ``python -m climb.schemas.generate``."""
 
 from __future__ import annotations
 
 import json
 
-from schemas import schema_path
-from schemas.messages import MESSAGES, schema_for
+from climb.schemas import schema_path
+from climb.schemas.messages import MESSAGES, schema_for
 
 
 def render(name: str) -> str:

@@ -2,7 +2,7 @@
 
 These are the contract between record/ (which writes them), analyze/ and replay/ (which
 read them). Every message is JSON; the MCAP schema of each topic is the JSON Schema file
-generated from these classes by `schema_for` (``python -m schemas.generate`` rewrites the
+generated from these classes by `schema_for` (``python -m climb.schemas.generate`` rewrites the
 files; tests/schemas/test_messages.py fails when a file and its class disagree).
 
 Topics (all log times = simulation time, t = 0 when the controller starts):

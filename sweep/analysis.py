@@ -18,9 +18,9 @@ from typing import Any
 import polars as pl
 
 from climb.errors import SweepError
-from sweep.experiment import Experiment
-from sweep.heatmap import base_value, heat_map_markdown, heat_maps
-from sweep.tables import STRATEGY, fmt_rate, success_table
+from climb.sweep.experiment import Experiment
+from climb.sweep.heatmap import base_value, heat_map_markdown, heat_maps
+from climb.sweep.tables import STRATEGY, fmt_rate, success_table
 
 
 @dataclass(frozen=True)
@@ -58,7 +58,7 @@ def swept_columns(trials: pl.DataFrame, experiment: Experiment) -> pl.DataFrame:
 def _analyze(experiment: Experiment, paths: list[Path], workers: int | None) -> pl.DataFrame:
     if not paths:
         raise SweepError(f"sweep {experiment.name!r}: no finished recordings to analyse")
-    from analyze.batch import analyze_paths
+    from climb.analyze.batch import analyze_paths
 
     return swept_columns(analyze_paths(paths, workers=workers), experiment)
 
@@ -66,7 +66,7 @@ def _analyze(experiment: Experiment, paths: list[Path], workers: int | None) -> 
 def _write(trials: pl.DataFrame, out_dir: Path, title: str, sections: list[Any]) -> Path:
     """analyze/'s report (trials.parquet, trials.csv, summary.md, report.html, figures/)
     with our sections appended; returns report.html."""
-    from analyze.report import write_report
+    from climb.analyze.report import write_report
 
     return Path(write_report(trials, out_dir, title=title, extra_sections=sections))
 
@@ -132,7 +132,7 @@ def analyze_sweep(experiment: Experiment, paths: list[Path], out_dir: Path,
     t0 = time.monotonic()
     trials = _analyze(experiment, paths, workers)
     if experiment.random is not None:
-        from sweep.benchmark import benchmark_section
+        from climb.sweep.benchmark import benchmark_section
 
         header = (f"Experiment {experiment.name!r} ({experiment.source}): {len(experiment)} trials. "
                   f"{experiment.description}")
@@ -149,14 +149,14 @@ def analyze_sweep(experiment: Experiment, paths: list[Path], out_dir: Path,
     md, html, figures = heat_map_markdown(maps, header)
     heading = "Success rate over the swept parameters (heat maps)"
     if "physics.engine" in experiment.swept_fields and "physics.engine" in trials.columns:
-        from sweep.engines import engine_comparison
+        from climb.sweep.engines import engine_comparison
 
         emd, ehtml = engine_comparison(trials, experiment)
         md, html, figures = heat_map_markdown(maps, "")
         md, html = f"{header}\n\n{emd}\n\n{md}", f"<p>{header}</p>{ehtml}{html}"
         heading = "The engines side by side (pybullet, MuJoCo), then the heat maps"
     if "scenario" in experiment.swept_fields and "scenario" in trials.columns:
-        from sweep.scenarios import scenario_comparison
+        from climb.sweep.scenarios import scenario_comparison
 
         smd, shtml = scenario_comparison(trials, experiment)
         md, html, figures = heat_map_markdown(maps, "")
@@ -170,7 +170,7 @@ def analyze_sweep(experiment: Experiment, paths: list[Path], out_dir: Path,
 def analyze_paper(experiment: Experiment, paths: list[Path], out_dir: Path,
                   workers: int | None = None) -> SweepAnalysis:
     """Analyse the paper's grid; its report leads with the Fig. 9 / Fig. 11 comparison."""
-    from sweep.paper import paper_comparison
+    from climb.sweep.paper import paper_comparison
 
     t0 = time.monotonic()
     trials = _analyze(experiment, paths, workers)

@@ -26,8 +26,8 @@ from pathlib import Path
 from typing import Iterator, Protocol
 
 from climb.errors import SweepError
-from record.recorder import WRITER_ENV
-from sweep.jobs import TrialResult, run_job
+from climb.record.recorder import WRITER_ENV
+from climb.sweep.jobs import TrialResult, run_job
 
 RAY_INSTALL_HINT = "Ray is not installed: pip install climb[ray] (or pip install 'ray[default]')"
 

@@ -30,8 +30,8 @@ from typing import Any
 
 import polars as pl
 
-from sweep.stats import Z_95, wilson_interval
-from sweep.tables import STRATEGY, fmt_rate, html_table, markdown_table, with_success
+from climb.sweep.stats import Z_95, wilson_interval
+from climb.sweep.tables import STRATEGY, fmt_rate, html_table, markdown_table, with_success
 
 WORLD = "world"
 T_OUTCOME = "t_outcome_s"

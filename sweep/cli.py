@@ -21,8 +21,8 @@ from pathlib import Path
 from typing import Any
 
 from climb.errors import SweepError
-from sweep.experiment import Experiment, load_experiment
-from sweep.jobs import DEFAULT_TRIAL_FN
+from climb.sweep.experiment import Experiment, load_experiment
+from climb.sweep.jobs import DEFAULT_TRIAL_FN
 
 
 def parse_set(items: list[str] | None) -> dict[str, Any]:
@@ -43,7 +43,7 @@ def parse_set(items: list[str] | None) -> dict[str, Any]:
 
 
 def make_backend(args: argparse.Namespace):
-    from sweep.backends import LocalBackend, RayBackend
+    from climb.sweep.backends import LocalBackend, RayBackend
 
     if args.ray:
         if args.workers:
@@ -113,7 +113,7 @@ def _write_manifest(experiment: Experiment, out: Path, backend_desc: str) -> Non
 
 
 def _record(experiment: Experiment, args: argparse.Namespace):
-    from sweep.runner import run_sweep
+    from climb.sweep.runner import run_sweep
 
     backend = make_backend(args)
     try:
@@ -141,7 +141,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     outcome = _record(experiment, args)
     if args.no_analyze:
         return 1 if outcome.failed else 0
-    from sweep.analysis import analyze_sweep
+    from climb.sweep.analysis import analyze_sweep
 
     result = analyze_sweep(experiment, outcome.paths, args.out, workers=args.workers)
     print(result.summary_text)
@@ -151,14 +151,14 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def cmd_paper(args: argparse.Namespace) -> int:
-    from sweep.paper import paper_experiment
+    from climb.sweep.paper import paper_experiment
 
     t0 = time.monotonic()
     experiment = paper_experiment(parse_set(args.set_))
     outcome = _record(experiment, args)
     if args.no_analyze:
         return 1 if outcome.failed else 0
-    from sweep.analysis import analyze_paper
+    from climb.sweep.analysis import analyze_paper
 
     result = analyze_paper(experiment, outcome.paths, args.out, workers=args.workers)
     print(result.summary_text)

@@ -22,9 +22,9 @@ from typing import Any
 
 import polars as pl
 
-from sweep.experiment import INDEX_FIELDS, Experiment
-from sweep.heatmap import base_value
-from sweep.tables import STRATEGY, Y0, fmt_rate, html_table, markdown_table, success_table, with_success
+from climb.sweep.experiment import INDEX_FIELDS, Experiment
+from climb.sweep.heatmap import base_value
+from climb.sweep.tables import STRATEGY, Y0, fmt_rate, html_table, markdown_table, success_table, with_success
 
 ENGINE = "physics.engine"
 
@@ -141,7 +141,7 @@ def engine_tables(trials: pl.DataFrame, experiment: Experiment) -> list[tuple[st
                    "robot weighs 191.6 N); travel: XY displacement first to last sample.", header, rows))
     # 6. motions per engine (analyze.motions), base config
     try:
-        from analyze import motions
+        from climb.analyze import motions
     except ImportError:  # pragma: no cover - analyze without the motions table
         motions = None
     if motions is not None and "m1_n_steps" in base.columns:

@@ -20,8 +20,8 @@ from typing import Any
 import polars as pl
 
 from climb.config import TrialConfig
-from sweep.experiment import INDEX_FIELDS, Experiment
-from sweep.tables import STRATEGY, Y0, fmt_rate, html_table, markdown_table, success_table
+from climb.sweep.experiment import INDEX_FIELDS, Experiment
+from climb.sweep.tables import STRATEGY, Y0, fmt_rate, html_table, markdown_table, success_table
 
 
 def base_value(cfg: TrialConfig, path: str) -> Any:

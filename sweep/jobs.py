@@ -24,7 +24,7 @@ from climb.config import TrialConfig
 from climb.errors import ClimbError, SweepError, TrialFileError
 from climb.trialfile import PART_SUFFIX, read_trial
 
-DEFAULT_TRIAL_FN = "record.runner:run_trial"
+DEFAULT_TRIAL_FN = "climb.record.runner:run_trial"
 
 #: A finished file with one of these termination reasons is redone on resume: the trial
 #: was stopped from outside (``climb record`` on Ctrl-C), it did not run its course.

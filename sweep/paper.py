@@ -25,8 +25,8 @@ import polars as pl
 
 from climb.config import PAPER_Y0_M
 from climb.trialfile import read_trial
-from sweep.experiment import Experiment, experiment_from_dict
-from sweep.tables import (SEED, STRATEGY, Y0, fmt_rate, html_table, markdown_table,
+from climb.sweep.experiment import Experiment, experiment_from_dict
+from climb.sweep.tables import (SEED, STRATEGY, Y0, fmt_rate, html_table, markdown_table,
                           success_table, with_success)
 
 PAPER_GRID: dict[str, list[Any]] = {
@@ -194,7 +194,7 @@ TIME_LIMITS_S = (5.0, 10.0, 15.0, 20.0)
 def climbed_within(trials: pl.DataFrame, limits_s: tuple[float, ...] = TIME_LIMITS_S) -> pl.DataFrame:
     """Per strategy and time limit T: trials that climbed at t_outcome_s <= T (the paper does
     not give its trial length, and a robot that rides the sphere may still climb later)."""
-    from analyze.stats import wilson_interval
+    from climb.analyze.stats import wilson_interval
 
     rows = []
     for strategy in sorted(trials[STRATEGY].unique().to_list()):

@@ -13,7 +13,7 @@ from collections import Counter
 from dataclasses import dataclass, field
 from typing import TextIO
 
-from sweep.jobs import TrialResult
+from climb.sweep.jobs import TrialResult
 
 
 @dataclass

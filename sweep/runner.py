@@ -21,10 +21,10 @@ from pathlib import Path
 from typing import TextIO
 
 from climb.config import TrialConfig
-from sweep.backends import Backend, Job
-from sweep.experiment import Experiment
-from sweep.jobs import DEFAULT_TRIAL_FN, TrialResult, clear_partial, trial_file_name, trial_state
-from sweep.progress import Progress, ProgressState, format_duration
+from climb.sweep.backends import Backend, Job
+from climb.sweep.experiment import Experiment
+from climb.sweep.jobs import DEFAULT_TRIAL_FN, TrialResult, clear_partial, trial_file_name, trial_state
+from climb.sweep.progress import Progress, ProgressState, format_duration
 
 
 @dataclass

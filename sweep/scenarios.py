@@ -20,8 +20,8 @@ from typing import Any
 
 import polars as pl
 
-from analyze.classify import SCENE_FAILURE_MODES as FAILURE_MODES
-from sweep.tables import STRATEGY, fmt_rate, html_table, markdown_table, success_table, with_success
+from climb.analyze.classify import SCENE_FAILURE_MODES as FAILURE_MODES
+from climb.sweep.tables import STRATEGY, fmt_rate, html_table, markdown_table, success_table, with_success
 
 SCENARIO = "scenario"
 SHORT = {"riding_sphere": "riding", "sphere_ahead": "ahead", "slid_sideways": "sideways",

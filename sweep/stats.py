@@ -28,7 +28,7 @@ def wilson_interval(successes: int, n: int) -> tuple[float, float]:
     if not 0 <= successes <= max(n, 0):
         raise ValueError(f"successes = {successes} must be within 0..n = {n}")
     try:
-        from analyze.stats import wilson_interval as shared
+        from climb.analyze.stats import wilson_interval as shared
     except ImportError:
         return _wilson(successes, n)
     lo, hi = shared(successes, n)

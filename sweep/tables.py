@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import polars as pl
 
-from sweep.stats import wilson_interval
+from climb.sweep.stats import wilson_interval
 
 OUTCOME = "outcome"
 SUCCESS = "climbed"

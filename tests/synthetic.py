@@ -33,7 +33,7 @@ from climb import __version__ as CLIMB_VERSION
 from climb.config import TrialConfig
 from climb.geometry import in_d1, in_d2
 from climb.trialfile import TrialWriter
-from schemas.messages import SCHEMA_VERSION
+from climb.schemas.messages import SCHEMA_VERSION
 
 #: Kinds `scenario` knows: the outcome (or slid failure mode) the arrays act out.
 SCENARIOS = ("climbed", "tipped", "slid_sideways", "riding_sphere", "sphere_ahead", "stalled")

@@ -6,8 +6,8 @@ markdown tables out (docs/sensing.md, section 6). Usage:
 """
 import sys
 import polars as pl
-from analyze import motions
-from analyze.stats import wilson_interval
+from climb.analyze import motions
+from climb.analyze.stats import wilson_interval
 
 DEFAULTS = {"sense.ground_points": "support_hull", "sense.contact_window": "control_period",
             "control.missing_point": "none", "physics.friction_model": "pyramid",

@@ -5,7 +5,7 @@ import json
 
 import pytest
 
-from analyze.batch import analyze_paths, find_trials
+from climb.analyze.batch import analyze_paths, find_trials
 from climb.cli import main
 from tests.synthetic import scenario, truncate_file, write_trial
 
@@ -122,9 +122,9 @@ def test_missing_path_is_a_one_line_error(tmp_path, capsys):
 
 
 def test_parallel_and_serial_agree(messy, monkeypatch):
-    import analyze.batch
+    import climb.analyze.batch as analyze_batch
 
-    monkeypatch.setattr(analyze.batch, "POOL_MIN_FILES", 2)  # force the pool
+    monkeypatch.setattr(analyze_batch, "POOL_MIN_FILES", 2)  # force the pool
     a = analyze_paths([messy], workers=1)
     b = analyze_paths([messy], workers=2)
     assert a.equals(b)
@@ -135,7 +135,7 @@ def test_parallel_and_serial_agree(messy, monkeypatch):
 @pytest.mark.parametrize("raw", [b"[1,2]", b'"text"', b"{}", b"null", b"\xff\xfe", b"1e999",
                                  b'{"pose":{"position":{"x":1,"y":2,"z":"3"}}}'])
 def test_hostile_message_is_a_one_line_error_naming_the_topic(tmp_path, topic, raw):
-    from analyze.metrics import analyze_file
+    from climb.analyze.metrics import analyze_file
 
     p = write_trial(tmp_path / "h.mcap", scenario("climbed", duration_s=1.0),
                     extra_messages=[(topic, 9_000_000_000, raw)])
@@ -146,7 +146,7 @@ def test_hostile_message_is_a_one_line_error_naming_the_topic(tmp_path, topic, r
 
 def test_early_non_object_contacts_message_is_caught(tmp_path):
     """/contacts is decoded only for the final window; every message is still checked."""
-    from analyze.metrics import analyze_file
+    from climb.analyze.metrics import analyze_file
 
     p = write_trial(tmp_path / "n.mcap", scenario("climbed"),
                     extra_messages=[("/contacts", 1_000, b"[" * 5000 + b"]" * 5000)])
@@ -155,7 +155,7 @@ def test_early_non_object_contacts_message_is_caught(tmp_path):
 
 
 def test_unknown_schema_version_is_an_error(tmp_path):
-    from analyze.metrics import analyze_recording
+    from climb.analyze.metrics import analyze_recording
     from climb.trialfile import read_trial
 
     rec = read_trial(write_trial(tmp_path / "v.mcap", scenario("climbed")))

@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from analyze.classify import ClassifyConfig, classify, rotate_inverse
-from analyze.metrics import analyze_file
+from climb.analyze.classify import ClassifyConfig, classify, rotate_inverse
+from climb.analyze.metrics import analyze_file
 from tests.synthetic import SCENARIOS, rpy_to_quat, scenario, write_trial
 
 EXPECTED = {"climbed": ("climbed", None), "tipped": ("tipped", None),

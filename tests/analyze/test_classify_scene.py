@@ -4,7 +4,7 @@ import math
 
 import numpy as np
 
-from analyze.classify import ObstacleTrack, classify, classify_scene
+from climb.analyze.classify import ObstacleTrack, classify, classify_scene
 
 L, W = 0.47, 0.33
 N = 200

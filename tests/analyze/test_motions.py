@@ -1,4 +1,4 @@
-"""analyze.motions: P2 rates per commanded motion, the pivot, the load on the sphere."""
+"""climb.analyze.motions: P2 rates per commanded motion, the pivot, the load on the sphere."""
 
 import math
 
@@ -6,10 +6,10 @@ import numpy as np
 import polars as pl
 import pytest
 
-from analyze import motions
-from analyze.batch import rows_to_frame
-from analyze.metrics import empty_row
-from analyze.stats import pooled_mean_interval
+from climb.analyze import motions
+from climb.analyze.batch import rows_to_frame
+from climb.analyze.metrics import empty_row
+from climb.analyze.stats import pooled_mean_interval
 
 DT = 1 / 60
 
@@ -130,7 +130,7 @@ def test_pooled_mean_interval():
 def test_real_recording_rows_carry_the_undefined_share_and_the_mechanisms(tmp_path):
     from pathlib import Path
 
-    from analyze.metrics import analyze_file
+    from climb.analyze.metrics import analyze_file
     sample = sorted((Path(__file__).resolve().parents[2] / "data" / "samples").glob("fa_*.mcap"))[0]
     row = analyze_file(sample)
     assert row["status"] == "ok"

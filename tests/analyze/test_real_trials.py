@@ -11,7 +11,7 @@ from climb.config import TrialConfig
 from climb.geometry import RobotFrame, tilt_rad
 from climb.trialfile import read_trial
 
-runner = pytest.importorskip("record.runner")
+runner = pytest.importorskip("climb.record.runner")
 
 pytestmark = pytest.mark.slow
 
@@ -43,7 +43,7 @@ def recordings(tmp_path_factory):
 
 
 def test_labels_match_an_independent_criterion(recordings):
-    from analyze.metrics import analyze_file
+    from climb.analyze.metrics import analyze_file
 
     L, W = TrialConfig().robot.length_m, TrialConfig().robot.width_m
     for path in recordings:
@@ -61,7 +61,7 @@ def test_labels_match_an_independent_criterion(recordings):
 
 
 def test_at_least_one_of_each_kind(recordings):
-    from analyze.metrics import analyze_file
+    from climb.analyze.metrics import analyze_file
 
     rows = [analyze_file(p) for p in recordings]
     assert {r["outcome"] for r in rows} == {"climbed", "slid"}, [r["outcome_reason"] for r in rows]

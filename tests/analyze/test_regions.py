@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from analyze.metrics import analyze_file
+from climb.analyze.metrics import analyze_file
 from climb.config import TrialConfig
 from climb.geometry import in_d1, in_d2
 from tests.synthetic import scenario, write_trial

@@ -5,9 +5,9 @@ import re
 import polars as pl
 import pytest
 
-from analyze.batch import analyze_paths, rows_to_frame
-from analyze.metrics import empty_row
-from analyze.report import Section, counts_table, paper_comparison, write_report
+from climb.analyze.batch import analyze_paths, rows_to_frame
+from climb.analyze.metrics import empty_row
+from climb.analyze.report import Section, counts_table, paper_comparison, write_report
 from climb.config import PAPER_Y0_M, TrialConfig
 from tests.synthetic import scenario, write_trial
 
@@ -32,7 +32,7 @@ def report_dir(tmp_path_factory):
 
 
 def _tiny_png():
-    from analyze.figures import _png
+    from climb.analyze.figures import _png
     import matplotlib.pyplot as plt
     fig = plt.figure(figsize=(1, 1))
     return _png(fig)

@@ -5,7 +5,7 @@ from pathlib import Path
 
 import pytest
 
-from analyze.batch import analyze_paths
+from climb.analyze.batch import analyze_paths
 from climb.trialfile import read_trial
 
 SAMPLES = sorted((Path(__file__).resolve().parents[2] / "data" / "samples").glob("*.mcap"))

@@ -1,6 +1,6 @@
 import pytest
 
-from analyze.stats import wilson_interval
+from climb.analyze.stats import wilson_interval
 
 
 @pytest.mark.parametrize("k,n,low,high", [

@@ -43,9 +43,9 @@ def test_cautious_decisions():
 
 
 def test_sweep_with_a_file_strategy_relative_to_the_experiment_file(tmp_path):
-    from sweep.backends import LocalBackend
-    from sweep.experiment import load_experiment
-    from sweep.runner import run_sweep
+    from climb.sweep.backends import LocalBackend
+    from climb.sweep.experiment import load_experiment
+    from climb.sweep.runner import run_sweep
 
     exp_dir = tmp_path / "exp"
     exp_dir.mkdir()

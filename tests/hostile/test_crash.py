@@ -37,7 +37,7 @@ LONG = ["record", "--strategy", "fa", "--y0", "-0.1425", "--seed", "0", "--durat
 #: rule closes chunks. CLOCK_MONOTONIC is system-wide, so the test compares it with its own.
 DRIVER = r"""
 import os, sys, time
-from record import recorder
+from climb.record import recorder
 from climb.cli import main
 side = os.open(sys.argv[1], os.O_WRONLY | os.O_CREAT | os.O_APPEND)
 R = recorder.TrialRecorder

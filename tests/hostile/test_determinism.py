@@ -58,12 +58,12 @@ def _assert_same(a: dict, b: dict) -> None:
 
 
 def _record(cfg: TrialConfig, out: str) -> str:
-    from record.runner import run_trial
+    from climb.record.runner import run_trial
     return str(run_trial(cfg, Path(out)))
 
 
 def test_in_process_twice_and_in_a_subprocess(tmp_path: Path) -> None:
-    from record.runner import run_trial
+    from climb.record.runner import run_trial
 
     cfg = _cfg(seed=3)
     a = fingerprint(run_trial(cfg, tmp_path / "a"))

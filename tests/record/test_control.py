@@ -4,8 +4,8 @@ import pytest
 
 from climb.config import ControlConfig
 from climb.geometry import RobotFrame
-from record.control import Baseline, DwellFA, PaperFA, make_controller
-from record.sense import Observation
+from climb.record.control import Baseline, DwellFA, PaperFA, make_controller
+from climb.record.sense import Observation
 
 V, L = 3.0, 0.47
 

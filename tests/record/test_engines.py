@@ -15,7 +15,7 @@ import pytest
 from climb.config import TrialConfig
 from climb.errors import ConfigError
 from climb.trialfile import read_trial
-from record.mjcf import world_mjcf
+from climb.record.mjcf import world_mjcf
 
 MJ = {"physics.engine": "mujoco"}
 
@@ -104,7 +104,7 @@ def test_mjcf_follows_the_robot_geometry():
 def test_belt_contact_frames_turn_with_the_robot():
     """Why the belts touch the ground through capsules: their contact frame's first tangent is
     the capsule axis, so the anisotropic friction is in the robot's axes at any heading."""
-    from record.mujoco_world import MujocoWorld
+    from climb.record.mujoco_world import MujocoWorld
 
     cfg = TrialConfig().with_overrides(MJ)
     yaw = math.radians(30)
@@ -125,8 +125,8 @@ def test_belt_contact_frames_turn_with_the_robot():
 # ------------------------------------------------------------------------ the seam
 @pytest.mark.slow
 def test_both_engines_report_the_same_names_on_the_sphere():
-    from record.engine import make_world
-    from record.runner import draw_perturbation, settle
+    from climb.record.engine import make_world
+    from climb.record.runner import draw_perturbation, settle
 
     seen = {}
     for engine in ("pybullet", "mujoco"):
@@ -147,8 +147,8 @@ def test_both_engines_report_the_same_names_on_the_sphere():
 @pytest.mark.slow
 @pytest.mark.parametrize("engine", ["pybullet", "mujoco"])
 def test_ground_contacts_are_the_force_carrying_robot_ground_part_of_contacts(engine):
-    from record.engine import make_world
-    from record.runner import draw_perturbation, settle
+    from climb.record.engine import make_world
+    from climb.record.runner import draw_perturbation, settle
 
     cfg = TrialConfig().with_overrides({"physics.engine": engine})
     with make_world(cfg) as w:
@@ -167,7 +167,7 @@ def test_ground_contacts_are_the_force_carrying_robot_ground_part_of_contacts(en
 # ------------------------------------------------------------------------ recordings
 @pytest.fixture(scope="module")
 def mujoco_recording(tmp_path_factory):
-    from record.runner import run_trial
+    from climb.record.runner import run_trial
 
     cfg = TrialConfig().with_overrides({**MJ, "control.strategy": "fa", "start.y0_m": -0.1425, "duration_s": 1.5})
     return run_trial(cfg, tmp_path_factory.mktemp("mujoco_trial"))
@@ -188,10 +188,10 @@ def test_mujoco_recording_names_its_engine_and_attaches_its_model(mujoco_recordi
 
 @pytest.mark.slow
 def test_mujoco_recording_passes_analyze_doctor_and_replay(mujoco_recording, tmp_path):
-    from analyze.batch import analyze_paths
+    from climb.analyze.batch import analyze_paths
     from climb.doctor import run as doctor
-    from replay.load import load_replay
-    from replay.rerun_io import write_rrd
+    from climb.replay.load import load_replay
+    from climb.replay.rerun_io import write_rrd
 
     df = analyze_paths([mujoco_recording], workers=1)
     assert df["status"].to_list() == ["ok"] and df["physics.engine"].to_list() == ["mujoco"]
@@ -206,7 +206,7 @@ def test_mujoco_recording_passes_analyze_doctor_and_replay(mujoco_recording, tmp
 
 @pytest.mark.slow
 def test_mujoco_same_config_and_seed_give_identical_payloads(tmp_path):
-    from record.runner import run_trial
+    from climb.record.runner import run_trial
 
     cfg = TrialConfig().with_overrides({**MJ, "start.y0_m": -0.0825, "duration_s": 1.0})
     a = read_trial(run_trial(cfg, tmp_path / "a"))

@@ -1,10 +1,10 @@
 """The hot-path message builders write exactly what the dataclasses encode to."""
 
 from climb.geometry import quat_to_rpy
-from record import messages_out as mo
-from record.control import Command as Cmd
-from record.sense import RawContact, observe
-from schemas.messages import (BodyState, Command, ContactPoint, Contacts, Pose, Quaternion, Stability, Time,
+from climb.record import messages_out as mo
+from climb.record.control import Command as Cmd
+from climb.record.sense import RawContact, observe
+from climb.schemas.messages import (BodyState, Command, ContactPoint, Contacts, Pose, Quaternion, Stability, Time,
                               Vector2, Vector3, encode)
 
 T_NS = 1_234_567_891

@@ -1,4 +1,4 @@
-"""record.recorder: the writer process writes what the simulation hands over, exactly as
+"""climb.record.recorder: the writer process writes what the simulation hands over, exactly as
 the inline writer does; it is reused across trials; its failures are one-line errors."""
 
 from __future__ import annotations
@@ -11,9 +11,9 @@ import pytest
 
 from climb.errors import TrialFileError
 from climb.trialfile import read_trial
-from record.control import Command
-from record.recorder import TrialRecorder
-from record.sense import RawContact, observe
+from climb.record.control import Command
+from climb.record.recorder import TrialRecorder
+from climb.record.sense import RawContact, observe
 
 Q = (0.01, -0.02, 0.1, 0.9947)
 CONTACTS = [RawContact("robot", "left_belt", "ground", "base", (-0.2, 0.1, 0.0), (0, 0, 1), -1e-4, 30.0, 1.5,

@@ -8,7 +8,7 @@ import pytest
 
 from climb.config import TrialConfig
 from climb.trialfile import read_trial
-from record.runner import draw_perturbation, run_trial
+from climb.record.runner import draw_perturbation, run_trial
 
 PER_STEP = ("/robot/state", "/sphere/state", "/contacts", "/stability", "/command")
 

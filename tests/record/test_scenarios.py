@@ -15,10 +15,10 @@ from climb.config import ObstacleConfig, TrialConfig, load_config
 from climb.errors import ConfigError
 from climb.geometry import ground_quat, quat_mul, quat_rotate
 from climb.stability import force_angle
-from record import messages_out as mo
-from record.sense import RawContact, observe
-from schemas import schema_json
-from schemas.messages import ObstacleState, ObstacleStates, Pose, Quaternion, Time, Vector3, encode
+from climb.record import messages_out as mo
+from climb.record.sense import RawContact, observe
+from climb.schemas import schema_json
+from climb.schemas.messages import ObstacleState, ObstacleStates, Pose, Quaternion, Time, Vector3, encode
 
 ROOT = Path(__file__).resolve().parents[2]
 SCENARIOS = sorted((ROOT / "data" / "scenarios").glob("*.toml"))
@@ -89,7 +89,7 @@ def test_every_scenario_file_loads(path):
 
 
 def test_beyond_experiment_expands_scenarios():
-    from sweep.experiment import load_experiment
+    from climb.sweep.experiment import load_experiment
 
     exp = load_experiment(ROOT / "data" / "experiments" / "beyond.toml")
     assert len(exp) == 10 * 3 * 9 * 8
@@ -155,7 +155,7 @@ def test_obstacle_states_message_matches_its_schema_and_dataclass():
 
 
 def test_scene_draws_every_obstacle_and_the_inclined_ground():
-    from record.urdf import RobotGeometry
+    from climb.record.urdf import RobotGeometry
 
     geom = RobotGeometry.from_config(TrialConfig().robot)
     g = ground_quat(10.0)
@@ -177,7 +177,7 @@ def test_scene_draws_every_obstacle_and_the_inclined_ground():
 # ------------------------------------------------------------------ recordings (real physics)
 @pytest.fixture(scope="module")
 def scenario_recordings(tmp_path_factory):
-    from record.runner import run_trial
+    from climb.record.runner import run_trial
 
     out = tmp_path_factory.mktemp("scenarios")
     paths = {}
@@ -188,10 +188,10 @@ def scenario_recordings(tmp_path_factory):
 
 
 def test_scenario_recordings_record_analyse_replay_and_pass_doctor(scenario_recordings):
-    from analyze.metrics import analyze_file
+    from climb.analyze.metrics import analyze_file
     from climb.doctor import diagnose
     from climb.trialfile import read_trial
-    from replay.load import load_replay
+    from climb.replay.load import load_replay
 
     for name, path in scenario_recordings.items():
         rec = read_trial(path, topics={"/obstacles/state", "/tf"})
@@ -210,9 +210,9 @@ def test_scenario_recordings_record_analyse_replay_and_pass_doctor(scenario_reco
 
 
 def test_mujoco_records_scenarios_too(tmp_path):
-    from analyze.metrics import analyze_file
+    from climb.analyze.metrics import analyze_file
     from climb.doctor import diagnose
-    from record.runner import run_trial
+    from climb.record.runner import run_trial
 
     for name in ("spheres-inline", "slope-10"):
         cfg = load_config(ROOT / "data" / "scenarios" / f"{name}.toml",
@@ -225,7 +225,7 @@ def test_mujoco_records_scenarios_too(tmp_path):
 
 def test_default_mjcf_is_unchanged_by_scenarios():
     """The paper's world is written exactly as before (the scenario code path is separate)."""
-    from record.mjcf import world_mjcf
+    from climb.record.mjcf import world_mjcf
 
     text = world_mjcf(TrialConfig())
     assert text.count("<freejoint") == 2 and 'name="obstacle_' not in text and "quat=" not in text
@@ -251,7 +251,7 @@ ENGINES = ["pybullet", "mujoco"]
 @pytest.mark.parametrize("engine", ENGINES)
 @pytest.mark.parametrize("side", ["left", "right"])
 def test_cylinder_under_running_belt_rolls_without_slip(side, engine):
-    from record.validation import belt_roll
+    from climb.record.validation import belt_roll
 
     cyl = TrialConfig(obstacles=(ObstacleConfig(shape="cylinder", radius_m=0.05, length_m=0.06,
                                                 density_kg_m3=700.0),)).with_overrides({"physics.engine": engine})
@@ -266,7 +266,7 @@ def test_box_under_running_belt_does_not_roll(engine):
     """Its spin stays ~0 and it barely turns (a rolling body would spin at v r / (2R) =
     1.125 rad/s); pybullet holds it nearly still, MuJoCo's soft friction lets the belt drag
     it along at about half the rolling body's speed (docs/scenarios.md)."""
-    from record.validation import belt_roll
+    from climb.record.validation import belt_roll
 
     box = TrialConfig(obstacles=(ObstacleConfig(shape="box", length_m=0.1, width_m=0.06, height_m=0.1,
                                                 density_kg_m3=2000.0),)).with_overrides({"physics.engine": engine})
@@ -281,7 +281,7 @@ def test_box_under_running_belt_does_not_roll(engine):
 def test_braked_robot_holds_below_the_friction_angle_and_slides_above(yaw_deg, engine):
     """Ground friction 0.3: mu = 0.85 x 0.3 = 0.255 along the tracks (atan = 14.3 deg),
     x k = 0.5 across them (7.3 deg)."""
-    from record.validation import slope_hold
+    from climb.record.validation import slope_hold
 
     low = TrialConfig().with_overrides({"ground.friction": 0.3, "physics.engine": engine})
     angle = math.degrees(math.atan(0.255 * (0.5 if yaw_deg else 1.0)))

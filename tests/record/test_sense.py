@@ -6,7 +6,7 @@ import pytest
 
 from climb.stability import force_angle, force_angle_line
 
-from record.sense import CRAWLER_MEAN, SUPPORT_HULL, RawContact, contact_points, observe, robot_frame
+from climb.record.sense import CRAWLER_MEAN, SUPPORT_HULL, RawContact, contact_points, observe, robot_frame
 
 Z = (0.0, 0.0, 1.0)
 

@@ -7,9 +7,9 @@ import pytest
 
 from climb.config import TrialConfig
 from climb.geometry import RobotFrame
-from record import control
-from record.sense import Observation
-from record.strategies import Baseline, DwellFA, EdgeSteer, PaperFA
+from climb.record import control
+from climb.record.sense import Observation
+from climb.record.strategies import Baseline, DwellFA, EdgeSteer, PaperFA
 
 V = 3.0
 

@@ -13,7 +13,7 @@ import pytest
 from climb.config import TrialConfig
 from climb.errors import StrategyError
 from climb.trialfile import read_trial
-from record.runner import run_trial
+from climb.record.runner import run_trial
 
 REPO = Path(__file__).resolve().parents[2]
 EXAMPLE = REPO / "examples" / "my_strategies.py"
@@ -45,7 +45,7 @@ def test_file_strategy_records_reference_and_sha256(tmp_path):
 
 def test_builtin_records_its_module_source(tmp_path):
     meta = read_trial(run_trial(_cfg("baseline"), tmp_path), topics=set()).trial_meta
-    assert meta["strategy_reference"] == "record.strategies:Baseline"
+    assert meta["strategy_reference"] == "climb.record.strategies:Baseline"
     assert len(meta["strategy_sha256"]) == 64
 
 

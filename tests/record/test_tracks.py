@@ -7,7 +7,7 @@ import math
 import pytest
 
 from climb.config import TrialConfig
-from record.validation import belt_roll, flat_drive, friction_slide, skid_steer, track_gauge_m
+from climb.record.validation import belt_roll, flat_drive, friction_slide, skid_steer, track_gauge_m
 
 pytestmark = pytest.mark.slow
 

@@ -27,8 +27,8 @@ def truncated_path(trial_path, tmp_path_factory) -> Path:
 
 @pytest.fixture(scope="session")
 def rrd_path(trial_path, tmp_path_factory) -> Path:
-    from replay.load import load_replay
-    from replay.rerun_io import write_rrd
+    from climb.replay.load import load_replay
+    from climb.replay.rerun_io import write_rrd
 
     return write_rrd(load_replay(trial_path, with_analysis=False),
                      tmp_path_factory.mktemp("rrd") / "synthetic.rrd")

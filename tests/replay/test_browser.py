@@ -12,8 +12,8 @@ import importlib.util
 
 import pytest
 
-from replay.rerun_io import SERIES_RGBA
-from replay.screenshot import (CHROMIUM, REGION_3D, REGION_S, colour_pixels, region_stats,
+from climb.replay.rerun_io import SERIES_RGBA
+from climb.replay.screenshot import (CHROMIUM, REGION_3D, REGION_S, colour_pixels, region_stats,
                                screenshot_trial)
 
 #: The synthetic robot body's colour (tests/replay/trialgen.py: rgb 0.9 0.5 0.1).

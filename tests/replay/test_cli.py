@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 
 from climb.cli import main
-from replay.serve import free_port
+from climb.replay.serve import free_port
 
 CLIMB = [sys.executable, "-m", "climb.cli"]
 

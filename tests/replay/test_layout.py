@@ -5,8 +5,8 @@ from __future__ import annotations
 import pytest
 import rerun.blueprint as rrb
 
-from replay import layout as L
-from replay.rerun_io import build_blueprint
+from climb.replay import layout as L
+from climb.replay.rerun_io import build_blueprint
 
 
 def test_3d_view_beside_the_time_series_column():
@@ -72,8 +72,8 @@ def test_start_camera_is_near_the_robot_and_sphere_and_follows_the_robot():
 def test_replay_of_a_real_recording_starts_on_the_robot():
     from pathlib import Path
 
-    from replay.load import load_replay
-    from replay.rerun_io import build_blueprint, data_layout
+    from climb.replay.load import load_replay
+    from climb.replay.rerun_io import build_blueprint, data_layout
 
     sample = next((Path(__file__).resolve().parents[2] / "data" / "samples").glob("fa_*.mcap"))
     data = load_replay(sample, with_analysis=False)

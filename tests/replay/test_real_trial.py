@@ -16,15 +16,15 @@ from climb.cli import main
 from climb.config import TrialConfig
 from climb.errors import ReplayError
 from climb.trialfile import TrialWriter, read_trial
-from replay import layout as L
-from replay import rerun_io
-from replay.load import load_replay
-from replay.rerun_io import rerun_executable, write_rrd
+from climb.replay import layout as L
+from climb.replay import rerun_io
+from climb.replay.load import load_replay
+from climb.replay.rerun_io import rerun_executable, write_rrd
 
 
 @pytest.mark.slow
 def test_recorded_trial_replays_one_row_per_step(tmp_path):
-    runner = pytest.importorskip("record.runner")
+    runner = pytest.importorskip("climb.record.runner")
     cfg = TrialConfig().with_overrides({"duration_s": 1.5, "start.y0_m": -0.1425})
     mcap = runner.run_trial(cfg, tmp_path)
     rec = read_trial(mcap)

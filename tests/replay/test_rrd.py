@@ -12,9 +12,9 @@ import pytest
 from rerun.chunk import RrdReader
 
 from climb.trialfile import read_trial
-from replay import layout as L
-from replay.load import load_replay
-from replay.rerun_io import rerun_executable, write_rrd
+from climb.replay import layout as L
+from climb.replay.load import load_replay
+from climb.replay.rerun_io import rerun_executable, write_rrd
 from . import trialgen
 from .conftest import N_FRAMES
 
@@ -127,7 +127,7 @@ def test_the_recording_stream_adds_no_wall_clock_timeline(trial_path, tmp_path):
     """Even a plain `log` call (not only send_columns) gets sim_time alone, no log_time."""
     import rerun as rr
 
-    from replay.rerun_io import new_recording
+    from climb.replay.rerun_io import new_recording
 
     rec = new_recording(load_replay(trial_path, with_analysis=False))
     rec.save(tmp_path / "t.rrd")

@@ -16,7 +16,7 @@ from pathlib import Path
 
 from climb.config import TrialConfig
 from climb.trialfile import TrialWriter
-from schemas.messages import (SCHEMA_VERSION, BodyState, Command, ContactPoint, Contacts, Pose,
+from climb.schemas.messages import (SCHEMA_VERSION, BodyState, Command, ContactPoint, Contacts, Pose,
                               Quaternion, Stability, Time, Vector2, Vector3, encode)
 
 RATE_HZ = 60.0

@@ -8,14 +8,14 @@ import jsonschema
 import pytest
 
 from climb.trialfile import read_trial
-from schemas import schema_json, schema_path
-from schemas.generate import render
-from schemas.messages import MESSAGES, TOPICS
+from climb.schemas import schema_json, schema_path
+from climb.schemas.generate import render
+from climb.schemas.messages import MESSAGES, TOPICS
 
 
 @pytest.mark.parametrize("name", sorted(MESSAGES))
 def test_committed_schema_equals_the_dataclass(name):
-    assert schema_path(name).read_text() == render(name), "run: python -m schemas.generate"
+    assert schema_path(name).read_text() == render(name), "run: python -m climb.schemas.generate"
 
 
 @pytest.mark.parametrize("name", sorted(MESSAGES))

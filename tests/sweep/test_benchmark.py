@@ -7,7 +7,7 @@ import math
 import polars as pl
 import pytest
 
-from sweep.benchmark import (benchmark_section, binned_success, mcnemar_exact, median,
+from climb.sweep.benchmark import (benchmark_section, binned_success, mcnemar_exact, median,
                              paired_difference_ci, pair_results, per_strategy)
 
 

@@ -8,9 +8,9 @@ import pytest
 
 from climb.cli import main
 from climb.errors import SweepError
-from sweep.cli import parse_set
-from sweep.jobs import TrialResult
-from sweep.progress import ProgressState, format_duration, format_line
+from climb.sweep.cli import parse_set
+from climb.sweep.jobs import TrialResult
+from climb.sweep.progress import ProgressState, format_duration, format_line
 
 REPO = Path(__file__).resolve().parents[2]
 

@@ -3,8 +3,8 @@ hand-made trials table: one column per engine, one-at-a-time slices, counts righ
 
 import polars as pl
 
-from sweep.engines import engine_comparison, engine_tables, parameter_slices
-from sweep.experiment import load_experiment
+from climb.sweep.engines import engine_comparison, engine_tables, parameter_slices
+from climb.sweep.experiment import load_experiment
 
 
 def _experiment(tmp_path):

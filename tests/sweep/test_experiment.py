@@ -8,7 +8,7 @@ import pytest
 
 from climb.config import PAPER_Y0_M, TrialConfig
 from climb.errors import SweepError
-from sweep.experiment import experiment_from_dict, load_experiment
+from climb.sweep.experiment import experiment_from_dict, load_experiment
 
 REPO = Path(__file__).resolve().parents[2]
 EXPERIMENTS = REPO / "data" / "experiments"
@@ -100,7 +100,7 @@ def test_base_overrides_apply_before_the_grid():
 
 
 def test_shipped_paper_file_is_the_paper_grid():
-    from sweep.paper import paper_experiment
+    from climb.sweep.paper import paper_experiment
     exp = load_experiment(EXPERIMENTS / "paper.toml")
     assert len(exp) == 54
     assert sorted({c.start.y0_m for c in exp.configs}) == sorted(PAPER_Y0_M)

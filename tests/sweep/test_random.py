@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 from climb.errors import SweepError
-from sweep.experiment import load_experiment
+from climb.sweep.experiment import load_experiment
 
 REPO = Path(__file__).resolve().parents[2]
 EXPERIMENTS = REPO / "data" / "experiments"

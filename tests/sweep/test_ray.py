@@ -17,9 +17,9 @@ os.environ.setdefault("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")
 
 from climb.errors import SweepError  # noqa: E402
 from climb.trialfile import read_trial  # noqa: E402
-from sweep.backends import LocalBackend, RayBackend  # noqa: E402
-from sweep.experiment import load_experiment  # noqa: E402
-from sweep.runner import run_sweep  # noqa: E402
+from climb.sweep.backends import LocalBackend, RayBackend  # noqa: E402
+from climb.sweep.experiment import load_experiment  # noqa: E402
+from climb.sweep.runner import run_sweep  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[2]
 SMOKE = REPO / "data" / "experiments" / "smoke.toml"

@@ -19,9 +19,9 @@ EXAMPLE = REPO / "examples" / "my_strategies.py"
 @pytest.mark.slow
 def test_ray_runs_a_file_strategy(tmp_path, local_ray):  # noqa: F811
     from climb.trialfile import read_trial
-    from sweep.backends import RayBackend
-    from sweep.experiment import load_experiment
-    from sweep.runner import run_sweep
+    from climb.sweep.backends import RayBackend
+    from climb.sweep.experiment import load_experiment
+    from climb.sweep.runner import run_sweep
 
     shutil.copy(EXAMPLE, tmp_path / "mine.py")
     (tmp_path / "e.toml").write_text('name = "ray-mine"\n[base]\nduration_s = 0.3\n[grid]\n'

@@ -13,9 +13,9 @@ from pathlib import Path
 
 
 from climb.trialfile import read_trial
-from sweep.backends import LocalBackend
-from sweep.experiment import experiment_from_dict
-from sweep.runner import plan, run_sweep
+from climb.sweep.backends import LocalBackend
+from climb.sweep.experiment import experiment_from_dict
+from climb.sweep.runner import plan, run_sweep
 
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parents[1]

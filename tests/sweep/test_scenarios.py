@@ -2,7 +2,7 @@
 
 import polars as pl
 
-from sweep.scenarios import mechanism_table, scenario_comparison, scenario_tables
+from climb.sweep.scenarios import mechanism_table, scenario_comparison, scenario_tables
 
 
 def _trials():

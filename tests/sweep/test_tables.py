@@ -7,12 +7,12 @@ import polars as pl
 import pytest
 
 from climb.config import PAPER_Y0_M
-from sweep.analysis import FRONT_BEGIN, put_up_front, swept_columns
-from sweep.experiment import experiment_from_dict
-from sweep.heatmap import heat_map_markdown, heat_maps, slice_for
-from sweep.paper import counts_lines, fig9_counts, paper_experiment
-from sweep.stats import _wilson, wilson_interval
-from sweep.tables import success_table
+from climb.sweep.analysis import FRONT_BEGIN, put_up_front, swept_columns
+from climb.sweep.experiment import experiment_from_dict
+from climb.sweep.heatmap import heat_map_markdown, heat_maps, slice_for
+from climb.sweep.paper import counts_lines, fig9_counts, paper_experiment
+from climb.sweep.stats import _wilson, wilson_interval
+from climb.sweep.tables import success_table
 
 
 def paper_like_trials(baseline_climbs_at: set[float]) -> pl.DataFrame:
@@ -131,7 +131,7 @@ def test_front_matter_goes_right_after_the_title_and_is_replaced_on_rerun(tmp_pa
 
 
 def test_climbed_within_counts_only_climbs_before_the_limit():
-    from sweep.paper import climbed_within
+    from climb.sweep.paper import climbed_within
 
     trials = pl.DataFrame({"control.strategy": ["fa", "fa", "fa", "baseline"],
                            "outcome": ["climbed", "climbed", "slid", "climbed"],
@@ -142,7 +142,7 @@ def test_climbed_within_counts_only_climbs_before_the_limit():
 
 
 def test_fig9_halves_says_where_each_half_holds():
-    from sweep.heatmap import HeatMap, fig9_halves
+    from climb.sweep.heatmap import HeatMap, fig9_halves
 
     rows = []
     for k_ratio, base_climbs in ((0.5, 3), (1.0, 1)):  # climbed offsets of 3 for baseline

@@ -1,0 +1,30 @@
+"""The one validated configuration of a trial (`TrialConfig`); defaults are the paper's.
+
+- `climb.config.sections`: one frozen, documented dataclass per concern, validated on
+  construction, and `TrialConfig`, whose hash is the trial id;
+- `climb.config.loading`: TOML files, nested dicts with type checks, dotted overrides;
+- `climb.config.scenarios`: scenario files laid over a config.
+"""
+
+from climb.config.loading import field_paths, load_config, load_toml
+from climb.config.scenarios import SCENARIO_DIRS, apply_scenario, find_scenario
+from climb.config.sections import (
+    PAPER_Y0_M,
+    STRATEGIES,
+    ControlConfig,
+    GroundConfig,
+    MujocoConfig,
+    ObstacleConfig,
+    PhysicsConfig,
+    RobotConfig,
+    SenseConfig,
+    SphereConfig,
+    StartConfig,
+    TrialConfig,
+)
+
+__all__ = [
+    "PAPER_Y0_M", "SCENARIO_DIRS", "STRATEGIES", "ControlConfig", "GroundConfig", "MujocoConfig",
+    "ObstacleConfig", "PhysicsConfig", "RobotConfig", "SenseConfig", "SphereConfig", "StartConfig",
+    "TrialConfig", "apply_scenario", "field_paths", "find_scenario", "load_config", "load_toml",
+]
