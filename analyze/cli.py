@@ -3,8 +3,9 @@
     climb analyze data/runs --out data/report     # folder: summary table + report files
     climb analyze data/runs/one.mcap              # one trial: prints its metrics
 
-Exit status: 0 when every file was analysed (status ok), 1 when some were not (listed on
-stderr, one line each: file, status, reason), 2 for a usage error (no such path).
+Exit status (the rule of every command, climb/cliargs.py): 0 when every file was analysed
+(status ok), 1 when some were not (listed on stderr, one line each: file, status, reason),
+2 when nothing could be analysed (no such path, no recordings in the folders).
 """
 
 from __future__ import annotations
@@ -13,21 +14,30 @@ import argparse
 import sys
 from pathlib import Path
 
+from climb.cliargs import HelpFormatter, examples
+from climb.errors import AnalyzeError
+
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("analyze", help="classify recorded trials, write trials table and report",
+                       formatter_class=HelpFormatter,
                        description="Analyse trial recordings (*.mcap; folders recursively). One "
                                    "file without --out: print its metrics. Otherwise print the "
                                    "outcome counts per strategy and y0, and with --out write "
-                                   "trials.parquet, trials.csv, summary.md, report.html, figures/.")
+                                   "trials.parquet, trials.csv, summary.md, report.html, figures/.",
+                       epilog=examples(
+                           "climb analyze data/samples --out data/report   # report.html + figures",
+                           "climb analyze data/samples/fa_*.mcap           # one trial's metrics",
+                           "climb analyze data/paper/runs --workers 2 --out data/paper-again"))
     p.add_argument("paths", nargs="+", type=Path, help="recordings or folders of recordings")
     p.add_argument("--out", type=Path, help="report folder (e.g. data/report)")
-    p.add_argument("--workers", type=int, default=None,
+    p.add_argument("--workers", type=int, default=None, metavar="N",
                    help="processes for a folder (default: every core)")
     p.add_argument("--fig11", action="append", type=Path, default=None, metavar="FILE",
                    help="draw Fig. 11 for this recording (repeatable; default: the fa "
                         "trial(s) at y0 = -0.1425)")
-    p.add_argument("--title", default="climb: trial analysis", help="report title")
+    p.add_argument("--title", default="climb: trial analysis",
+                   help="report title (default: %(default)s)")
     p.set_defaults(func=run)
 
 
@@ -49,9 +59,10 @@ def run(args: argparse.Namespace) -> int:
               f"{clean(', '.join(str(p) for p in found.partial[:5]))}"
               f"{' ...' if len(found.partial) > 5 else ''}", file=sys.stderr)
     if not found.files:
-        print("no recordings (*.mcap) found in " + ", ".join(str(p) for p in args.paths),
-              file=sys.stderr)
-        return 1
+        raise AnalyzeError(clean("no recordings (*.mcap) found in "
+                                 + ", ".join(str(p) for p in args.paths)
+                                 + "; give recordings or folders holding them (climb record "
+                                   "writes them into data/runs)"))
     trials = analyze_paths(found.files, workers=args.workers)
     single = len(found.files) == 1 and args.out is None and not args.paths[0].is_dir()
     if single:

@@ -3,7 +3,8 @@
 Each package contributes its subcommands through an ``add_parser(subparsers)`` function
 (record/cli.py, analyze/cli.py, replay/cli.py, sweep/cli.py, climb/doctor.py) that sets
 ``func`` on its parser; `main` dispatches, turns every `ClimbError` into one line on
-stderr (exit 2) and Ctrl-C into exit 130, never a traceback for an expected mistake.
+stderr, ``climb COMMAND: error: ...`` (exit 2), and Ctrl-C into exit 130, never a
+traceback for an expected mistake (the exit-status rule: climb/cliargs.py).
 """
 
 from __future__ import annotations
@@ -17,14 +18,27 @@ from climb import __version__
 from climb.errors import ClimbError
 
 #: Modules that provide subcommands, in the order `climb --help` lists them.
-SUBCOMMAND_MODULES = ("climb.record.cli", "climb.analyze.cli", "climb.replay.cli", "climb.sweep.cli", "climb.doctor")
+SUBCOMMAND_MODULES = ("climb.record.cli", "climb.analyze.cli", "climb.replay.cli", "climb.sweep.cli",
+                      "climb.doctor", "climb.config.cli")
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from climb.cliargs import HelpFormatter, examples
+
     parser = argparse.ArgumentParser(
-        prog="climb",
-        description="Tracked robots crossing loose obstacles: record trials (pybullet -> MCAP), "
-                    "analyse folders of recordings, replay one trial in rerun.")
+        prog="climb", formatter_class=HelpFormatter,
+        description="Tracked robots crossing loose obstacles: record trials in one of two "
+                    "physics engines, pybullet (the default) or MuJoCo (--set "
+                    "physics.engine=mujoco), one MCAP file each; analyse folders of "
+                    "recordings; replay one trial in rerun. `climb COMMAND --help` shows each "
+                    "command's options, defaults and examples.",
+        epilog=examples(
+            "climb record --strategy fa --y0 -0.1425 --seed 1 --out data/runs",
+            "climb analyze data/samples --out data/report",
+            "climb paper                       # the paper's 54 trials and their report",
+            "climb config robot                # the robot's config fields, defaults, units")
+        + "\n\nexit status: 0 done; 1 some inputs or trials failed (listed on stderr); "
+          "2 usage error or bad input, nothing done; 130 interrupted")
     parser.add_argument("--version", action="version", version=f"climb {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name in SUBCOMMAND_MODULES:

@@ -30,6 +30,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, TextIO
 
+from climb.cliargs import HelpFormatter, examples
 from climb.errors import TrialFileError
 from climb.mcapscan import Scan, scan_mcap
 from climb.trialfile import PART_SUFFIX, RECOVERED_METADATA
@@ -220,7 +221,10 @@ def diagnose(path: str | Path, *, validate: bool = False, keep_order: bool = Fal
 
 
 def expand_paths(paths: list[str]) -> list[Path]:
-    """Files as given; a folder -> its ``*.mcap`` and ``*.mcap.part`` files, sorted."""
+    """Files as given; a folder -> its ``*.mcap`` and ``*.mcap.part`` files, sorted.
+
+    Raises `TrialFileError` (exit 2, nothing checked) for a path that does not exist or
+    a folder without recordings, as `climb analyze` does."""
     out: list[Path] = []
     for raw in paths:
         p = Path(raw)
@@ -229,8 +233,11 @@ def expand_paths(paths: list[str]) -> list[Path]:
                            if q.is_file() and (q.name.endswith(".mcap")
                                                or q.name.endswith(".mcap" + PART_SUFFIX)))
             if not found:
-                out.append(p)  # reported as "not mcap: is a directory"
+                raise TrialFileError(f"{printable(str(p))}: no recordings (*.mcap, *.mcap.part) "
+                                     "in this folder")
             out.extend(found)
+        elif not p.exists() and not p.is_symlink():
+            raise TrialFileError(f"{printable(str(p))}: no such file or folder")
         else:
             out.append(p)
     return out
@@ -309,9 +316,14 @@ def run(paths: list[str], *, recover: bool = False, out: str | None = None,
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser(
         "doctor", help="check recordings (ok / incomplete / corrupt / not mcap), recover crashed ones",
+        formatter_class=HelpFormatter,
         description="Check each MCAP recording: one status line (ok, incomplete, corrupt, "
                     "not mcap) with the reason, then per-topic message counts, time span "
-                    "and rate. Exit 0 if all are ok, 1 otherwise.")
+                    "and rate. Exit 0 if all are ok, 1 otherwise.",
+        epilog=examples(
+            "climb doctor data/samples",
+            "climb doctor data/runs --validate            # also check every message's schema",
+            "climb doctor --recover data/runs/NAME.mcap.part   # writes NAME.recovered.mcap"))
     p.add_argument("paths", nargs="+", metavar="PATH",
                    help="recording files or folders (folders: every *.mcap and *.mcap.part)")
     p.add_argument("--recover", action="store_true",

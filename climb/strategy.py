@@ -147,8 +147,12 @@ def check_name(name: str) -> None:
         return
     names = registered_names()
     if name not in names:
-        raise StrategyError(f"control.strategy = {name!r}: not a registered strategy (known: "
-                            f"{', '.join(names)}) nor a reference FILE.py:Class / package.module:Class")
+        from climb.config.fields import did_you_mean
+
+        hint = did_you_mean(name, list(names))
+        raise StrategyError(f"control.strategy = {name!r}: not a registered strategy; "
+                            f"{hint + ' ' if hint else ''}(known: {', '.join(names)}; or your "
+                            f"own class, FILE.py:Class / package.module:Class)")
 
 
 def resolve_reference(name: str, base_dir: str | Path | None = None) -> str:

@@ -6,45 +6,50 @@ import argparse
 import signal
 import sys
 from pathlib import Path
-from typing import Any
 
-from climb.config import STRATEGIES, load_config
+from climb.cliargs import (
+    HelpFormatter,
+    add_config_option,
+    add_set_option,
+    examples,
+    opens_with,
+    parse_set,
+)
+from climb.config import STRATEGIES, StartConfig, TrialConfig, load_config
 from climb.errors import ConfigError
 
-
-def parse_set(items: list[str]) -> dict[str, Any]:
-    """``section.field=value`` pairs; the value is read as TOML (numbers, true/false, "strings")."""
-    import tomllib
-
-    out: dict[str, Any] = {}
-    for item in items:
-        key, sep, raw = item.partition("=")
-        if not sep or not key:
-            raise ConfigError(f"--set {item!r}: expected section.field=value")
-        try:
-            value = tomllib.loads(f"v = {raw}")["v"]
-        except tomllib.TOMLDecodeError:
-            value = raw  # a bare word: a string
-        out[key.strip()] = value
-    return out
+__all__ = ["add_parser", "parse_set", "run"]
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("record", help="simulate one trial in pybullet and write one MCAP file",
-                       description="Simulate one trial and write one MCAP file into --out; "
-                                   "the last line of stdout is its path.")
+    d, st = TrialConfig(), StartConfig()
+    p = sub.add_parser(
+        "record", help="simulate one trial (pybullet or MuJoCo) and write one MCAP file",
+        formatter_class=HelpFormatter,
+        description="Simulate one trial and write one MCAP file into --out; the last line of "
+                    "stdout is its path. Defaults are the paper's (Table 1); the engine is "
+                    f"{d.physics.engine} unless --set physics.engine=mujoco.",
+        epilog=examples(
+            "climb record --strategy fa --y0 -0.1425 --seed 1 --out data/runs",
+            "climb record --strategy baseline --set physics.engine=mujoco --out data/runs",
+            "climb record --strategy examples/my_strategies.py:SideBias --view-save data/side.rrd",
+            "climb config start          # the fields --set can change, with defaults and units"))
     p.add_argument("--strategy", metavar="NAME|FILE.py:Class|module:Class",
                    help=f"strategy: {', '.join(STRATEGIES)}, a registered name, or your own class "
-                        "(FILE.py:Class relative to the current directory, or package.module:Class); "
-                        "default: config, fa")
-    p.add_argument("--y0", type=float, help="sphere offset y0 in the robot frame, m (start.y0_m)")
-    p.add_argument("--x0", type=float, help="sphere offset x0 in the robot frame, m (start.x0_m)")
-    p.add_argument("--seed", type=int, help="seed of the start perturbations")
-    p.add_argument("--duration", type=float, help="cap on simulated time, s (default 20)")
-    p.add_argument("--config", type=Path, help="TOML config file (sections robot, sphere, ...)")
-    p.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
-                   help="override any config field, e.g. --set robot.sprocket_radius_m=0.03")
-    p.add_argument("--out", type=Path, default=Path("data/runs"), help="output folder (default data/runs)")
+                        "(FILE.py:Class relative to the current directory, or package.module:Class) "
+                        f"(default: {d.control.strategy})")
+    p.add_argument("--y0", type=float, metavar="M",
+                   help=f"sphere offset y0 in the robot frame, m = --set start.y0_m (default: {st.y0_m})")
+    p.add_argument("--x0", type=float, metavar="M",
+                   help=f"sphere offset x0 in the robot frame, m = --set start.x0_m (default: {st.x0_m})")
+    p.add_argument("--seed", type=int, metavar="N",
+                   help=f"seed of the start perturbations = --set seed (default: {d.seed})")
+    p.add_argument("--duration", type=float, metavar="S",
+                   help=f"cap on simulated time, s = --set duration_s (default: {d.duration_s:g})")
+    add_config_option(p)
+    add_set_option(p)
+    p.add_argument("--out", type=Path, default=Path("data/runs"),
+                   help="output folder, created if missing (default: data/runs)")
     v = p.add_argument_group("live view (rerun), while the trial is simulated; the MCAP is the same")
     v.add_argument("--view", action="store_true",
                    help="stream to a rerun viewer: the native one with a display, else a web "
@@ -54,23 +59,43 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     v.add_argument("--view-url", metavar="URL",
                    help="stream to a running viewer / rerun --serve-web, e.g. "
                         "rerun+http://127.0.0.1:9876/proxy")
-    v.add_argument("--web-port", type=int, default=9090, help="--view without a display: web port")
-    v.add_argument("--grpc-port", type=int, default=9876, help="--view without a display: gRPC port")
+    v.add_argument("--web-port", type=int, default=9090, help="--view without a display: web port (default: 9090)")
+    v.add_argument("--grpc-port", type=int, default=9876, help="--view without a display: gRPC port (default: 9876)")
     p.set_defaults(func=run)
 
 
-def _overrides(args: argparse.Namespace) -> dict[str, Any]:
-    ov = parse_set(args.set)
-    for flag, path in (("strategy", "control.strategy"), ("y0", "start.y0_m"), ("x0", "start.x0_m"),
-                       ("seed", "seed"), ("duration", "duration_s")):
-        value = getattr(args, flag)
-        if value is not None:
-            ov[path] = value
-    if isinstance(ov.get("control.strategy"), str):
-        from climb.strategy import resolve_reference
+#: The shorthand flags of `climb record`: flag -> config field.
+FLAG_FIELDS = (("strategy", "control.strategy"), ("y0", "start.y0_m"), ("x0", "start.x0_m"),
+               ("seed", "seed"), ("duration", "duration_s"))
 
+
+def resolve_config(args: argparse.Namespace) -> TrialConfig:
+    """Defaults, --config, --set, then the shorthand flags; an error names what the user
+    typed (``--strategy 'edgesteer': ...``, ``--set: unknown config field ...``)."""
+    from climb.strategy import resolve_reference
+
+    ov = parse_set(args.set)
+    if isinstance(ov.get("control.strategy"), str):
         ov["control.strategy"] = resolve_reference(ov["control.strategy"])  # against the cwd
-    return ov
+    cfg = load_config(args.config)
+    if ov:
+        cfg = cfg.with_overrides(ov, source="--set")
+    for flag, path in FLAG_FIELDS:
+        value = getattr(args, flag)
+        if value is None:
+            continue
+        if flag == "strategy":
+            value = resolve_reference(value)
+        try:
+            cfg = cfg.with_overrides({path: value}, source=f"--{flag}")
+        except ConfigError as exc:
+            # "--y0: start.y0_m = 0.5: outside ..." -> "--y0 0.5 (start.y0_m): outside ..."
+            msg = str(exc).removeprefix(f"--{flag}: ")
+            if msg.startswith(f"{path} = "):
+                head, _, tail = msg.partition(": ")
+                msg = f"{head.removeprefix(f'{path} = ')} ({path}): {tail}"
+            raise ConfigError(f"--{flag} {msg}") from None
+    return cfg
 
 
 def _view_target(args: argparse.Namespace):
@@ -103,7 +128,7 @@ def _view_target(args: argparse.Namespace):
 
 
 def run(args: argparse.Namespace) -> int:
-    cfg = load_config(args.config, _overrides(args))
+    cfg = resolve_config(args)
     view, server = _view_target(args)
     try:
         return _record(args, cfg, view, server)
@@ -135,6 +160,9 @@ def _record(args: argparse.Namespace, cfg, view, server) -> int:
 
     reason = read_trial(path, topics=set()).trial_meta.get("termination_reason", "?")
     print(f"termination: {reason}", file=sys.stderr)
+    if args.view_save is not None:
+        print(f"climb record: live view saved to {args.view_save}; {opens_with(args.view_save)}",
+              file=sys.stderr)
     print(path, flush=True)
     if server is not None and not stop["flag"]:
         print(f"climb record: the trial stays on {server.url} until Ctrl-C", file=sys.stderr,

@@ -20,23 +20,29 @@ import tempfile
 import time
 from pathlib import Path
 
+from climb.cliargs import HelpFormatter, examples, opens_with
 from climb.errors import ReplayError
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
     p = subparsers.add_parser(
         "replay", help="replay one recorded trial (MCAP) in the rerun viewer",
+        formatter_class=HelpFormatter,
         description="Convert one trial file (.mcap) to a rerun recording and show it: "
-                    "native viewer (default), a .rrd file (--save), or a web viewer (--serve).")
+                    "native viewer (default), a .rrd file (--save), or a web viewer (--serve).",
+        epilog=examples(
+            "climb replay data/samples/fa_*.mcap                    # native viewer (needs a display)",
+            "climb replay data/samples/fa_*.mcap --save data/fa.rrd # then: rerun data/fa.rrd",
+            "climb replay data/runs/NAME.mcap --serve               # web viewer on 127.0.0.1:9090"))
     p.add_argument("mcap", type=Path, help="the trial file (.mcap) written by `climb record`")
     p.add_argument("--save", type=Path, metavar="OUT.rrd",
                    help="write the rerun recording to OUT.rrd (no viewer unless --serve)")
     p.add_argument("--serve", action="store_true",
                    help="serve a web viewer (for a remote box) instead of opening a window")
     p.add_argument("--bind", default="127.0.0.1",
-                   help="address the web viewer and gRPC server listen on (default 127.0.0.1)")
-    p.add_argument("--web-port", type=int, default=9090, help="web viewer HTTP port (default 9090)")
-    p.add_argument("--grpc-port", type=int, default=9876, help="gRPC data port (default 9876)")
+                   help="address the web viewer and gRPC server listen on (default: 127.0.0.1)")
+    p.add_argument("--web-port", type=int, default=9090, help="web viewer HTTP port (default: 9090)")
+    p.add_argument("--grpc-port", type=int, default=9876, help="gRPC data port (default: 9876)")
     p.add_argument("--no-analysis", action="store_true",
                    help="do not run the analysis (outcome, entry times) for the log")
     p.set_defaults(func=run)
@@ -68,6 +74,7 @@ def run(args: argparse.Namespace) -> int:
         write_rrd(data, args.save)
         print(f"climb replay: {summary}, written in {time.perf_counter() - t0:.2f} s",
               file=sys.stderr)
+        print(f"climb replay: {opens_with(args.save)}", file=sys.stderr)
         if not args.serve:
             print(args.save)
             return 0

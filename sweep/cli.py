@@ -16,30 +16,12 @@ import argparse
 import json
 import sys
 import time
-import tomllib
 from pathlib import Path
-from typing import Any
 
+from climb.cliargs import HelpFormatter, add_set_option, examples, parse_set
 from climb.errors import SweepError
 from climb.sweep.experiment import Experiment, load_experiment
 from climb.sweep.jobs import DEFAULT_TRIAL_FN
-
-
-def parse_set(items: list[str] | None) -> dict[str, Any]:
-    """``["start.y0_m=-0.1", "control.strategy=fa"]`` -> dotted overrides (TOML values;
-    a bare word is a string)."""
-    out: dict[str, Any] = {}
-    for item in items or []:
-        key, sep, raw = item.partition("=")
-        key = key.strip()
-        if not sep or not key:
-            raise SweepError(f"--set {item!r}: expected section.field=value")
-        try:
-            value = tomllib.loads(f"v = {raw.strip()}")["v"]
-        except tomllib.TOMLDecodeError:
-            value = raw.strip()
-        out[key] = value
-    return out
 
 
 def make_backend(args: argparse.Namespace):
@@ -58,14 +40,13 @@ def _add_common(p: argparse.ArgumentParser, out_default: Path | None = None) -> 
                        help="output folder (created; re-running resumes)")
     else:
         p.add_argument("--out", type=Path, default=out_default,
-                       help=f"output folder (created; re-running resumes; default {out_default})")
-    p.add_argument("--workers", type=int, default=None,
+                       help=f"output folder (created; re-running resumes; default: {out_default})")
+    p.add_argument("--workers", type=int, default=None, metavar="N",
                    help="local worker processes (default: one per CPU)")
     p.add_argument("--ray", metavar="ADDRESS", default=None,
                    help="run on an existing Ray cluster: 'auto' or HOST:PORT "
-                        "(needs pip install climb[ray])")
-    p.add_argument("--set", action="append", metavar="SECTION.FIELD=VALUE", dest="set_",
-                   help="override a field of the base config (repeatable)")
+                        "(needs pip install climb[ray]; default: local processes)")
+    add_set_option(p)  # applied to the base config; a swept field keeps the grid's values
     p.add_argument("--no-analyze", action="store_true", help="record only, skip the analysis")
     p.add_argument("--trial-fn", default=DEFAULT_TRIAL_FN, help=argparse.SUPPRESS)
 
@@ -73,8 +54,16 @@ def _add_common(p: argparse.ArgumentParser, out_default: Path | None = None) -> 
 def add_parser(subparsers) -> None:
     p = subparsers.add_parser(
         "sweep", help="record and analyse a grid of trials from an experiment file",
+        formatter_class=HelpFormatter,
         description="Record every trial of an experiment file (the cartesian product of its "
-                    "[grid] lists over [base]) in parallel, resumably, then analyse them.")
+                    "[grid] lists over [base], or [random] worlds) in parallel, resumably, then "
+                    "analyse them. --set changes the base config; a swept field keeps the "
+                    "grid's values.",
+        epilog=examples(
+            "climb sweep data/experiments/smoke.toml --out data/smoke",
+            "climb sweep data/experiments/sensitivity.toml --dry-run      # list the trials only",
+            "climb sweep data/experiments/paper.toml --set physics.engine=mujoco --out data/paper-mujoco",
+            "climb sweep my.toml --out data/my --ray auto                  # on a Ray cluster"))
     p.add_argument("experiment", type=Path, help="experiment file (TOML; see docs/sweeps.md, 'Experiment files')")
     _add_common(p)
     p.add_argument("--dry-run", action="store_true",
@@ -83,9 +72,15 @@ def add_parser(subparsers) -> None:
 
     q = subparsers.add_parser(
         "paper", help="the paper's experiment (54 trials) and its report",
+        formatter_class=HelpFormatter,
         description="Record the paper's grid (9 offsets x 3 seeds x {baseline, fa}), analyse "
                     "it and write the report that compares it with the paper's Fig. 9 and "
-                    "Fig. 11. Prints the counts next to the paper's and the report's path.")
+                    "Fig. 11 (docs/paper.md). Prints the counts next to the paper's and the "
+                    "report's path. Re-running resumes.",
+        epilog=examples(
+            "climb paper                                   # writes data/paper/report.html",
+            "climb paper --workers 2 --out data/paper",
+            "climb paper --set physics.engine=mujoco --out data/paper-mujoco"))
     _add_common(q, out_default=Path("data/paper"))
     q.set_defaults(func=cmd_paper)
 
@@ -127,7 +122,7 @@ def _record(experiment: Experiment, args: argparse.Namespace):
 
 def cmd_sweep(args: argparse.Namespace) -> int:
     t0 = time.monotonic()
-    experiment = load_experiment(args.experiment, parse_set(args.set_))
+    experiment = load_experiment(args.experiment, parse_set(args.set))
     if args.dry_run:
         lines = [f"{experiment.source}: {experiment.name!r}, {len(experiment)} trials, "
                  f"swept: {', '.join(experiment.swept_fields)}"]
@@ -154,7 +149,7 @@ def cmd_paper(args: argparse.Namespace) -> int:
     from climb.sweep.paper import paper_experiment
 
     t0 = time.monotonic()
-    experiment = paper_experiment(parse_set(args.set_))
+    experiment = paper_experiment(parse_set(args.set))
     outcome = _record(experiment, args)
     if args.no_analyze:
         return 1 if outcome.failed else 0

@@ -18,7 +18,7 @@ The trials are the cartesian product of the ``[grid]`` lists applied to ``[base]
 Instead of one ``[grid]`` table a file may hold several ``[[grid]]`` tables (an array of
 tables): the trials are then the union of their products, with duplicates (same trial id)
 kept once — the natural layout for a one-parameter-at-a-time sensitivity study. Every
-key of a grid is a field path of `climb.config.field_paths()`; unquoted dotted keys
+key of a grid is a config field path (`climb config` lists them); unquoted dotted keys
 (``control.strategy = [...]``) mean the same as quoted ones.
 
 Random sampling (a randomized benchmark)::
@@ -64,6 +64,7 @@ from pathlib import Path
 from typing import Any
 
 from climb.config import TrialConfig, apply_scenario, field_paths, find_scenario, load_toml
+from climb.config.fields import did_you_mean, unknown_field_message
 from climb.errors import ConfigError, SweepError
 
 TOP_LEVEL_KEYS = ("name", "description", "base", "grid", "random")
@@ -137,8 +138,7 @@ def _check_grid(grid: Any, where: str, source: str) -> dict[str, tuple[Any, ...]
     out: dict[str, tuple[Any, ...]] = {}
     for path, values in flat.items():
         if path not in known:
-            raise SweepError(f"{source}: [{where}] unknown config field {path!r} "
-                             f"(see `climb.config.field_paths()`, e.g. start.y0_m, seed)")
+            raise SweepError(f"{source}: [{where}] {unknown_field_message(path)}")
         if not isinstance(values, list):
             raise SweepError(f"{source}: [{where}] {path} = {values!r}: must be a list of values")
         if not values:
@@ -234,7 +234,7 @@ def _check_random(raw: Any, source: str, grid_fields: set[str]) -> RandomSpec:
     fields_: dict[str, Distribution] = {}
     for path, spec in flat.items():
         if path not in known:
-            raise SweepError(f"{where} unknown config field {path!r} (see `climb.config.field_paths()`)")
+            raise SweepError(f"{where} {unknown_field_message(path)}")
         if path in grid_fields:
             raise SweepError(f"{where} {path} is also listed in [grid]: sample it or list it, not both")
         if not isinstance(spec, dict) or sum(k in spec for k in DISTRIBUTIONS) != 1:
@@ -357,7 +357,9 @@ def experiment_from_dict(data: dict[str, Any], source: str,
     """
     for key in data:
         if key not in TOP_LEVEL_KEYS:
-            raise SweepError(f"{source}: unknown key {key!r} (known: {', '.join(TOP_LEVEL_KEYS)})")
+            hint = did_you_mean(str(key), TOP_LEVEL_KEYS)
+            raise SweepError(f"{source}: unknown key {key!r}; {hint + ' ' if hint else ''}"
+                             f"(an experiment file has {', '.join(TOP_LEVEL_KEYS)})")
     name = data.get("name")
     if not isinstance(name, str) or not name.strip():
         raise SweepError(f"{source}: missing name = \"...\" (names the sweep and its report)")

@@ -34,8 +34,11 @@ def _build(cls: type, data: Any, prefix: str, source: str) -> Any:
     known = {f.name for f in fields(cls)}
     for key in data:
         if key not in known:
-            raise ConfigError(f"{source}: unknown key {prefix}{key!r} in [{where}] "
-                              f"(known: {', '.join(sorted(known))})")
+            from climb.config.fields import LIST_HINT, did_you_mean
+
+            hint = did_you_mean(f"{prefix}{key}", [f"{prefix}{k}" for k in sorted(known)])
+            raise ConfigError(f"{source}: unknown key {prefix + str(key)!r} in [{where}]; "
+                              f"{hint + ' ' if hint else ''}({LIST_HINT})")
     kwargs: dict[str, Any] = {}
     for f in fields(cls):
         if f.name not in data:

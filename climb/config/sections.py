@@ -147,6 +147,7 @@ class SphereConfig:
     """The loose spherical obstacle."""
 
     radius_m: float = 0.05
+    """Sphere radius (paper: 0.05 m)."""
     density_kg_m3: float = 3000.0
     """3 g/cm^3: about 1.57 kg for the default radius."""
     friction: float = 1.0
@@ -171,6 +172,7 @@ class GroundConfig:
     """The ground: a plane, level (the paper) or inclined."""
 
     friction: float = 1.0
+    """Ground friction coefficient (robot contact = robot.friction x this)."""
     slope_deg: float = 0.0
     """Inclination of the ground plane (deg, 0 = level, the paper). The plane rises along
     the world +x axis; the robot and its obstacles are placed in the plane's own frame, so
@@ -307,6 +309,7 @@ class PhysicsConfig:
     """"pybullet" (record/world.py, the default) or "mujoco" (record/mujoco_world.py, the
     same robot as MJCF; see docs/engines.md). Both run behind the same recording contract."""
     timestep_s: float = 1.0 / 240.0
+    """Physics step (240 Hz, pybullet's default)."""
     solver_iterations: int = 50
     """pybullet: numSolverIterations; MuJoCo: opt.iterations (its Newton solver's cap)."""
     friction_model: str = "pyramid"
@@ -384,12 +387,12 @@ class ControlConfig:
     region_b_m: float = 0.0825
     """b: width of region D2 along the right edge (paper: the grouser band width)."""
     dwell_s: float = 0.5
+    """fa_dwell only: minimum time a Motion 1/2 choice is kept before switching."""
     missing_point: str = "none"
     """What sensing does when a crawler has no ground contact (P1 or P3 missing):
     "none" = the point is missing, S undefined, the controller's motion 0 (default);
     "hold" = use the last point seen on that side, carried with the robot frame (as a
     controller reading its latest contact message would; ours, for the sensitivity study)."""
-    """fa_dwell only: minimum time a Motion 1/2 choice is kept before switching."""
 
     def __post_init__(self) -> None:
         _finite_fields(self, "control")
@@ -592,10 +595,9 @@ class TrialConfig:
                     node = node[part]
                     continue
                 if not isinstance(node, dict) or part not in node:
-                    from climb.config.loading import field_paths
+                    from climb.config.fields import unknown_field_message
 
-                    raise ConfigError(f"{source}: unknown config field {path!r} "
-                                      f"(fields: {', '.join(field_paths())})")
+                    raise ConfigError(f"{source}: {unknown_field_message(path)}")
                 if i == len(parts) - 1:
                     if isinstance(node[part], (dict, list, tuple)):
                         raise ConfigError(f"{source}: {path!r} is a section, not a field")

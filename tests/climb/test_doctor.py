@@ -72,14 +72,26 @@ def test_corrupt_chunk_names_where_and_why(good: Path, tmp_path: Path) -> None:
 def test_not_mcap_cases(tmp_path: Path) -> None:
     (tmp_path / "empty.mcap").write_bytes(b"")
     (tmp_path / "text.mcap").write_text("<html>hi</html>")
-    code, out, err = _doctor(str(tmp_path / "empty.mcap"), str(tmp_path / "text.mcap"),
-                             str(tmp_path / "missing.mcap"))
+    code, out, err = _doctor(str(tmp_path / "empty.mcap"), str(tmp_path / "text.mcap"))
     assert code == 1 and err == ""
     assert out.splitlines() == [
         f"not mcap  {tmp_path / 'empty.mcap'}  (empty file (0 bytes), not a recording)",
         f"not mcap  {tmp_path / 'text.mcap'}  (not an MCAP file (bad magic bytes))",
-        f"not mcap  {tmp_path / 'missing.mcap'}  (no such file)",
     ]
+
+
+def test_missing_path_or_empty_folder_is_a_usage_error(tmp_path: Path, capsys) -> None:
+    """The exit-status rule of every command: nothing checked, one line, exit 2."""
+    from climb.cli import main
+
+    (tmp_path / "text.mcap").write_text("<html>hi</html>")
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    for args in ([str(tmp_path / "text.mcap"), str(tmp_path / "missing.mcap")], [str(empty)]):
+        assert main(["doctor", *args]) == 2
+        out, err = capsys.readouterr()
+        assert out == "" and len(err.strip().splitlines()) == 1
+        assert err.startswith("climb doctor: error: ") and args[-1] in err
 
 
 def test_folder_expands_to_mcap_and_part_files(good: Path, tmp_path: Path) -> None:
@@ -148,12 +160,18 @@ def test_cli_exit_codes_and_no_traceback(good: Path, tmp_path: Path) -> None:
     junk.write_bytes(b"\x89MCAP0\r\n" + bytes(range(256)) * 4)
     ok = subprocess.run([CLIMB, "doctor", str(good)], capture_output=True, text=True, timeout=60)
     assert ok.returncode == 0, ok.stderr
-    bad = subprocess.run([CLIMB, "doctor", str(good), str(junk), str(tmp_path / "none.mcap")],
+    text = tmp_path / "text.mcap"
+    text.write_text("not a recording")
+    bad = subprocess.run([CLIMB, "doctor", str(good), str(junk), str(text)],
                          capture_output=True, text=True, timeout=60)
     assert bad.returncode == 1
     assert "Traceback" not in bad.stderr + bad.stdout
     heads = [line for line in bad.stdout.splitlines() if not line.startswith(" ")]
     assert [h.split("  ")[0] for h in heads] == ["ok", "corrupt", "not mcap"]
+    missing = subprocess.run([CLIMB, "doctor", str(good), str(tmp_path / "none.mcap")],
+                             capture_output=True, text=True, timeout=60)
+    assert missing.returncode == 2 and missing.stdout == ""
+    assert missing.stderr.startswith("climb doctor: error: ") and "Traceback" not in missing.stderr
 
 
 def test_validate_catches_wrong_types_the_default_check_lets_through(good: Path,

@@ -64,7 +64,7 @@ def test_default_world_is_the_paper_sphere():
      "obstacles.0.radius_m = 0.05: a box takes only"),
     ('[[obstacles]]\nshape = "cone"\nradius_m = 0.05\n', "obstacles.0.shape = 'cone'"),
     ('[[obstacles]]\nshape = "sphere"\nradius_m = -1\n', "must be a finite number > 0"),
-    ('[[obstacles]]\nshape = "sphere"\nradius_m = 0.05\ncolour = 1\n', "unknown key obstacles.0.'colour'"),
+    ('[[obstacles]]\nshape = "sphere"\nradius_m = 0.05\ncolour = 1\n', "unknown key 'obstacles.0.colour'"),
     ('[ground]\nslope_deg = 60\n', "ground.slope_deg = 60.0"),
     ('obstacles = 3\n', "obstacles must be a list"),
 ])

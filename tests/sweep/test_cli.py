@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 from climb.cli import main
-from climb.errors import SweepError
+from climb.errors import ClimbError
 from climb.sweep.cli import parse_set
 from climb.sweep.jobs import TrialResult
 from climb.sweep.progress import ProgressState, format_duration, format_line
@@ -19,7 +19,7 @@ def test_parse_set_reads_toml_values():
     assert parse_set(["start.y0_m=-0.1", "control.strategy=fa", "stop_early=false",
                       "seed = 3"]) == {"start.y0_m": -0.1, "control.strategy": "fa",
                                        "stop_early": False, "seed": 3}
-    with pytest.raises(SweepError):
+    with pytest.raises(ClimbError, match="expected FIELD=VALUE"):
         parse_set(["novalue"])
 
 

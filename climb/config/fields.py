@@ -1,0 +1,176 @@
+"""The config's fields as data: dotted path, default, unit and description, derived from
+the dataclasses in `climb.config.sections` and their field docstrings; and the closest
+field names for a typo (``did you mean robot.lateral_friction_ratio?``).
+
+Nothing here is written by hand per field: a new field with a docstring appears in
+`climb config` by itself. The unit comes from the field's name (`_m`, `_s`, `_deg`, ...,
+the project's naming rule); a field without a unit suffix shows none.
+"""
+
+from __future__ import annotations
+
+import ast
+import dataclasses
+import difflib
+import inspect
+import textwrap
+from dataclasses import dataclass, fields
+from functools import cache
+from typing import Any, get_type_hints
+
+#: Unit suffixes of field names, longest first (the naming rule of docs/development.md).
+UNIT_SUFFIXES = (("_rad_s", "rad/s"), ("_kg_m3", "kg/m^3"), ("_deg", "deg"), ("_hz", "Hz"),
+                 ("_kg", "kg"), ("_n", "N"), ("_m", "m"), ("_s", "s"))
+
+#: Where the user can see every field (used in error messages).
+LIST_HINT = "`climb config` lists every field"
+
+
+@dataclass(frozen=True)
+class FieldInfo:
+    """One settable config field."""
+
+    path: str
+    """Dotted path, as in ``--set path=value`` and experiment files."""
+    default: Any
+    type_name: str
+    unit: str
+    """From the name's suffix ("" when the name has none)."""
+    doc: str
+    """The field's docstring, whitespace-normalised ("" when it has none)."""
+
+    @property
+    def summary(self) -> str:
+        """The docstring's first sentence."""
+        text = self.doc
+        for i, c in enumerate(text):
+            if c == "." and (i + 1 == len(text) or text[i + 1] == " ") and not text[max(0, i - 2):i].endswith(("e.g", "i.e")):
+                return text[:i + 1]
+        return text
+
+
+def unit_of(name: str) -> str:
+    for suffix, unit in UNIT_SUFFIXES:
+        if name.endswith(suffix):
+            return unit
+    return ""
+
+
+@cache
+def field_docs(cls: type) -> dict[str, str]:
+    """Field name -> its docstring (the string literal right after the field), read from
+    the class's source; {} when the source is not available."""
+    try:
+        tree = ast.parse(textwrap.dedent(inspect.getsource(cls)))
+    except (OSError, TypeError, SyntaxError):
+        return {}
+    body = tree.body[0].body if tree.body and isinstance(tree.body[0], ast.ClassDef) else []
+    out: dict[str, str] = {}
+    for stmt, nxt in zip(body, body[1:]):
+        if (isinstance(stmt, ast.AnnAssign) and isinstance(stmt.target, ast.Name)
+                and isinstance(nxt, ast.Expr) and isinstance(nxt.value, ast.Constant)
+                and isinstance(nxt.value.value, str)):
+            out[stmt.target.id] = " ".join(nxt.value.value.split())
+    return out
+
+
+def _type_name(t: Any) -> str:
+    return getattr(t, "__name__", None) or str(t).replace("typing.", "")
+
+
+def field_infos(cls: type | None = None, prefix: str = "") -> list[FieldInfo]:
+    """Every settable field of the config (the paths of `field_paths`), in declaration
+    order, with its default (the paper's, `TrialConfig()`)."""
+    if cls is None:
+        from climb.config.sections import TrialConfig
+
+        cls = TrialConfig
+    hints = get_type_hints(cls)
+    docs = field_docs(cls)
+    default = cls()
+    out: list[FieldInfo] = []
+    for f in fields(cls):
+        if f.name == "obstacles":
+            continue  # a list of tables (docs/scenarios.md), not one field
+        t = hints[f.name]
+        if dataclasses.is_dataclass(t):
+            out.extend(field_infos(t, f"{prefix}{f.name}."))
+        else:
+            out.append(FieldInfo(path=f"{prefix}{f.name}", default=getattr(default, f.name),
+                                 type_name=_type_name(t), unit=unit_of(f.name),
+                                 doc=docs.get(f.name, "")))
+    return out
+
+
+def closest(name: str, candidates: list[str] | tuple[str, ...], n: int = 3) -> list[str]:
+    """Up to `n` candidates closest to `name`, best first: difflib's ratio of the last
+    dotted parts when the sections agree (or `name` has none), else of the whole names;
+    at least 0.6 and within 0.1 of the best. A candidate whose last part equals `name`'s
+    scores 1 (``lateral_friction_ratio`` -> ``robot.lateral_friction_ratio``)."""
+    name = str(name)
+    leaf = name.rpartition(".")[2]
+
+    section = name.rpartition(".")[0]
+
+    def score(c: str) -> float:
+        c_section, _, c_leaf = c.rpartition(".")
+        if c_leaf == leaf:
+            return 1.0
+        if not section or section == c_section:  # compare the field names only
+            return difflib.SequenceMatcher(None, leaf, c_leaf).ratio()
+        return difflib.SequenceMatcher(None, name, c).ratio()
+
+    scored = sorted(((score(c), c) for c in candidates if c != name), key=lambda t: -t[0])
+    if not scored or scored[0][0] < 0.6:
+        return []
+    best = scored[0][0]
+    return [c for sc, c in scored if sc >= max(0.6, best - 0.1)][:n]
+
+
+def did_you_mean(name: str, candidates: list[str] | tuple[str, ...]) -> str:
+    """``"did you mean a?"`` / ``"did you mean a or b?"``, or "" when nothing is close."""
+    hits = closest(name, candidates)
+    if not hits:
+        return ""
+    if len(hits) == 1:
+        return f"did you mean {hits[0]}?"
+    return f"did you mean {', '.join(hits[:-1])} or {hits[-1]}?"
+
+
+def unknown_field_message(path: str, candidates: list[str] | None = None) -> str:
+    """``unknown config field 'x'; did you mean y? (`climb config` lists every field)``."""
+    if candidates is None:
+        from climb.config.loading import field_paths
+
+        candidates = field_paths()
+    hint = did_you_mean(path, candidates)
+    return f"unknown config field {path!r}; {hint + ' ' if hint else ''}({LIST_HINT})"
+
+
+def format_value(v: Any) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, str):
+        return f'"{v}"'
+    if isinstance(v, float):
+        text = f"{v:.6g}"
+        return text if any(c in text for c in ".enai") else text + ".0"
+    return str(v)
+
+
+def fields_table(infos: list[FieldInfo], values: dict[str, Any] | None = None,
+                 width: int = 100) -> str:
+    """A plain-text table: field, default (or the given value), unit, first sentence of
+    the description (wrapped to `width`)."""
+    rows = [(i.path, format_value(values[i.path] if values and i.path in values else i.default),
+             i.unit or "-", i.summary) for i in infos]
+    head = ("field", "value" if values else "default", "unit", "description")
+    w = [max(len(r[k]) for r in [head, *rows]) for k in range(3)]
+    indent = sum(w) + 6
+    lines = []
+    for r in [head, *rows]:
+        left = f"{r[0]:<{w[0]}}  {r[1]:<{w[1]}}  {r[2]:<{w[2]}}  "
+        desc = textwrap.wrap(r[3], max(30, width - indent)) or [""]
+        lines.append(left + desc[0])
+        lines.extend(" " * indent + d for d in desc[1:])
+    return "\n".join(lines)
