@@ -1,0 +1,33 @@
+"""Every report names where it comes from; every strategy has one colour."""
+
+from __future__ import annotations
+
+from datetime import datetime, timezone
+
+from climb import __version__
+from climb.palette import BUILTIN_COLOURS, rgb255, strategy_colour, strategy_colours
+from climb.provenance import command_line, provenance, provenance_lines
+
+
+def test_provenance_names_version_commit_date_command_and_engines():
+    p = provenance(engines=["pybullet", "pybullet", "mujoco"], recorded_with=[__version__],
+                   argv=["/x/.venv/bin/climb", "paper", "--out", "data/my paper"],
+                   now=datetime(2026, 12, 18, 13, 5, tzinfo=timezone.utc))
+    assert p.climb_version == __version__ and p.date_utc == "2026-12-18 13:05 UTC"
+    assert p.command == "climb paper --out 'data/my paper'"
+    assert set(p.engines) == {"pybullet", "mujoco"} and p.engines["pybullet"][0].isdigit()
+    text = "\n".join(provenance_lines(p))
+    assert f"climb {__version__}" in text and "pybullet " in text and "mujoco " in text
+    assert ("git commit" in text) == (p.git_commit is not None)
+
+
+def test_command_line_keeps_arguments():
+    assert command_line(["climb", "sweep", "a b.toml"]) == "climb sweep 'a b.toml'"
+
+
+def test_one_colour_per_strategy_whatever_its_spelling():
+    assert strategy_colour("fa") == BUILTIN_COLOURS["fa"]
+    assert strategy_colour("/abs/path/my_strategies.py:SideBias") == strategy_colour("my_strategies.SideBias")
+    many = strategy_colours(["baseline", "fa", "a.py:X", "b.py:Y", "c.py:Z"])
+    assert len(set(many.values())) == 5
+    assert rgb255("#0072B2") == (0, 114, 178)
