@@ -143,6 +143,9 @@ class ReplayData:
     analysis: dict[str, Any] | None = None
     notes: list[str] = field(default_factory=list)
     """One-line remarks for the user (partial file, missing analysis, ...)."""
+    strategy: str = ""
+    """The trial's strategy as recorded (metadata ``strategy``; "" if unknown): the robot's
+    trajectory takes its colour (`climb.palette`), as in every report figure."""
 
     @property
     def end_t_ns(self) -> int:
@@ -355,7 +358,8 @@ def replay_data(rec: TrialRecording, analysis: dict[str, Any] | None = None,
     data = ReplayData(title=f"climb {trial_id}", dims=dims, shapes=shapes, shapes_source=source,
                       poses=_poses(*decoded["/tf"]), contacts=_contacts(*decoded["/contacts"]),
                       stability=stab, command=cmd, log=log, complete=rec.complete,
-                      error=rec.error, skipped_messages=skipped, analysis=analysis, notes=notes)
+                      error=rec.error, skipped_messages=skipped, analysis=analysis, notes=notes,
+                      strategy=str(meta.get("strategy", "") or ""))
     end = data.end_t_ns
     if "termination_reason" in rec.metadata.get("trial", {}):
         log.append(LogEntry(end, "INFO",

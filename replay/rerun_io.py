@@ -194,7 +194,8 @@ def log_replay(rec: rr.RecordingStream, data: ReplayData, opts: ReplayOptions = 
     """Log every entity of `data` to `rec` (static shapes, then columns per entity)."""
     paths = _frame_paths(data)
     _log_static(rec, data, paths)
-    _log_trajectories(rec, {f: p.translation_m for f, p in data.poses.items()}, paths)
+    _log_trajectories(rec, {f: p.translation_m for f, p in data.poses.items()}, paths,
+                      data.strategy)
     _log_temporal(rec, data, paths, opts)
 
 
@@ -217,14 +218,24 @@ def _log_static(rec: rr.RecordingStream, data: ReplayData, paths: dict[str, str]
             static=True)
 
 
+def trajectory_rgb(frame: str, strategy: str = "") -> tuple[int, int, int]:
+    """The robot's path in its strategy's colour (the reports' palette, `climb.palette`);
+    other frames in their fixed colours."""
+    if frame == "robot" and strategy:
+        from climb.palette import rgb255, strategy_colour
+
+        return rgb255(strategy_colour(strategy))
+    return TRAJECTORY_RGBA.get(frame, (90, 90, 90))
+
+
 def _log_trajectories(rec: rr.RecordingStream, translations: dict[str, np.ndarray],
-                      paths: dict[str, str]) -> None:
+                      paths: dict[str, str], strategy: str = "") -> None:
     """The path of each child of /world so far (static: one strip, replaced when re-logged)."""
     for frame, xyz in translations.items():
         if frame in paths and paths[frame].count("/") == 2 and len(xyz) > 1:  # children of /world
             path = xyz[np.isfinite(xyz).all(axis=1)]
             rec.log(f"{L.TRAJECTORY}/{_safe(frame)}",
-                    rr.LineStrips3D([path], colors=[TRAJECTORY_RGBA.get(frame, (90, 90, 90))],
+                    rr.LineStrips3D([path], colors=[trajectory_rgb(frame, strategy)],
                                     radii=0.003), static=True)
 
 
@@ -401,7 +412,8 @@ class LiveStream:
         _log_temporal(self.rec, batch, self._paths, self.opts)
         for frame, pose in batch.poses.items():
             self._trail.setdefault(frame, []).append(pose.translation_m)
-        _log_trajectories(self.rec, {f: np.concatenate(v) for f, v in self._trail.items()}, self._paths)
+        _log_trajectories(self.rec, {f: np.concatenate(v) for f, v in self._trail.items()}, self._paths,
+                          batch.strategy)
         self.rec.flush()
 
     def close(self) -> None:
