@@ -3,8 +3,8 @@
 - `fig9_png(counts)`: the paper's Fig. 9 — climbed vs not per initial offset, per
   strategy, with 95 % Wilson intervals, beside the paper's own reported result.
 - `fig11_png(series, ...)`: the paper's Fig. 11 for one trial — x_P2, y_P2 (robot frame)
-  with the D2 bound y = -W/2 + b, S with its zero line, motion phases shaded, entry
-  times marked.
+  with the D2 bound y = -W/2 + b, S (rad, with a degree axis) with its zero line, motion
+  phases shaded, our event times and the paper's marked, named in a legend outside.
 """
 
 from __future__ import annotations
@@ -97,42 +97,58 @@ def _shade_motions(ax, t: np.ndarray, motion: np.ndarray) -> None:
             start = i
 
 
+#: Line colour and style of each Fig. 11 event, ours and the paper's (legend, not labels
+#: on the lines: events a few tenths of a second apart would overprint each other).
+EVENT_STYLES = (("#000000", "--"), ("#E69F00", "-."), ("#CC79A7", (0, (5, 1, 1, 1))),
+                ("#009E73", (0, (1, 1))), ("#56B4E9", "--"))
+PAPER_EVENT_STYLE = {"paper: P2 enters D2, ≈ 4.5 s": ("#7F7F7F", (0, (2, 2)), PAPER_T_D2_S),
+                     "paper: S < 0, ≈ 5.2 s": ("#7F7F7F", (0, (6, 2)), PAPER_T_S_NEG_S)}
+
+
 def fig11_png(series: pl.DataFrame, *, title: str, width_m: float, b_m: float,
               times: dict[str, float | None]) -> bytes:
     """`series`: `analyze.metrics.trial_series` (t_s, p2_x_m, p2_y_m, s_rad, motion).
-    times: label -> t (s) to mark (e.g. {"P2 enters D2": 4.4, "S < 0": 5.1})."""
+    times: label -> t (s) to mark (e.g. {"P2 enters D2": 4.4, "S < 0": 5.1}).
+
+    S is drawn in radians, the unit of the recording, the replay and the CLI, with a
+    degree axis on the right; every legend sits outside the plotting area."""
     t = series.get_column("t_s").to_numpy()
     x = series.get_column("p2_x_m").cast(pl.Float64).to_numpy()
     y = series.get_column("p2_y_m").cast(pl.Float64).to_numpy()
     s = series.get_column("s_rad").cast(pl.Float64).to_numpy()
     motion = series.get_column("motion").fill_null(-1).to_numpy()
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(9, 5.6), sharex=True)
+    events = []
+    for (label, tv), (colour, ls) in zip(times.items(), EVENT_STYLES):
+        if tv is not None:
+            events.append((f"{label}: {tv:.2f} s", colour, ls, tv))
+    events += [(label, c, ls, tv) for label, (c, ls, tv) in PAPER_EVENT_STYLE.items()]
     for ax in (a1, a2):
         _shade_motions(ax, t, motion)
-        for label, tv in times.items():
-            if tv is not None:
-                ax.axvline(tv, color="k", ls="--", lw=1)
-        for tv in (PAPER_T_D2_S, PAPER_T_S_NEG_S):
-            ax.axvline(tv, color="tab:purple", ls=":", lw=1)
+        for _, colour, ls, tv in events:
+            ax.axvline(tv, color=colour, ls=ls, lw=1.2)
         ax.grid(alpha=0.3)
-    a1.plot(t, x, color="tab:blue", label="x_P2")
-    a1.plot(t, y, color="tab:orange", label="y_P2")
+    a1.plot(t, x, color="#0072B2", label="x_P2")
+    a1.plot(t, y, color="#D55E00", label="y_P2")
     bound = -width_m / 2 + b_m
-    a1.axhline(bound, color="tab:red", lw=1.2, label=f"D2 bound y = -W/2 + b = {bound:.4f} m")
+    a1.axhline(bound, color="#D55E00", lw=1, ls=":", label=f"D2 bound y = -W/2 + b = {bound:.4f} m")
     a1.set_ylabel("P2, robot frame (m)")
-    a1.legend(fontsize=8, loc="upper right")
-    a2.plot(t, np.degrees(s), color="tab:green", label="S (Force-Angle)")
+    a2.plot(t, s, color="#009E73", label="S (Force-Angle)")
     a2.axhline(0.0, color="k", lw=1)
-    a2.set_ylabel("S (deg)")
+    a2.set_ylabel("S (rad)")
     a2.set_xlabel("t (s)")
-    ymax = a1.get_ylim()[1]
-    for label, tv in times.items():
-        if tv is not None:
-            a1.annotate(label, (tv, ymax), rotation=90, va="top", ha="right", fontsize=7)
-    handles = [plt.Rectangle((0, 0), 1, 1, color=c, alpha=0.6) for c in MOTION_COLORS.values()]
-    handles.append(plt.Line2D([0], [0], color="tab:purple", ls=":"))
-    a2.legend(handles + a2.get_legend_handles_labels()[0][:0],
-              ["no case (0)", "Motion 1", "Motion 2", "Motion 3", "paper: 4.5 s / 5.2 s"],
-              fontsize=7, loc="lower left", ncol=5)
+    deg = a2.secondary_yaxis("right", functions=(np.degrees, np.radians))
+    deg.set_ylabel("S (deg)")
     a1.set_title(title, fontsize=9)
+    handles, labels = a1.get_legend_handles_labels()
+    handles += a2.get_legend_handles_labels()[0]
+    labels += a2.get_legend_handles_labels()[1]
+    handles += [plt.Line2D([0], [0], color=c, ls=ls, lw=1.2) for _, c, ls, _ in events]
+    labels += [e[0] for e in events]
+    names = {0: "no motion (S undefined)", 1: "Motion 1", 2: "Motion 2", 3: "Motion 3"}
+    handles += [plt.Rectangle((0, 0), 1, 1, color=c, alpha=0.6) for c in MOTION_COLORS.values()]
+    labels += [names[m] for m in MOTION_COLORS]
+    fig.legend(handles, labels, loc="center left", bbox_to_anchor=(1.0, 0.5), fontsize=7,
+               frameon=False)
+    fig.tight_layout()
     return _png(fig)

@@ -360,7 +360,8 @@ def metrics_text(row: dict[str, Any]) -> str:
             continue
         v = row.get(name)
         if isinstance(v, float):
-            v = f"{v:.4g}"
+            # angles: radians, as recorded and named, with degrees beside (the figures' axes)
+            v = f"{v:.4g} ({math.degrees(v):.3g} deg)" if name.endswith("_rad") else f"{v:.4g}"
         lines.append(f"{name:28s} {v}")
     for k in motions.MOTIONS:  # the per-motion columns (m{k}_*), one line each
         if not row.get(f"m{k}_n_steps"):
