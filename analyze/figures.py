@@ -2,6 +2,8 @@
 
 - `fig9_png(counts)`: the paper's Fig. 9 — climbed vs not per initial offset, per
   strategy, with 95 % Wilson intervals, beside the paper's own reported result.
+- `fig9_rates_png(per_offset)`: the same as bars, one per (strategy, offset), for the
+  paper comparison that leads `climb paper`'s report.
 - `fig11_png(series, ...)`: the paper's Fig. 11 for one trial — x_P2, y_P2 (robot frame)
   with the D2 bound y = -W/2 + b, S with its zero line, motion phases shaded, entry
   times marked.
@@ -18,6 +20,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import polars as pl  # noqa: E402
 
+from climb.analyze.tables import STRATEGY, Y0  # noqa: E402
 from climb.config import PAPER_Y0_M  # noqa: E402
 
 STRATEGY_STYLE = {"baseline": ("tab:red", "o", "without strategy (baseline)"),
@@ -37,7 +40,7 @@ def _png(fig) -> bytes:
 
 def fig9_png(counts: pl.DataFrame) -> bytes:
     """`counts`: one row per (strategy, y0_m) with columns n_analysed, climbed, rate,
-    ci_low, ci_high (see `analyze.report.counts_table`)."""
+    ci_low, ci_high (see `analyze.tables.counts_table`)."""
     fig, (ax, axp) = plt.subplots(1, 2, figsize=(11, 3.8), sharey=True,
                                   gridspec_kw={"width_ratios": [3, 2]})
     strategies = [s for s in counts.get_column("strategy").unique().sort().to_list() if s is not None]
@@ -83,6 +86,37 @@ def fig9_png(counts: pl.DataFrame) -> bytes:
     axp.grid(alpha=0.3)
     axp.legend(fontsize=8, loc="center left")
     return _png(fig)
+
+
+def fig9_rates_png(per_offset: pl.DataFrame) -> bytes:
+    """Climbed trials per offset, both strategies, with the paper's fa result in the title.
+
+    `per_offset`: one row per (control.strategy, start.y0_m) with rate, ci_low, ci_high
+    (`analyze.paper.per_offset`)."""
+    off = per_offset
+    fig, ax = plt.subplots(figsize=(7.5, 3.2), dpi=110)
+    strategies = sorted(off[STRATEGY].unique().to_list())
+    width = 0.8 / max(1, len(strategies))
+    ys = sorted(off[Y0].unique().to_list())
+    for i, s in enumerate(strategies):
+        sub = off.filter(pl.col(STRATEGY) == s).sort(Y0)
+        xs = [ys.index(v) + (i - (len(strategies) - 1) / 2) * width for v in sub[Y0]]
+        rate = sub["rate"].to_numpy()
+        err = [rate - sub["ci_low"].to_numpy(), sub["ci_high"].to_numpy() - rate]
+        ax.bar(xs, rate, width=width, label=s, yerr=err, capsize=2)
+    ax.set_xticks(range(len(ys)), [f"{v:+.4f}" for v in ys], rotation=45, fontsize=7)
+    ax.set_xlabel("initial sphere offset y0 (m)")
+    ax.set_ylabel("climbed (fraction, 95 % CI)")
+    ax.set_ylim(0, 1.3)
+    ax.set_yticks([0, 0.25, 0.5, 0.75, 1.0])
+    ax.set_title("Fig. 9 reproduced: paper = fa climbed at all 9, baseline at 3 of 9",
+                 fontsize=9)
+    ax.legend(fontsize=8, ncol=len(strategies), loc="upper center")
+    fig.tight_layout()
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png")
+    plt.close(fig)
+    return buf.getvalue()
 
 
 def _shade_motions(ax, t: np.ndarray, motion: np.ndarray) -> None:

@@ -1,41 +1,38 @@
 """The batch report: trials table -> trials.parquet, trials.csv, summary.md, report.html,
 figures/*.png.
 
-    >>> from analyze.report import Section, write_report
+    >>> from climb.analyze.report import Section, write_report
     >>> write_report(trials, Path("data/report"),
     ...              extra_sections=[Section("Sensitivity", markdown="...", html="<p>...</p>",
     ...                                      figures={"heat_friction": png_bytes})])
 
-Tables and comparisons are pure functions of the trials DataFrame (`counts_table`,
-`paper_comparison`); figures come from `analyze.figures`. The only input read here is
+Tables and comparisons are pure functions of the trials DataFrame (`analyze.tables`,
+`analyze.paper`); figures come from `analyze.figures`. The only input read here is
 each Fig. 11 trial's own recording (its time series). report.html is one self-contained
 file (figures embedded as base64 PNG, no external links needed) and every string that
-comes from a recording is escaped with html.escape.
+comes from a recording is escaped with html.escape. `put_up_front` inserts a section
+right after the title of a written report (the sweep's own section leads).
 """
 
 from __future__ import annotations
 
 import base64
 import html
-import math
+import re
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 import polars as pl
 
 from climb.analyze import figures, motions
 from climb.analyze.metrics import trial_series
-from climb.analyze.stats import wilson_interval
-from climb.config import PAPER_Y0_M
+from climb.analyze.paper import FIG11_STRATEGY, FIG11_Y0_M, agreement_rows, d2_time, select_fig11
+from climb.analyze.tables import (cells, counts_table, failure_modes_table, html_table,
+                                  markdown_table, strategy_totals)
 from climb.errors import AnalyzeError
 from climb.trialfile import read_trial
-
-FIG11_Y0_M = -0.1425
-FIG11_STRATEGY = "fa"
-#: How far (s) our Fig. 11 times may be from the paper's and still "agree".
-TIMING_TOLERANCE_S = 1.0
-MAX_FIG11 = 3
 
 
 @dataclass(frozen=True)
@@ -53,184 +50,13 @@ class Section:
     figures: dict[str, bytes] = field(default_factory=dict)
 
 
-# ------------------------------------------------------------------ pure tables
-def counts_table(trials: pl.DataFrame) -> pl.DataFrame:
-    """Outcome counts per (strategy, y0_m), with the climbed rate and its 95 % Wilson CI.
-
-    Columns: strategy, y0_m, n_files, n_analysed (an outcome was decided), climbed,
-    slid, tipped, undecided (no outcome), not_ok (status != ok), rate, ci_low, ci_high.
-    """
-    return _outcome_counts(trials, ["strategy", "y0_m"])
-
-
-def _outcome_counts(trials: pl.DataFrame, by: list[str]) -> pl.DataFrame:
-    g = (trials.group_by(*by)
-         .agg(pl.len().alias("n_files"),
-              pl.col("outcome").is_not_null().sum().alias("n_analysed"),
-              (pl.col("outcome") == "climbed").sum().alias("climbed"),
-              (pl.col("outcome") == "slid").sum().alias("slid"),
-              (pl.col("outcome") == "tipped").sum().alias("tipped"),
-              pl.col("outcome").is_null().sum().alias("undecided"),
-              (pl.col("status") != "ok").sum().alias("not_ok"))
-         .sort(*by, nulls_last=True))
-    return _with_rates(g)
-
-
-def _with_rates(g: pl.DataFrame) -> pl.DataFrame:
-    ks = g.get_column("climbed").fill_null(0).to_list()
-    ns = g.get_column("n_analysed").fill_null(0).to_list()
-    cis = [wilson_interval(int(k), int(n)) for k, n in zip(ks, ns)]
-    return g.with_columns(
-        pl.Series("rate", [k / n if n else None for k, n in zip(ks, ns)], dtype=pl.Float64),
-        pl.Series("ci_low", [c[0] for c in cis], dtype=pl.Float64),
-        pl.Series("ci_high", [c[1] for c in cis], dtype=pl.Float64))
-
-
-def strategy_totals(trials: pl.DataFrame) -> pl.DataFrame:
-    """Counts per strategy over all offsets (same columns as `counts_table`, no y0_m)."""
-    return _outcome_counts(trials, ["strategy"])
-
-
-def failure_modes_table(trials: pl.DataFrame) -> pl.DataFrame:
-    """How the slid trials failed, per strategy."""
-    return (trials.filter(pl.col("outcome") == "slid")
-            .group_by("strategy", "failure_mode").agg(pl.len().alias("n"))
-            .sort("strategy", "failure_mode", nulls_last=True))
-
-
-def _offset_failed(counts: pl.DataFrame, strategy: str) -> dict[float, bool]:
-    """Offset -> True when most of its decided trials did not climb."""
-    sub = counts.filter((pl.col("strategy") == strategy) & (pl.col("n_analysed") > 0))
-    return {round(float(r["y0_m"]), 6): r["climbed"] * 2 < r["n_analysed"]
-            for r in sub.iter_rows(named=True) if r["y0_m"] is not None}
-
-
-def paper_comparison(trials: pl.DataFrame, fig11_rows: Sequence[dict[str, Any]] = (),
-                     tolerance_s: float = TIMING_TOLERANCE_S) -> list[dict[str, str]]:
-    """Rows (item, paper, ours, verdict) of where this reproduction agrees with the paper.
-
-    fig11_rows: trial rows (dicts) of the Fig. 11 trial(s); timings use their medians.
-    verdict: "agrees" | "disagrees" | "no data".
-    """
-    counts = counts_table(trials)
-    out: list[dict[str, str]] = []
-    paper = {round(v, 6) for v in PAPER_Y0_M}
-    fa = _offset_failed(counts, "fa")
-    if fa:
-        covered = sorted(o for o in fa if o in paper)
-        ok = [o for o in covered if not fa[o]]
-        sub = trials.filter((pl.col("strategy") == "fa") & pl.col("outcome").is_not_null())
-        k = int((sub.get_column("outcome") == "climbed").sum())
-        lo, hi = wilson_interval(k, sub.height)
-        ours = (f"climbed (majority) at {len(ok)} of {len(covered)} paper offsets tested; "
-                f"{k}/{sub.height} trials climbed (95 % CI {lo:.2f}-{hi:.2f})")
-        verdict = "agrees" if len(covered) == 9 and len(ok) == 9 and k == sub.height else \
-            ("disagrees" if len(ok) < len(covered) or k < sub.height else "no data")
-        if len(covered) < 9 and verdict != "disagrees":
-            verdict = "no data"
-            ours += " (not all nine offsets tested)"
-    else:
-        ours, verdict = "no fa trials with an outcome", "no data"
-    out.append({"item": "Fig. 9, with the strategy",
-                "paper": "climbed at all 9 offsets, 3/3 trials each", "ours": ours,
-                "verdict": verdict})
-    base = _offset_failed(counts, "baseline")
-    if base:
-        covered = sorted(o for o in base if o in paper)
-        failed = [o for o in covered if base[o]]
-        ours = (f"slid (majority) at {len(failed)} of {len(covered)} paper offsets tested"
-                + (f": {', '.join(f'{o:+.4f}' for o in failed)}" if failed else ""))
-        if len(covered) == 9:
-            verdict = "agrees" if len(failed) == 6 else "disagrees"
-        else:
-            verdict = "no data"
-            ours += " (not all nine offsets tested)"
-    else:
-        ours, verdict = "no baseline trials with an outcome", "no data"
-    out.append({"item": "Fig. 9, without the strategy (baseline)",
-                "paper": "slid at 6 of 9 offsets (which six: not in the text)", "ours": ours,
-                "verdict": verdict})
-    failed = trials.filter((pl.col("strategy") == "baseline")
-                           & pl.col("outcome").is_in(["slid", "tipped"]))
-    if failed.height:
-        reached = int(failed.get_column("t_enter_d1_d2_s").is_not_null().sum())
-        out.append({"item": "Fig. 9, baseline failures",
-                    "paper": "the sphere never reached the climbable region (D1 ∩ D2)",
-                    "ours": f"P2 reached D1 ∩ D2 in {reached} of {failed.height} failed "
-                            "baseline trial(s)",
-                    "verdict": "agrees" if reached == 0 else "disagrees"})
-    out.extend(_fig11_rows(fig11_rows, tolerance_s))
-    return out
-
-
-def _median(values: list[float | None]) -> float | None:
-    v = sorted(x for x in values if x is not None and math.isfinite(x))
-    if not v:
-        return None
-    m = len(v) // 2
-    return v[m] if len(v) % 2 else (v[m - 1] + v[m]) / 2
-
-
-def _d2_time(row: dict[str, Any]) -> float | None:
-    """The D2 entry to compare with the paper's 4.5 s: the one that led to S < 0, else the first."""
-    t = row.get("t_d2_before_s_negative_s")
-    return t if t is not None else row.get("t_enter_d2_s")
-
-
-def _fig11_rows(rows: Sequence[dict[str, Any]], tol: float) -> list[dict[str, str]]:
-    label = f"Fig. 11 ({FIG11_STRATEGY}, y0 = {FIG11_Y0_M})"
-    if not rows:
-        return [{"item": label, "paper": "D2 entry ~4.5 s, S < 0 ~5.2 s, then climbs over",
-                 "ours": "no such trial in this set", "verdict": "no data"}]
-    n = len(rows)
-    t_d2 = _median([_d2_time(r) for r in rows])
-    t_first = _median([r.get("t_enter_d2_s") for r in rows])
-    t_neg = _median([r.get("t_s_negative_s") for r in rows])
-    climbed = sum(1 for r in rows if r.get("outcome") == "climbed")
-
-    def timing(t: float | None, ref: float) -> tuple[str, str]:
-        if t is None:
-            return "never", "disagrees"
-        return f"{t:.2f} s", "agrees" if abs(t - ref) <= tol else "disagrees"
-
-    s1, v1 = timing(t_d2, figures.PAPER_T_D2_S)
-    s2, v2 = timing(t_neg, figures.PAPER_T_S_NEG_S)
-    first = "" if t_first is None else f" (first time in D2: {t_first:.2f} s)"
-    order_ok = t_d2 is not None and t_neg is not None and t_d2 <= t_neg
-    return [
-        {"item": f"{label}: P2 enters D2", "paper": "near t = 4.5 s (then Motion 2)",
-         "ours": f"{s1}{first}, median of {n} trial(s)", "verdict": v1},
-        {"item": f"{label}: S < 0", "paper": "near t = 5.2 s (then Motion 3)",
-         "ours": f"{s2}, median of {n} trial(s)", "verdict": v2},
-        {"item": f"{label}: order and result",
-         "paper": "D2 entry, then S < 0, then climbs over",
-         "ours": f"D2 before S < 0: {'yes' if order_ok else 'no'}; climbed {climbed}/{n}",
-         "verdict": "agrees" if order_ok and climbed == n else "disagrees"},
-    ]
-
-
 # --------------------------------------------------------------------- rendering
-def _fmt(v: Any) -> str:
-    if v is None:
-        return ""
-    if isinstance(v, float):
-        return "" if math.isnan(v) else f"{v:.4g}"
-    return str(v)
-
-
 def _md_table(rows: list[dict[str, Any]], columns: Sequence[str]) -> str:
-    def cell(v: Any) -> str:
-        return _fmt(v).replace("|", "\\|").replace("\n", " ")
-    lines = ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
-    lines += ["| " + " | ".join(cell(r.get(c)) for c in columns) + " |" for r in rows]
-    return "\n".join(lines)
+    return markdown_table(columns, cells(rows, columns))
 
 
 def _html_table(rows: list[dict[str, Any]], columns: Sequence[str]) -> str:
-    head = "".join(f"<th>{html.escape(c)}</th>" for c in columns)
-    body = "".join("<tr>" + "".join(f"<td>{html.escape(_fmt(r.get(c)))}</td>" for c in columns)
-                   + "</tr>" for r in rows)
-    return f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
+    return html_table(columns, cells(rows, columns))
 
 
 def _ci_rows(df: pl.DataFrame) -> list[dict[str, Any]]:
@@ -268,15 +94,6 @@ def summary_table_text(trials: pl.DataFrame) -> str:
     return _md_table(_ci_rows(counts_table(trials)), COUNT_COLUMNS)
 
 
-def _select_fig11(trials: pl.DataFrame) -> pl.DataFrame:
-    if trials.height == 0:
-        return trials
-    sel = trials.filter((pl.col("strategy") == FIG11_STRATEGY)
-                        & ((pl.col("y0_m") - FIG11_Y0_M).abs() < 1e-6)
-                        & pl.col("status").is_in(["ok", "incomplete"]))
-    return sel.sort("seed", "file", nulls_last=True).head(MAX_FIG11)
-
-
 def write_report(trials: pl.DataFrame, out_dir: Path, *, title: str = "climb: trial analysis",
                  extra_sections: Sequence[Section] = (),
                  fig11_files: Sequence[str | Path] | None = None) -> Path:
@@ -303,7 +120,7 @@ def write_report(trials: pl.DataFrame, out_dir: Path, *, title: str = "climb: tr
     totals = strategy_totals(trials)
     figs: dict[str, bytes] = {"fig9_climbed_per_offset": figures.fig9_png(counts)}
     if fig11_files is None:
-        fig11 = _select_fig11(trials)
+        fig11 = select_fig11(trials)
     else:
         wanted = {str(f) for f in fig11_files}
         fig11 = trials.filter(pl.col("file").is_in(list(wanted)))
@@ -319,7 +136,7 @@ def write_report(trials: pl.DataFrame, out_dir: Path, *, title: str = "climb: tr
             continue
         width = row.get("robot.width_m") or 0.33
         b = row.get("control.region_b_m") or 0.0825
-        times = {"P2 in D2": _d2_time(row),
+        times = {"P2 in D2": d2_time(row),
                  "P2 in D1∩D2": row.get("t_enter_d1_d2_s"), "S < 0": row.get("t_s_negative_s"),
                  f"{row.get('outcome') or 'no outcome'}": row.get("t_outcome_s")}
         name = f"fig11_trial{i + 1}"
@@ -327,7 +144,7 @@ def write_report(trials: pl.DataFrame, out_dir: Path, *, title: str = "climb: tr
                f"seed {row.get('seed')}, outcome {row.get('outcome')}")
         figs[name] = figures.fig11_png(series, title=ttl, width_m=width, b_m=b, times=times)
         fig11_names.append(name)
-    comparison = paper_comparison(trials, fig11_rows)
+    comparison = agreement_rows(trials, fig11_rows)
 
     for sec in extra_sections:
         for name in sec.figures:
@@ -445,3 +262,45 @@ def _report_html(c: dict[str, Any], figs: dict[str, bytes]) -> str:
         parts += [_img(n, figs[n]) for n in sec.figures]
     parts.append("</body></html>")
     return "\n".join(parts)
+
+
+FRONT_BEGIN = "<!-- climb sweep: front matter -->"
+FRONT_END = "<!-- /climb sweep: front matter -->"
+
+
+def put_up_front(out_dir: Path, heading: str, markdown: str, html_body: str,
+                 figures: dict[str, bytes]) -> None:
+    """Insert a section right after the title of summary.md and report.html (which
+    `write_report` wrote), and write its figures to figures/NAME.png.
+
+    `markdown` links figures as ``figures/NAME.png``, `html_body` marks where each goes
+    with ``<!--fig:NAME-->`` (embedded as base64, as the report's own); figures not
+    placed are appended.
+
+    `write_report` appends extra sections at the end; the paper comparison must lead. The section is delimited by HTML comments, so re-running replaces it.
+    Where no title is found the section goes first.
+    """
+    fig_dir = out_dir / "figures"
+    fig_dir.mkdir(parents=True, exist_ok=True)
+    for name, png in figures.items():
+        (fig_dir / f"{name}.png").write_bytes(png)
+    md_block = "\n".join([FRONT_BEGIN, f"## {heading}", "", markdown, "",
+                          *(f"![{n}](figures/{n}.png)" for n in figures
+                            if f"(figures/{n}.png)" not in markdown), FRONT_END, ""])
+    for name, png in figures.items():  # self-contained HTML: embed at <!--fig:NAME-->
+        img = _img(name, png)
+        marker = f"<!--fig:{name}-->"
+        html_body = html_body.replace(marker, img) if marker in html_body else html_body + img
+    html_block = f"{FRONT_BEGIN}<h2>{html.escape(heading)}</h2>{html_body}{FRONT_END}"
+    strip = re.compile(re.escape(FRONT_BEGIN) + ".*?" + re.escape(FRONT_END) + "\n?", re.S)
+    md_path, html_path = out_dir / "summary.md", out_dir / "report.html"
+    if md_path.exists():
+        text = strip.sub("", md_path.read_text(encoding="utf-8"))
+        m = re.search(r"^# .*\n(\n[^#\n].*\n)?", text, re.M)
+        at = m.end() if m else 0
+        md_path.write_text(text[:at] + "\n" + md_block + text[at:], encoding="utf-8")
+    if html_path.exists():
+        text = strip.sub("", html_path.read_text(encoding="utf-8"))
+        m = re.search(r"</h1>(<p>[^<]*</p>)?", text)
+        at = m.end() if m else (text.find("<body>") + len("<body>") if "<body>" in text else 0)
+        html_path.write_text(text[:at] + html_block + text[at:], encoding="utf-8")

@@ -1,8 +1,12 @@
-"""Small statistics for success rates: the Wilson score interval."""
+"""Small statistics for the reports: the Wilson score interval, paired comparisons
+(Newcombe's interval, the exact McNemar test), medians and cluster-bootstrap means.
+
+Pure functions on counts and arrays, tested against published and hand values."""
 
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 
 
 def wilson_interval(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
@@ -49,3 +53,62 @@ def pooled_mean_interval(sums, weights, n_boot: int = 2000, seed: int = 0,
     boot = s[idx].sum(axis=1) / w[idx].sum(axis=1)
     a = (1 - level) / 2
     return mean, float(np.quantile(boot, a)), float(np.quantile(boot, 1 - a))
+
+
+def median(values: Iterable[float | None]) -> float | None:
+    """Median of the finite values (None and NaN dropped); None without any."""
+    v = sorted(x for x in values if x is not None and math.isfinite(x))
+    if not v:
+        return None
+    m = len(v) // 2
+    return v[m] if len(v) % 2 else 0.5 * (v[m - 1] + v[m])
+
+
+def mcnemar_exact(b: int, c: int) -> float:
+    """Two-sided exact McNemar p-value for `b` and `c` discordant pairs: the binomial test
+    of min(b, c) successes out of b + c at p = 1/2, doubled and capped at 1. b = c = 0 ->
+    1.0 (no evidence either way)."""
+    if b < 0 or c < 0:
+        raise ValueError(f"mcnemar_exact: counts must be >= 0, got b={b}, c={c}")
+    n = b + c
+    if n == 0:
+        return 1.0
+    k = min(b, c)
+    tail = sum(math.comb(n, i) for i in range(k + 1)) / 2 ** n
+    return min(1.0, 2.0 * tail)
+
+
+def paired_difference_ci(both: int, only_a: int, only_b: int, neither: int,
+                         z: float = 1.96) -> tuple[float, float, float]:
+    """Difference of paired success rates p_A - p_B = (only_a - only_b) / n with Newcombe's
+    square-and-add (hybrid score) interval for paired data (Newcombe 1998, Stat. Med. 17,
+    2635; method 10, with its continuity-corrected correlation estimate), built on the
+    Wilson intervals at `z`. Returns (estimate, low, high), fractions; n = 0 -> (0, -1, 1)."""
+    for v in (both, only_a, only_b, neither):
+        if v < 0:
+            raise ValueError("paired_difference_ci: counts must be >= 0")
+    n = both + only_a + only_b + neither
+    if n == 0:
+        return 0.0, -1.0, 1.0
+    k_a, k_b = both + only_a, both + only_b
+    p_a, p_b = k_a / n, k_b / n
+    est = p_a - p_b
+    l_a, u_a = wilson_interval(k_a, n, z)
+    l_b, u_b = wilson_interval(k_b, n, z)
+    fail_a, fail_b = n - k_a, n - k_b
+    if 0 in (k_a, fail_a, k_b, fail_b):
+        phi = 0.0
+    else:
+        prod = k_a * fail_a * k_b * fail_b
+        cross = both * neither - only_a * only_b
+        if cross > n / 2:
+            phi = (cross - n / 2) / math.sqrt(prod)
+        elif cross >= 0:
+            phi = 0.0
+        else:
+            phi = cross / math.sqrt(prod)
+    da, db = p_a - l_a, u_b - p_b
+    low = est - math.sqrt(max(0.0, da * da + db * db - 2 * phi * da * db))
+    ua, lb = u_a - p_a, p_b - l_b
+    high = est + math.sqrt(max(0.0, lb * lb + ua * ua - 2 * phi * lb * ua))
+    return est, max(-1.0, low), min(1.0, high)

@@ -26,7 +26,7 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
 from climb.sweep.backends import LocalBackend  # noqa: E402
-from climb.sweep.paper import paper_experiment  # noqa: E402
+from climb.sweep.experiment import paper_experiment  # noqa: E402
 from climb.sweep.runner import run_sweep  # noqa: E402
 
 

@@ -1,11 +1,13 @@
-"""After the trials: analyse the sweep's recordings and write its report.
+"""After the trials: analyse the sweep's recordings and write its report (all by analyze/).
 
 `analyze_sweep` / `analyze_paper`: analyze/'s `analyze_paths` over exactly the
 experiment's recordings (not whatever else is in the folder), then make sure every swept
 field is a column (analyze/ adds every config field as a dotted-path column; a row it
 could not read gets the value from the experiment's own config by trial id), then
-`analyze.report.write_report` with the sweep's own section first: the paper comparison
-(Fig. 9 / Fig. 11) or the heat maps.
+`analyze.report.write_report` with the sweep's own section first
+(`analyze.report.put_up_front`): the paper comparison (`analyze.paper`), the benchmark
+(`analyze.benchmark_tables`) or the heat maps (`analyze.heatmaps`), after the engines
+(`analyze.engine_tables`) or scenarios (`analyze.scenario_tables`) side by side.
 """
 
 from __future__ import annotations
@@ -17,10 +19,17 @@ from typing import Any
 
 import polars as pl
 
+from climb.analyze.batch import analyze_paths
+from climb.analyze.benchmark_tables import benchmark_section
+from climb.analyze.engine_tables import engine_comparison
+from climb.analyze.heatmaps import heat_map_markdown, heat_maps
+from climb.analyze.paper import paper_section
+from climb.analyze.report import put_up_front, write_report
+from climb.analyze.scenario_tables import scenario_comparison
+from climb.analyze.tables import STRATEGY, fmt_rate, success_table
+from climb.config import field_value
 from climb.errors import SweepError
 from climb.sweep.experiment import Experiment
-from climb.sweep.heatmap import base_value, heat_map_markdown, heat_maps
-from climb.sweep.tables import STRATEGY, fmt_rate, success_table
 
 
 @dataclass(frozen=True)
@@ -37,7 +46,7 @@ def swept_columns(trials: pl.DataFrame, experiment: Experiment) -> pl.DataFrame:
     fields = list(dict.fromkeys(["control.strategy", "start.y0_m", "seed",
                                  *experiment.swept_fields]))
     own = pl.DataFrame([{"trial_id": c.trial_id,
-                         **{f"__{f}": base_value(c, f) for f in fields}}
+                         **{f"__{f}": field_value(c, f) for f in fields}}
                         for c in experiment.configs])
     out = trials.join(own, on="trial_id", how="left")
     for f in fields:
@@ -58,65 +67,13 @@ def swept_columns(trials: pl.DataFrame, experiment: Experiment) -> pl.DataFrame:
 def _analyze(experiment: Experiment, paths: list[Path], workers: int | None) -> pl.DataFrame:
     if not paths:
         raise SweepError(f"sweep {experiment.name!r}: no finished recordings to analyse")
-    from climb.analyze.batch import analyze_paths
-
     return swept_columns(analyze_paths(paths, workers=workers), experiment)
 
 
-def _write(trials: pl.DataFrame, out_dir: Path, title: str, sections: list[Any]) -> Path:
-    """analyze/'s report (trials.parquet, trials.csv, summary.md, report.html, figures/)
-    with our sections appended; returns report.html."""
-    from climb.analyze.report import write_report
-
-    return Path(write_report(trials, out_dir, title=title, extra_sections=sections))
-
-
-FRONT_BEGIN = "<!-- climb sweep: front matter -->"
-FRONT_END = "<!-- /climb sweep: front matter -->"
-
-
-def put_up_front(out_dir: Path, heading: str, markdown: str, html_body: str,
-                 figures: dict[str, bytes]) -> None:
-    """Insert a section right after the title of summary.md and report.html (which
-    analyze/ wrote), and write its figures to figures/NAME.png.
-
-    `markdown` links figures as ``figures/NAME.png``, `html_body` marks where each goes
-    with ``<!--fig:NAME-->`` (embedded as base64, as analyze/'s report does); figures not
-    placed are appended.
-
-    analyze/'s `write_report` appends extra sections at the end; the paper comparison
-    must lead. The section is delimited by HTML comments, so re-running replaces it.
-    Where no title is found the section goes first.
-    """
-    import base64
-    import html as html_mod
-    import re
-
-    fig_dir = out_dir / "figures"
-    fig_dir.mkdir(parents=True, exist_ok=True)
-    for name, png in figures.items():
-        (fig_dir / f"{name}.png").write_bytes(png)
-    md_block = "\n".join([FRONT_BEGIN, f"## {heading}", "", markdown, "",
-                          *(f"![{n}](figures/{n}.png)" for n in figures
-                            if f"(figures/{n}.png)" not in markdown), FRONT_END, ""])
-    for name, png in figures.items():  # self-contained HTML: embed at <!--fig:NAME-->
-        img = (f'<figure><img alt="{html_mod.escape(name)}" src="data:image/png;base64,'
-               f'{base64.b64encode(png).decode("ascii")}"></figure>')
-        marker = f"<!--fig:{name}-->"
-        html_body = html_body.replace(marker, img) if marker in html_body else html_body + img
-    html_block = f"{FRONT_BEGIN}<h2>{html_mod.escape(heading)}</h2>{html_body}{FRONT_END}"
-    strip = re.compile(re.escape(FRONT_BEGIN) + ".*?" + re.escape(FRONT_END) + "\n?", re.S)
-    md_path, html_path = out_dir / "summary.md", out_dir / "report.html"
-    if md_path.exists():
-        text = strip.sub("", md_path.read_text(encoding="utf-8"))
-        m = re.search(r"^# .*\n(\n[^#\n].*\n)?", text, re.M)
-        at = m.end() if m else 0
-        md_path.write_text(text[:at] + "\n" + md_block + text[at:], encoding="utf-8")
-    if html_path.exists():
-        text = strip.sub("", html_path.read_text(encoding="utf-8"))
-        m = re.search(r"</h1>(<p>[^<]*</p>)?", text)
-        at = m.end() if m else (text.find("<body>") + len("<body>") if "<body>" in text else 0)
-        html_path.write_text(text[:at] + html_block + text[at:], encoding="utf-8")
+def _write(trials: pl.DataFrame, out_dir: Path, title: str) -> Path:
+    """analyze/'s report (trials.parquet, trials.csv, summary.md, report.html, figures/);
+    returns report.html."""
+    return Path(write_report(trials, out_dir, title=title))
 
 
 def strategy_lines(trials: pl.DataFrame) -> list[str]:
@@ -128,15 +85,13 @@ def strategy_lines(trials: pl.DataFrame) -> list[str]:
 def analyze_sweep(experiment: Experiment, paths: list[Path], out_dir: Path,
                   workers: int | None = None) -> SweepAnalysis:
     """Analyse a sweep; its report leads with the heat maps of the swept parameters, or,
-    for an experiment with [random] worlds, with the benchmark (sweep/benchmark.py)."""
+    for an experiment with [random] worlds, with the benchmark (analyze/benchmark_tables.py)."""
     t0 = time.monotonic()
     trials = _analyze(experiment, paths, workers)
     if experiment.random is not None:
-        from climb.sweep.benchmark import benchmark_section
-
         header = (f"Experiment {experiment.name!r} ({experiment.source}): {len(experiment)} trials. "
                   f"{experiment.description}")
-        report = _write(trials, out_dir, f"climb sweep: {experiment.name}", [])
+        report = _write(trials, out_dir, f"climb sweep: {experiment.name}")
         md, html, figures, lines = benchmark_section(
             trials, experiment.sampled_fields, experiment.random.samples, header)
         put_up_front(out_dir, "Benchmark: strategies on the same random worlds", md, html, figures)
@@ -145,19 +100,15 @@ def analyze_sweep(experiment: Experiment, paths: list[Path], out_dir: Path,
     maps = heat_maps(trials, experiment)
     header = (f"Experiment {experiment.name!r} ({experiment.source}): {len(experiment)} trials, "
               f"swept {', '.join(experiment.swept_fields)}. {experiment.description}")
-    report = _write(trials, out_dir, f"climb sweep: {experiment.name}", [])
+    report = _write(trials, out_dir, f"climb sweep: {experiment.name}")
     md, html, figures = heat_map_markdown(maps, header)
     heading = "Success rate over the swept parameters (heat maps)"
     if "physics.engine" in experiment.swept_fields and "physics.engine" in trials.columns:
-        from climb.sweep.engines import engine_comparison
-
         emd, ehtml = engine_comparison(trials, experiment)
         md, html, figures = heat_map_markdown(maps, "")
         md, html = f"{header}\n\n{emd}\n\n{md}", f"<p>{header}</p>{ehtml}{html}"
         heading = "The engines side by side (pybullet, MuJoCo), then the heat maps"
     if "scenario" in experiment.swept_fields and "scenario" in trials.columns:
-        from climb.sweep.scenarios import scenario_comparison
-
         smd, shtml = scenario_comparison(trials, experiment)
         md, html, figures = heat_map_markdown(maps, "")
         md, html = f"{header}\n\n{smd}\n\n{md}", f"<p>{header}</p>{shtml}{html}"
@@ -170,13 +121,11 @@ def analyze_sweep(experiment: Experiment, paths: list[Path], out_dir: Path,
 def analyze_paper(experiment: Experiment, paths: list[Path], out_dir: Path,
                   workers: int | None = None) -> SweepAnalysis:
     """Analyse the paper's grid; its report leads with the Fig. 9 / Fig. 11 comparison."""
-    from climb.sweep.paper import paper_comparison
-
     t0 = time.monotonic()
     trials = _analyze(experiment, paths, workers)
     by_id: dict[str, Any] = {p.name.rsplit("_", 1)[-1].removesuffix(".mcap"): p for p in paths}
-    comp = paper_comparison(trials, by_id)
-    report = _write(trials, out_dir, "climb paper: the paper's experiment reproduced", [])
+    comp = paper_section(trials, by_id)
+    report = _write(trials, out_dir, "climb paper: the paper's experiment reproduced")
     put_up_front(out_dir, "Comparison with the paper (Fig. 9, Fig. 11)", comp.markdown,
                  comp.html, comp.figures)
     return SweepAnalysis(trials, report, "\n".join(comp.counts), time.monotonic() - t0)

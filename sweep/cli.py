@@ -151,7 +151,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def cmd_paper(args: argparse.Namespace) -> int:
-    from climb.sweep.paper import paper_experiment
+    from climb.sweep.experiment import paper_experiment
 
     t0 = time.monotonic()
     experiment = paper_experiment(parse_set(args.set_))

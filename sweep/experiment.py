@@ -63,15 +63,19 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from climb.config import TrialConfig, apply_scenario, field_paths, find_scenario, load_toml
+from climb.config import PAPER_Y0_M, TrialConfig, apply_scenario, field_paths, find_scenario, load_toml
 from climb.errors import ConfigError, SweepError
 
 TOP_LEVEL_KEYS = ("name", "description", "base", "grid", "random")
 DISTRIBUTIONS = ("uniform", "choice", "normal")
 
-#: Fields that index a trial rather than describe a modelling choice: the heat maps put
-#: y0 on one axis and draw one panel per strategy; seeds are the repetitions.
-INDEX_FIELDS = ("control.strategy", "start.y0_m", "seed")
+#: The paper's Fig. 9 grid: 9 offsets x seeds 0, 1, 2 x {baseline, fa} = 54 trials on the
+#: default config (= data/experiments/paper.toml).
+PAPER_GRID: dict[str, list[Any]] = {
+    "control.strategy": ["baseline", "fa"],
+    "start.y0_m": list(PAPER_Y0_M),
+    "seed": [0, 1, 2],
+}
 
 
 @dataclass(frozen=True)
@@ -427,3 +431,12 @@ def experiment_from_grid(name: str, grid: dict[str, list[Any]], *,
     grids = [_check_grid(grid, "grid", source)]
     return Experiment(name=name, source=source, base=base, grids=tuple(grids),
                       configs=expand(base, grids, source), description=description)
+
+
+def paper_experiment(base_overrides: dict[str, Any] | None = None) -> Experiment:
+    """The paper's 54 trials (`PAPER_GRID`, optionally on a modified base config)."""
+    return experiment_from_dict(
+        {"name": "paper",
+         "description": "The paper's Fig. 9 grid: 9 offsets x 3 seeded trials x "
+                        "{baseline, fa}, default config.",
+         "grid": PAPER_GRID}, "climb paper", base_overrides)

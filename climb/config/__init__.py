@@ -6,7 +6,7 @@
 - `climb.config.scenarios`: scenario files laid over a config.
 """
 
-from climb.config.loading import field_paths, load_config, load_toml
+from climb.config.loading import field_paths, field_value, load_config, load_toml
 from climb.config.scenarios import SCENARIO_DIRS, apply_scenario, find_scenario
 from climb.config.sections import (
     PAPER_Y0_M,
@@ -26,5 +26,5 @@ from climb.config.sections import (
 __all__ = [
     "PAPER_Y0_M", "SCENARIO_DIRS", "STRATEGIES", "ControlConfig", "GroundConfig", "MujocoConfig",
     "ObstacleConfig", "PhysicsConfig", "RobotConfig", "SenseConfig", "SphereConfig", "StartConfig",
-    "TrialConfig", "apply_scenario", "field_paths", "find_scenario", "load_config", "load_toml",
+    "TrialConfig", "apply_scenario", "field_paths", "field_value", "find_scenario", "load_config", "load_toml",
 ]

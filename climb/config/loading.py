@@ -78,6 +78,14 @@ def field_paths(cls: type = TrialConfig, prefix: str = "") -> list[str]:
     return out
 
 
+def field_value(cfg: TrialConfig, path: str) -> Any:
+    """The value of dotted field `path` in `cfg` (``field_value(cfg, "robot.length_m")``)."""
+    node: Any = cfg.to_dict()
+    for part in path.split("."):
+        node = node[part]
+    return node
+
+
 def load_toml(path: str | Path) -> dict[str, Any]:
     p = Path(path)
     try:

@@ -7,7 +7,9 @@ import pytest
 
 from climb.analyze.batch import analyze_paths, rows_to_frame
 from climb.analyze.metrics import empty_row
-from climb.analyze.report import Section, counts_table, paper_comparison, write_report
+from climb.analyze.paper import agreement_rows
+from climb.analyze.report import FRONT_BEGIN, Section, put_up_front, write_report
+from climb.analyze.tables import counts_table
 from climb.config import PAPER_Y0_M, TrialConfig
 from tests.synthetic import scenario, write_trial
 
@@ -87,24 +89,24 @@ def _rows(strategy, outcomes_by_offset):
     return rows
 
 
-def test_paper_comparison_fig9_verdicts():
+def test_agreement_rows_fig9_verdicts():
     fa_all = _rows("fa", {y: ["climbed"] * 3 for y in PAPER_Y0_M})
     six_fail = {y: (["slid"] * 3 if i < 6 else ["climbed"] * 3) for i, y in enumerate(PAPER_Y0_M)}
     five_fail = {y: (["slid"] * 3 if i < 5 else ["climbed"] * 3) for i, y in enumerate(PAPER_Y0_M)}
-    comp = paper_comparison(rows_to_frame(fa_all + _rows("baseline", six_fail)))
+    comp = agreement_rows(rows_to_frame(fa_all + _rows("baseline", six_fail)))
     assert comp[0]["verdict"] == "agrees" and comp[1]["verdict"] == "agrees"
-    comp = paper_comparison(rows_to_frame(fa_all[:-1] + _rows("fa", {0.0: ["slid"]})
+    comp = agreement_rows(rows_to_frame(fa_all[:-1] + _rows("fa", {0.0: ["slid"]})
                                           + _rows("baseline", five_fail)))
     assert comp[0]["verdict"] == "disagrees" and comp[1]["verdict"] == "disagrees"
-    comp = paper_comparison(rows_to_frame(_rows("fa", {-0.1425: ["climbed"]})))
+    comp = agreement_rows(rows_to_frame(_rows("fa", {-0.1425: ["climbed"]})))
     assert comp[0]["verdict"] == "no data" and comp[1]["verdict"] == "no data"
 
 
-def test_paper_comparison_fig11_timing():
+def test_agreement_rows_fig11_timing():
     r = empty_row("x.mcap")
     r.update(strategy="fa", y0_m=-0.1425, status="ok", outcome="climbed",
              t_enter_d2_s=0.0, t_d2_before_s_negative_s=4.2, t_s_negative_s=6.5)
-    comp = {c["item"].split(": ")[-1]: c for c in paper_comparison(rows_to_frame([r]), [r])}
+    comp = {c["item"].split(": ")[-1]: c for c in agreement_rows(rows_to_frame([r]), [r])}
     assert comp["P2 enters D2"]["verdict"] == "agrees"      # 4.2 within 1 s of 4.5
     assert comp["S < 0"]["verdict"] == "disagrees"          # 6.5 vs 5.2
     assert comp["order and result"]["verdict"] == "agrees"
@@ -126,7 +128,7 @@ def test_empty_set_still_writes_a_report(tmp_path):
 def test_baseline_failures_reaching_d1_d2_disagree_with_the_paper():
     r = empty_row("b.mcap")
     r.update(strategy="baseline", y0_m=0.0, status="ok", outcome="slid", t_enter_d1_d2_s=2.0)
-    comp = {c["item"]: c for c in paper_comparison(rows_to_frame([r]))}
+    comp = {c["item"]: c for c in agreement_rows(rows_to_frame([r]))}
     assert comp["Fig. 9, baseline failures"]["verdict"] == "disagrees"
 
 
@@ -134,6 +136,23 @@ def test_fig11_d2_time_zero_is_used_not_skipped():
     r = empty_row("x.mcap")
     r.update(strategy="fa", y0_m=-0.1425, status="ok", outcome="climbed",
              t_enter_d2_s=3.0, t_d2_before_s_negative_s=0.0, t_s_negative_s=5.0)
-    comp = {c["item"].split(": ")[-1]: c for c in paper_comparison(rows_to_frame([r]), [r])}
+    comp = {c["item"].split(": ")[-1]: c for c in agreement_rows(rows_to_frame([r]), [r])}
     assert comp["P2 enters D2"]["ours"].startswith("0.00 s")
     assert comp["P2 enters D2"]["verdict"] == "disagrees"
+
+
+def test_front_matter_goes_right_after_the_title_and_is_replaced_on_rerun(tmp_path):
+    (tmp_path / "summary.md").write_text("# Title\n\n3 recording(s).\n\n## Outcomes\n\nx\n")
+    (tmp_path / "report.html").write_text("<html><body><h1>T</h1><p>3 recording(s).</p>"
+                                          "<h2>Outcomes</h2></body></html>")
+    for _ in range(2):
+        put_up_front(tmp_path, "Paper", "table here ![f](figures/f.png)", "<p>t</p><!--fig:f-->",
+                     {"f": b"\x89PNG fake"})
+    md = (tmp_path / "summary.md").read_text()
+    assert md.count(FRONT_BEGIN) == 1
+    assert md.index("## Paper") < md.index("## Outcomes") and md.index("# Title") < md.index("## Paper")
+    assert md.count("figures/f.png") == 1
+    html = (tmp_path / "report.html").read_text()
+    assert html.count("<h2>Paper</h2>") == 1 and html.index("<h2>Paper</h2>") < html.index("Outcomes")
+    assert "data:image/png;base64," in html and "<!--fig:f-->" not in html
+    assert (tmp_path / "figures" / "f.png").read_bytes() == b"\x89PNG fake"

@@ -1,6 +1,6 @@
 import pytest
 
-from climb.analyze.stats import wilson_interval
+from climb.analyze.stats import mcnemar_exact, median, paired_difference_ci, wilson_interval
 
 
 @pytest.mark.parametrize("k,n,low,high", [
@@ -27,3 +27,44 @@ def test_wilson_no_data_and_bad_input():
     assert wilson_interval(0, 0) == (0.0, 1.0)
     with pytest.raises(ValueError):
         wilson_interval(4, 3)
+
+
+def test_wilson_matches_the_textbook_values():
+    lo, hi = wilson_interval(3, 3)
+    assert lo == pytest.approx(0.4385, abs=1e-3) and hi == pytest.approx(1.0)
+    lo, hi = wilson_interval(2, 3)
+    assert (lo, hi) == pytest.approx((0.2077, 0.9385), abs=1e-3)
+    assert wilson_interval(0, 0) == (0.0, 1.0)
+    with pytest.raises(ValueError):
+        wilson_interval(4, 3)
+
+
+def test_mcnemar_exact_hand_values():
+    # 6 vs 16 discordant: 2 * sum_{k<=6} C(22, k) / 2^22 = 2 * 110056 / 4194304
+    assert mcnemar_exact(6, 16) == pytest.approx(2 * 110056 / 2 ** 22)
+    assert mcnemar_exact(16, 6) == mcnemar_exact(6, 16)
+    assert mcnemar_exact(0, 5) == pytest.approx(2 / 32)          # 2 * (1/2)^5
+    assert mcnemar_exact(3, 3) == 1.0 and mcnemar_exact(0, 0) == 1.0
+    assert mcnemar_exact(0, 1) == 1.0                            # 2 * 1/2
+
+
+def test_newcombe_paired_interval_published_example():
+    # Fagerland, Lydersen & Laake, Statistical Analysis of Contingency Tables (2017),
+    # ch. 8, Cavo et al. (2012): [[59, 6], [16, 80]] -> -0.0621 (-0.1186 to -0.0046)
+    est, lo, hi = paired_difference_ci(59, 6, 16, 80)
+    assert (round(est, 4), round(lo, 4), round(hi, 4)) == (-0.0621, -0.1186, -0.0046)
+
+
+def test_newcombe_paired_interval_properties():
+    est, lo, hi = paired_difference_ci(10, 0, 0, 10)
+    assert est == 0 and lo < 0 < hi
+    est, lo, hi = paired_difference_ci(0, 20, 0, 0)              # A always, B never
+    assert est == 1.0 and 0 < lo < 1 and hi == pytest.approx(1.0)
+    a = paired_difference_ci(30, 12, 2, 56)
+    b = paired_difference_ci(30, 2, 12, 56)
+    assert a[0] == -b[0] and a[1] == pytest.approx(-b[2]) and a[2] == pytest.approx(-b[1])
+    assert paired_difference_ci(0, 0, 0, 0) == (0.0, -1.0, 1.0)
+
+
+def test_median():
+    assert median([3.0, 1.0, 2.0]) == 2.0 and median([4.0, 1.0]) == 2.5 and median([]) is None

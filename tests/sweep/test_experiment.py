@@ -100,7 +100,7 @@ def test_base_overrides_apply_before_the_grid():
 
 
 def test_shipped_paper_file_is_the_paper_grid():
-    from climb.sweep.paper import paper_experiment
+    from climb.sweep.experiment import paper_experiment
     exp = load_experiment(EXPERIMENTS / "paper.toml")
     assert len(exp) == 54
     assert sorted({c.start.y0_m for c in exp.configs}) == sorted(PAPER_Y0_M)

@@ -1,9 +1,9 @@
-"""The engines side-by-side section of the sweep report (sweep/engines.py), on a small
+"""The engines side-by-side section of the sweep report (analyze/engine_tables.py), on a small
 hand-made trials table: one column per engine, one-at-a-time slices, counts right."""
 
 import polars as pl
 
-from climb.sweep.engines import engine_comparison, engine_tables, parameter_slices
+from climb.analyze.engine_tables import engine_comparison, engine_tables, parameter_slices
 from climb.sweep.experiment import load_experiment
 
 

@@ -22,9 +22,10 @@ from typing import Any
 
 import polars as pl
 
-from climb.sweep.experiment import INDEX_FIELDS, Experiment
-from climb.sweep.heatmap import base_value
-from climb.sweep.tables import STRATEGY, Y0, fmt_rate, html_table, markdown_table, success_table, with_success
+from climb.analyze import motions
+from climb.analyze.tables import (INDEX_FIELDS, STRATEGY, Y0, SweptDesign, fmt_rate, fmt_value,
+                                  html_table, markdown_table, success_table, with_success)
+from climb.config import field_value
 
 ENGINE = "physics.engine"
 
@@ -35,24 +36,20 @@ def _engines(trials: pl.DataFrame) -> list[str]:
     return [e for e in order if e in present] + sorted(e for e in present if e not in order)
 
 
-def _label(v: Any) -> str:
-    return f"{v:g}" if isinstance(v, float) else str(v)
-
-
-def parameter_slices(trials: pl.DataFrame, experiment: Experiment) -> list[tuple[str, Any, pl.DataFrame]]:
+def parameter_slices(trials: pl.DataFrame, experiment: SweptDesign) -> list[tuple[str, Any, pl.DataFrame]]:
     """(field, value, rows) for every one-at-a-time setting; the base config first as ("base", "")."""
     fields = [f for f in experiment.swept_fields if f not in INDEX_FIELDS and f != ENGINE and f in trials.columns]
     base = trials
     for f in fields:
-        base = base.filter(pl.col(f) == base_value(experiment.base, f))
+        base = base.filter(pl.col(f) == field_value(experiment.base, f))
     out: list[tuple[str, Any, pl.DataFrame]] = [("base config", "", base)]
     for f in fields:
         rows = trials
         for other in fields:
             if other != f:
-                rows = rows.filter(pl.col(other) == base_value(experiment.base, other))
+                rows = rows.filter(pl.col(other) == field_value(experiment.base, other))
         for v in sorted(rows[f].unique().to_list()):
-            if v == base_value(experiment.base, f):
+            if v == field_value(experiment.base, f):
                 continue
             out.append((f, v, rows.filter(pl.col(f) == v)))
     return out
@@ -73,7 +70,7 @@ def _fmt(v: float | None, digits: int = 2) -> str:
     return f"{v:.{digits}f}"
 
 
-def engine_tables(trials: pl.DataFrame, experiment: Experiment) -> list[tuple[str, str, list[str], list[list[str]]]]:
+def engine_tables(trials: pl.DataFrame, experiment: SweptDesign) -> list[tuple[str, str, list[str], list[list[str]]]]:
     """(title, intro, header, rows) of every side-by-side table."""
     engines = _engines(trials)
     slices = parameter_slices(trials, experiment)
@@ -83,7 +80,7 @@ def engine_tables(trials: pl.DataFrame, experiment: Experiment) -> list[tuple[st
     rows = []
     for f, v, sub in slices:
         for key, cells in sorted(_rate_cells(sub, [STRATEGY], engines).items()):
-            rows.append([f if f == "base config" else f"{f} = {_label(v)}", key[0],
+            rows.append([f if f == "base config" else f"{f} = {fmt_value(v)}", key[0],
                          *(cells.get(e, "–") for e in engines)])
     tables.append(("Success per setting, engines side by side",
                    "Each swept parameter at each value, the others at the base config's value; all "
@@ -140,11 +137,7 @@ def engine_tables(trials: pl.DataFrame, experiment: Experiment) -> list[tuple[st
                    "sphere: analyze's median robot–sphere normal force over the final window (the "
                    "robot weighs 191.6 N); travel: XY displacement first to last sample.", header, rows))
     # 6. motions per engine (analyze.motions), base config
-    try:
-        from climb.analyze import motions
-    except ImportError:  # pragma: no cover - analyze without the motions table
-        motions = None
-    if motions is not None and "m1_n_steps" in base.columns:
+    if "m1_n_steps" in base.columns:
         table = motions.motions_table(base, by=(ENGINE, "strategy"))
         if table.height:
             cols = list(motions.SUMMARY_COLUMNS)
@@ -160,7 +153,7 @@ def engine_tables(trials: pl.DataFrame, experiment: Experiment) -> list[tuple[st
     return tables
 
 
-def engine_comparison(trials: pl.DataFrame, experiment: Experiment) -> tuple[str, str]:
+def engine_comparison(trials: pl.DataFrame, experiment: SweptDesign) -> tuple[str, str]:
     """(markdown, html) of the side-by-side section."""
     from html import escape
 

@@ -1,8 +1,8 @@
-"""The scenario section of the sweep report (sweep/scenarios.py), on a small trials table."""
+"""The scenario section of the sweep report (analyze/scenario_tables.py), on a small trials table."""
 
 import polars as pl
 
-from climb.sweep.scenarios import mechanism_table, scenario_comparison, scenario_tables
+from climb.analyze.scenario_tables import mechanism_table, scenario_comparison, scenario_tables
 
 
 def _trials():

@@ -16,19 +16,18 @@ experiment's order:
 
 from __future__ import annotations
 
-from typing import Any
-
 import polars as pl
 
 from climb.analyze.classify import SCENE_FAILURE_MODES as FAILURE_MODES
-from climb.sweep.tables import STRATEGY, fmt_rate, html_table, markdown_table, success_table, with_success
+from climb.analyze.tables import (STRATEGY, SweptDesign, fmt_rate, html_table, markdown_table,
+                                  success_table, with_success)
 
 SCENARIO = "scenario"
 SHORT = {"riding_sphere": "riding", "sphere_ahead": "ahead", "slid_sideways": "sideways",
          "stalled": "stalled", "other": "other", "carried_back": "carried back"}
 
 
-def scenario_order(trials: pl.DataFrame, experiment: Any = None) -> list[str]:
+def scenario_order(trials: pl.DataFrame, experiment: SweptDesign | None = None) -> list[str]:
     listed: list[str] = []
     if experiment is not None:
         for grid in experiment.grids:
@@ -43,7 +42,7 @@ def _strategies(trials: pl.DataFrame) -> list[str]:
     return [s for s in order if s in present] + sorted(s for s in present if s not in order)
 
 
-def scenario_tables(trials: pl.DataFrame, experiment: Any = None) -> tuple[list[str], list[list[str]],
+def scenario_tables(trials: pl.DataFrame, experiment: SweptDesign | None = None) -> tuple[list[str], list[list[str]],
                                                                             list[str], list[list[str]]]:
     """(success header, rows, endings header, rows) as strings."""
     scen = scenario_order(trials, experiment)
@@ -79,7 +78,7 @@ MECH = (("share_motion_0", "m0", "{:.0%}"), ("share_motion_1", "m1", "{:.0%}"), 
         ("max_tilt_rad", "max tilt deg", "deg"))
 
 
-def mechanism_table(trials: pl.DataFrame, experiment: Any = None) -> tuple[list[str], list[list[str]]]:
+def mechanism_table(trials: pl.DataFrame, experiment: SweptDesign | None = None) -> tuple[list[str], list[list[str]]]:
     import math
 
     head = ["scenario", "strategy"] + [m[1] for m in MECH]
@@ -103,7 +102,7 @@ def mechanism_table(trials: pl.DataFrame, experiment: Any = None) -> tuple[list[
     return head, rows
 
 
-def scenario_comparison(trials: pl.DataFrame, experiment: Any = None) -> tuple[str, str]:
+def scenario_comparison(trials: pl.DataFrame, experiment: SweptDesign | None = None) -> tuple[str, str]:
     """(markdown, html) of the section (module docstring)."""
     h1, r1, h2, r2 = scenario_tables(trials, experiment)
     intro = ("Success per scenario and strategy (analyze's outcome `climbed`: every obstacle in the "

@@ -1,54 +1,47 @@
-"""The paper's experiment and the comparison with its results (Fig. 9, Fig. 11).
+"""The paper's results and this reproduction's comparison with them (Fig. 9, Fig. 11).
 
-- `paper_experiment()`: 9 offsets (`climb.config.PAPER_Y0_M`) x seeds 0, 1, 2 x
-  {baseline, fa} = 54 trials on the default config (= data/experiments/paper.toml).
 - `fig9_counts(trials)`: per strategy, at how many offsets the robot climbed over. An
   offset counts as climbed when the majority of its trials (2 of 3) climbed; the columns
   also give "all trials climbed" and the trial-level success rate with its 95 % Wilson
   interval. The paper: baseline climbed at 3 of 9 offsets (slid at 6), fa at 9 of 9.
 - `fig11_rows(trials, paths)`: the fa trials at y0 = -0.1425 against the paper's time
   line (P2 enters D2 near 4.5 s, Motion 2 starts; S < 0 and Motion 3 near 5.2 s).
-- `paper_section(...)`: both as one report section (markdown, HTML, a figure).
+- `paper_section(trials, paths)`: both as one report section (markdown, HTML, a figure),
+  which `climb paper` puts first in its report.
+- `agreement_rows(trials, fig11_rows)`: the verdict table (item, paper, ours, verdict) of
+  every report (`analyze.report.write_report`, "Agreement with the paper").
 
 Outcomes are analyze/'s classification (column ``outcome``), never the recorder's.
 """
 
 from __future__ import annotations
 
-import io
 import json
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import polars as pl
 
+from climb.analyze.figures import PAPER_T_D2_S, PAPER_T_S_NEG_S, fig9_rates_png
+from climb.analyze.stats import median, wilson_interval
+from climb.analyze.tables import (SEED, STRATEGY, Y0, counts_table, fmt_rate, html_table,
+                                  markdown_table, success_table, with_success)
 from climb.config import PAPER_Y0_M
 from climb.trialfile import read_trial
-from climb.sweep.experiment import Experiment, experiment_from_dict
-from climb.sweep.tables import (SEED, STRATEGY, Y0, fmt_rate, html_table, markdown_table,
-                          success_table, with_success)
-
-PAPER_GRID: dict[str, list[Any]] = {
-    "control.strategy": ["baseline", "fa"],
-    "start.y0_m": list(PAPER_Y0_M),
-    "seed": [0, 1, 2],
-}
 
 #: Offsets (of 9) at which the paper's robot climbed over (Fig. 9).
 PAPER_OFFSETS_CLIMBED = {"baseline": 3, "fa": 9}
 #: The paper's Fig. 11 time line at y0 = -0.1425 with the strategy (s, approximate).
-PAPER_FIG11 = {"t_enter_d2_s": 4.5, "t_motion2_s": 4.5, "t_s_negative_s": 5.2, "t_motion3_s": 5.2}
+PAPER_FIG11 = {"t_enter_d2_s": PAPER_T_D2_S, "t_motion2_s": PAPER_T_D2_S,
+               "t_s_negative_s": PAPER_T_S_NEG_S, "t_motion3_s": PAPER_T_S_NEG_S}
 FIG11_Y0_M = -0.1425
-
-
-def paper_experiment(base_overrides: dict[str, Any] | None = None) -> Experiment:
-    """The paper's 54 trials (optionally on a modified base config)."""
-    return experiment_from_dict(
-        {"name": "paper",
-         "description": "The paper's Fig. 9 grid: 9 offsets x 3 seeded trials x "
-                        "{baseline, fa}, default config.",
-         "grid": PAPER_GRID}, "climb paper", base_overrides)
+FIG11_STRATEGY = "fa"
+#: How far (s) our Fig. 11 times may be from the paper's and still "agree".
+TIMING_TOLERANCE_S = 1.0
+#: At most this many Fig. 11 trials are drawn in a report.
+MAX_FIG11 = 3
 
 
 # --------------------------------------------------------------------------- Fig. 9
@@ -118,7 +111,7 @@ def motion_start_times(path: Path) -> dict[int, float | None]:
 
 def fig11_rows(trials: pl.DataFrame, paths: dict[str, Path]) -> list[dict[str, Any]]:
     """For each fa trial at y0 = -0.1425: the paper's Fig. 11 events, ours."""
-    sel = with_success(trials).filter((pl.col(STRATEGY) == "fa")
+    sel = with_success(trials).filter((pl.col(STRATEGY) == FIG11_STRATEGY)
                                       & ((pl.col(Y0) - FIG11_Y0_M).abs() < 1e-9)).sort(SEED)
     rows = []
     for r in sel.iter_rows(named=True):
@@ -148,40 +141,10 @@ def _fig11_table(rows: list[dict[str, Any]]) -> tuple[list[str], list[list[str]]
 
 
 # -------------------------------------------------------------------------- section
-def fig9_figure_png(trials: pl.DataFrame) -> bytes:
-    """Climbed trials per offset, both strategies, with the paper's fa result marked."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    off = per_offset(trials)
-    fig, ax = plt.subplots(figsize=(7.5, 3.2), dpi=110)
-    strategies = sorted(off[STRATEGY].unique().to_list())
-    width = 0.8 / max(1, len(strategies))
-    ys = sorted(off[Y0].unique().to_list())
-    for i, s in enumerate(strategies):
-        sub = off.filter(pl.col(STRATEGY) == s).sort(Y0)
-        xs = [ys.index(v) + (i - (len(strategies) - 1) / 2) * width for v in sub[Y0]]
-        rate = sub["rate"].to_numpy()
-        err = [rate - sub["ci_low"].to_numpy(), sub["ci_high"].to_numpy() - rate]
-        ax.bar(xs, rate, width=width, label=s, yerr=err, capsize=2)
-    ax.set_xticks(range(len(ys)), [f"{v:+.4f}" for v in ys], rotation=45, fontsize=7)
-    ax.set_xlabel("initial sphere offset y0 (m)")
-    ax.set_ylabel("climbed (fraction, 95 % CI)")
-    ax.set_ylim(0, 1.3)
-    ax.set_yticks([0, 0.25, 0.5, 0.75, 1.0])
-    ax.set_title("Fig. 9 reproduced: paper = fa climbed at all 9, baseline at 3 of 9",
-                 fontsize=9)
-    ax.legend(fontsize=8, ncol=len(strategies), loc="upper center")
-    fig.tight_layout()
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png")
-    plt.close(fig)
-    return buf.getvalue()
-
-
 @dataclass(frozen=True)
-class PaperComparison:
+class PaperSection:
+    """The paper comparison as a report section; `counts`: what `climb paper` prints."""
+
     markdown: str
     html: str
     figures: dict[str, bytes]
@@ -194,8 +157,6 @@ TIME_LIMITS_S = (5.0, 10.0, 15.0, 20.0)
 def climbed_within(trials: pl.DataFrame, limits_s: tuple[float, ...] = TIME_LIMITS_S) -> pl.DataFrame:
     """Per strategy and time limit T: trials that climbed at t_outcome_s <= T (the paper does
     not give its trial length, and a robot that rides the sphere may still climb later)."""
-    from climb.analyze.stats import wilson_interval
-
     rows = []
     for strategy in sorted(trials[STRATEGY].unique().to_list()):
         sub = trials.filter(pl.col(STRATEGY) == strategy)
@@ -218,7 +179,7 @@ def _within_table(trials: pl.DataFrame) -> tuple[list[str], list[list[str]]]:
     return head, rows
 
 
-def paper_comparison(trials: pl.DataFrame, paths: dict[str, Path]) -> PaperComparison:
+def paper_section(trials: pl.DataFrame, paths: dict[str, Path]) -> PaperSection:
     """Markdown/HTML of the Fig. 9 and Fig. 11 comparison, plus the Fig. 9 figure."""
     counts = counts_lines(trials)
     c = fig9_counts(trials)
@@ -253,4 +214,120 @@ def paper_comparison(trials: pl.DataFrame, paths: dict[str, Path]) -> PaperCompa
         "<h3>Climbed within a time limit</h3>", f"<p>{within_intro}</p>", html_table(hw, rw),
         "<h3>Fig. 11: y0 = -0.1425 m with the strategy</h3>", f"<p>{fig11_intro}</p>",
         html_table(h11, r11)])
-    return PaperComparison(md, html, {"paper_fig9": fig9_figure_png(trials)}, counts)
+    return PaperSection(md, html, {"paper_fig9": fig9_rates_png(per_offset(trials))}, counts)
+
+
+# -------------------------------------------------------------------------- agreement
+def _offset_failed(counts: pl.DataFrame, strategy: str) -> dict[float, bool]:
+    """Offset -> True when most of its decided trials did not climb."""
+    sub = counts.filter((pl.col("strategy") == strategy) & (pl.col("n_analysed") > 0))
+    return {round(float(r["y0_m"]), 6): r["climbed"] * 2 < r["n_analysed"]
+            for r in sub.iter_rows(named=True) if r["y0_m"] is not None}
+
+
+def agreement_rows(trials: pl.DataFrame, fig11_rows: Sequence[dict[str, Any]] = (),
+                   tolerance_s: float = TIMING_TOLERANCE_S) -> list[dict[str, str]]:
+    """Rows (item, paper, ours, verdict) of where this reproduction agrees with the paper.
+
+    Unlike `fig9_counts`, an offset's majority is taken over its decided trials only.
+
+    fig11_rows: trial rows (dicts) of the Fig. 11 trial(s); timings use their medians.
+    verdict: "agrees" | "disagrees" | "no data".
+    """
+    counts = counts_table(trials)
+    out: list[dict[str, str]] = []
+    paper = {round(v, 6) for v in PAPER_Y0_M}
+    fa = _offset_failed(counts, "fa")
+    if fa:
+        covered = sorted(o for o in fa if o in paper)
+        ok = [o for o in covered if not fa[o]]
+        sub = trials.filter((pl.col("strategy") == "fa") & pl.col("outcome").is_not_null())
+        k = int((sub.get_column("outcome") == "climbed").sum())
+        lo, hi = wilson_interval(k, sub.height)
+        ours = (f"climbed (majority) at {len(ok)} of {len(covered)} paper offsets tested; "
+                f"{k}/{sub.height} trials climbed (95 % CI {lo:.2f}-{hi:.2f})")
+        verdict = "agrees" if len(covered) == 9 and len(ok) == 9 and k == sub.height else \
+            ("disagrees" if len(ok) < len(covered) or k < sub.height else "no data")
+        if len(covered) < 9 and verdict != "disagrees":
+            verdict = "no data"
+            ours += " (not all nine offsets tested)"
+    else:
+        ours, verdict = "no fa trials with an outcome", "no data"
+    out.append({"item": "Fig. 9, with the strategy",
+                "paper": "climbed at all 9 offsets, 3/3 trials each", "ours": ours,
+                "verdict": verdict})
+    base = _offset_failed(counts, "baseline")
+    if base:
+        covered = sorted(o for o in base if o in paper)
+        failed = [o for o in covered if base[o]]
+        ours = (f"slid (majority) at {len(failed)} of {len(covered)} paper offsets tested"
+                + (f": {', '.join(f'{o:+.4f}' for o in failed)}" if failed else ""))
+        if len(covered) == 9:
+            verdict = "agrees" if len(failed) == 6 else "disagrees"
+        else:
+            verdict = "no data"
+            ours += " (not all nine offsets tested)"
+    else:
+        ours, verdict = "no baseline trials with an outcome", "no data"
+    out.append({"item": "Fig. 9, without the strategy (baseline)",
+                "paper": "slid at 6 of 9 offsets (which six: not in the text)", "ours": ours,
+                "verdict": verdict})
+    failed = trials.filter((pl.col("strategy") == "baseline")
+                           & pl.col("outcome").is_in(["slid", "tipped"]))
+    if failed.height:
+        reached = int(failed.get_column("t_enter_d1_d2_s").is_not_null().sum())
+        out.append({"item": "Fig. 9, baseline failures",
+                    "paper": "the sphere never reached the climbable region (D1 ∩ D2)",
+                    "ours": f"P2 reached D1 ∩ D2 in {reached} of {failed.height} failed "
+                            "baseline trial(s)",
+                    "verdict": "agrees" if reached == 0 else "disagrees"})
+    out.extend(_fig11_agreement(fig11_rows, tolerance_s))
+    return out
+
+
+def d2_time(row: dict[str, Any]) -> float | None:
+    """The D2 entry to compare with the paper's 4.5 s: the one that led to S < 0, else the first."""
+    t = row.get("t_d2_before_s_negative_s")
+    return t if t is not None else row.get("t_enter_d2_s")
+
+
+def _fig11_agreement(rows: Sequence[dict[str, Any]], tol: float) -> list[dict[str, str]]:
+    label = f"Fig. 11 ({FIG11_STRATEGY}, y0 = {FIG11_Y0_M})"
+    if not rows:
+        return [{"item": label, "paper": "D2 entry ~4.5 s, S < 0 ~5.2 s, then climbs over",
+                 "ours": "no such trial in this set", "verdict": "no data"}]
+    n = len(rows)
+    t_d2 = median([d2_time(r) for r in rows])
+    t_first = median([r.get("t_enter_d2_s") for r in rows])
+    t_neg = median([r.get("t_s_negative_s") for r in rows])
+    climbed = sum(1 for r in rows if r.get("outcome") == "climbed")
+
+    def timing(t: float | None, ref: float) -> tuple[str, str]:
+        if t is None:
+            return "never", "disagrees"
+        return f"{t:.2f} s", "agrees" if abs(t - ref) <= tol else "disagrees"
+
+    s1, v1 = timing(t_d2, PAPER_T_D2_S)
+    s2, v2 = timing(t_neg, PAPER_T_S_NEG_S)
+    first = "" if t_first is None else f" (first time in D2: {t_first:.2f} s)"
+    order_ok = t_d2 is not None and t_neg is not None and t_d2 <= t_neg
+    return [
+        {"item": f"{label}: P2 enters D2", "paper": "near t = 4.5 s (then Motion 2)",
+         "ours": f"{s1}{first}, median of {n} trial(s)", "verdict": v1},
+        {"item": f"{label}: S < 0", "paper": "near t = 5.2 s (then Motion 3)",
+         "ours": f"{s2}, median of {n} trial(s)", "verdict": v2},
+        {"item": f"{label}: order and result",
+         "paper": "D2 entry, then S < 0, then climbs over",
+         "ours": f"D2 before S < 0: {'yes' if order_ok else 'no'}; climbed {climbed}/{n}",
+         "verdict": "agrees" if order_ok and climbed == n else "disagrees"},
+    ]
+
+
+def select_fig11(trials: pl.DataFrame) -> pl.DataFrame:
+    """The Fig. 11 trials of a set: fa at y0 = -0.1425, readable, at most `MAX_FIG11`."""
+    if trials.height == 0:
+        return trials
+    sel = trials.filter((pl.col("strategy") == FIG11_STRATEGY)
+                        & ((pl.col("y0_m") - FIG11_Y0_M).abs() < 1e-6)
+                        & pl.col("status").is_in(["ok", "incomplete"]))
+    return sel.sort("seed", "file", nulls_last=True).head(MAX_FIG11)

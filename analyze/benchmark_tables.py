@@ -2,7 +2,7 @@
 
 An experiment with a ``[random]`` table runs every sampled world with every strategy (a
 paired design; `Experiment.worlds` says which world a trial belongs to, the trials
-table's ``world`` column). Success = analyze's outcome ``climbed`` (`sweep.tables`).
+table's ``world`` column). Success = analyze's outcome ``climbed`` (`analyze.tables`).
 
 The section gives, for the strategies of the experiment:
 
@@ -17,7 +17,7 @@ The section gives, for the strategies of the experiment:
 - success binned by each sampled factor (quantile bins), one panel per factor, a line per
   strategy with its Wilson band: where each strategy wins.
 
-The statistics are pure functions on counts, tested against published and hand values.
+The statistics are `analyze.stats`'s pure functions on counts.
 """
 
 from __future__ import annotations
@@ -30,71 +30,12 @@ from typing import Any
 
 import polars as pl
 
-from climb.sweep.stats import Z_95, wilson_interval
-from climb.sweep.tables import STRATEGY, fmt_rate, html_table, markdown_table, with_success
+from climb.analyze.stats import mcnemar_exact, median, paired_difference_ci, wilson_interval
+from climb.analyze.tables import STRATEGY, fmt_rate, html_table, markdown_table, with_success
 
 WORLD = "world"
 T_OUTCOME = "t_outcome_s"
 N_BINS = 5
-
-
-# ---------------------------------------------------------------- pure statistics
-def mcnemar_exact(b: int, c: int) -> float:
-    """Two-sided exact McNemar p-value for `b` and `c` discordant pairs: the binomial test
-    of min(b, c) successes out of b + c at p = 1/2, doubled and capped at 1. b = c = 0 ->
-    1.0 (no evidence either way)."""
-    if b < 0 or c < 0:
-        raise ValueError(f"mcnemar_exact: counts must be >= 0, got b={b}, c={c}")
-    n = b + c
-    if n == 0:
-        return 1.0
-    k = min(b, c)
-    tail = sum(math.comb(n, i) for i in range(k + 1)) / 2 ** n
-    return min(1.0, 2.0 * tail)
-
-
-def paired_difference_ci(both: int, only_a: int, only_b: int, neither: int,
-                         z: float = Z_95) -> tuple[float, float, float]:
-    """Difference of paired success rates p_A - p_B = (only_a - only_b) / n with Newcombe's
-    square-and-add (hybrid score) interval for paired data (Newcombe 1998, Stat. Med. 17,
-    2635; method 10, with its continuity-corrected correlation estimate). Returns
-    (estimate, low, high), fractions; n = 0 -> (0, -1, 1)."""
-    for v in (both, only_a, only_b, neither):
-        if v < 0:
-            raise ValueError("paired_difference_ci: counts must be >= 0")
-    n = both + only_a + only_b + neither
-    if n == 0:
-        return 0.0, -1.0, 1.0
-    k_a, k_b = both + only_a, both + only_b
-    p_a, p_b = k_a / n, k_b / n
-    est = p_a - p_b
-    l_a, u_a = wilson_interval(k_a, n)
-    l_b, u_b = wilson_interval(k_b, n)
-    fail_a, fail_b = n - k_a, n - k_b
-    if 0 in (k_a, fail_a, k_b, fail_b):
-        phi = 0.0
-    else:
-        prod = k_a * fail_a * k_b * fail_b
-        cross = both * neither - only_a * only_b
-        if cross > n / 2:
-            phi = (cross - n / 2) / math.sqrt(prod)
-        elif cross >= 0:
-            phi = 0.0
-        else:
-            phi = cross / math.sqrt(prod)
-    da, db = p_a - l_a, u_b - p_b
-    low = est - math.sqrt(max(0.0, da * da + db * db - 2 * phi * da * db))
-    ua, lb = u_a - p_a, p_b - l_b
-    high = est + math.sqrt(max(0.0, lb * lb + ua * ua - 2 * phi * lb * ua))
-    return est, max(-1.0, low), min(1.0, high)
-
-
-def median(values: list[float]) -> float | None:
-    v = sorted(x for x in values if x is not None and math.isfinite(x))
-    if not v:
-        return None
-    m = len(v) // 2
-    return v[m] if len(v) % 2 else 0.5 * (v[m - 1] + v[m])
 
 
 # ---------------------------------------------------------------- tables

@@ -1,45 +1,12 @@
-"""Benchmark statistics against published / hand values, and the paired tables."""
+"""The benchmark section's paired tables (analyze/benchmark_tables.py)."""
 
 from __future__ import annotations
-
-import math
 
 import polars as pl
 import pytest
 
-from climb.sweep.benchmark import (benchmark_section, binned_success, mcnemar_exact, median,
-                             paired_difference_ci, pair_results, per_strategy)
-
-
-def test_mcnemar_exact_hand_values():
-    # 6 vs 16 discordant: 2 * sum_{k<=6} C(22, k) / 2^22 = 2 * 110056 / 4194304
-    assert mcnemar_exact(6, 16) == pytest.approx(2 * 110056 / 2 ** 22)
-    assert mcnemar_exact(16, 6) == mcnemar_exact(6, 16)
-    assert mcnemar_exact(0, 5) == pytest.approx(2 / 32)          # 2 * (1/2)^5
-    assert mcnemar_exact(3, 3) == 1.0 and mcnemar_exact(0, 0) == 1.0
-    assert mcnemar_exact(0, 1) == 1.0                            # 2 * 1/2
-
-
-def test_newcombe_paired_interval_published_example():
-    # Fagerland, Lydersen & Laake, Statistical Analysis of Contingency Tables (2017),
-    # ch. 8, Cavo et al. (2012): [[59, 6], [16, 80]] -> -0.0621 (-0.1186 to -0.0046)
-    est, lo, hi = paired_difference_ci(59, 6, 16, 80)
-    assert (round(est, 4), round(lo, 4), round(hi, 4)) == (-0.0621, -0.1186, -0.0046)
-
-
-def test_newcombe_paired_interval_properties():
-    est, lo, hi = paired_difference_ci(10, 0, 0, 10)
-    assert est == 0 and lo < 0 < hi
-    est, lo, hi = paired_difference_ci(0, 20, 0, 0)              # A always, B never
-    assert est == 1.0 and 0 < lo < 1 and hi == pytest.approx(1.0)
-    a = paired_difference_ci(30, 12, 2, 56)
-    b = paired_difference_ci(30, 2, 12, 56)
-    assert a[0] == -b[0] and a[1] == pytest.approx(-b[2]) and a[2] == pytest.approx(-b[1])
-    assert paired_difference_ci(0, 0, 0, 0) == (0.0, -1.0, 1.0)
-
-
-def test_median():
-    assert median([3.0, 1.0, 2.0]) == 2.0 and median([4.0, 1.0]) == 2.5 and median([]) is None
+from climb.analyze.benchmark_tables import (benchmark_section, binned_success, pair_results,
+                                            per_strategy)
 
 
 def _trials():

@@ -19,30 +19,24 @@ from typing import Any
 
 import polars as pl
 
-from climb.config import TrialConfig
-from climb.sweep.experiment import INDEX_FIELDS, Experiment
-from climb.sweep.tables import STRATEGY, Y0, fmt_rate, html_table, markdown_table, success_table
+from climb.analyze.tables import (INDEX_FIELDS, STRATEGY, Y0, SweptDesign, fmt_rate, fmt_value,
+                                  html_table, markdown_table, success_table)
+from climb.config import field_value
 
 
-def base_value(cfg: TrialConfig, path: str) -> Any:
-    node: Any = cfg.to_dict()
-    for part in path.split("."):
-        node = node[part]
-    return node
-
-
-def parameter_fields(experiment: Experiment) -> list[str]:
+def parameter_fields(experiment: SweptDesign) -> list[str]:
+    """The swept fields that describe a modelling choice (not strategy, y0, seed)."""
     return [f for f in experiment.swept_fields if f not in INDEX_FIELDS]
 
 
-def slice_for(trials: pl.DataFrame, experiment: Experiment, field: str) -> tuple[pl.DataFrame, list[str]]:
+def slice_for(trials: pl.DataFrame, experiment: SweptDesign, field: str) -> tuple[pl.DataFrame, list[str]]:
     """Trials for the heat map of `field`: the others at base; returns (rows, averaged)."""
     averaged: list[str] = []
     out = trials
     for other in parameter_fields(experiment):
         if other == field or other not in trials.columns:
             continue
-        value = base_value(experiment.base, other)
+        value = field_value(experiment.base, other)
         sub = out.filter(pl.col(other) == value)
         if sub.height == 0:
             averaged.append(other)
@@ -61,7 +55,7 @@ class HeatMap:
     averaged: list[str]
 
 
-def heat_maps(trials: pl.DataFrame, experiment: Experiment) -> list[HeatMap]:
+def heat_maps(trials: pl.DataFrame, experiment: SweptDesign) -> list[HeatMap]:
     maps = []
     for field in parameter_fields(experiment):
         if field not in trials.columns:
@@ -73,10 +67,6 @@ def heat_maps(trials: pl.DataFrame, experiment: Experiment) -> list[HeatMap]:
         maps.append(HeatMap(field, success_table(rows, by),
                             success_table(rows, [STRATEGY, field]), averaged))
     return maps
-
-
-def _label(v: Any) -> str:
-    return f"{v:g}" if isinstance(v, float) else str(v)
 
 
 def heat_map_png(hm: HeatMap) -> bytes:
@@ -105,7 +95,7 @@ def heat_map_png(hm: HeatMap) -> bytes:
         ax.set_title(s, fontsize=9)
         ax.set_xticks(range(len(ys)), ["all" if y is None else f"{y:+.4f}" for y in ys],
                       rotation=60, fontsize=6)
-        ax.set_yticks(range(len(values)), [_label(v) for v in values], fontsize=7)
+        ax.set_yticks(range(len(values)), [fmt_value(v) for v in values], fontsize=7)
         ax.set_xlabel("y0 (m)", fontsize=7)
     axes[0][0].set_ylabel(hm.field, fontsize=7)
     if image is not None:
@@ -153,7 +143,7 @@ def _halves_table(maps: list[HeatMap]) -> tuple[list[str], list[list[str]]]:
     rows = []
     for r in fig9_halves(maps):
         cnt = (lambda k: "–" if k is None else f"{k}/{r['offsets']}")
-        rows.append([f"{r['field']} = {_label(r['value'])}", cnt(r["baseline"]), cnt(r["fa"]),
+        rows.append([f"{r['field']} = {fmt_value(r['value'])}", cnt(r["baseline"]), cnt(r["fa"]),
                      yes(r["baseline_half"]), yes(r["fa_half"])])
     return head, rows
 
@@ -184,7 +174,7 @@ def heat_map_markdown(maps: list[HeatMap], header: str = "") -> tuple[str, str, 
         name = figure_name(hm.field)
         figures[name] = heat_map_png(hm)
         head = ["strategy", hm.field, "climbed over all offsets (95 % CI)"]
-        rows = [[r[STRATEGY], _label(r[hm.field]), fmt_rate(r["k"], r["n"], r["ci_low"], r["ci_high"])]
+        rows = [[r[STRATEGY], fmt_value(r[hm.field]), fmt_rate(r["k"], r["n"], r["ci_low"], r["ci_high"])]
                 for r in hm.overall.iter_rows(named=True)]
         note = (f" Averaged over {', '.join(hm.averaged)} (base value not in its grid)."
                 if hm.averaged else "")
