@@ -6,7 +6,8 @@ Prints, for the configured model: straight-line speed vs omega*r; for each skid-
 command (c_r, c_l) = (v, 0), (0, -v), (v, -v) at headings 0/30/45/90 deg, the yaw rate and
 turning centre beside the no-slip skid-steer model; and the sphere rolled under a running
 belt vs no-slip rolling; the braked robot pushed along/across its tracks at 0.9 and 1.1 x
-the configured friction limit. Runs in the engine of physics.engine (default pybullet).
+the configured friction limit; the braked robot on a fixed box pushed the same way at 0.9 and
+1.1 x the isotropic belt–obstacle limit. Runs in the engine of physics.engine (default pybullet).
 """
 
 from __future__ import annotations
@@ -20,7 +21,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from climb.config import TrialConfig  # noqa: E402
 from climb.record.cli import parse_set  # noqa: E402
-from climb.record.validation import belt_roll, flat_drive, friction_slide, skid_steer, track_gauge_m  # noqa: E402
+from climb.record.validation import (belt_roll, flat_drive, friction_slide, obstacle_slide, skid_steer,  # noqa: E402
+                                     track_gauge_m)
 
 
 def main() -> None:
@@ -66,6 +68,12 @@ def main() -> None:
             print(f"| braked robot pushed {direction}ly at {ratio:g} x mu m g (mu = {sl.expected_mu:.3f}), "
                   f"displacement in 1 s mm | - | {1000 * sl.displacement_m:.1f} | "
                   f"{'holds' if ratio < 1 else 'slides'} | |")
+    for direction in ("longitudinal", "lateral"):
+        for ratio in (0.9, 1.1):
+            sl = obstacle_slide(cfg, direction, ratio)
+            print(f"| braked robot on a fixed box pushed {direction}ly at {ratio:g} x mu m g "
+                  f"(mu = {sl.expected_mu:.3f}, isotropic), displacement in 1 s mm | - | "
+                  f"{1000 * sl.displacement_m:.1f} | {'holds' if ratio < 1 else 'slides'} | |")
     print("\nheading spread of the yaw rate (headings 0/30/45/90 deg):")
     for line in spreads:
         print("  " + line)

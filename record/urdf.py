@@ -18,6 +18,14 @@ ground):
 - ``*_front_sprocket`` / ``*_rear_idler``: cylinders of the sprocket radius r at
   x = +-L/2, tangent to the belt surface, on revolute joints about y driven at omega, so
   the track wraps the ends with the right surface speed.
+- ``left_belt_obstacle_twin`` / ``right_belt_obstacle_twin`` (and a twin per road wheel
+  for track_model = "wheels"): the same collision shapes as the belt, on a fixed joint to
+  it, half its mass, no visual. pybullet's anisotropic friction (the belt's lateral ratio
+  k) is a property of a whole link, but k models the track against the ground only;
+  against an obstacle the belt is isotropic (robot.friction x obstacle friction, as in
+  MuJoCo). So the world (record/world.py) lets the ground meet only the belt link
+  (anisotropic) and obstacles only its twin (isotropic), by collision filter pairs, and
+  reports the twin's contacts under the belt's name (`link_of`).
 """
 
 from __future__ import annotations
@@ -31,6 +39,13 @@ BELT_PLATE_THICKNESS_M = 0.01
 BELT_MASS_KG = 0.3
 WHEEL_MASS_KG = 0.2
 SIDES = ("left", "right")
+#: Suffix of the link that carries a track link's collision shapes for obstacles (above).
+OBSTACLE_TWIN_SUFFIX = "_obstacle_twin"
+
+
+def link_of(name: str) -> str:
+    """The link whose name a contact reports: a twin's contacts count as its track link's."""
+    return name[:-len(OBSTACLE_TWIN_SUFFIX)] if name.endswith(OBSTACLE_TWIN_SUFFIX) else name
 
 
 @dataclass(frozen=True)
@@ -127,21 +142,23 @@ def robot_urdf(rc: RobotConfig) -> str:
         y_c = s * W / 4
         y_lug = s * (half_w - g.grouser_band_m / 2)
         plate_z = g.grouser_height_m + g.plate_thickness_m / 2
-        belt = [f'<link name="{side}_belt">',
-                _inertial(BELT_MASS_KG, (0, y_c, plate_z), 1e-3, 5e-3, 5e-3),
-                _visual_box((L, half_w, g.plate_thickness_m), (0, y_c, plate_z), "belt"),
-                _box((L, half_w, g.plate_thickness_m), (0, y_c, plate_z))]
+        half_mass = _inertial(BELT_MASS_KG / 2, (0, y_c, plate_z), 0.5e-3, 2.5e-3, 2.5e-3)
+        belt = [f'<link name="{side}_belt">', half_mass,
+                _visual_box((L, half_w, g.plate_thickness_m), (0, y_c, plate_z), "belt")]
+        collisions = [_box((L, half_w, g.plate_thickness_m), (0, y_c, plate_z))]
         if g.grouser_height_m > 0:
             for x in g.lug_positions_x():
                 size = (g.grouser_thickness_m, g.grouser_band_m, g.grouser_height_m)
                 xyz = (x, y_lug, g.grouser_height_m / 2)
                 belt.append(_visual_box(size, xyz, "grouser"))
-                belt.append(_box(size, xyz))
+                collisions.append(_box(size, xyz))
+        belt += collisions
         belt.append('</link>')
         parts += belt
         parts.append(f'<joint name="{side}_belt_joint" type="prismatic"><parent link="chassis"/>'
                      f'<child link="{side}_belt"/><origin xyz="0 0 0"/><axis xyz="1 0 0"/>'
                      f'<limit lower="-1" upper="1" effort="{rc.max_track_force_n}" velocity="10"/></joint>')
+        parts += _obstacle_twin(f"{side}_belt", half_mass, collisions)
         r = g.sprocket_radius_m
         z_w = g.grouser_height_m + r
         for name, x in (("front_sprocket", L / 2), ("rear_idler", -L / 2)):
@@ -161,18 +178,28 @@ def robot_urdf(rc: RobotConfig) -> str:
     return "\n".join(parts) + "\n"
 
 
+def _obstacle_twin(link: str, inertial: str, collisions: list[str]) -> list[str]:
+    """The twin of a track link (module docstring): its collision shapes, fixed to it."""
+    twin = link + OBSTACLE_TWIN_SUFFIX
+    return [f'<link name="{twin}">', inertial, *collisions, '</link>',
+            f'<joint name="{twin}_joint" type="fixed"><parent link="{link}"/><child link="{twin}"/>'
+            '<origin xyz="0 0 0"/></joint>']
+
+
 def _wheel_link(link: str, r: float, width: float, xyz: tuple[float, float, float], effort: float) -> list[str]:
-    iw = WHEEL_MASS_KG * r * r / 2
-    return [f'<link name="{link}">',
-            _inertial(WHEEL_MASS_KG, (0, 0, 0), iw, iw, iw),
+    iw = WHEEL_MASS_KG * r * r / 4
+    half_mass = _inertial(WHEEL_MASS_KG / 2, (0, 0, 0), iw, iw, iw)
+    collision = (f'<collision><origin rpy="1.5707963 0 0"/><geometry><cylinder radius="{r:.6f}" '
+                 f'length="{width:.6f}"/></geometry></collision>')
+    return [f'<link name="{link}">', half_mass,
             f'<visual><origin rpy="1.5707963 0 0"/><geometry><cylinder radius="{r:.6f}" '
             f'length="{width:.6f}"/></geometry><material name="belt"/></visual>',
-            f'<collision><origin rpy="1.5707963 0 0"/><geometry><cylinder radius="{r:.6f}" '
-            f'length="{width:.6f}"/></geometry></collision>',
+            collision,
             '</link>',
             f'<joint name="{link}_joint" type="continuous"><parent link="chassis"/>'
             f'<child link="{link}"/><origin xyz="{xyz[0]:.6f} {xyz[1]:.6f} {xyz[2]:.6f}"/>'
-            f'<axis xyz="0 1 0"/><limit effort="{effort:.4f}" velocity="50"/></joint>']
+            f'<axis xyz="0 1 0"/><limit effort="{effort:.4f}" velocity="50"/></joint>',
+            *_obstacle_twin(link, half_mass, [collision])]
 
 
 def _road_wheels(g: RobotGeometry, max_force_n: float) -> list[str]:

@@ -15,16 +15,21 @@ Both run in the engine of ``cfg.physics.engine`` (record/engine.py).
    atan(mu) and slides above it (mu along the tracks, mu k across them).
 3. `friction_slide`: the braked robot pushed along or across its tracks: does each
    robot-ground contact get the configured coefficient (0.85, x k across)?
+5. `obstacle_slide`: the braked robot resting its whole weight on a wide box held fixed
+   (its lugs on the box's top), pushed along or across its tracks: the belt against an
+   obstacle is isotropic (robot.friction x the obstacle's friction in both directions;
+   the lateral ratio k acts against the ground only), in both engines.
 `skid_steer` is the kinematic reference: a skid-steer vehicle with track gauge B and
 longitudinal track slips s_l, s_r.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
-from climb.config import TrialConfig
+from climb.config import ObstacleConfig, TrialConfig
 from climb.geometry import quat_to_rpy
 from climb.record.engine import make_world
 
@@ -170,6 +175,39 @@ def friction_slide(cfg: TrialConfig, direction: str, force_ratio: float, settle_
     with make_world(cfg) as w:
         w.place_sphere(50.0, 50.0)
         w.place_robot(0.0, 0.0, 0.0, 0.001)
+        for _ in range(round(settle_s / dt)):
+            w.step()
+        (x1, y1, _), _ = w.robot_com()
+        w.push_robot(force if direction == "longitudinal" else 0.0, force if direction == "lateral" else 0.0)
+        for _ in range(round(push_s / dt)):
+            w.step()
+        (x2, y2, _), _ = w.robot_com()
+    return Slide(direction, force, mu, math.hypot(x2 - x1, y2 - y1))
+
+
+#: The box of `obstacle_slide`: wider and longer than the robot, 5 cm high.
+RIG_BOX_SIZE_M = (1.0, 1.0, 0.05)
+
+
+def obstacle_slide(cfg: TrialConfig, direction: str, force_ratio: float, settle_s: float = 0.5,
+                   push_s: float = 1.0) -> Slide:
+    """The braked robot on a fixed box (module docstring, 5), pushed at its centre of mass
+    along its x ("longitudinal") or y ("lateral") axis by force_ratio * mu * m g with the
+    isotropic belt–obstacle coefficient mu = robot.friction x the obstacle's friction
+    (that of the config's first obstacle, the paper's sphere by default). Returns the
+    displacement over push_s: a few mm below the limit, sliding above it."""
+    rc = cfg.robot
+    first = cfg.obstacle_list[0]
+    a, b, c = RIG_BOX_SIZE_M
+    box = ObstacleConfig(shape="box", length_m=a, width_m=b, height_m=c, friction=first.friction)
+    cfg = dataclasses.replace(cfg, sphere=type(cfg.sphere)(), obstacles=(box,))
+    mu = rc.friction * box.friction
+    force = force_ratio * mu * rc.mass_kg * 9.81
+    dt = cfg.physics.timestep_s
+    with make_world(cfg) as w:
+        w.place_obstacle(0, 0.0, 0.0, 0.0)
+        w.hold_obstacle(0)
+        w.place_robot(0.0, 0.0, 0.0, c + 0.001)
         for _ in range(round(settle_s / dt)):
             w.step()
         (x1, y1, _), _ = w.robot_com()

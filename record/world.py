@@ -10,7 +10,10 @@ Friction: Bullet combines two bodies' coefficients by multiplying them, so every
 link gets `robot.friction` and ground and sphere 1.0 by default, giving each robot
 contact exactly the paper's 0.85 (Gazebo/ODE, which the paper used, takes the minimum).
 The belts may be anisotropic (`robot.lateral_friction_ratio` = mu_lat / mu_long), which
-pybullet applies in the link's frame (x = along the track).
+pybullet applies in the link's frame (x = along the track) to every contact of the link;
+the ratio models the track against the ground only, so each track link meets only the
+ground and its isotropic twin (record/urdf.py, ``*_obstacle_twin``) only the obstacles
+(collision filter pairs), and the twin's contacts are reported under the track's name.
 
 Scenarios (docs/scenarios.md): every obstacle of ``cfg.obstacle_list`` is a free body
 (sphere, cylinder = GEOM_CYLINDER with its axis turned onto the body's y axis, box), with
@@ -31,7 +34,7 @@ from climb.config import ObstacleConfig, TrialConfig
 from climb.errors import RecordError
 from climb.geometry import ground_quat, quat_mul, quat_rotate, yaw_quat
 from climb.record.sense import MIN_FORCE_N, RawContact
-from climb.record.urdf import SIDES, RobotGeometry, robot_urdf
+from climb.record.urdf import OBSTACLE_TWIN_SUFFIX, SIDES, RobotGeometry, link_of, robot_urdf
 
 GROUND = "ground"
 ROBOT = "robot"
@@ -110,10 +113,14 @@ class World:
         self.link_names: dict[int, str] = {-1: "chassis"}
         self.belt_joints: dict[str, int] = {}
         self.wheel_joints: dict[str, list[int]] = {s: [] for s in SIDES}
+        self._twins: dict[int, str] = {}  # obstacle twin link -> its track link's name
         for j in range(p.getNumJoints(self.robot_id, physicsClientId=c)):
             info = p.getJointInfo(self.robot_id, j, physicsClientId=c)
             name = info[12].decode()
-            self.link_names[j] = name
+            self.link_names[j] = link_of(name)
+            if name.endswith(OBSTACLE_TWIN_SUFFIX):
+                self._twins[j] = link_of(name)
+                continue
             side = name.split("_")[0]
             if name.endswith("_belt"):
                 self.belt_joints[side] = j
@@ -125,10 +132,12 @@ class World:
                              spinningFriction=0.0, restitution=0.0, physicsClientId=c)
         # The ground-contact links of the tracks get the lateral/longitudinal ratio (in the
         # link frame: x along the track; a road wheel spins about its y axis, which keeps y lateral).
-        for j, name in self.link_names.items():
-            if name.endswith("_belt") or "road_wheel" in name:
-                p.changeDynamics(self.robot_id, j, anisotropicFriction=[1.0, rc.lateral_friction_ratio, 1.0],
-                                 physicsClientId=c)
+        # Their twins (same shapes) stay isotropic; the filters below pick which one meets what.
+        track_links = [j for j, name in self.link_names.items()
+                       if j not in self._twins and (name.endswith("_belt") or "road_wheel" in name)]
+        for j in track_links:
+            p.changeDynamics(self.robot_id, j, anisotropicFriction=[1.0, rc.lateral_friction_ratio, 1.0],
+                             physicsClientId=c)
         # Mass check: the URDF's masses add up to the paper's.
         total = sum(p.getDynamicsInfo(self.robot_id, link, physicsClientId=c)[0] for link in self.link_names)
         if abs(total - rc.mass_kg) > 1e-6:  # pragma: no cover - guards the URDF generator
@@ -139,6 +148,11 @@ class World:
         for ob in self.obstacle_cfgs:
             self.obstacle_ids.append(self._make_obstacle(ob))
         self.sphere_id = self.obstacle_ids[0]
+        for j in self._twins:  # the ground meets the track links, obstacles their twins
+            p.setCollisionFilterPair(self.robot_id, self.ground_id, j, -1, 0, physicsClientId=c)
+        for body in self.obstacle_ids:
+            for j in track_links:
+                p.setCollisionFilterPair(self.robot_id, body, j, -1, 0, physicsClientId=c)
         p.changeDynamics(self.robot_id, -1, linearDamping=0.0, angularDamping=0.0, physicsClientId=c)
         self.body_names = {self.ground_id: GROUND, self.robot_id: ROBOT}
         self.obstacle_names = [obstacle_name(i) for i in range(len(self.obstacle_ids))]
@@ -197,7 +211,7 @@ class World:
         p.resetBasePositionAndOrientation(self.robot_id, com, q, physicsClientId=c)
         p.resetBaseVelocity(self.robot_id, [0, 0, 0], [0, 0, 0], physicsClientId=c)
         for j in self.link_names:
-            if j >= 0:
+            if j >= 0 and j not in self._twins:
                 p.resetJointState(self.robot_id, j, 0.0, 0.0, physicsClientId=c)
 
     def place_sphere(self, x_m: float, y_m: float) -> None:

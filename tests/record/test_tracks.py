@@ -7,7 +7,8 @@ import math
 import pytest
 
 from climb.config import TrialConfig
-from climb.record.validation import belt_roll, flat_drive, friction_slide, skid_steer, track_gauge_m
+from climb.record.validation import (belt_roll, flat_drive, friction_slide, obstacle_slide, skid_steer,
+                                     track_gauge_m)
 
 pytestmark = pytest.mark.slow
 
@@ -91,3 +92,29 @@ def test_every_robot_ground_contact_gets_the_configured_coefficient(cfg, directi
     in both, the braked robot holds at 0.9 x (0.85 m g, laterally x k) and slides at 1.1 x."""
     assert friction_slide(cfg, direction, 0.9).displacement_m < 0.03
     assert friction_slide(cfg, direction, 1.1).displacement_m > 0.15
+
+
+@pytest.mark.parametrize("direction", ["longitudinal", "lateral"])
+def test_belt_against_an_obstacle_is_isotropic(cfg, direction):
+    """The belt's lateral ratio k acts against the ground only: on a fixed box the braked
+    robot holds at 0.9 x robot.friction x obstacle friction x m g and slides at 1.1 x, along
+    and across its tracks alike, in both engines (before the fix pybullet's per-link
+    anisotropy made the belt slide sideways at 0.9, at half the limit)."""
+    assert obstacle_slide(cfg, direction, 0.9).displacement_m < 0.03
+    assert obstacle_slide(cfg, direction, 1.1).displacement_m > 0.15
+
+
+def test_belt_contacts_with_obstacles_keep_the_belt_link_names(cfg):
+    """Sensing (P2) counts the belt's obstacle contacts as "left_belt" / "right_belt", also
+    in pybullet, where they come from the belt's isotropic twin link."""
+    from climb.record.engine import make_world
+
+    with make_world(cfg) as w:
+        w.place_sphere(0.0, cfg.robot.width_m / 8)
+        w.place_robot(0.0, 0.0, 0.0, 2 * cfg.sphere.radius_m - cfg.robot.grouser_height_m + 1e-4)
+        hold = w.hold_robot_vertical()
+        for _ in range(120):
+            w.step()
+        links = {c.link_a for c in w.contacts() if c.body_b == "sphere" and c.normal_force_n > 0}
+        w.release(hold)
+    assert links == {"left_belt"}
