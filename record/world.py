@@ -154,6 +154,13 @@ class World:
             for j in track_links:
                 p.setCollisionFilterPair(self.robot_id, body, j, -1, 0, physicsClientId=c)
         p.changeDynamics(self.robot_id, -1, linearDamping=0.0, angularDamping=0.0, physicsClientId=c)
+        k = cfg.pybullet.contact_stiffness_n_m
+        if k > 0:  # soft contacts (config docstring): Bullet puts two bodies' springs in series
+            # and adds their dampers, so each body gets 2 k and d / 2 and every pair k and d.
+            d = 2.0 * math.sqrt(k * rc.mass_kg)
+            bodies = [(self.robot_id, j) for j in self.link_names] + [(self.ground_id, -1)]
+            for body, link in bodies + [(b, -1) for b in self.obstacle_ids]:
+                p.changeDynamics(body, link, contactStiffness=2.0 * k, contactDamping=d / 2.0, physicsClientId=c)
         self.body_names = {self.ground_id: GROUND, self.robot_id: ROBOT}
         self.obstacle_names = [obstacle_name(i) for i in range(len(self.obstacle_ids))]
         self.body_names.update(zip(self.obstacle_ids, self.obstacle_names))

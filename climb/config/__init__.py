@@ -16,6 +16,7 @@ from climb.config.sections import (
     MujocoConfig,
     ObstacleConfig,
     PhysicsConfig,
+    PybulletConfig,
     RobotConfig,
     SenseConfig,
     SphereConfig,
@@ -25,6 +26,6 @@ from climb.config.sections import (
 
 __all__ = [
     "PAPER_Y0_M", "SCENARIO_DIRS", "STRATEGIES", "ControlConfig", "GroundConfig", "MujocoConfig",
-    "ObstacleConfig", "PhysicsConfig", "RobotConfig", "SenseConfig", "SphereConfig", "StartConfig",
+    "ObstacleConfig", "PhysicsConfig", "PybulletConfig", "RobotConfig", "SenseConfig", "SphereConfig", "StartConfig",
     "TrialConfig", "apply_scenario", "field_paths", "find_scenario", "load_config", "load_toml",
 ]

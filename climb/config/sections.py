@@ -1,7 +1,7 @@
 """The one validated configuration of a trial. Defaults are the paper's (Table 1).
 
 A trial is fully described by a `TrialConfig`: one frozen dataclass per concern
-(`robot`, `sphere`, `ground`, `physics`, `mujoco`, `control`, `sense`, `start`), the
+(`robot`, `sphere`, `ground`, `physics`, `mujoco`, `pybullet`, `control`, `sense`, `start`), the
 scenario's obstacle list (`obstacles`, `[[obstacles]]` in TOML; empty = the paper's single
 sphere of `[sphere]`, see docs/scenarios.md) plus the trial's own fields.
 Each field is documented where it is declared and validated on construction, so a bad
@@ -19,7 +19,8 @@ or override single fields with dotted paths: ``with_overrides({"start.y0_m": -0.
 The trial id is a hash of the fully resolved config, so a recording names what it is.
 Fields added for scenarios (`obstacles`, `scenario`, `ground.slope_deg`,
 `ground.yaw_deg`) enter that hash only when they differ from their default, so the
-paper's default configs keep the ids (and file names) they had before scenarios existed.
+paper's default configs keep the ids (and file names) they had before scenarios existed;
+so do the fields of `[pybullet]` (issue 16).
 """
 
 from __future__ import annotations
@@ -331,6 +332,27 @@ class PhysicsConfig:
 
 
 @dataclass(frozen=True)
+class PybulletConfig:
+    """pybullet-only modelling parameters (used when physics.engine = "pybullet"; see
+    record/world.py and docs/engines.md). Added with issue 16: every field enters the trial
+    id only when it differs from its default (`TrialConfig.canonical_dict`), so the ids of
+    earlier trials stay valid."""
+
+    contact_stiffness_n_m: float = 0.0
+    """0 (default): Bullet's rigid contacts (the solver pushes penetrations out; the sphere
+    under the robot's weight sinks 0.07 mm). > 0: every contact of the world is a
+    spring-damper of this stiffness (N/m) with damping 2 sqrt(k m), m = robot.mass_kg
+    (critical for the robot on one contact), through pybullet's contactStiffness /
+    contactDamping: the switch that makes pybullet's contacts soft like MuJoCo's (in
+    MuJoCo softness is mujoco.contact_timeconst_s; docs/engines.md gives the stiffness
+    that matches each by the sphere's penetration under the robot's weight)."""
+
+    def __post_init__(self) -> None:
+        _finite_fields(self, "pybullet")
+        _non_negative("pybullet.contact_stiffness_n_m", self.contact_stiffness_n_m)
+
+
+@dataclass(frozen=True)
 class MujocoConfig:
     """MuJoCo-only modelling parameters (used when physics.engine = "mujoco"; see
     record/mjcf.py and docs/engines.md for why each has its default)."""
@@ -465,6 +487,11 @@ class StartConfig:
         _non_negative("start.release_s", self.release_s)
 
 
+#: Sections added after trial ids were in use (issue 16): `canonical_dict` keeps only their
+#: fields that differ from the default, and drops the section when none does.
+_HASHED_WHEN_CHANGED: dict[str, dict[str, Any]] = {"pybullet": dataclasses.asdict(PybulletConfig())}
+
+
 @dataclass(frozen=True)
 class TrialConfig:
     """One trial: every parameter of the world, the controller and the run."""
@@ -474,6 +501,7 @@ class TrialConfig:
     ground: GroundConfig = field(default_factory=GroundConfig)
     physics: PhysicsConfig = field(default_factory=PhysicsConfig)
     mujoco: MujocoConfig = field(default_factory=MujocoConfig)
+    pybullet: PybulletConfig = field(default_factory=PybulletConfig)
     control: ControlConfig = field(default_factory=ControlConfig)
     sense: SenseConfig = field(default_factory=SenseConfig)
     start: StartConfig = field(default_factory=StartConfig)
@@ -548,6 +576,12 @@ class TrialConfig:
         for key in ("slope_deg", "yaw_deg"):
             if d["ground"][key] == 0.0:
                 del d["ground"][key]
+        for section, defaults in _HASHED_WHEN_CHANGED.items():
+            changed = {k: v for k, v in d[section].items() if v != defaults[k]}
+            if changed:
+                d[section] = changed
+            else:
+                del d[section]
         return d
 
     def canonical_json(self) -> str:

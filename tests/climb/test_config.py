@@ -25,6 +25,7 @@ def test_defaults_are_the_papers():
     ({"duration_s": float("nan")}, "duration_s"),
     ({"sense.ground_points": "hull"}, "sense.ground_points"),
     ({"sense.contact_window": "forever"}, "sense.contact_window"),
+    ({"pybullet.contact_stiffness_n_m": -1.0}, "pybullet.contact_stiffness_n_m"),
 ])
 def test_bad_values_name_the_field(overrides, field):
     with pytest.raises(ConfigError) as e:
@@ -65,3 +66,15 @@ def test_trial_id_is_a_hash_of_the_resolved_config():
     assert a.trial_id == TrialConfig().trial_id and a.trial_id != b.trial_id
     assert TrialConfig.from_dict(a.to_dict()).trial_id == a.trial_id
     assert "start.y0_m" in field_paths() and "seed" in field_paths()
+
+
+def test_pybullet_fields_enter_the_trial_id_only_when_changed():
+    """Issue 16 added [pybullet]: the default config keeps the id it had before (a
+    constant: changing it breaks every earlier recording's name), a changed field enters
+    the hash, and the canonical dict round-trips."""
+    c = TrialConfig()
+    assert c.trial_id == "859e204747c1" and "pybullet" not in c.canonical_dict()
+    soft = c.with_overrides({"pybullet.contact_stiffness_n_m": 3e5})
+    assert soft.canonical_dict()["pybullet"] == {"contact_stiffness_n_m": 3e5}
+    assert soft.trial_id != c.trial_id
+    assert TrialConfig.from_dict(soft.canonical_dict()).trial_id == soft.trial_id
