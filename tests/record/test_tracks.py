@@ -110,7 +110,7 @@ def test_belt_contacts_with_obstacles_keep_the_belt_link_names(cfg):
     from climb.record.engine import make_world
 
     with make_world(cfg) as w:
-        w.place_sphere(0.0, cfg.robot.width_m / 8)
+        w.place_obstacle(0, 0.0, cfg.robot.width_m / 8, 0.0)
         w.place_robot(0.0, 0.0, 0.0, 2 * cfg.sphere.radius_m - cfg.robot.grouser_height_m + 1e-4)
         hold = w.hold_robot_vertical()
         for _ in range(120):
