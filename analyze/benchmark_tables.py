@@ -154,40 +154,60 @@ def binned_success(trials: pl.DataFrame, field: str, n_bins: int = N_BINS) -> pl
         pl.Series("ci_high", [c[1] for c in cis], dtype=pl.Float64))
 
 
+MARKERS = ("o", "s", "^", "D", "v", "P")
+
+
 def binned_figure(trials: pl.DataFrame, fields: list[str]) -> bytes:
     """PNG: one panel per sampled factor, success rate per quantile bin, a line per
-    strategy with its 95 % Wilson band."""
+    strategy in its colour (`climb.palette`) with its 95 % Wilson band. The strategies'
+    points are spread a little along x (and each has its own marker), so that equal rates
+    do not hide one line behind another; the legend sits below the panels."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from climb.palette import strategy_colours
+
     strategies = strategies_in(trials)
-    cols = min(4, max(1, len(fields)))
+    colours = strategy_colours(strategies)
+    cols = min(3, max(1, len(fields)))
     rows = math.ceil(len(fields) / cols)
-    fig, axes = plt.subplots(rows, cols, figsize=(3.4 * cols, 2.8 * rows), squeeze=False)
+    fig, axes = plt.subplots(rows, cols, figsize=(3.8 * cols, 2.9 * rows + 0.6), squeeze=False)
     for ax in axes.flat[len(fields):]:
         ax.axis("off")
+    handles: dict[str, Any] = {}
     for ax, field in zip(axes.flat, fields):
         t = binned_success(trials, field)
-        for s in strategies:
+        for j, s in enumerate(strategies):
             sub = t.filter(pl.col(STRATEGY) == s)
             if sub.height == 0:
                 continue
-            x = [(lo + hi) / 2 if isinstance(lo, (int, float)) else i
+            numeric = isinstance(sub["low"][0], (int, float))
+            x = [(lo + hi) / 2 if numeric else i
                  for i, (lo, hi) in enumerate(zip(sub["low"], sub["high"]))]
-            ax.plot(x, sub["rate"].to_list(), marker="o", label=label(s))
-            ax.fill_between(x, sub["ci_low"].to_list(), sub["ci_high"].to_list(), alpha=0.15)
+            span = (max(x) - min(x)) / max(1, len(x) - 1) if len(x) > 1 else 1.0
+            dodge = (j - (len(strategies) - 1) / 2) * 0.12 * span
+            xs = [v + dodge for v in x]
+            c = colours[s]
+            (line,) = ax.plot(xs, sub["rate"].to_list(), marker=MARKERS[j % len(MARKERS)], ms=4,
+                              lw=1.3, color=c)
+            ax.fill_between(xs, sub["ci_low"].to_list(), sub["ci_high"].to_list(), color=c,
+                            alpha=0.12, lw=0)
+            handles[label(s)] = line
         ax.set_title(field, fontsize=9)
-        ax.set_ylim(0, 1)
+        ax.set_ylim(-0.05, 1.05)
         ax.tick_params(labelsize=8)
         ax.grid(alpha=0.3)
-    axes.flat[0].set_ylabel("success rate")
-    axes.flat[0].legend(fontsize=7, loc="lower left")
+    for r in range(rows):
+        axes[r][0].set_ylabel("success rate", fontsize=8)
     fig.suptitle("Success by sampled factor (quantile bins, 95 % Wilson bands)", fontsize=10)
+    fig.legend(list(handles.values()), list(handles), loc="upper center",
+               bbox_to_anchor=(0.5, 0.0), ncol=min(4, max(1, len(handles))), fontsize=8,
+               frameon=False)
     fig.tight_layout()
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=90)
+    fig.savefig(buf, format="png", dpi=90, bbox_inches="tight")
     plt.close(fig)
     return buf.getvalue()
 

@@ -17,12 +17,12 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import polars as pl  # noqa: E402
 
+from climb.analyze.paper import PAPER_OFFSETS_CLIMBED  # noqa: E402
 from climb.config import PAPER_Y0_M  # noqa: E402
 from climb.palette import PAPER_COLOUR, strategy_colours  # noqa: E402
 
-#: The paper's Fig. 9 as its text carries it: offsets (of 9) climbed, and per offset where
-#: the text says it (with the strategy: every offset; without: not stated per offset).
-PAPER_OFFSETS_CLIMBED = {"baseline": 3, "fa": 9}
+#: The paper's Fig. 9 per offset, where its text says it (with the strategy: climbed at
+#: every offset; without it the text gives only the count, `PAPER_OFFSETS_CLIMBED`).
 PAPER_PER_OFFSET_CLIMBED = {"fa": 1.0}
 PAPER_LABELS = {"baseline": "without the strategy (baseline)", "fa": "with the strategy (fa, Fig. 7)"}
 #: Panel order: the paper's two methods first, as in its figure.
@@ -38,6 +38,12 @@ def fig9_png(counts: pl.DataFrame, *, paper: bool) -> bytes:
     ci_high (`analyze.report.counts_table`); y0_m a number, or a bin's label (string) for
     sampled offsets. `paper`: the paper's grid was run, so draw its outcome beside ours."""
     counts = counts.filter(pl.col("strategy").is_not_null() & pl.col("y0_m").is_not_null())
+    if counts.height == 0:
+        fig, ax = plt.subplots(figsize=(6, 1.5))
+        ax.axis("off")
+        ax.text(0.5, 0.5, "Fig. 9: no trial with a strategy and an offset in this set",
+                ha="center", va="center", fontsize=9)
+        return _png(fig)
     strategies = _order(counts.get_column("strategy").unique().to_list())
     colours = strategy_colours(strategies)
     numeric = counts.schema["y0_m"] != pl.String
@@ -109,6 +115,10 @@ def fig9_png(counts: pl.DataFrame, *, paper: bool) -> bytes:
     fig.legend(list(handles.values()), list(handles), loc="upper center",
                bbox_to_anchor=(0.5, 0.0), ncol=min(3, len(handles)), fontsize=7.5, frameon=False)
     fig.tight_layout()
+    return _png(fig)
+
+
+def _png(fig) -> bytes:
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=90, bbox_inches="tight")
     plt.close(fig)

@@ -20,7 +20,7 @@ MAX_DISTINCT_OFFSETS = 12
 OFFSET_BINS = 6
 
 
-def _paper_world(trials: pl.DataFrame) -> pl.DataFrame:
+def paper_world(trials: pl.DataFrame) -> pl.DataFrame:
     """The trials in the paper's world: one sphere on level ground."""
     out = trials
     if "n_obstacles" in out.columns:
@@ -34,7 +34,7 @@ def paper_offsets_run(trials: pl.DataFrame, strategy: str) -> int:
     """How many of the paper's nine offsets have a `strategy` trial in the paper's world."""
     if trials.height == 0 or "y0_m" not in trials.columns:
         return 0
-    sub = _paper_world(trials).filter(pl.col("strategy") == strategy)
+    sub = paper_world(trials).filter(pl.col("strategy") == strategy)
     seen = {round(float(v), 6) for v in sub.get_column("y0_m").drop_nulls().to_list()}
     return len(seen & {round(v, 6) for v in PAPER_Y0_M})
 

@@ -6,8 +6,8 @@
   interval. The paper: baseline climbed at 3 of 9 offsets (slid at 6), fa at 9 of 9.
 - `fig11_rows(trials, paths)`: the fa trials at y0 = -0.1425 against the paper's time
   line (P2 enters D2 near 4.5 s, Motion 2 starts; S < 0 and Motion 3 near 5.2 s).
-- `paper_section(trials, paths)`: both as one report section (markdown, HTML, a figure),
-  which `climb paper` puts first in its report.
+- `paper_section(trials, paths)`: both as one report section (markdown, HTML), which
+  `climb paper` puts right after the report's verdict, agreement table and Fig. 9.
 - `agreement_rows(trials, fig11_rows)`: the verdict table (item, paper, ours, verdict) of
   every report (`analyze.report.write_report`, "Agreement with the paper").
 
@@ -24,10 +24,12 @@ from typing import Any
 
 import polars as pl
 
-from climb.analyze.figures import PAPER_T_D2_S, PAPER_T_S_NEG_S, fig9_rates_png
+from climb.analyze.figures import PAPER_T_D2_S, PAPER_T_S_NEG_S
+from climb.analyze.offsets import paper_world
 from climb.analyze.stats import median, wilson_interval
 from climb.analyze.tables import (SEED, STRATEGY, Y0, counts_table, fmt_rate, html_table,
-                                  markdown_table, success_table, with_success)
+                                  markdown_table, success_table, with_strategy_labels,
+                                  with_success)
 from climb.config import PAPER_Y0_M
 from climb.trialfile import read_trial
 
@@ -180,7 +182,9 @@ def _within_table(trials: pl.DataFrame) -> tuple[list[str], list[list[str]]]:
 
 
 def paper_section(trials: pl.DataFrame, paths: dict[str, Path]) -> PaperSection:
-    """Markdown/HTML of the Fig. 9 and Fig. 11 comparison, plus the Fig. 9 figure."""
+    """Markdown/HTML of the Fig. 9 and Fig. 11 tables. The report's one Fig. 9 (with the
+    paper's outcome beside ours) is `write_report`'s, placed just before this section."""
+    trials = with_strategy_labels(trials)
     counts = counts_lines(trials)
     c = fig9_counts(trials)
     head9 = ["strategy", "offsets climbed (≥ 2 of 3)", "all 3 climbed", "paper",
@@ -203,18 +207,16 @@ def paper_section(trials: pl.DataFrame, paths: dict[str, Path]) -> PaperSection:
                    "our three seeds: first times of each event after t = 0.")
     md = "\n\n".join([
         "### Fig. 9: climbed over, per strategy", intro, markdown_table(head9, rows9),
-        "![Fig. 9 per offset](figures/paper_fig9.png)",
         "### Per offset", markdown_table(ho, ro),
         "### Climbed within a time limit", within_intro, markdown_table(hw, rw),
         "### Fig. 11: y0 = -0.1425 m with the strategy", fig11_intro, markdown_table(h11, r11)])
     html = "".join([
         "<h3>Fig. 9: climbed over, per strategy</h3>", f"<p>{intro}</p>", html_table(head9, rows9),
-        "<!--fig:paper_fig9-->",
         "<h3>Per offset</h3>", html_table(ho, ro),
         "<h3>Climbed within a time limit</h3>", f"<p>{within_intro}</p>", html_table(hw, rw),
         "<h3>Fig. 11: y0 = -0.1425 m with the strategy</h3>", f"<p>{fig11_intro}</p>",
         html_table(h11, r11)])
-    return PaperSection(md, html, {"paper_fig9": fig9_rates_png(per_offset(trials))}, counts)
+    return PaperSection(md, html, {}, counts)
 
 
 # -------------------------------------------------------------------------- agreement
@@ -324,10 +326,11 @@ def _fig11_agreement(rows: Sequence[dict[str, Any]], tol: float) -> list[dict[st
 
 
 def select_fig11(trials: pl.DataFrame) -> pl.DataFrame:
-    """The Fig. 11 trials of a set: fa at y0 = -0.1425, readable, at most `MAX_FIG11`."""
+    """The Fig. 11 trials of a set: fa at y0 = -0.1425 in the paper's world (one sphere,
+    level ground), readable, at most `MAX_FIG11`."""
     if trials.height == 0:
         return trials
-    sel = trials.filter((pl.col("strategy") == FIG11_STRATEGY)
-                        & ((pl.col("y0_m") - FIG11_Y0_M).abs() < 1e-6)
-                        & pl.col("status").is_in(["ok", "incomplete"]))
+    sel = paper_world(trials).filter((pl.col("strategy") == FIG11_STRATEGY)
+                                     & ((pl.col("y0_m") - FIG11_Y0_M).abs() < 1e-6)
+                                     & pl.col("status").is_in(["ok", "incomplete"]))
     return sel.sort("seed", "file", nulls_last=True).head(MAX_FIG11)

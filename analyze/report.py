@@ -27,11 +27,15 @@ from typing import Any
 import polars as pl
 
 from climb.analyze import figures, motions
+from climb.analyze.fig9 import fig9_png
 from climb.analyze.metrics import trial_series
-from climb.analyze.paper import FIG11_STRATEGY, FIG11_Y0_M, agreement_rows, d2_time, select_fig11
+from climb.analyze.offsets import covers_paper_grid, verdict_sentence, with_offset_bins
+from climb.analyze.paper import agreement_rows, d2_time, select_fig11
 from climb.analyze.tables import (cells, counts_table, failure_modes_table, html_table,
-                                  markdown_table, strategy_totals)
+                                  markdown_table, strategy_totals, with_strategy_labels)
 from climb.errors import AnalyzeError
+from climb.provenance import Provenance, provenance_lines
+from climb.provenance import provenance as make_provenance
 from climb.trialfile import read_trial
 
 
@@ -94,20 +98,50 @@ def summary_table_text(trials: pl.DataFrame) -> str:
     return _md_table(_ci_rows(counts_table(trials)), COUNT_COLUMNS)
 
 
+#: Where a sweep's own section goes (`put_up_front`): after the verdict, the agreement
+#: table and, for the paper's grid, Fig. 9.
+FRONT_MARK = "<!-- climb report: front -->"
+
+
+def applicable_agreement(rows: Sequence[dict[str, Any]], *, paper_grid: bool,
+                         fig11: bool) -> list[dict[str, Any]]:
+    """The agreement rows that apply to these trials: the Fig. 9 rows only when the
+    paper's grid was run, the Fig. 11 rows only when the Fig. 11 trial is in the set."""
+    return [r for r in rows
+            if (r["item"].startswith("Fig. 9") and paper_grid)
+            or (r["item"].startswith("Fig. 11") and fig11)]
+
+
+def _sorted_bins(counts: pl.DataFrame) -> pl.DataFrame:
+    """Binned offsets ("[-0.150, -0.100]") in numeric order."""
+    if counts.height == 0 or counts.schema.get("y0_m") != pl.String:
+        return counts
+    key = pl.col("y0_m").str.strip_chars("[").str.split(",").list.first().cast(pl.Float64)
+    return counts.with_columns(key.alias("__k")).sort("strategy", "__k", nulls_last=True).drop("__k")
+
+
 def write_report(trials: pl.DataFrame, out_dir: Path, *, title: str = "climb: trial analysis",
                  extra_sections: Sequence[Section] = (),
-                 fig11_files: Sequence[str | Path] | None = None) -> Path:
+                 fig11_files: Sequence[str | Path] | None = None,
+                 provenance: Provenance | None = None) -> Path:
     """Write trials.parquet, trials.csv, summary.md, report.html and figures/*.png into
     `out_dir`; return the path of report.html.
 
     trials: `analyze.batch.analyze_paths`'s DataFrame. fig11_files: recordings to draw
-    Fig. 11 for (default: the fa trial(s) at y0 = -0.1425, at most 3), each must be a
-    `file` of `trials`. extra_sections are appended (see `Section`).
+    Fig. 11 for (default: the fa trial(s) at y0 = -0.1425 in the paper's world, at most
+    3), each must be a `file` of `trials`. extra_sections are appended (see `Section`).
+    provenance: where the report comes from (default: this process, `climb.provenance`).
+
+    What applies, only: the verdict and the agreement table when the trials test one of
+    the paper's findings; the paper's outcome in Fig. 9 only when its grid was run;
+    Fig. 11 only when there is a trial to draw; offsets binned when they were sampled;
+    each strategy under one name.
     """
     out_dir = Path(out_dir)
     fig_dir = out_dir / "figures"
-    motion_table = motions.motions_table(trials)
-    undefined = motions.s_undefined_table(trials)
+    view = with_strategy_labels(trials)
+    motion_table = motions.motions_table(view)
+    undefined = motions.s_undefined_table(view)
     try:
         fig_dir.mkdir(parents=True, exist_ok=True)
         trials.write_parquet(out_dir / "trials.parquet")
@@ -116,14 +150,23 @@ def write_report(trials: pl.DataFrame, out_dir: Path, *, title: str = "climb: tr
     except OSError as exc:
         raise AnalyzeError(f"{out_dir}: cannot write the report ({exc.strerror or exc})") from exc
 
-    counts = counts_table(trials)
-    totals = strategy_totals(trials)
-    figs: dict[str, bytes] = {"fig9_climbed_per_offset": figures.fig9_png(counts)}
+    if provenance is None:
+        # a recording from before physics.engine existed was made with pybullet
+        provenance = make_provenance(
+            engines=view.get_column("physics.engine").fill_null("pybullet").unique().to_list()
+            if "physics.engine" in view.columns and view.height else [],
+            recorded_with=view.get_column("climb_version").drop_nulls().unique().to_list()
+            if "climb_version" in view.columns else [])
+    paper_grid = covers_paper_grid(view)
+    binned_view, binned = with_offset_bins(view)
+    counts = _sorted_bins(counts_table(binned_view))
+    totals = strategy_totals(view)
+    figs: dict[str, bytes] = {"fig9_climbed_per_offset": fig9_png(counts, paper=paper_grid)}
     if fig11_files is None:
-        fig11 = select_fig11(trials)
+        fig11 = select_fig11(view)
     else:
         wanted = {str(f) for f in fig11_files}
-        fig11 = trials.filter(pl.col("file").is_in(list(wanted)))
+        fig11 = view.filter(pl.col("file").is_in(list(wanted)))
     fig11_rows = fig11.to_dicts()
     fig11_notes: list[str] = []
     fig11_names: list[str] = []
@@ -144,7 +187,9 @@ def write_report(trials: pl.DataFrame, out_dir: Path, *, title: str = "climb: tr
                f"seed {row.get('seed')}, outcome {row.get('outcome')}")
         figs[name] = figures.fig11_png(series, title=ttl, width_m=width, b_m=b, times=times)
         fig11_names.append(name)
-    comparison = agreement_rows(trials, fig11_rows)
+    paper_fig11 = fig11_files is None and bool(fig11_rows)
+    comparison = applicable_agreement(agreement_rows(view, fig11_rows if paper_fig11 else ()),
+                                      paper_grid=paper_grid, fig11=paper_fig11)
 
     for sec in extra_sections:
         for name in sec.figures:
@@ -154,14 +199,17 @@ def write_report(trials: pl.DataFrame, out_dir: Path, *, title: str = "climb: tr
     for name, png in figs.items():
         (fig_dir / f"{name}.png").write_bytes(png)
 
-    not_ok = trials.filter(pl.col("status") != "ok").select("file", "status", "error").to_dicts()
-    disagree = trials.filter(pl.col("recorder_disagrees").fill_null(False)).select(
+    not_ok = view.filter(pl.col("status") != "ok").select("file", "status", "error").to_dicts()
+    disagree = view.filter(pl.col("recorder_disagrees").fill_null(False)).select(
         "file", "outcome", "recorder_outcome", "recorder_termination_reason").to_dicts()
-    fm = failure_modes_table(trials).to_dicts()
+    fm = failure_modes_table(view).to_dicts()
     ctx = dict(title=title, counts=_ci_rows(counts), totals=_ci_rows(totals), fm=fm,
                motions=motions.summary_rows(motion_table) if motion_table.height else [],
                undefined=undefined.to_dicts() if undefined.height else [],
-               comparison=comparison, not_ok=not_ok, disagree=disagree, n=trials.height,
+               comparison=comparison,
+               verdict=verdict_sentence(comparison) if comparison else "",
+               provenance=provenance_lines(provenance), paper_grid=paper_grid, binned=binned,
+               not_ok=not_ok, disagree=disagree, n=view.height,
                fig11_names=fig11_names, fig11_notes=fig11_notes, extra=list(extra_sections))
     (out_dir / "summary.md").write_text(_summary_md(ctx), encoding="utf-8")
     report = out_dir / "report.html"
@@ -169,21 +217,43 @@ def write_report(trials: pl.DataFrame, out_dir: Path, *, title: str = "climb: tr
     return report
 
 
+FIG9_NOTE_PAPER = ("Each panel: the share of this run's trials that climbed over at each "
+                   "initial offset (95 % Wilson interval, trials climbed / run above each bar), "
+                   "hatched: the paper's outcome where its text gives one; right: offsets "
+                   "climbed (at least 2 of 3 trials), this run and the paper.")
+FIG9_NOTE = ("The share of trials that climbed over at each initial offset, per strategy "
+             "(95 % Wilson interval, trials climbed / run above each bar).")
+
+
+def _offset_heading(c: dict[str, Any]) -> str:
+    return ("Outcomes per strategy and initial offset"
+            + (" (offsets sampled: binned into equal-width ranges)" if c["binned"] else ""))
+
+
 def _summary_md(c: dict[str, Any]) -> str:
     tot_cols = [col for col in COUNT_COLUMNS if col != "y0_m"]
-    parts = [f"# {c['title']}", "", f"{c['n']} recording(s).", "",
-             "## Outcomes per strategy", "", _md_table(c["totals"], tot_cols), "",
-             "## Outcomes per strategy and initial offset", "",
-             _md_table(c["counts"], COUNT_COLUMNS), "",
-             "## How the slid trials failed", "", _md_table(c["fm"], ["strategy", "failure_mode", "n"]), "",
-             "## Fig. 9: climbed per offset, with and without the strategy", "",
-             "![Fig. 9](figures/fig9_climbed_per_offset.png)", "",
-             "## Fig. 11: P2 and S over time", ""]
-    if c["fig11_names"]:
+    fig9 = ["## Fig. 9: climbed per offset" + (", this run beside the paper" if c["paper_grid"] else ""),
+            "", FIG9_NOTE_PAPER if c["paper_grid"] else FIG9_NOTE, "",
+            "![Fig. 9](figures/fig9_climbed_per_offset.png)", ""]
+    parts = [f"# {c['title']}", "", *(f"- {line}" for line in c["provenance"]), "",
+             f"{c['n']} recording(s).", ""]
+    if c["comparison"]:
+        parts += [f"**{c['verdict']}**", "", "## Agreement with the paper", "",
+                  _md_table(c["comparison"], ["item", "paper", "ours", "verdict"]), ""]
+    if c["paper_grid"]:
+        parts += fig9
+    parts += [FRONT_MARK, "",
+              "## Outcomes per strategy", "", _md_table(c["totals"], tot_cols), "",
+              f"## {_offset_heading(c)}", "", _md_table(c["counts"], COUNT_COLUMNS), ""]
+    if c["fm"]:
+        parts += ["## How the slid trials failed", "",
+                  _md_table(c["fm"], ["strategy", "failure_mode", "n"]), ""]
+    if not c["paper_grid"]:
+        parts += fig9
+    if c["fig11_names"] or c["fig11_notes"]:
+        parts += ["## Fig. 11: P2 and S over time", ""]
         parts += [f"![{n}](figures/{n}.png)" for n in c["fig11_names"]]
-    else:
-        parts.append(f"No {FIG11_STRATEGY} trial at y0 = {FIG11_Y0_M} in this set.")
-    parts += [*(f"- {note}" for note in c["fig11_notes"]), ""]
+        parts += [*(f"- {note}" for note in c["fig11_notes"]), ""]
     if c["motions"]:
         parts += ["## What each motion does (Fig. 6), measured", "", MOTIONS_NOTE, "",
                   _md_table(c["motions"], motions.SUMMARY_COLUMNS), "",
@@ -191,8 +261,6 @@ def _summary_md(c: dict[str, Any]) -> str:
     if c["undefined"]:
         parts += ["## Where S is undefined", "", UNDEFINED_NOTE, "",
                   _md_table(c["undefined"], UNDEFINED_COLUMNS), ""]
-    parts += ["## Agreement with the paper", "",
-              _md_table(c["comparison"], ["item", "paper", "ours", "verdict"]), ""]
     if c["disagree"]:
         parts += ["## Where the recorder's own opinion differs", "",
                   _md_table(c["disagree"], ["file", "outcome", "recorder_outcome",
@@ -209,6 +277,7 @@ _CSS = """body{font-family:sans-serif;max-width:1100px;margin:2em auto;padding:0
 table{border-collapse:collapse;margin:0.5em 0 1.5em;font-size:0.85em}
 td,th{border:1px solid #ccc;padding:3px 6px;text-align:left}th{background:#f3f3f3}
 img{max-width:100%;border:1px solid #eee}td.agrees{background:#e4f5e0}
+.provenance{color:#555;font-size:0.85em}.verdict{font-weight:bold;font-size:1.1em}
 .verdict-agrees{background:#e4f5e0}.verdict-disagrees{background:#fbe3e3}"""
 
 
@@ -224,22 +293,33 @@ def _report_html(c: dict[str, Any], figs: dict[str, bytes]) -> str:
         f'<tr class="verdict-{esc(r["verdict"].replace(" ", "-"))}"><td>{esc(r["item"])}</td>'
         f'<td>{esc(r["paper"])}</td><td>{esc(r["ours"])}</td><td>{esc(r["verdict"])}</td></tr>'
         for r in c["comparison"])
+    fig9 = ["<h2>Fig. 9: climbed per offset" + (", this run beside the paper" if c["paper_grid"] else "")
+            + "</h2>", f"<p>{esc(FIG9_NOTE_PAPER if c['paper_grid'] else FIG9_NOTE)}</p>",
+            _img("fig9", figs["fig9_climbed_per_offset"])]
     parts = [
         "<!DOCTYPE html>", '<html lang="en"><head><meta charset="utf-8">',
         f"<title>{esc(c['title'])}</title><style>{_CSS}</style></head><body>",
-        f"<h1>{esc(c['title'])}</h1><p>{c['n']} recording(s).</p>",
-        "<h2>Outcomes per strategy</h2>", _html_table(c["totals"], tot_cols),
-        "<h2>Outcomes per strategy and initial offset</h2>", _html_table(c["counts"], COUNT_COLUMNS),
-        "<h2>How the slid trials failed</h2>", _html_table(c["fm"], ["strategy", "failure_mode", "n"]),
-        "<h2>Fig. 9: climbed per offset, with and without the strategy</h2>",
-        _img("fig9", figs["fig9_climbed_per_offset"]),
-        "<h2>Fig. 11: P2 and S over time</h2>",
-    ]
-    if c["fig11_names"]:
+        f"<h1>{esc(c['title'])}</h1>",
+        '<ul class="provenance">' + "".join(f"<li>{esc(line)}</li>" for line in c["provenance"])
+        + "</ul>", f"<p>{c['n']} recording(s).</p>"]
+    if c["comparison"]:
+        parts += [f'<p class="verdict">{esc(c["verdict"])}</p>', "<h2>Agreement with the paper</h2>",
+                  "<table><thead><tr><th>item</th><th>paper</th><th>ours</th><th>verdict</th></tr>"
+                  f"</thead><tbody>{comp_rows}</tbody></table>"]
+    if c["paper_grid"]:
+        parts += fig9
+    parts += [FRONT_MARK,
+              "<h2>Outcomes per strategy</h2>", _html_table(c["totals"], tot_cols),
+              f"<h2>{esc(_offset_heading(c))}</h2>", _html_table(c["counts"], COUNT_COLUMNS)]
+    if c["fm"]:
+        parts += ["<h2>How the slid trials failed</h2>",
+                  _html_table(c["fm"], ["strategy", "failure_mode", "n"])]
+    if not c["paper_grid"]:
+        parts += fig9
+    if c["fig11_names"] or c["fig11_notes"]:
+        parts += ["<h2>Fig. 11: P2 and S over time</h2>"]
         parts += [_img(n, figs[n]) for n in c["fig11_names"]]
-    else:
-        parts.append(f"<p>No {esc(FIG11_STRATEGY)} trial at y0 = {FIG11_Y0_M} in this set.</p>")
-    parts += [f"<p>{esc(note)}</p>" for note in c["fig11_notes"]]
+        parts += [f"<p>{esc(note)}</p>" for note in c["fig11_notes"]]
     if c["motions"]:
         parts += ["<h2>What each motion does (Fig. 6), measured</h2>", f"<p>{esc(MOTIONS_NOTE)}</p>",
                   _html_table(c["motions"], motions.SUMMARY_COLUMNS),
@@ -247,9 +327,6 @@ def _report_html(c: dict[str, Any], figs: dict[str, bytes]) -> str:
     if c["undefined"]:
         parts += ["<h2>Where S is undefined</h2>", f"<p>{esc(UNDEFINED_NOTE)}</p>",
                   _html_table(c["undefined"], UNDEFINED_COLUMNS)]
-    parts += ["<h2>Agreement with the paper</h2>",
-              "<table><thead><tr><th>item</th><th>paper</th><th>ours</th><th>verdict</th></tr>"
-              f"</thead><tbody>{comp_rows}</tbody></table>"]
     if c["disagree"]:
         parts += ["<h2>Where the recorder's own opinion differs</h2>",
                   _html_table(c["disagree"], ["file", "outcome", "recorder_outcome",
@@ -277,8 +354,10 @@ def put_up_front(out_dir: Path, heading: str, markdown: str, html_body: str,
     with ``<!--fig:NAME-->`` (embedded as base64, as the report's own); figures not
     placed are appended.
 
-    `write_report` appends extra sections at the end; the paper comparison must lead. The section is delimited by HTML comments, so re-running replaces it.
-    Where no title is found the section goes first.
+    `write_report` appends extra sections at the end; a sweep's own section must lead: it
+    goes where `write_report` left `FRONT_MARK` (after the verdict, the agreement table and
+    the paper's Fig. 9), else right after the title. The section is delimited by HTML
+    comments, so re-running replaces it. Where no title is found the section goes first.
     """
     fig_dir = out_dir / "figures"
     fig_dir.mkdir(parents=True, exist_ok=True)
@@ -296,11 +375,17 @@ def put_up_front(out_dir: Path, heading: str, markdown: str, html_body: str,
     md_path, html_path = out_dir / "summary.md", out_dir / "report.html"
     if md_path.exists():
         text = strip.sub("", md_path.read_text(encoding="utf-8"))
-        m = re.search(r"^# .*\n(\n[^#\n].*\n)?", text, re.M)
-        at = m.end() if m else 0
+        if FRONT_MARK in text:
+            at = text.index(FRONT_MARK)
+        else:
+            m = re.search(r"^# .*\n(\n[^#\n].*\n)?", text, re.M)
+            at = m.end() if m else 0
         md_path.write_text(text[:at] + "\n" + md_block + text[at:], encoding="utf-8")
     if html_path.exists():
         text = strip.sub("", html_path.read_text(encoding="utf-8"))
-        m = re.search(r"</h1>(<p>[^<]*</p>)?", text)
-        at = m.end() if m else (text.find("<body>") + len("<body>") if "<body>" in text else 0)
+        if FRONT_MARK in text:
+            at = text.index(FRONT_MARK)
+        else:
+            m = re.search(r"</h1>(<p>[^<]*</p>)?", text)
+            at = m.end() if m else (text.find("<body>") + len("<body>") if "<body>" in text else 0)
         html_path.write_text(text[:at] + html_block + text[at:], encoding="utf-8")

@@ -78,6 +78,18 @@ def fmt_rate(k: int, n: int, lo: float, hi: float) -> str:
     return f"{k}/{n} ({100 * k / n:.0f} %, CI {100 * lo:.0f}–{100 * hi:.0f} %)"
 
 
+def with_strategy_labels(df: pl.DataFrame) -> pl.DataFrame:
+    """The strategy columns (``strategy``, ``control.strategy``) as their short display
+    names (`climb.strategy.strategy_label`: ``/a/b/my.py:Cls`` -> ``my.Cls``), so that a
+    report names each strategy one way. For display only: trials.parquet keeps the full
+    reference."""
+    from climb.strategy import strategy_label
+
+    cols = [c for c in ("strategy", STRATEGY) if c in df.columns and df.schema[c] == pl.String]
+    return df.with_columns([pl.col(c).map_elements(strategy_label, return_dtype=pl.String)
+                            for c in cols]) if cols else df
+
+
 # ----------------------------------------------------------------- outcome counts
 def counts_table(trials: pl.DataFrame) -> pl.DataFrame:
     """Outcome counts per (strategy, y0_m), with the climbed rate and its 95 % Wilson CI.

@@ -2,7 +2,7 @@
 benchmark plots and the replay's robot trajectory all take it from here.
 
 Colours are the Okabe–Ito palette (distinguishable with the common colour-vision
-deficiencies). The built-in strategies have fixed colours; any other name (a registered
+deficiencies; its yellow left out, unreadable as text on white), plus two of Tol's. The built-in strategies have fixed colours; any other name (a registered
 strategy, your own ``file.py:Class``) gets one of the rest, chosen from a hash of its
 short label (`climb.strategy.strategy_label`), so the same strategy has the same colour in
 every figure and every run; `strategy_colours` resolves collisions within one figure.
@@ -20,7 +20,7 @@ BUILTIN_COLOURS: dict[str, str] = {
     "edge_steer": "#009E73",  # bluish green: ours
 }
 #: Colours for any other strategy, in order of preference.
-OTHER_COLOURS = ("#CC79A7", "#E69F00", "#000000", "#F0E442", "#7F7F7F", "#8C564B")
+OTHER_COLOURS = ("#CC79A7", "#E69F00", "#000000", "#882255", "#8C564B", "#44AA99")
 #: The paper's own result, where a figure draws it beside ours.
 PAPER_COLOUR = "#7F7F7F"
 

@@ -82,7 +82,7 @@ def provenance_lines(p: Provenance) -> list[str]:
     lines = [f"climb {p.climb_version}"
              + (f", git commit {p.git_commit}" if p.git_commit else " (not a git checkout)"),
              f"made {p.date_utc} by `{p.command}`",
-             f"engines: {engines}"]
+             f"engines (versions installed here): {engines}"]
     if p.recorded_with and p.recorded_with != (p.climb_version,):
         lines.append(f"recordings written by climb {', '.join(p.recorded_with)}")
     return lines

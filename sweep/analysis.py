@@ -26,7 +26,7 @@ from climb.analyze.heatmaps import heat_map_markdown, heat_maps
 from climb.analyze.paper import paper_section
 from climb.analyze.report import put_up_front, write_report
 from climb.analyze.scenario_tables import scenario_comparison
-from climb.analyze.tables import STRATEGY, fmt_rate, success_table
+from climb.analyze.tables import STRATEGY, fmt_rate, success_table, with_strategy_labels
 from climb.config import field_value
 from climb.errors import SweepError
 from climb.sweep.experiment import Experiment
@@ -88,33 +88,34 @@ def analyze_sweep(experiment: Experiment, paths: list[Path], out_dir: Path,
     for an experiment with [random] worlds, with the benchmark (analyze/benchmark_tables.py)."""
     t0 = time.monotonic()
     trials = _analyze(experiment, paths, workers)
+    view = with_strategy_labels(trials)  # one name per strategy in the sections
     if experiment.random is not None:
         header = (f"Experiment {experiment.name!r} ({experiment.source}): {len(experiment)} trials. "
                   f"{experiment.description}")
         report = _write(trials, out_dir, f"climb sweep: {experiment.name}")
         md, html, figures, lines = benchmark_section(
-            trials, experiment.sampled_fields, experiment.random.samples, header)
+            view, experiment.sampled_fields, experiment.random.samples, header)
         put_up_front(out_dir, "Benchmark: strategies on the same random worlds", md, html, figures)
         text = [f"{trials.height} trials analysed ({experiment.random.samples} worlds):", *lines]
         return SweepAnalysis(trials, report, "\n".join(text), time.monotonic() - t0)
-    maps = heat_maps(trials, experiment)
+    maps = heat_maps(view, experiment)
     header = (f"Experiment {experiment.name!r} ({experiment.source}): {len(experiment)} trials, "
               f"swept {', '.join(experiment.swept_fields)}. {experiment.description}")
     report = _write(trials, out_dir, f"climb sweep: {experiment.name}")
     md, html, figures = heat_map_markdown(maps, header)
     heading = "Success rate over the swept parameters (heat maps)"
     if "physics.engine" in experiment.swept_fields and "physics.engine" in trials.columns:
-        emd, ehtml = engine_comparison(trials, experiment)
+        emd, ehtml = engine_comparison(view, experiment)
         md, html, figures = heat_map_markdown(maps, "")
         md, html = f"{header}\n\n{emd}\n\n{md}", f"<p>{header}</p>{ehtml}{html}"
         heading = "The engines side by side (pybullet, MuJoCo), then the heat maps"
     if "scenario" in experiment.swept_fields and "scenario" in trials.columns:
-        smd, shtml = scenario_comparison(trials, experiment)
+        smd, shtml = scenario_comparison(view, experiment)
         md, html, figures = heat_map_markdown(maps, "")
         md, html = f"{header}\n\n{smd}\n\n{md}", f"<p>{header}</p>{shtml}{html}"
         heading = "Scenarios side by side (success and failure modes per scenario and strategy)"
     put_up_front(out_dir, heading, md, html, figures)
-    lines = [f"{trials.height} trials analysed:", *strategy_lines(trials)]
+    lines = [f"{trials.height} trials analysed:", *strategy_lines(view)]
     return SweepAnalysis(trials, report, "\n".join(lines), time.monotonic() - t0)
 
 
@@ -125,7 +126,7 @@ def analyze_paper(experiment: Experiment, paths: list[Path], out_dir: Path,
     trials = _analyze(experiment, paths, workers)
     by_id: dict[str, Any] = {p.name.rsplit("_", 1)[-1].removesuffix(".mcap"): p for p in paths}
     comp = paper_section(trials, by_id)
-    report = _write(trials, out_dir, "climb paper: the paper's experiment reproduced")
+    report = _write(trials, out_dir, "climb paper: the paper's experiment (Fig. 9, Fig. 11), re-run")
     put_up_front(out_dir, "Comparison with the paper (Fig. 9, Fig. 11)", comp.markdown,
                  comp.html, comp.figures)
     return SweepAnalysis(trials, report, "\n".join(comp.counts), time.monotonic() - t0)

@@ -122,7 +122,10 @@ def test_counts_table_rates_carry_wilson_intervals():
 
 def test_empty_set_still_writes_a_report(tmp_path):
     path = write_report(rows_to_frame([]), tmp_path / "r")
-    assert path.exists() and "No fa trial" in path.read_text()
+    text = path.read_text()
+    assert path.exists() and "0 recording(s)" in text
+    # nothing of the paper's applies to no trials: no verdict, no agreement, no Fig. 11
+    assert "Agreement with the paper" not in text and "Fig. 11" not in text
 
 
 def test_baseline_failures_reaching_d1_d2_disagree_with_the_paper():
@@ -156,3 +159,45 @@ def test_front_matter_goes_right_after_the_title_and_is_replaced_on_rerun(tmp_pa
     assert html.count("<h2>Paper</h2>") == 1 and html.index("<h2>Paper</h2>") < html.index("Outcomes")
     assert "data:image/png;base64," in html and "<!--fig:f-->" not in html
     assert (tmp_path / "figures" / "f.png").read_bytes() == b"\x89PNG fake"
+
+
+def _row(strategy, y0, outcome="slid", **kw):
+    r = empty_row(f"{strategy}_{y0}.mcap")
+    r.update({"strategy": strategy, "control.strategy": strategy, "y0_m": y0,
+              "start.y0_m": y0, "status": "ok", "outcome": outcome, "physics.engine": "pybullet",
+              "climb_version": "0.1.0", **kw})
+    return r
+
+
+def test_a_custom_experiment_gets_no_paper_section_and_binned_offsets(tmp_path):
+    """My own strategy on 30 random offsets: no verdict, no agreement, no paper panel;
+    offsets binned; the strategy under one name; provenance at the top."""
+    mine = "/abs/path/my_strategies.py:SideBias"
+    rows = [_row(s, round(-0.15 + 0.01 * i, 4), "climbed" if i % 3 else "slid")
+            for s in ("baseline", mine) for i in range(30)]
+    out = tmp_path / "r"
+    write_report(rows_to_frame(rows), out, title="climb sweep: mine")
+    md = (out / "summary.md").read_text()
+    assert "Agreement with the paper" not in md and "Verdict" not in md
+    assert "beside the paper" not in md and "Fig. 11" not in md
+    assert "/abs/path" not in md and "my_strategies.SideBias" in md
+    per_offset = [ln for ln in md.splitlines() if ln.startswith("| my_strategies.SideBias | [")]
+    assert 2 <= len(per_offset) <= 6, per_offset  # binned, not 30 one-trial rows
+    head = md.split("## ", 1)[0]
+    assert "climb 0.1.0" in head and "made " in head and "pybullet" in head
+    html = (out / "report.html").read_text()
+    assert html.index('class="provenance"') < html.index("<h2>")
+
+
+def test_the_paper_grid_report_says_its_verdict_first(tmp_path):
+    rows = [_row(s, y, "climbed" if s == "baseline" else "slid", seed=k)
+            for s in ("baseline", "fa") for y in PAPER_Y0_M for k in range(3)]
+    out = tmp_path / "p"
+    write_report(rows_to_frame(rows), out, title="climb paper")
+    md = (out / "summary.md").read_text()
+    first = md.index("**Verdict: this run reproduces")
+    assert first < md.index("## Agreement with the paper") < md.index("## Fig. 9") \
+        < md.index("## Outcomes per strategy")
+    verdict = md[first:].splitlines()[0]
+    assert "reproduces none of the" in verdict  # both Fig. 9 rows disagree here
+    assert md.count("![Fig. 9]") == 1 and "this run beside the paper" in md

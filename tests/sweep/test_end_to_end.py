@@ -34,8 +34,14 @@ def test_climb_paper_wiring_with_stand_in_trials(tmp_path):
     assert "54 trials recorded and analysed in" in lines[-1]
     assert len(list((tmp_path / "runs").glob("*.mcap"))) == 54
     md = (tmp_path / "summary.md").read_text()
-    assert md.index("Comparison with the paper") < md.index("## Outcomes per strategy")
-    assert "Fig. 11" in md and (tmp_path / "figures" / "paper_fig9.png").exists()
+    # the verdict and the agreement table first, then the one Fig. 9, then the paper's tables
+    order = [md.index(h) for h in ("**Verdict:", "## Agreement with the paper",
+                                   "## Fig. 9: climbed per offset, this run beside the paper",
+                                   "Comparison with the paper", "## Outcomes per strategy")]
+    assert order == sorted(order), order
+    assert md.count("![Fig. 9]") == 1 and (tmp_path / "figures" / "fig9_climbed_per_offset.png").exists()
+    assert "Fig. 11" in md and "reproduced" not in md.splitlines()[0]
+    assert "by `climb paper --out" in md  # provenance: the command
 
 
 @pytest.mark.slow
