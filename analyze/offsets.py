@@ -97,7 +97,6 @@ def verdict_sentence(rows: Sequence[dict[str, Any]]) -> str:
         return f"Verdict: this run reproduces all {n} of the paper's findings it tests."
     if not agree:
         return (f"Verdict: this run reproduces none of the {n} paper findings it tests "
-                f"(it disagrees on {'; '.join(disagree)}).")
+                f"(the table says where it disagrees).")
     return (f"Verdict: this run reproduces {len(agree)} of the {n} paper findings it tests "
-            f"({'; '.join(agree)}) and disagrees on {len(disagree)} "
-            f"({'; '.join(disagree)}).")
+            f"({'; '.join(agree)}) and disagrees on the other {len(disagree)} (table below).")

@@ -39,7 +39,7 @@ def test_verdict_says_reproduces_only_where_it_does():
             {"item": "C", "verdict": "no data"}]
     s = verdict_sentence(rows)
     assert s.startswith("Verdict: this run reproduces 1 of the 2 paper findings it tests (A)")
-    assert "disagrees on 1 (B)" in s
+    assert "disagrees on the other 1" in s and "B" not in s
     assert "reproduces none" in verdict_sentence(rows[1:])
     assert "all 1" in verdict_sentence(rows[:1])
     assert "do not test" in verdict_sentence(rows[2:])
