@@ -28,11 +28,11 @@ import orjson  # noqa: E402
 from climb.config import TrialConfig  # noqa: E402
 from climb.trialfile import TrialWriter  # noqa: E402
 from climb.record import messages_out as mo  # noqa: E402
-from climb.record.control import make_controller  # noqa: E402
 from climb.record.recorder import TrialRecorder  # noqa: E402
 from climb.record.runner import control_substeps, draw_perturbation, settle  # noqa: E402
 from climb.record.sense import observe  # noqa: E402
 from climb.record.world import World  # noqa: E402
+from climb.strategy import load_strategy  # noqa: E402
 
 STAGES = ("read poses", "read contacts", "sense", "control", "build dicts", "encode (orjson)",
           "mcap add_message", "hand-over (process)", "physics")
@@ -57,7 +57,7 @@ def main() -> None:
         writer = TrialWriter(Path(tmp) / "a.mcap")
         handover = TrialRecorder(Path(tmp) / "b.mcap")
         geom, rc, cc = w.geom, cfg.robot, cfg.control
-        ctrl = make_controller(cc, rc.length_m)
+        ctrl = load_strategy(cc.strategy).build(cfg)
         n = int(cfg.duration_s * 1e9 // period_ns) + 1
         sphere_size = cfg.obstacle_list[0].size_m
         for k in range(n):

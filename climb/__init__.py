@@ -12,3 +12,6 @@ trial file format (`climb.trialfile`).
 """
 
 __version__ = "0.1.0"
+
+# The built-in strategies register themselves on import (as Gymnasium's environments do).
+from climb import builtin_strategies as _builtin_strategies  # noqa: E402,F401

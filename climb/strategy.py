@@ -15,7 +15,7 @@ per control step (``control.rate_hz``), starting at t = 0::
                 return Command(3, self.v, self.v, "S < 0: drive over")
             return Command(1, -self.v, 0.0, "pivot")
 
-``Observation`` (re-exported from `record.sense`, documented field by field there):
+``Observation`` (documented field by field below; `record.sense.observe` builds it):
 ``t_s``; ``frame`` (the robot frame: ``origin``, quaternion ``q``, ``to_robot``/``to_world``);
 ``com``; ``p1``/``p2``/``p3`` (world, m, or None when a contact is missing) and
 ``p1_robot``/``p2_robot``/``p3_robot`` (robot frame x, y); ``p_robot`` (gravity foot P);
@@ -32,8 +32,10 @@ one-line reason written to the recording's /events when the motion changes.
 
 Naming a strategy (``control.strategy``, ``climb record --strategy``, a sweep's grid):
 
-- a registered name: the built-ins `BUILTIN` (``baseline``, ``fa``, ``fa_dwell``, ...) or a
-  name a package registers in the entry point group ``climb.strategies``
+- a registered name: the built-ins `BUILTIN` (``baseline``, ``fa``, ``fa_dwell``, ...; the
+  classes of `climb.builtin_strategies`, which register themselves with `register`, as
+  Gymnasium's environments do; importing `climb` imports them), or a name a package
+  registers in the entry point group ``climb.strategies``
   (``[project.entry-points."climb.strategies"] cautious = "mypkg.strategies:Cautious"``);
 - ``path/to/file.py:Class``: a Python file (relative paths: see `resolve_reference`);
 - ``package.module:Class``: an importable module.
@@ -51,28 +53,83 @@ import importlib.util
 import inspect
 import math
 import sys
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Protocol, runtime_checkable
+from typing import Any, Protocol, TypeVar, runtime_checkable
 
 from climb.errors import StrategyError
-from climb.geometry import RobotFrame
-from climb.record.control import Command
-from climb.record.sense import Observation
+from climb.geometry import RobotFrame, Vec2, Vec3
 
-__all__ = ["BUILTIN", "ENTRY_POINT_GROUP", "Command", "LoadedStrategy", "Observation",
-           "RobotFrame", "Strategy", "check_command", "is_reference", "load_strategy",
-           "registered_names", "resolve_reference", "strategy_label"]
+__all__ = ["BUILTIN", "CRAWLER_MEAN", "ENTRY_POINT_GROUP", "GROUND_POINTS", "SUPPORT_HULL",
+           "Command", "LoadedStrategy", "Observation", "RobotFrame", "Strategy", "check_command",
+           "is_reference", "load_strategy", "register", "registered_names", "resolve_reference",
+           "strategy_label"]
 
 ENTRY_POINT_GROUP = "climb.strategies"
 
-#: The built-in strategies: name -> ``module:Class`` (classes taking ``Cls(config)``).
-BUILTIN: dict[str, str] = {
-    "baseline": "climb.record.strategies:Baseline",
-    "fa": "climb.record.strategies:PaperFA",
-    "fa_dwell": "climb.record.strategies:DwellFA",
-    "edge_steer": "climb.record.strategies:EdgeSteer",
-}
+#: How sensing chose P1 and P3 (``sense.ground_points``, `Observation.ground_points`;
+#: `record.sense` implements both rules, docs/sensing.md).
+SUPPORT_HULL = "support_hull"
+CRAWLER_MEAN = "crawler_mean"
+GROUND_POINTS = (SUPPORT_HULL, CRAWLER_MEAN)
+
+
+# ----------------------------------------------------------------- the contract
+@dataclass(frozen=True, slots=True)
+class Command:
+    """What a strategy returns: the motion label (the paper's 1/2/3, 0 = fallback; any int
+    is recorded), the left / right sprocket angular velocities (rad/s) and a one-line
+    reason (written to /events when the motion changes)."""
+
+    motion: int
+    c_left_rad_s: float
+    c_right_rad_s: float
+    reason: str
+
+
+@dataclass(frozen=True, slots=True)
+class Observation:
+    """What the controller may read at one control step (world frame unless ``_robot``)."""
+
+    t_s: float
+    frame: RobotFrame
+    com: Vec3
+    p1: Vec3 | None
+    p2: Vec3 | None
+    p3: Vec3 | None
+    p1_robot: Vec2 | None
+    p2_robot: Vec2 | None
+    p3_robot: Vec2 | None
+    p_robot: Vec2 | None
+    s_rad: float | None
+    theta_rad: tuple[float, ...]
+    in_d2: bool
+    in_d1: bool
+    tilt_rad: float
+    sphere_robot: Vec3
+    """Sphere centre in the robot frame."""
+    sphere_contact: bool
+    ground_points: str = CRAWLER_MEAN
+    """The rule that chose P1 and P3 (``sense.ground_points``, one of `GROUND_POINTS`)."""
+    support_case: str | None = None
+    """support_hull only: ``hull_vertex`` | ``inside_ground_hull`` | ``line_support`` |
+    ``no_ground_contact`` | ``no_sphere_contact`` (`climb.geometry.support_hull_neighbours`)."""
+    p2_body: str | None = None
+    """The obstacle P2 comes from (the most-loaded one), None without obstacle contact."""
+    obstacle_loads_n: tuple[tuple[str, float], ...] = ()
+    """(obstacle, total robot–obstacle normal force) for each obstacle touching the robot."""
+    left_on_ground: bool = False
+    """A force-carrying ground contact at robot-frame y >= 0 (left crawler side)."""
+    right_on_ground: bool = False
+    """A force-carrying ground contact at robot-frame y < 0 (right crawler side)."""
+
+    @property
+    def in_d1_d2(self) -> bool:
+        return self.in_d1 and self.in_d2
+
+    def missing(self) -> list[str]:
+        return [n for n, v in (("P1", self.p1), ("P2", self.p2), ("P3", self.p3)) if v is None]
 
 
 @runtime_checkable
@@ -80,6 +137,31 @@ class Strategy(Protocol):
     """What the recorder needs of a strategy class's instances."""
 
     def step(self, obs: Observation) -> Command: ...
+
+
+# ----------------------------------------------------------------- the registry
+#: Every registered name -> ``module:Class`` (`register`; entry points are added by
+#: `registered_names`).
+_REGISTRY: dict[str, str] = {}
+#: The built-in strategies: name -> ``module:Class``, filled by `climb.builtin_strategies`.
+BUILTIN: dict[str, str] = {}
+
+_C = TypeVar("_C", bound=type)
+
+
+def register(name: str, *, builtin: bool = False) -> Callable[[_C], _C]:
+    """Class decorator: register a strategy class (taking ``Cls(config)``) under `name`,
+    as ``module:Class``. A name is registered once; `builtin` is for climb's own."""
+    def deco(cls: _C) -> _C:
+        reference = f"{cls.__module__}:{cls.__qualname__}"
+        if _REGISTRY.get(name, reference) != reference:
+            raise StrategyError(f"strategy name {name!r} is registered already "
+                                f"({_REGISTRY[name]}); pick another name for {reference}")
+        _REGISTRY[name] = reference
+        if builtin:
+            BUILTIN[name] = reference
+        return cls
+    return deco
 
 
 @dataclass(frozen=True)
@@ -125,9 +207,9 @@ def _is_file_target(target: str) -> bool:
 
 
 def registered_names() -> dict[str, str]:
-    """Every registered name -> reference: the built-ins, then entry points (which cannot
-    replace a built-in)."""
-    out = dict(BUILTIN)
+    """Every registered name -> reference: the built-ins and `register`ed classes, then
+    entry points (which cannot replace either)."""
+    out = dict(_REGISTRY)
     try:
         from importlib.metadata import entry_points
 
@@ -143,7 +225,7 @@ def check_name(name: str) -> None:
     ``target:Class`` reference. Raises `StrategyError`."""
     if not isinstance(name, str) or not name.strip():
         raise StrategyError(f"control.strategy = {name!r}: give a strategy name or FILE.py:Class")
-    if is_reference(name) or name in BUILTIN:
+    if is_reference(name) or name in _REGISTRY:
         return
     names = registered_names()
     if name not in names:

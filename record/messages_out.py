@@ -10,8 +10,9 @@ from __future__ import annotations
 from typing import Any
 
 from climb.geometry import quat_to_rpy
-from climb.record.sense import Observation, RawContact
+from climb.record.sense import RawContact
 from climb.record.urdf import SIDES, RobotGeometry
+from climb.strategy import Observation
 
 LOG_INFO = 2
 LOG_WARNING = 3

@@ -251,8 +251,8 @@ class TrialRecorder:
     def __init__(self, path: str | Path, *, flush_interval_s: float = 1.0,
                  chunk_size: int = 512 * 1024, view: dict[str, Any] | None = None,
                  writer: str | None = None) -> None:
-        from climb.record.control import Command
-        from climb.record.sense import Observation, RawContact
+        from climb.record.sense import RawContact
+        from climb.strategy import Command, Observation
 
         self.mode = writer or os.environ.get(WRITER_ENV) or "process"
         if self.mode not in WRITER_MODES:
@@ -405,8 +405,8 @@ def _child() -> int:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent ends the trial and closes us
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
     from climb.geometry import RobotFrame
-    from climb.record.control import Command
-    from climb.record.sense import Observation, RawContact
+    from climb.record.sense import RawContact
+    from climb.strategy import Command, Observation
 
     status = sys.stdout.buffer
     trial: _Writing | None = None

@@ -1,4 +1,5 @@
-"""Sensing, pure: contact set + poses -> P1, P2, P3, Force-Angle S, regions D1/D2.
+"""Sensing, pure: contact set + poses -> P1, P2, P3, Force-Angle S, regions D1/D2, as the
+strategies' `climb.strategy.Observation`.
 
 Contact points (documented choices, ``sense.*``; docs/sensing.md):
 - P2 = the normal-force-weighted mean of all robot–sphere contact points (both choices).
@@ -27,7 +28,7 @@ Contact points (documented choices, ``sense.*``; docs/sensing.md):
   any physics step of the control period counts (the caller passes the earlier steps'
   contacts as `recent_contacts`); with ``"last_step"`` only the last physics step's.
 - A missing point leaves S and D1 undefined (None / False) and the controller falls back
-  to its motion 0 (see record/control.py). `Observation.left_on_ground` /
+  to its motion 0 (see climb/builtin_strategies.py). `Observation.left_on_ground` /
   `right_on_ground` say whether each crawler side has a force-carrying ground contact
   (same window), whatever the choice.
 
@@ -39,19 +40,18 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from climb.geometry import (LINE_SUPPORT, RobotFrame, in_d1, in_d2, quat_rotate,
+from climb.geometry import (LINE_SUPPORT, RobotFrame, Vec2, Vec3, in_d1, in_d2, quat_rotate,
                             support_hull_neighbours, tilt_rad)
 from climb.stability import force_angle, force_angle_line
+from climb.strategy import CRAWLER_MEAN, GROUND_POINTS, SUPPORT_HULL, Observation
+
+__all__ = ["CRAWLER_MEAN", "GROUND_POINTS", "MIN_FORCE_N", "NO_SPHERE_CONTACT", "SUPPORT_HULL",
+           "Observation", "RawContact", "contact_points", "hull_points", "most_loaded",
+           "observe", "robot_frame"]
 
 MIN_FORCE_N = 1e-6
-
-#: ``sense.ground_points`` choices (climb.config.GROUND_POINTS mirrors this).
-SUPPORT_HULL = "support_hull"
-CRAWLER_MEAN = "crawler_mean"
+#: The support case when no obstacle touches the robot (besides `climb.geometry`'s).
 NO_SPHERE_CONTACT = "no_sphere_contact"
-
-Vec2 = tuple[float, float]
-Vec3 = tuple[float, float, float]
 
 
 @dataclass(frozen=True, slots=True)
@@ -70,50 +70,6 @@ class RawContact:
     friction_1_dir: Vec3
     friction_2_n: float
     friction_2_dir: Vec3
-
-
-@dataclass(frozen=True, slots=True)
-class Observation:
-    """What the controller may read at one control step."""
-
-    t_s: float
-    frame: RobotFrame
-    com: Vec3
-    p1: Vec3 | None
-    p2: Vec3 | None
-    p3: Vec3 | None
-    p1_robot: Vec2 | None
-    p2_robot: Vec2 | None
-    p3_robot: Vec2 | None
-    p_robot: Vec2 | None
-    s_rad: float | None
-    theta_rad: tuple[float, ...]
-    in_d2: bool
-    in_d1: bool
-    tilt_rad: float
-    sphere_robot: Vec3
-    """Sphere centre in the robot frame."""
-    sphere_contact: bool
-    ground_points: str = CRAWLER_MEAN
-    """The rule that chose P1 and P3 (``sense.ground_points``)."""
-    support_case: str | None = None
-    """support_hull only: ``hull_vertex`` | ``inside_ground_hull`` | ``line_support`` |
-    ``no_ground_contact`` | ``no_sphere_contact`` (`climb.geometry.support_hull_neighbours`)."""
-    p2_body: str | None = None
-    """The obstacle P2 comes from (the most-loaded one), None without obstacle contact."""
-    obstacle_loads_n: tuple[tuple[str, float], ...] = ()
-    """(obstacle, total robot–obstacle normal force) for each obstacle touching the robot."""
-    left_on_ground: bool = False
-    """A force-carrying ground contact at robot-frame y >= 0 (left crawler side)."""
-    right_on_ground: bool = False
-    """A force-carrying ground contact at robot-frame y < 0 (right crawler side)."""
-
-    @property
-    def in_d1_d2(self) -> bool:
-        return self.in_d1 and self.in_d2
-
-    def missing(self) -> list[str]:
-        return [n for n, v in (("P1", self.p1), ("P2", self.p2), ("P3", self.p3)) if v is None]
 
 
 def robot_frame(com: Vec3, q: tuple[float, float, float, float], com_height_m: float) -> RobotFrame:
@@ -223,7 +179,7 @@ def observe(t_s: float, contacts: list[RawContact], com: Vec3, q: tuple[float, f
     ground point is replaced by its held value (moved with the robot frame), and the dict
     is updated with every point seen now.
     """
-    if ground_points not in (SUPPORT_HULL, CRAWLER_MEAN):
+    if ground_points not in GROUND_POINTS:
         raise ValueError(f"ground_points = {ground_points!r}: must be {SUPPORT_HULL!r} or {CRAWLER_MEAN!r}")
     frame = robot_frame(com, q, com_height_m)
     on_ground, on_obstacle = _split_obstacles(contacts, "robot", "ground")

@@ -32,14 +32,15 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any, get_type_hints
 
-from climb.errors import ConfigError
+from climb.errors import ConfigError, StrategyError
+from climb.strategy import BUILTIN, GROUND_POINTS, check_name, strategy_label
 
-#: The built-in strategies (registered in `climb.strategy.BUILTIN`). `fa` is the paper's
-#: Fig. 7 exactly as written; `baseline` drives both tracks forward; `fa_dwell` is ours (see
-#: record/control.py); `edge_steer` is ours (record/strategies.py). ``control.strategy`` also accepts a name registered by a package
-#: (entry point group ``climb.strategies``) and a reference ``FILE.py:Class`` or
-#: ``package.module:Class`` (see climb/strategy.py).
-STRATEGIES = ("baseline", "fa", "fa_dwell", "edge_steer")
+#: The built-in strategies' names, as they registered themselves (climb/builtin_strategies.py:
+#: `fa` is the paper's Fig. 7 exactly as written, `baseline` drives both tracks forward,
+#: `fa_dwell` and `edge_steer` are ours). ``control.strategy`` also accepts a name
+#: registered by a package (entry point group ``climb.strategies``) and a reference
+#: ``FILE.py:Class`` or ``package.module:Class`` (see climb/strategy.py).
+STRATEGIES = tuple(BUILTIN)
 FRICTION_MODELS = ("pyramid", "cone")
 #: Physics engines behind the same recording contract (record/engine.py).
 ENGINES = ("pybullet", "mujoco")
@@ -52,8 +53,6 @@ OBSTACLE_SHAPES = ("sphere", "cylinder", "box")
 SHAPE_SIZES = {"sphere": ("radius_m",), "cylinder": ("radius_m", "length_m"),
                "box": ("length_m", "width_m", "height_m")}
 MAX_SLOPE_DEG = 40.0
-#: How sensing picks the ground points P1, P3 (record/sense.py, docs/sensing.md).
-GROUND_POINTS = ("support_hull", "crawler_mean")
 CONTACT_WINDOWS = ("control_period", "last_step")
 
 #: The paper's nine initial sphere offsets (m, robot frame y).
@@ -384,19 +383,16 @@ class ControlConfig:
     region_b_m: float = 0.0825
     """b: width of region D2 along the right edge (paper: the grouser band width)."""
     dwell_s: float = 0.5
+    """fa_dwell only: minimum time a Motion 1/2 choice is kept before switching."""
     missing_point: str = "none"
     """What sensing does when a crawler has no ground contact (P1 or P3 missing):
     "none" = the point is missing, S undefined, the controller's motion 0 (default);
     "hold" = use the last point seen on that side, carried with the robot frame (as a
     controller reading its latest contact message would; ours, for the sensitivity study)."""
-    """fa_dwell only: minimum time a Motion 1/2 choice is kept before switching."""
 
     def __post_init__(self) -> None:
         _finite_fields(self, "control")
         if self.strategy not in STRATEGIES:
-            from climb.errors import StrategyError
-            from climb.strategy import check_name  # imports record/: only when needed
-
             try:
                 check_name(self.strategy)
             except StrategyError as exc:
@@ -412,7 +408,8 @@ class ControlConfig:
 
 @dataclass(frozen=True)
 class SenseConfig:
-    """How the controller's sensing turns the contact set into P1, P2, P3 (record/sense.py)."""
+    """How the controller's sensing turns the contact set into P1, P2, P3 (record/sense.py;
+    the choices `climb.strategy.GROUND_POINTS`)."""
 
     ground_points: str = "support_hull"
     """"support_hull" (default): P1, P3 = P2's two neighbours on the support polygon, the
@@ -562,8 +559,6 @@ class TrialConfig:
     def file_stem(self) -> str:
         strategy = self.control.strategy
         if ":" in strategy or "/" in strategy:  # a reference: its short label
-            from climb.strategy import strategy_label
-
             strategy = strategy_label(strategy)
         return f"{strategy}_y{self.start.y0_m:+.4f}_s{self.seed}_{self.trial_id}"
 

@@ -2,7 +2,7 @@
 
 from climb.geometry import quat_to_rpy
 from climb.record import messages_out as mo
-from climb.record.control import Command as Cmd
+from climb.strategy import Command as Cmd
 from climb.record.sense import RawContact, observe
 from climb.schemas.messages import (BodyState, Command, ContactPoint, Contacts, Pose, Quaternion, Stability, Time,
                               Vector2, Vector3, encode)

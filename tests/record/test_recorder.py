@@ -11,7 +11,7 @@ import pytest
 
 from climb.errors import TrialFileError
 from climb.trialfile import read_trial
-from climb.record.control import Command
+from climb.strategy import Command
 from climb.record.recorder import TrialRecorder
 from climb.record.sense import RawContact, observe
 

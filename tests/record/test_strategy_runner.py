@@ -45,7 +45,7 @@ def test_file_strategy_records_reference_and_sha256(tmp_path):
 
 def test_builtin_records_its_module_source(tmp_path):
     meta = read_trial(run_trial(_cfg("baseline"), tmp_path), topics=set()).trial_meta
-    assert meta["strategy_reference"] == "climb.record.strategies:Baseline"
+    assert meta["strategy_reference"] == "climb.builtin_strategies:Baseline"
     assert len(meta["strategy_sha256"]) == 64
 
 
