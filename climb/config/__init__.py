@@ -2,7 +2,8 @@
 
 - `climb.config.sections`: one frozen, documented dataclass per concern, validated on
   construction, and `TrialConfig`, whose hash is the trial id;
-- `climb.config.loading`: TOML files, nested dicts with type checks, dotted overrides;
+- `climb.config.fields`: nested dicts with type checks -> the dataclasses (generic);
+- `climb.config.loading`: TOML files, dotted overrides, field paths;
 - `climb.config.scenarios`: scenario files laid over a config.
 """
 

@@ -32,6 +32,7 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any, get_type_hints
 
+from climb.config.fields import build, dotted_paths
 from climb.errors import ConfigError, StrategyError
 from climb.strategy import BUILTIN, GROUND_POINTS, check_name, strategy_label
 
@@ -565,9 +566,7 @@ class TrialConfig:
     @classmethod
     def from_dict(cls, data: dict[str, Any], source: str = "config") -> "TrialConfig":
         """Build from nested dicts (TOML layout); unknown keys and wrong types are errors."""
-        from climb.config.loading import _build
-
-        return _build(cls, data, prefix="", source=source)
+        return build(cls, data, prefix="", source=source)
 
     def with_overrides(self, overrides: dict[str, Any], source: str = "override") -> "TrialConfig":
         """Return a copy with dotted-path fields replaced (``{"start.y0_m": -0.1}``)."""
@@ -587,10 +586,8 @@ class TrialConfig:
                     node = node[part]
                     continue
                 if not isinstance(node, dict) or part not in node:
-                    from climb.config.loading import field_paths
-
                     raise ConfigError(f"{source}: unknown config field {path!r} "
-                                      f"(fields: {', '.join(field_paths())})")
+                                      f"(fields: {', '.join(dotted_paths(TrialConfig))})")
                 if i == len(parts) - 1:
                     if isinstance(node[part], (dict, list, tuple)):
                         raise ConfigError(f"{source}: {path!r} is a section, not a field")

@@ -1,0 +1,96 @@
+"""Frozen config dataclasses from TOML-layout dicts: unknown keys, type checks, nesting.
+
+Generic over the dataclasses (`climb.config.sections` builds its `TrialConfig` with it):
+a field typed as a dataclass is a sub-table, a field typed ``tuple[X, ...]`` of a
+dataclass X is a list of tables (``[[obstacles]]``), every other field takes a float,
+int, bool or str value of its declared type (an int is accepted for a float).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import fields
+from typing import Any, get_args, get_origin, get_type_hints
+
+from climb.errors import ConfigError
+
+
+def _type_ok(expected: Any, value: Any) -> tuple[bool, Any]:
+    if expected is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            return False, value
+        return True, float(value)
+    if expected is int:
+        return (isinstance(value, int) and not isinstance(value, bool)), value
+    if expected is bool:
+        return isinstance(value, bool), value
+    if expected is str:
+        return isinstance(value, str), value
+    return True, value
+
+
+def _item_type(expected: Any) -> type | None:
+    """X for a field typed ``tuple[X, ...]`` with X a dataclass, else None."""
+    if get_origin(expected) is tuple:
+        args = get_args(expected)
+        if len(args) == 2 and args[1] is Ellipsis and dataclasses.is_dataclass(args[0]):
+            return args[0]
+    return None
+
+
+def build(cls: type, data: Any, prefix: str = "", source: str = "config",
+          list_name: str | None = None) -> Any:
+    """``cls(**data)`` with nested tables built and every value checked; a bad key, type
+    or value raises a one-line `ConfigError` naming `source` and the dotted field.
+    `list_name`: building one table of that list field (its errors name ``list.i.field``)."""
+    where = prefix.rstrip(".") or "top level"
+    if not isinstance(data, dict):
+        raise ConfigError(f"{source}: [{where}] must be a table")
+    hints = get_type_hints(cls)
+    known = {f.name for f in fields(cls)}
+    for key in data:
+        if key not in known:
+            raise ConfigError(f"{source}: unknown key {prefix}{key!r} in [{where}] "
+                              f"(known: {', '.join(sorted(known))})")
+    kwargs: dict[str, Any] = {}
+    for f in fields(cls):
+        if f.name not in data:
+            continue
+        expected = hints[f.name]
+        value = data[f.name]
+        item = _item_type(expected)
+        if item is not None:
+            if not isinstance(value, (list, tuple)):
+                raise ConfigError(f"{source}: {f.name} must be a list of [[{f.name}]] tables")
+            kwargs[f.name] = tuple(build(item, o, prefix=f"{f.name}.{i}.", source=source,
+                                         list_name=f.name) for i, o in enumerate(value))
+            continue
+        if dataclasses.is_dataclass(expected):
+            kwargs[f.name] = build(expected, value, prefix=f"{prefix}{f.name}.", source=source)
+            continue
+        ok, coerced = _type_ok(expected, value)
+        if not ok:
+            raise ConfigError(f"{source}: {prefix}{f.name} = {value!r}: expected {expected.__name__}")
+        kwargs[f.name] = coerced
+    try:
+        return cls(**kwargs)
+    except ConfigError as exc:
+        msg = str(exc)
+        if list_name is not None:
+            msg = msg.replace(f"{list_name}.", prefix, 1)
+        raise ConfigError(f"{source}: {msg}") from None
+
+
+def dotted_paths(cls: type, prefix: str = "") -> list[str]:
+    """Every dotted field path of a config dataclass (``robot.length_m``, ..., ``seed``);
+    list fields (``obstacles``) are left out: set ``obstacles.N.field`` instead."""
+    hints = get_type_hints(cls)
+    out: list[str] = []
+    for f in fields(cls):
+        if _item_type(hints[f.name]) is not None:
+            continue
+        if dataclasses.is_dataclass(hints[f.name]):
+            out.extend(dotted_paths(hints[f.name], f"{prefix}{f.name}."))
+        else:
+            out.append(f"{prefix}{f.name}")
+    return out
