@@ -1,4 +1,5 @@
-"""analyze: recordings -> outcomes, region entry times, metrics -> trials table and report.
+"""analyze: recordings -> outcomes, region entry times, metrics -> trials table; every
+table and figure of the reports.
 
 Data flow::
 
@@ -8,7 +9,19 @@ Data flow::
     rows of a folder (process pool) --batch--> polars DataFrame --report--> trials.parquet,
        trials.csv, summary.md, report.html, figures/*.png
 
-Public API: `analyze.batch.analyze_paths`, `analyze.metrics.analyze_recording`,
-`analyze.report.write_report` / `Section`, `analyze.classify.ClassifyConfig`,
-`analyze.stats.wilson_interval`. Nothing here imports pybullet.
+Public API (imported on first use; nothing here imports pybullet): `analyze_paths`,
+`analyze_recording`, `write_report`, `Section`, `ClassifyConfig`, `wilson_interval`.
 """
+
+from climb.lazy import lazy_exports
+
+_HOME = {
+    "analyze_paths": "climb.analyze.batch",
+    "analyze_recording": "climb.analyze.metrics",
+    "write_report": "climb.analyze.report",
+    "Section": "climb.analyze.report",
+    "ClassifyConfig": "climb.analyze.classify",
+    "wilson_interval": "climb.analyze.stats",
+}
+__all__ = sorted(_HOME)
+__getattr__, __dir__ = lazy_exports(__name__, _HOME)

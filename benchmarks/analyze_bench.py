@@ -4,7 +4,7 @@ pays: mcap's own reader iterating every message of the same files, no decoding.
     .venv/bin/python benchmarks/analyze_bench.py                 # synthetic folder (default)
     .venv/bin/python benchmarks/analyze_bench.py --dir data/runs # an existing folder
 
-The default folder is synthetic (tests/synthetic.py) at realistic size: 20 s at 60 Hz,
+The default folder is synthetic (climb/testing/scenarios.py) at realistic size: 20 s at 60 Hz,
 every topic, /contacts with 20 points per step (~1 MB per file): 12 distinct trials of
 all outcomes, copied to --n files (content repeats do not help either side: every file is
 read and decoded in full). It is cached in /tmp/climb_analyze_bench. Prints the times,
@@ -26,7 +26,7 @@ sys.path.insert(0, str(ROOT))
 
 def make_folder(folder: Path, n: int) -> str:
     from climb.config import TrialConfig
-    from tests.synthetic import SCENARIOS, scenario, write_trial
+    from climb.testing import SCENARIOS, scenario, write_trial
 
     folder.mkdir(parents=True, exist_ok=True)
     have = sorted(folder.glob("*.mcap"))

@@ -3,8 +3,7 @@
     .venv/bin/python benchmarks/replay_bench.py [TRIAL.mcap] [--repeat N]
 
 Without a file it records a 20 s trial first (record.runner.run_trial, strategy fa,
-y0 = -0.1425 m; a synthetic one from tests/replay/trialgen.py if the recorder is not
-importable). Prints the median and best of N runs for each stage: read the MCAP
+y0 = -0.1425 m). Prints the median and best of N runs for each stage: read the MCAP
 (read_trial), analysis (analyze.metrics, as `climb replay` runs it), columns (pure
 decoding), rrd (rerun send_columns + save), and the total. Target: total <= 1 s on a
 2-core machine. It measures; it asserts nothing.
@@ -19,19 +18,11 @@ import tempfile
 import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+from climb.config import TrialConfig
+from climb.record.runner import run_trial
 
 
 def make_trial(out_dir: Path) -> tuple[Path, str]:
-    try:
-        from climb.config import TrialConfig
-        from climb.record.runner import run_trial
-    except ImportError:
-        sys.path.insert(0, str(ROOT / "tests" / "replay"))
-        import trialgen
-
-        return trialgen.write_trial(out_dir / "synthetic.mcap", 1201), "synthetic (tests/replay/trialgen.py)"
     cfg = TrialConfig().with_overrides({"control.strategy": "fa", "start.y0_m": -0.1425,
                                         "duration_s": 20.0, "stop_early": False})
     return run_trial(cfg, out_dir), "recorded (record.runner.run_trial, fa, y0 -0.1425, 20 s)"

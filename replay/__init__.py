@@ -1,0 +1,19 @@
+"""replay: one trial file in rerun (native viewer, .rrd file or web viewer).
+
+Public API (imported on first use): `load_replay` (MCAP -> `ReplayData`), `log_replay`,
+`write_rrd`, `build_blueprint`, `ReplayOptions`, `LiveView` (the recorder's live view).
+"""
+
+from climb.lazy import lazy_exports
+
+_HOME = {
+    "load_replay": "climb.replay.load",
+    "ReplayData": "climb.replay.columns",
+    "log_replay": "climb.replay.rerun_io",
+    "write_rrd": "climb.replay.rerun_io",
+    "build_blueprint": "climb.replay.rerun_io",
+    "ReplayOptions": "climb.replay.rerun_io",
+    "LiveView": "climb.replay.live",
+}
+__all__ = sorted(_HOME)
+__getattr__, __dir__ = lazy_exports(__name__, _HOME)

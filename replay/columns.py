@@ -15,10 +15,7 @@ from typing import Any
 
 import numpy as np
 
-try:  # a project dependency (pyproject); the standard library is the fallback
-    from orjson import loads as _loads
-except ImportError:  # pragma: no cover
-    _loads = json.loads
+from orjson import loads as _loads
 
 from climb.config import TrialConfig
 from climb.geometry import d1_triangle

@@ -2,17 +2,16 @@
 
 ``load_replay(path)`` -> `replay.columns.ReplayData`. It reads MCAP only, through
 `climb.trialfile.read_trial` (damage-tolerant: a truncated file gives what it holds, with
-``complete=False``). The analysis comes from ``analyze.metrics.analyze_recording(rec)``,
-imported lazily: if that package is missing or fails on this file the replay goes on
-without it and the log says why.
+``complete=False``). The analysis comes from `climb.analyze.metrics.analyze_recording`:
+if it fails on this file the replay goes on without it and the log says why.
 """
 
 from __future__ import annotations
 
-import importlib
 from pathlib import Path
 from typing import Any
 
+from climb.analyze.metrics import analyze_recording
 from climb.errors import ClimbError, ReplayError
 from climb.trialfile import TrialRecording, read_trial
 from climb.replay.columns import ReplayData, replay_data
@@ -24,19 +23,10 @@ TOPICS = frozenset({"/tf", "/scene", "/contacts", "/stability", "/command", "/ev
 def analyze(rec: TrialRecording) -> tuple[dict[str, Any] | None, str | None]:
     """(analysis, None) or (None, one-line reason there is none)."""
     try:
-        metrics = importlib.import_module("climb.analyze.metrics")
-    except ImportError as exc:
-        return None, f"climb.analyze.metrics not importable ({exc})"
-    fn = getattr(metrics, "analyze_recording", None)
-    if fn is None:
-        return None, "climb.analyze.metrics has no analyze_recording"
-    try:
-        result = fn(rec)
+        result = analyze_recording(rec)
     except Exception as exc:  # the analysis is an extra: never let it stop a replay
         text = " ".join(str(exc).split())[:160]
         return None, f"analyze_recording failed: {type(exc).__name__}: {text}"
-    if not isinstance(result, dict):
-        return None, f"analyze_recording returned {type(result).__name__}, not a dict"
     if result.get("status") == "error":
         return None, f"analysis error: {result.get('error') or 'unknown'}"
     return result, None

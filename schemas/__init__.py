@@ -1,11 +1,13 @@
 """The recording contract: JSON Schemas of every message (``*.json`` beside this file)
-and the dataclasses they mirror (`schemas.messages`)."""
+and the dataclasses they mirror (`climb.schemas.messages`)."""
 
 from __future__ import annotations
 
 import json
 from functools import cache
 from pathlib import Path
+
+__all__ = ["SCHEMA_DIR", "schema_bytes", "schema_json", "schema_path"]
 
 SCHEMA_DIR = Path(__file__).resolve().parent
 

@@ -7,7 +7,7 @@ import pytest
 
 from climb.analyze.batch import analyze_paths, find_trials
 from climb.cli import main
-from tests.synthetic import scenario, truncate_file, write_trial
+from climb.testing import scenario, truncate_file, write_trial
 
 
 @pytest.fixture(scope="module")

@@ -7,7 +7,7 @@ import pytest
 
 from climb.analyze.classify import ClassifyConfig, classify, rotate_inverse
 from climb.analyze.metrics import analyze_file
-from tests.synthetic import SCENARIOS, rpy_to_quat, scenario, write_trial
+from climb.testing import SCENARIOS, rpy_to_quat, scenario, write_trial
 
 EXPECTED = {"climbed": ("climbed", None), "tipped": ("tipped", None),
             "slid_sideways": ("slid", "slid_sideways"), "riding_sphere": ("slid", "riding_sphere"),

@@ -11,7 +11,7 @@ from climb.config import TrialConfig
 from climb.geometry import RobotFrame, tilt_rad
 from climb.trialfile import read_trial
 
-runner = pytest.importorskip("climb.record.runner")
+from climb.record import runner
 
 pytestmark = pytest.mark.slow
 

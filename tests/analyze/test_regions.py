@@ -6,7 +6,7 @@ import pytest
 from climb.analyze.metrics import analyze_file
 from climb.config import TrialConfig
 from climb.geometry import in_d1, in_d2
-from tests.synthetic import scenario, write_trial
+from climb.testing import scenario, write_trial
 
 STEP = 1 / 60
 

@@ -11,7 +11,7 @@ from climb.analyze.paper import agreement_rows
 from climb.analyze.report import FRONT_BEGIN, Section, put_up_front, write_report
 from climb.analyze.tables import counts_table
 from climb.config import PAPER_Y0_M, TrialConfig
-from tests.synthetic import scenario, write_trial
+from climb.testing import scenario, write_trial
 
 
 @pytest.fixture(scope="module")

@@ -1,4 +1,4 @@
-"""Make the repository root importable (for the shared `tests.synthetic` and `tests.hostile`)."""
+"""Make the repository root importable (for `tests.hostile`)."""
 
 import sys
 from pathlib import Path

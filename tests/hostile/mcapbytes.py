@@ -19,8 +19,8 @@ OP_HEADER, OP_FOOTER, OP_MESSAGE, OP_CHUNK, OP_METADATA, OP_DATA_END = 1, 2, 5, 
 
 def small_trial(path: str | Path, *, kind: str = "climbed", duration_s: float = 8.0,
                 **kwargs) -> Path:
-    """A valid synthetic trial (60 Hz, `kind` of tests.synthetic.SCENARIOS) via TrialWriter."""
-    from tests.synthetic import scenario, write_trial
+    """A valid synthetic trial (60 Hz, `kind` of climb.testing.SCENARIOS) via TrialWriter."""
+    from climb.testing import scenario, write_trial
 
     return write_trial(Path(path), scenario(kind, duration_s=duration_s), **kwargs)
 

@@ -20,10 +20,7 @@ import pytest
 from climb.doctor import diagnose
 from climb.trialfile import read_trial
 
-pytestmark = [pytest.mark.slow,
-              pytest.mark.skipif(not Path(__file__).resolve().parents[2]
-                                 .joinpath("record", "runner.py").exists(),
-                                 reason="record/runner.py not written yet")]
+pytestmark = pytest.mark.slow
 
 PY = sys.executable
 CLIMB = str(Path(PY).with_name("climb"))
@@ -136,8 +133,6 @@ def test_sigkill_loses_at_most_the_last_second(tmp_path: Path, group: bool) -> N
 
     ana = subprocess.run([CLIMB, "analyze", str(part), str(recovered), "--workers", "1"],
                          capture_output=True, text=True, timeout=300)
-    if "invalid choice: 'analyze'" in ana.stderr:
-        pytest.skip("climb analyze not written yet")
     assert "Traceback" not in ana.stdout + ana.stderr
     assert ana.returncode == 1
     for p in (part, recovered):

@@ -18,10 +18,7 @@ import pytest
 from climb.config import TrialConfig
 from climb.trialfile import read_trial
 
-pytestmark = [pytest.mark.slow,
-              pytest.mark.skipif(not Path(__file__).resolve().parents[2]
-                                 .joinpath("record", "runner.py").exists(),
-                                 reason="record/runner.py not written yet")]
+pytestmark = pytest.mark.slow
 
 CLIMB = str(Path(sys.executable).with_name("climb"))
 #: Metadata keys that may differ between identical runs (wall-clock time).

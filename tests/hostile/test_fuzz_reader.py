@@ -128,7 +128,8 @@ DAMAGE = dict(fraction=st.floats(0.0, 1.0), edits=st.lists(
           suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(**DAMAGE)
 def test_analyze_file_survives_damage(tmp_path: Path, original, fraction: float, edits) -> None:
-    metrics = pytest.importorskip("climb.analyze.metrics", reason="analyze/ not written yet")
+    from climb.analyze import metrics
+
     p = tmp_path / "damaged.mcap"
     p.write_bytes(_damaged(original[0], fraction, edits))
     row = metrics.analyze_file(p)  # never raises for a bad recording
@@ -143,7 +144,7 @@ def test_analyze_file_survives_damage(tmp_path: Path, original, fraction: float,
           suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(**DAMAGE)
 def test_load_replay_survives_damage(tmp_path: Path, original, fraction: float, edits) -> None:
-    load = pytest.importorskip("climb.replay.load", reason="replay/ not written yet")
+    from climb.replay import load
     from climb.errors import ClimbError
 
     p = tmp_path / "damaged.mcap"

@@ -125,7 +125,9 @@ def test_no_code_is_evaluated_from_files() -> None:
 
 # ------------------------------------------------------------------ analyze/replay
 def _analyze_batch():
-    return pytest.importorskip("climb.analyze.batch", reason="analyze/ not written yet")
+    from climb.analyze import batch
+
+    return batch
 
 
 #: Gaps found in other packages by these tests (reported to their owners); xfail until fixed.
@@ -190,7 +192,6 @@ def test_climb_analyze_cli_exits_1_and_escapes_html(cases: dict[str, Case], good
 
 
 def _replay(*args: str) -> subprocess.CompletedProcess:
-    pytest.importorskip("climb.replay.cli", reason="replay/ not written yet")
     return subprocess.run([CLIMB, "replay", *args], capture_output=True, text=True, timeout=300)
 
 

@@ -1,4 +1,4 @@
-"""Shared fixtures: a synthetic trial (tests/replay/trialgen.py), its .rrd, a truncated copy."""
+"""Shared fixtures: a synthetic trial (climb/testing/replay_trial.py), its .rrd, a truncated copy."""
 
 from __future__ import annotations
 
@@ -6,14 +6,14 @@ from pathlib import Path
 
 import pytest
 
-from . import trialgen
+from climb.testing import replay_trial as trialgen
 
 N_FRAMES = 90
 
 
 @pytest.fixture(scope="session")
 def trial_path(tmp_path_factory) -> Path:
-    return trialgen.write_trial(tmp_path_factory.mktemp("trial") / "synthetic.mcap", N_FRAMES)
+    return trialgen.write_replay_trial(tmp_path_factory.mktemp("trial") / "synthetic.mcap", N_FRAMES)
 
 
 @pytest.fixture(scope="session")

@@ -16,7 +16,7 @@ from climb.replay.rerun_io import SERIES_RGBA
 from climb.replay.screenshot import (CHROMIUM, REGION_3D, REGION_S, colour_pixels, region_stats,
                                screenshot_trial)
 
-#: The synthetic robot body's colour (tests/replay/trialgen.py: rgb 0.9 0.5 0.1).
+#: The synthetic robot body's colour (climb/testing/replay_trial.py: rgb 0.9 0.5 0.1).
 ROBOT_RGB = (230, 128, 26)
 
 

@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import json
 import math
-import sys
-import types
 
 import numpy as np
 import pytest
@@ -16,7 +14,7 @@ from climb.replay import load
 from climb.replay.columns import (CommandColumns, LogEntry, analysis_entries, motion_switches,
                             replay_data)
 from climb.replay.scene import config_shapes, rpy_to_quat, scene_shapes, urdf_shapes
-from . import trialgen
+from climb.testing import replay_trial as trialgen
 from .conftest import N_FRAMES
 
 
@@ -101,9 +99,7 @@ def test_analysis_failure_degrades_to_a_log_note(rec, monkeypatch):
     def boom(_rec):
         raise RuntimeError("broken\nanalysis")
 
-    fake = types.ModuleType("climb.analyze.metrics")
-    fake.analyze_recording = boom
-    monkeypatch.setitem(sys.modules, "climb.analyze.metrics", fake)
+    monkeypatch.setattr(load, "analyze_recording", boom)
     analysis, note = load.analyze(rec)
     assert analysis is None and note == "analyze_recording failed: RuntimeError: broken analysis"
     data = replay_data(rec, analysis=None, analysis_note=note)
@@ -111,11 +107,9 @@ def test_analysis_failure_degrades_to_a_log_note(rec, monkeypatch):
 
 
 def test_analysis_when_present_is_logged(rec, monkeypatch):
-    fake = types.ModuleType("climb.analyze.metrics")
-    fake.analyze_recording = lambda r: {"status": "ok", "outcome": "climbed_over",
-                                        "t_enter_d2_s": 0.5, "t_enter_d1_d2_s": 0.75,
-                                        "t_s_negative_s": 1.0, "t_outcome_s": 1.2}
-    monkeypatch.setitem(sys.modules, "climb.analyze.metrics", fake)
+    monkeypatch.setattr(load, "analyze_recording",
+                        lambda r: {"status": "ok", "outcome": "climbed_over", "t_enter_d2_s": 0.5,
+                                   "t_enter_d1_d2_s": 0.75, "t_s_negative_s": 1.0, "t_outcome_s": 1.2})
     analysis, note = load.analyze(rec)
     data = replay_data(rec, analysis=analysis, analysis_note=note)
     outcome = [e for e in data.log if e.text.startswith("analysis: outcome (climbed_over)")]

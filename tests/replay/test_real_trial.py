@@ -20,13 +20,13 @@ from climb.replay import layout as L
 from climb.replay import rerun_io
 from climb.replay.load import load_replay
 from climb.replay.rerun_io import rerun_executable, write_rrd
+from climb.record.runner import run_trial
 
 
 @pytest.mark.slow
 def test_recorded_trial_replays_one_row_per_step(tmp_path):
-    runner = pytest.importorskip("climb.record.runner")
     cfg = TrialConfig().with_overrides({"duration_s": 1.5, "start.y0_m": -0.1425})
-    mcap = runner.run_trial(cfg, tmp_path)
+    mcap = run_trial(cfg, tmp_path)
     rec = read_trial(mcap)
     n = len(rec.topic("/stability"))
     assert n > 60

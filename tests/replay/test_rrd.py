@@ -15,7 +15,7 @@ from climb.trialfile import read_trial
 from climb.replay import layout as L
 from climb.replay.load import load_replay
 from climb.replay.rerun_io import rerun_executable, write_rrd
-from . import trialgen
+from climb.testing import replay_trial as trialgen
 from .conftest import N_FRAMES
 
 PER_STEP = {L.ROBOT, L.SPHERE, L.CONTACT_POINTS, L.CONTACT_FORCES, L.SUPPORT_P1, L.SUPPORT_P2,

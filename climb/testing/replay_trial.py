@@ -1,6 +1,6 @@
-"""Synthetic trial files for the replay tests, written through the contract only.
+"""A synthetic trial file for the replay tests, written through the contract only.
 
-`write_trial(path, n_frames)` writes a finished MCAP with every topic of
+`write_replay_trial(path, n_frames)` writes a finished MCAP with every topic of
 `schemas.messages.TOPICS` using `TrialWriter` and the message dataclasses: the robot drives
 forward along x, the sphere sits under its right crawler, S falls through zero, P2 moves
 into D2, and the controller switches Motion 1 -> 2 -> 3. The number of contacts varies from
@@ -157,7 +157,7 @@ def _log(t_ns: int, level: int, text: str) -> dict:
             "name": "climb.record", "file": "", "line": 0}
 
 
-def write_trial(path: Path, n_frames: int = 120, *, cfg: TrialConfig | None = None,
+def write_replay_trial(path: Path, n_frames: int = 120, *, cfg: TrialConfig | None = None,
                 finish: bool = True) -> Path:
     """Write a synthetic trial of `n_frames` control steps; returns the file written.
 

@@ -1,14 +1,14 @@
-"""Synthetic-but-valid trial recordings, written without physics (a shared test helper).
+"""Synthetic-but-valid trial recordings of any outcome, written without physics.
 
 Every package's tests can build a recording of any outcome in milliseconds::
 
-    from tests.synthetic import scenario, write_trial
+    from climb.testing import scenario, write_trial
     trial = scenario("climbed")                  # arrays of a plausible fa trial
     path = write_trial(tmp_path / "a.mcap", trial)
     rec = climb.trialfile.read_trial(path)       # reads like a real recording
 
 `SyntheticTrial` holds per-step arrays (numpy, one row per control step); `write_trial`
-turns them into exactly the topics and metadata the recorder writes (schemas/messages.py),
+turns them into exactly the topics and metadata the recorder writes (climb.schemas.messages),
 through `climb.trialfile.TrialWriter`. `scenario(kind)` builds the arrays for one outcome
 or failure mode; tests tweak the arrays (e.g. move the sphere 1 mm) for borderline cases.
 
