@@ -22,8 +22,8 @@ from typing import Any
 from climb.errors import AnalyzeError
 
 PART_SUFFIX = ".mcap.part"
-#: Below this many files a pool's start-up (~1 s: each worker imports polars) costs more
-#: than it saves (~30-70 ms per 20 s trial); they are analysed in this process.
+#: Below this many files a pool's start-up (each worker imports polars) costs more than
+#: it saves (docs/benchmarks.md); they are analysed in this process.
 POOL_MIN_FILES = 16
 
 

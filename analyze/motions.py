@@ -42,7 +42,7 @@ going rearward (-x). Per trial and motion k (0 = S undefined, 1, 2, 3), from /co
 defined: ``s_line_support_share`` has P1 = P3 (a line support, sense.ground_points =
 support_hull), ``s_ccw_share`` a triangle P1 -> P2 -> P3 running counter-clockwise seen
 from above (support_hull: P2 inside the ground contacts' hull; crawler_mean: the sphere
-contact behind the ground points, where the sign of S used to be wrong).
+contact behind the ground points; docs/sensing.md).
 
 `motions_table` pools these over the trials of a strategy (`motions.csv`); intervals are
 95 % cluster-bootstrap intervals with the trial as the unit (`analyze.stats`).

@@ -24,8 +24,8 @@ takes S = min(theta_1, theta_2) and does not consider tipping about a3 (turning 
 down); `force_angle` returns all three angles and S over the axes the paper uses (NaN if
 either is NaN).
 
-This runs every control step, so it avoids numpy on 3-vectors (which costs ~10x more).
-Checked by hand, in both orientations, and by a property test in
+This runs every control step, so it uses scalar maths, not numpy on 3-vectors (slower
+per call at this size, docs/benchmarks.md). Checked by hand, in both orientations, and by a property test in
 tests/climb/test_stability.py.
 """
 

@@ -1,18 +1,15 @@
 """The trial recorder: the simulation hands over plain values, a writer process encodes.
 
-Why a process: per control step the recording is eight messages (seven before /obstacles/state; one more /tf per extra obstacle). Building their dicts,
-``orjson`` and ``mcap.Writer.add_message`` cost about 100 µs of Python per step, 40 % of
-the physics at 60 Hz (measured with benchmarks/record_bench.py; the Python MCAP writer
-alone is about 8 µs per message). Here the simulation process only packs each step into
-a tuple of plain values (the readers' tuples, the contact rows, the observation's fields:
+Why a process: building, encoding and writing a step's messages costs a large share of
+the physics at 60 Hz (docs/recording-format.md, docs/benchmarks.md). Here the simulation
+process only packs each step into a tuple of plain values (the readers' tuples, the contact rows, the observation's fields:
 a few µs) and every `BATCH_S` of wall time pickles the batch into a pipe. A child process
 (``python -m climb.record.recorder``) rebuilds the step's `RawContact` / `Observation` /
 `Command` values, builds the messages with the same `record.messages_out` builders, and
 writes them through the same `climb.trialfile.TrialWriter` (same topics, schemas, fields,
-sequence numbers, chunking rule): the file's contract is unchanged, only the process that
-writes it moved.
+sequence numbers, chunking rule) as an in-process writer would.
 
-Crash safety, unchanged in effect (at most about one second lost):
+Crash safety (at most about one second lost):
 - the simulation sends what it was handed at least every `BATCH_S` (0.02 s); the child's
   `TrialWriter` closes a chunk within `flush_interval_s` of each write (and fsyncs it);
 - the child ignores SIGINT/SIGTERM (the parent turns those into a clean ``interrupted``
@@ -23,8 +20,8 @@ Crash safety, unchanged in effect (at most about one second lost):
   `TrialFileError`) before the child opens it.
 
 One writer process serves one trial at a time and is kept for the next trial of the same
-process (a sweep worker records many), so its start-up (about 0.15 s of imports here) is
-paid once per worker, not per trial; `run_trial` starts it before the world settles.
+process (a sweep worker records many), so its start-up (its imports) is paid once per
+worker, not per trial; `run_trial` starts it before the world settles.
 
 Live view (``climb record --view``): the child also feeds every message, as encoded, to
 `replay.live.LiveView` (rerun, through `replay.rerun_io`); the MCAP bytes do not depend

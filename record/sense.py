@@ -18,7 +18,7 @@ Contact points (documented choices, ``sense.*``; docs/sensing.md):
   (or all on one line with P2) -> a line support, S = -|theta| about the line
   (`climb.stability.force_angle_line`); no ground contact or no sphere contact -> P1, P3
   missing.
-- ``ground_points = "crawler_mean"`` (the earlier choice): P1 / P3 = the normal-force-
+- ``ground_points = "crawler_mean"``: P1 / P3 = the normal-force-
   weighted mean of the robot–ground contact points whose robot-frame y is >= 0 (left
   crawler side) / < 0 (right crawler side). A crawler without ground contact leaves its
   point missing.

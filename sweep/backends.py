@@ -64,7 +64,7 @@ def _ignore_sigint() -> None:
 
 
 #: One thread per library in each worker: the pool already uses every core, and idle
-#: OpenBLAS threads spinning beside the other workers cost about 10 % (measured).
+#: OpenBLAS threads spinning beside the other workers cost time (docs/benchmarks.md).
 SINGLE_THREAD_ENV = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1",
                      "MKL_NUM_THREADS": "1", "POLARS_MAX_THREADS": "1"}
 

@@ -1,58 +1,18 @@
-"""Experiment files: a base config and a grid of field values -> the list of trials.
+"""Experiment files: a base config and grids (or random worlds) of field values -> the
+list of trials (the format: docs/sweeps.md, "Experiment files").
 
-An experiment file is TOML::
+- ``[base]`` (a `TrialConfig` in TOML layout) and one ``[grid]`` or several ``[[grid]]``
+  tables (dotted field path -> list of values): the trials are the union of the grids'
+  cartesian products over the base, a trial id kept once;
+- ``[random]``: `samples` worlds, world i drawn from ``numpy.random.default_rng([seed,
+  i])`` (fields in file order, so adding samples keeps the earlier worlds), each run with
+  every grid point: a paired design (`Experiment.worlds`: trial id -> world index);
+- strategy references resolve against the experiment file's folder, scenario names
+  against data/scenarios/ (`climb.config.find_scenario`).
 
-    name = "sensitivity"                 # required: names the report
-    description = "..."                  # optional, one paragraph for the report
-
-    [base]                               # optional: a TrialConfig in TOML layout
-    duration_s = 20.0
-    control.rate_hz = 60                 # dotted keys or [base.control] sub-tables
-
-    [grid]                               # dotted field path -> list of values
-    "control.strategy" = ["baseline", "fa"]
-    "start.y0_m" = [-0.1425, 0.0]
-    seed = [0, 1, 2]
-
-The trials are the cartesian product of the ``[grid]`` lists applied to ``[base]``.
-Instead of one ``[grid]`` table a file may hold several ``[[grid]]`` tables (an array of
-tables): the trials are then the union of their products, with duplicates (same trial id)
-kept once — the natural layout for a one-parameter-at-a-time sensitivity study. Every
-key of a grid is a field path of `climb.config.field_paths()`; unquoted dotted keys
-(``control.strategy = [...]``) mean the same as quoted ones.
-
-Random sampling (a randomized benchmark)::
-
-    [random]
-    samples = 200                        # number of sampled worlds
-    seed = 1                             # the sampler's seed (same seed, same worlds)
-    "sphere.radius_m" = { uniform = [0.04, 0.07] }
-    "robot.track_model" = { choice = ["belt", "wheels"] }
-    "sphere.friction" = { normal = [0.8, 0.1], clip = [0.5, 1.0] }
-
-Each world is one draw of every listed field; world i is drawn from its own generator
-``numpy.random.default_rng([seed, i])``, fields in file order, so adding samples keeps the
-earlier worlds (``seed`` in [random] is the sampler's; the trial ``seed`` field cannot be
-sampled there). Unless ``seed`` is listed in [grid], world i also gets its own
-trial ``seed`` (the start perturbations: x0 jitter, heading within
-``start.yaw_jitter_deg``), drawn last from the same generator. Every world is run with
-every point of the grid(s) (with [random], [grid] is optional): a paired design, the
-same world for each strategy. `Experiment.worlds` maps trial id -> world index.
-Uniform / normal values are rounded to 1e-6.
-
-Strategy references (``control.strategy = "my.py:Cautious"``) in [base] and [grid] are
-resolved against the experiment file's folder; ``--set`` against the current directory
-(`climb.strategy.resolve_reference`), and every strategy is loaded once before any trial
-runs, so a missing file or class stops the sweep at once.
-
-A grid may list ``scenario = ["slope-10", "log-30deg", ...]``: each value names a scenario
-file (``data/scenarios/<name>.toml``, or a path to a .toml file) whose tables are laid over
-``[base]`` before the grid's other fields (docs/scenarios.md); the trial's ``scenario``
-label is the file's own ``scenario`` key or its name.
-
-Everything is validated before anything runs: unknown keys or field paths, empty or
-non-list values, repeated values and values a `TrialConfig` refuses all stop with one
-`SweepError` line naming the file and the field.
+Everything is validated before anything runs: a bad key, field path or value stops with
+one `SweepError` line naming the file and the field. `paper_experiment()` is the paper's
+Fig. 9 grid (`PAPER_GRID`).
 """
 
 from __future__ import annotations

@@ -17,9 +17,9 @@ Load from TOML (sections = concerns, unknown keys are errors)::
 
 or override single fields with dotted paths: ``with_overrides({"start.y0_m": -0.1})``.
 The trial id is a hash of the fully resolved config, so a recording names what it is.
-Fields added for scenarios (`obstacles`, `scenario`, `ground.slope_deg`,
-`ground.yaw_deg`) enter that hash only when they differ from their default, so the
-paper's default configs keep the ids (and file names) they had before scenarios existed.
+The scenario fields (`obstacles`, `scenario`, `ground.slope_deg`, `ground.yaw_deg`) enter
+that hash only when they differ from their default: a field that a config leaves at its
+default never changes its id (docs/scenarios.md).
 """
 
 from __future__ import annotations
@@ -419,13 +419,13 @@ class SenseConfig:
     (Papadopoulos & Rey 1996, which the paper uses); if P2 lies inside the ground
     contacts' hull, the edge of that hull nearest to P2; fewer than two ground contacts:
     missing. "crawler_mean": the force-weighted mean of the ground contacts left / right
-    of the robot's x axis (the earlier choice; a lifted crawler removes its point)."""
+    of the robot's x axis (a lifted crawler removes its point; docs/sensing.md)."""
     contact_window: str = "control_period"
     """Which robot–ground contacts sensing sees: "control_period" (default) = every
     contact that carried force at any physics step since the last control step (the
     robot's contacts chatter at the physics rate: in a single step the ground contacts
     drop out often, see docs/sensing.md); "last_step" = only those of the last physics
-    step (the earlier behaviour). P2 always comes from the last physics step."""
+    step. P2 always comes from the last physics step."""
 
     def __post_init__(self) -> None:
         if self.ground_points not in GROUND_POINTS:
