@@ -31,7 +31,8 @@ from climb.strategy import load_strategy  # noqa: E402
 from climb.trialfile import read_trial  # noqa: E402
 from climb.record.recorder import TrialRecorder  # noqa: E402
 from climb.record.engine import make_world  # noqa: E402
-from climb.record.runner import _loop, control_substeps, draw_perturbation, settle  # noqa: E402
+from climb.record.runner import _loop, control_substeps  # noqa: E402
+from climb.record.scene import draw_perturbation, settle  # noqa: E402
 
 
 def bench(cfg: TrialConfig, repeat: int) -> dict:

@@ -30,7 +30,8 @@ from climb.trialfile import TrialWriter  # noqa: E402
 from climb.record import messages_out as mo  # noqa: E402
 from climb.record.control import make_controller  # noqa: E402
 from climb.record.recorder import TrialRecorder  # noqa: E402
-from climb.record.runner import control_substeps, draw_perturbation, settle  # noqa: E402
+from climb.record.runner import control_substeps  # noqa: E402
+from climb.record.scene import draw_perturbation, settle  # noqa: E402
 from climb.record.sense import observe  # noqa: E402
 from climb.record.world import World  # noqa: E402
 
@@ -65,8 +66,8 @@ def main() -> None:
             t0 = pc()
             com, q = w.robot_com()
             lin, ang = w.robot_velocity()
-            s_pos, s_q = w.sphere_pose()
-            s_lin, s_ang = w.sphere_velocity()
+            s_pos, s_q = w.obstacle_pose(0)
+            s_lin, s_ang = w.obstacle_velocity(0)
             t1 = pc()
             contacts = w.contacts()
             t2 = pc()

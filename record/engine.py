@@ -2,9 +2,11 @@
 
 Two implementations: `record.world.World` (pybullet, the only pybullet code) and
 `record.mujoco_world.MujocoWorld` (MuJoCo, the only MuJoCo code). Both build ground,
-robot and sphere from one `TrialConfig`, and report contacts as `RawContact` lists with
-the same body names ("robot", "ground", "sphere") and the URDF's link names
-("chassis", "left_belt", "right_front_sprocket", ...). Sensing, control, messages and the
+robot and the obstacles of ``cfg.obstacle_list`` (the paper's: one sphere) from one
+`TrialConfig`; obstacles are addressed by index (``obstacle_*``), and contacts come as
+`RawContact` lists with the same body names ("robot", "ground", "sphere" for obstacle 0,
+"obstacle_1", ...) and the URDF's link names ("chassis", "left_belt",
+"right_front_sprocket", ...). Sensing, control, messages and the
 writer never learn which engine runs; `make_world(cfg)` picks it from
 ``physics.engine``.
 """
@@ -37,11 +39,8 @@ class Engine(Protocol):
     def attachments(self) -> list[tuple[str, str, bytes]]:
         """(name, media type, bytes) to attach to the recording: the robot model(s)."""
     def place_robot(self, x_m: float, y_m: float, yaw_rad: float, bottom_z_m: float) -> None: ...
-    def place_sphere(self, x_m: float, y_m: float) -> None: ...
     def place_obstacle(self, i: int, x_m: float, y_m: float, yaw_rad: float) -> None:
         """Obstacle i at rest on the ground, over ground-frame (x, y), turned by yaw."""
-    def hold_sphere(self) -> Any:
-        """Fix the sphere where it is; returns a handle for `release`."""
     def hold_obstacle(self, i: int) -> Any:
         """Fix obstacle i where it is; returns a handle for `release`."""
     def hold_robot_vertical(self) -> Any:
@@ -53,8 +52,6 @@ class Engine(Protocol):
     def step(self) -> None: ...
     def robot_com(self) -> tuple[Vec3, Quat]: ...
     def robot_velocity(self) -> tuple[Vec3, Vec3]: ...
-    def sphere_pose(self) -> tuple[Vec3, Quat]: ...
-    def sphere_velocity(self) -> tuple[Vec3, Vec3]: ...
     def obstacle_pose(self, i: int) -> tuple[Vec3, Quat]: ...
     def obstacle_velocity(self, i: int) -> tuple[Vec3, Vec3]: ...
     def contacts(self) -> list[RawContact]: ...

@@ -32,9 +32,9 @@ docs/engines.md; in short:
   touch isotropically (sphere–box frames are not aligned with the belt either): the one
   place where MuJoCo's model differs from pybullet's, whose per-link anisotropy also
   lowers the belt's lateral friction against the sphere.
-- Sphere rolling friction (sphere.rolling_friction, m, as Bullet's): condim 6 on the
-  sphere–ground pair when > 0 (torsional 0, as Bullet's spinningFriction 0).
-- Scenarios (docs/scenarios.md; the paper's world is written exactly as before): every
+- Obstacle rolling friction (``rolling_friction``, m, as Bullet's): condim 6 on the
+  obstacle–ground pair when > 0 (torsional 0, as Bullet's spinningFriction 0).
+- Obstacles (docs/scenarios.md; the paper's world is one sphere): every
   obstacle of ``cfg.obstacle_list`` is a free body named as in pybullet ("sphere" for the
   first, then "obstacle_1", ...) with one geom of that name (sphere, cylinder with its
   axis on the body's z, box), its exact inertia, a mocap holder and a weld for the
@@ -71,7 +71,7 @@ class _Geoms:
 
 
 def world_mjcf(cfg: TrialConfig) -> str:
-    """MJCF text of ground + robot + sphere + contact pairs + drive constraints for `cfg`."""
+    """MJCF text of ground + robot + obstacles + contact pairs + drive constraints for `cfg`."""
     rc, mj, ph = cfg.robot, cfg.mujoco, cfg.physics
     g = RobotGeometry.from_config(rc)
     L, W, H = g.length_m, g.width_m, g.height_m
@@ -152,34 +152,7 @@ def world_mjcf(cfg: TrialConfig) -> str:
             geoms.sphere.append(link)
             geoms.link[link] = link
     out.append('    </body>')
-    if not cfg.is_paper_scene:
-        _scenario_bodies(cfg, out, geoms)
-    else:
-        sc = cfg.sphere
-        inertia = 0.4 * sc.mass_kg * sc.radius_m ** 2
-        out += [f'    <body name="sphere" pos="0 0 {sc.radius_m:.6g}">',
-                '      <freejoint name="sphere_free"/>',
-                f'      <inertial pos="0 0 0" mass="{sc.mass_kg:.6f}" diaginertia="{_v(inertia, inertia, inertia)}"/>',
-                f'      <geom name="sphere" type="sphere" size="{sc.radius_m:.6g}" rgba="0.5 0.45 0.4 1"/>',
-                '    </body>',
-                # Mocap holders for the settling (sphere held) and the belt validation (robot
-                # vertical only): weld constraints, inactive until the world activates them.
-                '    <body name="sphere_holder" mocap="true" pos="0 0 -1"/>',
-                '    <body name="robot_holder" mocap="true" pos="0 0 -1"/>',
-                '  </worldbody>']
-        mu_g = rc.friction * cfg.ground.friction
-        mu_s = rc.friction * sc.friction
-        k = rc.lateral_friction_ratio
-        out.append('  <contact>')
-        _ground_pairs(out, geoms, mu_g, k)
-        for name in geoms.sphere:
-            out.append(f'    <pair geom1="{name}" geom2="sphere" friction="{_v(mu_s, mu_s, 0, 0, 0)}"/>')
-        mu_sg = sc.friction * cfg.ground.friction
-        if sc.rolling_friction > 0:
-            rf = sc.rolling_friction
-            out.append(f'    <pair geom1="sphere" geom2="ground" condim="6" friction="{_v(mu_sg, mu_sg, 0, rf, rf)}"/>')
-        else:
-            out.append(f'    <pair geom1="sphere" geom2="ground" friction="{_v(mu_sg, mu_sg, 0, 0, 0)}"/>')
+    _scenario_bodies(cfg, out, geoms)
     out.append('  </contact>')
     out.append('  <equality>')
     for body in (*obstacle_body_names(cfg), "robot"):

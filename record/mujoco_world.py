@@ -15,7 +15,7 @@ Notes on the mapping:
   (or the sphere, for sphere–ground contacts). MuJoCo reports the contact point midway
   between the two surfaces; it is used as ``position_on_b`` (the penetration is below
   a millimetre).
-- Holding the sphere (settling) and holding the robot vertical (belt validation) are weld
+- Holding an obstacle (settling) and holding the robot vertical (belt validation) are weld
   constraints to mocap bodies (pybullet: a fixed and a prismatic constraint); for the
   vertical hold the mocap body follows the robot's height before every step, so the weld
   holds x, y and the orientation and (up to one step's lag) not z.
@@ -59,7 +59,7 @@ def _rotate_wxyz(q, v) -> tuple[float, float, float]:
 
 
 class MujocoWorld:
-    """Ground plane, crawler robot and loose sphere in one MuJoCo model (implements
+    """Ground plane, crawler robot and loose obstacles in one MuJoCo model (implements
     `record.engine.Engine`)."""
 
     engine_name = "mujoco"
@@ -89,8 +89,6 @@ class MujocoWorld:
             raise RecordError(f"robot mass {total} kg != robot.mass_kg {cfg.robot.mass_kg}")
         self._robot_q = int(m.jnt_qposadr[self._joint("robot_free")])
         self._robot_v = int(m.jnt_dofadr[self._joint("robot_free")])
-        self._sphere_q = int(m.jnt_qposadr[self._joint("sphere_free")])
-        self._sphere_v = int(m.jnt_dofadr[self._joint("sphere_free")])
         self._ob_q = [int(m.jnt_qposadr[self._joint(f"{n}_free")]) for n in self.obstacle_names]
         self._ob_v = [int(m.jnt_dofadr[self._joint(f"{n}_free")]) for n in self.obstacle_names]
         self._slope = cfg.ground.slope_deg != 0.0
@@ -202,14 +200,8 @@ class MujocoWorld:
         d.qvel[:] = 0.0
         d.qacc_warmstart[:] = 0.0
 
-    def place_sphere(self, x_m: float, y_m: float) -> None:
-        d, a = self.data, self._sphere_q
-        d.qpos[a:a + 3] = (x_m, y_m, self.cfg.sphere.radius_m)
-        d.qpos[a + 3:a + 7] = (1.0, 0.0, 0.0, 0.0)
-        d.qvel[self._sphere_v:self._sphere_v + 6] = 0.0
-
     def _hold(self, kind: str) -> int:
-        """Activate the weld of `kind` ("sphere" or "robot") to its mocap holder, placed
+        """Activate the weld of `kind` (an obstacle's body name or "robot") to its mocap holder, placed
         at the body's current pose."""
         d, m = self.data, self.model
         a = self._hold_q[kind]
@@ -218,10 +210,6 @@ class MujocoWorld:
         d.mocap_quat[mocap] = d.qpos[a + 3:a + 7]
         d.eq_active[self._hold_eq[kind]] = 1
         return kind
-
-    def hold_sphere(self) -> str:
-        """Fix the sphere where it is (a weld to a mocap body; a handle for `release`)."""
-        return self._hold("sphere")
 
     def hold_robot_vertical(self) -> str:
         """Let the robot move only along world z: a weld to a mocap body that follows the
@@ -285,19 +273,10 @@ class MujocoWorld:
     def robot_velocity(self):
         return self._velocity(self._robot_q, self._robot_v)
 
-    def sphere_pose(self):
-        return self._pose(self._sphere_q)
-
-    def sphere_velocity(self):
-        return self._velocity(self._sphere_q, self._sphere_v)
-
     # Scenarios (docs/scenarios.md): obstacle i is body self.obstacle_names[i] ("sphere" first).
     def place_obstacle(self, i: int, x_m: float, y_m: float, yaw_rad: float) -> None:
         """Obstacle i at rest on the ground over ground-frame (x, y), turned by yaw (a sphere unturned)."""
         ob, a, v = self.obstacle_cfgs[i], self._ob_q[i], self._ob_v[i]
-        if i == 0 and self.cfg.is_paper_scene:
-            self.place_sphere(x_m, y_m)
-            return
         q = (0.0, 0.0, 0.0, 1.0) if ob.shape == "sphere" else yaw_quat(yaw_rad)
         if ob.shape == "cylinder":
             q = quat_mul(q, _CYL_Q)
@@ -326,7 +305,8 @@ class MujocoWorld:
                 if c.body_a == ROBOT and c.body_b == GROUND and c.normal_force_n > MIN_FORCE_N]
 
     def contacts(self) -> list[RawContact]:
-        """Every contact of the robot (with ground and sphere) and of the sphere with the ground."""
+        """Every contact of the robot (with ground and obstacles), of each obstacle with the
+        ground and between obstacles."""
         m, d, f = self.model, self.data, self._force
         n = d.ncon
         if n == 0:

@@ -1,31 +1,18 @@
 """One trial, start to file: the runner owns the loop and the writer.
 
-    config --> world (make_world: pybullet or MuJoCo) --> settle --> loop every control step:
+    config --> world (make_world: pybullet or MuJoCo) --> scene.settle --> loop every control step:
                   readers -> observe (sense.py) -> controller (control.py) -> set_tracks
                   messages_out -> TrialRecorder (/tf, /robot/state, /sphere/state,
                                                  /obstacles/state, /contacts, /stability,
                                                  /command, /events)
-               --> end condition --> metadata `trial` --> NAME.mcap
+               --> scene.EndCondition --> metadata `trial` --> NAME.mcap
 
-Start (documented settling procedure): the robot frame at t = 0 has the sphere at
-(x0 + dx, y0) (dx, and a heading perturbation dyaw, drawn from the seeded generator).
-The sphere is placed there and held by a fixed constraint; the level robot, tracks
-braked, is dropped from just above the sphere's top, settles for ``start.settle_s``
-(rear on the ground, front on the sphere: Fig. 1 (1)); the sphere is released and the
-world settles for ``start.release_s`` more, tracks still braked. Then t = 0 and the
-controller starts. The pose at t = 0 is recorded (``start_pose`` metadata).
-
-End conditions, checked every control step (the termination reason is recorded):
-- ``tipped_over``: the robot's z axis is more than `TIP_ANGLE_DEG` from vertical;
-- ``climbed_over``: for `CLIMBED_HOLD_S`: no robot–sphere contact, the sphere's centre is
-  behind the rear idler (x < -L/2 - r - R in the robot frame), both crawlers on the
-  ground and the robot within `LEVEL_DEG` of level; in a scenario (docs/scenarios.md):
-  no robot–obstacle contact, every obstacle in the path (`_in_path`) wholly behind the
-  rear idler (`_behind`), level = within `LEVEL_DEG` of the ground's normal;
-- ``duration``: ``duration_s`` of simulated time;
-- ``interrupted``: the caller's stop flag (Ctrl-C / SIGTERM in `climb record`).
-The early stops only happen with ``stop_early = true`` (default). They are the recorder's
-opinion; `climb analyze` classifies from the recorded poses on its own.
+Where the world starts and when it ends is the scene's (record/scene.py); the loop is the
+same for every world. The pose at t = 0 is recorded (``start_pose`` metadata). Besides the
+scene's end conditions a trial ends at ``duration_s`` of simulated time (``duration``) or
+on the caller's stop flag (``interrupted``: Ctrl-C / SIGTERM in `climb record`). The
+early stops only happen with ``stop_early = true`` (default); they are the recorder's
+opinion, `climb analyze` classifies from the recorded poses on its own.
 """
 
 from __future__ import annotations
@@ -34,11 +21,8 @@ import json
 import math
 import platform
 import time
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
-
-import numpy as np
 
 from climb import __version__
 from climb.config import TrialConfig
@@ -47,31 +31,11 @@ from climb.strategy import LoadedStrategy, Strategy, check_command, load_strateg
 from climb.record import messages_out as mo
 from climb.record.recorder import TrialRecorder
 from climb.record.recorder import prestart as prestart_writer
-from climb.geometry import ground_normal, quat_conj, quat_mul, quat_rotate, tilt_from_rad
 from climb.record.sense import observe
 from climb.record.engine import Engine as World
 from climb.record.engine import make_world
+from climb.record.scene import EndCondition, StartPerturbation, draw_perturbation, settle
 from climb.schemas.messages import SCHEMA_VERSION
-
-TIP_ANGLE_DEG = 60.0
-LEVEL_DEG = 10.0
-CLIMBED_HOLD_S = 0.5
-DROP_CLEARANCE_M = 0.002
-
-
-@dataclass(frozen=True)
-class StartPerturbation:
-    dx_m: float
-    dyaw_rad: float
-
-
-def draw_perturbation(cfg: TrialConfig) -> StartPerturbation:
-    """The seeded start perturbations: x0 offset and heading (uniform within the jitters)."""
-    rng = np.random.default_rng(cfg.seed)
-    st = cfg.start
-    dx = float(rng.uniform(-st.x0_jitter_m, st.x0_jitter_m))
-    dyaw = math.radians(float(rng.uniform(-st.yaw_jitter_deg, st.yaw_jitter_deg)))
-    return StartPerturbation(dx, dyaw)
 
 
 def control_substeps(cfg: TrialConfig) -> int:
@@ -81,44 +45,6 @@ def control_substeps(cfg: TrialConfig) -> int:
         raise RecordError(f"control.rate_hz = {cfg.control.rate_hz} is faster than the physics "
                           f"(1 / physics.timestep_s = {1 / cfg.physics.timestep_s:.0f} Hz)")
     return n
-
-
-def settle(world: World, cfg: TrialConfig, pert: StartPerturbation) -> None:
-    """The settling procedure (module docstring). Scenarios (docs/scenarios.md): every
-    obstacle is placed at its start pose relative to the robot (in the ground's frame on a
-    slope, the robot heading ``ground.yaw_deg`` from uphill) and held; the robot is dropped
-    from just above the highest obstacle under its footprint; then all are released."""
-    st = cfg.start
-    yaw = pert.dyaw_rad
-    if cfg.is_paper_scene:  # the paper's world, exactly as before scenarios existed
-        x0 = st.x0_m + pert.dx_m
-        sx = x0 * math.cos(yaw) - st.y0_m * math.sin(yaw)
-        sy = x0 * math.sin(yaw) + st.y0_m * math.cos(yaw)
-        world.place_sphere(sx, sy)
-        holds = [world.hold_sphere()]
-        drop_z = 2 * cfg.sphere.radius_m
-    else:
-        yaw += math.radians(cfg.ground.yaw_deg)
-        c, s = math.cos(yaw), math.sin(yaw)
-        holds, drop_z = [], 0.0
-        rc = cfg.robot
-        for i, ob in enumerate(cfg.obstacle_list):
-            x = st.x0_m + pert.dx_m + ob.x_m
-            y = st.y0_m + ob.y_m
-            world.place_obstacle(i, x * c - y * s, x * s + y * c, yaw + math.radians(ob.yaw_deg))
-            holds.append(world.hold_obstacle(i))
-            ext = ob.footprint_radius_m
-            if abs(x) <= rc.length_m / 2 + ext and abs(y) <= rc.width_m / 2 + ext:
-                drop_z = max(drop_z, ob.top_m)
-    world.place_robot(0.0, 0.0, yaw, drop_z + DROP_CLEARANCE_M)
-    world.set_tracks(0.0, 0.0)
-    dt = cfg.physics.timestep_s
-    for _ in range(round(st.settle_s / dt)):
-        world.step()
-    for hold in holds:
-        world.release(hold)
-    for _ in range(round(st.release_s / dt)):
-        world.step()
 
 
 def _trial_meta(cfg: TrialConfig, period_s: float, loaded: LoadedStrategy,
@@ -191,32 +117,6 @@ def _finalise_error(writer: TrialRecorder, cfg: TrialConfig, period_s: float,
         writer.abort()
 
 
-def _in_path(frame, state, ob, rc) -> bool:
-    """An obstacle is in the robot's path when, at t = 0, it overlaps the band the robot
-    sweeps driving straight (|y| <= W/2 + its footprint radius, robot frame)."""
-    return abs(frame.to_robot(state[3])[1]) <= rc.width_m / 2 + ob.footprint_radius_m
-
-
-def _behind(frame, state, ob, rc) -> bool:
-    """The obstacle (all of it) is behind the rear idler: centre x + its half-extent along
-    the robot's x < -L/2 - r (for a sphere: centre < -L/2 - r - R, as before)."""
-    x = frame.to_robot(state[3])[0]
-    return x + _half_extent_x(frame.q, state[4], ob) < -rc.length_m / 2 - rc.sprocket_radius_m
-
-
-def _half_extent_x(q_robot, q_obstacle, ob) -> float:
-    """Half of the obstacle's extent along the robot's x axis (its oriented box projected)."""
-    if ob.shape == "sphere":
-        return ob.radius_m
-    rel = quat_mul(quat_conj(q_robot), q_obstacle)
-    if ob.shape == "cylinder":  # axis a (body z): |a_x| L/2 + R sqrt(1 - a_x^2)
-        ax = quat_rotate(rel, (0.0, 0.0, 1.0))[0]
-        return abs(ax) * ob.length_m / 2 + ob.radius_m * math.sqrt(max(0.0, 1.0 - ax * ax))
-    half = [v / 2 for v in ob.size_m]
-    return sum(abs(quat_rotate(rel, axis)[0]) * half[k]
-               for k, axis in enumerate(((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))))
-
-
 def _loop(world: World, cfg: TrialConfig, writer: TrialRecorder, n_sub: int, period_s: float,
           pert: StartPerturbation, should_stop: Callable[[], bool] | None,
           loaded: LoadedStrategy, controller: Strategy) -> tuple[str, dict[str, Any]]:
@@ -235,16 +135,10 @@ def _loop(world: World, cfg: TrialConfig, writer: TrialRecorder, n_sub: int, per
     shapes = [(n, ob.shape, ob.size_m) for n, ob in zip(names, obstacles)]
     writer.write("/scene", 0, mo.scene_update(0, geom, cfg.sphere.radius_m, cc.region_b_m, shapes,
                                               world.ground_q))
-    paper = cfg.is_paper_scene
-    normal = ground_normal(cfg.ground.slope_deg)
     slope_deg = cfg.ground.slope_deg
-    in_path: list[bool] | None = None  # which obstacles lie in the robot's path (set at t = 0)
+    end = EndCondition(cfg, period_s)
     n_steps = int(math.floor(cfg.duration_s / period_s + 1e-9))
     period_ns = round(period_s * 1e9)
-    behind_x = -rc.length_m / 2 - rc.sprocket_radius_m - cfg.sphere.radius_m
-    tip_rad, level_rad = math.radians(TIP_ANGLE_DEG), math.radians(LEVEL_DEG)
-    hold_steps = max(1, round(CLIMBED_HOLD_S / period_s))
-    climbed_for = 0
     last_motion: int | None = None
     switches = 0
     reason = "duration"
@@ -259,17 +153,13 @@ def _loop(world: World, cfg: TrialConfig, writer: TrialRecorder, n_sub: int, per
         t_end_ns = t_ns
         com, q = world.robot_com()
         lin, ang = world.robot_velocity()
-        s_pos, s_q = world.sphere_pose()
-        s_lin, s_ang = world.sphere_velocity()
+        states = [(names[i], ob.shape, ob.size_m, *world.obstacle_pose(i), *world.obstacle_velocity(i))
+                  for i, ob in enumerate(obstacles)]
+        _, _, _, s_pos, s_q, s_lin, s_ang = states[0]  # obstacle 0: /sphere/state
         contacts = world.contacts()
         obs = observe(t_ns * 1e-9, contacts, com, q, s_pos, com_height_m=geom.com_height_m,
                       length_m=rc.length_m, width_m=rc.width_m, region_b_m=cc.region_b_m, held=held,
                       ground_points=cfg.sense.ground_points, recent_contacts=recent)
-        states = [(names[0], obstacles[0].shape, obstacles[0].size_m, s_pos, s_q, s_lin, s_ang)]
-        for i in range(1, len(obstacles)):
-            pos_i, q_i = world.obstacle_pose(i)
-            lin_i, ang_i = world.obstacle_velocity(i)
-            states.append((names[i], obstacles[i].shape, obstacles[i].size_m, pos_i, q_i, lin_i, ang_i))
         try:
             raw_cmd = controller.step(obs)
         except Exception as exc:
@@ -300,25 +190,10 @@ def _loop(world: World, cfg: TrialConfig, writer: TrialRecorder, n_sub: int, per
             reason = "interrupted"
             break
         if cfg.stop_early:
-            tilt = obs.tilt_rad if paper else tilt_from_rad(q, normal)
-            if tilt > tip_rad:
-                reason = "tipped_over"
+            ended = end.check(obs, q, states)
+            if ended is not None:
+                reason = ended
                 break
-            if paper:
-                behind = obs.sphere_robot[0] < behind_x
-            else:
-                if in_path is None:
-                    in_path = [_in_path(obs.frame, st_i, ob, rc) for st_i, ob in zip(states, obstacles)]
-                behind = all(_behind(obs.frame, st_i, ob, rc) for st_i, ob, on in zip(states, obstacles, in_path)
-                             if on)
-            if (not obs.sphere_contact and behind and obs.left_on_ground
-                    and obs.right_on_ground and tilt < level_rad):
-                climbed_for += 1
-                if climbed_for >= hold_steps:
-                    reason = "climbed_over"
-                    break
-            else:
-                climbed_for = 0
         if k == n_steps:
             break
         world.set_tracks(cmd.c_left_rad_s, cmd.c_right_rad_s)

@@ -71,7 +71,7 @@ def flat_drive(cfg: TrialConfig, c_left_rad_s: float, c_right_rad_s: float, head
     """Drive on flat ground; measure over `measure_s` after `spin_up_s` of transient."""
     dt = cfg.physics.timestep_s
     with make_world(cfg) as w:
-        w.place_sphere(50.0, 50.0)  # out of the way
+        w.place_obstacle(0, 50.0, 50.0, 0.0)  # out of the way
         w.place_robot(0.0, 0.0, math.radians(heading_deg), 0.001)
         for _ in range(round(settle_s / dt)):
             w.step()
@@ -133,13 +133,13 @@ def belt_roll(cfg: TrialConfig, omega_rad_s: float = 3.0, side: str = "left",
         w.set_tracks(omega_rad_s if side == "left" else 0.0, omega_rad_s if side == "right" else 0.0)
         for _ in range(round(spin_up_s / dt)):
             w.step()
-        x1 = w.sphere_pose()[0][0]
+        x1 = w.obstacle_pose(0)[0][0]
         spins = []
         n = round(measure_s / dt)
         for _ in range(n):
             w.step()
-            spins.append(w.sphere_velocity()[1][1])
-        x2, q_end = w.sphere_pose()
+            spins.append(w.obstacle_velocity(0)[1][1])
+        x2, q_end = w.obstacle_pose(0)
         x2 = x2[0]
         pen = max([-c.distance_m for c in w.contacts() if "sphere" in (c.body_a, c.body_b)] + [0.0])
         w.release(hold)
@@ -168,7 +168,7 @@ def friction_slide(cfg: TrialConfig, direction: str, force_ratio: float, settle_
     force = force_ratio * mu * rc.mass_kg * 9.81
     dt = cfg.physics.timestep_s
     with make_world(cfg) as w:
-        w.place_sphere(50.0, 50.0)
+        w.place_obstacle(0, 50.0, 50.0, 0.0)
         w.place_robot(0.0, 0.0, 0.0, 0.001)
         for _ in range(round(settle_s / dt)):
             w.step()

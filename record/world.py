@@ -1,7 +1,7 @@
 """The simulated world: the only module that talks to pybullet.
 
 `World` builds ground, robot (URDF from `record.urdf`) and sphere in a private DIRECT
-client, and exposes named readers (`robot_pose`, `sphere_pose`, `contacts`, ...) and
+client, and exposes named readers (`robot_com`, `obstacle_pose`, `contacts`, ...) and
 actuators (`set_tracks`), plus `step()` which advances the physics and keeps the belts
 periodic. It never decides anything: the controller reads an `Observation` built from
 these readers and returns a command; `record.runner` owns the loop.
@@ -60,7 +60,7 @@ def obstacle_inertia(ob: ObstacleConfig) -> list[float]:
 
 
 class World:
-    """Ground plane, crawler robot and loose sphere in one pybullet DIRECT client
+    """Ground plane, crawler robot and loose obstacles in one pybullet DIRECT client
     (implements `record.engine.Engine`)."""
 
     engine_name = "pybullet"
@@ -138,7 +138,6 @@ class World:
         self.obstacle_ids: list[int] = []
         for ob in self.obstacle_cfgs:
             self.obstacle_ids.append(self._make_obstacle(ob))
-        self.sphere_id = self.obstacle_ids[0]
         p.changeDynamics(self.robot_id, -1, linearDamping=0.0, angularDamping=0.0, physicsClientId=c)
         self.body_names = {self.ground_id: GROUND, self.robot_id: ROBOT}
         self.obstacle_names = [obstacle_name(i) for i in range(len(self.obstacle_ids))]
@@ -200,10 +199,6 @@ class World:
             if j >= 0:
                 p.resetJointState(self.robot_id, j, 0.0, 0.0, physicsClientId=c)
 
-    def place_sphere(self, x_m: float, y_m: float) -> None:
-        """Obstacle 0 resting on the ground at ground-frame (x, y)."""
-        self.place_obstacle(0, x_m, y_m, 0.0)
-
     def place_obstacle(self, i: int, x_m: float, y_m: float, yaw_rad: float) -> None:
         """Obstacle i resting on the ground, centre over ground-frame (x, y), turned by yaw
         about the ground normal (a sphere is placed unturned), at rest."""
@@ -221,10 +216,6 @@ class World:
             pos = self.to_world(pos)
         p.resetBasePositionAndOrientation(body, pos, q, physicsClientId=c)
         p.resetBaseVelocity(body, [0, 0, 0], [0, 0, 0], physicsClientId=c)
-
-    def hold_sphere(self) -> int:
-        """Fix obstacle 0 to the world where it is (a constraint id for `release`)."""
-        return self.hold_obstacle(0)
 
     def hold_obstacle(self, i: int) -> int:
         """Fix obstacle i to the world where it is (a constraint id for `release`)."""
@@ -295,12 +286,6 @@ class World:
 
     def robot_velocity(self):
         return self._p.getBaseVelocity(self.robot_id, physicsClientId=self.client)
-
-    def sphere_pose(self):
-        return self._p.getBasePositionAndOrientation(self.sphere_id, physicsClientId=self.client)
-
-    def sphere_velocity(self):
-        return self._p.getBaseVelocity(self.sphere_id, physicsClientId=self.client)
 
     def obstacle_pose(self, i: int):
         return self._p.getBasePositionAndOrientation(self.obstacle_ids[i], physicsClientId=self.client)

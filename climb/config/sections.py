@@ -526,11 +526,6 @@ class TrialConfig:
         """The obstacles of the world: `obstacles`, or the paper's sphere when it is empty."""
         return self.obstacles or (ObstacleConfig.from_sphere(self.sphere),)
 
-    @property
-    def is_paper_scene(self) -> bool:
-        """The paper's world: one sphere from [sphere] on level ground."""
-        return not self.obstacles and self.ground.slope_deg == 0.0
-
     # ----------------------------------------------------------------- conversions
     def to_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)

@@ -109,7 +109,7 @@ def test_belt_contact_frames_turn_with_the_robot():
     cfg = TrialConfig().with_overrides(MJ)
     yaw = math.radians(30)
     with MujocoWorld(cfg) as w:
-        w.place_sphere(50, 50)
+        w.place_obstacle(0, 50, 50, 0.0)
         w.place_robot(0, 0, yaw, 0.0)
         for _ in range(60):
             w.step()
@@ -126,7 +126,7 @@ def test_belt_contact_frames_turn_with_the_robot():
 @pytest.mark.slow
 def test_both_engines_report_the_same_names_on_the_sphere():
     from climb.record.engine import make_world
-    from climb.record.runner import draw_perturbation, settle
+    from climb.record.scene import draw_perturbation, settle
 
     seen = {}
     for engine in ("pybullet", "mujoco"):
@@ -148,7 +148,7 @@ def test_both_engines_report_the_same_names_on_the_sphere():
 @pytest.mark.parametrize("engine", ["pybullet", "mujoco"])
 def test_ground_contacts_are_the_force_carrying_robot_ground_part_of_contacts(engine):
     from climb.record.engine import make_world
-    from climb.record.runner import draw_perturbation, settle
+    from climb.record.scene import draw_perturbation, settle
 
     cfg = TrialConfig().with_overrides({"physics.engine": engine})
     with make_world(cfg) as w:

@@ -8,7 +8,8 @@ import pytest
 
 from climb.config import TrialConfig
 from climb.trialfile import read_trial
-from climb.record.runner import draw_perturbation, run_trial
+from climb.record.runner import run_trial
+from climb.record.scene import draw_perturbation
 
 PER_STEP = ("/robot/state", "/sphere/state", "/contacts", "/stability", "/command")
 

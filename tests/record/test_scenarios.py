@@ -45,7 +45,7 @@ def test_obstacle_list_from_toml(tmp_path):
     assert log.shape == "cylinder" and log.yaw_deg == 30.0 and log.size_m == (0.1, 0.1, 0.3)
     assert log.mass_kg == pytest.approx(3000 * math.pi * 0.05 ** 2 * 0.3)
     assert box.x_m == 0.3 and box.rest_height_m == 0.05
-    assert cfg.ground.slope_deg == 5.0 and not cfg.is_paper_scene
+    assert cfg.ground.slope_deg == 5.0
     assert cfg.trial_id != TrialConfig().trial_id
     # the round trip the sweep workers do
     assert TrialConfig.from_dict(json.loads(json.dumps(cfg.to_dict()))) == cfg

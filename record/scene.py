@@ -1,0 +1,144 @@
+"""The scene of a trial: how the world starts (`settle`) and when the trial ends
+(`EndCondition`), for every world the same way.
+
+The runner (record/runner.py) owns the loop; the scene never steps the physics except
+while settling before t = 0, as dm_control's Task sits apart from its Environment. Every
+world is ``cfg.obstacle_list`` on a ground that may be inclined; the paper's is one
+sphere on level ground.
+
+Start (settling): the start perturbations (x0 offset dx, heading dyaw) are drawn from the
+seeded generator. Every obstacle is placed at robot-frame (x0 + dx + x_m, y0 + y_m) in
+the ground's frame, the robot heading dyaw + ``ground.yaw_deg``, and held; the level
+robot, tracks braked, is dropped from just above the highest obstacle under its
+footprint and settles for ``start.settle_s`` (rear on the ground, front on the sphere:
+the paper's Fig. 1 (1)); the obstacles are released and the world settles for
+``start.release_s`` more. Then t = 0.
+
+End conditions, checked every control step (docs/scenarios.md):
+- ``tipped_over``: the robot's z axis more than `TIP_ANGLE_DEG` from the ground's normal;
+- ``climbed_over``: for `CLIMBED_HOLD_S`: no robot–obstacle contact, every obstacle in the
+  path (`in_path`, judged at t = 0) wholly behind the rear idler (`behind`), both
+  crawlers on the ground and the robot within `LEVEL_DEG` of the ground's normal.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from climb.config import ObstacleConfig, RobotConfig, TrialConfig
+from climb.geometry import RobotFrame, ground_normal, quat_conj, quat_mul, quat_rotate, tilt_from_rad
+
+if TYPE_CHECKING:
+    from climb.record.engine import Engine
+
+TIP_ANGLE_DEG = 60.0
+LEVEL_DEG = 10.0
+CLIMBED_HOLD_S = 0.5
+DROP_CLEARANCE_M = 0.002
+
+#: One obstacle's state in the loop: (body, shape, size_m, position, q, lin, ang).
+ObstacleState = tuple[Any, ...]
+
+
+@dataclass(frozen=True)
+class StartPerturbation:
+    dx_m: float
+    dyaw_rad: float
+
+
+def draw_perturbation(cfg: TrialConfig) -> StartPerturbation:
+    """The seeded start perturbations: x0 offset and heading (uniform within the jitters)."""
+    rng = np.random.default_rng(cfg.seed)
+    st = cfg.start
+    dx = float(rng.uniform(-st.x0_jitter_m, st.x0_jitter_m))
+    dyaw = math.radians(float(rng.uniform(-st.yaw_jitter_deg, st.yaw_jitter_deg)))
+    return StartPerturbation(dx, dyaw)
+
+
+def settle(world: "Engine", cfg: TrialConfig, pert: StartPerturbation) -> None:
+    """Place and hold every obstacle, drop the robot onto them, settle, release, settle
+    (module docstring). Coordinates are the ground's (the world's on level ground)."""
+    st, rc = cfg.start, cfg.robot
+    yaw = pert.dyaw_rad + math.radians(cfg.ground.yaw_deg)
+    c, s = math.cos(yaw), math.sin(yaw)
+    holds, drop_z = [], 0.0
+    for i, ob in enumerate(cfg.obstacle_list):
+        x = st.x0_m + pert.dx_m + ob.x_m
+        y = st.y0_m + ob.y_m
+        world.place_obstacle(i, x * c - y * s, x * s + y * c, yaw + math.radians(ob.yaw_deg))
+        holds.append(world.hold_obstacle(i))
+        ext = ob.footprint_radius_m
+        if abs(x) <= rc.length_m / 2 + ext and abs(y) <= rc.width_m / 2 + ext:
+            drop_z = max(drop_z, ob.top_m)
+    world.place_robot(0.0, 0.0, yaw, drop_z + DROP_CLEARANCE_M)
+    world.set_tracks(0.0, 0.0)
+    dt = cfg.physics.timestep_s
+    for _ in range(round(st.settle_s / dt)):
+        world.step()
+    for hold in holds:
+        world.release(hold)
+    for _ in range(round(st.release_s / dt)):
+        world.step()
+
+
+def in_path(frame: RobotFrame, state: ObstacleState, ob: ObstacleConfig, rc: RobotConfig) -> bool:
+    """The obstacle overlaps the band the robot sweeps driving straight
+    (|y| <= W/2 + its footprint radius, robot frame)."""
+    return abs(frame.to_robot(state[3])[1]) <= rc.width_m / 2 + ob.footprint_radius_m
+
+
+def behind(frame: RobotFrame, state: ObstacleState, ob: ObstacleConfig, rc: RobotConfig) -> bool:
+    """The obstacle (all of it) is behind the rear idler: centre x + its half-extent along
+    the robot's x < -L/2 - r (for a sphere: centre < -L/2 - r - R)."""
+    x = frame.to_robot(state[3])[0]
+    return x + half_extent_x(frame.q, state[4], ob) < -rc.length_m / 2 - rc.sprocket_radius_m
+
+
+def half_extent_x(q_robot, q_obstacle, ob: ObstacleConfig) -> float:
+    """Half of the obstacle's extent along the robot's x axis (its oriented box projected)."""
+    if ob.shape == "sphere":
+        return ob.radius_m
+    rel = quat_mul(quat_conj(q_robot), q_obstacle)
+    if ob.shape == "cylinder":  # axis a (body z): |a_x| L/2 + R sqrt(1 - a_x^2)
+        ax = quat_rotate(rel, (0.0, 0.0, 1.0))[0]
+        return abs(ax) * ob.length_m / 2 + ob.radius_m * math.sqrt(max(0.0, 1.0 - ax * ax))
+    half = [v / 2 for v in ob.size_m]
+    return sum(abs(quat_rotate(rel, axis)[0]) * half[k]
+               for k, axis in enumerate(((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))))
+
+
+class EndCondition:
+    """The recorder's end conditions (module docstring), one `check` per control step."""
+
+    def __init__(self, cfg: TrialConfig, period_s: float) -> None:
+        self._cfg = cfg
+        self._normal = ground_normal(cfg.ground.slope_deg)
+        self._tip_rad = math.radians(TIP_ANGLE_DEG)
+        self._level_rad = math.radians(LEVEL_DEG)
+        self._hold_steps = max(1, round(CLIMBED_HOLD_S / period_s))
+        self._in_path: list[bool] | None = None  # set at the first check (t = 0)
+        self._climbed_for = 0
+
+    def check(self, obs: Any, q, states: list[ObstacleState]) -> str | None:
+        """``tipped_over``, ``climbed_over`` (held long enough) or None (go on), from the
+        step's `Observation`, the robot's orientation q and every obstacle's state."""
+        rc, obstacles = self._cfg.robot, self._cfg.obstacle_list
+        tilt = tilt_from_rad(q, self._normal)
+        if tilt > self._tip_rad:
+            return "tipped_over"
+        if self._in_path is None:
+            self._in_path = [in_path(obs.frame, st, ob, rc) for st, ob in zip(states, obstacles)]
+        all_behind = all(behind(obs.frame, st, ob, rc)
+                         for st, ob, on in zip(states, obstacles, self._in_path) if on)
+        if (not obs.sphere_contact and all_behind and obs.left_on_ground
+                and obs.right_on_ground and tilt < self._level_rad):
+            self._climbed_for += 1
+            if self._climbed_for >= self._hold_steps:
+                return "climbed_over"
+        else:
+            self._climbed_for = 0
+        return None
