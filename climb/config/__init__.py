@@ -2,8 +2,12 @@
 
 - `climb.config.sections`: one frozen, documented dataclass per concern, validated on
   construction, and `TrialConfig`, whose hash is the trial id;
-- `climb.config.loading`: TOML files, nested dicts with type checks, dotted overrides;
-- `climb.config.scenarios`: scenario files laid over a config.
+- `climb.config.fields`: nested dicts with type checks -> the dataclasses (generic);
+- `climb.config.loading`: TOML files, dotted overrides, field paths;
+- `climb.config.scenarios`: scenario files laid over a config;
+- `climb.config.catalog`: every field with its default, unit and docstring (`climb
+  config`), and the closest names for a typo;
+- `climb.config.cli`: the `climb config` command.
 """
 
 from climb.config.loading import field_paths, field_value, load_config, load_toml

@@ -7,7 +7,7 @@ import argparse
 import shutil
 
 from climb.cliargs import HelpFormatter, add_config_option, add_set_option, examples, parse_set
-from climb.config.fields import field_infos, fields_table
+from climb.config.catalog import field_infos, fields_table
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -30,7 +30,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from climb.config.fields import LIST_HINT, did_you_mean
+    from climb.config.catalog import LIST_HINT, did_you_mean
     from climb.config.loading import load_config
     from climb.errors import ConfigError
 

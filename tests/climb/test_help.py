@@ -14,7 +14,7 @@ import pytest
 from climb.cli import build_parser, main
 from climb.cliargs import SET_HELP, opens_with
 from climb.config import field_paths
-from climb.config.fields import closest, field_infos, unit_of
+from climb.config.catalog import closest, field_infos, unit_of
 
 ROOT = Path(__file__).resolve().parents[2]
 COMMANDS = ("record", "analyze", "replay", "sweep", "paper", "doctor", "config")
