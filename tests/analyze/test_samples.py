@@ -1,6 +1,7 @@
 """The committed sample recordings (data/samples/) stay readable and analysable: the
 recording contract does not drift away from files users already have."""
 
+import json
 from pathlib import Path
 
 import pytest
@@ -28,3 +29,45 @@ def test_samples_analyse_as_climbed():
     assert df["status"].to_list() == ["ok"] * len(SAMPLES)
     assert df["outcome"].to_list() == ["climbed"] * len(SAMPLES)
     assert set(df["strategy"].to_list()) == {"baseline", "fa"}
+
+
+def _as_recorded_today(meta: dict):
+    """The config `climb record --strategy S --y0 Y --seed N` resolves today for the
+    sample's trial (the same code path as the command, no physics)."""
+    import argparse
+
+    from climb.record.cli import resolve_config
+
+    args = argparse.Namespace(config=None, set=[], strategy=meta["strategy"],
+                              y0=float(meta["y0_m"]), x0=None, seed=int(meta["seed"]),
+                              duration=None)
+    return resolve_config(args)
+
+
+@pytest.mark.parametrize("path", SAMPLES, ids=lambda p: p.name)
+def test_sample_matches_what_climb_record_writes_today(path):
+    """A shipped sample is what `climb record` writes for the same trial today: the same
+    schema version, the same fully resolved config (so the same trial id and file name).
+    When this fails, the model or the format moved on: re-record the samples (docs/
+    development.md, "Sample recordings") and update the names that refer to them."""
+    from climb.schemas.messages import SCHEMA_VERSION
+
+    meta = read_trial(path, topics=set()).trial_meta
+    assert meta["schema_version"] == SCHEMA_VERSION, (
+        f"{path.name}: schema version {meta['schema_version']}, climb record writes {SCHEMA_VERSION}")
+    today = _as_recorded_today(meta)
+    assert json.loads(meta["config"]) == today.canonical_dict(), (
+        f"{path.name}: its config differs from today's for the same trial")
+    assert path.name == today.file_stem + ".mcap"
+
+
+def test_docs_name_only_shipped_samples():
+    """README and docs/ name the sample files that exist (and no stale one)."""
+    import re
+
+    root = SAMPLES[0].parents[2]
+    names = {p.name for p in SAMPLES}
+    texts = [root / "README.md", *sorted((root / "docs").glob("*.md"))]
+    for doc in texts:
+        for name in re.findall(r"data/samples/([A-Za-z0-9_.+-]+\.mcap)", doc.read_text()):
+            assert name in names, f"{doc.name} names data/samples/{name}, which is not shipped"
