@@ -37,3 +37,7 @@ class SweepError(ClimbError):
 
 class StrategyError(ClimbError):
     """A strategy cannot be loaded, built, or returned a bad command (names the strategy)."""
+
+
+class Ros2Error(ClimbError):
+    """A ROS 2 bag, its map file or an export failed (ros2/; names the bag, topic or key)."""

@@ -1,0 +1,191 @@
+"""Bag + map -> the analysis row, the report, the replay data and the doctor's text.
+
+The bag is turned into the in-memory recording climb's reader returns
+(`climb.ros2.convert`), and then the same `climb.analyze.metrics.analyze_recording`,
+report and `climb.replay.columns.replay_data` run on it. Without contacts in the map the
+region, S and motion columns stay empty; the row is still ``ok`` and the report says why
+once (`NO_CONTACTS_NOTE`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Sequence
+
+from climb.errors import Ros2Error
+from climb.ros2.bag import BagInfo, bag_info, find_bags, read_topics
+from climb.ros2.bagmap import BagMap
+from climb.ros2.convert import Conversion, to_recording
+
+ROBOT_DESCRIPTION = "/robot_description"
+NO_CONTACTS_NOTE = ("Region entry times, S and the motion table are empty for bags whose map names "
+                    "no contacts topic: they need the contact points P1, P2, P3 (map [contacts]).")
+MOTION_NOTE = ("In a ROS 2 bag the motion column is Fig. 7's case of the sensed state (0: S "
+               "undefined, 1, 2, 3), as the paper's controller decides it; a bag does not say "
+               "what its own controller commanded.")
+_CONTACT_TOPICS = ("/stability", "/command", "/contacts")
+
+
+def check_bags(bags: Sequence[Path], bag_map: BagMap) -> dict[Path, tuple[BagInfo, dict[str, str]]]:
+    """Every bag against the map (topics present, types supported), before any work."""
+    out = {}
+    for b in bags:
+        info = bag_info(b, times=False)
+        out[b] = (info, bag_map.check(info.types(), str(b)))
+    return out
+
+
+def load_bag(path: str | Path, bag_map: BagMap, checked: tuple[BagInfo, dict[str, str]] | None = None
+             ) -> Conversion:
+    """Read the mapped topics (and /robot_description) and convert them."""
+    p = Path(path)
+    info, types = checked or (bag_info(p, times=False), None)
+    if types is None:
+        types = bag_map.check(info.types(), str(p))
+    wanted = set(bag_map.topics().values())
+    desc_topic = info.topics.get(ROBOT_DESCRIPTION)
+    if desc_topic is not None and desc_topic.msgtype == "std_msgs/msg/String":
+        wanted.add(ROBOT_DESCRIPTION)
+    msgs = read_topics(p, wanted)
+    for role, topic in bag_map.topics().items():
+        if role in ("robot_pose", "obstacle_pose") and not msgs.get(topic):
+            raise Ros2Error(f"{p}: {role}: topic {topic} has no messages")
+    desc = msgs.get(ROBOT_DESCRIPTION) or []
+    return to_recording(p, msgs, types, bag_map, custom_data=info.custom_data,
+                        robot_description=desc[-1][1].data if desc else None)
+
+
+def analyze_conversion(conv: Conversion) -> dict[str, Any]:
+    """The analysis row of a converted bag (`climb.analyze.metrics.analyze_recording`)."""
+    from climb.analyze.metrics import analyze_recording
+
+    row = analyze_recording(conv.recording)
+    if not conv.has_contacts and row.get("error"):
+        parts = [x for x in str(row["error"]).split("; ")
+                 if not (x.startswith("topic ") and x.endswith("missing (no messages)"))]
+        row["error"] = "; ".join(parts) or None
+        if not parts and row["status"] == "error":
+            row["status"] = "ok"
+    return row
+
+
+@dataclass
+class BagAnalysis:
+    trials: Any
+    """polars DataFrame, one row per bag (`climb.analyze.metrics.COLUMNS`)."""
+    conversions: dict[str, Conversion] = field(default_factory=dict)
+
+    def notes(self) -> list[str]:
+        """What the report says once about these bags."""
+        out = [MOTION_NOTE]
+        without = [f for f, c in self.conversions.items() if not c.has_contacts]
+        if without:
+            out.insert(0, f"{len(without)} of {len(self.conversions)} bag(s) without contacts: "
+                          + NO_CONTACTS_NOTE)
+        for f, c in self.conversions.items():
+            out += [f"{f}: {n}" for n in c.notes]
+        return out
+
+
+def analyze_bags(paths: Sequence[str | Path], bag_map: BagMap) -> BagAnalysis:
+    """Analyse every bag in `paths` (bags, or folders holding bags) with one map."""
+    from climb.analyze.batch import rows_to_frame
+
+    bags = find_bags(paths)
+    if not bags:
+        raise Ros2Error("no ROS 2 bags found in " + ", ".join(map(str, paths)))
+    checked = check_bags(bags, bag_map)
+    rows, convs = [], {}
+    for b in bags:
+        conv = load_bag(b, bag_map, checked[b])
+        convs[str(b)] = conv
+        rows.append(analyze_conversion(conv))
+    return BagAnalysis(rows_to_frame(rows), convs)
+
+
+def write_bag_report(result: BagAnalysis, out_dir: Path, title: str) -> Path:
+    """`climb.analyze.report.write_report` plus one section on the bags: the notes, and
+    Fig. 11 of up to three bags with contacts."""
+    from climb.analyze import figures
+    from climb.analyze.metrics import trial_series
+    from climb.analyze.report import Section, write_report
+    import html
+
+    figs: dict[str, bytes] = {}
+    rows = {r["file"]: r for r in result.trials.to_dicts()}
+    for f, conv in result.conversions.items():
+        if not conv.has_contacts or len(figs) >= 3:
+            continue
+        row = rows[f]
+        cfg = conv.recording.config or {}
+        times = {"P2 in D2": row.get("t_enter_d2_s"), "P2 in D1∩D2": row.get("t_enter_d1_d2_s"),
+                 "S < 0": row.get("t_s_negative_s"),
+                 f"{row.get('outcome') or 'no outcome'}": row.get("t_outcome_s")}
+        figs[f"fig11_bag{len(figs) + 1}"] = figures.fig11_png(
+            trial_series(conv.recording), title=f"{Path(f).name}: outcome {row.get('outcome')}",
+            width_m=cfg.get("robot", {}).get("width_m", 0.33),
+            b_m=cfg.get("control", {}).get("region_b_m", 0.0825), times=times)
+    notes = result.notes() + ["Fig. 11 for bags: the figures below (the one above covers climb "
+                              "recordings only)."]
+    md = "\n".join(f"- {n}" for n in notes)
+    body = "<ul>" + "".join(f"<li>{html.escape(n)}</li>" for n in notes) + "</ul>"
+    return write_report(result.trials, out_dir, title=title, fig11_files=[],
+                        extra_sections=[Section("ROS 2 bags", markdown=md, html=body, figures=figs)])
+
+
+def bag_replay_data(path: str | Path, bag_map: BagMap, *, with_analysis: bool = True):
+    """`climb.replay.columns.ReplayData` of a bag (robot from /robot_description when the
+    bag has one, else a box of the mapped size)."""
+    from climb.replay.columns import replay_data
+
+    conv = load_bag(path, bag_map)
+    analysis, note = None, "not requested (--no-analysis)"
+    if with_analysis:
+        row = analyze_conversion(conv)
+        analysis, note = (row, None) if row.get("status") != "error" else (None, row.get("error"))
+    data = replay_data(conv.recording, analysis=analysis, analysis_note=note)
+    data.notes.extend(conv.notes)
+    if not conv.has_contacts:
+        data.notes.append("no contacts in the map: robot and obstacle only (no S, P1-P3, regions)")
+    return data
+
+
+def doctor_text(path: str | Path, bag_map: BagMap | None = None) -> tuple[str, bool]:
+    """(report, ok) for `climb doctor BAG`: topics, types, counts, rates; the map's topics."""
+    info = bag_info(path)
+    lines = [f"{info.path}: ROS 2 bag ({info.storage}), {len(info.topics)} topic(s)"]
+    if info.start_ns is not None and info.end_ns is not None:
+        lines.append(f"  log time {info.start_ns / 1e9:.3f} .. {info.end_ns / 1e9:.3f} s "
+                     f"({(info.end_ns - info.start_ns) / 1e9:.3f} s)")
+    width = max((len(t) for t in info.topics), default=5)
+    lines.append(f"  {'topic':{width}s}  {'type':38s} {'count':>7s} {'rate':>9s}")
+    for t, s in sorted(info.topics.items()):
+        rate = f"{s.rate_hz:.1f} Hz" if s.rate_hz is not None else "-"
+        lines.append(f"  {t:{width}s}  {s.msgtype or '(several types)':38s} {s.count:7d} {rate:>9s}")
+    ok = True
+    if bag_map is not None:
+        lines.append(f"map {bag_map.source}:")
+        for role, topic in bag_map.topics().items():
+            s = info.topics.get(topic)
+            if s is None:
+                ok = False
+                lines.append(f"  {role:14s} {topic}: MISSING")
+                continue
+            lines.append(f"  {role:14s} {topic}: present ({s.msgtype}, {s.count} messages)")
+        try:
+            bag_map.check(info.types(), str(path))
+        except Ros2Error as exc:
+            ok = False
+            lines.append(f"  problem: {exc}")
+        if ok:
+            try:
+                load_bag(path, bag_map, (info, bag_map.check(info.types(), str(path))))
+            except Ros2Error as exc:
+                ok = False
+                lines.append(f"  problem: {exc}")
+            else:
+                lines.append("  the map's topics and frames are all present")
+    if "climb.trial" in info.custom_data:
+        lines.append("  exported by climb (custom_data climb.trial holds the trial's labels)")
+    return "\n".join(lines), ok
