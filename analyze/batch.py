@@ -45,7 +45,7 @@ def find_trials(paths: list[Path]) -> Found:
     for p in paths:
         p = Path(p)
         if p.is_dir():
-            files = sorted(q for q in p.rglob("*.mcap") if q.is_file())
+            files = sorted(q for q in p.rglob("*.mcap") if q.is_file() and not _in_bag(q, p))
             found.partial.extend(sorted(q for q in p.rglob("*" + PART_SUFFIX) if q.is_file()))
         elif p.exists():
             files = [p]
@@ -57,6 +57,13 @@ def find_trials(paths: list[Path]) -> Found:
                 seen.add(key)
                 found.files.append(f)
     return found
+
+
+def _in_bag(path: Path, root: Path) -> bool:
+    """`path` is a storage file of a ROS 2 bag folder (metadata.yaml beside it, under
+    `root`): not a climb recording (``climb analyze BAG --ros2-map``, docs/ros2.md)."""
+    parent = path.parent
+    return (parent / "metadata.yaml").is_file() and (parent == root or root in parent.parents)
 
 
 def _init_worker() -> None:

@@ -28,6 +28,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                    help="draw Fig. 11 for this recording (repeatable; default: the fa "
                         "trial(s) at y0 = -0.1425)")
     p.add_argument("--title", default="climb: trial analysis", help="report title")
+    p.add_argument("--ros2-map", type=Path, metavar="MAP.toml",
+                   help="the paths are ROS 2 bags (rosbag2 folders or .mcap bags): read them "
+                        "through this map file (docs/ros2.md)")
     p.set_defaults(func=run)
 
 
@@ -38,6 +41,9 @@ def clean(text: str) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
+    if getattr(args, "ros2_map", None) is not None:  # ROS 2 bags: climb.ros2 does the reading
+        from climb.ros2.cli import analyze as analyze_bags
+        return analyze_bags(args)
     from climb.analyze.batch import analyze_paths, find_trials
     from climb.analyze.metrics import metrics_text
     from climb.analyze.report import summary_table_text, write_report

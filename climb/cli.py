@@ -17,7 +17,8 @@ from climb import __version__
 from climb.errors import ClimbError
 
 #: Modules that provide subcommands, in the order `climb --help` lists them.
-SUBCOMMAND_MODULES = ("climb.record.cli", "climb.analyze.cli", "climb.replay.cli", "climb.sweep.cli", "climb.doctor")
+SUBCOMMAND_MODULES = ("climb.record.cli", "climb.analyze.cli", "climb.replay.cli", "climb.sweep.cli", "climb.doctor",
+                       "climb.ros2.cli")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -48,6 +49,7 @@ OUTPUTS: dict[str, dict[str, str]] = {
     "analyze": {"out": "folder"},
     "replay": {"save": "file"},
     "doctor": {"out": "any"},
+    "export": {"ros2": "folder"},
 }
 
 

@@ -321,12 +321,24 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
                    help="with --recover: the output file (one input) or an existing folder")
     p.add_argument("--validate", action="store_true",
                    help="also validate every message against its full JSON Schema (slower)")
+    p.add_argument("--ros2-map", metavar="MAP.toml",
+                   help="for ROS 2 bags: also check that this map's topics and frames are there")
     p.set_defaults(func=_main)
 
 
 def _main(args: argparse.Namespace) -> int:
+    from climb.ros2.bag import is_bag
+
+    bags = [p for p in args.paths if is_bag(p)]  # ROS 2 bags: climb.ros2 reports on them
+    paths = [p for p in args.paths if p not in bags]
     try:
-        return run(args.paths, recover=args.recover, out=args.out, validate=args.validate)
+        code = 0
+        if bags:
+            from climb.ros2.cli import doctor as doctor_bags
+            code = doctor_bags(bags, getattr(args, "ros2_map", None))
+        if paths:
+            code = max(code, run(paths, recover=args.recover, out=args.out, validate=args.validate))
+        return code
     except BrokenPipeError:  # `climb doctor ... | head`: stop quietly
         import os
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())

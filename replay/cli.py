@@ -39,6 +39,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--grpc-port", type=int, default=9876, help="gRPC data port (default 9876)")
     p.add_argument("--no-analysis", action="store_true",
                    help="do not run the analysis (outcome, entry times) for the log")
+    p.add_argument("--ros2-map", type=Path, metavar="MAP.toml",
+                   help="the file is a ROS 2 bag (rosbag2 folder or .mcap bag): read it through "
+                        "this map file (docs/ros2.md)")
     p.set_defaults(func=run)
     return p
 
@@ -58,7 +61,13 @@ def run(args: argparse.Namespace) -> int:
         raise ReplayError("no display (DISPLAY / WAYLAND_DISPLAY unset) for the native viewer: "
                           "use --serve (web viewer on 127.0.0.1) or --save OUT.rrd")
     t0 = time.perf_counter()
-    data = load_replay(args.mcap, with_analysis=not args.no_analysis)
+    from climb.ros2.bag import is_bag
+
+    if getattr(args, "ros2_map", None) is not None or is_bag(args.mcap):  # a ROS 2 bag
+        from climb.ros2.cli import replay_data
+        data = replay_data(args.mcap, args.ros2_map, with_analysis=not args.no_analysis)
+    else:
+        data = load_replay(args.mcap, with_analysis=not args.no_analysis)
     for note in data.notes:
         print(f"climb replay: {args.mcap}: {note}", file=sys.stderr)
 

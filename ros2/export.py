@@ -57,11 +57,19 @@ _TRIAL_KEYS = ("trial_id", "strategy", "y0_m", "seed", "termination_reason", "re
 PRE_SENSE_SENSING = {"ground_points": "crawler_mean", "contact_window": "last_step"}
 
 
+WINDOW_WARNING = ("recorded with sense.contact_window = control_period: its sensing also read "
+                  "ground contacts of the control period's earlier physics steps, which the "
+                  "recording does not hold; S and the regions recomputed from the bag's contacts "
+                  "can differ from the recorded ones (record with --set sense.contact_window="
+                  "last_step for an exact round trip)")
+
+
 @dataclass(frozen=True)
 class Exported:
     bag: Path
     map_path: Path
     messages: int
+    warnings: tuple[str, ...] = ()
 
 
 def _vec(store, v) -> Any:
@@ -251,7 +259,10 @@ def export_recording(path: str | Path, out: str | Path) -> Exported:
     except Exception as exc:  # rosbags' WriterError and serialisation errors
         raise Ros2Error(f"{src}: export failed ({type(exc).__name__}: {' '.join(str(exc).split())[:160]}); "
                         f"the unfinished {part} is kept") from exc
-    return Exported(out, out / MAP_NAME, count)
+    warnings = ()
+    if bag_map.config.sense.contact_window == "control_period":
+        warnings = (WINDOW_WARNING,)
+    return Exported(out, out / MAP_NAME, count, warnings)
 
 
 def recompress(path: Path) -> None:

@@ -1,0 +1,95 @@
+"""The command line for ROS 2 bags: ``climb export``, and what ``climb analyze``,
+``climb replay`` and ``climb doctor`` hand over to here when given a bag or a map.
+
+    climb export data/samples/fa_y-0.1425_s1_2cdfb0bbb40b.mcap --ros2 out_bag/
+    climb analyze out_bag/ --ros2-map out_bag/climb_map.toml --out data/real
+    climb replay out_bag/ --ros2-map out_bag/climb_map.toml --save run.rrd
+    climb doctor out_bag/ [--ros2-map out_bag/climb_map.toml]
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from climb.errors import Ros2Error
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("export", help="write recordings as ROS 2 bags (rosbag2, MCAP, CDR) with a map",
+                       description="Export climb recordings as rosbag2 folders (MCAP storage, CDR): "
+                                   "/tf, /robot/odom, /sphere/odom, /contacts (gazebo_msgs), "
+                                   "/tracks/command, /robot_description, and climb_map.toml inside "
+                                   "the folder (for `climb analyze BAG --ros2-map`). One file: OUT is "
+                                   "the bag folder; a folder of recordings: OUT/<name>/ per recording.")
+    p.add_argument("paths", nargs="+", type=Path, help="recordings (*.mcap) or folders of them")
+    p.add_argument("--ros2", type=Path, required=True, metavar="OUT",
+                   help="output: the bag folder (one recording) or a folder of bag folders")
+    p.set_defaults(func=run_export)
+
+
+def run_export(args: argparse.Namespace) -> int:
+    from climb.ros2.export import export_paths
+
+    done = export_paths(args.paths, args.ros2)
+    for e in done:
+        print(f"wrote {e.bag}/ ({e.messages} messages) and {e.map_path}")
+        for w in e.warnings:
+            print(f"climb export: {e.bag}: note: {w}", file=sys.stderr)
+    return 0
+
+
+def analyze(args: argparse.Namespace) -> int:
+    """`climb analyze BAG... --ros2-map MAP [--out DIR]`."""
+    from climb.analyze.cli import clean
+    from climb.analyze.metrics import metrics_text
+    from climb.analyze.report import summary_table_text
+    from climb.ros2.analysis import analyze_bags, write_bag_report
+    from climb.ros2.bagmap import load_map
+
+    bag_map = load_map(args.ros2_map)
+    result = analyze_bags(args.paths, bag_map)
+    trials = result.trials
+    if trials.height == 1 and args.out is None:
+        print(clean(metrics_text(trials.row(0, named=True))))
+    else:
+        print(clean(summary_table_text(trials)))
+    for note in result.notes():
+        print(clean(f"note: {note}"), file=sys.stderr)
+    if args.out is not None:
+        report = write_bag_report(result, args.out, args.title)
+        print(f"wrote {args.out}/trials.parquet, trials.csv, summary.md, figures/ and {report}")
+    bad = trials.filter(trials.get_column("status") != "ok")
+    for r in bad.select("file", "status", "error").iter_rows(named=True):
+        print(clean(f"  {r['file']}: {r['status']}: {r['error']}"), file=sys.stderr)
+    return 1 if bad.height else 0
+
+
+def replay_data(path: Path, map_path: Path | None, *, with_analysis: bool):
+    """What `climb replay BAG --ros2-map MAP` shows."""
+    from climb.ros2.analysis import bag_replay_data
+    from climb.ros2.bagmap import load_map
+
+    if map_path is None:
+        raise Ros2Error(f"{path}: a ROS 2 bag: give --ros2-map MAP.toml (docs/ros2.md; "
+                        "`climb doctor` lists its topics)")
+    return bag_replay_data(path, load_map(map_path), with_analysis=with_analysis)
+
+
+def doctor(paths: list[str], map_path: str | None) -> int:
+    """`climb doctor BAG... [--ros2-map MAP]`: topics, types, counts, rates; the map's topics."""
+    from climb.analyze.cli import clean
+    from climb.ros2.analysis import doctor_text
+    from climb.ros2.bagmap import load_map
+
+    bag_map = load_map(map_path) if map_path else None
+    ok = True
+    for p in paths:
+        try:
+            text, good = doctor_text(p, bag_map)
+        except Ros2Error as exc:
+            text, good = f"{p}: {exc}", False
+        print(clean(text))
+        ok = ok and good
+    return 0 if ok else 1
