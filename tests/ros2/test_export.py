@@ -90,7 +90,6 @@ def test_folder_export_and_window_warning(tmp_path, trial, capsys):
     capsys.readouterr()
     # a folder scan for climb recordings skips the bags' storage files
     assert main(["analyze", str(tmp_path)]) == 0
-    assert "| 2 |" in capsys.readouterr().out or True
 
 
 def test_control_period_export_warns(tmp_path):
