@@ -41,6 +41,8 @@ def clean(text: str) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
+    from climb.errors import AnalyzeError
+
     if getattr(args, "ros2_map", None) is not None:  # ROS 2 bags: climb.ros2 does the reading
         from climb.ros2.cli import analyze as analyze_bags
         return analyze_bags(args)
@@ -48,6 +50,12 @@ def run(args: argparse.Namespace) -> int:
     from climb.analyze.metrics import metrics_text
     from climb.analyze.report import summary_table_text, write_report
 
+    from climb.ros2.bag import is_bag
+
+    bags = [p for p in args.paths if is_bag(p)]
+    if bags:
+        raise AnalyzeError(f"{bags[0]}: a ROS 2 bag; analyse it through a map file: "
+                           f"climb analyze {bags[0]} --ros2-map MAP.toml (docs/ros2.md)")
     found = find_trials(args.paths)
     if found.partial:
         print(f"note: skipped {len(found.partial)} unfinished *.mcap.part file(s) (a recorder "

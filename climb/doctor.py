@@ -227,7 +227,8 @@ def expand_paths(paths: list[str]) -> list[Path]:
         if p.is_dir():
             found = sorted(q for q in p.rglob("*")
                            if q.is_file() and (q.name.endswith(".mcap")
-                                               or q.name.endswith(".mcap" + PART_SUFFIX)))
+                                               or q.name.endswith(".mcap" + PART_SUFFIX))
+                           and not (q.parent / "metadata.yaml").is_file())  # ROS 2 bags: see _main
             if not found:
                 out.append(p)  # reported as "not mcap: is a directory"
             out.extend(found)
@@ -329,8 +330,16 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
 def _main(args: argparse.Namespace) -> int:
     from climb.ros2.bag import is_bag
 
+    from climb.ros2.bag import find_bags
+
     bags = [p for p in args.paths if is_bag(p)]  # ROS 2 bags: climb.ros2 reports on them
     paths = [p for p in args.paths if p not in bags]
+    for p in list(paths):  # and on the bag folders inside folders (expand_paths skips their files)
+        if Path(p).is_dir():
+            inside = [str(b) for b in find_bags([p]) if b.is_dir()]
+            bags.extend(inside)
+            if inside and expand_paths([p]) == [Path(p)]:  # bags only: no climb recording there
+                paths.remove(p)
     try:
         code = 0
         if bags:

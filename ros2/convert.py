@@ -101,6 +101,12 @@ def rpy_quat(r: float, p: float, y: float) -> Quat:
             cr * cp * sy - sr * sp * cy, cr * cp * cy + sr * sp * sy)
 
 
+def our_frame(position: Vec3, orientation: Quat, xyz_m: Vec3, q_offset: Quat) -> tuple[Vec3, Quat]:
+    """Our robot frame (origin, orientation; world) from the pose of the child frame it
+    sits in at `xyz_m` with orientation `q_offset` (both in that child frame)."""
+    return _add(position, quat_rotate(orientation, xyz_m)), quat_mul(orientation, q_offset)
+
+
 def _frame_ok(frame_id: str, bag_map: BagMap) -> bool:
     return frame_id in ("", bag_map.world_frame) or frame_id.lstrip("/") == bag_map.world_frame
 
@@ -307,11 +313,8 @@ def to_recording(bag_path: str | Path, msgs: dict[str, list[tuple[int, Any]]], t
         t_ns = s.t_ns - t0
         si = _latest(sphere_times, s.t_ns, si)
         sp = sphere[si]
-        if identity:
-            origin, q = s.position, s.orientation
-        else:
-            origin = _add(s.position, quat_rotate(s.orientation, off_p))
-            q = quat_mul(s.orientation, off_q)
+        origin, q = (s.position, s.orientation) if identity else \
+            our_frame(s.position, s.orientation, off_p, off_q)
         com = _add(origin, quat_rotate(q, (0.0, 0.0, h)))
         lin = ang = None
         if s.linear is not None and s.angular is not None:

@@ -121,3 +121,25 @@ def test_cli_analyze_report_and_doctor(foreign_bag, tmp_path, capsys):
     assert main(["analyze", str(foreign_bag), "--ros2-map", str(bad)]) == 2
     err = capsys.readouterr().err
     assert "'/odom'" in err and err.count("\n") == 1
+
+
+def test_cli_with_contacts_draws_fig11_and_replays(foreign_bag, tmp_path, capsys):
+    m = write_map(tmp_path / "m.toml")
+    assert main(["analyze", str(foreign_bag), "--ros2-map", str(m), "--out", str(tmp_path / "rep")]) == 0
+    assert (tmp_path / "rep" / "figures" / "fig11_bag1.png").stat().st_size > 1000
+    assert NO_CONTACTS_NOTE not in (tmp_path / "rep" / "summary.md").read_text()
+    rrd = tmp_path / "run.rrd"
+    assert main(["replay", str(foreign_bag), "--ros2-map", str(m), "--save", str(rrd)]) == 0
+    assert rrd.stat().st_size > 10_000
+
+
+def test_cli_bag_without_a_map_says_what_to_do(foreign_bag, tmp_path, capsys):
+    assert main(["analyze", str(foreign_bag)]) == 2
+    assert "--ros2-map MAP.toml" in capsys.readouterr().err
+    assert main(["replay", str(foreign_bag), "--save", str(tmp_path / "x.rrd")]) == 2
+    assert "give --ros2-map" in capsys.readouterr().err
+    # doctor needs no map, and finds bag folders inside a folder
+    shutil.copytree(foreign_bag, tmp_path / "runs" / "one")
+    assert main(["doctor", str(tmp_path / "runs")]) == 0
+    out = capsys.readouterr().out
+    assert "ROS 2 bag (rosbag2 folder)" in out and "tf2_msgs/msg/TFMessage" in out
