@@ -145,10 +145,37 @@ def bag_replay_data(path: str | Path, bag_map: BagMap, *, with_analysis: bool = 
         row = analyze_conversion(conv)
         analysis, note = (row, None) if row.get("status") != "error" else (None, row.get("error"))
     data = replay_data(conv.recording, analysis=analysis, analysis_note=note)
+    if data.shapes_source == "urdf":
+        _urdf_in_pose_frame(data, bag_map)
     data.notes.extend(conv.notes)
     if not conv.has_contacts:
         data.notes.append("no contacts in the map: robot and obstacle only (no S, P1-P3, regions)")
     return data
+
+
+#: Replay frame of the robot pose's child frame (where a bag's URDF root link is).
+POSE_CHILD_FRAME = "robot_pose_child"
+
+
+def _urdf_in_pose_frame(data, bag_map: BagMap) -> None:
+    """A bag's URDF hangs off the robot pose's child frame, not our robot frame O: put its
+    shapes in a frame that sits, fixed, where the map says that child frame is."""
+    import dataclasses
+
+    import numpy as np
+
+    from climb.geometry import quat_conj, quat_rotate
+    from climb.replay.columns import Poses
+    from climb.ros2.convert import rpy_quat
+
+    if bag_map.robot_frame_xyz_m == (0.0, 0.0, 0.0) and bag_map.robot_frame_rpy_rad == (0.0, 0.0, 0.0):
+        return
+    q_child = quat_conj(rpy_quat(*bag_map.robot_frame_rpy_rad))  # the child frame seen from O
+    p_child = tuple(-x for x in quat_rotate(q_child, bag_map.robot_frame_xyz_m))
+    data.poses[POSE_CHILD_FRAME] = Poses("robot", np.zeros(1, np.int64),
+                                         np.asarray([p_child], np.float64), np.asarray([q_child], np.float64))
+    data.shapes = [dataclasses.replace(sh, frame=POSE_CHILD_FRAME) if sh.frame == "robot" else sh
+                   for sh in data.shapes]
 
 
 def doctor_text(path: str | Path, bag_map: BagMap | None = None) -> tuple[str, bool]:

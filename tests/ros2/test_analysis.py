@@ -143,3 +143,16 @@ def test_cli_bag_without_a_map_says_what_to_do(foreign_bag, tmp_path, capsys):
     assert main(["doctor", str(tmp_path / "runs")]) == 0
     out = capsys.readouterr().out
     assert "ROS 2 bag (rosbag2 folder)" in out and "tf2_msgs/msg/TFMessage" in out
+
+
+def test_replay_puts_a_bags_urdf_on_the_pose_frame(foreign_bag, tmp_path):
+    from climb.ros2.analysis import POSE_CHILD_FRAME, _urdf_in_pose_frame
+    from climb.replay.scene import Shape
+    from types import SimpleNamespace
+
+    data = SimpleNamespace(poses={}, shapes=[Shape("robot", "chassis", "box", (0, 0, 0), (0, 0, 0, 1),
+                                                  (1, 1, 1), (1, 1, 1, 1))])
+    _urdf_in_pose_frame(data, load_map(write_map(tmp_path / "m.toml")))
+    assert data.shapes[0].frame == POSE_CHILD_FRAME
+    pose = data.poses[POSE_CHILD_FRAME]
+    assert pose.parent == "robot" and pose.translation_m[0].tolist() == pytest.approx([0.0, 0.0, 0.05])

@@ -59,6 +59,25 @@ def test_mcap_library_reads_the_bag(exported):
         assert {s.encoding for s in summary.schemas.values()} == {"ros2msg"}
 
 
+def test_mcap_ros2_support_decodes_every_topic(exported):
+    """A second CDR implementation (mcap-ros2-support, from the definitions the bag carries)
+    decodes every message, gazebo_msgs included: what ROS 2 tools will see."""
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    mcap = next(exported.bag.glob("*.mcap"))
+    counts: dict[str, int] = {}
+    first: dict[str, object] = {}
+    with mcap.open("rb") as fh:
+        for _, ch, _, msg in make_reader(fh, decoder_factories=[DecoderFactory()]).iter_decoded_messages():
+            counts[ch.topic] = counts.get(ch.topic, 0) + 1
+            first.setdefault(ch.topic, msg)
+    assert counts == {t: s.count for t, s in bag_info(exported.bag).topics.items()}
+    assert first["/robot/odom"].child_frame_id == "robot"
+    assert first["/contacts"].states[0].collision1_name.split("::")[0] in ("robot", "sphere")
+    assert len(first["/tracks/command"].data) == 2
+
+
 def test_the_written_map_reads_back_equal(exported):
     m = load_map(exported.map_path)
     import tomllib
