@@ -111,15 +111,10 @@ def test_folder_export_and_window_warning(tmp_path, trial, capsys):
     assert main(["analyze", str(tmp_path)]) == 0
 
 
-def test_control_period_export_warns(tmp_path):
-    import os
-
+def test_control_period_export_warns(tmp_path, monkeypatch):
     from climb.config import load_config
     from climb.record.runner import run_trial
 
-    os.environ["CLIMB_RECORD_WRITER"] = "inline"
-    try:
-        path = run_trial(load_config(overrides={"duration_s": 0.5}), tmp_path)
-    finally:
-        os.environ.pop("CLIMB_RECORD_WRITER", None)
+    monkeypatch.setenv("CLIMB_RECORD_WRITER", "inline")
+    path = run_trial(load_config(overrides={"duration_s": 0.5}), tmp_path)
     assert export_recording(path, tmp_path / "bag").warnings == (WINDOW_WARNING,)
