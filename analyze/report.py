@@ -19,7 +19,7 @@ from __future__ import annotations
 import base64
 import html
 import re
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -96,13 +96,16 @@ def summary_table_text(trials: pl.DataFrame) -> str:
 
 def write_report(trials: pl.DataFrame, out_dir: Path, *, title: str = "climb: trial analysis",
                  extra_sections: Sequence[Section] = (),
-                 fig11_files: Sequence[str | Path] | None = None) -> Path:
+                 fig11_files: Sequence[str | Path] | None = None,
+                 read_recording: Callable[[str], Any] | None = None) -> Path:
     """Write trials.parquet, trials.csv, summary.md, report.html and figures/*.png into
     `out_dir`; return the path of report.html.
 
     trials: `analyze.batch.analyze_paths`'s DataFrame. fig11_files: recordings to draw
     Fig. 11 for (default: the fa trial(s) at y0 = -0.1425, at most 3), each must be a
-    `file` of `trials`. extra_sections are appended (see `Section`).
+    `file` of `trials`. extra_sections are appended (see `Section`). read_recording: how a
+    Fig. 11 trial's `file` is read (default `climb.trialfile.read_trial`; ROS 2 bags pass
+    their converted recordings, climb.ros2.analysis).
     """
     out_dir = Path(out_dir)
     fig_dir = out_dir / "figures"
@@ -129,7 +132,8 @@ def write_report(trials: pl.DataFrame, out_dir: Path, *, title: str = "climb: tr
     fig11_names: list[str] = []
     for i, row in enumerate(fig11_rows):
         try:
-            rec = read_trial(row["file"], topics={"/stability", "/command"})
+            rec = (read_recording(row["file"]) if read_recording is not None
+                   else read_trial(row["file"], topics={"/stability", "/command"}))
             series = trial_series(rec)
         except Exception as exc:  # noqa: BLE001 - a bad file must not stop the report
             fig11_notes.append(f"{row['file']}: no Fig. 11 ({' '.join(str(exc).split())[:150]})")

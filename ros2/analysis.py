@@ -105,17 +105,22 @@ def analyze_bags(paths: Sequence[str | Path], bag_map: BagMap) -> BagAnalysis:
 
 
 def write_bag_report(result: BagAnalysis, out_dir: Path, title: str) -> Path:
-    """`climb.analyze.report.write_report` plus one section on the bags: the notes, and
-    Fig. 11 of up to three bags with contacts."""
-    from climb.analyze import figures
-    from climb.analyze.metrics import trial_series
-    from climb.analyze.report import Section, write_report
+    """`climb.analyze.report.write_report` on the bags' rows (Fig. 11 and the comparison
+    with the paper for the fa bags at the paper's y0, read from their conversions), plus a
+    section on the bags: the notes, and Fig. 11 of up to three other bags with contacts."""
     import html
 
+    from climb.analyze import figures
+    from climb.analyze.metrics import trial_series
+    from climb.analyze.paper import select_fig11
+    from climb.analyze.report import Section, write_report
+
+    paper_fig11 = set(select_fig11(result.trials).get_column("file").to_list()) \
+        if result.trials.height else set()
     figs: dict[str, bytes] = {}
     rows = {r["file"]: r for r in result.trials.to_dicts()}
     for f, conv in result.conversions.items():
-        if not conv.has_contacts or len(figs) >= 3:
+        if not conv.has_contacts or f in paper_fig11 or len(figs) >= 3:
             continue
         row = rows[f]
         cfg = conv.recording.config or {}
@@ -126,11 +131,13 @@ def write_bag_report(result: BagAnalysis, out_dir: Path, title: str) -> Path:
             trial_series(conv.recording), title=f"{Path(f).name}: outcome {row.get('outcome')}",
             width_m=cfg.get("robot", {}).get("width_m", 0.33),
             b_m=cfg.get("control", {}).get("region_b_m", 0.0825), times=times)
-    notes = result.notes() + ["Fig. 11 for bags: the figures below (the one above covers climb "
-                              "recordings only)."]
+    notes = result.notes()
+    if figs:
+        notes.append("P2 and S over time (as Fig. 11) for bags other than fa at the paper's y0: below.")
     md = "\n".join(f"- {n}" for n in notes)
     body = "<ul>" + "".join(f"<li>{html.escape(n)}</li>" for n in notes) + "</ul>"
-    return write_report(result.trials, out_dir, title=title, fig11_files=[],
+    return write_report(result.trials, out_dir, title=title,
+                        read_recording=lambda f: result.conversions[f].recording,
                         extra_sections=[Section("ROS 2 bags", markdown=md, html=body, figures=figs)])
 
 

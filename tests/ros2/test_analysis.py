@@ -126,7 +126,8 @@ def test_cli_analyze_report_and_doctor(foreign_bag, tmp_path, capsys):
 def test_cli_with_contacts_draws_fig11_and_replays(foreign_bag, tmp_path, capsys):
     m = write_map(tmp_path / "m.toml")
     assert main(["analyze", str(foreign_bag), "--ros2-map", str(m), "--out", str(tmp_path / "rep")]) == 0
-    assert (tmp_path / "rep" / "figures" / "fig11_bag1.png").stat().st_size > 1000
+    assert (tmp_path / "rep" / "figures" / "fig11_trial1.png").stat().st_size > 1000  # fa at y0 = -0.1425
+    assert "no Fig. 11" not in (tmp_path / "rep" / "summary.md").read_text()
     assert NO_CONTACTS_NOTE not in (tmp_path / "rep" / "summary.md").read_text()
     rrd = tmp_path / "run.rrd"
     assert main(["replay", str(foreign_bag), "--ros2-map", str(m), "--save", str(rrd)]) == 0
@@ -156,3 +157,14 @@ def test_replay_puts_a_bags_urdf_on_the_pose_frame(foreign_bag, tmp_path):
     assert data.shapes[0].frame == POSE_CHILD_FRAME
     pose = data.poses[POSE_CHILD_FRAME]
     assert pose.parent == "robot" and pose.translation_m[0].tolist() == pytest.approx([0.0, 0.0, 0.05])
+
+
+def test_report_draws_p2_and_s_for_other_bags(foreign_bag, tmp_path):
+    from climb.ros2.analysis import write_bag_report
+
+    m = tmp_path / "m.toml"
+    m.write_text(write_map(m).read_text().replace('strategy = "fa"', 'strategy = "real"'))
+    result = analyze_bags([foreign_bag], load_map(m))
+    write_bag_report(result, tmp_path / "rep", "bags")
+    assert (tmp_path / "rep" / "figures" / "fig11_bag1.png").is_file()
+    assert not (tmp_path / "rep" / "figures" / "fig11_trial1.png").exists()
