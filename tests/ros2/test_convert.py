@@ -103,3 +103,41 @@ def test_odometry_twist_is_turned_into_the_world_frame():
     bad = NS(header=NS(frame_id="map", stamp=_stamp(0)), pose=odom.pose, twist=odom.twist)
     with pytest.raises(Ros2Error, match="set world_frame = \"map\""):
         pose_samples([(0, bad)], m.robot_pose, msgdefs.ODOMETRY, m, "robot_pose", "bag")
+
+
+def _odom(t_ns, x, z):
+    return NS(header=NS(frame_id="world", stamp=_stamp(t_ns)),
+              pose=NS(pose=NS(position=_v(x, 0.0, z), orientation=NS(x=0.0, y=0.0, z=0.0, w=1.0))),
+              twist=NS(twist=NS(linear=_v(0, 0, 0), angular=_v(0, 0, 0))))
+
+
+def _contact(a, b, pos, force):
+    return NS(collision1_name=a, collision2_name=b, wrenches=[NS(force=_v(0, 0, force))],
+              contact_positions=[_v(*pos)], contact_normals=[_v(0, 0, 1)], depths=[0.0])
+
+
+@pytest.mark.parametrize("window, defined", [("control_period", True), ("last_step", False)])
+def test_a_bumper_faster_than_the_poses_fills_the_contact_window(window, defined):
+    """Contacts at twice the pose rate: with sense.contact_window = control_period the
+    ground contacts of the message between two poses count (as the recorder's own window)."""
+    import orjson
+
+    from climb.ros2.convert import to_recording
+
+    m = map_from_dict({**BASE, "contacts": {"topic": "/b", "robot": ["bot::*"], "ground": ["floor::*"],
+                                            "obstacle": ["rock::*"]},
+                       "sense": {"ground_points": "crawler_mean", "contact_window": window}})
+    left = _contact("bot::left", "floor::g", (-0.1, 0.1, 0.0), 50.0)
+    right = _contact("bot::right", "floor::g", (-0.1, -0.1, 0.0), 50.0)
+    rock = _contact("bot::right", "rock::s", (0.2, -0.1, 0.05), 30.0)
+    cs = lambda t, *st: (t, NS(header=NS(frame_id="world", stamp=_stamp(t)), states=list(st)))  # noqa: E731
+    msgs = {"/odom": [(0, _odom(0, 0.0, 0.0)), (10_000_000, _odom(10_000_000, 0.0, 0.0))],
+            "/rock": [(0, _odom(0, 0.3, 0.05))],
+            "/b": [cs(0, left, right, rock), cs(5_000_000, left, rock), cs(10_000_000, right, rock)]}
+    types = {"robot_pose": msgdefs.ODOMETRY, "obstacle_pose": msgdefs.ODOMETRY, "contacts": msgdefs.CONTACTS_STATE}
+    conv = to_recording("bag", msgs, types, m)
+    stab = [orjson.loads(d) for d in conv.recording.topic("/stability").data]
+    assert [s["s_rad"] is not None for s in stab] == [True, defined]
+    cmd = [orjson.loads(d) for d in conv.recording.topic("/command").data]
+    assert (cmd[1]["motion"] != 0) == defined  # Fig. 7's case: 0 when S is undefined
+    assert conv.recording.topic("/contacts").data[1].count(b"normal_force_n") == 2  # the latest message only
