@@ -1,4 +1,4 @@
-"""ROS 2 bags: analyse, replay and check bags climb did not record, and export ours.
+"""ros2: analyse, replay and check ROS 2 bags climb did not record, and export ours.
 
     climb analyze my_bag/ --ros2-map my_robot.toml --out data/real
     climb replay my_bag/ --ros2-map my_robot.toml --save run.rrd
@@ -16,4 +16,22 @@ Modules (docs/ros2.md):
   (`climb.trialfile.TrialRecording`) that climb's own reader returns (pure);
 - `climb.ros2.analysis`: bag + map -> analysis row, replay data, doctor text;
 - `climb.ros2.export`: one of our recordings -> a rosbag2 folder (MCAP, CDR) and its map.
+
+Public API (imported on first use): `BagMap`, `load_map`, `bag_info`, `is_bag`,
+`analyze_bags`, `load_bag`, `export_recording`, `export_paths`.
 """
+
+from climb.lazy import lazy_exports
+
+_HOME = {
+    "BagMap": "climb.ros2.bagmap",
+    "load_map": "climb.ros2.bagmap",
+    "bag_info": "climb.ros2.bag",
+    "is_bag": "climb.ros2.bag",
+    "analyze_bags": "climb.ros2.analysis",
+    "load_bag": "climb.ros2.analysis",
+    "export_recording": "climb.ros2.export",
+    "export_paths": "climb.ros2.export",
+}
+__all__ = sorted(_HOME)
+__getattr__, __dir__ = lazy_exports(__name__, _HOME)

@@ -22,7 +22,7 @@ whose topics hold the JSON messages `climb record` writes (``/robot/state``,
   previous step count too (a bumper publishing faster than the poses).
 - /stability is recomputed with the recorder's own sensing (`climb.record.sense.observe`),
   and /command's ``motion`` is Fig. 7's case for that sensed state (0: S undefined, 1, 2,
-  3), as `climb.record.control.PaperFA` decides it: what the bag's robot was in, not what
+  3), as `climb.builtin_strategies.PaperFA` decides it: what the bag's robot was in, not what
   its controller commanded (a bag does not say). ``c_left_rad_s`` / ``c_right_rad_s`` are
   the mapped commands (null without).
 """
@@ -254,7 +254,7 @@ def to_recording(bag_path: str | Path, msgs: dict[str, list[tuple[int, Any]]], t
     """Build the recording (module docstring). `msgs`: topic -> [(log ns, message)] as
     `climb.ros2.bag.read_topics` returns; `types`: role -> message type (`BagMap.check`)."""
     from climb.record import messages_out as mo
-    from climb.record.control import PaperFA
+    from climb.builtin_strategies import PaperFA
     from climb.record.sense import observe
     from climb.record.urdf import RobotGeometry
 
@@ -289,7 +289,7 @@ def to_recording(bag_path: str | Path, msgs: dict[str, list[tuple[int, Any]]], t
     off_p = bag_map.robot_frame_xyz_m
     off_q = rpy_quat(*bag_map.robot_frame_rpy_rad)
     identity = off_p == (0.0, 0.0, 0.0) and bag_map.robot_frame_rpy_rad == (0.0, 0.0, 0.0)
-    controller = PaperFA(cfg.control.omega_rad_s, cfg.robot.length_m)
+    controller = PaperFA(cfg)
     held: dict | None = {} if cfg.control.missing_point == "hold" else None
     window = cfg.sense.contact_window == "control_period"
     max_age_ns = int(bag_map.contacts.max_age_s * 1e9) if bag_map.contacts else 0
