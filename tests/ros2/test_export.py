@@ -118,3 +118,20 @@ def test_control_period_export_warns(tmp_path, monkeypatch):
     monkeypatch.setenv("CLIMB_RECORD_WRITER", "inline")
     path = run_trial(load_config(overrides={"duration_s": 0.5}), tmp_path)
     assert export_recording(path, tmp_path / "bag").warnings == (WINDOW_WARNING,)
+
+
+def test_committed_sample_bag_analyses_like_its_recording():
+    """data/samples/ros2/: the export of the fa sample; same outcome and entry times as
+    the recording's own analysis (its S is not: docs/ros2.md, it predates sense.*)."""
+    from pathlib import Path
+
+    from climb.analyze.metrics import analyze_file
+
+    root = Path(__file__).resolve().parents[2] / "data" / "samples"
+    bag = root / "ros2" / "fa_y-0.1425_s1_2cdfb0bbb40b"
+    row = analyze_bags([bag], load_map(bag / MAP_NAME)).trials.row(0, named=True)
+    orig = analyze_file(root / "fa_y-0.1425_s1_2cdfb0bbb40b.mcap")
+    assert row["status"] == "ok" and row["outcome"] == orig["outcome"] == "climbed"
+    for col in ("t_outcome_s", "t_enter_d2_s", "t_enter_d1_d2_s", "t_s_negative_s", "share_motion_0"):
+        assert row[col] == pytest.approx(orig[col], abs=1e-9), col
+    assert sum(p.stat().st_size for p in bag.iterdir()) < 1_000_000
