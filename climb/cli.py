@@ -19,7 +19,7 @@ from climb.errors import ClimbError
 
 #: Modules that provide subcommands, in the order `climb --help` lists them.
 SUBCOMMAND_MODULES = ("climb.record.cli", "climb.analyze.cli", "climb.replay.cli", "climb.sweep.cli",
-                      "climb.doctor", "climb.config.cli")
+                      "climb.doctor", "climb.ros2.cli", "climb.config.cli")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -56,6 +56,7 @@ OUTPUTS: dict[str, dict[str, str]] = {
     "analyze": {"out": "folder"},
     "replay": {"save": "file"},
     "doctor": {"out": "any"},
+    "export": {"ros2": "folder"},
 }
 
 

@@ -220,6 +220,15 @@ def diagnose(path: str | Path, *, validate: bool = False, keep_order: bool = Fal
     return Diagnosis(p, status, reason, rows, notes, scan)
 
 
+def recordings_in(folder: Path) -> list[Path]:
+    """The folder's ``*.mcap`` and ``*.mcap.part`` files (recursively, sorted), without the
+    storage files of ROS 2 bags (folders with a metadata.yaml: `_main` hands those over)."""
+    return sorted(q for q in folder.rglob("*")
+                  if q.is_file() and (q.name.endswith(".mcap")
+                                      or q.name.endswith(".mcap" + PART_SUFFIX))
+                  and not (q.parent / "metadata.yaml").is_file())
+
+
 def expand_paths(paths: list[str]) -> list[Path]:
     """Files as given; a folder -> its ``*.mcap`` and ``*.mcap.part`` files, sorted.
 
@@ -229,9 +238,7 @@ def expand_paths(paths: list[str]) -> list[Path]:
     for raw in paths:
         p = Path(raw)
         if p.is_dir():
-            found = sorted(q for q in p.rglob("*")
-                           if q.is_file() and (q.name.endswith(".mcap")
-                                               or q.name.endswith(".mcap" + PART_SUFFIX)))
+            found = recordings_in(p)
             if not found:
                 raise TrialFileError(f"{printable(str(p))}: no recordings (*.mcap, *.mcap.part) "
                                      "in this folder")
@@ -333,12 +340,32 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
                    help="with --recover: the output file (one input) or an existing folder")
     p.add_argument("--validate", action="store_true",
                    help="also validate every message against its full JSON Schema (slower)")
+    p.add_argument("--ros2-map", metavar="MAP.toml",
+                   help="for ROS 2 bags: also check that this map's topics and frames are there")
     p.set_defaults(func=_main)
 
 
 def _main(args: argparse.Namespace) -> int:
+    from climb.ros2.bag import is_bag
+
+    from climb.ros2.bag import find_bags
+
+    bags = [p for p in args.paths if is_bag(p)]  # ROS 2 bags: climb.ros2 reports on them
+    paths = [p for p in args.paths if p not in bags]
+    for p in list(paths):  # and on the bag folders inside folders (expand_paths skips their files)
+        if Path(p).is_dir():
+            inside = [str(b) for b in find_bags([p]) if b.is_dir()]
+            bags.extend(inside)
+            if inside and not recordings_in(Path(p)):  # bags only: no climb recording there
+                paths.remove(p)
     try:
-        return run(args.paths, recover=args.recover, out=args.out, validate=args.validate)
+        code = 0
+        if bags:
+            from climb.ros2.cli import doctor as doctor_bags
+            code = doctor_bags(bags, getattr(args, "ros2_map", None))
+        if paths:
+            code = max(code, run(paths, recover=args.recover, out=args.out, validate=args.validate))
+        return code
     except BrokenPipeError:  # `climb doctor ... | head`: stop quietly
         import os
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())

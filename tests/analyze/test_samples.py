@@ -66,8 +66,9 @@ def test_docs_name_only_shipped_samples():
     import re
 
     root = SAMPLES[0].parents[2]
-    names = {p.name for p in SAMPLES}
     texts = [root / "README.md", *sorted((root / "docs").glob("*.md"))]
+    trial = r"[A-Za-z0-9_.]+_y[-+][0-9.]+_s[0-9]+_[0-9a-f]{12}"
     for doc in texts:
-        for name in re.findall(r"data/samples/([A-Za-z0-9_.+-]+\.mcap)", doc.read_text()):
-            assert name in names, f"{doc.name} names data/samples/{name}, which is not shipped"
+        for name in re.findall(rf"data/samples/((?:ros2/)?{trial}(?:\.mcap)?)", doc.read_text()):
+            assert (root / "data" / "samples" / name).exists(), \
+                f"{doc.name} names data/samples/{name}, which is not shipped"
