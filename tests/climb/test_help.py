@@ -175,8 +175,10 @@ def test_record_view_save_prints_how_to_open_the_file(tmp_path, capsys):
 def _readme_outputs() -> list[str]:
     text = (ROOT / "README.md").read_text()
     outs = []
-    for cmd in re.findall(r"`(climb [^`]+)`", text):
-        outs += re.findall(r"--(?:out|save|view-save)\s+(\S+)", cmd)
+    commands = re.findall(r"`(climb [^`]+)`", text)  # inline
+    commands += re.findall(r"^(climb .+)$", text, re.M)  # in code blocks
+    for cmd in commands:
+        outs += re.findall(r"--(?:out|save|view-save|ros2)\s+(\S+)", cmd)
     return outs
 
 
