@@ -1,59 +1,55 @@
-"""Outcome of a trial from the recorded poses (and robot-sphere contact forces) alone.
+"""Outcome of a trial from the recorded poses (and robot–obstacle contact forces) alone,
+the same rule for every world (the paper's is one sphere on level ground).
 
 Never reads the recorder's own opinion (`trial` metadata ``termination_reason`` /
 ``recorder_outcome``); `analyze.metrics` only compares against it afterwards.
 
-Definitions (thresholds are the fields of `ClassifyConfig`, documented there and in
-docs/analyze.md, "Outcome classification"). With the sphere centre s = (s_x, s_y) in the robot frame, the
-robot's tilt = angle between its z axis and the world's z axis (covers roll and pitch),
-and z_O = height of the robot frame origin (on the bottom plane) above the ground:
+Definitions (thresholds are the fields of `ClassifyConfig`; docs/analyze.md, "Outcome
+classification", and docs/scenarios.md). Everything is first put in the ground's frame
+(x uphill, z its normal; the world's on level ground): the robot's tilt is the angle
+between its z axis and the ground's normal (covers roll and pitch), z_O the height of
+the robot frame origin (on its bottom plane) above the ground, and each obstacle's centre
+s = (s_x, s_y) is taken in the robot frame. An obstacle is *in the path* when at the first
+sample it overlaps the band the robot sweeps driving straight (|s_y| <= W/2 + its
+footprint radius; if none does, all count). It is *behind* when its front, s_x + e_x (e_x
+its half-extent along the robot's x), is at least its rest height + ``rear_margin_m``
+behind the rear edge -L/2 (for a sphere: s_x < -L/2 - ``rear_margin_m``).
 
-- **tipped**: tilt > ``tip_angle_rad`` at some sample. t_outcome = the first such sample.
-- **climbed**: s_x < -L/2 - ``rear_margin_m`` (sphere behind the rear edge) AND tilt <
-  ``upright_tilt_rad`` AND z_O < ``on_ground_z_m`` (back on the ground, upright), holding
-  for ``hold_s`` or until the recording ends. t_outcome = the first sample of that run.
-  Whichever of climbed / tipped happens first is the outcome.
-- **slid**: neither, in a recording that ended properly (a truncated one that shows
-  neither gets outcome null: undecided). ``failure_mode`` says how, from the final
-  ``final_window_s`` of the trial (medians):
+- **tipped**: tilt > ``tip_angle_rad`` at some sample; t_outcome = the first such sample.
+- **climbed**: every obstacle in the path behind, tilt < ``upright_tilt_rad`` and z_O <
+  ``on_ground_z_m`` (back on the ground, upright), holding for ``hold_s`` or until the
+  recording ends, *and* the robot not more than ``carried_back_m`` behind where it started
+  (its origin's displacement along its start heading, at the start of that run).
+  t_outcome = the first sample of that run. Whichever of climbed / tipped comes first wins.
+- **carried_back**: not climbed or tipped, but such a run happened with the robot more than
+  ``carried_back_m`` behind its start: the obstacle ends behind the robot only because the
+  robot rode it backward (the paper's Fig. 1 slide; on a slope it rolls downhill with the
+  robot on it). t_outcome = the first sample of the first such run.
+- **slid**: none of these, in a recording that ended properly (a truncated one that shows
+  none of them gets outcome None: undecided). ``failure_mode`` says how, judged on the
+  *deciding obstacle* (`Outcome.obstacle`: of the path obstacles not behind at the end,
+  the one carrying the most robot load over the final ``final_window_s``; ties: the
+  first), from medians over that window (the names keep the sphere's wording):
 
   ===================  ====================================================================
-  ``riding_sphere``    sphere still under the footprint (|s_x| <= L/2, |s_y| <= W/2) and
-                       carrying weight (robot-sphere normal force >= ``riding_load_n``) or
-                       holding the robot up (z_O > ``raised_z_m``): high-centred
-  ``sphere_ahead``     the sphere is in front (s_x > L/2): the robot slid back off it
-  ``slid_sideways``    the sphere left by a side (|s_y| > W/2)
+  ``riding_sphere``    the obstacle still under the footprint (|s_x| <= L/2, |s_y| <= W/2)
+                       and carrying weight (robot–obstacle normal force >= ``riding_load_n``)
+                       or holding the robot up (z_O > ``raised_z_m``): high-centred
+  ``sphere_ahead``     it is in front (s_x > L/2): the robot slid back off it
+  ``slid_sideways``    it left by a side (|s_y| > W/2)
                        (ahead vs sideways at a front corner: the larger excess decides)
   ``stalled``          none of these, and the robot moved < ``stall_travel_m`` in the last
                        ``stall_window_s``
-  ``other``            none of the above (e.g. sphere behind but the robot not level)
+  ``other``            none of the above (e.g. the obstacle behind but the robot not level)
   ===================  ====================================================================
 
   t_outcome = when the failure was decided: for a failure that happened, the start of
-  the final run of that condition (when the sphere left by the side or the front for
+  the final run of that condition (when the obstacle left by the side or the front for
   good; for ``stalled`` when the robot last was ``stall_travel_m`` from where it ended);
   for ``riding_sphere`` and ``other``, which only the end of the trial decides (the robot
-  still on the sphere at the time limit), the end of the recording. (The start of the
+  still on the obstacle at the time limit), the end of the recording (the start of the
   final run would be t = 0 for a robot that rode the sphere all along: a failure at the
-  start, which it was not.)
-
-Scenarios (`classify_scene`, docs/scenarios.md): several obstacles of any shape, on
-ground that may be inclined. Everything is first expressed in the ground's frame (x
-uphill, z its normal), so tilt is measured from the ground's normal and z_O is the height
-above the inclined plane. An obstacle is *in the path* when at the first sample it
-overlaps the band the robot sweeps driving straight (|s_y| <= W/2 + its footprint
-radius). **climbed** = every obstacle in the path is behind the rear edge (its front,
-x + e_x, at least its own rest height + ``rear_margin_m`` behind -L/2, e_x its half-extent along the
-robot's x; for a sphere that is the rule above), robot upright and on the ground, as
-above, *and* the robot not more than ``carried_back_m`` behind where it started (its
-origin's displacement along its start heading): otherwise it did not cross the obstacle,
-it was carried back with it
-(on a slope the loose obstacle rolls downhill with the robot on it, the paper's Fig. 1
-slide), failure mode ``carried_back``. Otherwise the failure mode is judged as above on the *deciding obstacle*: of the
-path obstacles not behind at the end, the one carrying the most robot load over the
-final window (ties: the first); the names keep the sphere's wording (``riding_sphere`` =
-riding that obstacle, ``sphere_ahead`` = it is ahead, ...). With the paper's single
-sphere on level ground `classify_scene` gives what `classify` gives.
+  start, which it was not).
 """
 
 from __future__ import annotations
@@ -63,11 +59,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-OUTCOMES = ("climbed", "slid", "tipped")
+from climb.geometry import ground_quat, quat_conj, quat_mul, quat_rotate
+
+OUTCOMES = ("climbed", "carried_back", "slid", "tipped")
 FAILURE_MODES = ("riding_sphere", "sphere_ahead", "slid_sideways", "stalled", "other")
-#: `classify_scene` adds ``carried_back``: every path obstacle ended behind the robot, but
-#: only because the robot was carried backward (downhill) with it.
-SCENE_FAILURE_MODES = (*FAILURE_MODES, "carried_back")
 
 
 @dataclass(frozen=True)
@@ -75,23 +70,24 @@ class ClassifyConfig:
     """Thresholds of the outcome classification (SI units in the names)."""
 
     tip_angle_rad: float = math.radians(60.0)
-    """Tilt (robot z vs world z) beyond which the robot has tipped over. The paper's
-    climbing postures stay below ~25 deg (side-tilt onto the other crawler)."""
+    """Tilt (robot z vs the ground's normal) beyond which the robot has tipped over. The
+    paper's climbing postures stay below ~25 deg (side-tilt onto the other crawler)."""
     upright_tilt_rad: float = math.radians(10.0)
     """Tilt below which the robot counts as upright (level on flat ground)."""
     ground_z_m: float = 0.0
-    """Height of the ground plane (world z)."""
+    """Height of the ground plane (along its normal, through the world origin)."""
     on_ground_z_m: float = 0.02
     """z_O - ground below this: the robot's bottom is on the ground."""
     rear_margin_m: float = 0.02
-    """The sphere centre must be this far behind the rear edge (-L/2) to count as behind."""
+    """A sphere's centre must be this far behind the rear edge (-L/2) to count as behind
+    (any obstacle: its front, this plus its rest height)."""
     hold_s: float = 0.25
     """The climbed condition must hold this long (or until the recording ends)."""
     riding_load_n: float = 20.0
-    """Robot-sphere normal force at or above which the sphere carries the robot
+    """Robot–obstacle normal force at or above which the obstacle carries the robot
     (~10 % of the paper robot's 192 N weight)."""
     raised_z_m: float = 0.02
-    """z_O - ground above this with the sphere under the footprint: high-centred."""
+    """z_O - ground above this with the obstacle under the footprint: high-centred."""
     final_window_s: float = 0.5
     """Failure modes are judged on the medians over the final window."""
     stall_window_s: float = 2.0
@@ -101,13 +97,13 @@ class ClassifyConfig:
     robot_body: str = "robot"
     """Body name of the robot in /contacts."""
     sphere_body: str = "sphere"
-    """Body name of the sphere in /contacts."""
+    """Body name of the sphere (obstacle 0) in /contacts."""
     carried_back_m: float = 0.1
-    """`classify_scene` only: a robot that ends up more than this behind its start (along
-    its start heading) has not climbed over, whatever lies behind it: it was carried back
-    with the obstacle (``carried_back``). 0.1 m = the paper's sphere's diameter and the
-    height of every obstacle of the study: conveying an obstacle under a robot that holds
-    its ground moves the robot back less than that."""
+    """A robot more than this behind its start (along its start heading) has not climbed
+    over, whatever lies behind it: it was carried back with the obstacle
+    (``carried_back``). 0.1 m = the paper's sphere's diameter and the height of every
+    obstacle of the study: conveying an obstacle under a robot that holds its ground moves
+    the robot back less than that."""
 
     def __post_init__(self) -> None:
         for name in ("tip_angle_rad", "upright_tilt_rad", "on_ground_z_m", "hold_s",
@@ -122,31 +118,81 @@ class Outcome:
     """The classification of one trial."""
 
     outcome: str | None
-    """climbed | slid | tipped, None when it cannot be decided."""
+    """One of OUTCOMES, None when it cannot be decided."""
     failure_mode: str | None
     """One of FAILURE_MODES when outcome == "slid", else None."""
     t_outcome_s: float | None
     reason: str
     """One line: why this label (values that decided it)."""
+    obstacle: str | None = None
+    """Body name of the deciding obstacle when outcome == "slid", else None."""
+
+
+@dataclass(frozen=True)
+class ObstacleTrack:
+    """One obstacle's samples (aligned with the robot's)."""
+
+    body: str
+    shape: str
+    size_m: tuple[float, float, float]
+    """Full extents in the body frame (a cylinder's axis = body z)."""
+    xyz: np.ndarray
+    q: np.ndarray
+    final_load_n: float | None = None
+    """Median robot–obstacle normal force over the final window (None: not recorded, then
+    ``riding_sphere`` relies on z_O alone)."""
+
+    @classmethod
+    def sphere(cls, xyz: np.ndarray, radius_m: float, final_load_n: float | None = None,
+               q: np.ndarray | None = None, body: str = "sphere") -> "ObstacleTrack":
+        """A sphere's track (its orientation does not matter: identity if not given)."""
+        if q is None:
+            q = np.tile([0.0, 0.0, 0.0, 1.0], (len(xyz), 1))
+        d = 2.0 * radius_m
+        return cls(body, "sphere", (d, d, d), xyz, q, final_load_n)
+
+    @property
+    def rest_height_m(self) -> float:
+        return self.size_m[2] / 2 if self.shape == "box" else self.size_m[0] / 2
+
+    @property
+    def footprint_radius_m(self) -> float:
+        if self.shape == "sphere":
+            return self.size_m[0] / 2
+        if self.shape == "cylinder":
+            return math.hypot(self.size_m[0] / 2, self.size_m[2] / 2)
+        return math.hypot(self.size_m[0] / 2, self.size_m[1] / 2)
 
 
 # ------------------------------------------------------------------- pose maths
+# climb.geometry's quaternion functions, applied column-wise to (n, 4) / (n, 3) arrays.
+def _cols(a: np.ndarray) -> tuple[np.ndarray, ...]:
+    return tuple(a.T)
+
+
+def quat_mul_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Hamilton products a * b of quaternion rows (n, 4) = (x, y, z, w)."""
+    return np.stack(quat_mul(_cols(a), _cols(b)), axis=1)
+
+
+def rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Rotate vectors v (n, 3) by unit quaternions q (n, 4) = (x, y, z, w)."""
+    return np.stack(np.broadcast_arrays(*quat_rotate(_cols(q), _cols(v))), axis=1)
+
+
 def rotate_inverse(q: np.ndarray, v: np.ndarray) -> np.ndarray:
     """Rotate vectors v (n, 3) by the inverse of unit quaternions q (n, 4) = (x, y, z, w)."""
-    qv = -q[:, :3]
-    w = q[:, 3:4]
-    t = 2.0 * np.cross(qv, v)
-    return v + w * t + np.cross(qv, t)
+    return np.stack(np.broadcast_arrays(*quat_rotate(quat_conj(_cols(q)), _cols(v))), axis=1)
 
 
 def tilt_rad(q: np.ndarray) -> np.ndarray:
     """Angle (rad) between the body z axis and world z, for quaternions q (n, 4)."""
-    zz = 1.0 - 2.0 * (q[:, 0] ** 2 + q[:, 1] ** 2)
+    zz = quat_rotate(_cols(q), (0.0, 0.0, 1.0))[2]
     return np.arccos(np.clip(zz, -1.0, 1.0))
 
 
 def roll_pitch_rad(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Roll and pitch (rad), ZYX convention (pybullet's getEulerFromQuaternion)."""
+    """Roll and pitch (rad), ZYX convention (`climb.geometry.quat_to_rpy`, column-wise)."""
     x, y, z, w = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
     roll = np.arctan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
     pitch = np.arcsin(np.clip(2.0 * (w * y - z * x), -1.0, 1.0))
@@ -156,6 +202,19 @@ def roll_pitch_rad(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def normalised(q: np.ndarray) -> np.ndarray:
     n = np.linalg.norm(q, axis=1, keepdims=True)
     return q / np.where(n > 0, n, 1.0)
+
+
+def half_extent_x(robot_q: np.ndarray, ob: ObstacleTrack) -> np.ndarray:
+    """Half the obstacle's extent along the robot's x axis at each sample."""
+    if ob.shape == "sphere":
+        return np.full(len(robot_q), ob.size_m[0] / 2)
+    rel = quat_mul_rows(np.asarray(quat_conj(_cols(robot_q))).T, normalised(ob.q))
+    n = len(rel)
+    cols = [rotate(rel, np.tile(np.eye(3)[k], (n, 1)))[:, 0] for k in range(3)]
+    if ob.shape == "cylinder":
+        ax = cols[2]
+        return np.abs(ax) * ob.size_m[2] / 2 + ob.size_m[0] / 2 * np.sqrt(np.clip(1 - ax * ax, 0, 1))
+    return sum(np.abs(cols[k]) * ob.size_m[k] / 2 for k in range(3))
 
 
 def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
@@ -177,26 +236,46 @@ def _final_run_start(mask: np.ndarray) -> int | None:
     return int(false[-1] + 1) if len(false) else 0
 
 
+def _in_ground_frame(slope_deg: float, robot_xyz: np.ndarray, q: np.ndarray,
+                     obstacles: list[ObstacleTrack]) -> tuple[np.ndarray, np.ndarray, list[ObstacleTrack]]:
+    """Robot and obstacle poses in the ground's frame (unchanged on level ground)."""
+    if not slope_deg:
+        return robot_xyz, q, obstacles
+    g = np.tile(ground_quat(slope_deg), (len(q), 1))
+    g_inv = np.asarray(quat_conj(_cols(g))).T
+    obstacles = [ObstacleTrack(o.body, o.shape, o.size_m, rotate_inverse(g, o.xyz),
+                               quat_mul_rows(g_inv, normalised(o.q)), o.final_load_n) for o in obstacles]
+    return rotate_inverse(g, robot_xyz), quat_mul_rows(g_inv, q), obstacles
+
+
 # ------------------------------------------------------------------- classification
 def classify(t_s: np.ndarray, robot_xyz: np.ndarray, robot_q: np.ndarray,
-             sphere_xyz: np.ndarray, *, length_m: float, width_m: float,
-             final_load_n: float | None, complete: bool,
+             obstacles: list[ObstacleTrack], *, length_m: float, width_m: float,
+             complete: bool, slope_deg: float = 0.0,
              cfg: ClassifyConfig = ClassifyConfig()) -> Outcome:
-    """Classify one trial from aligned samples (n rows; t in s, positions in m, world).
-
-    final_load_n: median robot-sphere normal force (N) over the final window, None if
-    /contacts is absent (then `riding_sphere` relies on z_O alone). complete: the
-    recording ended properly (a truncated one cannot be labelled `slid`).
-    """
+    """Classify one trial (module docstring) from aligned samples (n rows; t in s, world
+    positions in m, quaternions (x, y, z, w)); `slope_deg`: the ground's inclination.
+    complete: the recording ended properly (a truncated one cannot be labelled slid or
+    carried_back)."""
     n = len(t_s)
     if n < 2:
         return Outcome(None, None, None, f"only {n} pose sample(s): nothing to classify")
-    q = normalised(robot_q)
-    s_robot = rotate_inverse(q, sphere_xyz - robot_xyz)
-    sx, sy = s_robot[:, 0], s_robot[:, 1]
-    tilt = tilt_rad(q)
-    z_o = robot_xyz[:, 2] - cfg.ground_z_m
+    if not obstacles:
+        raise ValueError("classify: no obstacle tracks")
+    rxyz, q, obstacles = _in_ground_frame(slope_deg, robot_xyz, normalised(robot_q), obstacles)
     half_l, half_w = length_m / 2, width_m / 2
+    tilt = tilt_rad(q)
+    z_o = rxyz[:, 2] - cfg.ground_z_m
+    rel = [rotate_inverse(q, o.xyz - rxyz) for o in obstacles]
+    in_path = [abs(r[0, 1]) <= half_w + o.footprint_radius_m for r, o in zip(rel, obstacles)]
+    if not any(in_path):
+        in_path = [True] * len(obstacles)
+    behind = [r[:, 0] + (half_extent_x(q, o) - o.rest_height_m) < -half_l - cfg.rear_margin_m
+              for r, o in zip(rel, obstacles)]
+    all_behind = np.ones(n, dtype=bool)
+    for b, on in zip(behind, in_path):
+        if on:
+            all_behind &= b
 
     t_tip = None
     tipped = tilt > cfg.tip_angle_rad
@@ -204,14 +283,23 @@ def classify(t_s: np.ndarray, robot_xyz: np.ndarray, robot_q: np.ndarray,
         i = int(np.argmax(tipped))
         t_tip = (float(t_s[i]), f"tilt {math.degrees(tilt[i]):.1f} deg > "
                                 f"{math.degrees(cfg.tip_angle_rad):.1f} deg at t = {t_s[i]:.3f} s")
-    t_climb = None
-    behind = sx < -half_l - cfg.rear_margin_m
-    cond = behind & (tilt < cfg.upright_tilt_rad) & (z_o < cfg.on_ground_z_m)
+    t_climb = t_carried = None
+    cond = all_behind & (tilt < cfg.upright_tilt_rad) & (z_o < cfg.on_ground_z_m)
+    n_path = sum(in_path)
+    fwd0 = rotate(q[:1], np.array([[1.0, 0.0, 0.0]]))[0, :2]
+    fwd0 = fwd0 / max(float(np.hypot(*fwd0)), 1e-12)
+    progress = (rxyz[:, :2] - rxyz[0, :2]) @ fwd0
     for a, b in _runs(cond):
         if b == n - 1 or t_s[b] - t_s[a] >= cfg.hold_s - 1e-9:
-            t_climb = (float(t_s[a]), f"sphere x = {sx[a]:+.3f} m behind the rear "
-                                      f"(< {-half_l - cfg.rear_margin_m:+.3f}), robot level "
-                                      f"on the ground from t = {t_s[a]:.3f} s")
+            if progress[a] < -cfg.carried_back_m:
+                if t_carried is None:
+                    t_carried = (float(t_s[a]), f"all {n_path} obstacle(s) in the path behind the rear "
+                                                f"at t = {t_s[a]:.3f} s, but the robot is "
+                                                f"{-progress[a]:.3f} m behind its start: carried back")
+                continue
+            t_climb = (float(t_s[a]), f"all {n_path} obstacle(s) in the path behind the rear, robot "
+                                      f"level on the ground {progress[a]:+.3f} m from its start "
+                                      f"from t = {t_s[a]:.3f} s")
             break
     if t_tip and (not t_climb or t_tip[0] <= t_climb[0]):
         return Outcome("tipped", None, t_tip[0], t_tip[1])
@@ -221,154 +309,9 @@ def classify(t_s: np.ndarray, robot_xyz: np.ndarray, robot_q: np.ndarray,
     if not complete:
         return Outcome(None, None, None, f"recording ends at t = {t_end:.3f} s (incomplete) "
                                          "before the robot climbed or tipped: undecided")
+    if t_carried:
+        return Outcome("carried_back", None, t_carried[0], t_carried[1])
 
-    win = t_s >= t_end - cfg.final_window_s
-    fx, fy = float(np.median(sx[win])), float(np.median(sy[win]))
-    fz = float(np.median(z_o[win]))
-    where = f"final sphere (x, y) = ({fx:+.3f}, {fy:+.3f}) m, z_O = {fz:.3f} m"
-    loaded = final_load_n is not None and final_load_n >= cfg.riding_load_n
-    if abs(fx) <= half_l and abs(fy) <= half_w and (loaded or fz > cfg.raised_z_m):
-        load = "n/a" if final_load_n is None else f"{final_load_n:.0f} N"
-        return Outcome("slid", "riding_sphere", t_end,
-                       f"{where}, sphere load {load}: high-centred at the end (t = {t_end:.3f} s)")
-    ex_front, ex_side = fx - half_l, abs(fy) - half_w
-    if ex_front > 0 and ex_front >= ex_side:
-        return _slid("sphere_ahead", t_s, sx > half_l, f"{where}: sphere in front")
-    if ex_side > 0:
-        return _slid("slid_sideways", t_s, np.abs(sy) > half_w, f"{where}: sphere beside")
-    d = np.hypot(robot_xyz[:, 0] - robot_xyz[-1, 0], robot_xyz[:, 1] - robot_xyz[-1, 1])
-    recent = t_s >= t_end - cfg.stall_window_s
-    if float(d[recent].max()) < cfg.stall_travel_m:
-        return _slid("stalled", t_s, d < cfg.stall_travel_m,
-                     f"{where}: robot moved < {cfg.stall_travel_m} m in the last "
-                     f"{cfg.stall_window_s} s")
-    return Outcome("slid", "other", t_end, f"{where}: none of the failure patterns")
-
-
-def _slid(mode: str, t_s: np.ndarray, mask: np.ndarray, reason: str) -> Outcome:
-    i = _final_run_start(mask)
-    t = float(t_s[i]) if i is not None else float(t_s[-1])
-    return Outcome("slid", mode, t, reason)
-
-
-@dataclass(frozen=True)
-class ObstacleTrack:
-    """One obstacle's samples (aligned with the robot's), for `classify_scene`."""
-
-    body: str
-    shape: str
-    size_m: tuple[float, float, float]
-    """Full extents in the body frame (a cylinder's axis = body z)."""
-    xyz: np.ndarray
-    q: np.ndarray
-    final_load_n: float | None = None
-    """Median robot–obstacle normal force over the final window."""
-
-    @property
-    def rest_height_m(self) -> float:
-        return self.size_m[2] / 2 if self.shape == "box" else self.size_m[0] / 2
-
-    @property
-    def footprint_radius_m(self) -> float:
-        if self.shape == "sphere":
-            return self.size_m[0] / 2
-        if self.shape == "cylinder":
-            return math.hypot(self.size_m[0] / 2, self.size_m[2] / 2)
-        return math.hypot(self.size_m[0] / 2, self.size_m[1] / 2)
-
-
-def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    ax, ay, az, aw = a[:, 0], a[:, 1], a[:, 2], a[:, 3]
-    bx, by, bz, bw = b[:, 0], b[:, 1], b[:, 2], b[:, 3]
-    return np.stack([aw * bx + ax * bw + ay * bz - az * by, aw * by - ax * bz + ay * bw + az * bx,
-                     aw * bz + ax * by - ay * bx + az * bw, aw * bw - ax * bx - ay * by - az * bz], axis=1)
-
-
-def _rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
-    return rotate_inverse(np.concatenate([-q[:, :3], q[:, 3:4]], axis=1), v)
-
-
-def half_extent_x(robot_q: np.ndarray, ob: ObstacleTrack) -> np.ndarray:
-    """Half the obstacle's extent along the robot's x axis at each sample."""
-    if ob.shape == "sphere":
-        return np.full(len(robot_q), ob.size_m[0] / 2)
-    inv = np.concatenate([-robot_q[:, :3], robot_q[:, 3:4]], axis=1)
-    rel = _quat_mul(inv, normalised(ob.q))
-    n = len(rel)
-    cols = [_rotate(rel, np.tile(np.eye(3)[k], (n, 1)))[:, 0] for k in range(3)]
-    if ob.shape == "cylinder":
-        ax = cols[2]
-        return np.abs(ax) * ob.size_m[2] / 2 + ob.size_m[0] / 2 * np.sqrt(np.clip(1 - ax * ax, 0, 1))
-    return sum(np.abs(cols[k]) * ob.size_m[k] / 2 for k in range(3))
-
-
-def classify_scene(t_s: np.ndarray, robot_xyz: np.ndarray, robot_q: np.ndarray,
-                   obstacles: list[ObstacleTrack], *, length_m: float, width_m: float,
-                   slope_deg: float, complete: bool,
-                   cfg: ClassifyConfig = ClassifyConfig()) -> tuple[Outcome, str | None]:
-    """Classify a scenario trial (module docstring); returns the outcome and the deciding
-    obstacle's body name (None when climbed or tipped)."""
-    n = len(t_s)
-    if n < 2:
-        return Outcome(None, None, None, f"only {n} pose sample(s): nothing to classify"), None
-    q = normalised(robot_q)
-    rxyz = robot_xyz
-    if slope_deg:
-        a = math.radians(slope_deg)
-        g = np.tile([0.0, -math.sin(a / 2), 0.0, math.cos(a / 2)], (n, 1))  # climb.geometry.ground_quat
-        rxyz = rotate_inverse(g, robot_xyz)
-        q = _quat_mul(np.concatenate([-g[:, :3], g[:, 3:4]], axis=1), q)
-        obstacles = [ObstacleTrack(o.body, o.shape, o.size_m, rotate_inverse(g, o.xyz),
-                                   _quat_mul(np.concatenate([-g[:, :3], g[:, 3:4]], axis=1), normalised(o.q)),
-                                   o.final_load_n) for o in obstacles]
-    half_l, half_w = length_m / 2, width_m / 2
-    tilt = tilt_rad(q)
-    z_o = rxyz[:, 2] - cfg.ground_z_m
-    rel = [rotate_inverse(q, o.xyz - rxyz) for o in obstacles]
-    in_path = [abs(r[0, 1]) <= half_w + o.footprint_radius_m for r, o in zip(rel, obstacles)]
-    if not any(in_path):
-        in_path = [True] * len(obstacles)
-    behind = [r[:, 0] + half_extent_x(q, o) - o.rest_height_m < -half_l - cfg.rear_margin_m
-              for r, o in zip(rel, obstacles)]
-    all_behind = np.ones(n, dtype=bool)
-    for b, on in zip(behind, in_path):
-        if on:
-            all_behind &= b
-    t_tip = None
-    tipped = tilt > cfg.tip_angle_rad
-    if tipped.any():
-        i = int(np.argmax(tipped))
-        t_tip = (float(t_s[i]), f"tilt from the ground normal {math.degrees(tilt[i]):.1f} deg > "
-                                f"{math.degrees(cfg.tip_angle_rad):.1f} deg at t = {t_s[i]:.3f} s")
-    t_climb = None
-    t_carried = None
-    cond = all_behind & (tilt < cfg.upright_tilt_rad) & (z_o < cfg.on_ground_z_m)
-    n_path = sum(in_path)
-    fwd0 = _rotate(q[:1], np.array([[1.0, 0.0, 0.0]]))[0, :2]
-    fwd0 = fwd0 / max(float(np.hypot(*fwd0)), 1e-12)
-    progress = (rxyz[:, :2] - rxyz[0, :2]) @ fwd0
-    for a_, b_ in _runs(cond):
-        if b_ == n - 1 or t_s[b_] - t_s[a_] >= cfg.hold_s - 1e-9:
-            if progress[a_] < -cfg.carried_back_m:
-                if t_carried is None:
-                    t_carried = (float(t_s[a_]), f"all {n_path} obstacle(s) in the path behind the rear "
-                                                 f"at t = {t_s[a_]:.3f} s, but the robot is "
-                                                 f"{-progress[a_]:.3f} m behind its start: carried back")
-                continue
-            t_climb = (float(t_s[a_]), f"all {n_path} obstacle(s) in the path behind the rear, robot "
-                                       f"level on the ground {progress[a_]:+.3f} m from its start "
-                                       f"from t = {t_s[a_]:.3f} s")
-            break
-    if t_tip and (not t_climb or t_tip[0] <= t_climb[0]):
-        return Outcome("tipped", None, t_tip[0], t_tip[1]), None
-    if t_climb:
-        return Outcome("climbed", None, t_climb[0], t_climb[1]), None
-    if t_carried and complete:
-        return Outcome("slid", "carried_back", t_carried[0], t_carried[1]), None
-    t_end = float(t_s[-1])
-    if not complete:
-        return Outcome(None, None, None, f"recording ends at t = {t_end:.3f} s (incomplete) "
-                                         "before the robot climbed or tipped: undecided"), None
     win = t_s >= t_end - cfg.final_window_s
     cands = [k for k in range(len(obstacles)) if in_path[k] and not behind[k][win].all()]
     if not cands:
@@ -379,21 +322,27 @@ def classify_scene(t_s: np.ndarray, robot_xyz: np.ndarray, robot_q: np.ndarray,
     fx, fy = float(np.median(sx[win])), float(np.median(sy[win]))
     fz = float(np.median(z_o[win]))
     where = f"{ob.body} ({ob.shape}) final (x, y) = ({fx:+.3f}, {fy:+.3f}) m, z_O = {fz:.3f} m"
-    in_fp = (np.abs(sx) <= half_l) & (np.abs(sy) <= half_w)
     load_n = ob.final_load_n
     loaded = load_n is not None and load_n >= cfg.riding_load_n
     if abs(fx) <= half_l and abs(fy) <= half_w and (loaded or fz > cfg.raised_z_m):
         load = "n/a" if load_n is None else f"{load_n:.0f} N"
-        return _slid("riding_sphere", t_s, in_fp, f"{where}, load {load}: high-centred"), ob.body
+        return Outcome("slid", "riding_sphere", t_end,
+                       f"{where}, load {load}: high-centred at the end (t = {t_end:.3f} s)", ob.body)
     ex_front, ex_side = fx - half_l, abs(fy) - half_w
     if ex_front > 0 and ex_front >= ex_side:
-        return _slid("sphere_ahead", t_s, sx > half_l, f"{where}: obstacle in front"), ob.body
+        return _slid("sphere_ahead", t_s, sx > half_l, f"{where}: obstacle in front", ob.body)
     if ex_side > 0:
-        return _slid("slid_sideways", t_s, np.abs(sy) > half_w, f"{where}: obstacle beside"), ob.body
+        return _slid("slid_sideways", t_s, np.abs(sy) > half_w, f"{where}: obstacle beside", ob.body)
     d = np.hypot(rxyz[:, 0] - rxyz[-1, 0], rxyz[:, 1] - rxyz[-1, 1])
     recent = t_s >= t_end - cfg.stall_window_s
     if float(d[recent].max()) < cfg.stall_travel_m:
         return _slid("stalled", t_s, d < cfg.stall_travel_m,
                      f"{where}: robot moved < {cfg.stall_travel_m} m in the last "
-                     f"{cfg.stall_window_s} s"), ob.body
-    return Outcome("slid", "other", t_end, f"{where}: none of the failure patterns"), ob.body
+                     f"{cfg.stall_window_s} s", ob.body)
+    return Outcome("slid", "other", t_end, f"{where}: none of the failure patterns", ob.body)
+
+
+def _slid(mode: str, t_s: np.ndarray, mask: np.ndarray, reason: str, body: str) -> Outcome:
+    i = _final_run_start(mask)
+    t = float(t_s[i]) if i is not None else float(t_s[-1])
+    return Outcome("slid", mode, t, reason, body)

@@ -17,8 +17,8 @@ import numpy as np
 import polars as pl
 
 from climb.analyze import frames, motions
-from climb.analyze.classify import (ClassifyConfig, ObstacleTrack, Outcome, classify, classify_scene, normalised, roll_pitch_rad,
-                              rotate_inverse, tilt_rad)
+from climb.analyze.classify import (ClassifyConfig, ObstacleTrack, classify, normalised, roll_pitch_rad,
+                                    rotate_inverse, tilt_rad)
 from climb.analyze.regions import region_masks, region_times
 from climb.config import TrialConfig, field_paths
 from climb.errors import AnalyzeError, ClimbError
@@ -58,7 +58,7 @@ COLUMNS: dict[str, pl.DataType] = {
     "seed": pl.Int64,
     "status": pl.String,               # ok | incomplete | error
     "error": pl.String,                # one-line reason, null when ok
-    "outcome": pl.String,              # climbed | slid | tipped | null (undecided)
+    "outcome": pl.String,              # climbed | carried_back | slid | tipped | null (undecided)
     "failure_mode": pl.String,         # see analyze.classify.FAILURE_MODES (slid only)
     "outcome_reason": pl.String,       # the values that decided the label
     "t_outcome_s": pl.Float64,
@@ -85,7 +85,7 @@ COLUMNS: dict[str, pl.DataType] = {
     "final_sphere_y_robot_m": pl.Float64,
     "final_sphere_load_n": pl.Float64,  # median robot-sphere normal force, final window
     "n_obstacles": pl.Int64,           # obstacles in the world (1 in a v1 recording)
-    "outcome_obstacle": pl.String,     # the obstacle a failure is judged on (scenarios; null otherwise)
+    "outcome_obstacle": pl.String,     # the obstacle a slid trial is judged on (null otherwise)
     "complete": pl.Boolean,            # the file ends with a valid footer
     "recorder_termination_reason": pl.String,
     "recorder_outcome": pl.String,     # the recorder's opinion (never used to classify)
@@ -217,17 +217,15 @@ def _analyze_into(rec: TrialRecording, row: dict[str, Any], flat: dict[str, Any]
             row["recorded_duration_s"] = float(t[-1] - t[0])
             load = _final_load(rec, cfg, dims["rate_hz"])
             row["final_sphere_load_n"] = load
-            scene = _scene_tracks(rec, both.get_column("t_ns"), cfg)
-            row["n_obstacles"] = 1 if scene is None else len(scene[0])
-            if scene is None:
-                out: Outcome = classify(t, rxyz, q, sxyz, length_m=dims["length_m"],
-                                        width_m=dims["width_m"], final_load_n=load,
-                                        complete=is_finished(rec), cfg=cfg)
-            else:
-                out, row["outcome_obstacle"] = classify_scene(
-                    t, rxyz, q, scene[0], length_m=dims["length_m"], width_m=dims["width_m"],
-                    slope_deg=scene[1], complete=is_finished(rec), cfg=cfg)
+            scene = _obstacle_tracks(rec, both.get_column("t_ns"), cfg)
+            if scene is None:  # a v1 recording: the sphere of /sphere/state
+                radius = _coerce(flat.get("sphere.radius_m"), pl.Float64) or float(_DEFAULT_FLAT["sphere.radius_m"])
+                scene = [ObstacleTrack.sphere(sxyz, radius, load)], 0.0
+            row["n_obstacles"] = len(scene[0])
+            out = classify(t, rxyz, q, scene[0], length_m=dims["length_m"], width_m=dims["width_m"],
+                           slope_deg=scene[1], complete=is_finished(rec), cfg=cfg)
             row["outcome"], row["failure_mode"] = out.outcome, out.failure_mode
+            row["outcome_obstacle"] = out.obstacle
             row["t_outcome_s"], row["outcome_reason"] = out.t_outcome_s, out.reason
             s_last = rotate_inverse(normalised(q[-1:]), sxyz[-1:] - rxyz[-1:])[0]
             row["final_sphere_x_robot_m"] = float(s_last[0])
@@ -276,10 +274,10 @@ def _motion_columns(rec: TrialRecording, cmd: pl.DataFrame, stab: pl.DataFrame,
     return motions.trial_motion_columns(motions.steps_frame(cmd, stab, vel, load, ground), mass, radius)
 
 
-def _scene_tracks(rec: TrialRecording, t_ns: pl.Series, cfg: ClassifyConfig
-                  ) -> tuple[list[ObstacleTrack], float] | None:
-    """The obstacles of /obstacles/state aligned with `t_ns`, and the slope; None for the
-    paper's world (a v1 file, or one sphere on level ground: `classify` decides)."""
+def _obstacle_tracks(rec: TrialRecording, t_ns: pl.Series, cfg: ClassifyConfig
+                     ) -> tuple[list[ObstacleTrack], float] | None:
+    """The obstacles of /obstacles/state aligned with `t_ns`, and the slope; None when the
+    recording has no /obstacles/state (schema v1)."""
     td = rec.topic("/obstacles/state")
     if not len(td):
         return None
@@ -288,9 +286,6 @@ def _scene_tracks(rec: TrialRecording, t_ns: pl.Series, cfg: ClassifyConfig
         return None
     slope = float(df.get_column("ground_slope_deg")[0])
     bodies = df.get_column("body").unique(maintain_order=True).to_list()
-    first = df.filter(pl.col("body") == bodies[0])
-    if len(bodies) == 1 and first.get_column("shape")[0] == "sphere" and slope == 0.0:
-        return None
     keys = pl.DataFrame({"t_ns": t_ns})
     t_end = float(t_ns.max()) / 1e9
     tracks = []

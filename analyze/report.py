@@ -58,7 +58,8 @@ def counts_table(trials: pl.DataFrame) -> pl.DataFrame:
     """Outcome counts per (strategy, y0_m), with the climbed rate and its 95 % Wilson CI.
 
     Columns: strategy, y0_m, n_files, n_analysed (an outcome was decided), climbed,
-    slid, tipped, undecided (no outcome), not_ok (status != ok), rate, ci_low, ci_high.
+    carried_back, slid, tipped, undecided (no outcome), not_ok (status != ok), rate,
+    ci_low, ci_high.
     """
     return _outcome_counts(trials, ["strategy", "y0_m"])
 
@@ -68,6 +69,7 @@ def _outcome_counts(trials: pl.DataFrame, by: list[str]) -> pl.DataFrame:
          .agg(pl.len().alias("n_files"),
               pl.col("outcome").is_not_null().sum().alias("n_analysed"),
               (pl.col("outcome") == "climbed").sum().alias("climbed"),
+              (pl.col("outcome") == "carried_back").sum().alias("carried_back"),
               (pl.col("outcome") == "slid").sum().alias("slid"),
               (pl.col("outcome") == "tipped").sum().alias("tipped"),
               pl.col("outcome").is_null().sum().alias("undecided"),
@@ -138,7 +140,7 @@ def paper_comparison(trials: pl.DataFrame, fig11_rows: Sequence[dict[str, Any]] 
     if base:
         covered = sorted(o for o in base if o in paper)
         failed = [o for o in covered if base[o]]
-        ours = (f"slid (majority) at {len(failed)} of {len(covered)} paper offsets tested"
+        ours = (f"did not climb (majority) at {len(failed)} of {len(covered)} paper offsets tested"
                 + (f": {', '.join(f'{o:+.4f}' for o in failed)}" if failed else ""))
         if len(covered) == 9:
             verdict = "agrees" if len(failed) == 6 else "disagrees"
@@ -151,7 +153,7 @@ def paper_comparison(trials: pl.DataFrame, fig11_rows: Sequence[dict[str, Any]] 
                 "paper": "slid at 6 of 9 offsets (which six: not in the text)", "ours": ours,
                 "verdict": verdict})
     failed = trials.filter((pl.col("strategy") == "baseline")
-                           & pl.col("outcome").is_in(["slid", "tipped"]))
+                           & pl.col("outcome").is_in(["carried_back", "slid", "tipped"]))
     if failed.height:
         reached = int(failed.get_column("t_enter_d1_d2_s").is_not_null().sum())
         out.append({"item": "Fig. 9, baseline failures",
@@ -241,8 +243,13 @@ def _ci_rows(df: pl.DataFrame) -> list[dict[str, Any]]:
     return rows
 
 
-COUNT_COLUMNS = ("strategy", "y0_m", "n_files", "climbed", "slid", "tipped", "undecided",
+COUNT_COLUMNS = ("strategy", "y0_m", "n_files", "climbed", "carried_back", "slid", "tipped", "undecided",
                  "not_ok", "climbed rate (95 % CI)")
+OUTCOMES_NOTE = ("Outcomes are climb analyze's classification of the recorded poses "
+                 "(analyze/classify.py). carried_back: the sphere ended behind the robot only "
+                 "because the robot rode it backward, ending more than carried_back_m (0.1 m) "
+                 "behind its start: not a "
+                 "climb. Undecided: a recording that ended early without a decision.")
 
 
 MOTIONS_NOTE = ("Per strategy and commanded motion (0 = S undefined, Fig. 7 has no branch: both "
@@ -355,7 +362,7 @@ def write_report(trials: pl.DataFrame, out_dir: Path, *, title: str = "climb: tr
 def _summary_md(c: dict[str, Any]) -> str:
     tot_cols = [col for col in COUNT_COLUMNS if col != "y0_m"]
     parts = [f"# {c['title']}", "", f"{c['n']} recording(s).", "",
-             "## Outcomes per strategy", "", _md_table(c["totals"], tot_cols), "",
+             "## Outcomes per strategy", "", OUTCOMES_NOTE, "", _md_table(c["totals"], tot_cols), "",
              "## Outcomes per strategy and initial offset", "",
              _md_table(c["counts"], COUNT_COLUMNS), "",
              "## How the slid trials failed", "", _md_table(c["fm"], ["strategy", "failure_mode", "n"]), "",
@@ -411,7 +418,7 @@ def _report_html(c: dict[str, Any], figs: dict[str, bytes]) -> str:
         "<!DOCTYPE html>", '<html lang="en"><head><meta charset="utf-8">',
         f"<title>{esc(c['title'])}</title><style>{_CSS}</style></head><body>",
         f"<h1>{esc(c['title'])}</h1><p>{c['n']} recording(s).</p>",
-        "<h2>Outcomes per strategy</h2>", _html_table(c["totals"], tot_cols),
+        "<h2>Outcomes per strategy</h2>", f"<p>{esc(OUTCOMES_NOTE)}</p>", _html_table(c["totals"], tot_cols),
         "<h2>Outcomes per strategy and initial offset</h2>", _html_table(c["counts"], COUNT_COLUMNS),
         "<h2>How the slid trials failed</h2>", _html_table(c["fm"], ["strategy", "failure_mode", "n"]),
         "<h2>Fig. 9: climbed per offset, with and without the strategy</h2>",

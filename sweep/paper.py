@@ -4,8 +4,10 @@
   {baseline, fa} = 54 trials on the default config (= data/experiments/paper.toml).
 - `fig9_counts(trials)`: per strategy, at how many offsets the robot climbed over. An
   offset counts as climbed when the majority of its trials (2 of 3) climbed; the columns
-  also give "all trials climbed" and the trial-level success rate with its 95 % Wilson
-  interval. The paper: baseline climbed at 3 of 9 offsets (slid at 6), fa at 9 of 9.
+  also give "all trials climbed", the trial-level success rate with its 95 % Wilson
+  interval and the trials carried back (analyze's ``carried_back``: the sphere ended
+  behind only because the robot rode it backward; not climbed). The paper: baseline
+  climbed at 3 of 9 offsets (slid at 6), fa at 9 of 9.
 - `fig11_rows(trials, paths)`: the fa trials at y0 = -0.1425 against the paper's time
   line (P2 enters D2 near 4.5 s, Motion 2 starts; S < 0 and Motion 3 near 5.2 s).
 - `paper_section(...)`: both as one report section (markdown, HTML, a figure).
@@ -59,14 +61,16 @@ def per_offset(trials: pl.DataFrame) -> pl.DataFrame:
 
 def fig9_counts(trials: pl.DataFrame) -> pl.DataFrame:
     """Per strategy: offsets, offsets_majority (climbed in > half the trials),
-    offsets_all, paper_offsets, trials n / k with rate and CI."""
+    offsets_all, paper_offsets, trials n / k with rate and CI, carried_back (trials)."""
     off = per_offset(trials)
     by_off = (off.group_by(STRATEGY, maintain_order=True)
               .agg(pl.len().alias("offsets"),
                    (pl.col("k") * 2 > pl.col("n")).sum().cast(pl.Int64).alias("offsets_majority"),
                    (pl.col("k") == pl.col("n")).sum().cast(pl.Int64).alias("offsets_all")))
     tri = success_table(trials, [STRATEGY])
-    out = by_off.join(tri, on=STRATEGY).sort(STRATEGY)
+    carried = trials.group_by(STRATEGY).agg(
+        (pl.col("outcome") == "carried_back").sum().cast(pl.Int64).alias("carried_back"))
+    out = by_off.join(tri, on=STRATEGY).join(carried, on=STRATEGY).sort(STRATEGY)
     return out.with_columns(pl.col(STRATEGY).replace_strict(
         PAPER_OFFSETS_CLIMBED, default=None, return_dtype=pl.Int64).alias("paper_offsets"))
 
@@ -75,13 +79,14 @@ def counts_lines(trials: pl.DataFrame) -> list[str]:
     """The counts table as aligned plain-text lines (what `climb paper` prints)."""
     c = fig9_counts(trials)
     header = ("strategy", "offsets climbed (>=2 of 3)", "all 3 climbed", "paper",
-              "trials climbed [95 % CI]")
+              "trials climbed [95 % CI]", "carried back")
     rows = []
     for r in c.iter_rows(named=True):
         paper = f"{r['paper_offsets']}/9" if r["paper_offsets"] is not None else "-"
         rows.append((r[STRATEGY], f"{r['offsets_majority']}/{r['offsets']}",
                      f"{r['offsets_all']}/{r['offsets']}", paper,
-                     fmt_rate(r["k"], r["n"], r["ci_low"], r["ci_high"])))
+                     fmt_rate(r["k"], r["n"], r["ci_low"], r["ci_high"]),
+                     f"{r['carried_back']}/{r['n']}"))
     widths = [max(len(h), *(len(row[i]) for row in rows)) for i, h in enumerate(header)]
     fmt = "  ".join(f"{{:<{w}}}" for w in widths)
     return [fmt.format(*header), fmt.format(*("-" * w for w in widths))] + \
@@ -91,7 +96,8 @@ def counts_lines(trials: pl.DataFrame) -> list[str]:
 def _offset_rows(trials: pl.DataFrame) -> tuple[list[str], list[list[str]]]:
     off = per_offset(trials)
     strategies = sorted(off[STRATEGY].unique().to_list())
-    header = ["y0 (m)"] + [f"{s}: climbed" for s in strategies] + ["paper"]
+    header = (["y0 (m)"] + [f"{s}: climbed" for s in strategies]
+              + [f"{s}: carried back" for s in strategies] + ["paper"])
     rows = []
     for y0 in sorted(off[Y0].unique().to_list()):
         row = [f"{y0:+.4f}"]
@@ -99,6 +105,10 @@ def _offset_rows(trials: pl.DataFrame) -> tuple[list[str], list[list[str]]]:
             r = off.filter((pl.col(STRATEGY) == s) & (pl.col(Y0) == y0))
             row.append(fmt_rate(r["k"][0], r["n"][0], r["ci_low"][0], r["ci_high"][0])
                        if r.height else "–")
+        for s in strategies:
+            sub = trials.filter((pl.col(STRATEGY) == s) & (pl.col(Y0) == y0))
+            k = sub.filter(pl.col("outcome") == "carried_back").height
+            row.append(f"{k}/{sub.height}" if sub.height else "–")
         row.append("fa climbed; baseline: figure only")
         rows.append(row)
     return header, rows
@@ -223,11 +233,12 @@ def paper_comparison(trials: pl.DataFrame, paths: dict[str, Path]) -> PaperCompa
     counts = counts_lines(trials)
     c = fig9_counts(trials)
     head9 = ["strategy", "offsets climbed (≥ 2 of 3)", "all 3 climbed", "paper",
-             "trials climbed (95 % CI)"]
+             "trials climbed (95 % CI)", "trials carried back"]
     rows9 = [[r[STRATEGY], f"{r['offsets_majority']}/{r['offsets']}",
               f"{r['offsets_all']}/{r['offsets']}",
               f"{r['paper_offsets']}/9" if r["paper_offsets"] is not None else "–",
-              fmt_rate(r["k"], r["n"], r["ci_low"], r["ci_high"])] for r in c.iter_rows(named=True)]
+              fmt_rate(r["k"], r["n"], r["ci_low"], r["ci_high"]),
+              f"{r['carried_back']}/{r['n']}"] for r in c.iter_rows(named=True)]
     ho, ro = _offset_rows(trials)
     h11, r11 = _fig11_table(fig11_rows(trials, paths))
     hw, rw = _within_table(trials)
@@ -235,7 +246,9 @@ def paper_comparison(trials: pl.DataFrame, paths: dict[str, Path]) -> PaperCompa
                     "a time limit T (t_outcome_s <= T), with 95 % Wilson intervals: a robot "
                     "riding the sphere may still tip onto a crawler and climb later.")
     intro = ("Outcomes are analyze/'s own classification of the recorded poses. An offset "
-             "counts as climbed when at least 2 of its 3 seeded trials climbed. The paper's "
+             "counts as climbed when at least 2 of its 3 seeded trials climbed. A trial "
+             "carried back (the sphere ended behind the robot only because the robot rode it "
+             "backward) did not climb. The paper's "
              "text gives per-offset results only for the strategy (climbed at all nine); "
              "which six offsets failed without it is drawn only in its Fig. 9.")
     fig11_intro = ("The paper's Fig. 10/11 trial (y0 = -0.1425 m, with the strategy) against "

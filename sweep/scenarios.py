@@ -7,7 +7,7 @@ experiment's order:
 
 1. success per strategy (analyze's outcome ``climbed``) with 95 % Wilson intervals;
 2. how the other trials ended, per strategy: tipped, the failure modes of ``slid``
-   (analyze.classify.SCENE_FAILURE_MODES) and undecided;
+   (analyze.classify.FAILURE_MODES), carried back and undecided;
 3. median time to climb (analyze's ``t_outcome_s`` over the climbed trials);
 4. mechanisms, medians per scenario and strategy: share of the control steps in Motion 0
    (a contact point missing: drive forward), 1 (pivot), 2 and 3 (drive over), motion
@@ -20,12 +20,12 @@ from typing import Any
 
 import polars as pl
 
-from climb.analyze.classify import SCENE_FAILURE_MODES as FAILURE_MODES
+from climb.analyze.classify import FAILURE_MODES
 from climb.sweep.tables import STRATEGY, fmt_rate, html_table, markdown_table, success_table, with_success
 
 SCENARIO = "scenario"
 SHORT = {"riding_sphere": "riding", "sphere_ahead": "ahead", "slid_sideways": "sideways",
-         "stalled": "stalled", "other": "other", "carried_back": "carried back"}
+         "stalled": "stalled", "other": "other"}
 
 
 def scenario_order(trials: pl.DataFrame, experiment: Any = None) -> list[str]:
@@ -58,7 +58,7 @@ def scenario_tables(trials: pl.DataFrame, experiment: Any = None) -> tuple[list[
     head1 = ["scenario"] + [f"{s}: climbed" for s in strats] + [f"{s}: median t climb (s)" for s in strats]
     rows1 = [[s] + [cell.get((s, st), "–") for st in strats]
              + [f"{tmed[(s, st)]:.1f}" if tmed.get((s, st)) is not None else "–" for st in strats] for s in scen]
-    head2 = ["scenario", "strategy", "n", "climbed", "tipped"] + [SHORT[m] for m in FAILURE_MODES] + ["undecided"]
+    head2 = ["scenario", "strategy", "n", "climbed", "tipped"] + [SHORT[m] for m in FAILURE_MODES] + ["carried back", "undecided"]
     rows2 = []
     for s in scen:
         for st in strats:
@@ -69,7 +69,7 @@ def scenario_tables(trials: pl.DataFrame, experiment: Any = None) -> tuple[list[
             fm = g.get_column("failure_mode").to_list()
             rows2.append([s, st, str(g.height), str(out.count("climbed")), str(out.count("tipped"))]
                          + [str(sum(1 for o, f in zip(out, fm) if o == "slid" and f == m)) for m in FAILURE_MODES]
-                         + [str(sum(1 for o in out if o is None))])
+                         + [str(out.count("carried_back")), str(sum(1 for o in out if o is None))])
     return head1, rows1, head2, rows2
 
 

@@ -1,36 +1,95 @@
-"""Outcome labels from poses alone: each outcome, each failure mode, and the borders."""
+"""Outcome labels from poses alone: each outcome, each failure mode, and the borders,
+in the paper's world (one sphere on level ground) and in a scenario (the same trial on a
+10 deg slope with a box beside the path): one classifier gives both the same label."""
 
 import math
 
 import numpy as np
 import pytest
 
-from climb.analyze.classify import ClassifyConfig, classify, rotate_inverse
+from climb.analyze.classify import ClassifyConfig, ObstacleTrack, classify, quat_mul_rows, rotate, rotate_inverse
 from climb.analyze.metrics import analyze_file
+from climb.geometry import ground_quat
 from tests.synthetic import SCENARIOS, rpy_to_quat, scenario, write_trial
 
 EXPECTED = {"climbed": ("climbed", None), "tipped": ("tipped", None),
             "slid_sideways": ("slid", "slid_sideways"), "riding_sphere": ("slid", "riding_sphere"),
-            "sphere_ahead": ("slid", "sphere_ahead"), "stalled": ("slid", "stalled")}
+            "sphere_ahead": ("slid", "sphere_ahead"), "stalled": ("slid", "stalled"),
+            "carried_back": ("carried_back", None)}
+WORLDS = ("paper", "scenario")
+SLOPE_DEG = 10.0
 
 
-def _classify(trial, *, complete=True, final_load_n=None, cfg=ClassifyConfig()):
+def _trial(kind, **kw):
+    """A synthetic trial of `kind`; "carried_back" is the climb with robot and sphere both
+    carried 0.5 m backward (the sphere ends behind the robot, the robot behind its start)."""
+    if kind != "carried_back":
+        return scenario(kind, **kw)
+    tr = scenario("climbed", **kw)
+    yaw = tr.robot_rpy[0, 2]
+    back = np.clip((tr.t_s - 3.0) / 3.0, 0.0, 1.0) * 0.5
+    shift = np.column_stack([-back * math.cos(yaw), -back * math.sin(yaw), np.zeros(tr.n)])
+    tr.robot_xyz = tr.robot_xyz + shift
+    tr.sphere_xyz = tr.sphere_xyz + shift
+    return tr
+
+
+def _classify(trial, *, complete=True, final_load_n=None, cfg=ClassifyConfig(), world="paper"):
     q = np.array([rpy_to_quat(*r) for r in trial.robot_rpy])
     load = float(np.median(trial.sphere_load_n[-31:])) if final_load_n is None else final_load_n
-    return classify(trial.t_s, trial.robot_xyz, q, trial.sphere_xyz,
-                    length_m=trial.config.robot.length_m, width_m=trial.config.robot.width_m,
-                    final_load_n=load, complete=complete, cfg=cfg)
+    rxyz = trial.robot_xyz
+    obstacles = [ObstacleTrack.sphere(trial.sphere_xyz, trial.config.sphere.radius_m, load)]
+    slope = 0.0
+    if world == "scenario":  # a box 1 m to the robot's left (off the path), all on a slope
+        n, yaw = trial.n, trial.robot_rpy[0, 2]
+        box = rxyz[:1] + np.array([[-math.sin(yaw), math.cos(yaw), 0.0]])
+        box = np.tile(box, (n, 1))
+        box[:, 2] = 0.05
+        obstacles.append(ObstacleTrack("obstacle_1", "box", (0.1, 0.1, 0.1), box,
+                                       np.tile([0.0, 0.0, 0.0, 1.0], (n, 1)), 0.0))
+        g = np.tile(ground_quat(SLOPE_DEG), (n, 1))
+        rxyz, q, slope = rotate(g, rxyz), quat_mul_rows(g, q), SLOPE_DEG
+        obstacles = [ObstacleTrack(o.body, o.shape, o.size_m, rotate(g, o.xyz), quat_mul_rows(g, o.q),
+                                   o.final_load_n) for o in obstacles]
+    return classify(trial.t_s, rxyz, q, obstacles, length_m=trial.config.robot.length_m,
+                    width_m=trial.config.robot.width_m, slope_deg=slope, complete=complete, cfg=cfg)
 
 
-@pytest.mark.parametrize("kind", SCENARIOS)
-def test_each_scenario_gets_its_label(kind):
-    out = _classify(scenario(kind))
+@pytest.mark.parametrize("world", WORLDS)
+@pytest.mark.parametrize("kind", [*SCENARIOS, "carried_back"])
+def test_each_outcome_gets_its_label_in_every_world(kind, world):
+    out = _classify(_trial(kind), world=world)
     assert (out.outcome, out.failure_mode) == EXPECTED[kind], out.reason
+    assert out.obstacle == ("sphere" if out.outcome == "slid" else None)
 
 
-@pytest.mark.parametrize("kind", SCENARIOS)
+@pytest.mark.parametrize("world", WORLDS)
+def test_both_worlds_give_the_same_times(world):
+    """Up to one sample (60 Hz): rounding on the slope may move a threshold crossing."""
+    for kind in (*SCENARIOS, "carried_back"):
+        ref = _classify(_trial(kind))
+        out = _classify(_trial(kind), world=world)
+        assert out.t_outcome_s == pytest.approx(ref.t_outcome_s, abs=1 / 60 + 1e-9), kind
+
+
+@pytest.mark.parametrize("world", WORLDS)
+def test_undecided_without_a_footer_in_every_world(world):
+    for kind in ("slid_sideways", "riding_sphere", "carried_back"):
+        out = _classify(_trial(kind), complete=False, world=world)
+        assert (out.outcome, out.failure_mode, out.t_outcome_s) == (None, None, None), kind
+    for kind in ("climbed", "tipped"):  # seen before the cut: decided
+        assert _classify(_trial(kind), complete=False, world=world).outcome == kind
+
+
+def test_carried_back_needs_more_than_carried_back_m():
+    tr = _trial("carried_back")
+    assert _classify(tr).outcome == "carried_back"
+    assert _classify(tr, cfg=ClassifyConfig(carried_back_m=1.0)).outcome == "climbed"
+
+
+@pytest.mark.parametrize("kind", [*SCENARIOS, "carried_back"])
 def test_label_survives_the_file_round_trip(kind, tmp_path):
-    row = analyze_file(write_trial(tmp_path / f"{kind}.mcap", scenario(kind)))
+    row = analyze_file(write_trial(tmp_path / f"{kind}.mcap", _trial(kind)))
     assert row["status"] == "ok", row["error"]
     assert (row["outcome"], row["failure_mode"]) == EXPECTED[kind], row["outcome_reason"]
 
@@ -82,10 +141,13 @@ def _sphere_at_rear(offset_m):
 
 
 def test_border_rear_margin_one_millimetre_each_side():
-    behind = _classify(_sphere_at_rear(-0.001), final_load_n=0.0)
+    # this robot backs 0.25 m off the sphere: only the rear border is tested here
+    cfg = ClassifyConfig(carried_back_m=1.0)
+    behind = _classify(_sphere_at_rear(-0.001), final_load_n=0.0, cfg=cfg)
     assert behind.outcome == "climbed"
-    short = _classify(_sphere_at_rear(+0.001), final_load_n=0.0)
+    short = _classify(_sphere_at_rear(+0.001), final_load_n=0.0, cfg=cfg)
     assert short.outcome == "slid"
+    assert _classify(_sphere_at_rear(-0.001), final_load_n=0.0).outcome == "carried_back"
 
 
 def test_border_tip_angle():
@@ -132,16 +194,19 @@ def test_incomplete_recording_without_outcome_is_undecided():
 
 def test_too_few_samples():
     tr = scenario("climbed")
-    out = classify(tr.t_s[:1], tr.robot_xyz[:1], np.array([[0, 0, 0, 1.0]]), tr.sphere_xyz[:1],
-                   length_m=0.47, width_m=0.33, final_load_n=None, complete=True)
+    out = classify(tr.t_s[:1], tr.robot_xyz[:1], np.array([[0, 0, 0, 1.0]]),
+                   [ObstacleTrack.sphere(tr.sphere_xyz[:1], 0.05)], length_m=0.47, width_m=0.33,
+                   complete=True)
     assert out.outcome is None
 
 
-def test_riding_sphere_is_decided_at_the_end_not_at_the_start():
+@pytest.mark.parametrize("world", WORLDS)
+def test_riding_sphere_is_decided_at_the_end_not_at_the_start(world):
     """The robot rides the sphere from t = 0 to the time limit: the failure is decided
-    by the end of the trial, so its time is the end (not 0.00 s, a failure at the start)."""
+    by the end of the trial, so its time is the end (not 0.00 s, a failure at the start),
+    in every world (the scenario classifier used to say 0.00 s)."""
     tr = scenario("riding_sphere")
-    out = _classify(tr)
+    out = _classify(tr, world=world)
     assert (out.outcome, out.failure_mode) == ("slid", "riding_sphere")
     assert out.t_outcome_s == pytest.approx(float(tr.t_s[-1]))
     assert out.t_outcome_s > 0.5 * float(tr.t_s[-1])

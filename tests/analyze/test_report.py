@@ -72,7 +72,7 @@ def test_html_is_self_contained_and_escaped(report_dir):
 def test_summary_md_has_counts_and_comparison(report_dir):
     out, _, _ = report_dir
     md = (out / "summary.md").read_text()
-    assert "| fa | -0.1425 | 2 | 2 | 0 | 0 | 0 | 0 | 1.00 (0.34-1.00) |" in md
+    assert "| fa | -0.1425 | 2 | 2 | 0 | 0 | 0 | 0 | 0 | 1.00 (0.34-1.00) |" in md
     assert "Agreement with the paper" in md and "near t = 4.5 s" in md
     assert "![heat_friction](figures/heat_friction.png)" in md
 
@@ -116,6 +116,17 @@ def test_counts_table_rates_carry_wilson_intervals():
     assert (c["n_files"], c["n_analysed"], c["climbed"], c["undecided"]) == (4, 3, 2, 1)
     assert c["rate"] == pytest.approx(2 / 3)
     assert c["ci_low"] < c["rate"] < c["ci_high"]
+
+
+def test_carried_back_is_its_own_outcome_and_not_a_climb():
+    df = rows_to_frame(_rows("baseline", {0.0: ["climbed", "carried_back", "carried_back"]}))
+    c = counts_table(df).row(0, named=True)
+    assert (c["climbed"], c["carried_back"], c["slid"], c["n_analysed"]) == (1, 2, 0, 3)
+    assert c["rate"] == pytest.approx(1 / 3)
+    r = empty_row("b.mcap")
+    r.update(strategy="baseline", y0_m=0.0, status="ok", outcome="carried_back", t_enter_d1_d2_s=2.0)
+    comp = {c["item"]: c for c in paper_comparison(rows_to_frame([r]))}
+    assert "1 failed" in comp["Fig. 9, baseline failures"]["ours"]
 
 
 def test_empty_set_still_writes_a_report(tmp_path):

@@ -10,7 +10,7 @@ def _trials():
     for scen, strat, outcomes in (("slope-10", "baseline", ["climbed", "climbed", "slid"]),
                                   ("slope-10", "fa", ["slid", "slid", "tipped"]),
                                   ("box", "baseline", ["climbed", "climbed", "climbed"]),
-                                  ("box", "fa", ["climbed", None, "slid"])):
+                                  ("box", "fa", ["climbed", None, "slid", "carried_back"])):
         for i, o in enumerate(outcomes):
             rows.append({"scenario": scen, "control.strategy": strat, "outcome": o,
                          "failure_mode": "riding_sphere" if o == "slid" else None,
@@ -31,6 +31,8 @@ def test_success_and_endings_per_scenario_and_strategy():
     fa_slope = dict(zip(h2, end[("slope-10", "fa")]))
     assert fa_slope["tipped"] == "1" and fa_slope["riding"] == "2" and fa_slope["climbed"] == "0"
     assert dict(zip(h2, end[("box", "fa")]))["undecided"] == "1"
+    assert dict(zip(h2, end[("box", "fa")]))["carried back"] == "1"
+    assert dict(zip(h2, end[("box", "fa")]))["climbed"] == "1"
 
 
 def test_mechanisms_and_markdown():

@@ -54,6 +54,17 @@ def test_fig9_counts_against_the_paper():
     assert c["k"].to_list() == [9, 26] and c["n"].to_list() == [27, 27]
     text = "\n".join(counts_lines(trials))
     assert "baseline" in text and "3/9" in text and "26/27" in text and "CI" in text
+    assert c["carried_back"].to_list() == [0, 0]
+
+
+def test_fig9_counts_carried_back_trials_are_not_climbs():
+    trials = paper_like_trials(set(PAPER_Y0_M)).with_columns(
+        pl.when((pl.col("control.strategy") == "baseline") & (pl.col("seed") > 0))
+        .then(pl.lit("carried_back")).otherwise(pl.col("outcome")).alias("outcome"))
+    c = fig9_counts(trials).sort("control.strategy")
+    assert c["k"].to_list() == [9, 26] and c["carried_back"].to_list() == [18, 0]
+    assert c["offsets_majority"].to_list() == [0, 9]
+    assert "carried back" in counts_lines(trials)[0] and "18/27" in "\n".join(counts_lines(trials))
 
 
 def _sens_experiment():

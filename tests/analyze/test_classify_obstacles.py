@@ -1,10 +1,10 @@
-"""classify_scene (analyze/classify.py): several obstacles, shapes, slopes."""
+"""classify (analyze/classify.py) with several obstacles, other shapes, slopes."""
 
 import math
 
 import numpy as np
 
-from climb.analyze.classify import ObstacleTrack, classify, classify_scene
+from climb.analyze.classify import ObstacleTrack, classify
 
 L, W = 0.47, 0.33
 N = 200
@@ -26,32 +26,25 @@ def _sphere(x_start, x_end, y=0.0):
     return ObstacleTrack("sphere", "sphere", (0.1, 0.1, 0.1), xyz, Q_LEVEL.copy(), 0.0)
 
 
-def test_one_sphere_on_level_ground_agrees_with_classify():
-    rob, sph = _robot(0.6), _sphere(0.21, 0.0)
-    out, _ = classify_scene(T, rob, Q_LEVEL, [sph], length_m=L, width_m=W, slope_deg=0.0, complete=True)
-    ref = classify(T, rob, Q_LEVEL, sph.xyz, length_m=L, width_m=W, final_load_n=0.0, complete=True)
-    assert out.outcome == ref.outcome == "climbed" and out.t_outcome_s == ref.t_outcome_s
-
-
 def test_every_obstacle_in_the_path_must_be_behind():
     rob = _robot(0.6)
     first, ahead = _sphere(0.21, 0.0), _sphere(0.9, 0.9)
     ahead = ObstacleTrack("obstacle_1", "sphere", ahead.size_m, ahead.xyz, ahead.q, 0.0)
-    out, which = classify_scene(T, rob, Q_LEVEL, [first, ahead], length_m=L, width_m=W, slope_deg=0.0,
-                                complete=True)
-    assert out.outcome == "slid" and out.failure_mode == "sphere_ahead" and which == "obstacle_1"
+    out = classify(T, rob, Q_LEVEL, [first, ahead], length_m=L, width_m=W, slope_deg=0.0,
+                   complete=True)
+    assert out.outcome == "slid" and out.failure_mode == "sphere_ahead" and out.obstacle == "obstacle_1"
     # an obstacle that never was in the path does not count
     off = _sphere(0.9, 0.9, y=0.6)
     off = ObstacleTrack("obstacle_1", "sphere", off.size_m, off.xyz, off.q, 0.0)
-    out, _ = classify_scene(T, rob, Q_LEVEL, [first, off], length_m=L, width_m=W, slope_deg=0.0, complete=True)
+    out = classify(T, rob, Q_LEVEL, [first, off], length_m=L, width_m=W, slope_deg=0.0, complete=True)
     assert out.outcome == "climbed"
 
 
 def test_carried_back_with_the_obstacle_is_not_a_climb():
     """The obstacle ends behind the robot only because both went backward (downhill)."""
     rob, sph = _robot(-1.0), _sphere(0.21, -1.5)  # 1 m back > carried_back_m
-    out, _ = classify_scene(T, rob, Q_LEVEL, [sph], length_m=L, width_m=W, slope_deg=0.0, complete=True)
-    assert out.outcome == "slid" and out.failure_mode == "carried_back"
+    out = classify(T, rob, Q_LEVEL, [sph], length_m=L, width_m=W, slope_deg=0.0, complete=True)
+    assert out.outcome == "carried_back" and out.failure_mode is None
 
 
 def test_a_log_across_the_path_counts_its_length_along_x():
@@ -70,11 +63,11 @@ def test_a_log_across_the_path_counts_its_length_along_x():
                   w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2, w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2])
     log = ObstacleTrack("sphere", "cylinder", (0.1, 0.1, 0.3), xyz, np.tile(q, (N, 1)), 0.0)
     rob_end = 0.21 + L / 2 + 0.05  # log centre 0.05 m behind the rear edge at the end
-    out, _ = classify_scene(T, _robot(rob_end), Q_LEVEL, [log], length_m=L, width_m=W, slope_deg=0.0,
-                            complete=True)
+    out = classify(T, _robot(rob_end), Q_LEVEL, [log], length_m=L, width_m=W, slope_deg=0.0,
+                   complete=True)
     assert out.outcome != "climbed"
-    out, _ = classify_scene(T, _robot(rob_end + 0.2), Q_LEVEL, [log], length_m=L, width_m=W, slope_deg=0.0,
-                            complete=True)
+    out = classify(T, _robot(rob_end + 0.2), Q_LEVEL, [log], length_m=L, width_m=W, slope_deg=0.0,
+                   complete=True)
     assert out.outcome == "climbed"
 
 
@@ -89,7 +82,7 @@ def test_on_a_slope_tilt_and_height_are_taken_from_the_ground():
     sxyz = np.stack([s_along * math.cos(a) - 0.05 * math.sin(a), np.zeros(N),
                      s_along * math.sin(a) + 0.05 * math.cos(a)], axis=1)
     sph = ObstacleTrack("sphere", "sphere", (0.1, 0.1, 0.1), sxyz, q.copy(), 0.0)
-    out, _ = classify_scene(T, rob, q, [sph], length_m=L, width_m=W, slope_deg=15.0, complete=True)
+    out = classify(T, rob, q, [sph], length_m=L, width_m=W, slope_deg=15.0, complete=True)
     assert out.outcome == "climbed"
-    flat, _ = classify_scene(T, rob, q, [sph], length_m=L, width_m=W, slope_deg=0.0, complete=True)
+    flat = classify(T, rob, q, [sph], length_m=L, width_m=W, slope_deg=0.0, complete=True)
     assert flat.outcome != "climbed"  # seen from the world's vertical it is 15 deg tilted and high
