@@ -1,0 +1,92 @@
+"""record/scene.py without physics: the end conditions on hand-made observations, and the
+settling's placement of every obstacle (a recording world stub)."""
+
+from __future__ import annotations
+
+import math
+from types import SimpleNamespace
+
+import pytest
+
+from climb.config import ObstacleConfig, TrialConfig
+from climb.geometry import RobotFrame
+from climb.record.scene import CLIMBED_HOLD_S, EndCondition, StartPerturbation, settle
+
+LEVEL = (0.0, 0.0, 0.0, 1.0)
+PERIOD_S = 1 / 60
+
+
+def _obs(q=LEVEL, contact=False, left=True, right=True):
+    return SimpleNamespace(frame=RobotFrame((0.0, 0.0, 0.0), q), sphere_contact=contact,
+                           left_on_ground=left, right_on_ground=right)
+
+
+def _state(x, y=0.0, body="sphere", size=(0.1, 0.1, 0.1)):
+    return (body, "sphere", size, (x, y, 0.05), LEVEL, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+
+
+def test_tipped_over_beyond_sixty_degrees_from_the_ground_normal():
+    end = EndCondition(TrialConfig(), PERIOD_S)
+    roll = lambda deg: (math.sin(math.radians(deg) / 2), 0.0, 0.0, math.cos(math.radians(deg) / 2))
+    assert end.check(_obs(roll(59.0)), roll(59.0), [_state(0.2)]) is None
+    assert end.check(_obs(roll(61.0)), roll(61.0), [_state(0.2)]) == "tipped_over"
+
+
+def test_climbed_over_after_the_hold_time_with_the_sphere_behind_the_idler():
+    cfg = TrialConfig()
+    rc = cfg.robot
+    behind = -rc.length_m / 2 - rc.sprocket_radius_m - 0.05 - 0.001
+    end = EndCondition(cfg, PERIOD_S)
+    steps = round(CLIMBED_HOLD_S / PERIOD_S)
+    assert end.check(_obs(), LEVEL, [_state(0.2)]) is None  # t = 0: the sphere is in the path
+    got = [end.check(_obs(), LEVEL, [_state(behind)]) for _ in range(steps)]
+    assert got[:-1] == [None] * (steps - 1) and got[-1] == "climbed_over"
+    # a contact with the sphere, or a crawler off the ground, restarts the hold
+    end = EndCondition(cfg, PERIOD_S)
+    for obs in (_obs(contact=True), _obs(left=False)):
+        assert all(end.check(obs, LEVEL, [_state(behind)]) is None for _ in range(2 * steps))
+    # just short of the idler: never
+    end = EndCondition(cfg, PERIOD_S)
+    assert all(end.check(_obs(), LEVEL, [_state(behind + 0.002)]) is None for _ in range(2 * steps))
+
+
+def test_an_obstacle_out_of_the_path_at_the_start_does_not_count():
+    cfg = TrialConfig(obstacles=(ObstacleConfig(radius_m=0.05), ObstacleConfig(radius_m=0.05, y_m=0.5)))
+    rc = cfg.robot
+    behind = -rc.length_m / 2 - rc.sprocket_radius_m - 0.06
+    end = EndCondition(cfg, PERIOD_S)
+    end.check(_obs(), LEVEL, [_state(0.2), _state(0.2, 0.6, "obstacle_1")])
+    got = [end.check(_obs(), LEVEL, [_state(behind), _state(0.2, 0.6, "obstacle_1")]) for _ in range(60)]
+    assert "climbed_over" in got
+
+
+class _StubWorld:
+    """Records what `settle` asks of an engine."""
+
+    def __init__(self):
+        self.calls = []
+
+    def __getattr__(self, name):
+        def call(*args):
+            self.calls.append((name, args))
+            return name
+        return call
+
+
+def test_settle_places_every_obstacle_relative_to_the_robot_and_drops_onto_the_highest():
+    cfg = TrialConfig(obstacles=(ObstacleConfig(radius_m=0.05),
+                                 ObstacleConfig(shape="box", length_m=0.1, width_m=0.1, height_m=0.2,
+                                                x_m=-0.1, y_m=0.05, yaw_deg=30.0)))
+    w = _StubWorld()
+    settle(w, cfg, StartPerturbation(0.0, math.radians(90.0)))
+    placed = [a for n, a in w.calls if n == "place_obstacle"]
+    st = cfg.start
+    # heading 90 deg: robot-frame (x, y) lands at world (-y, x)
+    assert placed[0][:3] == pytest.approx((0, -st.y0_m, st.x0_m))
+    assert placed[1][:3] == pytest.approx((1, -(st.y0_m + 0.05), st.x0_m - 0.1))
+    assert placed[1][3] == pytest.approx(math.radians(120.0))
+    robot = [a for n, a in w.calls if n == "place_robot"][0]
+    assert robot[3] == pytest.approx(0.2 + 0.002)  # the box's top, under the footprint
+    assert [a for n, a in w.calls if n == "release"] == [("hold_obstacle",), ("hold_obstacle",)]
+    names = [n for n, _ in w.calls]
+    assert names.index("release") > names.index("place_robot")
