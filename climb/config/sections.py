@@ -1,7 +1,7 @@
 """The one validated configuration of a trial. Defaults are the paper's (Table 1).
 
 A trial is fully described by a `TrialConfig`: one frozen dataclass per concern
-(`robot`, `sphere`, `ground`, `physics`, `mujoco`, `control`, `sense`, `start`), the
+(`robot`, `sphere`, `ground`, `physics`, `mujoco`, `pybullet`, `control`, `sense`, `start`), the
 scenario's obstacle list (`obstacles`, `[[obstacles]]` in TOML; empty = the paper's single
 sphere of `[sphere]`, see docs/scenarios.md) plus the trial's own fields.
 Each field is documented where it is declared and validated on construction, so a bad
@@ -17,9 +17,9 @@ Load from TOML (sections = concerns, unknown keys are errors)::
 
 or override single fields with dotted paths: ``with_overrides({"start.y0_m": -0.1})``.
 The trial id is a hash of the fully resolved config, so a recording names what it is.
-Fields added for scenarios (`obstacles`, `scenario`, `ground.slope_deg`,
-`ground.yaw_deg`) enter that hash only when they differ from their default, so the
-paper's default configs keep the ids (and file names) they had before scenarios existed.
+The scenario fields (`obstacles`, `scenario`, `ground.slope_deg`, `ground.yaw_deg`) and the
+engine sections added later (`[pybullet]`) enter that hash only when they differ from their
+default: a field that a config leaves at its default never changes its id (docs/scenarios.md).
 """
 
 from __future__ import annotations
@@ -32,14 +32,16 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any, get_type_hints
 
-from climb.errors import ConfigError
+from climb.config.fields import build, dotted_paths
+from climb.errors import ConfigError, StrategyError
+from climb.strategy import BUILTIN, GROUND_POINTS, check_name, strategy_label
 
-#: The built-in strategies (registered in `climb.strategy.BUILTIN`). `fa` is the paper's
-#: Fig. 7 exactly as written; `baseline` drives both tracks forward; `fa_dwell` is ours (see
-#: record/control.py); `edge_steer` is ours (record/strategies.py). ``control.strategy`` also accepts a name registered by a package
-#: (entry point group ``climb.strategies``) and a reference ``FILE.py:Class`` or
-#: ``package.module:Class`` (see climb/strategy.py).
-STRATEGIES = ("baseline", "fa", "fa_dwell", "edge_steer")
+#: The built-in strategies' names, as they registered themselves (climb/builtin_strategies.py:
+#: `fa` is the paper's Fig. 7 exactly as written, `baseline` drives both tracks forward,
+#: `fa_dwell` and `edge_steer` are ours). ``control.strategy`` also accepts a name
+#: registered by a package (entry point group ``climb.strategies``) and a reference
+#: ``FILE.py:Class`` or ``package.module:Class`` (see climb/strategy.py).
+STRATEGIES = tuple(BUILTIN)
 FRICTION_MODELS = ("pyramid", "cone")
 #: Physics engines behind the same recording contract (record/engine.py).
 ENGINES = ("pybullet", "mujoco")
@@ -52,8 +54,6 @@ OBSTACLE_SHAPES = ("sphere", "cylinder", "box")
 SHAPE_SIZES = {"sphere": ("radius_m",), "cylinder": ("radius_m", "length_m"),
                "box": ("length_m", "width_m", "height_m")}
 MAX_SLOPE_DEG = 40.0
-#: How sensing picks the ground points P1, P3 (record/sense.py, docs/sensing.md).
-GROUND_POINTS = ("support_hull", "crawler_mean")
 CONTACT_WINDOWS = ("control_period", "last_step")
 
 #: The paper's nine initial sphere offsets (m, robot frame y).
@@ -331,6 +331,27 @@ class PhysicsConfig:
 
 
 @dataclass(frozen=True)
+class PybulletConfig:
+    """pybullet-only modelling parameters (used when physics.engine = "pybullet"; see
+    record/world.py and docs/engines.md). Added with issue 16: every field enters the trial
+    id only when it differs from its default (`TrialConfig.canonical_dict`), so the ids of
+    earlier trials stay valid."""
+
+    contact_stiffness_n_m: float = 0.0
+    """0 (default): Bullet's rigid contacts (the solver pushes penetrations out; the sphere
+    under the robot's weight sinks 0.07 mm). > 0: every contact of the world is a
+    spring-damper of this stiffness (N/m) with damping 2 sqrt(k m), m = robot.mass_kg
+    (critical for the robot on one contact), through pybullet's contactStiffness /
+    contactDamping: the switch that makes pybullet's contacts soft like MuJoCo's (in
+    MuJoCo softness is mujoco.contact_timeconst_s; docs/engines.md gives the stiffness
+    that matches each by the sphere's penetration under the robot's weight)."""
+
+    def __post_init__(self) -> None:
+        _finite_fields(self, "pybullet")
+        _non_negative("pybullet.contact_stiffness_n_m", self.contact_stiffness_n_m)
+
+
+@dataclass(frozen=True)
 class MujocoConfig:
     """MuJoCo-only modelling parameters (used when physics.engine = "mujoco"; see
     record/mjcf.py and docs/engines.md for why each has its default)."""
@@ -384,19 +405,16 @@ class ControlConfig:
     region_b_m: float = 0.0825
     """b: width of region D2 along the right edge (paper: the grouser band width)."""
     dwell_s: float = 0.5
+    """fa_dwell only: minimum time a Motion 1/2 choice is kept before switching."""
     missing_point: str = "none"
     """What sensing does when a crawler has no ground contact (P1 or P3 missing):
     "none" = the point is missing, S undefined, the controller's motion 0 (default);
     "hold" = use the last point seen on that side, carried with the robot frame (as a
     controller reading its latest contact message would; ours, for the sensitivity study)."""
-    """fa_dwell only: minimum time a Motion 1/2 choice is kept before switching."""
 
     def __post_init__(self) -> None:
         _finite_fields(self, "control")
         if self.strategy not in STRATEGIES:
-            from climb.errors import StrategyError
-            from climb.strategy import check_name  # imports record/: only when needed
-
             try:
                 check_name(self.strategy)
             except StrategyError as exc:
@@ -412,7 +430,8 @@ class ControlConfig:
 
 @dataclass(frozen=True)
 class SenseConfig:
-    """How the controller's sensing turns the contact set into P1, P2, P3 (record/sense.py)."""
+    """How the controller's sensing turns the contact set into P1, P2, P3 (record/sense.py;
+    the choices `climb.strategy.GROUND_POINTS`)."""
 
     ground_points: str = "support_hull"
     """"support_hull" (default): P1, P3 = P2's two neighbours on the support polygon, the
@@ -421,13 +440,13 @@ class SenseConfig:
     (Papadopoulos & Rey 1996, which the paper uses); if P2 lies inside the ground
     contacts' hull, the edge of that hull nearest to P2; fewer than two ground contacts:
     missing. "crawler_mean": the force-weighted mean of the ground contacts left / right
-    of the robot's x axis (the earlier choice; a lifted crawler removes its point)."""
+    of the robot's x axis (a lifted crawler removes its point; docs/sensing.md)."""
     contact_window: str = "control_period"
     """Which robot–ground contacts sensing sees: "control_period" (default) = every
     contact that carried force at any physics step since the last control step (the
     robot's contacts chatter at the physics rate: in a single step the ground contacts
     drop out often, see docs/sensing.md); "last_step" = only those of the last physics
-    step (the earlier behaviour). P2 always comes from the last physics step."""
+    step. P2 always comes from the last physics step."""
 
     def __post_init__(self) -> None:
         if self.ground_points not in GROUND_POINTS:
@@ -465,6 +484,11 @@ class StartConfig:
         _non_negative("start.release_s", self.release_s)
 
 
+#: Sections added after trial ids were in use (issue 16): `canonical_dict` keeps only their
+#: fields that differ from the default, and drops the section when none does.
+_HASHED_WHEN_CHANGED: dict[str, dict[str, Any]] = {"pybullet": dataclasses.asdict(PybulletConfig())}
+
+
 @dataclass(frozen=True)
 class TrialConfig:
     """One trial: every parameter of the world, the controller and the run."""
@@ -474,6 +498,7 @@ class TrialConfig:
     ground: GroundConfig = field(default_factory=GroundConfig)
     physics: PhysicsConfig = field(default_factory=PhysicsConfig)
     mujoco: MujocoConfig = field(default_factory=MujocoConfig)
+    pybullet: PybulletConfig = field(default_factory=PybulletConfig)
     control: ControlConfig = field(default_factory=ControlConfig)
     sense: SenseConfig = field(default_factory=SenseConfig)
     start: StartConfig = field(default_factory=StartConfig)
@@ -543,6 +568,12 @@ class TrialConfig:
         for key in ("slope_deg", "yaw_deg"):
             if d["ground"][key] == 0.0:
                 del d["ground"][key]
+        for section, defaults in _HASHED_WHEN_CHANGED.items():
+            changed = {k: v for k, v in d[section].items() if v != defaults[k]}
+            if changed:
+                d[section] = changed
+            else:
+                del d[section]
         return d
 
     def canonical_json(self) -> str:
@@ -557,17 +588,13 @@ class TrialConfig:
     def file_stem(self) -> str:
         strategy = self.control.strategy
         if ":" in strategy or "/" in strategy:  # a reference: its short label
-            from climb.strategy import strategy_label
-
             strategy = strategy_label(strategy)
         return f"{strategy}_y{self.start.y0_m:+.4f}_s{self.seed}_{self.trial_id}"
 
     @classmethod
     def from_dict(cls, data: dict[str, Any], source: str = "config") -> "TrialConfig":
         """Build from nested dicts (TOML layout); unknown keys and wrong types are errors."""
-        from climb.config.loading import _build
-
-        return _build(cls, data, prefix="", source=source)
+        return build(cls, data, prefix="", source=source)
 
     def with_overrides(self, overrides: dict[str, Any], source: str = "override") -> "TrialConfig":
         """Return a copy with dotted-path fields replaced (``{"start.y0_m": -0.1}``)."""
@@ -587,10 +614,8 @@ class TrialConfig:
                     node = node[part]
                     continue
                 if not isinstance(node, dict) or part not in node:
-                    from climb.config.loading import field_paths
-
                     raise ConfigError(f"{source}: unknown config field {path!r} "
-                                      f"(fields: {', '.join(field_paths())})")
+                                      f"(fields: {', '.join(dotted_paths(TrialConfig))})")
                 if i == len(parts) - 1:
                     if isinstance(node[part], (dict, list, tuple)):
                         raise ConfigError(f"{source}: {path!r} is a section, not a field")

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import pytest
 
-from climb.sweep.paper import paper_experiment
+from climb.sweep.experiment import paper_experiment
 
 PAPER_GRID_STEMS = (
     "baseline_y+0.0000_s0_37b876398680", "baseline_y+0.0000_s1_6f412c4771b7", "baseline_y+0.0000_s2_025a097dceeb",
