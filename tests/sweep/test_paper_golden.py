@@ -34,8 +34,8 @@ PAPER_GRID_STEMS = (
     "fa_y-0.1425_s0_859e204747c1", "fa_y-0.1425_s1_c3cb9fd32d1f", "fa_y-0.1425_s2_7b03764be99f",
 )
 
-#: A few short real trials of the grid and their outcome (outcome, failure mode), pybullet,
-#: recorded at commit a0cb912 (docs/results.md, "carried_back").
+#: A few short real trials of the grid and their outcome (outcome, failure mode), pybullet:
+#: the same at commit a0cb912 and after issue 16's belt contacts (de3458e).
 GOLDEN_OUTCOMES = {
     "baseline_y-0.1425_s0_08f899ab2311": ("climbed", None),
     "baseline_y-0.0025_s1_2cf32686da57": ("carried_back", None),
