@@ -1,23 +1,35 @@
 """The `climb` command: a thin layer over the packages' functions.
 
 Each package contributes its subcommands through an ``add_parser(subparsers)`` function
-(record/cli.py, analyze/cli.py, replay/cli.py, sweep/cli.py, climb/doctor.py) that sets
-``func`` on its parser; `main` dispatches, turns every `ClimbError` into one line on
+that sets ``func`` on its parser, registered in the entry point group ``climb.commands``
+(pyproject.toml: record, analyze, replay, sweep, doctor), so this ground-floor module
+names no package above it; `main` dispatches, turns every `ClimbError` into one line on
 stderr (exit 2) and Ctrl-C into exit 130, never a traceback for an expected mistake.
 """
 
 from __future__ import annotations
 
 import argparse
-import importlib
 import sys
+from importlib.metadata import entry_points
 from pathlib import Path
 
 from climb import __version__
 from climb.errors import ClimbError
 
-#: Modules that provide subcommands, in the order `climb --help` lists them.
-SUBCOMMAND_MODULES = ("climb.record.cli", "climb.analyze.cli", "climb.replay.cli", "climb.sweep.cli", "climb.doctor")
+#: The entry point group of the subcommands (name -> ``module:add_parser``).
+COMMAND_GROUP = "climb.commands"
+#: The order `climb --help` lists them in (others follow, sorted).
+COMMAND_ORDER = ("record", "analyze", "replay", "sweep", "doctor")
+
+
+def command_entry_points() -> list:
+    """The registered subcommand entry points, once per name, in `COMMAND_ORDER`."""
+    found: dict[str, object] = {}
+    for ep in entry_points(group=COMMAND_GROUP):
+        found.setdefault(ep.name, ep)
+    rank = {n: i for i, n in enumerate(COMMAND_ORDER)}
+    return [found[n] for n in sorted(found, key=lambda n: (rank.get(n, len(rank)), n))]
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -27,8 +39,12 @@ def build_parser() -> argparse.ArgumentParser:
                     "analyse folders of recordings, replay one trial in rerun.")
     parser.add_argument("--version", action="version", version=f"climb {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    for name in SUBCOMMAND_MODULES:
-        importlib.import_module(name).add_parser(sub)
+    commands = command_entry_points()
+    if not commands:
+        raise ClimbError(f"no subcommands are registered (entry point group {COMMAND_GROUP}): "
+                         "reinstall climb (make install, or pip install -e .)")
+    for ep in commands:
+        ep.load()(sub)
     return parser
 
 
@@ -68,7 +84,11 @@ def check_outputs(args: argparse.Namespace) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
+    try:
+        parser = build_parser()
+    except ClimbError as exc:
+        print(f"climb: error: {exc}", file=sys.stderr)
+        return 2
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
         parser.print_help()
