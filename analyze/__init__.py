@@ -23,5 +23,6 @@ _HOME = {
     "ClassifyConfig": "climb.analyze.classify",
     "wilson_interval": "climb.analyze.stats",
 }
-__all__ = sorted(_HOME)
+__all__ = ["ClassifyConfig", "Section", "analyze_paths", "analyze_recording",
+           "wilson_interval", "write_report"]
 __getattr__, __dir__ = lazy_exports(__name__, _HOME)

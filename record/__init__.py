@@ -15,5 +15,5 @@ _HOME = {
     "RawContact": "climb.record.sense",
     "TrialRecorder": "climb.record.recorder",
 }
-__all__ = sorted(_HOME)
+__all__ = ["Engine", "RawContact", "TrialRecorder", "make_world", "observe", "run_trial"]
 __getattr__, __dir__ = lazy_exports(__name__, _HOME)

@@ -15,5 +15,6 @@ _HOME = {
     "ReplayOptions": "climb.replay.rerun_io",
     "LiveView": "climb.replay.live",
 }
-__all__ = sorted(_HOME)
+__all__ = ["LiveView", "ReplayData", "ReplayOptions", "build_blueprint", "load_replay",
+           "log_replay", "write_rrd"]
 __getattr__, __dir__ = lazy_exports(__name__, _HOME)

@@ -17,5 +17,6 @@ _HOME = {
     "analyze_sweep": "climb.sweep.analysis",
     "analyze_paper": "climb.sweep.analysis",
 }
-__all__ = sorted(_HOME)
+__all__ = ["Experiment", "LocalBackend", "RayBackend", "analyze_paper", "analyze_sweep",
+           "load_experiment", "paper_experiment", "run_sweep"]
 __getattr__, __dir__ = lazy_exports(__name__, _HOME)

@@ -139,3 +139,4 @@ def test_bad_commands(cmd, needle):
 def test_good_commands_pass_and_are_normalised():
     assert check_command(Command(2, -3.0, 3, "ok"), "m", 0.0, 3.0) == Command(2, -3.0, 3.0, "ok")
     assert check_command(Command(0, 3.0 * (1 + 1e-12), 0.0, "ok"), "m", 0.0, 3.0).motion == 0
+
