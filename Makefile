@@ -5,7 +5,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 CLIMB  := $(VENV)/bin/climb
 
-.PHONY: install demo test test-fast bench clean
+.PHONY: install demo lint test test-fast bench clean
 
 install: $(VENV)/.installed
 
@@ -18,10 +18,15 @@ $(VENV)/.installed: pyproject.toml
 demo: install
 	$(CLIMB) paper --out data/paper
 
-test: install
+# Lint and type checks first (pyproject.toml: [tool.ruff], [tool.mypy]); any failure stops.
+lint: install
+	$(PY) -m ruff check
+	$(PY) -m mypy
+
+test: lint
 	$(PY) -m pytest -q
 
-test-fast: install
+test-fast: lint
 	$(PY) -m pytest -q -m "not slow and not browser"
 
 bench: install

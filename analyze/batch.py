@@ -1,6 +1,6 @@
 """Many recordings -> one polars DataFrame (one row per file), on a process pool.
 
-    >>> from analyze.batch import analyze_paths, find_trials
+    >>> from climb.analyze.batch import analyze_paths, find_trials
     >>> found = find_trials([Path("data/runs")])
     >>> trials = analyze_paths(found.files, workers=4)
 
@@ -17,9 +17,12 @@ from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from multiprocessing import get_context
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from climb.errors import AnalyzeError
+
+if TYPE_CHECKING:
+    import polars
 
 PART_SUFFIX = ".mcap.part"
 #: Below this many files a pool's start-up (each worker imports polars) costs more than
@@ -73,7 +76,7 @@ def default_workers() -> int:
     return os.cpu_count() or 1
 
 
-def analyze_paths(paths: list[Path], workers: int | None = None) -> "polars.DataFrame":  # noqa: F821
+def analyze_paths(paths: list[Path], workers: int | None = None) -> polars.DataFrame:
     """Analyse every file in `paths` (folders are expanded with `find_trials`); one row
     per file, columns `analyze.metrics.COLUMNS` then the config's dotted paths.
 
@@ -81,10 +84,6 @@ def analyze_paths(paths: list[Path], workers: int | None = None) -> "polars.Data
     `POOL_MIN_FILES` files always run in this process). Rows come back in
     the order of the files. Never raises for a bad recording (see the row's status).
     """
-    import polars as pl
-
-    from climb.analyze.metrics import COLUMNS
-
     files = [str(f) for f in find_trials([Path(p) for p in paths]).files]
     n_workers = default_workers() if workers is None else int(workers)
     if n_workers < 1:
@@ -100,7 +99,7 @@ def analyze_paths(paths: list[Path], workers: int | None = None) -> "polars.Data
     return rows_to_frame(rows)
 
 
-def rows_to_frame(rows: list[dict[str, Any]]) -> "polars.DataFrame":  # noqa: F821
+def rows_to_frame(rows: list[dict[str, Any]]) -> polars.DataFrame:
     """Rows (dicts keyed by COLUMNS) -> DataFrame with the fixed schema, column-wise."""
     import polars as pl
 

@@ -88,9 +88,10 @@ def engine_tables(trials: pl.DataFrame, experiment: SweptDesign) -> list[tuple[s
                    header, rows))
     base = slices[0][2]
     # 2. per offset at base
-    cells = _rate_cells(base, [STRATEGY, Y0], engines)
+    by_offset = _rate_cells(base, [STRATEGY, Y0], engines)
     header = ["strategy", "y0 (m)", *engines]
-    rows = [[k[0], f"{k[1]:+.4f}", *(cells[k].get(e, "–") for e in engines)] for k in sorted(cells)]
+    rows = [[k[0], f"{k[1]:+.4f}", *(by_offset[k].get(e, "–") for e in engines)]
+            for k in sorted(by_offset)]
     tables.append(("Per offset (base config)", "Climbed / trials per initial offset y0.", header, rows))
     # 3. time to climb
     b = with_success(base)

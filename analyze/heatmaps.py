@@ -141,9 +141,12 @@ def _halves_table(maps: list[HeatMap]) -> tuple[list[str], list[list[str]]]:
     head = ["parameter = value", "baseline: offsets climbed", "fa: offsets climbed",
             "baseline half holds (climbed at <= 1/3 of offsets)", "fa half holds (all offsets)"]
     rows = []
+    def cnt(k: int | None, offsets: int) -> str:
+        return "–" if k is None else f"{k}/{offsets}"
+
     for r in fig9_halves(maps):
-        cnt = (lambda k: "–" if k is None else f"{k}/{r['offsets']}")
-        rows.append([f"{r['field']} = {fmt_value(r['value'])}", cnt(r["baseline"]), cnt(r["fa"]),
+        rows.append([f"{r['field']} = {fmt_value(r['value'])}", cnt(r["baseline"], r["offsets"]),
+                     cnt(r["fa"], r["offsets"]),
                      yes(r["baseline_half"]), yes(r["fa_half"])])
     return head, rows
 

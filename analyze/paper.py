@@ -272,13 +272,13 @@ def agreement_rows(trials: pl.DataFrame, fig11_rows: Sequence[dict[str, Any]] = 
     out.append({"item": "Fig. 9, without the strategy (baseline)",
                 "paper": "slid at 6 of 9 offsets (which six: not in the text)", "ours": ours,
                 "verdict": verdict})
-    failed = trials.filter((pl.col("strategy") == "baseline")
-                           & pl.col("outcome").is_in(["slid", "tipped"]))
-    if failed.height:
-        reached = int(failed.get_column("t_enter_d1_d2_s").is_not_null().sum())
+    failures = trials.filter((pl.col("strategy") == "baseline")
+                             & pl.col("outcome").is_in(["slid", "tipped"]))
+    if failures.height:
+        reached = int(failures.get_column("t_enter_d1_d2_s").is_not_null().sum())
         out.append({"item": "Fig. 9, baseline failures",
                     "paper": "the sphere never reached the climbable region (D1 ∩ D2)",
-                    "ours": f"P2 reached D1 ∩ D2 in {reached} of {failed.height} failed "
+                    "ours": f"P2 reached D1 ∩ D2 in {reached} of {failures.height} failed "
                             "baseline trial(s)",
                     "verdict": "agrees" if reached == 0 else "disagrees"})
     out.extend(_fig11_agreement(fig11_rows, tolerance_s))

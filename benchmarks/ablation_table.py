@@ -5,7 +5,7 @@ difference switched on its own, what it changes in the mechanism and in the clim
 
 Reads the sweep's ``trials.parquet`` (analyze/ columns with analyze.motions' per-trial
 ``m{k}_*`` columns). For every one-at-a-time setting of the experiment
-(`sweep.engines.parameter_slices`: one field changed, the others at the base config) and
+(`analyze.engine_tables.parameter_slices`: one field changed, the others at the base config) and
 every engine that ran it, one row:
 
 - climb rate per strategy, climbed / trials, and the change against the same engine's base
@@ -39,9 +39,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from climb.analyze.motions import motions_table  # noqa: E402
 from climb.record.validation import flat_drive  # noqa: E402
-from climb.sweep.engines import ENGINE, parameter_slices  # noqa: E402
+from climb.analyze.engine_tables import ENGINE, parameter_slices  # noqa: E402
 from climb.sweep.experiment import load_experiment  # noqa: E402
-from climb.sweep.tables import markdown_table, with_success  # noqa: E402
+from climb.analyze.tables import markdown_table, with_success  # noqa: E402
 
 STRATEGIES = ("baseline", "fa")
 

@@ -36,7 +36,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from climb.config import TrialConfig  # noqa: E402
 from climb.strategy import load_strategy  # noqa: E402
-from climb.trialfile import TrialWriter, read_trial  # noqa: E402
+from climb.trialfile import read_trial  # noqa: E402
 from climb.record.recorder import TrialRecorder, prestart  # noqa: E402
 from climb.record.runner import _loop, control_substeps  # noqa: E402
 from climb.record.scene import draw_perturbation, settle  # noqa: E402

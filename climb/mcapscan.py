@@ -341,7 +341,7 @@ class _Scanner:
                 if crc and zlib.crc32(raw) != crc:
                     raise _Bad("chunk CRC mismatch (the data was altered)")
                 self.messages_in(raw, where)
-            except _Bad as exc:
+            except _Bad:
                 s.chunks_damaged += 1
                 raise
         elif op == OP_MESSAGE:

@@ -8,7 +8,6 @@ Nothing here touches rerun, files or a viewer; `replay.rerun_io` logs the result
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass, field
 from typing import Any

@@ -16,7 +16,7 @@ from __future__ import annotations
 import sys
 import time
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from climb.trialfile import TopicData, TrialRecording
 from climb.replay.columns import LogEntry, replay_data
@@ -26,11 +26,14 @@ from climb.schemas.messages import TOPICS
 BATCH_S = 0.2
 
 
+if TYPE_CHECKING:
+    from climb.replay.rerun_io import LiveStream
+
 class LiveView:
     def __init__(self, target: dict[str, Any]) -> None:
         self.target = target
         self.failed = False
-        self._stream = None
+        self._stream: LiveStream | None = None
         self._meta: dict[str, dict[str, str]] = {}
         self._attach: dict[str, bytes] = {}
         self._batch: dict[str, TopicData] = {}

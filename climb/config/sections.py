@@ -29,8 +29,7 @@ import hashlib
 import json
 import math
 from dataclasses import dataclass, field, fields
-from pathlib import Path
-from typing import Any, get_type_hints
+from typing import Any
 
 from climb.config.fields import build, dotted_paths
 from climb.errors import ConfigError, StrategyError

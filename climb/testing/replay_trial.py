@@ -11,7 +11,6 @@ variable-length rows and nulls is exercised.
 from __future__ import annotations
 
 import json
-import math
 from pathlib import Path
 
 from climb.config import TrialConfig

@@ -13,7 +13,7 @@ import pytest
 
 from climb.config import ObstacleConfig, TrialConfig, load_config
 from climb.errors import ConfigError
-from climb.geometry import ground_quat, quat_mul, quat_rotate
+from climb.geometry import ground_quat, quat_rotate
 from climb.stability import force_angle
 from climb.record import messages_out as mo
 from climb.record.sense import RawContact, observe
