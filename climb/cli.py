@@ -2,7 +2,7 @@
 
 Each package contributes its subcommands through an ``add_parser(subparsers)`` function
 that sets ``func`` on its parser, registered in the entry point group ``climb.commands``
-(pyproject.toml: record, analyze, replay, sweep, doctor), so this ground-floor module
+(pyproject.toml: record, analyze, replay, sweep, doctor, ros2), so this ground-floor module
 names no package above it; `main` dispatches, turns every `ClimbError` into one line on
 stderr (exit 2) and Ctrl-C into exit 130, never a traceback for an expected mistake.
 """
@@ -20,7 +20,7 @@ from climb.errors import ClimbError
 #: The entry point group of the subcommands (name -> ``module:add_parser``).
 COMMAND_GROUP = "climb.commands"
 #: The order `climb --help` lists them in (others follow, sorted).
-COMMAND_ORDER = ("record", "analyze", "replay", "sweep", "doctor")
+COMMAND_ORDER = ("record", "analyze", "replay", "sweep", "doctor", "ros2")
 
 
 def command_entry_points() -> list:
@@ -58,6 +58,7 @@ OUTPUTS: dict[str, dict[str, str]] = {
     "analyze": {"out": "folder"},
     "replay": {"save": "file"},
     "doctor": {"out": "any"},
+    "export": {"ros2": "folder"},
 }
 
 

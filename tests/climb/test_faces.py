@@ -8,7 +8,8 @@ import sys
 import pytest
 
 
-@pytest.mark.parametrize("package", ["climb.record", "climb.analyze", "climb.replay", "climb.sweep"])
+@pytest.mark.parametrize("package", ["climb.record", "climb.analyze", "climb.replay", "climb.sweep",
+                                     "climb.ros2"])
 def test_each_package_face_names_what_it_hands_on(package):
     mod = importlib.import_module(package)
     assert set(mod.__all__) == set(mod._HOME)
