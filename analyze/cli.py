@@ -13,6 +13,9 @@ import argparse
 import sys
 from pathlib import Path
 
+from climb.cli import clean
+from climb.formats import format_of, selected_by
+
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("analyze", help="classify recorded trials, write trials table and report",
@@ -34,28 +37,21 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
-def clean(text: str) -> str:
-    """Make file-derived text safe for a terminal: control characters become \\xNN."""
-    return "".join(c if c in "\n\t" or (ord(c) >= 0x20 and ord(c) != 0x7F) else f"\\x{ord(c):02x}"
-                   for c in text)
-
-
 def run(args: argparse.Namespace) -> int:
     from climb.errors import AnalyzeError
 
-    if getattr(args, "ros2_map", None) is not None:  # ROS 2 bags: climb.ros2 does the reading
-        from climb.ros2.cli import analyze as analyze_bags
-        return analyze_bags(args)
+    foreign = selected_by(args)
+    if foreign is not None:  # e.g. ROS 2 bags: their package (climb.ros2) does the reading
+        return foreign.analyze(args)
     from climb.analyze.batch import analyze_paths, find_trials
     from climb.analyze.metrics import metrics_text
     from climb.analyze.report import summary_table_text, write_report
 
-    from climb.ros2.bag import is_bag
-
-    bags = [p for p in args.paths if is_bag(p)]
-    if bags:
-        raise AnalyzeError(f"{bags[0]}: a ROS 2 bag; analyse it through a map file: "
-                           f"climb analyze {bags[0]} --ros2-map MAP.toml (docs/ros2.md)")
+    for p in args.paths:
+        fmt = format_of(p)
+        if fmt is not None:
+            raise AnalyzeError(f"{p}: {fmt.label}; analyse it through a map file: "
+                               f"climb analyze {p} {fmt.flag} MAP.toml ({fmt.doc})")
     found = find_trials(args.paths)
     if found.partial:
         print(f"note: skipped {len(found.partial)} unfinished *.mcap.part file(s) (a recorder "

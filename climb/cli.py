@@ -23,6 +23,12 @@ COMMAND_GROUP = "climb.commands"
 COMMAND_ORDER = ("record", "analyze", "replay", "sweep", "doctor", "ros2")
 
 
+def clean(text: str) -> str:
+    """Make file-derived text safe for a terminal: control characters become \\xNN."""
+    return "".join(c if c in "\n\t" or (ord(c) >= 0x20 and ord(c) != 0x7F) else f"\\x{ord(c):02x}"
+                   for c in text)
+
+
 def command_entry_points() -> list:
     """The registered subcommand entry points, once per name, in `COMMAND_ORDER`."""
     found: dict[str, object] = {}

@@ -328,23 +328,28 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _main(args: argparse.Namespace) -> int:
-    from climb.ros2.bag import is_bag
+    from climb.formats import format_of, formats
 
-    from climb.ros2.bag import find_bags
-
-    bags = [p for p in args.paths if is_bag(p)]  # ROS 2 bags: climb.ros2 reports on them
-    paths = [p for p in args.paths if p not in bags]
-    for p in list(paths):  # and on the bag folders inside folders (expand_paths skips their files)
+    handed: dict[str, list[str]] = {}  # other formats (climb.formats, e.g. ROS 2 bags) report on theirs
+    paths = []
+    for p in args.paths:
+        fmt = format_of(p)
+        if fmt is None:
+            paths.append(p)
+        else:
+            handed.setdefault(fmt.name, []).append(p)
+    for p in list(paths):  # and on their folders inside folders (expand_paths skips their files)
         if Path(p).is_dir():
-            inside = [str(b) for b in find_bags([p]) if b.is_dir()]
-            bags.extend(inside)
-            if inside and expand_paths([p]) == [Path(p)]:  # bags only: no climb recording there
+            inside = {f.name: f.find_in(p) for f in formats()}
+            for name, found in inside.items():
+                handed.setdefault(name, []).extend(found)
+            if any(inside.values()) and expand_paths([p]) == [Path(p)]:  # none of ours there
                 paths.remove(p)
     try:
         code = 0
-        if bags:
-            from climb.ros2.cli import doctor as doctor_bags
-            code = doctor_bags(bags, getattr(args, "ros2_map", None))
+        for fmt in formats():
+            if handed.get(fmt.name):
+                code = max(code, fmt.doctor(handed[fmt.name], getattr(args, fmt.map_option, None)))
         if paths:
             code = max(code, run(paths, recover=args.recover, out=args.out, validate=args.validate))
         return code

@@ -21,6 +21,7 @@ import time
 from pathlib import Path
 
 from climb.errors import ReplayError
+from climb.formats import format_of, selected_by
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
@@ -61,11 +62,10 @@ def run(args: argparse.Namespace) -> int:
         raise ReplayError("no display (DISPLAY / WAYLAND_DISPLAY unset) for the native viewer: "
                           "use --serve (web viewer on 127.0.0.1) or --save OUT.rrd")
     t0 = time.perf_counter()
-    from climb.ros2.bag import is_bag
-
-    if getattr(args, "ros2_map", None) is not None or is_bag(args.mcap):  # a ROS 2 bag
-        from climb.ros2.cli import replay_data
-        data = replay_data(args.mcap, args.ros2_map, with_analysis=not args.no_analysis)
+    foreign = selected_by(args) or format_of(args.mcap)
+    if foreign is not None:  # e.g. a ROS 2 bag: its package (climb.ros2) reads it
+        data = foreign.replay_data(args.mcap, getattr(args, foreign.map_option, None),
+                                   with_analysis=not args.no_analysis)
     else:
         data = load_replay(args.mcap, with_analysis=not args.no_analysis)
     for note in data.notes:

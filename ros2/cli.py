@@ -1,5 +1,6 @@
 """The command line for ROS 2 bags: ``climb export``, and what ``climb analyze``,
-``climb replay`` and ``climb doctor`` hand over to here when given a bag or a map.
+``climb replay`` and ``climb doctor`` hand over to here when given a bag or a map (this
+module registers ROS 2 bags as a `climb.formats.ForeignFormat` when it is imported).
 
     climb export data/samples/fa_y-0.1425_s1_2cdfb0bbb40b.mcap --ros2 out_bag/
     climb analyze out_bag/ --ros2-map out_bag/climb_map.toml --out data/real
@@ -13,7 +14,9 @@ import argparse
 import sys
 from pathlib import Path
 
+from climb.cli import clean
 from climb.errors import Ros2Error
+from climb.formats import ForeignFormat, register_format
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -42,7 +45,6 @@ def run_export(args: argparse.Namespace) -> int:
 
 def analyze(args: argparse.Namespace) -> int:
     """`climb analyze BAG... --ros2-map MAP [--out DIR]`."""
-    from climb.analyze.cli import clean
     from climb.analyze.metrics import metrics_text
     from climb.analyze.report import summary_table_text
     from climb.ros2.analysis import analyze_bags, write_bag_report
@@ -79,7 +81,6 @@ def replay_data(path: Path, map_path: Path | None, *, with_analysis: bool):
 
 def doctor(paths: list[str], map_path: str | None) -> int:
     """`climb doctor BAG... [--ros2-map MAP]`: topics, types, counts, rates; the map's topics."""
-    from climb.analyze.cli import clean
     from climb.ros2.analysis import doctor_text
     from climb.ros2.bagmap import load_map
 
@@ -93,3 +94,20 @@ def doctor(paths: list[str], map_path: str | None) -> int:
         print(clean(text))
         ok = ok and good
     return 0 if ok else 1
+
+
+def _is_bag(path: str | Path) -> bool:
+    from climb.ros2.bag import is_bag
+
+    return is_bag(path)
+
+
+def _bag_folders(path: str | Path) -> list[str]:
+    from climb.ros2.bag import find_bags
+
+    return [str(b) for b in find_bags([path]) if b.is_dir()]
+
+
+register_format(ForeignFormat(
+    name="ros2", label="a ROS 2 bag", doc="docs/ros2.md", map_option="ros2_map",
+    claims=_is_bag, find_in=_bag_folders, analyze=analyze, replay_data=replay_data, doctor=doctor))
