@@ -33,5 +33,6 @@ _HOME = {
     "export_recording": "climb.ros2.export",
     "export_paths": "climb.ros2.export",
 }
-__all__ = sorted(_HOME)
+__all__ = ["BagMap", "analyze_bags", "bag_info", "export_paths", "export_recording", "is_bag",
+           "load_bag", "load_map"]
 __getattr__, __dir__ = lazy_exports(__name__, _HOME)
