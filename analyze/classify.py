@@ -242,7 +242,7 @@ def _in_ground_frame(slope_deg: float, robot_xyz: np.ndarray, q: np.ndarray,
     if not slope_deg:
         return robot_xyz, q, obstacles
     g = np.tile(ground_quat(slope_deg), (len(q), 1))
-    g_inv = np.asarray(quat_conj(_cols(g))).T
+    g_inv: np.ndarray = np.asarray(quat_conj(_cols(g))).T
     obstacles = [ObstacleTrack(o.body, o.shape, o.size_m, rotate_inverse(g, o.xyz),
                                quat_mul_rows(g_inv, normalised(o.q)), o.final_load_n) for o in obstacles]
     return rotate_inverse(g, robot_xyz), quat_mul_rows(g_inv, q), obstacles

@@ -27,7 +27,9 @@ def _state(x, y=0.0, body="sphere", size=(0.1, 0.1, 0.1)):
 
 def test_tipped_over_beyond_sixty_degrees_from_the_ground_normal():
     end = EndCondition(TrialConfig(), PERIOD_S)
-    roll = lambda deg: (math.sin(math.radians(deg) / 2), 0.0, 0.0, math.cos(math.radians(deg) / 2))
+    def roll(deg):
+        return (math.sin(math.radians(deg) / 2), 0.0, 0.0, math.cos(math.radians(deg) / 2))
+
     assert end.check(_obs(roll(59.0)), roll(59.0), [_state(0.2)]) is None
     assert end.check(_obs(roll(61.0)), roll(61.0), [_state(0.2)]) == "tipped_over"
 
