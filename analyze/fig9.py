@@ -9,6 +9,7 @@ Pure: a counts DataFrame in, PNG bytes out.
 from __future__ import annotations
 
 import io
+from typing import Any
 
 import matplotlib
 
@@ -58,7 +59,7 @@ def fig9_png(counts: pl.DataFrame, *, paper: bool) -> bytes:
                              squeeze=False, sharex="col",
                              gridspec_kw={"width_ratios": [5, 1]} if side else None)
     width = 0.38 if paper else 0.7
-    handles: dict[str, object] = {}
+    handles: dict[str, Any] = {}
     for row, strat in enumerate(strategies):
         ax = axes[row][0]
         colour = colours[strat]

@@ -71,8 +71,13 @@ def _ci_rows(df: pl.DataFrame) -> list[dict[str, Any]]:
     return rows
 
 
-COUNT_COLUMNS = ("strategy", "y0_m", "n_files", "climbed", "slid", "tipped", "undecided",
+COUNT_COLUMNS = ("strategy", "y0_m", "n_files", "climbed", "carried_back", "slid", "tipped", "undecided",
                  "not_ok", "climbed rate (95 % CI)")
+OUTCOMES_NOTE = ("Outcomes are climb analyze's classification of the recorded poses "
+                 "(analyze/classify.py). carried_back: the sphere ended behind the robot only "
+                 "because the robot rode it backward, ending more than carried_back_m (0.1 m) "
+                 "behind its start: not a "
+                 "climb. Undecided: a recording that ended early without a decision.")
 
 
 MOTIONS_NOTE = ("Per strategy and commanded motion (0 = S undefined, Fig. 7 has no branch: both "
@@ -248,7 +253,7 @@ def _summary_md(c: dict[str, Any]) -> str:
     if c["paper_grid"]:
         parts += fig9
     parts += [FRONT_MARK, "",
-              "## Outcomes per strategy", "", _md_table(c["totals"], tot_cols), "",
+              "## Outcomes per strategy", "", OUTCOMES_NOTE, "", _md_table(c["totals"], tot_cols), "",
               f"## {_offset_heading(c)}", "", _md_table(c["counts"], COUNT_COLUMNS), ""]
     if c["fm"]:
         parts += ["## How the slid trials failed", "",
@@ -314,7 +319,8 @@ def _report_html(c: dict[str, Any], figs: dict[str, bytes]) -> str:
     if c["paper_grid"]:
         parts += fig9
     parts += [FRONT_MARK,
-              "<h2>Outcomes per strategy</h2>", _html_table(c["totals"], tot_cols),
+              "<h2>Outcomes per strategy</h2>", f"<p>{esc(OUTCOMES_NOTE)}</p>",
+              _html_table(c["totals"], tot_cols),
               f"<h2>{esc(_offset_heading(c))}</h2>", _html_table(c["counts"], COUNT_COLUMNS)]
     if c["fm"]:
         parts += ["<h2>How the slid trials failed</h2>",

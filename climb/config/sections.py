@@ -29,10 +29,9 @@ import hashlib
 import json
 import math
 from dataclasses import dataclass, field, fields
-from pathlib import Path
-from typing import Any, get_type_hints
+from typing import Any
 
-from climb.config.fields import build, dotted_paths
+from climb.config.fields import build
 from climb.errors import ConfigError, StrategyError
 from climb.strategy import BUILTIN, GROUND_POINTS, check_name, strategy_label
 
