@@ -3,7 +3,8 @@
 Each package contributes its subcommands through an ``add_parser(subparsers)`` function
 (record/cli.py, analyze/cli.py, replay/cli.py, sweep/cli.py, climb/doctor.py) that sets
 ``func`` on its parser; `main` dispatches, turns every `ClimbError` into one line on
-stderr (exit 2) and Ctrl-C into exit 130, never a traceback for an expected mistake.
+stderr (exit 2), Ctrl-C into exit 130 and SIGTERM (handled as Ctrl-C is) into exit 143,
+never a traceback for an expected mistake.
 """
 
 from __future__ import annotations
@@ -73,7 +74,20 @@ def check_outputs(args: argparse.Namespace) -> None:
                 break
 
 
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised where Ctrl-C would be: the command stops the same way (a sweep
+    stops its workers, a recording is finished as ``interrupted``), then exits 143."""
+
+
+def _on_sigterm(signum, frame) -> None:
+    raise Terminated()
+
+
 def main(argv: list[str] | None = None) -> int:
+    import signal
+
+    if signal.getsignal(signal.SIGTERM) is signal.SIG_DFL:
+        signal.signal(signal.SIGTERM, _on_sigterm)
     parser = build_parser()
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
@@ -85,9 +99,9 @@ def main(argv: list[str] | None = None) -> int:
     except ClimbError as exc:
         print(f"climb {args.command}: error: {exc}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as exc:
         print(f"climb {args.command}: interrupted", file=sys.stderr)
-        return 130
+        return 143 if isinstance(exc, Terminated) else 130
     return int(code or 0)
 
 

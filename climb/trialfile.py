@@ -53,18 +53,25 @@ class TrialWriter:
     """
 
     def __init__(self, path: str | Path, *, flush_interval_s: float = 1.0,
-                 chunk_size: int = 512 * 1024) -> None:
+                 chunk_size: int = 512 * 1024, lock: bool = True) -> None:
         from mcap.writer import CompressionType, Writer
+
+        from climb.locks import PartLock
 
         if not flush_interval_s > 0:
             raise TrialFileError(f"{path}: flush_interval_s must be > 0, got {flush_interval_s}")
         self.path = Path(path)
         self.part_path = self.path.with_name(self.path.name + PART_SUFFIX)
         self.flush_interval_s = flush_interval_s
+        self._part_lock = None  # `lock=False`: the caller holds it (record/recorder.py)
         try:
             self.path.parent.mkdir(parents=True, exist_ok=True)
+            if lock:
+                self._part_lock = PartLock(self.part_path)
             self._fh: BinaryIO = open(self.part_path, "wb")
         except OSError as exc:
+            if self._part_lock is not None:
+                self._part_lock.release()
             raise TrialFileError(f"{self.part_path}: cannot create ({exc.strerror})") from exc
         self._writer = Writer(self._fh, chunk_size=chunk_size, compression=CompressionType.ZSTD,
                               enable_data_crcs=True)  # any altered byte is detected
@@ -175,14 +182,28 @@ class TrialWriter:
                 self._fh.flush()
                 os.fsync(self._fh.fileno())
             except OSError as exc:
-                self._fh.close()
+                try:
+                    self._fh.close()
+                except OSError:
+                    pass
                 self.closed = True
+                self._release_lock()
                 raise TrialFileError(f"{self.part_path}: cannot finish the recording "
                                      f"({exc.strerror or exc}); the .part file is kept") from exc
             self._fh.close()
             self.closed = True
-        os.replace(self.part_path, self.path)
+        from climb.locks import rename_no_replace
+
+        try:
+            rename_no_replace(self.part_path, self.path)
+        finally:
+            self._release_lock()
         return self.path
+
+    def _release_lock(self) -> None:
+        if self._part_lock is not None:
+            self._part_lock.release()
+            self._part_lock = None
 
     def abort(self) -> Path:
         """Finish the file but keep the ``.part`` name: the trial did not complete."""
@@ -196,6 +217,7 @@ class TrialWriter:
                 finally:
                     self._fh.close()
                     self.closed = True
+        self._release_lock()
         return self.part_path
 
     def __enter__(self) -> "TrialWriter":

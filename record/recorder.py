@@ -188,7 +188,9 @@ class _Writing:
         from climb.record import messages_out
 
         self.mo = messages_out
-        self.writer = TrialWriter(path, flush_interval_s=flush_interval_s, chunk_size=chunk_size)
+        # the simulation side (TrialRecorder) holds the trial's lock (climb/locks.py)
+        self.writer = TrialWriter(path, flush_interval_s=flush_interval_s, chunk_size=chunk_size,
+                                  lock=False)
         self.view = _open_view(view) if view else None
 
     def emit(self, topic: str, t_ns: int, obj: dict) -> None:
@@ -245,12 +247,14 @@ class TrialRecorder:
     `view`: ``None``, or a dict for `replay.live.LiveView` (``{"save": PATH}`` or
     ``{"url": URL}``): what is also streamed to rerun. `writer`: ``process`` or
     ``inline`` (default: the `WRITER_ENV` environment variable, else ``process``).
-    Messages, file and crash safety are the same in both modes.
+    Messages, file and crash safety are the same in both modes. `lock`: the trial's
+    `climb.locks.PartLock`, if the caller took it already (else it is taken here); the
+    recorder releases it once the file is renamed or left as a ``.part``.
     """
 
     def __init__(self, path: str | Path, *, flush_interval_s: float = 1.0,
                  chunk_size: int = 512 * 1024, view: dict[str, Any] | None = None,
-                 writer: str | None = None) -> None:
+                 writer: str | None = None, lock: Any = None) -> None:
         from climb.record.control import Command
         from climb.record.sense import Observation, RawContact
 
@@ -261,15 +265,24 @@ class TrialRecorder:
         self.part_path = self.path.with_name(self.path.name + PART_SUFFIX)
         if not flush_interval_s > 0:
             raise TrialFileError(f"{path}: flush_interval_s must be > 0, got {flush_interval_s}")
+        from climb.locks import PartLock
+
         try:
             self.path.parent.mkdir(parents=True, exist_ok=True)
-            os.close(os.open(self.part_path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644))
         except OSError as exc:
             raise TrialFileError(f"{self.part_path}: cannot create ({exc.strerror})") from exc
+        # this process holds the trial's lock until the file is renamed (climb/locks.py)
+        if lock is not None and lock.path != self.part_path:
+            raise TrialFileError(f"{self.part_path}: the lock given is for {lock.path}")
+        self._lock = lock if lock is not None else PartLock(self.part_path)
         self._count = 0
         self.closed = False
         if self.mode == "inline":
-            self._inline = _Writing(str(self.path), flush_interval_s, chunk_size, view)
+            try:
+                self._inline = _Writing(str(self.path), flush_interval_s, chunk_size, view)
+            except BaseException:
+                self._lock.release()
+                raise
             self.step = self._inline.step  # type: ignore[method-assign]  # no packing at all
             return
         self._inline = None
@@ -280,6 +293,7 @@ class TrialRecorder:
         try:
             self._child = _take_child()
         except OSError as exc:
+            self._lock.release()
             raise TrialFileError(f"{self.part_path}: cannot start the writer process "
                                  f"({exc.strerror or exc})") from exc
         spec = {"path": str(self.path), "flush_interval_s": flush_interval_s,
@@ -352,13 +366,24 @@ class TrialRecorder:
                                  f"({self._child.status().removeprefix('error ')})") from exc
 
     def _end(self, op: int) -> Path:
+        try:
+            return self._end_locked(op)
+        finally:
+            self._lock.release()  # after the rename: the finished file is never rewritten
+
+    def _end_locked(self, op: int) -> Path:
         if self.closed:
             return self.path if op == _CLOSE else self.part_path
         if self._inline is not None:
             self.closed = True
             return self._inline.end(close=op == _CLOSE)
         self._ops.append((op,))
-        self._send()
+        try:
+            self._send()
+        except TrialFileError:
+            if op == _CLOSE:
+                raise
+            return self.part_path
         self.closed = True
         status = self._child.status()
         if not status.startswith("ok "):

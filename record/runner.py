@@ -45,6 +45,7 @@ from climb.config import TrialConfig
 from climb.errors import RecordError, StrategyError
 from climb.strategy import LoadedStrategy, Strategy, check_command, load_strategy
 from climb.record import messages_out as mo
+from climb.record.provenance import model_sha256
 from climb.record.recorder import TrialRecorder
 from climb.record.recorder import prestart as prestart_writer
 from climb.geometry import ground_normal, quat_conj, quat_mul, quat_rotate, tilt_from_rad
@@ -133,6 +134,7 @@ def _trial_meta(cfg: TrialConfig, period_s: float, loaded: LoadedStrategy,
             "strategy": cfg.control.strategy, "strategy_reference": loaded.reference,
             "strategy_sha256": loaded.source_sha256, "y0_m": repr(cfg.start.y0_m),
             "schema_version": SCHEMA_VERSION, "climb_version": __version__,
+            "model_sha256": model_sha256(),
             "pybullet_version": version("pybullet"), "mcap_version": version("mcap"),
             "python_version": platform.python_version(), "physics_step_s": repr(cfg.physics.timestep_s),
             "control_rate_hz": repr(1.0 / period_s), "log_rate_hz": repr(1.0 / period_s)}
@@ -153,18 +155,32 @@ def run_trial(cfg: TrialConfig, out_dir: str | Path, *, should_stop: Callable[[]
     the ``trial`` metadata gets ``termination_reason = "error"`` and the message, and the
     file keeps its ``.part`` name (never a finished-looking recording); the error is raised.
     """
-    loaded = load_strategy(cfg.control.strategy)
-    controller = loaded.build(cfg)
     out = Path(out_dir) / f"{cfg.file_stem}.mcap"
+    loaded = load_strategy(cfg.control.strategy)
     n_sub = control_substeps(cfg)
+    lock = _claim(out)
+    try:
+        controller = loaded.build(cfg)
+    except BaseException:
+        lock.discard()
+        raise
     dt = cfg.physics.timestep_s
     period_s = n_sub * dt
     pert = draw_perturbation(cfg)
     wall0 = time.perf_counter()
     prestart_writer()  # the writer process starts while the world is built and settles
-    with make_world(cfg) as world:
-        settle(world, cfg, pert)
-        writer = TrialRecorder(out, view=view)
+    try:
+        world_cm = make_world(cfg)
+    except BaseException:
+        lock.discard()
+        raise
+    with world_cm as world:
+        try:
+            settle(world, cfg, pert)
+        except BaseException:
+            lock.discard()
+            raise
+        writer = TrialRecorder(out, view=view, lock=lock)
         try:
             reason, summary = _loop(world, cfg, writer, n_sub, period_s, pert, should_stop,
                                     loaded, controller)
@@ -178,6 +194,27 @@ def run_trial(cfg: TrialConfig, out_dir: str | Path, *, should_stop: Callable[[]
     meta.update(termination_reason=reason, wall_time_s=f"{time.perf_counter() - wall0:.3f}", **summary)
     writer.add_metadata("trial", meta)
     return writer.close()
+
+
+def _claim(out: Path):
+    """Take the trial's lock (climb/locks.py) before anything is built; refuse at once if
+    another process records this trial or its finished file is already there."""
+    from climb.locks import PartLock
+    from climb.trialfile import PART_SUFFIX
+
+    if out.exists():
+        raise RecordError(f"{out}: a recording of this trial (same trial id) is already there; "
+                          "it is kept: delete it to record the trial again, or choose another --out")
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise RecordError(f"{out.parent}: cannot create the output folder ({exc.strerror or exc})") from exc
+    lock = PartLock(out.with_name(out.name + PART_SUFFIX))
+    if out.exists():  # finished by another process between the check and the lock
+        lock.release()
+        raise RecordError(f"{out}: a recording of this trial (same trial id) was just finished "
+                          "by another process; it is kept")
+    return lock
 
 
 def _finalise_error(writer: TrialRecorder, cfg: TrialConfig, period_s: float,

@@ -17,6 +17,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from climb.procs import preexec_die_with_parent
 from climb.errors import ReplayError
 from climb.replay import rerun_io
 
@@ -73,7 +74,8 @@ class Server:
         try:
             self.proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=out,
                                          stderr=subprocess.STDOUT, env=_env(),
-                                         start_new_session=True)
+                                         start_new_session=True,
+                                         preexec_fn=preexec_die_with_parent())
         except OSError as exc:
             raise ReplayError(f"cannot start {cmd[0]}: {exc.strerror}") from exc
         finally:

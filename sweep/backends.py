@@ -5,7 +5,8 @@ trials finish, so the sweep runner, progress and analysis do not know which one 
 
 - `LocalBackend(workers)`: a ``spawn`` process pool, one trial per process at a time,
   single-threaded numerical libraries in each; the workers ignore SIGINT so that Ctrl-C
-  reaches only the sweep, which stops them.
+  (or SIGTERM, climb/cli.py) reaches only the sweep, which stops them, and die with the
+  sweep when it is killed (``PR_SET_PDEATHSIG``, climb/procs.py): no orphan keeps recording.
 - `RayBackend(address)`: one Ray task per trial (1 CPU each) on an existing cluster
   (``"auto"``, ``"HOST:PORT"``) or on the Ray instance this process already started.
   Each task records into a temporary folder on its node and returns the file's bytes,
@@ -59,8 +60,13 @@ class Backend(Protocol):
     def description(self) -> str: ...
 
 
-def _ignore_sigint() -> None:
+def _worker_init(parent_pid: int) -> None:
+    """Every pool worker: Ctrl-C reaches only the sweep (which stops the workers), and the
+    worker dies with the sweep even if that is SIGKILLed (climb/procs.py)."""
+    from climb.procs import die_with_parent
+
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    die_with_parent(parent_pid, signal.SIGKILL)
 
 
 #: One thread per library in each worker: the pool already uses every core, and idle
@@ -99,7 +105,8 @@ class LocalBackend:
             return
         ctx = multiprocessing.get_context("spawn")
         self._pool = ProcessPoolExecutor(max_workers=min(self.workers, len(jobs)),
-                                         mp_context=ctx, initializer=_ignore_sigint)
+                                         mp_context=ctx, initializer=_worker_init,
+                                         initargs=(os.getpid(),))
         try:
             env = dict(SINGLE_THREAD_ENV)
             if self.workers >= (os.cpu_count() or 1):  # every core runs a trial: a writer

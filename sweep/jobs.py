@@ -128,34 +128,75 @@ def run_job(cfg_json: str, out_dir: str, trial_fn: str = DEFAULT_TRIAL_FN) -> Tr
                        time.perf_counter() - t0)
 
 
-def trial_state(cfg: TrialConfig, out_dir: Path) -> str:
-    """``done`` (finished file of this trial id that ran its course), ``partial`` (.part,
-    a damaged or interrupted file present) or ``todo``."""
+def current_provenance(cfg: TrialConfig) -> dict[str, str]:
+    """What a new recording of `cfg` would carry: ``strategy_sha256`` (the strategy's
+    source file now) and ``model_sha256`` (climb's model code now, record/provenance.py)."""
+    from climb.record.provenance import model_sha256
+    from climb.strategy import load_strategy
+
+    try:
+        sha = load_strategy(cfg.control.strategy).source_sha256
+    except ClimbError:
+        sha = ""  # cannot be loaded now: the trial itself will say why
+    return {"strategy_sha256": sha, "model_sha256": model_sha256()}
+
+
+def stale_reason(meta: dict[str, str], now: dict[str, str]) -> str:
+    """Why a finished trial's recording would not be made by the code of today ('' if it
+    would): its strategy source or climb's model code differ from `now`
+    (`current_provenance`). A recording by climb's recorder (it names ``climb_version``)
+    without ``model_sha256`` predates the hash: its model code is unknown, so it is stale."""
+    old_sha = meta.get("strategy_sha256")
+    if old_sha is not None and now.get("strategy_sha256") and old_sha != now["strategy_sha256"]:
+        return "strategy source changed"
+    old_model = meta.get("model_sha256")
+    if old_model is None:
+        return "made before climb recorded its model code" if "climb_version" in meta else ""
+    if old_model != now.get("model_sha256"):
+        return "climb's model code changed"
+    return ""
+
+
+def trial_state(cfg: TrialConfig, out_dir: Path, now: dict[str, str] | None = None) -> str:
+    """``done`` (finished file of this trial id that ran its course), ``live`` (its
+    ``.part`` is locked by a live process: another climb is recording it now), ``partial``
+    (.part, a damaged or interrupted file present), ``stale:REASON`` (finished, but made by
+    another strategy source or model code, see `stale_reason`; only when `now` is given)
+    or ``todo``."""
+    from climb.locks import part_is_live
+
     path = out_dir / trial_file_name(cfg)
     part = path.with_name(path.name + PART_SUFFIX)
+    if part.exists() and part_is_live(part):
+        return "live"
     if path.exists():
         meta = finished_trial_meta(path) or {}
         if (meta.get("trial_id") == cfg.trial_id
                 and meta.get("termination_reason") not in INCOMPLETE_REASONS):
-            return "done"
+            why = stale_reason(meta, now) if now is not None else ""
+            return f"stale:{why}" if why else "done"
         return "partial"
     return "partial" if part.exists() else "todo"
 
 
-def clear_partial(cfg: TrialConfig, out_dir: Path) -> list[Path]:
+def clear_partial(cfg: TrialConfig, out_dir: Path, aside_suffix: str = ".invalid") -> list[Path]:
     """Remove the leftovers of an unfinished trial so it can be redone; returns them.
 
-    A ``.part`` file is deleted. A finished-looking file that is damaged or names another
-    trial id is kept aside as ``NAME.mcap.invalid`` (never silently deleted).
+    A ``.part`` file is deleted unless a live process holds it (climb/locks.py). A
+    finished-looking file that is damaged or names another trial id is kept aside as
+    ``NAME.mcap.invalid`` (a stale one as ``NAME.mcap.stale``: never silently deleted).
     """
+    from climb.locks import remove_if_not_live
+
     path = out_dir / trial_file_name(cfg)
     part = path.with_name(path.name + PART_SUFFIX)
     removed: list[Path] = []
     if part.exists():
-        part.unlink()
+        if not remove_if_not_live(part):
+            raise SweepError(f"{part}: being written by another live process; wait for it")
         removed.append(part)
     if path.exists():
-        aside = path.with_name(path.name + ".invalid")
+        aside = path.with_name(path.name + aside_suffix)
         path.replace(aside)
         removed.append(aside)
     return removed

@@ -23,7 +23,8 @@ from typing import TextIO
 from climb.config import TrialConfig
 from climb.sweep.backends import Backend, Job
 from climb.sweep.experiment import Experiment
-from climb.sweep.jobs import DEFAULT_TRIAL_FN, TrialResult, clear_partial, trial_file_name, trial_state
+from climb.sweep.jobs import (DEFAULT_TRIAL_FN, TrialResult, clear_partial, current_provenance,
+                              trial_file_name, trial_state)
 from climb.sweep.progress import Progress, ProgressState, format_duration
 
 
@@ -58,31 +59,93 @@ class SweepOutcome:
         return text
 
 
+@dataclass
+class Plan:
+    """What `runs_dir` holds for each trial of an experiment (`plan_states`)."""
+
+    done: list[TrialConfig] = field(default_factory=list)
+    partial: list[TrialConfig] = field(default_factory=list)
+    todo: list[TrialConfig] = field(default_factory=list)
+    stale: list[tuple[TrialConfig, str]] = field(default_factory=list)
+    """Finished, but made by another strategy source or model code: (config, why)."""
+    live: list[TrialConfig] = field(default_factory=list)
+    """Being recorded by another live process now (its .part is locked)."""
+
+    def stale_text(self) -> str:
+        counts = Counter(why for _, why in self.stale)
+        return ", ".join(f"{why}: {n}" for why, n in sorted(counts.items()))
+
+
+def plan_states(configs, runs_dir: Path, *, check_stale: bool = True) -> Plan:
+    """Sort every trial by what `runs_dir` holds (`climb.sweep.jobs.trial_state`); reads,
+    never writes. `check_stale`: compare each finished file's strategy and model hashes
+    with today's code (`current_provenance`, one strategy load per distinct strategy)."""
+    out = Plan()
+    now_by_strategy: dict[str, dict[str, str]] = {}
+    for cfg in configs:
+        now = None
+        if check_stale:
+            now = now_by_strategy.get(cfg.control.strategy)
+            if now is None:
+                now = now_by_strategy[cfg.control.strategy] = current_provenance(cfg)
+        state = trial_state(cfg, runs_dir, now)
+        if state.startswith("stale:"):
+            out.stale.append((cfg, state[len("stale:"):]))
+        else:
+            {"done": out.done, "partial": out.partial, "todo": out.todo,
+             "live": out.live}[state].append(cfg)
+    return out
+
+
 def plan(configs: tuple[TrialConfig, ...] | list[TrialConfig], runs_dir: Path
          ) -> tuple[list[TrialConfig], list[TrialConfig], list[TrialConfig]]:
-    """Split into (done, partial, todo) by what `runs_dir` holds. Reads, never writes."""
-    done: list[TrialConfig] = []
-    partial: list[TrialConfig] = []
-    todo: list[TrialConfig] = []
-    for cfg in configs:
-        {"done": done, "partial": partial, "todo": todo}[trial_state(cfg, runs_dir)].append(cfg)
-    return done, partial, todo
+    """Split into (done, partial, todo) by what `runs_dir` holds, without the stale check
+    (a trial being recorded by another process counts as partial). Reads, never writes."""
+    p = plan_states(configs, runs_dir, check_stale=False)
+    return p.done, p.partial + p.live, p.todo
 
 
 def run_sweep(experiment: Experiment, runs_dir: Path, backend: Backend, *,
               trial_fn: str = DEFAULT_TRIAL_FN, progress_stream: TextIO | None = None,
-              tty: bool | None = None) -> SweepOutcome:
-    """Record every trial of `experiment` not already in `runs_dir` (see module doc)."""
+              tty: bool | None = None, keep_stale: bool = False) -> SweepOutcome:
+    """Record every trial of `experiment` not already in `runs_dir` (see module doc).
+
+    One sweep per folder: a second one refuses in one line (`climb.locks.FolderLock`).
+    A finished trial made by another strategy source or model code is stale: re-recorded
+    (its old file kept as ``NAME.mcap.stale``), or kept as done with `keep_stale`."""
+    from climb.locks import FolderLock
+
+    with FolderLock(runs_dir):
+        return _run_sweep(experiment, runs_dir, backend, trial_fn, progress_stream, tty, keep_stale)
+
+
+def _run_sweep(experiment, runs_dir, backend, trial_fn, progress_stream, tty, keep_stale):
     t0 = time.monotonic()
-    runs_dir.mkdir(parents=True, exist_ok=True)
-    done, partial, todo = plan(experiment.configs, runs_dir)
+    p = plan_states(experiment.configs, runs_dir)
+    done, partial = list(p.done), p.partial
+    notes: list[str] = []
+    if p.stale and keep_stale:
+        done += [c for c, _ in p.stale]
+        notes.append(f"{len(p.stale)} finished trials are stale ({p.stale_text()}); kept as "
+                     "results (--keep-stale)")
+    elif p.stale:
+        for cfg, _ in p.stale:
+            clear_partial(cfg, runs_dir, aside_suffix=".stale")
+        notes.append(f"{len(p.stale)} finished trials are stale ({p.stale_text()}): "
+                     "re-recording them (old files kept as NAME.mcap.stale; --keep-stale "
+                     "keeps them as results instead)")
+    if p.live:
+        notes.append(f"{len(p.live)} trials are being recorded by another process now: "
+                     "skipped (run the same command again later)")
     for cfg in partial:
         clear_partial(cfg, runs_dir)
-    done_ids = {c.trial_id for c in done}
-    to_run = [c for c in experiment.configs if c.trial_id not in done_ids]
+    skip_ids = {c.trial_id for c in done} | {c.trial_id for c in p.live}
+    to_run = [c for c in experiment.configs if c.trial_id not in skip_ids]
     state = ProgressState(total=len(to_run), workers=backend.workers, skipped=len(done))
     progress = Progress(state, progress_stream, tty)
     outcome = SweepOutcome(paths=[], skipped=len(done), redone=len(partial))
+    for note in notes:
+        progress.message(note)
     progress.start(f"sweep {experiment.name!r}: {len(experiment)} trials, {len(done)} already "
                    f"done, {len(partial)} partial to redo, {len(to_run)} to run "
                    f"({backend.description}) -> {runs_dir}")
