@@ -7,7 +7,9 @@ Output folder layout (``--out DIR``)::
     DIR/trials.parquet    one row per trial (analyze/ columns + every swept field)
     DIR/report.md|.html   the analysis report (paper comparison / heat maps up front)
 
-Re-running the same command resumes: finished trials are skipped, partial ones redone.
+Re-running the same command resumes: finished trials are skipped, partial ones redone;
+a finished trial made by another strategy source or climb model code (``strategy_sha256``,
+``model_sha256`` in its metadata) is stale and re-recorded, unless ``--keep-stale``.
 """
 
 from __future__ import annotations
@@ -67,6 +69,10 @@ def _add_common(p: argparse.ArgumentParser, out_default: Path | None = None) -> 
     p.add_argument("--set", action="append", metavar="SECTION.FIELD=VALUE", dest="set_",
                    help="override a field of the base config (repeatable)")
     p.add_argument("--no-analyze", action="store_true", help="record only, skip the analysis")
+    p.add_argument("--keep-stale", action="store_true",
+                   help="on a resume, keep finished trials made by another strategy source or "
+                        "model code as results (default: re-record them, old files kept as "
+                        "NAME.mcap.stale)")
     p.add_argument("--trial-fn", default=DEFAULT_TRIAL_FN, help=argparse.SUPPRESS)
 
 
@@ -118,7 +124,8 @@ def _record(experiment: Experiment, args: argparse.Namespace):
     backend = make_backend(args)
     try:
         _write_manifest(experiment, args.out, backend.description)
-        return run_sweep(experiment, args.out / "runs", backend, trial_fn=args.trial_fn)
+        return run_sweep(experiment, args.out / "runs", backend, trial_fn=args.trial_fn,
+                         keep_stale=args.keep_stale)
     finally:
         close = getattr(backend, "close", None)
         if close:

@@ -7,7 +7,7 @@
    are cleared and the trial is redone — so an interrupted sweep resumes with no trial
    lost and none duplicated;
 2. runs the rest on the backend, updating the progress line as trials finish;
-3. on Ctrl-C stops the backend (running trials leave ``.part`` files, redone on the next
+3. on Ctrl-C (or SIGTERM) stops the backend (running trials leave ``.part`` files, redone on the next
    run), prints a summary and re-raises `KeyboardInterrupt`.
 """
 
@@ -150,13 +150,15 @@ def _run_sweep(experiment, runs_dir, backend, trial_fn, progress_stream, tty, ke
                    f"done, {len(partial)} partial to redo, {len(to_run)} to run "
                    f"({backend.description}) -> {runs_dir}")
     jobs = [Job(c.trial_id, json.dumps(c.to_dict()), trial_file_name(c)) for c in to_run]
+    stopped_by: KeyboardInterrupt | None = None
     try:
         for result in backend.run(jobs, runs_dir, trial_fn):
             outcome.results.append(result)
             progress.update(result)
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as exc:  # Ctrl-C, or SIGTERM (climb/cli.py: Terminated)
         backend.stop()
         outcome.interrupted = True
+        stopped_by = exc
     finally:
         progress.close()
         outcome.wall_s = time.monotonic() - t0
@@ -166,5 +168,5 @@ def _run_sweep(experiment, runs_dir, backend, trial_fn, progress_stream, tty, ke
     for r in outcome.failed:
         progress.message(f"  failed: {r.file_name or r.trial_id}: {r.error}")
     if outcome.interrupted:
-        raise KeyboardInterrupt
+        raise stopped_by
     return outcome

@@ -4,7 +4,8 @@
 messages are a deterministic function of the config, its metadata carries the trial id
 and a termination reason, like the recorder's. Set CLIMB_FAKE_SLEEP_S to make each trial
 take that long (wall time, for the interrupt/resume test), CLIMB_FAKE_REASON to force
-the termination reason; seed 13 raises.
+the termination reason, CLIMB_FAKE_PROVENANCE to write the strategy and model hashes as the
+recorder does; seed 13 raises.
 """
 
 from __future__ import annotations
@@ -31,6 +32,10 @@ def fake_trial(cfg: TrialConfig, out_dir: Path) -> Path:
     path = Path(out_dir) / (cfg.file_stem + ".mcap")
     meta = {"config": cfg.canonical_json(), "trial_id": cfg.trial_id, "seed": cfg.seed,
             "strategy": cfg.control.strategy, "y0_m": cfg.start.y0_m}
+    if os.environ.get("CLIMB_FAKE_PROVENANCE"):  # as the recorder: strategy and model hashes
+        from climb.sweep.jobs import current_provenance
+
+        meta.update(current_provenance(cfg), climb_version="fake")
     with TrialWriter(path, flush_interval_s=0.05) as w:
         w.add_metadata("trial_config", meta)
         steps = 10

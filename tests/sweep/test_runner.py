@@ -194,3 +194,73 @@ def test_workers_run_single_threaded_libraries(tmp_path, monkeypatch):
     assert len(errors) == 1 and len(out.failed) == 4
     assert errors.pop().startswith("RuntimeError: env OPENBLAS_NUM_THREADS=1,POLARS_MAX_THREADS=1 at ")
     assert "OPENBLAS_NUM_THREADS" not in os.environ  # the sweep's own process is unchanged
+
+
+def _live_group_members(pgid: int) -> list[int]:
+    """Processes of group `pgid` that are alive (zombies waiting for a reaper excluded)."""
+    out = []
+    for d in Path("/proc").iterdir():
+        if not d.name.isdigit():
+            continue
+        try:
+            stat = (d / "stat").read_text()
+        except OSError:
+            continue
+        fields = stat.rsplit(")", 1)[1].split()
+        if int(fields[2]) == pgid and fields[0] != "Z":
+            out.append(int(d.name))
+    return out
+
+
+def _wait_group_gone(pgid: int, timeout_s: float = 15) -> list[int]:
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < timeout_s:
+        left = _live_group_members(pgid)
+        if not left:
+            return []
+        time.sleep(0.05)
+    return _live_group_members(pgid)
+
+
+def test_kill_9_of_the_sweep_alone_takes_its_workers_with_it(tmp_path):
+    """Issue 21 item 2: SIGKILL to the sweep process only (not its group): no worker keeps
+    recording as an orphan, and the rerun of the same command completes."""
+    exp_file, out = _write_exp(tmp_path), tmp_path / "out"
+    proc = subprocess.Popen([*CLIMB, "sweep", str(exp_file), "--out", str(out), "--workers", "2",
+                             "--no-analyze", "--trial-fn", FAKE], env=_cli_env(1.0),
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            start_new_session=True)
+    try:
+        _wait_for_finished(out / "runs", 2)
+        os.kill(proc.pid, signal.SIGKILL)  # the sweep only: its workers must follow
+        proc.wait(timeout=10)
+        left = _wait_group_gone(proc.pid)
+        assert not left, f"orphaned workers still running: {left}"
+    finally:
+        try:
+            os.killpg(proc.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+    _resume_and_check(exp_file, out)
+
+
+def test_sigterm_stops_the_sweep_as_ctrl_c_does(tmp_path):
+    exp_file, out = _write_exp(tmp_path), tmp_path / "out"
+    proc = subprocess.Popen([*CLIMB, "sweep", str(exp_file), "--out", str(out), "--workers", "2",
+                             "--no-analyze", "--trial-fn", FAKE], env=_cli_env(1.0),
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
+    try:
+        _wait_for_finished(out / "runs", 2)
+        proc.send_signal(signal.SIGTERM)
+        _, stderr = proc.communicate(timeout=30)
+        assert not _wait_group_gone(proc.pid)
+    finally:
+        try:
+            os.killpg(proc.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+    assert proc.returncode == 143, stderr
+    assert "sweep interrupted" in stderr and "run the same command again to resume" in stderr
+    assert "Traceback" not in stderr
+    _resume_and_check(exp_file, out)
