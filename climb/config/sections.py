@@ -18,7 +18,8 @@ Load from TOML (sections = concerns, unknown keys are errors)::
 or override single fields with dotted paths: ``with_overrides({"start.y0_m": -0.1})``.
 The trial id is a hash of the fully resolved config, so a recording names what it is.
 Fields added for scenarios (`obstacles`, `scenario`, `ground.slope_deg`,
-`ground.yaw_deg`) enter that hash only when they differ from their default, so the
+`ground.yaw_deg`) and the wall-clock limit (`wall_limit_s`) enter that hash only when they
+differ from their default, so the
 paper's default configs keep the ids (and file names) they had before scenarios existed.
 """
 
@@ -56,6 +57,16 @@ MAX_SLOPE_DEG = 40.0
 GROUND_POINTS = ("support_hull", "crawler_mean")
 CONTACT_WINDOWS = ("control_period", "last_step")
 
+#: Bounds on values no robot's world can mean (issue 21: each hung the recorder or blew
+#: up the physics): the physics step, obstacle sizes and densities, settling time.
+MIN_TIMESTEP_S = 1e-5
+MIN_SIZE_M, MAX_SIZE_M = 1e-3, 5.0
+MIN_DENSITY_KG_M3, MAX_DENSITY_KG_M3 = 1.0, 30000.0
+MAX_SETTLE_S = 60.0
+#: Default per-trial wall-clock limit (`TrialConfig.wall_limit_s` = 0): a base plus a
+#: multiple of the simulated duration (60 s for the default 20 s trial).
+WALL_LIMIT_BASE_S, WALL_LIMIT_PER_SIM_S = 20.0, 2.0
+
 #: The paper's nine initial sphere offsets (m, robot frame y).
 PAPER_Y0_M = (-0.1425, -0.1225, -0.1025, -0.0825, -0.0625, -0.0425, -0.0225, -0.0025, 0.0)
 
@@ -68,6 +79,18 @@ def _positive(name: str, value: float) -> None:
 def _non_negative(name: str, value: float) -> None:
     if not value >= 0:
         raise ConfigError(f"{name} = {value!r}: must be >= 0")
+
+
+def _size(name: str, value: float) -> None:
+    if not MIN_SIZE_M <= value <= MAX_SIZE_M:
+        raise ConfigError(f"{name} = {value!r}: outside any robot's world (must be in "
+                          f"[{MIN_SIZE_M}, {MAX_SIZE_M}] m)")
+
+
+def _density(name: str, value: float) -> None:
+    if not MIN_DENSITY_KG_M3 <= value <= MAX_DENSITY_KG_M3:
+        raise ConfigError(f"{name} = {value!r}: outside any robot's world (must be in "
+                          f"[{MIN_DENSITY_KG_M3:g}, {MAX_DENSITY_KG_M3:g}] kg/m^3)")
 
 
 def _finite_fields(obj: Any, prefix: str) -> None:
@@ -158,6 +181,8 @@ class SphereConfig:
         _finite_fields(self, "sphere")
         _positive("sphere.radius_m", self.radius_m)
         _positive("sphere.density_kg_m3", self.density_kg_m3)
+        _size("sphere.radius_m", self.radius_m)
+        _density("sphere.density_kg_m3", self.density_kg_m3)
         _positive("sphere.friction", self.friction)
         _non_negative("sphere.rolling_friction", self.rolling_friction)
 
@@ -244,8 +269,10 @@ class ObstacleConfig:
             object.__setattr__(self, name, float(v))
             if not (math.isfinite(float(v)) and v > 0):
                 raise ConfigError(f"obstacles.{name} = {v!r}: must be a finite number > 0")
+            _size(f"obstacles.{name}", v)
         _finite_fields(self, "obstacles")
         _positive("obstacles.density_kg_m3", self.density_kg_m3)
+        _density("obstacles.density_kg_m3", self.density_kg_m3)
         _positive("obstacles.friction", self.friction)
         _non_negative("obstacles.rolling_friction", self.rolling_friction)
 
@@ -321,8 +348,9 @@ class PhysicsConfig:
         if self.engine not in ENGINES:
             raise ConfigError(f"physics.engine = {self.engine!r}: must be one of {', '.join(ENGINES)}")
         _positive("physics.timestep_s", self.timestep_s)
-        if self.timestep_s > 0.01:
-            raise ConfigError(f"physics.timestep_s = {self.timestep_s!r}: must be <= 0.01 s")
+        if not MIN_TIMESTEP_S <= self.timestep_s <= 0.01:
+            raise ConfigError(f"physics.timestep_s = {self.timestep_s!r}: must be in "
+                              f"[{MIN_TIMESTEP_S:g}, 0.01] s")
         if not isinstance(self.solver_iterations, int) or self.solver_iterations < 1:
             raise ConfigError(f"physics.solver_iterations = {self.solver_iterations!r}: must be an integer >= 1")
         if self.friction_model not in FRICTION_MODELS:
@@ -380,7 +408,10 @@ class ControlConfig:
     omega_rad_s: float = 3.0
     """v: sprocket angular velocity command (paper: 3 rad/s)."""
     rate_hz: float = 60.0
-    """Control rate; every control step logs /stability and /command (and the states)."""
+    """Control rate; every control step logs /stability and /command (and the states).
+    Its period must be a whole number of physics steps (1 / (rate_hz * physics.timestep_s)
+    an integer: 240/n Hz at the default step), else a one-line error names the nearest
+    valid rates; what runs is exactly what is asked and recorded."""
     region_b_m: float = 0.0825
     """b: width of region D2 along the right edge (paper: the grouser band width)."""
     dwell_s: float = 0.5
@@ -463,6 +494,23 @@ class StartConfig:
         _non_negative("start.yaw_jitter_deg", self.yaw_jitter_deg)
         _positive("start.settle_s", self.settle_s)
         _non_negative("start.release_s", self.release_s)
+        if self.settle_s + self.release_s > MAX_SETTLE_S:
+            raise ConfigError(f"start.settle_s + start.release_s = {self.settle_s + self.release_s!r}: "
+                              f"settling takes at most {MAX_SETTLE_S:g} s")
+
+
+def _check_rate(rate_hz: float, timestep_s: float) -> None:
+    """The control period must be a whole number of physics steps (`ControlConfig.rate_hz`)."""
+    n = 1.0 / (rate_hz * timestep_s)
+    if n < 1 - 1e-9:
+        raise ConfigError(f"control.rate_hz = {rate_hz!r}: faster than the physics (1 / "
+                          f"physics.timestep_s = {1 / timestep_s:.6g} Hz)")
+    if abs(n - round(n)) > 1e-6 * n:
+        lo, hi = math.floor(n), math.ceil(n)
+        near = sorted({1.0 / (k * timestep_s) for k in (lo, hi) if k >= 1}, reverse=True)
+        raise ConfigError(f"control.rate_hz = {rate_hz!r}: the physics step ({timestep_s:.6g} s) "
+                          f"does not divide its period; nearest valid rates: "
+                          f"{' or '.join(f'{r:.6g}' for r in near)} Hz")
 
 
 @dataclass(frozen=True)
@@ -489,6 +537,12 @@ class TrialConfig:
     """Cap on simulated time after t = 0."""
     stop_early: bool = True
     """Stop before duration_s on a documented end condition (see record/runner.py)."""
+    wall_limit_s: float = 0.0
+    """Wall-clock limit of one trial (s, from the start of `run_trial`): past it the trial
+    ends with termination reason ``timeout`` and its file is finished (a strategy whose
+    step never returns is stopped too; one whose constructor never returns fails, no file).
+    0 (default) = 20 s + 2 x duration_s (60 s for the default 20 s trial). The limit used
+    is recorded (``wall_limit_s`` metadata). Enters the trial id only when not 0."""
 
     def __post_init__(self) -> None:
         if not isinstance(self.seed, int) or isinstance(self.seed, bool) or self.seed < 0:
@@ -520,6 +574,18 @@ class TrialConfig:
                               "the sphere as an [[obstacles]] entry (shape = \"sphere\") and drop [sphere]")
         if not isinstance(self.scenario, str):
             raise ConfigError(f"scenario = {self.scenario!r}: expected a string")
+        if not (isinstance(self.wall_limit_s, (int, float)) and math.isfinite(self.wall_limit_s)
+                and self.wall_limit_s >= 0):
+            raise ConfigError(f"wall_limit_s = {self.wall_limit_s!r}: must be a number >= 0 "
+                              "(0 = the default limit)")
+        _check_rate(self.control.rate_hz, self.physics.timestep_s)
+
+    @property
+    def wall_limit_used_s(self) -> float:
+        """The wall-clock limit a trial of this config gets (`wall_limit_s`, 0 = default)."""
+        if self.wall_limit_s > 0:
+            return float(self.wall_limit_s)
+        return WALL_LIMIT_BASE_S + WALL_LIMIT_PER_SIM_S * self.duration_s
 
     @property
     def obstacle_list(self) -> tuple[ObstacleConfig, ...]:
@@ -548,6 +614,8 @@ class TrialConfig:
         for key in ("slope_deg", "yaw_deg"):
             if d["ground"][key] == 0.0:
                 del d["ground"][key]
+        if d["wall_limit_s"] == 0.0:
+            del d["wall_limit_s"]
         return d
 
     def canonical_json(self) -> str:
