@@ -113,21 +113,28 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _record(args: argparse.Namespace, cfg, view, server) -> int:
+    from climb.record.limits import TrialStop, request_stop
     from climb.record.runner import run_trial
 
     from climb.strategy import load_strategy
 
     load_strategy(cfg.control.strategy)  # a missing file / class: one line, nothing simulated
-    stop = {"flag": False}
+    stop = {"flag": False, "signal": None}
 
     def on_signal(signum, frame):  # finish the file cleanly, reason "interrupted"
         stop["flag"] = True
+        stop["signal"] = stop["signal"] or signum
+        request_stop("interrupted")  # at once if a strategy is running (record/limits.py)
 
     old = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
         print(f"recording {cfg.control.strategy} y0={cfg.start.y0_m} seed={cfg.seed} "
               f"({cfg.duration_s} s max) ...", file=sys.stderr)
-        path = run_trial(cfg, args.out, should_stop=lambda: stop["flag"], view=view)
+        try:
+            path = run_trial(cfg, args.out, should_stop=lambda: stop["flag"], view=view)
+        except TrialStop:
+            print("climb record: interrupted before t = 0; nothing recorded", file=sys.stderr)
+            return _signal_code(stop["signal"])
     finally:
         for s, h in old.items():
             signal.signal(s, h)
@@ -141,6 +148,11 @@ def _record(args: argparse.Namespace, cfg, view, server) -> int:
               flush=True)
         try:
             server.wait()
-        except KeyboardInterrupt:
-            pass
-    return 130 if stop["flag"] else 0
+        except KeyboardInterrupt as exc:  # Ctrl-C or SIGTERM (climb/cli.py): run() stops the server
+            return _signal_code(signal.SIGTERM if type(exc).__name__ == "Terminated" else signal.SIGINT)
+    return _signal_code(stop["signal"]) if stop["flag"] else 0
+
+
+def _signal_code(signum) -> int:
+    """Exit code of a command stopped by a signal: 128 + its number (130 Ctrl-C, 143 SIGTERM)."""
+    return 128 + int(signum or signal.SIGINT)

@@ -23,7 +23,10 @@ End conditions, checked every control step (the termination reason is recorded):
   no robot–obstacle contact, every obstacle in the path (`_in_path`) wholly behind the
   rear idler (`_behind`), level = within `LEVEL_DEG` of the ground's normal;
 - ``duration``: ``duration_s`` of simulated time;
-- ``interrupted``: the caller's stop flag (Ctrl-C / SIGTERM in `climb record`).
+- ``interrupted``: the caller's stop flag (Ctrl-C / SIGTERM in `climb record`);
+- ``timeout``: the trial's wall-clock limit (``wall_limit_s``, record/limits.py) passed.
+``interrupted`` and ``timeout`` trials did not run their course: they have no outcome
+(`climb analyze` gives them their own status).
 The early stops only happen with ``stop_early = true`` (default). They are the recorder's
 opinion; `climb analyze` classifies from the recorded poses on its own.
 """
@@ -45,6 +48,8 @@ from climb.config import TrialConfig
 from climb.errors import RecordError, StrategyError
 from climb.strategy import LoadedStrategy, Strategy, check_command, load_strategy
 from climb.record import messages_out as mo
+from climb.record.limits import TrialStop, WallLimit, interruptible
+from climb.record.limits import pending as stop_pending
 from climb.record.provenance import model_sha256
 from climb.record.recorder import TrialRecorder
 from climb.record.recorder import prestart as prestart_writer
@@ -144,8 +149,13 @@ def run_trial(cfg: TrialConfig, out_dir: str | Path, *, should_stop: Callable[[]
               view: dict[str, Any] | None = None) -> Path:
     """Simulate one trial and write ``out_dir / (cfg.file_stem + ".mcap")``; return its path.
 
-    `should_stop` is polled every control step; when it returns True the trial ends with
-    termination reason ``interrupted`` and the file is still finished and named.
+    `should_stop` is polled every control step; when it returns True (or a signal handler
+    called `record.limits.request_stop`) the trial ends with termination reason
+    ``interrupted`` and the file is still finished and named. Past the wall-clock limit
+    (``cfg.wall_limit_used_s``, record/limits.py) it ends the same way with reason
+    ``timeout``, even inside a strategy's ``step`` that does not return. A stop before
+    t = 0 records nothing: `record.limits.TrialStop` is raised (a timeout: `StrategyError`
+    for the constructor, `RecordError` for settling).
     `view`: stream the trial live to rerun as well (`record.recorder.TrialRecorder`).
 
     The strategy (``control.strategy``, see climb/strategy.py) is loaded and constructed
@@ -158,42 +168,60 @@ def run_trial(cfg: TrialConfig, out_dir: str | Path, *, should_stop: Callable[[]
     out = Path(out_dir) / f"{cfg.file_stem}.mcap"
     loaded = load_strategy(cfg.control.strategy)
     n_sub = control_substeps(cfg)
-    lock = _claim(out)
-    try:
-        controller = loaded.build(cfg)
-    except BaseException:
-        lock.discard()
-        raise
-    dt = cfg.physics.timestep_s
-    period_s = n_sub * dt
-    pert = draw_perturbation(cfg)
-    wall0 = time.perf_counter()
-    prestart_writer()  # the writer process starts while the world is built and settles
-    try:
-        world_cm = make_world(cfg)
-    except BaseException:
-        lock.discard()
-        raise
-    with world_cm as world:
+    with WallLimit(cfg.wall_limit_used_s) as wall:
+        lock = _claim(out)
         try:
-            settle(world, cfg, pert)
+            with interruptible():
+                controller = loaded.build(cfg)
+        except TrialStop as stop:
+            lock.discard()
+            if stop.reason == "timeout":
+                raise StrategyError(f"strategy {cfg.control.strategy!r}: its constructor did not "
+                                    f"return within the trial's wall-clock limit "
+                                    f"({wall.limit_s:g} s, wall_limit_s); nothing recorded") from None
+            raise
         except BaseException:
             lock.discard()
             raise
-        writer = TrialRecorder(out, view=view, lock=lock)
+        dt = cfg.physics.timestep_s
+        period_s = n_sub * dt
+        pert = draw_perturbation(cfg)
+        wall0 = time.perf_counter()
+        prestart_writer()  # the writer process starts while the world is built and settles
         try:
-            reason, summary = _loop(world, cfg, writer, n_sub, period_s, pert, should_stop,
-                                    loaded, controller)
-        except StrategyError as exc:
-            _finalise_error(writer, cfg, period_s, loaded, str(exc), world)
-            raise
+            world_cm = make_world(cfg)
         except BaseException:
-            writer.abort()
+            lock.discard()
             raise
-    meta = dict(summary.pop("trial_config"))
-    meta.update(termination_reason=reason, wall_time_s=f"{time.perf_counter() - wall0:.3f}", **summary)
-    writer.add_metadata("trial", meta)
-    return writer.close()
+        with world_cm as world:
+            try:
+                with interruptible():
+                    settle(world, cfg, pert)
+            except TrialStop as stop:
+                lock.discard()
+                if stop.reason == "timeout":
+                    raise RecordError(f"settling did not finish within the trial's wall-clock "
+                                      f"limit ({wall.limit_s:g} s, wall_limit_s); nothing "
+                                      "recorded") from None
+                raise
+            except BaseException:
+                lock.discard()
+                raise
+            writer = TrialRecorder(out, view=view, lock=lock)
+            try:
+                reason, summary = _loop(world, cfg, writer, n_sub, period_s, pert, should_stop,
+                                        loaded, controller, wall)
+            except StrategyError as exc:
+                _finalise_error(writer, cfg, period_s, loaded, str(exc), world)
+                raise
+            except BaseException:
+                writer.abort()
+                raise
+        meta = dict(summary.pop("trial_config"))
+        meta.update(termination_reason=reason, wall_time_s=f"{time.perf_counter() - wall0:.3f}",
+                    **summary)
+        writer.add_metadata("trial", meta)
+        return writer.close()
 
 
 def _claim(out: Path):
@@ -256,7 +284,8 @@ def _half_extent_x(q_robot, q_obstacle, ob) -> float:
 
 def _loop(world: World, cfg: TrialConfig, writer: TrialRecorder, n_sub: int, period_s: float,
           pert: StartPerturbation, should_stop: Callable[[], bool] | None,
-          loaded: LoadedStrategy, controller: Strategy) -> tuple[str, dict[str, Any]]:
+          loaded: LoadedStrategy, controller: Strategy, wall: WallLimit | None = None
+          ) -> tuple[str, dict[str, Any]]:
     """Write the trial from t = 0; return the termination reason and the summary for the
     final `trial` metadata (its "trial_config" entry is the metadata written at the start)."""
     geom = world.geom
@@ -308,7 +337,11 @@ def _loop(world: World, cfg: TrialConfig, writer: TrialRecorder, n_sub: int, per
             lin_i, ang_i = world.obstacle_velocity(i)
             states.append((names[i], obstacles[i].shape, obstacles[i].size_m, pos_i, q_i, lin_i, ang_i))
         try:
-            raw_cmd = controller.step(obs)
+            with interruptible():  # a step that never returns is stopped (record/limits.py)
+                raw_cmd = controller.step(obs)
+        except TrialStop as stop:
+            reason = stop.reason
+            break
         except Exception as exc:
             from climb.strategy import exception_line
 
@@ -333,8 +366,11 @@ def _loop(world: World, cfg: TrialConfig, writer: TrialRecorder, n_sub: int, per
             write("/events", t_ns, mo.log_msg(t_ns, f"motion {last_motion} -> {cmd.motion}: {cmd.reason}"))
             last_motion = cmd.motion
         # ---- end conditions
-        if should_stop is not None and should_stop():
+        if (should_stop is not None and should_stop()) or stop_pending() == "interrupted":
             reason = "interrupted"
+            break
+        if wall is not None and wall.expired():
+            reason = "timeout"
             break
         if cfg.stop_early:
             tilt = obs.tilt_rad if paper else tilt_from_rad(q, normal)
@@ -365,7 +401,9 @@ def _loop(world: World, cfg: TrialConfig, writer: TrialRecorder, n_sub: int, per
             if window and i < n_sub - 1:
                 recent.extend(world.ground_contacts())  # all that sensing reads of these steps
     write("/events", t_end_ns, mo.log_msg(t_end_ns, f"end: {reason} at t = {t_end_ns * 1e-9:.3f} s"))
-    recorder_outcome = {"climbed_over": "climbed", "tipped_over": "tipped"}.get(reason, "not_climbed")
+    recorder_outcome = {"climbed_over": "climbed", "tipped_over": "tipped",
+                        "interrupted": "none", "timeout": "none"}.get(reason, "not_climbed")
     return reason, {"trial_config": meta, "start_pose": json.dumps(start_pose), "sim_duration_s": f"{t_end_ns * 1e-9:.6f}",
+                    "wall_limit_s": f"{cfg.wall_limit_used_s:g}",
                     "recorder_outcome": recorder_outcome, "motion_switches": str(switches),
                     "front_guard_fired": str(getattr(controller, "guard_fired", 0))}

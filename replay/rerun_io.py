@@ -428,13 +428,27 @@ def viewer_command(rrd: Path) -> list[str]:
     return [rerun_executable(), str(rrd), "--bind", "127.0.0.1"]
 
 
+def rerun_binary() -> str:
+    """The viewer binary itself (rerun-sdk's `rerun` command is a Python wrapper that starts
+    it as a child): a server started this way dies with its parent (climb/procs.py)."""
+    try:
+        import rerun_cli
+
+        binary = Path(rerun_cli.__file__).with_name("rerun")
+        if binary.is_file() and os.access(binary, os.X_OK):
+            return str(binary)
+    except ImportError:
+        pass
+    return rerun_executable()
+
+
 def serve_command(*, bind: str, web_port: int, grpc_port: int) -> list[str]:
     """A web viewer on `web_port` and a gRPC proxy on `grpc_port`, both bound to `bind`.
 
     No file argument: rerun 0.41 serving a file (``rerun FILE.rrd --serve-web``) keeps
     one core busy forever after loading it; an empty proxy fed by `send_grpc` idles.
     """
-    return [rerun_executable(), "--serve-web", "--bind", bind,
+    return [rerun_binary(), "--serve-web", "--bind", bind,
             "--web-viewer-port", str(web_port), "--port", str(grpc_port)]
 
 

@@ -3,8 +3,11 @@ into a .rrd via --view-save, read back), the MCAP the same with and without it."
 
 from __future__ import annotations
 
+import os
+import signal
 import subprocess
 import sys
+import time
 from collections import Counter
 from pathlib import Path
 
@@ -97,3 +100,53 @@ def test_inline_writer_writes_the_same_file(tmp_path: Path) -> None:
         assert a.topics[t].data == b.topics[t].data, t
     strip = lambda m: {k: v for k, v in m.items() if k != "wall_time_s"}  # noqa: E731
     assert {k: strip(v) for k, v in a.metadata.items()} == {k: strip(v) for k, v in b.metadata.items()}
+
+
+def _server_pids(web_port: int) -> list[int]:
+    """Live processes serving rerun's web viewer on `web_port` (by command line)."""
+    out = []
+    for d in Path("/proc").iterdir():
+        if not d.name.isdigit():
+            continue
+        try:
+            argv = (d / "cmdline").read_bytes().split(b"\0")
+            state = (d / "stat").read_text().rsplit(")", 1)[1].split()[0]
+        except OSError:
+            continue
+        if state != "Z" and b"--serve-web" in argv and str(web_port).encode() in argv:
+            out.append(int(d.name))
+    return out
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGKILL])
+def test_a_signal_to_climb_record_view_leaves_no_rerun_server(tmp_path: Path, sig) -> None:
+    """Issue 21 item 3: the web server `climb record --view` started dies with it."""
+    from climb.replay.serve import free_port
+
+    web, grpc = free_port(), free_port()
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+    proc = subprocess.Popen([sys.executable, "-m", "climb.cli", "record", "--view", "--web-port",
+                             str(web), "--grpc-port", str(grpc), "--duration", "0.2", "--set",
+                             "start.settle_s=0.1", "--out", str(tmp_path)],
+                            env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
+    try:
+        deadline = time.monotonic() + 90
+        for line in proc.stderr:
+            if "until Ctrl-C" in line or time.monotonic() > deadline:
+                break
+        assert _server_pids(web), "the server did not start"
+        proc.send_signal(sig)
+        proc.wait(timeout=20)
+        t0 = time.monotonic()
+        while _server_pids(web) and time.monotonic() - t0 < 10:
+            time.sleep(0.05)
+        assert not _server_pids(web)
+    finally:
+        for pid in _server_pids(web):
+            os.kill(pid, signal.SIGKILL)
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait(timeout=10)
+    if sig == signal.SIGTERM:
+        assert proc.returncode == 143

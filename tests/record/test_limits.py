@@ -1,0 +1,107 @@
+"""Issue 21 item 7: nothing hangs. A strategy whose step or constructor never returns is
+stopped by the trial's wall-clock limit (file finished as `timeout` / one line, no file),
+and Ctrl-C / SIGTERM stop `climb record` while such a strategy runs."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from climb.config import TrialConfig
+from climb.errors import StrategyError
+from climb.record.runner import run_trial
+from climb.trialfile import read_trial
+
+REPO = Path(__file__).resolve().parents[2]
+CLIMB = [sys.executable, "-m", "climb.cli"]
+
+HANGING = """
+from climb.strategy import Command
+
+class HangsInStep:
+    def __init__(self, config):
+        self.n = 0
+
+    def step(self, obs):
+        self.n += 1
+        if self.n > 3:
+            while True:
+                pass
+        return Command(3, 1.0, 1.0, "forward")
+
+class HangsInInit:
+    def __init__(self, config):
+        while True:
+            pass
+
+    def step(self, obs):
+        return Command(3, 1.0, 1.0, "forward")
+"""
+
+FAST = {"start.settle_s": 0.1, "start.release_s": 0.0, "duration_s": 5.0}
+
+
+@pytest.fixture
+def hanging(tmp_path):
+    src = tmp_path / "hang.py"
+    src.write_text(HANGING)
+    return src
+
+
+def test_a_step_that_never_returns_ends_the_trial_as_timeout(tmp_path, hanging):
+    cfg = TrialConfig().with_overrides({**FAST, "control.strategy": f"{hanging}:HangsInStep",
+                                        "wall_limit_s": 2.0})
+    t0 = time.monotonic()
+    path = run_trial(cfg, tmp_path / "runs")
+    assert time.monotonic() - t0 < 15
+    rec = read_trial(path)
+    meta = rec.metadata["trial"]
+    assert rec.complete and meta["termination_reason"] == "timeout"
+    assert meta["wall_limit_s"] == "2" and meta["recorder_outcome"] == "none"
+    assert len(rec.topic("/command")) == 3  # the three steps before the hang
+
+
+def test_a_constructor_that_never_returns_is_one_line_and_no_file(tmp_path, hanging):
+    cfg = TrialConfig().with_overrides({**FAST, "control.strategy": f"{hanging}:HangsInInit",
+                                        "wall_limit_s": 1.0})
+    with pytest.raises(StrategyError, match="constructor did not return within the trial's "
+                                            "wall-clock limit"):
+        run_trial(cfg, tmp_path / "runs")
+    assert not any((tmp_path / "runs").iterdir())
+
+
+def test_the_limit_is_recorded_for_a_normal_trial(tmp_path):
+    cfg = TrialConfig().with_overrides({**FAST, "duration_s": 0.2})
+    meta = read_trial(run_trial(cfg, tmp_path)).metadata["trial"]
+    assert meta["termination_reason"] == "duration" and meta["wall_limit_s"] == "20.4"
+
+
+@pytest.mark.parametrize("sig, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_signals_stop_climb_record_inside_a_hanging_step(tmp_path, hanging, sig, code):
+    out = tmp_path / "runs"
+    cmd = [*CLIMB, "record", "--strategy", f"{hanging}:HangsInStep", "--out", str(out),
+           "--duration", "5", "--set", "start.settle_s=0.1", "--set", "start.release_s=0.0"]
+    proc = subprocess.Popen(cmd, env=dict(os.environ, PYTHONPATH=str(REPO)), text=True,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
+    try:
+        deadline = time.monotonic() + 60
+        while not list(out.glob("*.part")) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        time.sleep(0.5)  # inside the endless step now
+        proc.send_signal(sig)
+        stdout, stderr = proc.communicate(timeout=20)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait(timeout=10)
+    assert proc.returncode == code, stderr
+    assert "Traceback" not in stderr and "termination: interrupted" in stderr
+    path = Path(stdout.strip().splitlines()[-1])
+    assert read_trial(path).complete
+    assert read_trial(path).metadata["trial"]["termination_reason"] == "interrupted"
