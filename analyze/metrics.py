@@ -2,9 +2,13 @@
 of Fig. 11 (`trial_series`).
 
 A row always comes back, whatever the file holds: ``status`` is ``ok``, ``incomplete``
-(the file has no footer or is damaged: analysed as far as it goes) or ``error`` (the
-analysis could not run: a required topic is missing or a message breaks its schema), with
-``error`` a one-line reason (null when ok). Column meanings and units: `COLUMNS`.
+(the file has no footer or is damaged: analysed as far as it goes), ``error`` (the
+analysis could not run: a required topic is missing or a message breaks its schema), or
+one of `STOPPED_STATUSES`: the recorder stopped the trial before it ran its course
+(``interrupted``: Ctrl-C / SIGTERM; ``timeout``: its wall-clock limit; ``failed``: the
+strategy raised or returned a bad command). A stopped trial has no outcome (``outcome``
+null, whatever its poses show), is counted apart in every table and is left out of every
+success rate. ``error`` is a one-line reason (null when ok). Column meanings: `COLUMNS`.
 """
 
 from __future__ import annotations
@@ -24,6 +28,10 @@ from climb.config import TrialConfig, field_paths
 from climb.errors import AnalyzeError, ClimbError
 from climb.trialfile import TrialRecording, read_trial
 from climb.schemas.messages import SCHEMA_VERSION, SCHEMA_VERSIONS
+
+#: Recorder termination reasons of a trial that did not run its course -> its status.
+STOPPED_REASONS = {"interrupted": "interrupted", "timeout": "timeout", "error": "failed"}
+STOPPED_STATUSES = tuple(STOPPED_REASONS.values())
 
 #: Topics analysis reads (others are skipped while reading).
 ANALYSIS_TOPICS = frozenset({"/robot/state", "/sphere/state", "/stability", "/command", "/contacts",
@@ -56,7 +64,7 @@ COLUMNS: dict[str, pl.DataType] = {
     "strategy": pl.String,
     "y0_m": pl.Float64,                # initial sphere offset (robot y, m)
     "seed": pl.Int64,
-    "status": pl.String,               # ok | incomplete | error
+    "status": pl.String,               # ok | incomplete | error | interrupted | timeout | failed
     "error": pl.String,                # one-line reason, null when ok
     "outcome": pl.String,              # climbed | slid | tipped | null (undecided)
     "failure_mode": pl.String,         # see analyze.classify.FAILURE_MODES (slid only)
@@ -190,6 +198,17 @@ def analyze_recording(rec: TrialRecording, cfg: ClassifyConfig = ClassifyConfig(
         problems.append(str(exc))
         fatal = True  # what was computed before the bad topic stays (topics are independent)
     row["status"] = "incomplete" if not finished else ("error" if fatal else "ok")
+    stopped = STOPPED_REASONS.get(row.get("recorder_termination_reason") or "")
+    if stopped is not None and row["status"] in ("ok", "incomplete"):
+        end = row.get("recorded_duration_s")
+        at = f" at t = {end:.3f} s" if end is not None else ""
+        why = rec.metadata.get("trial", {}).get("error", "")
+        problems.insert(0, f"the recorder stopped the trial ({row['recorder_termination_reason']}"
+                           f"{at}{': ' + why if why else ''}): no outcome")
+        row["status"] = stopped
+        row["outcome"] = row["failure_mode"] = row["t_outcome_s"] = None
+        row["outcome_obstacle"] = None
+        row["outcome_reason"] = problems[0]
     row["error"] = "; ".join(problems)[:400] if problems else None
     return row
 

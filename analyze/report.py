@@ -25,7 +25,7 @@ from typing import Any, Sequence
 import polars as pl
 
 from climb.analyze import figures, motions
-from climb.analyze.metrics import trial_series
+from climb.analyze.metrics import STOPPED_STATUSES, trial_series
 from climb.analyze.stats import wilson_interval
 from climb.config import PAPER_Y0_M
 from climb.errors import AnalyzeError
@@ -58,7 +58,9 @@ def counts_table(trials: pl.DataFrame) -> pl.DataFrame:
     """Outcome counts per (strategy, y0_m), with the climbed rate and its 95 % Wilson CI.
 
     Columns: strategy, y0_m, n_files, n_analysed (an outcome was decided), climbed,
-    slid, tipped, undecided (no outcome), not_ok (status != ok), rate, ci_low, ci_high.
+    slid, tipped, undecided (no outcome decided in a trial that ran its course), stopped
+    (interrupted, timeout or failed: no outcome, not in the rate), not_ok (another status
+    than ok or stopped), rate, ci_low, ci_high.
     """
     return _outcome_counts(trials, ["strategy", "y0_m"])
 
@@ -70,10 +72,16 @@ def _outcome_counts(trials: pl.DataFrame, by: list[str]) -> pl.DataFrame:
               (pl.col("outcome") == "climbed").sum().alias("climbed"),
               (pl.col("outcome") == "slid").sum().alias("slid"),
               (pl.col("outcome") == "tipped").sum().alias("tipped"),
-              pl.col("outcome").is_null().sum().alias("undecided"),
-              (pl.col("status") != "ok").sum().alias("not_ok"))
+              (pl.col("outcome").is_null() & ~_stopped()).sum().alias("undecided"),
+              _stopped().sum().alias("stopped"),
+              (~pl.col("status").is_in(["ok", *STOPPED_STATUSES])).sum().alias("not_ok"))
          .sort(*by, nulls_last=True))
     return _with_rates(g)
+
+
+def _stopped() -> pl.Expr:
+    """Trials the recorder stopped before they ran their course (no outcome, counted apart)."""
+    return pl.col("status").is_in(list(STOPPED_STATUSES))
 
 
 def _with_rates(g: pl.DataFrame) -> pl.DataFrame:
@@ -242,7 +250,7 @@ def _ci_rows(df: pl.DataFrame) -> list[dict[str, Any]]:
 
 
 COUNT_COLUMNS = ("strategy", "y0_m", "n_files", "climbed", "slid", "tipped", "undecided",
-                 "not_ok", "climbed rate (95 % CI)")
+                 "stopped", "not_ok", "climbed rate (95 % CI)")
 
 
 MOTIONS_NOTE = ("Per strategy and commanded motion (0 = S undefined, Fig. 7 has no branch: both "

@@ -122,6 +122,8 @@ def put_up_front(out_dir: Path, heading: str, markdown: str, html_body: str,
 def strategy_lines(trials: pl.DataFrame) -> list[str]:
     t = success_table(trials, [STRATEGY])
     return [f"  {r[STRATEGY]}: climbed {fmt_rate(r['k'], r['n'], r['ci_low'], r['ci_high'])}"
+            + (f"; {r['stopped']} stopped by the recorder (interrupted / timeout / failed: "
+               "not in the rate)" if r.get("stopped") else "")
             for r in t.iter_rows(named=True)]
 
 

@@ -1,7 +1,9 @@
 """Success-rate tables from a trials DataFrame (one row per trial, analyze/ columns).
 
 Pure polars: a trial succeeded when analyze classified it ``climbed`` (column
-`OUTCOME`); the recorder's own opinion is never used. Every rate carries its 95 %
+`OUTCOME`); the recorder's own opinion is never used. A trial the recorder stopped
+(status interrupted / timeout / failed) has no outcome and is in no rate: it is counted
+in its own column (`success_table`'s ``stopped``). Every rate carries its 95 %
 Wilson interval (`ci_low`, `ci_high`, fractions).
 """
 
@@ -18,23 +20,42 @@ Y0 = "start.y0_m"
 SEED = "seed"
 
 
-def with_success(df: pl.DataFrame) -> pl.DataFrame:
-    """Add boolean `success` (analyze's outcome == climbed; undecided counts as not)."""
+def stopped_mask(df: pl.DataFrame) -> pl.Expr:
+    """Rows of trials the recorder stopped (status interrupted / timeout / failed: no
+    outcome; analyze/metrics.py STOPPED_STATUSES)."""
+    from climb.analyze.metrics import STOPPED_STATUSES
+
+    if "status" not in df.columns:
+        return pl.lit(False)
+    return pl.col("status").is_in(list(STOPPED_STATUSES)).fill_null(False)
+
+
+def with_success(df: pl.DataFrame, *, include_stopped: bool = False) -> pl.DataFrame:
+    """Add boolean `success` (analyze's outcome == climbed; undecided counts as not).
+    Trials the recorder stopped (`stopped_mask`) are left out unless `include_stopped`:
+    they have no outcome, so they count neither as successes nor as failures."""
     if OUTCOME not in df.columns:
         from climb.errors import SweepError
         raise SweepError(f"trials table has no {OUTCOME!r} column (analyze/ classifies "
                          f"outcomes); columns: {', '.join(df.columns[:12])}...")
+    if not include_stopped:
+        df = df.filter(~stopped_mask(df))
     return df.with_columns((pl.col(OUTCOME).fill_null("") == SUCCESS).alias("success"))
 
 
 def success_table(df: pl.DataFrame, by: list[str]) -> pl.DataFrame:
-    """One row per group of `by`: n, k (successes), rate, ci_low, ci_high; sorted by `by`."""
+    """One row per group of `by`: n, k (successes), rate, ci_low, ci_high, stopped (trials
+    the recorder stopped, not in n); sorted by `by`."""
+    flagged = df.with_columns(stopped_mask(df).alias("_stopped"))
+    stopped = (flagged.group_by(by).agg(pl.col("_stopped").sum().cast(pl.Int64).alias("stopped")))
     g = (with_success(df).group_by(by, maintain_order=True)
          .agg(pl.len().alias("n"), pl.col("success").sum().cast(pl.Int64).alias("k"))
+         .join(stopped, on=by, how="full", coalesce=True, nulls_equal=True)
+         .with_columns(pl.col("n").fill_null(0), pl.col("k").fill_null(0))
          .sort(by))
     cis = [wilson_interval(int(k), int(n)) for k, n in zip(g["k"], g["n"])]
     return g.with_columns(
-        (pl.col("k") / pl.col("n")).alias("rate"),
+        pl.when(pl.col("n") > 0).then(pl.col("k") / pl.col("n")).otherwise(None).alias("rate"),
         pl.Series("ci_low", [c[0] for c in cis], dtype=pl.Float64),
         pl.Series("ci_high", [c[1] for c in cis], dtype=pl.Float64),
     )

@@ -72,7 +72,7 @@ def test_html_is_self_contained_and_escaped(report_dir):
 def test_summary_md_has_counts_and_comparison(report_dir):
     out, _, _ = report_dir
     md = (out / "summary.md").read_text()
-    assert "| fa | -0.1425 | 2 | 2 | 0 | 0 | 0 | 0 | 1.00 (0.34-1.00) |" in md
+    assert "| fa | -0.1425 | 2 | 2 | 0 | 0 | 0 | 0 | 0 | 1.00 (0.34-1.00) |" in md
     assert "Agreement with the paper" in md and "near t = 4.5 s" in md
     assert "![heat_friction](figures/heat_friction.png)" in md
 
