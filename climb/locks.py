@@ -108,6 +108,17 @@ class PartLock:
                 pass
         self.release()
 
+    def discard_any(self) -> None:
+        """Remove the ``.part`` under the lock whatever it holds (a failed copy), then
+        release."""
+        if self.fd is not None:
+            try:
+                if _same_file(self.fd, self.path):
+                    self.path.unlink()
+            except OSError:
+                pass
+        self.release()
+
     def __del__(self) -> None:
         self.release()
 
@@ -214,15 +225,13 @@ def rename_no_replace(src: str | Path, dst: str | Path) -> None:
     try:
         os.link(src, dst)
     except FileExistsError:
-        raise TrialFileError(f"{dst}: already exists (finished by another process?); this "
-                             f"recording is kept as {src.name}") from None
+        raise TrialFileError(f"{dst}: already exists (finished by another process?)") from None
     except OSError as exc:
         if exc.errno not in (errno.EPERM, errno.EOPNOTSUPP, errno.ENOTSUP, errno.EXDEV,
                              errno.EMLINK):
             raise
         if dst.exists():  # no hard links here: check, then rename
-            raise TrialFileError(f"{dst}: already exists (finished by another process?); "
-                                 f"this recording is kept as {src.name}") from None
+            raise TrialFileError(f"{dst}: already exists (finished by another process?)") from None
         os.replace(src, dst)
         return
     os.unlink(src)

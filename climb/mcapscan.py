@@ -255,6 +255,9 @@ class _Scanner:
         self.s = scan
         self.keep_topic = keep_topic
         self.keep: dict[int, ChannelMessages | None] = {}
+        self.pending: dict[int, list[tuple[int, int, int, int, bytes]]] = {}
+        """Messages whose channel is not defined yet (its record sat in a damaged chunk):
+        adopted when the definition turns up later, e.g. in the summary section."""
         if keep_order:
             scan.ordered = []
 
@@ -267,6 +270,10 @@ class _Scanner:
             self.keep[ch.id] = s.messages.setdefault(ch.id, ChannelMessages())
         else:
             self.keep[ch.id] = None
+        waiting = self.pending.pop(ch.id, None)
+        if waiting:  # already in `ordered` at their place in the file
+            s.orphan_messages -= len(waiting)
+            self._count(waiting, ordered=None)
 
     def messages_in(self, buf: bytes, where: int) -> None:
         """Parse the records of one decompressed chunk (all or nothing)."""
@@ -305,12 +312,18 @@ class _Scanner:
         self.add_messages(found)
 
     def add_messages(self, found: list[tuple[int, int, int, int, bytes]]) -> None:
+        self._count(found, self.s.ordered)
+
+    def _count(self, found: list[tuple[int, int, int, int, bytes]], ordered) -> None:
         s = self.s
-        keep, counts, spans, ordered = self.keep, s.message_counts, s.time_span_ns, s.ordered
+        keep, counts, spans = self.keep, s.message_counts, s.time_span_ns
         for rec in found:
             cid, _seq, log_ns, _pub, data = rec
             if cid not in s.channels:
                 s.orphan_messages += 1
+                self.pending.setdefault(cid, []).append(rec)
+                if ordered is not None:
+                    ordered.append(rec)  # kept in place, written once its channel is known
                 continue
             counts[cid] = counts.get(cid, 0) + 1
             span = spans.get(cid)

@@ -5,8 +5,10 @@ order, with its channel, sequence, log and publish times), every readable schema
 metadata record and attachment into a new file `dst`, and adds one metadata record
 ``recovered`` (source file, its status and reason, messages saved and lost) so nobody
 mistakes the copy for a finished trial (`read_trial` reports it as incomplete). The source
-is only read, never modified; `dst` is written as ``dst.part``, checked by reading it back,
-and renamed only then; an existing file is never overwritten.
+is only read, never modified; `dst` is written as ``dst.part`` (locked, climb/locks.py:
+a second recovery of the same file refuses, a ``.part`` a failed one left is reused),
+checked by reading it back, and renamed only then; an existing file is never overwritten;
+a failed recovery (a full disk) removes its ``.part``.
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from climb.errors import TrialFileError
+from climb.locks import PartLock, rename_no_replace
 from climb.mcapscan import Scan, scan_mcap
 from climb.trialfile import PART_SUFFIX, RECOVERED_METADATA
 
@@ -51,8 +54,6 @@ def recover_file(src: str | Path, dst: str | Path | None = None,
     Raises `TrialFileError` if `src` is not MCAP, if `dst` exists or is `src`, or if the
     copy cannot be written.
     """
-    from mcap.writer import CompressionType, Writer
-
     src = Path(src)
     out = Path(dst) if dst is not None else default_output(src)
     if scan is None or scan.ordered is None:
@@ -68,10 +69,24 @@ def recover_file(src: str | Path, dst: str | Path | None = None,
     part = out.with_name(out.name + PART_SUFFIX)
     try:
         out.parent.mkdir(parents=True, exist_ok=True)
-        fh = open(part, "xb")
-    except FileExistsError:
-        raise TrialFileError(f"{part}: already exists (another recovery running?); "
-                             "delete it or choose another --out") from None
+    except OSError as exc:
+        raise TrialFileError(f"{out.parent}: cannot create ({exc.strerror or exc})") from exc
+    # a .part another live recovery holds is refused; one a failed recovery left is reused
+    lock = PartLock(part, what="recovering")
+    try:
+        return _write_copy(src, out, part, scan)
+    except BaseException:
+        lock.discard_any()  # nothing half-written is left to block the next try
+        raise
+    finally:
+        lock.release()
+
+
+def _write_copy(src: Path, out: Path, part: Path, scan: Scan) -> RecoverResult:
+    from mcap.writer import CompressionType, Writer
+
+    try:
+        fh = open(part, "wb")
     except OSError as exc:
         raise TrialFileError(f"{part}: cannot create ({exc.strerror or exc})") from exc
     saved = 0
@@ -101,9 +116,10 @@ def recover_file(src: str | Path, dst: str | Path | None = None,
                 w.add_message(channel_id=new_id, log_time=log_ns, data=data,
                               publish_time=pub_ns, sequence=seq)
                 saved += 1
+            # the summary's count covers every message never read, orphans included
             lost = scan.orphan_messages
             if scan.messages_lost_in_damaged_chunks is not None:
-                lost += scan.messages_lost_in_damaged_chunks
+                lost = scan.messages_lost_in_damaged_chunks
             known_lost = lost if (lost or scan.statistics_message_count is not None) else None
             w.add_metadata(RECOVERED_METADATA, {
                 "source": str(src),
@@ -119,10 +135,8 @@ def recover_file(src: str | Path, dst: str | Path | None = None,
         check = scan_mcap(part, keep_topic=lambda _t: False)
         if check.status != "ok" or check.message_count != saved:
             raise TrialFileError(f"{part}: the recovered copy does not read back "
-                                 f"({check.status}: {check.reason}); it is kept as .part")
-        if out.exists():
-            raise TrialFileError(f"{out}: appeared while recovering; the copy is kept as {part}")
-        os.replace(part, out)
+                                 f"({check.status}: {check.reason})")
+        rename_no_replace(part, out)
     except OSError as exc:
         raise TrialFileError(f"{part}: cannot write the recovered copy "
                              f"({exc.strerror or exc})") from exc

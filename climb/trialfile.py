@@ -196,6 +196,8 @@ class TrialWriter:
 
         try:
             rename_no_replace(self.part_path, self.path)
+        except TrialFileError as exc:
+            raise TrialFileError(f"{exc}; this recording is kept as {self.part_path.name}") from None
         finally:
             self._release_lock()
         return self.path

@@ -185,3 +185,54 @@ def test_recover_to_out_file(good: Path, tmp_path: Path) -> None:
     assert (tmp_path / "sub" / "saved.mcap").exists()
     assert not (tmp_path / "x.recovered.mcap").exists()
     assert sorted(p.name for p in (tmp_path / "sub").iterdir()) == ["saved.mcap"]
+
+
+def test_recover_keeps_every_intact_chunk_after_a_damaged_first_chunk(good: Path,
+                                                                      tmp_path: Path) -> None:
+    """Issue 21 item 6: the channel records of chunk 1 are lost with it, but the summary
+    section repeats them: every message of every other chunk is saved, losses counted once."""
+    data = good.read_bytes()
+    chunks = chunk_offsets(data)
+    assert len(chunks) >= 3
+    off, length = chunks[0]
+    bad = tmp_path / "bad.mcap"
+    bad.write_bytes(flip_byte(data, off + length - 30))
+    res = recover_file(bad, tmp_path / "out.mcap")
+    good_rec = read_trial(good)
+    total = sum(len(t) for t in good_rec.topics.values())
+    assert res.messages_saved > total * (len(chunks) - 2) / len(chunks)  # all but chunk 1
+    assert res.messages_saved + res.messages_lost == total
+    rec = read_trial(tmp_path / "out.mcap")
+    last = good_rec.topic("/robot/state")
+    assert rec.topic("/robot/state").data[-1] == last.data[-1]  # the end of the trial is there
+    assert rec.topic("/robot/state").log_time_ns == sorted(rec.topic("/robot/state").log_time_ns)
+
+
+def test_a_failed_recovery_leaves_nothing_that_blocks_a_retry(good: Path, tmp_path: Path,
+                                                              monkeypatch) -> None:
+    import errno
+
+    import climb.recover as recover
+
+    cut = tmp_path / "x.mcap.part"
+    cut.write_bytes(good.read_bytes()[:200_000])
+    out = tmp_path / "x.recovered.mcap"
+
+    def full(*a, **k):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    scan = _scan(cut)
+    with monkeypatch.context() as m:
+        m.setattr(recover, "scan_mcap", full)  # the read-back fails as on a full disk
+        with pytest.raises(TrialFileError, match="No space left on device"):
+            recover_file(cut, out, scan=scan)
+    assert not out.exists() and not (tmp_path / "x.recovered.mcap.part").exists()
+    (tmp_path / "x.recovered.mcap.part").write_bytes(b"")  # left by a recovery killed earlier
+    assert recover_file(cut, out).messages_saved > 0  # nobody holds it: reused
+    assert read_trial(out).status == "incomplete"
+
+
+def _scan(path: Path):
+    from climb.mcapscan import scan_mcap
+
+    return scan_mcap(path, keep_topic=lambda _t: False, keep_order=True)
