@@ -7,10 +7,10 @@ import polars as pl
 import pytest
 
 from climb.analyze.batch import analyze_paths
-from climb.analyze.report import counts_table
+
 from climb.config import TrialConfig
 from climb.record.runner import run_trial
-from climb.sweep.tables import success_table, with_success
+from climb.analyze.tables import counts_table, success_table, with_success
 
 FAST = {"start.settle_s": 0.1, "start.release_s": 0.0, "control.strategy": "baseline"}
 
