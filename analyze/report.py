@@ -32,6 +32,7 @@ from climb.analyze.paper import FIG11_STRATEGY, FIG11_Y0_M, agreement_rows, d2_t
 from climb.analyze.tables import (cells, counts_table, failure_modes_table, html_table,
                                   markdown_table, strategy_totals)
 from climb.errors import AnalyzeError
+from climb.outfiles import describe_os_error, write_bytes, write_output, write_text
 from climb.trialfile import read_trial
 
 
@@ -110,11 +111,15 @@ def write_report(trials: pl.DataFrame, out_dir: Path, *, title: str = "climb: tr
     undefined = motions.s_undefined_table(trials)
     try:
         fig_dir.mkdir(parents=True, exist_ok=True)
-        trials.write_parquet(out_dir / "trials.parquet")
-        trials.write_csv(out_dir / "trials.csv")
-        motion_table.write_csv(out_dir / "motions.csv")
     except OSError as exc:
-        raise AnalyzeError(f"{out_dir}: cannot write the report ({exc.strerror or exc})") from exc
+        raise AnalyzeError(f"{out_dir}: cannot write the report ({describe_os_error(exc)})") from exc
+    # each file whole or absent (climb/outfiles.py): a full disk leaves no empty table
+    write_output(out_dir / "trials.parquet", trials.write_parquet, what="the trials table",
+                 error=AnalyzeError)
+    write_output(out_dir / "trials.csv", trials.write_csv, what="the trials table",
+                 error=AnalyzeError)
+    write_output(out_dir / "motions.csv", motion_table.write_csv, what="the motions table",
+                 error=AnalyzeError)
 
     counts = counts_table(trials)
     totals = strategy_totals(trials)
@@ -152,7 +157,7 @@ def write_report(trials: pl.DataFrame, out_dir: Path, *, title: str = "climb: tr
                 raise AnalyzeError(f"extra section {sec.heading!r}: figure name {name!r} is taken")
         figs.update(sec.figures)
     for name, png in figs.items():
-        (fig_dir / f"{name}.png").write_bytes(png)
+        write_bytes(fig_dir / f"{name}.png", png, what="a figure", error=AnalyzeError)
 
     not_ok = trials.filter(pl.col("status") != "ok").select("file", "status", "error").to_dicts()
     disagree = trials.filter(pl.col("recorder_disagrees").fill_null(False)).select(
@@ -163,9 +168,9 @@ def write_report(trials: pl.DataFrame, out_dir: Path, *, title: str = "climb: tr
                undefined=undefined.to_dicts() if undefined.height else [],
                comparison=comparison, not_ok=not_ok, disagree=disagree, n=trials.height,
                fig11_names=fig11_names, fig11_notes=fig11_notes, extra=list(extra_sections))
-    (out_dir / "summary.md").write_text(_summary_md(ctx), encoding="utf-8")
+    write_text(out_dir / "summary.md", _summary_md(ctx), what="the summary", error=AnalyzeError)
     report = out_dir / "report.html"
-    report.write_text(_report_html(ctx, figs), encoding="utf-8")
+    write_text(report, _report_html(ctx, figs), what="the report", error=AnalyzeError)
     return report
 
 

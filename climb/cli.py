@@ -52,10 +52,45 @@ OUTPUTS: dict[str, dict[str, str]] = {
 }
 
 
+def _paths_in(args: argparse.Namespace):
+    """(option label, path) of every path argument (a Path, or a list of them; strings
+    too for the attributes that name paths)."""
+    for attr, value in vars(args).items():
+        values = value if isinstance(value, list) else [value]
+        for v in values:
+            if isinstance(v, Path) or (isinstance(v, str) and attr in _PATH_ATTRS):
+                yield ("--" + attr.replace("_", "-") if attr in _OPTION_ATTRS else attr), Path(v)
+
+
+#: Path arguments given as options (the rest are positional), and those held as strings.
+_OPTION_ATTRS = {"out", "view_save", "save", "config"}
+_PATH_ATTRS = {"paths", "out", "mcap", "experiment"}
+
+
+def check_paths(args: argparse.Namespace) -> None:
+    """One-line `ClimbError` for a path with a name longer than the file system allows."""
+    from climb.outfiles import NAME_MAX, long_component
+
+    for label, path in _paths_in(args):
+        part = long_component(path)
+        if part is not None:
+            raise ClimbError(f"{label} {printable(str(path))[:80]}...: the name "
+                             f"{printable(part)[:40]}... is {len(part)} characters long; file "
+                             f"names can be at most {NAME_MAX}: choose a shorter one")
+
+
+def printable(text: str) -> str:
+    """`text` with control characters (ESC, newlines, ...) escaped: safe for a terminal."""
+    if text.isprintable():
+        return text
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
+
+
 def check_outputs(args: argparse.Namespace) -> None:
     """One-line `ClimbError` for an output path that is the wrong kind of thing: a folder
-    option given an existing file, a file option given an existing folder, or a path under
-    an existing file."""
+    option given an existing file, a file option given an existing folder, a path under
+    an existing file, or a folder option ending in a separator given a file name."""
+    check_paths(args)
     for attr, kind in OUTPUTS.get(getattr(args, "command", None) or "", {}).items():
         value = getattr(args, attr, None)
         if value is None:
@@ -97,7 +132,14 @@ def main(argv: list[str] | None = None) -> int:
         check_outputs(args)
         code = args.func(args)
     except ClimbError as exc:
-        print(f"climb {args.command}: error: {exc}", file=sys.stderr)
+        print(f"climb {args.command}: error: {printable(str(exc))}", file=sys.stderr)
+        return 2
+    except OSError as exc:  # a full disk, a read-only folder, ... met where nothing expected it
+        from climb.outfiles import describe_os_error
+
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"climb {args.command}: error: {printable(str(where))}"
+              f"{printable(describe_os_error(exc))}", file=sys.stderr)
         return 2
     except KeyboardInterrupt as exc:
         print(f"climb {args.command}: interrupted", file=sys.stderr)

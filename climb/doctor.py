@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -278,6 +279,12 @@ def run(paths: list[str], *, recover: bool = False, out: str | None = None,
     stderr = stderr or sys.stderr
     files = expand_paths(paths)
     out_path = Path(out) if out else None
+    if out and out.endswith(("/", os.sep)) and recover:  # `--out dir/`: a folder, never a file
+        try:
+            out_path.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise TrialFileError(f"--out {out}: cannot create the folder "
+                                 f"({exc.strerror or exc})") from exc
     if out_path is not None and len(files) > 1 and not out_path.is_dir():
         raise TrialFileError(f"{out_path}: --out with several files must be an existing "
                              "folder")

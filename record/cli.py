@@ -103,6 +103,8 @@ def _view_target(args: argparse.Namespace):
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.set:  # every --set value is checked, also one a flag then overrides
+        load_config(args.config, parse_set(args.set))
     cfg = load_config(args.config, _overrides(args))
     view, server = _view_target(args)
     try:

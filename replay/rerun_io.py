@@ -330,27 +330,21 @@ def new_recording(data: ReplayData) -> rr.RecordingStream:
 def write_rrd(data: ReplayData, path: str | Path, opts: ReplayOptions = ReplayOptions()) -> Path:
     """Write `data` with the default blueprint to `path` (.rrd); returns the path.
 
-    Written as a hidden ``.NAME.part`` beside it and renamed once the file is complete.
+    Written under a short hidden temporary name beside it (climb/outfiles.py, so any
+    name the file system takes works) and renamed once the file is complete.
     """
-    out = Path(path)
-    part = out.with_name(f".{out.name}.part")
-    try:
-        out.parent.mkdir(parents=True, exist_ok=True)
-        part.unlink(missing_ok=True)
-    except OSError as exc:
-        raise ReplayError(f"{out}: cannot write ({exc.strerror})") from exc
-    rec = new_recording(data)
-    try:
+    from climb.outfiles import write_output
+
+    def write(part: Path) -> None:
+        rec = new_recording(data)
         rec.save(part, default_blueprint=build_blueprint(data_layout(data)))
         log_replay(rec, data, opts)
         rec.flush()
         rec.disconnect()
-        os.replace(part, out)
-    except OSError as exc:
-        raise ReplayError(f"{out}: cannot write ({exc.strerror or exc})") from exc
-    finally:
-        part.unlink(missing_ok=True)
-    return out
+        if part.stat().st_size == 0:
+            raise OSError(28, "nothing was written (is the disk full?)")
+
+    return write_output(Path(path), write, what="the rerun recording", error=ReplayError)
 
 
 def send_grpc(data: ReplayData, url: str, opts: ReplayOptions = ReplayOptions()) -> None:

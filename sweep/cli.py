@@ -97,7 +97,12 @@ def add_parser(subparsers) -> None:
 
 
 def _write_manifest(experiment: Experiment, out: Path, backend_desc: str) -> None:
-    out.mkdir(parents=True, exist_ok=True)
+    from climb.outfiles import describe_os_error, write_text
+
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise SweepError(f"--out {out}: cannot create the folder ({describe_os_error(exc)})") from exc
     manifest = {
         "name": experiment.name, "source": experiment.source,
         "description": experiment.description,
@@ -113,9 +118,8 @@ def _write_manifest(experiment: Experiment, out: Path, backend_desc: str) -> Non
                     **({"world": experiment.worlds[c.trial_id]} if experiment.worlds else {})}
                    for c in experiment.configs],
     }
-    tmp = out / "sweep.json.part"
-    tmp.write_text(json.dumps(manifest, indent=1))
-    tmp.replace(out / "sweep.json")
+    write_text(out / "sweep.json", json.dumps(manifest, indent=1), what="the sweep manifest",
+               error=SweepError)
 
 
 def _record(experiment: Experiment, args: argparse.Namespace):
