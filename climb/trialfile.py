@@ -217,7 +217,10 @@ class TrialWriter:
                 except Exception:  # best effort: a crashed-looking .part is still readable
                     pass
                 finally:
-                    self._fh.close()
+                    try:
+                        self._fh.close()
+                    except OSError:  # a full disk: what reached the file stays readable
+                        pass
                     self.closed = True
         self._release_lock()
         return self.part_path

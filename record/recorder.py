@@ -401,7 +401,7 @@ class TrialRecorder:
         """Finish the file but keep the ``.part`` name: the trial did not complete."""
         try:
             return self._end(_ABORT)
-        except TrialFileError:
+        except (TrialFileError, OSError):
             return self.part_path
 
     def __enter__(self) -> "TrialRecorder":

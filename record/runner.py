@@ -214,14 +214,29 @@ def run_trial(cfg: TrialConfig, out_dir: str | Path, *, should_stop: Callable[[]
             except StrategyError as exc:
                 _finalise_error(writer, cfg, period_s, loaded, str(exc), world)
                 raise
+            except OSError as exc:  # a full disk while writing inline: one line, .part kept
+                from climb.errors import TrialFileError
+                from climb.outfiles import describe_os_error
+
+                writer.abort()
+                raise TrialFileError(f"{writer.part_path}: cannot write the recording "
+                                     f"({describe_os_error(exc)}); the .part file is kept") from exc
             except BaseException:
                 writer.abort()
                 raise
         meta = dict(summary.pop("trial_config"))
         meta.update(termination_reason=reason, wall_time_s=f"{time.perf_counter() - wall0:.3f}",
                     **summary)
-        writer.add_metadata("trial", meta)
-        return writer.close()
+        try:
+            writer.add_metadata("trial", meta)
+            return writer.close()
+        except OSError as exc:
+            from climb.errors import TrialFileError
+            from climb.outfiles import describe_os_error
+
+            writer.abort()
+            raise TrialFileError(f"{writer.part_path}: cannot finish the recording "
+                                 f"({describe_os_error(exc)}); the .part file is kept") from exc
 
 
 def _claim(out: Path):
