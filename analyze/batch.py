@@ -45,7 +45,8 @@ def find_trials(paths: list[Path]) -> Found:
     for p in paths:
         p = Path(p)
         if p.is_dir():
-            files = sorted(q for q in p.rglob("*.mcap") if q.is_file())
+            # every entry so named: a folder or a dangling link gets a row that says so
+            files = sorted(p.rglob("*.mcap"))
             found.partial.extend(sorted(q for q in p.rglob("*" + PART_SUFFIX) if q.is_file()))
         elif p.exists():
             files = [p]

@@ -2,7 +2,10 @@
 of Fig. 11 (`trial_series`).
 
 A row always comes back, whatever the file holds: ``status`` is ``ok``, ``incomplete``
-(the file has no footer or is damaged: analysed as far as it goes), ``error`` (the
+(the file has no footer: analysed as far as it goes), ``corrupt`` (damage found, as
+`climb doctor` says: analysed as far as it goes), ``not a trial`` (an MCAP without climb's
+trial metadata: counted in no table), ``not mcap`` (missing, empty, a folder, not MCAP:
+counted in no table), ``error`` (the
 analysis could not run: a required topic is missing or a message breaks its schema), or
 one of `STOPPED_STATUSES`: the recorder stopped the trial before it ran its course
 (``interrupted``: Ctrl-C / SIGTERM; ``timeout``: its wall-clock limit; ``failed``: the
@@ -32,6 +35,12 @@ from climb.schemas.messages import SCHEMA_VERSION, SCHEMA_VERSIONS
 #: Recorder termination reasons of a trial that did not run its course -> its status.
 STOPPED_REASONS = {"interrupted": "interrupted", "timeout": "timeout", "error": "failed"}
 STOPPED_STATUSES = tuple(STOPPED_REASONS.values())
+#: Status of an MCAP file without climb's trial metadata (another tool's file), and of a
+#: path that is no MCAP at all (missing, empty, a folder): `climb doctor`'s words.
+NOT_A_TRIAL = "not a trial"
+NOT_MCAP = "not mcap"
+#: Rows that are no trial: counted in no table (listed as not analysed).
+NOT_TRIALS = (NOT_A_TRIAL, NOT_MCAP)
 
 #: Topics analysis reads (others are skipped while reading).
 ANALYSIS_TOPICS = frozenset({"/robot/state", "/sphere/state", "/stability", "/command", "/contacts",
@@ -64,7 +73,7 @@ COLUMNS: dict[str, pl.DataType] = {
     "strategy": pl.String,
     "y0_m": pl.Float64,                # initial sphere offset (robot y, m)
     "seed": pl.Int64,
-    "status": pl.String,               # ok | incomplete | error | interrupted | timeout | failed
+    "status": pl.String,               # ok | incomplete | corrupt | error | interrupted | timeout | failed | not a trial | not mcap
     "error": pl.String,                # one-line reason, null when ok
     "outcome": pl.String,              # climbed | slid | tipped | null (undecided)
     "failure_mode": pl.String,         # see analyze.classify.FAILURE_MODES (slid only)
@@ -197,9 +206,16 @@ def analyze_recording(rec: TrialRecording, cfg: ClassifyConfig = ClassifyConfig(
     except AnalyzeError as exc:
         problems.append(str(exc))
         fatal = True  # what was computed before the bad topic stays (topics are independent)
-    row["status"] = "incomplete" if not finished else ("error" if fatal else "ok")
+    # one vocabulary with `climb doctor`: a damaged file is corrupt, one cut short incomplete
+    damaged = "corrupt" if rec.status == "corrupt" else "incomplete"
+    row["status"] = damaged if not finished else ("error" if fatal else "ok")
+    if not rec.metadata.get("trial") and not rec.metadata.get("trial_config"):
+        row["status"] = NOT_A_TRIAL  # another tool's MCAP: no outcome, in no count
+        problems.insert(0, "not a climb trial (no trial metadata: written by another tool?)")
+        row["outcome"] = row["failure_mode"] = row["t_outcome_s"] = None
+        row["outcome_reason"] = problems[0]
     stopped = STOPPED_REASONS.get(row.get("recorder_termination_reason") or "")
-    if stopped is not None and row["status"] in ("ok", "incomplete"):
+    if stopped is not None and row["status"] in ("ok", "incomplete", "corrupt"):
         end = row.get("recorded_duration_s")
         at = f" at t = {end:.3f} s" if end is not None else ""
         why = rec.metadata.get("trial", {}).get("error", "")
@@ -339,9 +355,9 @@ def analyze_file(path: str | Path, cfg: ClassifyConfig = ClassifyConfig()) -> di
     """Read `path` once (only `ANALYSIS_TOPICS`) and return its row; never raises for a bad file."""
     try:
         rec = read_trial(path, topics=set(ANALYSIS_TOPICS))
-    except ClimbError as exc:
+    except ClimbError as exc:  # missing, empty, a folder, not MCAP: as `climb doctor` says
         row = empty_row(path)
-        row["status"], row["error"] = "error", str(exc)
+        row["status"], row["error"] = NOT_MCAP, str(exc)
         return row
     try:
         return analyze_recording(rec, cfg)

@@ -329,5 +329,5 @@ def select_fig11(trials: pl.DataFrame) -> pl.DataFrame:
         return trials
     sel = trials.filter((pl.col("strategy") == FIG11_STRATEGY)
                         & ((pl.col("y0_m") - FIG11_Y0_M).abs() < 1e-6)
-                        & pl.col("status").is_in(["ok", "incomplete"]))
+                        & pl.col("status").is_in(["ok", "incomplete", "corrupt"]))
     return sel.sort("seed", "file", nulls_last=True).head(MAX_FIG11)

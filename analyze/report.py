@@ -27,7 +27,7 @@ from typing import Any
 import polars as pl
 
 from climb.analyze import figures, motions
-from climb.analyze.metrics import trial_series
+from climb.analyze.metrics import NOT_TRIALS, trial_series
 from climb.analyze.paper import FIG11_STRATEGY, FIG11_Y0_M, agreement_rows, d2_time, select_fig11
 from climb.analyze.tables import (cells, counts_table, failure_modes_table, html_table,
                                   markdown_table, strategy_totals)
@@ -160,13 +160,16 @@ def write_report(trials: pl.DataFrame, out_dir: Path, *, title: str = "climb: tr
         write_bytes(fig_dir / f"{name}.png", png, what="a figure", error=AnalyzeError)
 
     not_ok = trials.filter(pl.col("status") != "ok").select("file", "status", "error").to_dicts()
+    foreign = trials.filter(pl.col("status").is_in(list(NOT_TRIALS))).height
+    n_trials = (f"{trials.height - foreign}" if not foreign else
+                f"{trials.height - foreign} (and {foreign} file(s) that are not climb trials)")
     disagree = trials.filter(pl.col("recorder_disagrees").fill_null(False)).select(
         "file", "outcome", "recorder_outcome", "recorder_termination_reason").to_dicts()
     fm = failure_modes_table(trials).to_dicts()
     ctx = dict(title=title, counts=_ci_rows(counts), totals=_ci_rows(totals), fm=fm,
                motions=motions.summary_rows(motion_table) if motion_table.height else [],
                undefined=undefined.to_dicts() if undefined.height else [],
-               comparison=comparison, not_ok=not_ok, disagree=disagree, n=trials.height,
+               comparison=comparison, not_ok=not_ok, disagree=disagree, n=n_trials,
                fig11_names=fig11_names, fig11_notes=fig11_notes, extra=list(extra_sections))
     write_text(out_dir / "summary.md", _summary_md(ctx), what="the summary", error=AnalyzeError)
     report = out_dir / "report.html"

@@ -112,6 +112,9 @@ def counts_table(trials: pl.DataFrame) -> pl.DataFrame:
 
 
 def _outcome_counts(trials: pl.DataFrame, by: list[str]) -> pl.DataFrame:
+    from climb.analyze.metrics import NOT_TRIALS
+
+    trials = trials.filter(~pl.col("status").is_in(list(NOT_TRIALS)))  # no trial: no count
     g = (trials.group_by(*by)
          .agg(pl.len().alias("n_files"),
               pl.col("outcome").is_not_null().sum().alias("n_analysed"),

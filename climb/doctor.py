@@ -7,14 +7,17 @@ depth) one status line::
 
 then a per-topic table (topic, schema, messages, start s, end s, rate Hz; times are log
 times = simulation time). Exit 0 if every file is ok, 1 otherwise; errors name the file,
-never a traceback.
+never a traceback. A folder entry named ``*.mcap`` that is a folder or a dangling link is
+reported (``not mcap``), never skipped.
 
 Statuses: ``ok`` = a valid footer, summary and closing magic, every chunk intact, every
 message strict JSON (no NaN) with its schema's required fields, a known schema version;
 ``incomplete`` = readable but the data ends early (no footer: the writer crashed or is
 still running); ``corrupt`` = damage found (a bad chunk, a bad length, garbage, messages
 that are not JSON or miss their schema's fields, an unknown schema version) - the reason
-says where and why; ``not mcap`` = missing, empty or not an MCAP file.
+says where and why; ``not a trial`` = a valid MCAP without climb's trial metadata (another
+tool's file); ``not mcap`` = missing, empty or not an MCAP file. `climb analyze` uses the
+same words for the same files.
 
 ``--recover`` writes, for every file that is not ok, a new valid indexed MCAP with every
 message of every intact chunk (`climb.recover`), beside it as ``NAME.recovered.mcap`` or
@@ -217,6 +220,8 @@ def diagnose(path: str | Path, *, validate: bool = False, keep_order: bool = Fal
                      "metadata (the recorder did not finish)")
     else:
         notes.append("no trial_config metadata: not a climb trial, or written by another tool")
+        if status == "ok":
+            status, reason = "not a trial", "a valid MCAP without climb's trial metadata (another tool's file?)"
     return Diagnosis(p, status, reason, rows, notes, scan)
 
 
@@ -226,9 +231,9 @@ def expand_paths(paths: list[str]) -> list[Path]:
     for raw in paths:
         p = Path(raw)
         if p.is_dir():
+            # every entry so named, also a folder or a dangling link (reported, not skipped)
             found = sorted(q for q in p.rglob("*")
-                           if q.is_file() and (q.name.endswith(".mcap")
-                                               or q.name.endswith(".mcap" + PART_SUFFIX)))
+                           if q.name.endswith(".mcap") or q.name.endswith(".mcap" + PART_SUFFIX))
             if not found:
                 out.append(p)  # reported as "not mcap: is a directory"
             out.extend(found)

@@ -49,11 +49,12 @@ def test_every_file_gets_a_row_with_status_and_reason(messy):
     assert rows["good_climbed.mcap"]["status"] == "ok"
     assert rows["good_climbed.mcap"]["outcome"] == "climbed"
     assert rows["good_slid.mcap"]["outcome"] == "slid"
-    assert rows["no_metadata.mcap"]["status"] == "ok"        # default dims, unknown strategy
-    assert rows["no_metadata.mcap"]["strategy"] is None
+    # no trial metadata: another tool's file (issue 21: not counted as a recording)
+    assert rows["no_metadata.mcap"]["status"] == "not a trial"
+    assert rows["no_metadata.mcap"]["strategy"] is None and rows["no_metadata.mcap"]["outcome"] is None
     for name, status, words in [
-        ("notes.mcap", "error", "not an MCAP"),
-        ("empty.mcap", "error", "empty"),
+        ("notes.mcap", "not mcap", "not an MCAP"),
+        ("empty.mcap", "not mcap", "empty"),
         ("truncated.mcap", "incomplete", ""),
         ("no_command.mcap", "error", "/command missing"),
         ("no_robot.mcap", "error", "/robot/state missing"),

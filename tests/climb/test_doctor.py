@@ -236,3 +236,45 @@ def _scan(path: Path):
     from climb.mcapscan import scan_mcap
 
     return scan_mcap(path, keep_topic=lambda _t: False, keep_order=True)
+
+
+def test_another_tools_mcap_is_not_a_trial_in_doctor_and_analyze(tmp_path: Path) -> None:
+    """Issue 21 item 9: one vocabulary; a foreign MCAP is neither ok nor a recording."""
+    from mcap.writer import Writer
+
+    from climb.analyze.batch import analyze_paths
+    from climb.analyze.tables import counts_table
+
+    foreign = tmp_path / "other.mcap"
+    with open(foreign, "wb") as fh:
+        w = Writer(fh)
+        w.start(profile="", library="someone else")
+        sid = w.register_schema(name="x", encoding="jsonschema", data=b"{}")
+        cid = w.register_channel(topic="/x", message_encoding="json", schema_id=sid)
+        w.add_message(channel_id=cid, log_time=0, data=b"{}", publish_time=0)
+        w.finish()
+    (tmp_path / "folder.mcap").mkdir()
+    (tmp_path / "dangling.mcap").symlink_to(tmp_path / "gone")
+    code, out, _ = _doctor(str(tmp_path))
+    heads = {line.split("  ")[1]: line.split("  ")[0] for line in out.splitlines()
+             if not line.startswith(" ")}
+    assert code == 1
+    assert heads[str(foreign)] == "not a trial"
+    assert heads[str(tmp_path / "folder.mcap")] == "not mcap"
+    assert heads[str(tmp_path / "dangling.mcap")] == "not mcap"
+    df = analyze_paths([tmp_path])
+    rows = {Path(r["file"]).name: r for r in df.to_dicts()}
+    assert rows["other.mcap"]["status"] == "not a trial"
+    assert rows["dangling.mcap"]["status"] == rows["folder.mcap"]["status"] == "not mcap"
+    assert counts_table(df).height == 0  # nothing here is a trial
+
+
+def test_doctor_and_analyze_say_corrupt_for_the_same_file(good: Path, tmp_path: Path) -> None:
+    from climb.analyze.metrics import analyze_file
+
+    data = good.read_bytes()
+    off, length = chunk_offsets(data)[1]
+    bad = tmp_path / "bad.mcap"
+    bad.write_bytes(flip_byte(data, off + length - 30))
+    assert diagnose(bad).status == "corrupt"
+    assert analyze_file(bad)["status"] == "corrupt"
