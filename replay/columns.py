@@ -153,6 +153,20 @@ class ReplayData:
 
 
 # ------------------------------------------------------------------------ decoding
+def time_gaps(t_ns) -> list[tuple[int, int]]:
+    """(last time before, first time after) of every gap in the per-step times longer than
+    three steps: data lost inside the recording (a damaged chunk skipped)."""
+    t = np.asarray(t_ns, dtype=np.int64)
+    if len(t) < 3:
+        return []
+    d = np.diff(t)
+    step = int(np.median(d))
+    if step <= 0:
+        return []
+    at = np.nonzero(d > 3 * step)[0]
+    return [(int(t[i]), int(t[i + 1])) for i in at]
+
+
 def _decode(rec: TrialRecording, topic: str) -> tuple[list[int], list[Any], int]:
     """(log times ns, decoded messages, number skipped as undecodable)."""
     td = rec.topic(topic)
@@ -361,8 +375,13 @@ def replay_data(rec: TrialRecording, analysis: dict[str, Any] | None = None,
         log.append(LogEntry(end, "INFO",
                             f"recorder: termination {rec.metadata['trial']['termination_reason']}"))
     if not rec.complete:
+        gaps = time_gaps(stab.t_ns)
+        gap_text = "".join(f"; no data from t = {a / 1e9:.3f} s to t = {b / 1e9:.3f} s "
+                           "(lost with a damaged chunk)" for a, b in gaps[:3])
+        if len(gaps) > 3:
+            gap_text += f"; {len(gaps) - 3} more gaps"
         note = (f"partial recording: {rec.error or 'incomplete'}; replay ends at "
-                f"t = {end / 1e9:.3f} s ({len(stab.t_ns)} steps)")
+                f"t = {end / 1e9:.3f} s ({len(stab.t_ns)} steps){gap_text}")
         notes.append(note)
         log.append(LogEntry(end, "WARN", note))
     if skipped:

@@ -175,3 +175,21 @@ def test_an_undecodable_message_is_skipped_and_noted(rec):
     assert len(data.stability.t_ns) == N_FRAMES - 1
     assert stab.log_time_ns[5] not in data.stability.t_ns.tolist()
     assert data.notes == ["1 undecodable message(s) skipped"]
+
+
+def test_a_damaged_middle_chunk_is_named_as_a_gap(tmp_path):
+    """Issue 21 item 9: the replay says where data is missing, not only where it ends."""
+    from climb.replay.columns import replay_data, time_gaps
+    from climb.trialfile import read_trial
+    from tests.hostile.mcapbytes import chunk_offsets, flip_byte, small_trial
+
+    good = small_trial(tmp_path / "good.mcap", duration_s=20.0)
+    data = good.read_bytes()
+    chunks = chunk_offsets(data)
+    off, length = chunks[len(chunks) // 2]
+    bad = tmp_path / "bad.mcap"
+    bad.write_bytes(flip_byte(data, off + length - 30))
+    notes = replay_data(read_trial(bad)).notes
+    assert len(notes) == 1 and "no data from t = " in notes[0] and "damaged chunk" in notes[0]
+    assert time_gaps([0, 10, 20, 30, 100, 110]) == [(30, 100)]
+    assert time_gaps([0, 10, 20, 30]) == []
