@@ -112,5 +112,7 @@ def _serve(data, args: argparse.Namespace) -> int:
     finally:
         signal.signal(signal.SIGTERM, previous)
     if code != 0:
-        raise ReplayError(f"the rerun web server exited with code {code}")
+        raise ReplayError(f"the rerun web server exited with code {code}; is port "
+                          f"{args.web_port} or {args.grpc_port} held by another server? "
+                          "(choose others with --web-port, --grpc-port)")
     return 0
