@@ -129,11 +129,25 @@ def _record(experiment: Experiment, args: argparse.Namespace):
     try:
         _write_manifest(experiment, args.out, backend.description)
         return run_sweep(experiment, args.out / "runs", backend, trial_fn=args.trial_fn,
-                         keep_stale=args.keep_stale)
+                         keep_stale=args.keep_stale, folder_locked=True)
     finally:
         close = getattr(backend, "close", None)
         if close:
             close()
+
+
+def _one_sweep_per_folder(args: argparse.Namespace):
+    """The folder lock (climb/locks.py), held over the manifest, the trials and the
+    analysis, so a second sweep into the same --out refuses before it writes anything."""
+    from climb.locks import FolderLock
+    from climb.outfiles import describe_os_error
+
+    try:
+        args.out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise SweepError(f"--out {args.out}: cannot create the folder "
+                         f"({describe_os_error(exc)})") from exc
+    return FolderLock(args.out / "runs")
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
@@ -149,6 +163,11 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         except BrokenPipeError:  # `| head`
             sys.stderr.close()
         return 0
+    with _one_sweep_per_folder(args):
+        return _sweep(experiment, args, t0)
+
+
+def _sweep(experiment: Experiment, args: argparse.Namespace, t0: float) -> int:
     outcome = _record(experiment, args)
     if args.no_analyze:
         return 1 if outcome.failed else 0
@@ -166,6 +185,11 @@ def cmd_paper(args: argparse.Namespace) -> int:
 
     t0 = time.monotonic()
     experiment = paper_experiment(parse_set(args.set_))
+    with _one_sweep_per_folder(args):
+        return _paper(experiment, args, t0)
+
+
+def _paper(experiment: Experiment, args: argparse.Namespace, t0: float) -> int:
     outcome = _record(experiment, args)
     if args.no_analyze:
         return 1 if outcome.failed else 0

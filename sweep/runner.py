@@ -107,14 +107,19 @@ def plan(configs: tuple[TrialConfig, ...] | list[TrialConfig], runs_dir: Path
 
 def run_sweep(experiment: Experiment, runs_dir: Path, backend: Backend, *,
               trial_fn: str = DEFAULT_TRIAL_FN, progress_stream: TextIO | None = None,
-              tty: bool | None = None, keep_stale: bool = False) -> SweepOutcome:
+              tty: bool | None = None, keep_stale: bool = False,
+              folder_locked: bool = False) -> SweepOutcome:
     """Record every trial of `experiment` not already in `runs_dir` (see module doc).
 
     One sweep per folder: a second one refuses in one line (`climb.locks.FolderLock`).
     A finished trial made by another strategy source or model code is stale: re-recorded
-    (its old file kept as ``NAME.mcap.stale``), or kept as done with `keep_stale`."""
+    (its old file kept as ``NAME.mcap.stale``), or kept as done with `keep_stale`.
+    `folder_locked`: the caller holds that lock already (`climb sweep` holds it over the
+    manifest and the analysis too)."""
     from climb.locks import FolderLock
 
+    if folder_locked:
+        return _run_sweep(experiment, runs_dir, backend, trial_fn, progress_stream, tty, keep_stale)
     with FolderLock(runs_dir):
         return _run_sweep(experiment, runs_dir, backend, trial_fn, progress_stream, tty, keep_stale)
 

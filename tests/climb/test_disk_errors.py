@@ -51,7 +51,7 @@ def test_sweep_manifest_on_a_full_disk(tmp_path, capsys, monkeypatch):
                      capsys)
     assert code == 2 and "sweep.json" in _one_error_line(err, "sweep")
     assert "the disk is full" in err
-    assert [p.name for p in out.iterdir()] == []  # no sweep.json, no .part
+    assert [p.name for p in out.rglob("*") if p.is_file()] == []  # no sweep.json, no .part
 
 
 def test_analyze_out_on_a_full_disk(tmp_path, capsys, monkeypatch, short_fa_recording):

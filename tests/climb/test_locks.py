@@ -142,3 +142,17 @@ def test_two_concurrent_climb_records_leave_one_good_file(tmp_path):
     files = [p for p in out.iterdir() if p.suffix == ".mcap"]
     assert len(files) == 1 and read_trial(files[0]).complete
     assert not list(out.glob("*.part"))
+
+
+def test_a_second_climb_sweep_refuses_before_writing_anything(tmp_path, capsys):
+    from climb.cli import main
+
+    exp = tmp_path / "e.toml"
+    exp.write_text('name = "x"\n[grid]\nseed = [0]\n')
+    out = tmp_path / "out"
+    with FolderLock(out / "runs"):  # as a sweep running into that folder
+        code = main(["sweep", str(exp), "--out", str(out), "--no-analyze", "--trial-fn",
+                     "tests.sweep.sweep_fakes:fake_trial"])
+    err = capsys.readouterr().err
+    assert code == 2 and "another climb sweep (pid" in err and "Traceback" not in err
+    assert not (out / "sweep.json").exists()  # the running sweep's manifest is its own
