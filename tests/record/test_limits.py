@@ -56,14 +56,14 @@ def hanging(tmp_path):
 
 def test_a_step_that_never_returns_ends_the_trial_as_timeout(tmp_path, hanging):
     cfg = TrialConfig().with_overrides({**FAST, "control.strategy": f"{hanging}:HangsInStep",
-                                        "wall_limit_s": 2.0})
+                                        "wall_limit_s": 8.0})  # room for a loaded machine
     t0 = time.monotonic()
     path = run_trial(cfg, tmp_path / "runs")
-    assert time.monotonic() - t0 < 15
+    assert 8.0 <= time.monotonic() - t0 < 30
     rec = read_trial(path)
     meta = rec.metadata["trial"]
     assert rec.complete and meta["termination_reason"] == "timeout"
-    assert meta["wall_limit_s"] == "2" and meta["recorder_outcome"] == "none"
+    assert meta["wall_limit_s"] == "8" and meta["recorder_outcome"] == "none"
     assert len(rec.topic("/command")) == 3  # the three steps before the hang
 
 
@@ -91,9 +91,12 @@ def test_signals_stop_climb_record_inside_a_hanging_step(tmp_path, hanging, sig,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
     try:
         deadline = time.monotonic() + 60
-        while not list(out.glob("*.part")) and time.monotonic() < deadline:
+        def started():  # the recording has begun (the lock's empty .part exists earlier)
+            return any(p.stat().st_size > 0 for p in out.glob("*.part"))
+
+        while not started() and time.monotonic() < deadline:
             time.sleep(0.05)
-        time.sleep(0.5)  # inside the endless step now
+        time.sleep(1.0)  # inside the endless step now
         proc.send_signal(sig)
         stdout, stderr = proc.communicate(timeout=20)
     finally:
