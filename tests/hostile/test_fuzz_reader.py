@@ -133,7 +133,10 @@ def test_analyze_file_survives_damage(tmp_path: Path, original, fraction: float,
     p = tmp_path / "damaged.mcap"
     p.write_bytes(_damaged(original[0], fraction, edits))
     row = metrics.analyze_file(p)  # never raises for a bad recording
-    assert row["status"] in {"ok", "incomplete", "error"}
+    # doctor's words for a damaged or unreadable file (issue 21), and the recorder's
+    # stopped statuses when damage lands in the termination reason
+    assert row["status"] in {"ok", "incomplete", "corrupt", "error", "not a trial", "not mcap",
+                             "interrupted", "timeout", "failed"}
     if row["status"] != "ok":
         assert row["error"] and "\n" not in row["error"]
     if edits or fraction < 1.0:
