@@ -209,8 +209,8 @@ def analyze_recording(rec: TrialRecording, cfg: ClassifyConfig = ClassifyConfig(
     # one vocabulary with `climb doctor`: a damaged file is corrupt, one cut short incomplete
     damaged = "corrupt" if rec.status == "corrupt" else "incomplete"
     row["status"] = damaged if not finished else ("error" if fatal else "ok")
-    if not rec.metadata.get("trial") and not rec.metadata.get("trial_config"):
-        row["status"] = NOT_A_TRIAL  # another tool's MCAP: no outcome, in no count
+    if rec.status == "ok" and not rec.metadata.get("trial") and not rec.metadata.get("trial_config"):
+        row["status"] = NOT_A_TRIAL  # a sound MCAP of another tool: no outcome, in no count
         problems.insert(0, "not a climb trial (no trial metadata: written by another tool?)")
         row["outcome"] = row["failure_mode"] = row["t_outcome_s"] = None
         row["outcome_reason"] = problems[0]
