@@ -45,8 +45,9 @@ def find_trials(paths: list[Path]) -> Found:
     for p in paths:
         p = Path(p)
         if p.is_dir():
-            # every entry so named: a folder or a dangling link gets a row that says so
-            files = sorted(p.rglob("*.mcap"))
+            # every entry so named (a folder or a dangling link gets a row that says so),
+            # but not the data files of a ROS 2 bag
+            files = sorted(q for q in p.rglob("*.mcap") if not _in_bag(q, p))
             found.partial.extend(sorted(q for q in p.rglob("*" + PART_SUFFIX) if q.is_file()))
         elif p.exists():
             files = [p]
@@ -58,6 +59,13 @@ def find_trials(paths: list[Path]) -> Found:
                 seen.add(key)
                 found.files.append(f)
     return found
+
+
+def _in_bag(path: Path, root: Path) -> bool:
+    """`path` is a storage file of a ROS 2 bag folder (metadata.yaml beside it, under
+    `root`): not a climb recording (``climb analyze BAG --ros2-map``, docs/ros2.md)."""
+    parent = path.parent
+    return (parent / "metadata.yaml").is_file() and (parent == root or root in parent.parents)
 
 
 def _init_worker() -> None:
