@@ -68,8 +68,15 @@ def _ci_rows(df: pl.DataFrame) -> list[dict[str, Any]]:
     return rows
 
 
-COUNT_COLUMNS = ("strategy", "y0_m", "n_files", "climbed", "slid", "tipped", "undecided",
+COUNT_COLUMNS = ("strategy", "y0_m", "n_files", "climbed", "carried_back", "slid", "tipped", "undecided",
                  "stopped", "not_ok", "climbed rate (95 % CI)")
+OUTCOMES_NOTE = ("Outcomes are climb analyze's classification of the recorded poses "
+                 "(analyze/classify.py). carried_back: the sphere ended behind the robot only "
+                 "because the robot rode it backward, ending more than carried_back_m (0.1 m) "
+                 "behind its start: not a "
+                 "climb. Undecided: a recording that ended early without a decision. Stopped: "
+                 "the recorder stopped the trial (interrupted, timeout or failed): no outcome, "
+                 "in no rate.")
 
 
 MOTIONS_NOTE = ("Per strategy and commanded motion (0 = S undefined, Fig. 7 has no branch: both "
@@ -184,7 +191,7 @@ def write_report(trials: pl.DataFrame, out_dir: Path, *, title: str = "climb: tr
 def _summary_md(c: dict[str, Any]) -> str:
     tot_cols = [col for col in COUNT_COLUMNS if col != "y0_m"]
     parts = [f"# {c['title']}", "", f"{c['n']} recording(s).", "",
-             "## Outcomes per strategy", "", _md_table(c["totals"], tot_cols), "",
+             "## Outcomes per strategy", "", OUTCOMES_NOTE, "", _md_table(c["totals"], tot_cols), "",
              "## Outcomes per strategy and initial offset", "",
              _md_table(c["counts"], COUNT_COLUMNS), "",
              "## How the slid trials failed", "", _md_table(c["fm"], ["strategy", "failure_mode", "n"]), "",
@@ -240,7 +247,7 @@ def _report_html(c: dict[str, Any], figs: dict[str, bytes]) -> str:
         "<!DOCTYPE html>", '<html lang="en"><head><meta charset="utf-8">',
         f"<title>{esc(c['title'])}</title><style>{_CSS}</style></head><body>",
         f"<h1>{esc(c['title'])}</h1><p>{c['n']} recording(s).</p>",
-        "<h2>Outcomes per strategy</h2>", _html_table(c["totals"], tot_cols),
+        "<h2>Outcomes per strategy</h2>", f"<p>{esc(OUTCOMES_NOTE)}</p>", _html_table(c["totals"], tot_cols),
         "<h2>Outcomes per strategy and initial offset</h2>", _html_table(c["counts"], COUNT_COLUMNS),
         "<h2>How the slid trials failed</h2>", _html_table(c["fm"], ["strategy", "failure_mode", "n"]),
         "<h2>Fig. 9: climbed per offset, with and without the strategy</h2>",
