@@ -48,7 +48,9 @@ def find_trials(paths: list[Path]) -> Found:
     for p in paths:
         p = Path(p)
         if p.is_dir():
-            files = sorted(q for q in p.rglob("*.mcap") if q.is_file() and not _in_bag(q, p))
+            # every entry so named (a folder or a dangling link gets a row that says so),
+            # but not the data files of a ROS 2 bag
+            files = sorted(q for q in p.rglob("*.mcap") if not _in_bag(q, p))
             found.partial.extend(sorted(q for q in p.rglob("*" + PART_SUFFIX) if q.is_file()))
         elif p.exists():
             files = [p]

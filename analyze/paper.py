@@ -345,5 +345,5 @@ def select_fig11(trials: pl.DataFrame) -> pl.DataFrame:
         return trials
     sel = paper_world(trials).filter((pl.col("strategy") == FIG11_STRATEGY)
                                      & ((pl.col("y0_m") - FIG11_Y0_M).abs() < 1e-6)
-                                     & pl.col("status").is_in(["ok", "incomplete"]))
+                                     & pl.col("status").is_in(["ok", "incomplete", "corrupt"]))
     return sel.sort("seed", "file", nulls_last=True).head(MAX_FIG11)

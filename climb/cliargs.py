@@ -4,7 +4,7 @@
 Exit status, the same for every command (docs/development.md, "Exit status"):
 0 = done; 1 = the command ran but some of its inputs or trials failed (each listed on
 stderr); 2 = nothing was done: a usage error or bad input (one line
-``climb COMMAND: error: ...``); 130 = interrupted (Ctrl-C / SIGTERM).
+``climb COMMAND: error: ...``); 130 = interrupted by Ctrl-C, 143 = stopped by SIGTERM.
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ from typing import Any
 
 from climb.errors import ConfigError
 
-EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
+EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED, EXIT_TERMINATED = 0, 1, 2, 130, 143
 
 SET_HELP = ("override one config field (repeatable), e.g. --set robot.lateral_friction_ratio=0.7 "
             "or --set physics.engine=mujoco; values are TOML (a bare word is a string); "

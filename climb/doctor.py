@@ -7,14 +7,17 @@ depth) one status line::
 
 then a per-topic table (topic, schema, messages, start s, end s, rate Hz; times are log
 times = simulation time). Exit 0 if every file is ok, 1 otherwise; errors name the file,
-never a traceback.
+never a traceback. A folder entry named ``*.mcap`` that is a folder or a dangling link is
+reported (``not mcap``), never skipped.
 
 Statuses: ``ok`` = a valid footer, summary and closing magic, every chunk intact, every
 message strict JSON (no NaN) with its schema's required fields, a known schema version;
 ``incomplete`` = readable but the data ends early (no footer: the writer crashed or is
 still running); ``corrupt`` = damage found (a bad chunk, a bad length, garbage, messages
 that are not JSON or miss their schema's fields, an unknown schema version) - the reason
-says where and why; ``not mcap`` = missing, empty or not an MCAP file.
+says where and why; ``not a trial`` = a valid MCAP without climb's trial metadata (another
+tool's file); ``not mcap`` = missing, empty or not an MCAP file. `climb analyze` uses the
+same words for the same files.
 
 ``--recover`` writes, for every file that is not ok, a new valid indexed MCAP with every
 message of every intact chunk (`climb.recover`), beside it as ``NAME.recovered.mcap`` or
@@ -25,6 +28,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -217,15 +221,17 @@ def diagnose(path: str | Path, *, validate: bool = False, keep_order: bool = Fal
                      "metadata (the recorder did not finish)")
     else:
         notes.append("no trial_config metadata: not a climb trial, or written by another tool")
+        if status == "ok":
+            status, reason = "not a trial", "a valid MCAP without climb's trial metadata (another tool's file?)"
     return Diagnosis(p, status, reason, rows, notes, scan)
 
 
 def recordings_in(folder: Path) -> list[Path]:
     """The folder's ``*.mcap`` and ``*.mcap.part`` files (recursively, sorted), without the
     storage files of ROS 2 bags (folders with a metadata.yaml: `_main` hands those over)."""
+    # every entry so named, also a folder or a dangling link (reported, not skipped)
     return sorted(q for q in folder.rglob("*")
-                  if q.is_file() and (q.name.endswith(".mcap")
-                                      or q.name.endswith(".mcap" + PART_SUFFIX))
+                  if (q.name.endswith(".mcap") or q.name.endswith(".mcap" + PART_SUFFIX))
                   and not (q.parent / "metadata.yaml").is_file())
 
 
@@ -292,6 +298,12 @@ def run(paths: list[str], *, recover: bool = False, out: str | None = None,
     stderr = stderr or sys.stderr
     files = expand_paths(paths)
     out_path = Path(out) if out else None
+    if out and out.endswith(("/", os.sep)) and recover:  # `--out dir/`: a folder, never a file
+        try:
+            out_path.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise TrialFileError(f"--out {out}: cannot create the folder "
+                                 f"({exc.strerror or exc})") from exc
     if out_path is not None and len(files) > 1 and not out_path.is_dir():
         raise TrialFileError(f"{out_path}: --out with several files must be an existing "
                              "folder")

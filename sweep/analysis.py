@@ -79,6 +79,8 @@ def _write(trials: pl.DataFrame, out_dir: Path, title: str) -> Path:
 def strategy_lines(trials: pl.DataFrame) -> list[str]:
     t = success_table(trials, [STRATEGY])
     return [f"  {r[STRATEGY]}: climbed {fmt_rate(r['k'], r['n'], r['ci_low'], r['ci_high'])}"
+            + (f"; {r['stopped']} stopped by the recorder (interrupted / timeout / failed: "
+               "not in the rate)" if r.get("stopped") else "")
             for r in t.iter_rows(named=True)]
 
 
