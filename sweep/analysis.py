@@ -18,7 +18,7 @@ from typing import Any
 import polars as pl
 
 from climb.errors import SweepError
-from climb.sweep.experiment import Experiment
+from climb.sweep.experiment import INDEX_FIELDS, Experiment, is_uncertainty_experiment
 from climb.sweep.heatmap import base_value, heat_map_markdown, heat_maps
 from climb.sweep.tables import STRATEGY, fmt_rate, success_table
 
@@ -131,6 +131,8 @@ def analyze_sweep(experiment: Experiment, paths: list[Path], out_dir: Path,
     for an experiment with [random] worlds, with the benchmark (sweep/benchmark.py)."""
     t0 = time.monotonic()
     trials = _analyze(experiment, paths, workers)
+    if experiment.random is not None and is_uncertainty_experiment(experiment):
+        return _analyze_uncertainty(experiment, trials, out_dir, t0)
     if experiment.random is not None:
         from climb.sweep.benchmark import benchmark_section
 
@@ -165,6 +167,35 @@ def analyze_sweep(experiment: Experiment, paths: list[Path], out_dir: Path,
     put_up_front(out_dir, heading, md, html, figures)
     lines = [f"{trials.height} trials analysed:", *strategy_lines(trials)]
     return SweepAnalysis(trials, report, "\n".join(lines), time.monotonic() - t0)
+
+
+def prior_descriptions(experiment: Experiment) -> dict[str, str]:
+    """field path -> its distribution as written in [random] (for the report)."""
+    out: dict[str, str] = {}
+    for path, d in (experiment.random.fields.items() if experiment.random else ()):
+        params = ", ".join(f"{v:g}" if isinstance(v, float) else str(v) for v in d.params)
+        out[path] = f"{d.kind} [{params}]" + (f" clipped to {list(d.clip)}" if d.clip else "")
+    return out
+
+
+def _analyze_uncertainty(experiment: Experiment, trials: pl.DataFrame, out_dir: Path,
+                         t0: float) -> SweepAnalysis:
+    """The uncertainty experiment's report: the verdict over the prior first
+    (analyze/uncertainty.py); every model is a cluster (its ``world`` plus any grid field
+    other than strategy, offset and seed)."""
+    from climb.analyze.uncertainty import uncertainty_section
+
+    extra = [f for g in experiment.grids for f in g if f not in INDEX_FIELDS]
+    header = (f"Experiment {experiment.name!r} ({experiment.source}): {len(experiment)} trials, "
+              f"{experiment.random.samples} sampled models. {experiment.description}")
+    report = _write(trials, out_dir, f"climb sweep: {experiment.name}", [])
+    md, html, lead = uncertainty_section(trials, experiment.sampled_fields,
+                                         extra_keys=list(dict.fromkeys(extra)),
+                                         prior=prior_descriptions(experiment), header=header)
+    put_up_front(out_dir, "The verdict under the model's uncertainty", md, html, {})
+    text = [f"{trials.height} trials analysed ({experiment.random.samples} sampled models):",
+            *(f"  {ln}" for ln in lead)]
+    return SweepAnalysis(trials, report, "\n".join(text), time.monotonic() - t0)
 
 
 def analyze_paper(experiment: Experiment, paths: list[Path], out_dir: Path,

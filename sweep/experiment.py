@@ -29,6 +29,11 @@ Random sampling (a randomized benchmark)::
     "sphere.radius_m" = { uniform = [0.04, 0.07] }
     "robot.track_model" = { choice = ["belt", "wheels"] }
     "sphere.friction" = { normal = [0.8, 0.1], clip = [0.5, 1.0] }
+    "mujoco.contact_timeconst_s" = { loguniform = [0.01, 0.03] }
+
+``loguniform = [low, high]`` (0 < low < high) draws log(value) uniformly: the prior for a
+scale parameter known only to its order of magnitude (a time constant, a stiffness), where
+each doubling is as likely as the next.
 
 Each world is one draw of every listed field; world i is drawn from its own generator
 ``numpy.random.default_rng([seed, i])``, fields in file order, so adding samples keeps the
@@ -38,7 +43,7 @@ trial ``seed`` (the start perturbations: x0 jitter, heading within
 ``start.yaw_jitter_deg``), drawn last from the same generator. Every world is run with
 every point of the grid(s) (with [random], [grid] is optional): a paired design, the
 same world for each strategy. `Experiment.worlds` maps trial id -> world index.
-Uniform / normal values are rounded to 1e-6.
+Uniform / log-uniform / normal values are rounded to 1e-6.
 
 Strategy references (``control.strategy = "my.py:Cautious"``) in [base] and [grid] are
 resolved against the experiment file's folder; ``--set`` against the current directory
@@ -67,7 +72,7 @@ from climb.config import TrialConfig, apply_scenario, field_paths, find_scenario
 from climb.errors import ConfigError, SweepError
 
 TOP_LEVEL_KEYS = ("name", "description", "base", "grid", "random")
-DISTRIBUTIONS = ("uniform", "choice", "normal")
+DISTRIBUTIONS = ("uniform", "choice", "normal", "loguniform")
 
 #: Fields that index a trial rather than describe a modelling choice: the heat maps put
 #: y0 on one axis and draw one panel per strategy; seeds are the repetitions.
@@ -114,6 +119,25 @@ class Experiment:
         return len(self.configs)
 
 
+def is_uncertainty_experiment(experiment: "Experiment") -> bool:
+    """An uncertainty experiment (data/experiments/uncertainty.toml): a [random] table of
+    model parameters, and a [grid] that runs the paper's experiment in every sampled model,
+    i.e. lists ``start.y0_m`` = exactly the paper's nine offsets and ``control.strategy``
+    with "baseline" and at least one other strategy (and ``start.y0_m`` is not sampled).
+    Its report leads with analyze/uncertainty.py (the verdict over the prior)."""
+    from climb.config import PAPER_Y0_M
+
+    if experiment.random is None or "start.y0_m" in experiment.random.fields:
+        return False
+    for grid in experiment.grids:
+        y0 = grid.get("start.y0_m", ())
+        strategies = set(grid.get("control.strategy", ()))
+        if (sorted(float(v) for v in y0) == sorted(PAPER_Y0_M) and len(y0) == len(PAPER_Y0_M)
+                and "baseline" in strategies and len(strategies) >= 2):
+            return True
+    return False
+
+
 def _flatten(table: dict[str, Any], prefix: str = "") -> dict[str, Any]:
     """``{"control": {"strategy": [...]}}`` -> ``{"control.strategy": [...]}``."""
     out: dict[str, Any] = {}
@@ -157,7 +181,8 @@ def _check_grid(grid: Any, where: str, source: str) -> dict[str, tuple[Any, ...]
 
 @dataclass(frozen=True)
 class Distribution:
-    """One [random] field: ``kind`` uniform (low, high) | normal (mean, sd, clip) | choice."""
+    """One [random] field: ``kind`` uniform (low, high) | loguniform (low, high) |
+    normal (mean, sd, clip) | choice."""
 
     kind: str
     params: tuple[Any, ...]
@@ -166,6 +191,9 @@ class Distribution:
     def draw(self, rng: Any) -> Any:
         if self.kind == "uniform":
             return round(float(rng.uniform(self.params[0], self.params[1])), 6)
+        if self.kind == "loguniform":
+            lo, hi = math.log(self.params[0]), math.log(self.params[1])
+            return round(math.exp(float(rng.uniform(lo, hi))), 6)
         if self.kind == "normal":
             v = float(rng.normal(self.params[0], self.params[1]))
             if self.clip is not None:
@@ -239,7 +267,8 @@ def _check_random(raw: Any, source: str, grid_fields: set[str]) -> RandomSpec:
             raise SweepError(f"{where} {path} is also listed in [grid]: sample it or list it, not both")
         if not isinstance(spec, dict) or sum(k in spec for k in DISTRIBUTIONS) != 1:
             raise SweepError(f"{where} {path} = {spec!r}: give exactly one of "
-                             f"{{ uniform = [low, high] }}, {{ normal = [mean, sd] }}, {{ choice = [a, b, ...] }}")
+                             f"{{ uniform = [low, high] }}, {{ loguniform = [low, high] }}, "
+                             f"{{ normal = [mean, sd] }}, {{ choice = [a, b, ...] }}")
         kind = next(k for k in DISTRIBUTIONS if k in spec)
         extra = set(spec) - {kind, "clip"} if kind == "normal" else set(spec) - {kind}
         if extra:
@@ -252,6 +281,11 @@ def _check_random(raw: Any, source: str, grid_fields: set[str]) -> RandomSpec:
         if kind == "uniform":
             if len(params) != 2 or not all(_number(v) for v in params) or not params[0] < params[1]:
                 raise SweepError(f"{where} {path}: uniform = {params!r}: need [low, high], numbers, low < high")
+        elif kind == "loguniform":
+            if (len(params) != 2 or not all(_number(v) for v in params)
+                    or not 0 < params[0] < params[1]):
+                raise SweepError(f"{where} {path}: loguniform = {params!r}: need [low, high], "
+                                 f"numbers, 0 < low < high")
         elif kind == "normal":
             if len(params) != 2 or not all(_number(v) for v in params) or not params[1] > 0:
                 raise SweepError(f"{where} {path}: normal = {params!r}: need [mean, sd], numbers, sd > 0")

@@ -54,3 +54,24 @@ def test_climb_sweep_smoke_real_trials(tmp_path):
     # re-running skips every trial and re-analyses
     again = run(["sweep", str(REPO / "data/experiments/smoke.toml"), "--out", str(tmp_path)])
     assert again.returncode == 0 and "4 already done" in again.stderr
+
+
+def test_climb_sweep_uncertainty_report_leads_with_the_verdict(tmp_path):
+    # stand-in recordings (no physics, nothing climbs): what is checked is that an
+    # experiment with [random] over the paper grid gets the uncertainty report first
+    exp = tmp_path / "u.toml"
+    exp.write_text('name = "u"\n[base]\nduration_s = 1.0\n[random]\nsamples = 2\nseed = 3\n'
+                   '"robot.lateral_friction_ratio" = { uniform = [0.3, 0.7] }\n'
+                   '"physics.friction_model" = { choice = ["pyramid", "cone"] }\n'
+                   '[grid]\n"control.strategy" = ["baseline", "fa"]\n'
+                   '"start.y0_m" = [-0.1425, -0.1225, -0.1025, -0.0825, -0.0625, -0.0425, '
+                   '-0.0225, -0.0025, 0.0]\n')
+    res = run(["sweep", str(exp), "--out", str(tmp_path / "out"),
+               "--trial-fn", "tests.sweep.sweep_fakes:fake_trial"])
+    assert res.returncode == 0, res.stderr
+    assert "36 trials analysed (2 sampled models)" in res.stdout
+    assert "fa: climbs in 0 % of trials over the prior" in res.stdout
+    md = (tmp_path / "out" / "summary.md").read_text()
+    assert md.index("## The verdict under the model's uncertainty") < md.index("## Outcomes per strategy")
+    assert "holds in 0 of 2 models" in md and "uniform [0.3, 0.7]" in md
+    assert "Each sampled model" in md

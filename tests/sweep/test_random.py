@@ -92,12 +92,54 @@ def test_random_without_grid(tmp_path):
     ('samples = 3\nseed = 1\n"sphere.radius_m" = 0.05', "give exactly one of"),
     ('samples = 3\nseed = 1\n"control.strategy" = { uniform = [0, 1] }', "also listed in [grid]"),
     ('samples = 30\nseed = 1\n"sphere.radius_m" = { uniform = [-0.01, 0.07] }', "sphere.radius_m"),
+    ('samples = 3\nseed = 1\n"sphere.radius_m" = { loguniform = [0.0, 0.07] }', "0 < low < high"),
+    ('samples = 3\nseed = 1\n"sphere.radius_m" = { loguniform = [0.07, 0.04] }', "0 < low < high"),
+    ('samples = 3\nseed = 1\n"sphere.radius_m" = { loguniform = [0.04] }', "loguniform = [0.04]"),
 ])
 def test_bad_random_tables_are_one_line(tmp_path, table, needle):
     text = f'name = "r"\n[random]\n{table}\n[grid]\n"control.strategy" = ["fa"]\n'
     with pytest.raises(SweepError) as err:
         load_experiment(write(tmp_path, text))
     assert needle in str(err.value) and "\n" not in str(err.value)
+
+
+def test_loguniform_is_uniform_in_the_logarithm(tmp_path):
+    import math
+
+    exp = load_experiment(write(tmp_path, 'name = "r"\n[random]\nsamples = 400\nseed = 2\n'
+                                          '"mujoco.contact_timeconst_s" = { loguniform = [0.01, 0.04] }\n'))
+    v = [c.mujoco.contact_timeconst_s for c in exp.configs]
+    assert all(0.01 <= x <= 0.04 for x in v)
+    below = sum(x < 0.02 for x in v) / len(v)  # log-midpoint of [0.01, 0.04] is 0.02
+    assert 0.42 < below < 0.58
+    assert sum(x < 0.025 for x in v) / len(v) > 0.6  # a plain uniform would give 0.5
+    assert math.isclose(exp.random.fields["mujoco.contact_timeconst_s"].params[1], 0.04)
+
+
+def test_shipped_uncertainty_experiment():
+    from climb.config import PAPER_Y0_M
+    from climb.record.runner import control_substeps
+    from climb.sweep.experiment import is_uncertainty_experiment
+
+    exp = load_experiment(EXPERIMENTS / "uncertainty.toml")
+    assert is_uncertainty_experiment(exp)
+    assert not is_uncertainty_experiment(load_experiment(EXPERIMENTS / "benchmark.toml"))
+    assert not is_uncertainty_experiment(load_experiment(EXPERIMENTS / "paper.toml"))
+    n = exp.random.samples
+    assert len(exp) == n * 9 * 4 and sorted(set(exp.worlds.values())) == list(range(n))
+    # every model runs every strategy at the paper's nine offsets, with one start seed
+    per_world: dict[int, set] = {}
+    for c in exp.configs:
+        per_world.setdefault(exp.worlds[c.trial_id], set()).add((c.control.strategy, c.start.y0_m))
+    assert all(len(v) == 36 for v in per_world.values())
+    assert {c.start.y0_m for c in exp.configs} == set(PAPER_Y0_M)
+    # the prior: every control rate is one the physics step divides exactly
+    for c in exp.configs:
+        sub = control_substeps(c)
+        assert abs(sub * c.physics.timestep_s * c.control.rate_hz - 1.0) < 1e-9
+        assert 0.3 <= c.robot.lateral_friction_ratio <= 0.7
+        assert 0.025 <= c.robot.sprocket_radius_m <= 0.0375
+    assert {c.physics.engine for c in exp.configs} >= {"pybullet", "mujoco"}
 
 
 def test_sweep_with_a_missing_strategy_file_stops_before_running(tmp_path):

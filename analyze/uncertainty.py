@@ -1,0 +1,474 @@
+"""The verdict under the model's uncertainty: strategies over a prior of sampled models.
+
+Input: the trials table of an uncertainty experiment (data/experiments/uncertainty.toml):
+every sampled model (the ``world`` column, one draw of the parameters the paper does not
+give) run with every strategy at the paper's nine offsets. Success = analyze's outcome
+``climbed`` (an undecided trial counts as not climbed). The trials of one model share its
+physics, so they are *clustered*: the nine offsets of a model are not nine independent
+draws from the prior. Everything below treats the model as the unit.
+
+Per strategy:
+
+- **climb rate over the prior**: the share of its trials that climbed, pooled over the
+  sampled models (with the same offsets in every model, the mean over models of each
+  model's rate: the prior-averaged climb rate at the paper's offsets). 95 % interval:
+  *cluster-robust Wilson* (`cluster_rate_ci`): Wilson's score interval with the effective
+  sample size n_eff = p(1 - p) / V, V the cluster-robust (CR1, between-model) variance of
+  the pooled rate, n_eff clipped to [models, trials] (between "each model is one
+  observation" and "each trial is independent"; no spread between models at p = 0 or 1
+  gives n_eff = models). It stays in [0, 1] and is not degenerate when every model climbs;
+  a simulation test checks its coverage (tests/analyze/test_uncertainty.py);
+- **difference to the baseline** (points, same models): Newcombe's square-and-add
+  combination of the two cluster-robust intervals with the correlation of the two
+  strategies' model rates across models (`paired_cluster_difference_ci`; the MOVER of Zou
+  & Donner 2008, as Newcombe's method 10 for paired proportions);
+- **the paper's claim** in a model: the strategy climbs at more of the offsets than the
+  baseline in that model (an offset counts as climbed when most of its trials there
+  climbed; compared on the offsets both ran). The share of models in which it holds, with
+  the Wilson interval (the models are independent draws from the prior). Beside it: the
+  share in which the strategy climbs at every offset, and in which the model reproduces
+  the paper's Fig. 9 (strategy at every offset, baseline at most three of nine).
+
+The tables are pure functions of the trials DataFrame; `uncertainty_section` renders them.
+Nothing is dropped silently: trials without a model index are counted and named.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, Sequence
+
+import numpy as np
+import polars as pl
+
+from climb.analyze.stats import wilson_interval
+
+STRATEGY = "control.strategy"
+Y0 = "start.y0_m"
+WORLD = "world"
+OUTCOME = "outcome"
+CLIMBED = "climbed"
+BASELINE = "baseline"
+Z_95 = 1.959963984540054
+#: Paper, Fig. 9: without the strategy the robot climbed at 3 of the 9 offsets.
+PAPER_BASELINE_OFFSETS = 3
+
+
+# ---------------------------------------------------------------- pure statistics
+@dataclass(frozen=True)
+class RateCI:
+    """A pooled rate over clusters with its 95 % interval (fractions)."""
+
+    k: int
+    n: int
+    clusters: int
+    rate: float
+    low: float
+    high: float
+    n_eff: float
+    """The effective sample size the interval used (clusters <= n_eff <= n)."""
+
+
+def _wilson_float(p: float, n_eff: float, z: float = Z_95) -> tuple[float, float]:
+    """Wilson's score interval for a proportion p observed on n_eff (not necessarily an
+    integer) effective observations."""
+    if n_eff <= 0:
+        return 0.0, 1.0
+    z2 = z * z
+    denom = 1.0 + z2 / n_eff
+    centre = (p + z2 / (2 * n_eff)) / denom
+    half = z * math.sqrt(max(0.0, p * (1 - p) / n_eff + z2 / (4 * n_eff * n_eff))) / denom
+    low = 0.0 if p <= 0 else max(0.0, centre - half)
+    high = 1.0 if p >= 1 else min(1.0, centre + half)
+    return low, high
+
+
+def cluster_rate_ci(k: Sequence[float], n: Sequence[float], z: float = Z_95) -> RateCI:
+    """Pooled rate sum(k) / sum(n) over clusters (k_i successes of n_i trials in cluster i)
+    and its cluster-robust Wilson interval (module docstring). Clusters with n_i = 0 are
+    ignored; no trials -> rate 0, interval (0, 1)."""
+    ka = np.asarray(k, dtype=float)
+    na = np.asarray(n, dtype=float)
+    if ka.shape != na.shape:
+        raise ValueError("cluster_rate_ci: k and n must have the same length")
+    if np.any(ka < 0) or np.any(ka > na):
+        raise ValueError("cluster_rate_ci: need 0 <= k_i <= n_i")
+    keep = na > 0
+    ka, na = ka[keep], na[keep]
+    m, total_n, total_k = len(na), float(na.sum()), float(ka.sum())
+    if m == 0:
+        return RateCI(0, 0, 0, 0.0, 0.0, 1.0, 0.0)
+    p = total_k / total_n
+    if m == 1:
+        n_eff = 1.0  # one model: nothing is known about the spread between models
+    else:
+        v = m / (m - 1) * float(np.sum((ka - p * na) ** 2)) / total_n ** 2
+        if v > 0:
+            n_eff = p * (1 - p) / v
+        else:  # no spread between models: at p = 0 or 1 one observation per model
+            n_eff = float(m) if p in (0.0, 1.0) else total_n
+        n_eff = min(max(n_eff, float(m)), total_n)
+    lo, hi = _wilson_float(p, n_eff, z)
+    return RateCI(int(round(total_k)), int(round(total_n)), m, p, lo, hi, n_eff)
+
+
+@dataclass(frozen=True)
+class DifferenceCI:
+    """Difference of two pooled rates on the same clusters, A - B, with its interval."""
+
+    diff: float
+    low: float
+    high: float
+    clusters: int
+    correlation: float
+    """Correlation of the two strategies' cluster rates across clusters (0 if undefined)."""
+
+
+def paired_cluster_difference_ci(k_a: Sequence[float], k_b: Sequence[float],
+                                 n_a: Sequence[float], n_b: Sequence[float],
+                                 z: float = Z_95) -> DifferenceCI:
+    """rate_A - rate_B over the same clusters (cluster i: k_a[i] of n_a[i] for A, k_b[i] of
+    n_b[i] for B), with the square-and-add interval of the two cluster-robust Wilson
+    intervals and their between-cluster correlation (module docstring)."""
+    arrays = [np.asarray(x, dtype=float) for x in (k_a, k_b, n_a, n_b)]
+    if len({a.shape for a in arrays}) != 1:
+        raise ValueError("paired_cluster_difference_ci: all four inputs must have the same length")
+    ka, kb, na, nb = arrays
+    keep = (na > 0) & (nb > 0)
+    ka, kb, na, nb = ka[keep], kb[keep], na[keep], nb[keep]
+    if not len(na):
+        return DifferenceCI(0.0, -1.0, 1.0, 0, 0.0)
+    a, b = cluster_rate_ci(ka, na, z), cluster_rate_ci(kb, nb, z)
+    r = 0.0
+    if len(na) > 1:
+        ra, rb = ka / na, kb / nb
+        if ra.std() > 0 and rb.std() > 0:
+            r = float(np.corrcoef(ra, rb)[0, 1])
+    d = a.rate - b.rate
+    da, db = a.rate - a.low, b.high - b.rate
+    low = d - math.sqrt(max(0.0, da * da + db * db - 2 * r * da * db))
+    ua, lb = a.high - a.rate, b.rate - b.low
+    high = d + math.sqrt(max(0.0, ua * ua + lb * lb - 2 * r * ua * lb))
+    return DifferenceCI(d, max(-1.0, low), min(1.0, high), len(na), r)
+
+
+# ---------------------------------------------------------------- tables
+def _success(trials: pl.DataFrame) -> pl.DataFrame:
+    from climb.errors import AnalyzeError
+
+    for col in (STRATEGY, Y0, OUTCOME):
+        if col not in trials.columns:
+            raise AnalyzeError(f"trials table has no {col!r} column (an uncertainty report needs "
+                               f"{STRATEGY}, {Y0}, {OUTCOME} and the model index {WORLD!r})")
+    return trials.with_columns((pl.col(OUTCOME).fill_null("") == CLIMBED).alias("success"))
+
+
+def model_key_columns(trials: pl.DataFrame, extra: Sequence[str] = ()) -> list[str]:
+    """The columns that identify one sampled model: ``world`` plus any `extra` grid fields
+    (a grid field other than strategy, offset and seed makes a different model)."""
+    if WORLD not in trials.columns:
+        from climb.errors import AnalyzeError
+
+        raise AnalyzeError(f"trials table has no {WORLD!r} column: the uncertainty report pairs "
+                           f"trials by sampled model (sweep/ adds it for a [random] experiment)")
+    return [WORLD, *(c for c in extra if c in trials.columns and c != WORLD)]
+
+
+def offset_table(trials: pl.DataFrame, keys: Sequence[str]) -> pl.DataFrame:
+    """One row per (model, strategy, offset): n trials, k climbed, ``climbed`` (most of them
+    climbed: k > n / 2)."""
+    df = _success(trials).filter(pl.all_horizontal(pl.col(c).is_not_null() for c in keys))
+    return (df.group_by([*keys, STRATEGY, Y0])
+            .agg(pl.len().alias("n"), pl.col("success").sum().cast(pl.Int64).alias("k"))
+            .with_columns((2 * pl.col("k") > pl.col("n")).alias("climbed"))
+            .sort([*keys, STRATEGY, Y0]))
+
+
+def model_table(trials: pl.DataFrame, keys: Sequence[str]) -> pl.DataFrame:
+    """One row per (model, strategy): trials n, climbed k, offsets run and offsets climbed."""
+    return (offset_table(trials, keys).group_by([*keys, STRATEGY])
+            .agg(pl.col("n").sum().alias("n"), pl.col("k").sum().alias("k"),
+                 pl.len().alias("offsets"), pl.col("climbed").sum().cast(pl.Int64).alias("offsets_climbed"))
+            .sort([*keys, STRATEGY]))
+
+
+def strategies_in(trials: pl.DataFrame, baseline: str = BASELINE) -> list[str]:
+    """The strategies of the table, the baseline first, the others in order of appearance."""
+    names = list(dict.fromkeys(trials[STRATEGY].drop_nulls().to_list()))
+    return ([baseline] if baseline in names else []) + [s for s in names if s != baseline]
+
+
+@dataclass(frozen=True)
+class Claim:
+    """Per model: does the strategy climb at more offsets than the baseline?"""
+
+    models: int
+    """Models in which both ran at least one common offset."""
+    holds: int
+    low: float
+    high: float
+    all_offsets: int
+    """Models in which the strategy climbed at every offset of the model's grid."""
+    fig9: int
+    """Models reproducing Fig. 9: strategy at every offset, baseline at <= 3 of the offsets."""
+    incomplete: int
+    """Models in which the two strategies ran different sets of offsets."""
+
+
+@dataclass(frozen=True)
+class StrategyVerdict:
+    strategy: str
+    rate: RateCI
+    vs_baseline: DifferenceCI | None
+    claim: Claim | None
+
+
+def _claim(offsets: pl.DataFrame, keys: Sequence[str], strategy: str, baseline: str) -> Claim:
+    mine = offsets.filter(pl.col(STRATEGY) == strategy).select([*keys, Y0, pl.col("climbed").alias("s")])
+    base = offsets.filter(pl.col(STRATEGY) == baseline).select([*keys, Y0, pl.col("climbed").alias("b")])
+    both = mine.join(base, on=[*keys, Y0], how="full", coalesce=True)
+    per = (both.group_by(list(keys))
+           .agg(pl.col("s").is_not_null().sum().alias("n_s"), pl.col("b").is_not_null().sum().alias("n_b"),
+                (pl.col("s").is_not_null() & pl.col("b").is_not_null()).sum().alias("n_common"),
+                (pl.col("s").fill_null(False) & pl.col("b").is_not_null()).sum().alias("s_common"),
+                (pl.col("b").fill_null(False) & pl.col("s").is_not_null()).sum().alias("b_common"),
+                pl.col("s").fill_null(False).sum().alias("s_all"),
+                pl.col("b").fill_null(False).sum().alias("b_all"), pl.len().alias("grid")))
+    per = per.filter(pl.col("n_common") > 0)
+    m = per.height
+    holds = int((per["s_common"] > per["b_common"]).sum()) if m else 0
+    lo, hi = wilson_interval(holds, m)
+    all_off = per.filter((pl.col("s_all") == pl.col("grid")) & (pl.col("n_s") == pl.col("grid")))
+    fig9 = all_off.filter(pl.col("b_all") <= PAPER_BASELINE_OFFSETS)
+    incomplete = int(((per["n_s"] != per["grid"]) | (per["n_b"] != per["grid"])).sum()) if m else 0
+    return Claim(m, holds, lo, hi, all_off.height, fig9.height, incomplete)
+
+
+def verdicts(trials: pl.DataFrame, keys: Sequence[str] | None = None,
+             baseline: str = BASELINE) -> list[StrategyVerdict]:
+    """Per strategy (baseline first): climb rate over the models with its cluster-robust
+    interval, and for every other strategy its difference to the baseline and the claim."""
+    keys = list(keys) if keys is not None else model_key_columns(trials)
+    offsets = offset_table(trials, keys)
+    models = model_table(trials, keys)
+    out: list[StrategyVerdict] = []
+    by_s = {s: models.filter(pl.col(STRATEGY) == s) for s in strategies_in(trials, baseline)}
+    for s, rows in by_s.items():
+        rate = cluster_rate_ci(rows["k"].to_list(), rows["n"].to_list())
+        diff = claim = None
+        if s != baseline and baseline in by_s:
+            j = rows.join(by_s[baseline], on=list(keys), suffix="_b")
+            diff = paired_cluster_difference_ci(j["k"].to_list(), j["k_b"].to_list(),
+                                                j["n"].to_list(), j["n_b"].to_list())
+            claim = _claim(offsets, keys, s, baseline)
+        out.append(StrategyVerdict(s, rate, diff, claim))
+    return out
+
+
+def per_model_rows(trials: pl.DataFrame, keys: Sequence[str], sampled: Sequence[str],
+                   baseline: str = BASELINE) -> tuple[list[str], list[dict[str, Any]]]:
+    """(strategies, rows): one row per model with its sampled values and, per strategy, the
+    offsets climbed out of the offsets run."""
+    models = model_table(trials, keys)
+    strategies = strategies_in(trials, baseline)
+    sampled = [f for f in sampled if f in trials.columns and f not in keys]
+    values = (trials.filter(pl.all_horizontal(pl.col(c).is_not_null() for c in keys))
+              .group_by(list(keys)).agg(*(pl.col(f).first() for f in sampled)) if sampled
+              else models.select(list(keys)).unique())
+    cells = {(tuple(r[c] for c in keys), r[STRATEGY]): (r["offsets_climbed"], r["offsets"])
+             for r in models.iter_rows(named=True)}
+    rows = []
+    for r in values.sort(list(keys)).iter_rows(named=True):
+        key = tuple(r[c] for c in keys)
+        rows.append({**{c: r[c] for c in keys}, **{f: r[f] for f in sampled},
+                     **{s: cells.get((key, s)) for s in strategies}})
+    return strategies, rows
+
+
+def _bins(values: list[Any], n_bins: int) -> tuple[list[int], list[str]]:
+    """Bin index per value and bin labels: by value for a choice (or few distinct values),
+    else equal-count bins over the sorted values."""
+    distinct = sorted(set(values), key=lambda v: (str(type(v)), v))
+    numeric = all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in distinct)
+    if not numeric or len(distinct) <= n_bins + 1:
+        return [distinct.index(v) for v in values], [_fmt_value(v) for v in distinct]
+    order = sorted(values)
+    edges = [order[min(len(order) - 1, (i * len(order)) // n_bins)] for i in range(n_bins)] + [order[-1]]
+
+    def which(v: float) -> int:
+        for i in range(n_bins - 1, -1, -1):
+            if v >= edges[i]:
+                return i
+        return 0
+
+    labels = [f"{_fmt_value(edges[i])}–{_fmt_value(edges[i + 1])}" for i in range(n_bins)]
+    return [which(v) for v in values], labels
+
+
+def _fmt_value(v: Any) -> str:
+    return f"{v:.4g}" if isinstance(v, float) else str(v)
+
+
+def by_sampled_field(trials: pl.DataFrame, keys: Sequence[str], field: str,
+                     baseline: str = BASELINE, n_bins: int = 3) -> list[dict[str, Any]]:
+    """Per value (a choice) or equal-count bin (a number, `n_bins` bins over the models) of
+    one sampled field: models, and per strategy climbed k / n trials and, for the
+    non-baseline strategies, the models in which the claim holds."""
+    strategies, rows = per_model_rows(trials, keys, [field], baseline)
+    rows = [r for r in rows if r.get(field) is not None]
+    if not rows:
+        return []
+    idx, labels = _bins([r[field] for r in rows], n_bins)
+    models = model_table(trials, keys)
+    kn = {(tuple(r[c] for c in keys), r[STRATEGY]): (r["k"], r["n"]) for r in models.iter_rows(named=True)}
+    out = []
+    for b, label in enumerate(labels):
+        group = [r for r, i in zip(rows, idx) if i == b]
+        if not group:
+            continue
+        entry: dict[str, Any] = {"field": field, "value": label, "models": len(group)}
+        for s in strategies:
+            ks = [kn.get((tuple(r[c] for c in keys), s)) for r in group]
+            ks = [x for x in ks if x is not None]
+            entry[s] = (sum(x[0] for x in ks), sum(x[1] for x in ks))
+            if s != baseline and baseline in strategies:
+                pairs = [(r[s], r[baseline]) for r in group if r.get(s) and r.get(baseline)]
+                entry[f"{s}:claim"] = (sum(1 for a, b_ in pairs if a[0] > b_[0]), len(pairs))
+        out.append(entry)
+    return out
+
+
+# ---------------------------------------------------------------- rendering
+def _pct(x: float) -> str:
+    return f"{100 * x:.0f} %"
+
+
+def _pts(x: float) -> str:
+    return f"{100 * x:+.0f}"
+
+
+def _label(strategy: str) -> str:
+    try:
+        from climb.strategy import strategy_label
+    except ImportError:  # pragma: no cover
+        return strategy
+    return strategy_label(strategy)
+
+
+def _tables(header: list[str], rows: list[list[str]]) -> tuple[str, str]:
+    from climb.sweep.tables import html_table, markdown_table
+
+    return markdown_table(header, rows), html_table(header, rows)
+
+
+def headline_lines(vs: list[StrategyVerdict], models: int, baseline: str = BASELINE) -> list[str]:
+    """One sentence per strategy, the report's lead."""
+    lines = []
+    for v in vs:
+        r = v.rate
+        s = (f"{_label(v.strategy)}: climbs in {_pct(r.rate)} of trials over the prior "
+             f"(95 % CI {_pct(r.low)}–{_pct(r.high)}; {r.k}/{r.n} trials, {r.clusters} models)")
+        if v.claim is not None and v.vs_baseline is not None:
+            c, d = v.claim, v.vs_baseline
+            s += (f"; {_pts(d.diff)} points vs {_label(baseline)} [{_pts(d.low)}, {_pts(d.high)}]; "
+                  f"the paper's claim (more offsets than {_label(baseline)}) holds in {c.holds} of "
+                  f"{c.models} models ({_pct(c.holds / c.models) if c.models else '–'}, "
+                  f"95 % CI {_pct(c.low)}–{_pct(c.high)})")
+        lines.append(s)
+    return lines
+
+
+def uncertainty_section(trials: pl.DataFrame, sampled_fields: Sequence[str], *,
+                        extra_keys: Sequence[str] = (), prior: dict[str, str] | None = None,
+                        header: str = "", baseline: str = BASELINE) -> tuple[str, str, list[str]]:
+    """(markdown, html, summary lines) of the uncertainty report: the verdict first (climb
+    rate over the prior, difference to the baseline, share of models in which the paper's
+    claim holds), then each model's offsets climbed, then the verdict per sampled field."""
+    from html import escape
+
+    keys = model_key_columns(trials, extra_keys)
+    dropped = trials.filter(pl.any_horizontal(pl.col(c).is_null() for c in keys)).height
+    vs = verdicts(trials, keys, baseline)
+    n_models = max((v.rate.clusters for v in vs), default=0)
+    lead = headline_lines(vs, n_models, baseline)
+    md: list[str] = [header, ""] if header else []
+    html: list[str] = [f"<p>{escape(header)}</p>"] if header else []
+    md += ["**The verdict over the prior** (each line: one strategy over every sampled model "
+           "and the paper's offsets):", "", *(f"- {ln}" for ln in lead), ""]
+    html += ["<p><b>The verdict over the prior</b> (each line: one strategy over every sampled "
+             "model and the paper's offsets):</p><ul>",
+             *(f"<li>{escape(ln)}</li>" for ln in lead), "</ul>"]
+    method = ("Trials are clustered by sampled model (same physics for all offsets of a model). "
+              "Climb rate: pooled over the models, 95 % cluster-robust Wilson interval (Wilson's "
+              "score interval on the effective sample size from the between-model variance, "
+              "between the number of models and of trials). Difference to the baseline: "
+              "square-and-add (Newcombe) combination of the two intervals with the correlation "
+              "of the model rates. Claim: the strategy climbs at more offsets than the baseline "
+              "in that model (an offset counts when most of its trials there climbed); share of "
+              "models with its Wilson interval (the models are independent draws). Fig. 9: the "
+              f"strategy at every offset and the baseline at most {PAPER_BASELINE_OFFSETS}.")
+    if dropped:
+        method += f" {dropped} trials carry no model index and are left out of these tables."
+    md += [method, ""]
+    html.append(f"<p>{escape(method)}</p>")
+    h1 = ["strategy", "models", "climbed, trials", "climb rate over the prior (95 % CI)",
+          f"vs {_label(baseline)}, points (95 % CI)", "claim holds in (models, 95 % CI)",
+          "climbs at every offset (models)", "reproduces Fig. 9 (models)"]
+    r1 = []
+    for v in vs:
+        r, d, c = v.rate, v.vs_baseline, v.claim
+        r1.append([_label(v.strategy), str(r.clusters), f"{r.k}/{r.n}",
+                   f"{_pct(r.rate)} ({_pct(r.low)}–{_pct(r.high)})",
+                   "–" if d is None else f"{_pts(d.diff)} ({_pts(d.low)} to {_pts(d.high)})",
+                   "–" if c is None or not c.models else
+                   f"{c.holds}/{c.models} = {_pct(c.holds / c.models)} ({_pct(c.low)}–{_pct(c.high)})",
+                   "–" if c is None else f"{c.all_offsets}/{c.models}",
+                   "–" if c is None else f"{c.fig9}/{c.models}"])
+    t_md, t_html = _tables(h1, r1)
+    md += [t_md, ""]
+    html.append(t_html)
+    incomplete = [f"{_label(v.strategy)}: {v.claim.incomplete}" for v in vs
+                  if v.claim is not None and v.claim.incomplete]
+    if incomplete:
+        note = ("Models in which a strategy and the baseline ran different offsets (compared on "
+                "the offsets both ran): " + ", ".join(incomplete) + ".")
+        md += [note, ""]
+        html.append(f"<p>{escape(note)}</p>")
+    if prior:
+        md += ["The prior: " + "; ".join(f"`{f}` {d}" for f, d in prior.items()) + ".", ""]
+        html.append("<p>The prior: " + "; ".join(f"<code>{escape(f)}</code> {escape(d)}"
+                                                  for f, d in prior.items()) + ".</p>")
+    # each model
+    strategies, rows = per_model_rows(trials, keys, sampled_fields, baseline)
+    shown = [f for f in sampled_fields if f in trials.columns and f not in keys]
+    h2 = [*keys, *shown, *(f"{_label(s)}: offsets climbed" for s in strategies)]
+    r2 = [[*(_fmt_value(r[c]) for c in keys), *(_fmt_value(r[f]) for f in shown),
+           *("–" if r[s] is None else f"{r[s][0]}/{r[s][1]}" for s in strategies)] for r in rows]
+    t_md, t_html = _tables(h2, r2)
+    title = "Each sampled model: offsets climbed per strategy"
+    md += [f"### {title}", "", t_md, ""]
+    html += [f"<h3>{escape(title)}</h3>", t_html]
+    # per sampled field
+    others = [s for s in strategies if s != baseline]
+    h3 = ["sampled field", "value / bin", "models",
+          *(f"{_label(s)}: climbed" for s in strategies),
+          *(f"{_label(s)}: claim holds" for s in others if baseline in strategies)]
+    r3 = []
+    for f in shown:
+        for e in by_sampled_field(trials, keys, f, baseline):
+            cells = [f, e["value"], str(e["models"])]
+            for s in strategies:
+                k, n = e[s]
+                cells.append(f"{k}/{n} ({_pct(k / n)})" if n else "–")
+            for s in others:
+                if f"{s}:claim" in e:
+                    h, m = e[f"{s}:claim"]
+                    cells.append(f"{h}/{m}")
+            r3.append(cells)
+    if r3:
+        t_md, t_html = _tables(h3, r3)
+        title = "The verdict per sampled field (values, or three equal-count bins of the models)"
+        md += [f"### {title}", "", t_md, ""]
+        html += [f"<h3>{escape(title)}</h3>", t_html]
+    return "\n".join(md), "".join(html), lead
