@@ -43,12 +43,10 @@ import numpy as np
 import polars as pl
 
 from climb.analyze.stats import wilson_interval
+from climb.analyze.tables import OUTCOME, STRATEGY, Y0, html_table, markdown_table
+from climb.analyze.tables import SUCCESS as CLIMBED
 
-STRATEGY = "control.strategy"
-Y0 = "start.y0_m"
 WORLD = "world"
-OUTCOME = "outcome"
-CLIMBED = "climbed"
 BASELINE = "baseline"
 Z_95 = 1.959963984540054
 #: Paper, Fig. 9: without the strategy the robot climbed at 3 of the 9 offsets.
@@ -357,8 +355,6 @@ def _label(strategy: str) -> str:
 
 
 def _tables(header: list[str], rows: list[list[str]]) -> tuple[str, str]:
-    from climb.sweep.tables import html_table, markdown_table
-
     return markdown_table(header, rows), html_table(header, rows)
 
 
