@@ -17,6 +17,15 @@ The section gives, for the strategies of the experiment:
 - success binned by each sampled factor (quantile bins), one panel per factor, a line per
   strategy with its Wilson band: where each strategy wins.
 
+A benchmark whose [grid] also lists fields other than the strategy (e.g.
+``physics.engine``): a trial's *pairing key* is its world plus every such grid field
+(`pair_fields`), so strategies pair only within the same world *and* the same engine;
+the tables are given for every combination of the grid fields other than strategy, offset
+and seed (`group_fields`: one table per engine), and, when the engine is such a field,
+the engines' agreement per strategy on the same worlds. A trial that cannot be paired
+(no world, or a second trial with the same key) is counted and named in the section,
+never dropped silently.
+
 The statistics are `analyze.stats`'s pure functions on counts.
 """
 
@@ -24,6 +33,7 @@ from __future__ import annotations
 
 import io
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from itertools import combinations
 from typing import Any
@@ -31,7 +41,7 @@ from typing import Any
 import polars as pl
 
 from climb.analyze.stats import mcnemar_exact, median, paired_difference_ci, wilson_interval
-from climb.analyze.tables import STRATEGY, fmt_rate, html_table, markdown_table, with_success
+from climb.analyze.tables import STRATEGY, fmt_rate, fmt_value, html_table, markdown_table, with_success
 
 WORLD = "world"
 T_OUTCOME = "t_outcome_s"
@@ -64,25 +74,41 @@ def strategies_in(trials: pl.DataFrame) -> list[str]:
     return list(dict.fromkeys(trials[STRATEGY].to_list()))
 
 
-def success_by_world(trials: pl.DataFrame) -> dict[str, dict[int, tuple[bool, float | None]]]:
-    """strategy -> world -> (climbed, t_outcome_s)."""
+PairKey = tuple[Any, ...]
+
+
+def success_by_world(trials: pl.DataFrame, pair_fields: Sequence[str] = ()
+                     ) -> tuple[dict[str, dict[PairKey, tuple[bool, float | None]]], int, int]:
+    """(strategy -> pairing key -> (climbed, t_outcome_s), trials without a world, trials
+    whose key repeats). The key is (world, *pair_fields values); a repeated key keeps the
+    first trial (the report says how many were not used)."""
     df = with_success(trials)
-    out: dict[str, dict[int, tuple[bool, float | None]]] = {}
+    fields = [f for f in pair_fields if f in df.columns]
+    out: dict[str, dict[PairKey, tuple[bool, float | None]]] = {}
     t = df[T_OUTCOME].to_list() if T_OUTCOME in df.columns else [None] * df.height
-    for s, w, ok, tt in zip(df[STRATEGY].to_list(), df[WORLD].to_list(), df["success"].to_list(), t):
+    extra = [df[f].to_list() for f in fields]
+    no_world = repeated = 0
+    for i, (s, w, ok, tt) in enumerate(zip(df[STRATEGY].to_list(), df[WORLD].to_list(),
+                                            df["success"].to_list(), t)):
         if w is None:
+            no_world += 1
             continue
-        out.setdefault(s, {})[int(w)] = (bool(ok), tt)
-    return out
+        key = (int(w), *(col[i] for col in extra))
+        if key in out.setdefault(s, {}):
+            repeated += 1
+            continue
+        out[s][key] = (bool(ok), tt)
+    return out, no_world, repeated
 
 
-def pair_results(trials: pl.DataFrame, strategies: list[str] | None = None) -> list[PairResult]:
-    """Every pair of strategies on the worlds both ran (see module docstring)."""
-    by = success_by_world(trials)
+def pair_results(trials: pl.DataFrame, strategies: list[str] | None = None,
+                 pair_fields: Sequence[str] = ()) -> list[PairResult]:
+    """Every pair of strategies on the pairing keys both ran (see module docstring)."""
+    by, _, _ = success_by_world(trials, pair_fields)
     names = strategies or list(by)
     out = []
     for a, b in combinations(names, 2):
-        worlds = sorted(set(by.get(a, {})) & set(by.get(b, {})))
+        worlds = sorted(set(by.get(a, {})) & set(by.get(b, {})), key=repr)
         cnt = {"both": 0, "only_a": 0, "only_b": 0, "neither": 0}
         dts = []
         for w in worlds:
@@ -206,13 +232,10 @@ def _p(p: float) -> str:
     return f"{p:.2g}" if p >= 1e-4 else f"{p:.1e}"
 
 
-def benchmark_section(trials: pl.DataFrame, sampled_fields: list[str], n_worlds: int,
-                      header: str = "") -> tuple[str, str, dict[str, bytes], list[str]]:
-    """(markdown, html with <!--fig:NAME-->, figures, summary lines) of the benchmark."""
+def _strategy_and_pair_tables(trials: pl.DataFrame, pair_fields: Sequence[str]
+                              ) -> tuple[list[str], list[list[str]], list[str], list[list[str]], list[str]]:
     strat_rows = per_strategy(trials)
-    pairs = pair_results(trials, [r["strategy"] for r in strat_rows])
-    md: list[str] = [header, ""] if header else []
-    html: list[str] = [f"<p>{header}</p>"] if header else []
+    pairs = pair_results(trials, [r["strategy"] for r in strat_rows], pair_fields)
     lines: list[str] = []
     h1 = ["strategy", "climbed (95 % Wilson)", "median time to climb (s)", "failures"]
     r1 = []
@@ -234,11 +257,99 @@ def benchmark_section(trials: pl.DataFrame, sampled_fields: list[str], n_worlds:
                    f"{_pct(p.diff)} [{_pct(p.ci_low)}, {_pct(p.ci_high)}]", _p(p.p_mcnemar), dt])
         lines.append(f"  {label(p.a)} - {label(p.b)}: {_pct(p.diff)} points "
                      f"[{_pct(p.ci_low)}, {_pct(p.ci_high)}], McNemar p = {_p(p.p_mcnemar)}")
-    intro = (f"{n_worlds} sampled worlds, each run with every strategy (paired). Success = "
-             f"analyze's outcome `climbed`. Paired intervals: Newcombe's square-and-add method "
-             f"for paired proportions; p: exact McNemar test on the discordant worlds.")
-    md += [intro, "", markdown_table(h1, r1), "", markdown_table(h2, r2), ""]
-    html += [f"<p>{intro}</p>", html_table(h1, r1), html_table(h2, r2)]
+    return h1, r1, h2, r2, lines
+
+
+def engine_agreement_rows(trials: pl.DataFrame, engine_field: str = "physics.engine",
+                          pair_fields: Sequence[str] = ()) -> list[list[str]]:
+    """Per strategy and pair of engines, on the worlds both engines ran (paired on the
+    world and `pair_fields`): worlds, both / only A / only B / neither, the share with the
+    same outcome (Wilson) and A − B (Newcombe)."""
+    from climb.analyze.engine_tables import engine_order
+
+    engines = engine_order(trials[engine_field].drop_nulls().unique().to_list())
+    others = [f for f in pair_fields if f != engine_field]
+    rows = []
+    for s in strategies_in(trials):
+        sub = trials.filter(pl.col(STRATEGY) == s)
+        by = {e: success_by_world(sub.filter(pl.col(engine_field) == e), others)[0].get(s, {})
+              for e in engines}
+        for a, b in combinations(engines, 2):
+            keys = set(by[a]) & set(by[b])
+            cnt = {"both": 0, "only_a": 0, "only_b": 0, "neither": 0}
+            for k in keys:
+                sa, sb = by[a][k][0], by[b][k][0]
+                cnt["both" if sa and sb else "only_a" if sa else "only_b" if sb else "neither"] += 1
+            n = len(keys)
+            same = cnt["both"] + cnt["neither"]
+            lo, hi = wilson_interval(same, n)
+            est, dlo, dhi = paired_difference_ci(**cnt)
+            rows.append([label(s), f"{a} vs {b}", str(n),
+                         f"{cnt['both']} / {cnt['only_a']} / {cnt['only_b']} / {cnt['neither']}",
+                         "–" if not n else f"{same}/{n} ({100 * same / n:.0f} %, CI {100 * lo:.0f}–{100 * hi:.0f} %)",
+                         f"{_pct(est)} [{_pct(dlo)}, {_pct(dhi)}]"])
+    return rows
+
+
+def _combos(trials: pl.DataFrame, group_fields: Sequence[str]) -> list[dict[str, Any]]:
+    if not group_fields:
+        return [{}]
+    return trials.select(list(group_fields)).unique(maintain_order=True).to_dicts()
+
+
+def benchmark_section(trials: pl.DataFrame, sampled_fields: list[str], n_worlds: int,
+                      header: str = "", group_fields: Sequence[str] = (),
+                      pair_fields: Sequence[str] | None = None
+                      ) -> tuple[str, str, dict[str, bytes], list[str]]:
+    """(markdown, html with <!--fig:NAME-->, figures, summary lines) of the benchmark.
+
+    group_fields: grid fields other than strategy, offset and seed (e.g. physics.engine):
+    one pair of tables per combination of their values. pair_fields: the fields that,
+    with the world, make a pairing key (default: `group_fields`)."""
+    from html import escape
+
+    group_fields = [f for f in group_fields if f in trials.columns]
+    pair_fields = list(group_fields) if pair_fields is None else [f for f in pair_fields if f in trials.columns]
+    md: list[str] = [header, ""] if header else []
+    html: list[str] = [f"<p>{escape(header)}</p>"] if header else []
+    lines: list[str] = []
+    _, no_world, repeated = success_by_world(trials, pair_fields)
+    combos = _combos(trials, group_fields)
+    runs = (f"{n_worlds} sampled worlds" if len(combos) == 1 else
+            f"{n_worlds} sampled worlds × {len(combos)} combinations of "
+            f"{', '.join(group_fields)} (one table each)")
+    per_s = trials.group_by(STRATEGY).agg(pl.len().alias("n"))["n"].to_list()
+    intro = (f"{runs}; every world run with every strategy (paired within the same "
+             f"{' and '.join(['world', *pair_fields])}); {max(per_s, default=0)} trials per strategy. "
+             f"Success = analyze's outcome `climbed`. Paired intervals: Newcombe's square-and-add "
+             f"method for paired proportions; p: exact McNemar test on the discordant worlds.")
+    if no_world or repeated:
+        intro += (f" Not paired (counted in the success tables, not in the paired ones): "
+                  f"{no_world} trials without a world index, {repeated} trials repeating a "
+                  f"pairing key already taken.")
+    md += [intro, ""]
+    html.append(f"<p>{escape(intro)}</p>")
+    for combo in combos:
+        sub = trials
+        for f, v in combo.items():
+            sub = sub.filter(pl.col(f) == v) if v is not None else sub.filter(pl.col(f).is_null())
+        h1, r1, h2, r2, sub_lines = _strategy_and_pair_tables(sub, pair_fields)
+        if combo:
+            title = ", ".join(f"{f} = {fmt_value(v)}" for f, v in combo.items())
+            md += [f"### {title}", ""]
+            html.append(f"<h3>{escape(title)}</h3>")
+            lines.append(f" {title}:")
+        md += [markdown_table(h1, r1), "", markdown_table(h2, r2), ""]
+        html += [html_table(h1, r1), html_table(h2, r2)]
+        lines += sub_lines
+    if "physics.engine" in group_fields:
+        rows = engine_agreement_rows(trials, "physics.engine", pair_fields)
+        h = ["strategy", "engines A vs B", "worlds", "both / only A / only B / neither",
+             "same outcome (95 % Wilson)", "A − B (points, 95 % Newcombe)"]
+        title = "The engines on the same worlds"
+        md += [f"### {title}", "", markdown_table(h, rows), ""]
+        html += [f"<h3>{escape(title)}</h3>", html_table(h, rows)]
+        lines += [f"  {r[0]}, {r[1]}: same outcome {r[4]}, A - B {r[5]}" for r in rows]
     figures: dict[str, bytes] = {}
     fields = [f for f in sampled_fields if f in trials.columns]
     if fields:

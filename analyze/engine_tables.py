@@ -18,6 +18,8 @@ engine, so each row reads "pybullet vs MuJoCo" for the same setting:
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
+from itertools import combinations
 from typing import Any
 
 import polars as pl
@@ -25,15 +27,22 @@ import polars as pl
 from climb.analyze import motions
 from climb.analyze.tables import (INDEX_FIELDS, STRATEGY, Y0, SweptDesign, fmt_rate, fmt_value,
                                   html_table, markdown_table, success_table, with_success)
+from climb.analyze.stats import paired_difference_ci, wilson_interval
 from climb.config import field_value
 
 ENGINE = "physics.engine"
+WORLD = "world"
+
+
+def engine_order(present: list[str]) -> list[str]:
+    """pybullet, mujoco, then any other engine alphabetically."""
+    order = ["pybullet", "mujoco"]
+    present = [e for e in present if e is not None]
+    return [e for e in order if e in present] + sorted(e for e in present if e not in order)
 
 
 def _engines(trials: pl.DataFrame) -> list[str]:
-    order = ["pybullet", "mujoco"]
-    present = [e for e in trials[ENGINE].unique().to_list() if e is not None]
-    return [e for e in order if e in present] + sorted(e for e in present if e not in order)
+    return engine_order(trials[ENGINE].unique().to_list())
 
 
 def parameter_slices(trials: pl.DataFrame, experiment: SweptDesign) -> list[tuple[str, Any, pl.DataFrame]]:
@@ -53,6 +62,71 @@ def parameter_slices(trials: pl.DataFrame, experiment: SweptDesign) -> list[tupl
                 continue
             out.append((f, v, rows.filter(pl.col(f) == v)))
     return out
+
+
+@dataclass(frozen=True)
+class EngineAgreement:
+    """Two engines on the same worlds (one setting and strategy): the paired 2x2 counts,
+    agreement (share with the same outcome, Wilson) and A − B (Newcombe, paired)."""
+
+    a: str
+    b: str
+    both: int
+    only_a: int
+    only_b: int
+    neither: int
+    unpaired: int
+    """Trials of either engine without a counterpart (or repeating a world)."""
+
+    @property
+    def n(self) -> int:
+        return self.both + self.only_a + self.only_b + self.neither
+
+    @property
+    def agreement(self) -> tuple[float | None, float, float]:
+        same = self.both + self.neither
+        lo, hi = wilson_interval(same, self.n)
+        return (same / self.n if self.n else None), lo, hi
+
+    @property
+    def difference(self) -> tuple[float, float, float]:
+        return paired_difference_ci(self.both, self.only_a, self.only_b, self.neither)
+
+    def agreement_cell(self) -> str:
+        if not self.n:
+            return "–"
+        same = self.both + self.neither
+        _, lo, hi = self.agreement
+        return f"{same}/{self.n} ({100 * same / self.n:.0f} %, CI {100 * lo:.0f}–{100 * hi:.0f} %)"
+
+    def difference_cell(self) -> str:
+        if not self.n:
+            return "–"
+        d, lo, hi = self.difference
+        return f"{100 * d:+.0f} [{100 * lo:+.0f}, {100 * hi:+.0f}]"
+
+
+def engine_agreement(rows: pl.DataFrame, a: str, b: str, pair_on: list[str]) -> EngineAgreement:
+    """Pair the trials of engines `a` and `b` in `rows` on the fields `pair_on` (everything
+    that makes a world the same: offset, seed, sampled world, ...); see `EngineAgreement`."""
+    df = with_success(rows).filter(pl.col(ENGINE).is_in([a, b]))
+    fields = [f for f in pair_on if f in df.columns]
+    outcome: dict[str, dict[tuple, bool]] = {a: {}, b: {}}
+    unpaired = 0
+    cols = [df[f].to_list() for f in fields]
+    for i, (e, ok) in enumerate(zip(df[ENGINE].to_list(), df["success"].to_list())):
+        key = tuple(c[i] for c in cols)
+        if key in outcome[e]:
+            unpaired += 1
+            continue
+        outcome[e][key] = bool(ok)
+    keys = set(outcome[a]) & set(outcome[b])
+    unpaired += len(set(outcome[a]) ^ set(outcome[b]))
+    cnt = {"both": 0, "only_a": 0, "only_b": 0, "neither": 0}
+    for k in keys:
+        sa, sb = outcome[a][k], outcome[b][k]
+        cnt["both" if sa and sb else "only_a" if sa else "only_b" if sb else "neither"] += 1
+    return EngineAgreement(a, b, **cnt, unpaired=unpaired)
 
 
 def _rate_cells(rows: pl.DataFrame, by: list[str], engines: list[str]) -> dict[tuple, dict[str, str]]:
@@ -75,17 +149,35 @@ def engine_tables(trials: pl.DataFrame, experiment: SweptDesign) -> list[tuple[s
     engines = _engines(trials)
     slices = parameter_slices(trials, experiment)
     tables = []
-    # 1. success per setting
+    # 1. success per setting, with the engines' paired agreement and difference
+    pairs = list(combinations(engines, 2))
+    pair_on = [f for f in experiment.swept_fields if f != ENGINE and f in trials.columns]
+    if WORLD in trials.columns:
+        pair_on.append(WORLD)
     header = ["setting", "strategy", *(f"{e}: climbed (95 % CI)" for e in engines)]
+    for a, b in pairs:
+        header += [f"{a} = {b}: same outcome (paired worlds)",
+                   f"{a} − {b}: points (95 % Newcombe)"]
     rows = []
+    unpaired_total = 0
     for f, v, sub in slices:
         for key, cells in sorted(_rate_cells(sub, [STRATEGY], engines).items()):
-            rows.append([f if f == "base config" else f"{f} = {fmt_value(v)}", key[0],
-                         *(cells.get(e, "–") for e in engines)])
-    tables.append(("Success per setting, engines side by side",
-                   "Each swept parameter at each value, the others at the base config's value; all "
-                   "offsets and seeds pooled. Paper (Fig. 9): baseline 3 of 9 offsets, strategy 9 of 9.",
-                   header, rows))
+            row = [f if f == "base config" else f"{f} = {fmt_value(v)}", key[0],
+                   *(cells.get(e, "–") for e in engines)]
+            for a, b in pairs:
+                ea = engine_agreement(sub.filter(pl.col(STRATEGY) == key[0]), a, b, pair_on)
+                unpaired_total += ea.unpaired
+                row += [ea.agreement_cell(), ea.difference_cell()]
+            rows.append(row)
+    intro = ("Each swept parameter at each value, the others at the base config's value; all "
+             "offsets and seeds pooled. Paper (Fig. 9): baseline 3 of 9 offsets, strategy 9 of 9. "
+             "Agreement: the share of paired worlds (same setting, strategy, offset and seed: "
+             f"{', '.join(pair_on) or 'no other field'}) in which both engines give the same outcome; "
+             "difference: the paired difference of climb rates with Newcombe's square-and-add interval.")
+    if unpaired_total:
+        intro += (f" {unpaired_total} trials have no counterpart in the other engine (or repeat a "
+                  "world) and are in the rates but not in the paired columns.")
+    tables.append(("Success per setting, engines side by side", intro, header, rows))
     base = slices[0][2]
     # 2. per offset at base
     cells = _rate_cells(base, [STRATEGY, Y0], engines)

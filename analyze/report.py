@@ -29,8 +29,8 @@ import polars as pl
 from climb.analyze import figures, motions
 from climb.analyze.metrics import trial_series
 from climb.analyze.paper import FIG11_STRATEGY, FIG11_Y0_M, agreement_rows, d2_time, select_fig11
-from climb.analyze.tables import (cells, counts_table, failure_modes_table, html_table,
-                                  markdown_table, strategy_totals)
+from climb.analyze.tables import (binned_counts_table, cells, counts_table, failure_modes_table,
+                                  html_table, markdown_table, strategy_totals)
 from climb.errors import AnalyzeError
 from climb.trialfile import read_trial
 
@@ -96,13 +96,17 @@ def summary_table_text(trials: pl.DataFrame) -> str:
 
 def write_report(trials: pl.DataFrame, out_dir: Path, *, title: str = "climb: trial analysis",
                  extra_sections: Sequence[Section] = (),
-                 fig11_files: Sequence[str | Path] | None = None) -> Path:
+                 fig11_files: Sequence[str | Path] | None = None,
+                 sampled_fields: Sequence[str] = ()) -> Path:
     """Write trials.parquet, trials.csv, summary.md, report.html and figures/*.png into
     `out_dir`; return the path of report.html.
 
     trials: `analyze.batch.analyze_paths`'s DataFrame. fig11_files: recordings to draw
     Fig. 11 for (default: the fa trial(s) at y0 = -0.1425, at most 3), each must be a
-    `file` of `trials`. extra_sections are appended (see `Section`).
+    `file` of `trials`. extra_sections are appended (see `Section`). sampled_fields: the
+    config fields drawn at random (a [random] experiment); when the offset start.y0_m is
+    one, the per-offset table and Fig. 9 bin it (`analyze.tables.binned_counts_table`)
+    instead of listing each sampled value once.
     """
     out_dir = Path(out_dir)
     fig_dir = out_dir / "figures"
@@ -118,7 +122,9 @@ def write_report(trials: pl.DataFrame, out_dir: Path, *, title: str = "climb: tr
 
     counts = counts_table(trials)
     totals = strategy_totals(trials)
-    figs: dict[str, bytes] = {"fig9_climbed_per_offset": figures.fig9_png(counts)}
+    y0_binned = "start.y0_m" in sampled_fields
+    shown = binned_counts_table(trials) if y0_binned else counts
+    figs: dict[str, bytes] = {"fig9_climbed_per_offset": figures.fig9_png(shown)}
     if fig11_files is None:
         fig11 = select_fig11(trials)
     else:
@@ -158,7 +164,11 @@ def write_report(trials: pl.DataFrame, out_dir: Path, *, title: str = "climb: tr
     disagree = trials.filter(pl.col("recorder_disagrees").fill_null(False)).select(
         "file", "outcome", "recorder_outcome", "recorder_termination_reason").to_dicts()
     fm = failure_modes_table(trials).to_dicts()
-    ctx = dict(title=title, counts=_ci_rows(counts), totals=_ci_rows(totals), fm=fm,
+    count_rows = _ci_rows(shown)
+    if y0_binned:  # the table shows each bin's range, the figure its midpoint
+        for r in count_rows:
+            r["y0_m"] = r.pop("y0_bin")
+    ctx = dict(title=title, counts=count_rows, totals=_ci_rows(totals), fm=fm,
                motions=motions.summary_rows(motion_table) if motion_table.height else [],
                undefined=undefined.to_dicts() if undefined.height else [],
                comparison=comparison, not_ok=not_ok, disagree=disagree, n=trials.height,

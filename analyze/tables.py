@@ -88,6 +88,39 @@ def counts_table(trials: pl.DataFrame) -> pl.DataFrame:
     return _outcome_counts(trials, ["strategy", "y0_m"])
 
 
+#: Bins of a sampled offset in the per-offset table (equal-count, over all trials).
+Y0_BINS = 6
+
+
+def binned_counts_table(trials: pl.DataFrame, n_bins: int = Y0_BINS) -> pl.DataFrame:
+    """`counts_table` with y0_m binned, for a sampled offset (each value appears once, so
+    a row per value says nothing): `n_bins` equal-count bins over all trials' y0_m; y0_m
+    is then the bin's midpoint and ``y0_bin`` its range (``"-0.1650 to -0.1100"``). Trials
+    without y0_m keep a null row."""
+    ys = sorted(v for v in trials.get_column("y0_m").to_list() if v is not None)
+    if len(set(ys)) <= n_bins:
+        return counts_table(trials).with_columns(
+            pl.col("y0_m").map_elements(lambda v: f"{v:+.4f}", return_dtype=pl.String).alias("y0_bin"))
+    edges = [ys[min(len(ys) - 1, (i * len(ys)) // n_bins)] for i in range(n_bins)] + [ys[-1]]
+
+    def which(v: float | None) -> int | None:
+        if v is None:
+            return None
+        for i in range(n_bins - 1, -1, -1):
+            if v >= edges[i]:
+                return i
+        return 0
+
+    labels = [f"{edges[i]:+.4f} to {edges[i + 1]:+.4f}" for i in range(n_bins)]
+    mids = [round((edges[i] + edges[i + 1]) / 2, 6) for i in range(n_bins)]
+    b = trials.with_columns(pl.col("y0_m").map_elements(which, return_dtype=pl.Int64).alias("__bin"))
+    g = _outcome_counts(b, ["strategy", "__bin"])
+    return g.with_columns(
+        pl.col("__bin").map_elements(lambda i: mids[i], return_dtype=pl.Float64).alias("y0_m"),
+        pl.col("__bin").map_elements(lambda i: labels[i], return_dtype=pl.String).alias("y0_bin"),
+    ).drop("__bin")
+
+
 def _outcome_counts(trials: pl.DataFrame, by: list[str]) -> pl.DataFrame:
     g = (trials.group_by(*by)
          .agg(pl.len().alias("n_files"),

@@ -71,10 +71,10 @@ def _analyze(experiment: Experiment, paths: list[Path], workers: int | None) -> 
     return swept_columns(analyze_paths(paths, workers=workers), experiment)
 
 
-def _write(trials: pl.DataFrame, out_dir: Path, title: str) -> Path:
+def _write(trials: pl.DataFrame, out_dir: Path, title: str, sampled: list[str] | None = None) -> Path:
     """analyze/'s report (trials.parquet, trials.csv, summary.md, report.html, figures/);
-    returns report.html."""
-    return Path(write_report(trials, out_dir, title=title))
+    returns report.html. `sampled`: the [random] fields (binned in its per-offset table)."""
+    return Path(write_report(trials, out_dir, title=title, sampled_fields=sampled or ()))
 
 
 def strategy_lines(trials: pl.DataFrame) -> list[str]:
@@ -94,9 +94,12 @@ def analyze_sweep(experiment: Experiment, paths: list[Path], out_dir: Path,
     if experiment.random is not None:
         header = (f"Experiment {experiment.name!r} ({experiment.source}): {len(experiment)} trials. "
                   f"{experiment.description}")
-        report = _write(trials, out_dir, f"climb sweep: {experiment.name}")
+        report = _write(trials, out_dir, f"climb sweep: {experiment.name}", experiment.sampled_fields)
+        grid_fields = list(dict.fromkeys(f for g in experiment.grids for f in g))
         md, html, figures, lines = benchmark_section(
-            trials, experiment.sampled_fields, experiment.random.samples, header)
+            trials, experiment.sampled_fields, experiment.random.samples, header,
+            group_fields=[f for f in grid_fields if f not in INDEX_FIELDS],
+            pair_fields=[f for f in grid_fields if f != STRATEGY])
         put_up_front(out_dir, "Benchmark: strategies on the same random worlds", md, html, figures)
         text = [f"{trials.height} trials analysed ({experiment.random.samples} worlds):", *lines]
         return SweepAnalysis(trials, report, "\n".join(text), time.monotonic() - t0)
@@ -138,7 +141,7 @@ def _analyze_uncertainty(experiment: Experiment, trials: pl.DataFrame, out_dir: 
     extra = [f for g in experiment.grids for f in g if f not in INDEX_FIELDS]
     header = (f"Experiment {experiment.name!r} ({experiment.source}): {len(experiment)} trials, "
               f"{experiment.random.samples} sampled models. {experiment.description}")
-    report = _write(trials, out_dir, f"climb sweep: {experiment.name}")
+    report = _write(trials, out_dir, f"climb sweep: {experiment.name}", experiment.sampled_fields)
     md, html, lead = uncertainty_section(trials, experiment.sampled_fields,
                                          extra_keys=list(dict.fromkeys(extra)),
                                          prior=prior_descriptions(experiment), header=header)

@@ -49,3 +49,45 @@ def test_binned_success_and_section():
     assert "A vs B" in md and "5 / 5 / 0 / 0" in md and "+50.0" in md
     assert figs["benchmark-binned"].startswith(b"\x89PNG") and "<!--fig:benchmark-binned-->" in html
     assert any(ln.strip().startswith("A - B: +50.0 points") for ln in lines)
+
+
+def _two_engine_trials():
+    """10 worlds x {pybullet, mujoco} x {A, B}: in pybullet A climbs everywhere and B on
+    worlds 0-5; in MuJoCo A climbs on worlds 0-3 and B never."""
+    rows = []
+    for w in range(10):
+        for e in ("pybullet", "mujoco"):
+            for s in ("A", "B"):
+                ok = {("pybullet", "A"): True, ("pybullet", "B"): w < 6,
+                      ("mujoco", "A"): w < 4, ("mujoco", "B"): False}[(e, s)]
+                rows.append({"control.strategy": s, "world": w, "physics.engine": e,
+                             "outcome": "climbed" if ok else "slid", "t_outcome_s": 2.0,
+                             "failure_mode": None, "start.y0_m": -0.1 + 0.02 * w})
+    return pl.DataFrame(rows)
+
+
+def test_a_grid_over_engines_pairs_within_each_engine_and_keeps_every_trial():
+    t = _two_engine_trials()
+    (ab,) = pair_results(t, ["A", "B"], pair_fields=["physics.engine"])
+    # 20 pairs (10 worlds in each engine), not 10 with one engine's trials kept
+    assert ab.n == 20 and (ab.both, ab.only_a, ab.only_b, ab.neither) == (6, 8, 0, 6)
+    md, html, _, lines = benchmark_section(t, [], 10, group_fields=["physics.engine"])
+    assert "10 sampled worlds × 2 combinations of physics.engine" in md
+    assert "20 trials per strategy" in md
+    py, mj = md.index("### physics.engine = pybullet"), md.index("### physics.engine = mujoco")
+    assert py < mj
+    # each engine's own table: pybullet A 10/10, B 6/10; MuJoCo A 4/10, B 0/10
+    assert "6 / 4 / 0 / 0" in md[py:mj] and "0 / 4 / 0 / 6" in md[mj:]
+    assert "| A vs B | 10 |" in md[py:mj] and "| A vs B | 10 |" in md[mj:]
+    # the engines on the same worlds: A agrees on 4 of 10, B on 4 of 10 (worlds 6-9)
+    assert "The engines on the same worlds" in md
+    assert "| A | pybullet vs mujoco | 10 | 4 / 6 / 0 / 0 | 4/10 (40 %" in md
+    assert "| B | pybullet vs mujoco | 10 | 0 / 6 / 0 / 4 | 4/10 (40 %" in md
+    assert "Not paired" not in md
+
+
+def test_unpairable_trials_are_counted_not_dropped_silently():
+    t = _two_engine_trials()
+    extra = pl.concat([t.head(1), t.head(1).with_columns(pl.lit(None, pl.Int64).alias("world"))])
+    md, _, _, _ = benchmark_section(pl.concat([t, extra]), [], 10, group_fields=["physics.engine"])
+    assert "1 trials without a world index, 1 trials repeating a pairing key" in md

@@ -42,7 +42,9 @@ def test_tables_put_the_engines_side_by_side(tmp_path):
     exp = _experiment(tmp_path)
     tables = {t[0]: t for t in engine_tables(_trials(exp), exp)}
     _, _, header, rows = tables["Success per setting, engines side by side"]
-    assert header[2:] == ["pybullet: climbed (95 % CI)", "mujoco: climbed (95 % CI)"]
+    assert header[2:4] == ["pybullet: climbed (95 % CI)", "mujoco: climbed (95 % CI)"]
+    assert header[4:] == ["pybullet = mujoco: same outcome (paired worlds)",
+                          "pybullet − mujoco: points (95 % Newcombe)"]
     base = {r[1]: r[2:] for r in rows if r[0] == "base config"}
     assert base["baseline"][0].startswith("2/2") and base["baseline"][1].startswith("0/2")
     assert base["fa"][0].startswith("0/2") and base["fa"][1].startswith("2/2")
@@ -50,3 +52,34 @@ def test_tables_put_the_engines_side_by_side(tmp_path):
     assert ["baseline", "riding_sphere", "0", "2"] in rows and ["fa", "riding_sphere", "2", "0"] in rows
     md, html = engine_comparison(_trials(exp), exp)
     assert "### Per offset (base config)" in md and "<table>" in html
+
+
+def test_every_setting_has_the_engines_paired_agreement_and_difference(tmp_path):
+    exp = _experiment(tmp_path)
+    t = _trials(exp)
+    # make the engines agree on one of the two baseline offsets at k = 1.0
+    flip = ((pl.col("physics.engine") == "mujoco") & (pl.col("control.strategy") == "baseline")
+            & (pl.col("robot.lateral_friction_ratio") == 1.0) & (pl.col("start.y0_m") == 0.0))
+    t = t.with_columns(pl.when(flip).then(pl.lit("climbed")).otherwise(pl.col("outcome")).alias("outcome"))
+    tables = {x[0]: x for x in engine_tables(t, exp)}
+    _, intro, _, rows = tables["Success per setting, engines side by side"]
+    cells = {(r[0], r[1]): r[4:] for r in rows}
+    assert cells[("base config", "baseline")][0].startswith("0/2 (0 %")  # never the same outcome
+    assert cells[("base config", "baseline")][1].startswith("+100 [")
+    assert cells[("base config", "fa")][1].startswith("-100 [")
+    k1 = cells[("robot.lateral_friction_ratio = 1", "baseline")]
+    assert k1[0].startswith("1/2 (50 %") and k1[1].startswith("+50 [")
+    assert "start.y0_m, seed" in intro and "no counterpart" not in intro
+
+
+def test_agreement_pairs_on_the_world_and_names_unpaired_trials():
+    from climb.analyze.engine_tables import engine_agreement
+
+    rows = pl.DataFrame({"physics.engine": ["pybullet", "mujoco", "pybullet", "mujoco", "pybullet"],
+                         "world": [0, 0, 1, 1, 2], "start.y0_m": [0.0] * 5,
+                         "outcome": ["climbed", "climbed", "climbed", "slid", "slid"]})
+    ea = engine_agreement(rows, "pybullet", "mujoco", ["start.y0_m", "world"])
+    assert (ea.both, ea.only_a, ea.only_b, ea.neither, ea.unpaired) == (1, 1, 0, 0, 1)
+    assert ea.agreement[0] == 0.5 and ea.agreement_cell().startswith("1/2 (50 %")
+    # without the world every trial has the same key: one pair, the rest repeat it
+    assert engine_agreement(rows, "pybullet", "mujoco", ["start.y0_m"]).unpaired == 3

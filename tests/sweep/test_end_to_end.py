@@ -75,3 +75,22 @@ def test_climb_sweep_uncertainty_report_leads_with_the_verdict(tmp_path):
     assert md.index("## The verdict under the model's uncertainty") < md.index("## Outcomes per strategy")
     assert "holds in 0 of 2 models" in md and "uniform [0.3, 0.7]" in md
     assert "Each sampled model" in md
+
+
+def test_climb_sweep_benchmark_over_engines_pairs_per_engine_and_bins_offsets(tmp_path):
+    # the issue-16 defect: a benchmark whose [grid] also sweeps physics.engine
+    exp = tmp_path / "b.toml"
+    exp.write_text('name = "b"\n[base]\nduration_s = 1.0\n[random]\nsamples = 12\nseed = 3\n'
+                   '"start.y0_m" = { uniform = [-0.165, 0.165] }\n'
+                   '[grid]\n"physics.engine" = ["pybullet", "mujoco"]\n'
+                   '"control.strategy" = ["baseline", "fa"]\n')
+    res = run(["sweep", str(exp), "--out", str(tmp_path / "out"),
+               "--trial-fn", "tests.sweep.sweep_fakes:fake_trial"])
+    assert res.returncode == 0, res.stderr
+    md = (tmp_path / "out" / "summary.md").read_text()
+    assert "12 sampled worlds × 2 combinations of physics.engine" in md and "24 trials per strategy" in md
+    assert "### physics.engine = pybullet" in md and "### physics.engine = mujoco" in md
+    assert "| baseline vs fa | 12 |" in md and "The engines on the same worlds" in md
+    assert "Not paired" not in md
+    per_offset = md[md.index("## Outcomes per strategy and initial offset"):md.index("## How the slid")]
+    assert per_offset.count("| baseline |") == 6 and " to " in per_offset  # 6 bins, not 12 values
