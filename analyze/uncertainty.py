@@ -7,6 +7,11 @@ give) run with every strategy at the paper's nine offsets. Success = analyze's o
 physics, so they are *clustered*: the nine offsets of a model are not nine independent
 draws from the prior. Everything below treats the model as the unit.
 
+A *model* is one sampled draw (``world``) in one combination of the [grid] fields other
+than strategy, offset and seed (e.g. each engine, when ``physics.engine`` is listed in
+[grid] rather than sampled); the *cluster* of every interval is the draw: the models of
+one draw share its parameters.
+
 Per strategy:
 
 - **climb rate over the prior**: the share of its trials that climbed, pooled over the
@@ -217,7 +222,10 @@ class Claim:
 @dataclass(frozen=True)
 class StrategyVerdict:
     strategy: str
+    models: int
+    """Models the strategy ran (a draw in each combination of the other grid fields)."""
     rate: RateCI
+    """Pooled over the models; `rate.clusters` = the sampled draws."""
     vs_baseline: DifferenceCI | None
     claim: Claim | None
 
@@ -236,7 +244,16 @@ def _claim(offsets: pl.DataFrame, keys: Sequence[str], strategy: str, baseline: 
     per = per.filter(pl.col("n_common") > 0)
     m = per.height
     holds = int((per["s_common"] > per["b_common"]).sum()) if m else 0
-    lo, hi = wilson_interval(holds, m)
+    # the interval: over the sampled draws (WORLD); with one model per draw this is
+    # Wilson's interval on the models, with several (the engines of a [grid]) it is the
+    # cluster-robust Wilson interval with the draw as the cluster
+    by_draw = (per.with_columns((pl.col("s_common") > pl.col("b_common")).cast(pl.Int64).alias("h"))
+               .group_by(WORLD).agg(pl.col("h").sum(), pl.len().alias("m")))
+    if m and by_draw.height < m:
+        ci = cluster_rate_ci(by_draw["h"].to_list(), by_draw["m"].to_list())
+        lo, hi = ci.low, ci.high
+    else:
+        lo, hi = wilson_interval(holds, m)
     all_off = per.filter((pl.col("s_all") == pl.col("grid")) & (pl.col("n_s") == pl.col("grid")))
     fig9 = all_off.filter(pl.col("b_all") <= PAPER_BASELINE_OFFSETS)
     incomplete = int(((per["n_s"] != per["grid"]) | (per["n_b"] != per["grid"])).sum()) if m else 0
@@ -251,16 +268,21 @@ def verdicts(trials: pl.DataFrame, keys: Sequence[str] | None = None,
     offsets = offset_table(trials, keys)
     models = model_table(trials, keys)
     out: list[StrategyVerdict] = []
-    by_s = {s: models.filter(pl.col(STRATEGY) == s) for s in strategies_in(trials, baseline)}
+    # the cluster is the sampled draw (WORLD): all its models (e.g. its engines, when the
+    # engine is a [grid] field) share the draw's parameters
+    draws = (models.group_by([WORLD, STRATEGY]).agg(pl.col("n").sum(), pl.col("k").sum())
+             .sort([WORLD, STRATEGY]))
+    by_s = {s: draws.filter(pl.col(STRATEGY) == s) for s in strategies_in(trials, baseline)}
     for s, rows in by_s.items():
         rate = cluster_rate_ci(rows["k"].to_list(), rows["n"].to_list())
         diff = claim = None
         if s != baseline and baseline in by_s:
-            j = rows.join(by_s[baseline], on=list(keys), suffix="_b")
+            j = rows.join(by_s[baseline], on=[WORLD], suffix="_b")
             diff = paired_cluster_difference_ci(j["k"].to_list(), j["k_b"].to_list(),
                                                 j["n"].to_list(), j["n_b"].to_list())
             claim = _claim(offsets, keys, s, baseline)
-        out.append(StrategyVerdict(s, rate, diff, claim))
+        n_models = models.filter(pl.col(STRATEGY) == s).height
+        out.append(StrategyVerdict(s, n_models, rate, diff, claim))
     return out
 
 
@@ -358,13 +380,19 @@ def _tables(header: list[str], rows: list[list[str]]) -> tuple[str, str]:
     return markdown_table(header, rows), html_table(header, rows)
 
 
-def headline_lines(vs: list[StrategyVerdict], models: int, baseline: str = BASELINE) -> list[str]:
+def _models(v: StrategyVerdict) -> str:
+    if v.models == v.rate.clusters:
+        return f"{v.models} models"
+    return f"{v.models} models from {v.rate.clusters} sampled draws"
+
+
+def headline_lines(vs: list[StrategyVerdict], baseline: str = BASELINE) -> list[str]:
     """One sentence per strategy, the report's lead."""
     lines = []
     for v in vs:
         r = v.rate
         s = (f"{_label(v.strategy)}: climbs in {_pct(r.rate)} of trials over the prior "
-             f"(95 % CI {_pct(r.low)}–{_pct(r.high)}; {r.k}/{r.n} trials, {r.clusters} models)")
+             f"(95 % CI {_pct(r.low)}–{_pct(r.high)}; {r.k}/{r.n} trials, {_models(v)})")
         if v.claim is not None and v.vs_baseline is not None:
             c, d = v.claim, v.vs_baseline
             s += (f"; {_pts(d.diff)} points vs {_label(baseline)} [{_pts(d.low)}, {_pts(d.high)}]; "
@@ -386,8 +414,7 @@ def uncertainty_section(trials: pl.DataFrame, sampled_fields: Sequence[str], *,
     keys = model_key_columns(trials, extra_keys)
     dropped = trials.filter(pl.any_horizontal(pl.col(c).is_null() for c in keys)).height
     vs = verdicts(trials, keys, baseline)
-    n_models = max((v.rate.clusters for v in vs), default=0)
-    lead = headline_lines(vs, n_models, baseline)
+    lead = headline_lines(vs, baseline)
     md: list[str] = [header, ""] if header else []
     html: list[str] = [f"<p>{escape(header)}</p>"] if header else []
     md += ["**The verdict over the prior** (each line: one strategy over every sampled model "
@@ -395,15 +422,17 @@ def uncertainty_section(trials: pl.DataFrame, sampled_fields: Sequence[str], *,
     html += ["<p><b>The verdict over the prior</b> (each line: one strategy over every sampled "
              "model and the paper's offsets):</p><ul>",
              *(f"<li>{escape(ln)}</li>" for ln in lead), "</ul>"]
-    method = ("Trials are clustered by sampled model (same physics for all offsets of a model). "
-              "Climb rate: pooled over the models, 95 % cluster-robust Wilson interval (Wilson's "
-              "score interval on the effective sample size from the between-model variance, "
-              "between the number of models and of trials). Difference to the baseline: "
-              "square-and-add (Newcombe) combination of the two intervals with the correlation "
-              "of the model rates. Claim: the strategy climbs at more offsets than the baseline "
-              "in that model (an offset counts when most of its trials there climbed); share of "
-              "models with its Wilson interval (the models are independent draws). Fig. 9: the "
-              f"strategy at every offset and the baseline at most {PAPER_BASELINE_OFFSETS}.")
+    method = ("A model: one sampled draw of the parameters (in each combination of the other "
+              "[grid] fields, if any). Trials are clustered by draw (the same physics for all "
+              "offsets of a model, the same parameters for the models of a draw). Climb rate: "
+              "pooled over the models, 95 % cluster-robust Wilson interval (Wilson's score "
+              "interval on the effective sample size from the between-draw variance, between the "
+              "number of draws and of trials). Difference to the baseline: square-and-add "
+              "(Newcombe) combination of the two intervals with the correlation of the draws' "
+              "rates. Claim: the strategy climbs at more offsets than the baseline in that model "
+              "(an offset counts when most of its trials there climbed); share of models, with "
+              "Wilson's interval over the draws (cluster-robust when a draw holds several models). "
+              f"Fig. 9: the strategy at every offset and the baseline at most {PAPER_BASELINE_OFFSETS}.")
     if dropped:
         method += f" {dropped} trials carry no model index and are left out of these tables."
     md += [method, ""]
@@ -414,7 +443,7 @@ def uncertainty_section(trials: pl.DataFrame, sampled_fields: Sequence[str], *,
     r1 = []
     for v in vs:
         r, d, c = v.rate, v.vs_baseline, v.claim
-        r1.append([_label(v.strategy), str(r.clusters), f"{r.k}/{r.n}",
+        r1.append([_label(v.strategy), str(v.models), f"{r.k}/{r.n}",
                    f"{_pct(r.rate)} ({_pct(r.low)}–{_pct(r.high)})",
                    "–" if d is None else f"{_pts(d.diff)} ({_pts(d.low)} to {_pts(d.high)})",
                    "–" if c is None or not c.models else
@@ -451,7 +480,7 @@ def uncertainty_section(trials: pl.DataFrame, sampled_fields: Sequence[str], *,
           *(f"{_label(s)}: climbed" for s in strategies),
           *(f"{_label(s)}: claim holds" for s in others if baseline in strategies)]
     r3 = []
-    for f in shown:
+    for f in [*(k for k in keys if k != WORLD), *shown]:
         for e in by_sampled_field(trials, keys, f, baseline):
             cells = [f, e["value"], str(e["models"])]
             for s in strategies:

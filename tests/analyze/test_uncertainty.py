@@ -183,3 +183,21 @@ def test_missing_columns_are_one_line_errors():
         verdicts(_trials().drop("world"))
     with pytest.raises(AnalyzeError, match="outcome"):
         verdicts(_trials().drop("outcome"), ["world"])
+
+
+def test_engines_in_the_grid_make_two_models_per_draw_clustered_by_draw():
+    one = _trials().drop("physics.engine")
+    t = pl.concat([one.with_columns(pl.lit(e).alias("physics.engine"),
+                                    (pl.col("trial_id") + e).alias("trial_id"))
+                   for e in ("pybullet", "mujoco")])
+    vs = {v.strategy: v for v in verdicts(t, ["world", "physics.engine"])}
+    fa = vs["fa"]
+    assert (fa.models, fa.rate.clusters, fa.rate.n) == (12, 6, 108)
+    assert (fa.claim.models, fa.claim.holds) == (12, 6)
+    # both engines of a draw agree: the 12 models carry the information of 6 draws
+    lo, hi = wilson_interval(3, 6)
+    assert (fa.claim.low, fa.claim.high) == pytest.approx((lo, hi), abs=1e-3)
+    assert fa.claim.high - fa.claim.low > wilson_interval(6, 12)[1] - wilson_interval(6, 12)[0]
+    md, _, lead = uncertainty_section(t, ["robot.lateral_friction_ratio"], extra_keys=["physics.engine"])
+    assert "12 models from 6 sampled draws" in lead[1]
+    assert "| physics.engine | mujoco | 6 |" in md

@@ -126,12 +126,18 @@ def test_shipped_uncertainty_experiment():
     assert not is_uncertainty_experiment(load_experiment(EXPERIMENTS / "benchmark.toml"))
     assert not is_uncertainty_experiment(load_experiment(EXPERIMENTS / "paper.toml"))
     n = exp.random.samples
-    assert len(exp) == n * 9 * 4 and sorted(set(exp.worlds.values())) == list(range(n))
-    # every model runs every strategy at the paper's nine offsets, with one start seed
+    assert len(exp) == n * 2 * 9 * 4 and sorted(set(exp.worlds.values())) == list(range(n))
+    # every draw runs in both engines every strategy at the paper's nine offsets, with one
+    # start seed and the same sampled parameters
     per_world: dict[int, set] = {}
+    params: dict[int, set] = {}
     for c in exp.configs:
-        per_world.setdefault(exp.worlds[c.trial_id], set()).add((c.control.strategy, c.start.y0_m))
-    assert all(len(v) == 36 for v in per_world.values())
+        w = exp.worlds[c.trial_id]
+        per_world.setdefault(w, set()).add((c.physics.engine, c.control.strategy, c.start.y0_m))
+        params.setdefault(w, set()).add((c.seed, c.robot.sprocket_radius_m, c.control.rate_hz,
+                                         c.mujoco.contact_timeconst_s, c.pybullet.contact_stiffness_n_m))
+    assert all(len(v) == 72 for v in per_world.values())
+    assert all(len(v) == 1 for v in params.values())
     assert {c.start.y0_m for c in exp.configs} == set(PAPER_Y0_M)
     # the prior: every control rate is one the physics step divides exactly
     for c in exp.configs:
@@ -139,7 +145,7 @@ def test_shipped_uncertainty_experiment():
         assert abs(sub * c.physics.timestep_s * c.control.rate_hz - 1.0) < 1e-9
         assert 0.3 <= c.robot.lateral_friction_ratio <= 0.7
         assert 0.025 <= c.robot.sprocket_radius_m <= 0.0375
-    assert {c.physics.engine for c in exp.configs} >= {"pybullet", "mujoco"}
+    assert {c.physics.engine for c in exp.configs} == {"pybullet", "mujoco"}
 
 
 def test_sweep_with_a_missing_strategy_file_stops_before_running(tmp_path):
