@@ -359,6 +359,43 @@ def by_sampled_field(trials: pl.DataFrame, keys: Sequence[str], field: str,
     return out
 
 
+@dataclass(frozen=True)
+class EnginePair:
+    """Two engines on the same draws, offsets and seeds (one strategy): agreement (share of
+    paired trials with the same outcome) and the difference of climb rates, both with
+    intervals clustered by draw."""
+
+    strategy: str
+    a: str
+    b: str
+    agreement: RateCI
+    difference: DifferenceCI
+
+
+def engine_pairs(trials: pl.DataFrame, engine_field: str = "physics.engine",
+                 baseline: str = BASELINE) -> list[EnginePair]:
+    """Per strategy and pair of engines: the trials paired on (draw, offset, seed)."""
+    from itertools import combinations
+
+    df = _success(trials).filter(pl.col(WORLD).is_not_null())
+    on = [c for c in (WORLD, Y0, "seed") if c in df.columns]
+    engines = list(dict.fromkeys(df[engine_field].drop_nulls().to_list()))
+    out = []
+    for s in strategies_in(df, baseline):
+        sub = df.filter(pl.col(STRATEGY) == s)
+        for a, b in combinations(engines, 2):
+            ja = sub.filter(pl.col(engine_field) == a).select([*on, pl.col("success").alias("sa")])
+            jb = sub.filter(pl.col(engine_field) == b).select([*on, pl.col("success").alias("sb")])
+            j = ja.unique(subset=on, keep="first").join(jb.unique(subset=on, keep="first"), on=on)
+            per = (j.group_by(WORLD).agg(pl.len().alias("n"), (pl.col("sa") == pl.col("sb")).sum().alias("same"),
+                                         pl.col("sa").sum().alias("ka"), pl.col("sb").sum().alias("kb"))
+                   .sort(WORLD))
+            n = per["n"].to_list()
+            out.append(EnginePair(s, a, b, cluster_rate_ci(per["same"].to_list(), n),
+                                  paired_cluster_difference_ci(per["ka"].to_list(), per["kb"].to_list(), n, n)))
+    return out
+
+
 # ---------------------------------------------------------------- rendering
 def _pct(x: float) -> str:
     return f"{100 * x:.0f} %"
@@ -464,6 +501,22 @@ def uncertainty_section(trials: pl.DataFrame, sampled_fields: Sequence[str], *,
         md += ["The prior: " + "; ".join(f"`{f}` {d}" for f, d in prior.items()) + ".", ""]
         html.append("<p>The prior: " + "; ".join(f"<code>{escape(f)}</code> {escape(d)}"
                                                   for f, d in prior.items()) + ".</p>")
+    # the engines on the same draws
+    engine_keys = [k for k in keys if k == "physics.engine"]
+    if engine_keys:
+        h = ["strategy", "engines A vs B", "paired trials", "same outcome (95 % CI)",
+             "A − B, points (95 % CI)"]
+        rows_e = [[_label(e.strategy), f"{e.a} vs {e.b}", str(e.agreement.n),
+                   f"{e.agreement.k}/{e.agreement.n} = {_pct(e.agreement.rate)} "
+                   f"({_pct(e.agreement.low)}–{_pct(e.agreement.high)})",
+                   f"{_pts(e.difference.diff)} ({_pts(e.difference.low)} to {_pts(e.difference.high)})"]
+                  for e in engine_pairs(trials)]
+        t_md, t_html = _tables(h, rows_e)
+        title = "The engines on the same draws"
+        note = ("Each draw's trials in one engine paired with the same draw, offset and seed in the "
+                "other; intervals clustered by draw (cluster-robust Wilson; square-and-add).")
+        md += [f"### {title}", "", note, "", t_md, ""]
+        html += [f"<h3>{escape(title)}</h3>", f"<p>{escape(note)}</p>", t_html]
     # each model
     strategies, rows = per_model_rows(trials, keys, sampled_fields, baseline)
     shown = [f for f in sampled_fields if f in trials.columns and f not in keys]

@@ -201,3 +201,21 @@ def test_engines_in_the_grid_make_two_models_per_draw_clustered_by_draw():
     md, _, lead = uncertainty_section(t, ["robot.lateral_friction_ratio"], extra_keys=["physics.engine"])
     assert "12 models from 6 sampled draws" in lead[1]
     assert "| physics.engine | mujoco | 6 |" in md
+
+
+def test_engine_pairs_on_the_same_draws():
+    from climb.analyze.uncertainty import engine_pairs
+
+    one = _trials().drop("physics.engine")
+    # MuJoCo: fa never climbs; everything else as pybullet
+    mj = one.with_columns(pl.lit("mujoco").alias("physics.engine"), (pl.col("trial_id") + "m").alias("trial_id"),
+                          pl.when(pl.col("control.strategy") == "fa").then(pl.lit("slid"))
+                          .otherwise(pl.col("outcome")).alias("outcome"))
+    t = pl.concat([one.with_columns(pl.lit("pybullet").alias("physics.engine")), mj])
+    pairs = {p.strategy: p for p in engine_pairs(t)}
+    assert pairs["baseline"].agreement.rate == 1.0 and pairs["baseline"].agreement.n == 54
+    fa = pairs["fa"]
+    assert (fa.a, fa.b, fa.agreement.k, fa.agreement.n) == ("pybullet", "mujoco", 27, 54)
+    assert fa.difference.diff == pytest.approx(0.5) and fa.agreement.clusters == 6
+    md, _, _ = uncertainty_section(t, [], extra_keys=["physics.engine"])
+    assert "The engines on the same draws" in md and "| fa | pybullet vs mujoco | 54 | 27/54 = 50 %" in md
