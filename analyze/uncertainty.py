@@ -52,6 +52,7 @@ from climb.analyze.tables import OUTCOME, STRATEGY, Y0, html_table, markdown_tab
 from climb.analyze.tables import SUCCESS as CLIMBED
 
 WORLD = "world"
+ENGINE = "physics.engine"
 BASELINE = "baseline"
 Z_95 = 1.959963984540054
 #: Paper, Fig. 9: without the strategy the robot climbed at 3 of the 9 offsets.
@@ -334,7 +335,12 @@ def by_sampled_field(trials: pl.DataFrame, keys: Sequence[str], field: str,
                      baseline: str = BASELINE, n_bins: int = 3) -> list[dict[str, Any]]:
     """Per value (a choice) or equal-count bin (a number, `n_bins` bins over the models) of
     one sampled field: models, and per strategy climbed k / n trials and, for the
-    non-baseline strategies, the models in which the claim holds."""
+    non-baseline strategies, the models in which the claim holds. An engine's own field
+    (``pybullet.*``, ``mujoco.*``, ...) counts only the models of that engine: the others
+    draw it but never read it."""
+    engine = field.split(".", 1)[0]
+    if "." in field and ENGINE in trials.columns and engine in set(trials[ENGINE].drop_nulls().to_list()):
+        trials = trials.filter(pl.col(ENGINE) == engine)
     strategies, rows = per_model_rows(trials, keys, [field], baseline)
     rows = [r for r in rows if r.get(field) is not None]
     if not rows:

@@ -219,3 +219,9 @@ def test_engine_pairs_on_the_same_draws():
     assert fa.difference.diff == pytest.approx(0.5) and fa.agreement.clusters == 6
     md, _, _ = uncertainty_section(t, [], extra_keys=["physics.engine"])
     assert "The engines on the same draws" in md and "| fa | pybullet vs mujoco | 54 | 27/54 = 50 %" in md
+
+
+def test_an_engines_own_field_counts_only_that_engines_models():
+    t = _trials().with_columns((pl.col("world") * 1e4).alias("pybullet.contact_stiffness_n_m"))
+    rows = by_sampled_field(t, ["world"], "pybullet.contact_stiffness_n_m")
+    assert sum(e["models"] for e in rows) == 3  # the three pybullet models (even worlds)
