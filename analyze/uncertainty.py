@@ -26,7 +26,9 @@ Per strategy:
 - **difference to the baseline** (points, same models): Newcombe's square-and-add
   combination of the two cluster-robust intervals with the correlation of the two
   strategies' model rates across models (`paired_cluster_difference_ci`; the MOVER of Zou
-  & Donner 2008, as Newcombe's method 10 for paired proportions);
+  & Donner 2008, as Newcombe's method 10 for paired proportions), widened to at least the
+  cluster-robust t interval of the paired difference (t with draws - 1 degrees of
+  freedom): with few draws the estimated correlation alone would make it too narrow;
 - **the paper's claim** in a model: the strategy climbs at more of the offsets than the
   baseline in that model (an offset counts as climbed when most of its trials there
   climbed; compared on the offsets both ran). The share of models in which it holds, with
@@ -154,7 +156,27 @@ def paired_cluster_difference_ci(k_a: Sequence[float], k_b: Sequence[float],
     low = d - math.sqrt(max(0.0, da * da + db * db - 2 * r * da * db))
     ua, lb = a.high - a.rate, b.rate - b.low
     high = d + math.sqrt(max(0.0, ua * ua + lb * lb - 2 * r * ua * lb))
+    m = len(na)
+    if m > 1:  # and at least the small-sample cluster-robust t interval: few clusters make
+        # the correlation r, and so the square-and-add width, unreliable
+        total = float(na.sum())
+        if np.allclose(na, nb):
+            e = (ka - kb) - d * na
+            v = m / (m - 1) * float(np.sum(e ** 2)) / total ** 2
+            half = t_quantile_975(m - 1) * math.sqrt(v)
+            low, high = min(low, d - half), max(high, d + half)
     return DifferenceCI(d, max(-1.0, low), min(1.0, high), len(na), r)
+
+
+#: Two-sided 95 % quantiles of Student's t for 1-30 degrees of freedom.
+_T975 = (12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179,
+         2.160, 2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064,
+         2.060, 2.056, 2.052, 2.048, 2.045, 2.042)
+
+
+def t_quantile_975(df: int) -> float:
+    """Student's t 97.5 % quantile (df >= 1; beyond 30 the normal 1.96 within 0.08)."""
+    return _T975[df - 1] if df <= len(_T975) else Z_95 + 2.4 / df
 
 
 # ---------------------------------------------------------------- tables

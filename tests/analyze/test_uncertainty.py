@@ -225,3 +225,12 @@ def test_an_engines_own_field_counts_only_that_engines_models():
     t = _trials().with_columns((pl.col("world") * 1e4).alias("pybullet.contact_stiffness_n_m"))
     rows = by_sampled_field(t, ["world"], "pybullet.contact_stiffness_n_m")
     assert sum(e["models"] for e in rows) == 3  # the three pybullet models (even worlds)
+
+
+def test_few_draws_do_not_give_a_narrow_difference():
+    # 3 draws whose strategy and baseline rates happen to move together: the square-and-add
+    # width alone (correlation ~1) would be a few points; the t interval with 2 df is not
+    ka, kb, n = [7, 5, 7], [3, 0, 1], [9, 9, 9]
+    d = paired_cluster_difference_ci(ka, kb, n, n)
+    assert d.diff == pytest.approx(15 / 27)
+    assert d.high - d.low > 0.3
