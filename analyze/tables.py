@@ -83,7 +83,8 @@ def counts_table(trials: pl.DataFrame) -> pl.DataFrame:
     """Outcome counts per (strategy, y0_m), with the climbed rate and its 95 % Wilson CI.
 
     Columns: strategy, y0_m, n_files, n_analysed (an outcome was decided), climbed,
-    slid, tipped, undecided (no outcome), not_ok (status != ok), rate, ci_low, ci_high.
+    carried_back, slid, tipped, undecided (no outcome), not_ok (status != ok), rate,
+    ci_low, ci_high.
     """
     return _outcome_counts(trials, ["strategy", "y0_m"])
 
@@ -126,6 +127,7 @@ def _outcome_counts(trials: pl.DataFrame, by: list[str]) -> pl.DataFrame:
          .agg(pl.len().alias("n_files"),
               pl.col("outcome").is_not_null().sum().alias("n_analysed"),
               (pl.col("outcome") == "climbed").sum().alias("climbed"),
+              (pl.col("outcome") == "carried_back").sum().alias("carried_back"),
               (pl.col("outcome") == "slid").sum().alias("slid"),
               (pl.col("outcome") == "tipped").sum().alias("tipped"),
               pl.col("outcome").is_null().sum().alias("undecided"),

@@ -68,10 +68,10 @@ def test_module_reference(tmp_path, monkeypatch):
 def test_entry_point_names_are_registered(monkeypatch):
     import importlib.metadata as md
 
-    ep = md.EntryPoint(name="cautious", value="climb.record.strategies:Baseline", group="climb.strategies")
+    ep = md.EntryPoint(name="cautious", value="climb.builtin_strategies:Baseline", group="climb.strategies")
     monkeypatch.setattr(md, "entry_points", lambda group=None: [ep] if group == "climb.strategies" else [])
     assert ControlConfig(strategy="cautious").strategy == "cautious"
-    assert load_strategy("cautious").reference == "climb.record.strategies:Baseline"
+    assert load_strategy("cautious").reference == "climb.builtin_strategies:Baseline"
     with pytest.raises(ConfigError, match="not a registered strategy"):
         ControlConfig(strategy="reckless")
 
@@ -139,3 +139,4 @@ def test_bad_commands(cmd, needle):
 def test_good_commands_pass_and_are_normalised():
     assert check_command(Command(2, -3.0, 3, "ok"), "m", 0.0, 3.0) == Command(2, -3.0, 3.0, "ok")
     assert check_command(Command(0, 3.0 * (1 + 1e-12), 0.0, "ok"), "m", 0.0, 3.0).motion == 0
+
