@@ -2,7 +2,9 @@
 
 - success rates: a trial succeeded when analyze classified it ``climbed`` (column
   `OUTCOME`; the recorder's own opinion is never used); every rate carries its 95 %
-  Wilson interval (`ci_low`, `ci_high`, fractions): `success_table`, `fmt_rate`;
+  Wilson interval (`ci_low`, `ci_high`, fractions): `success_table`, `fmt_rate`; a trial
+  the recorder stopped (status interrupted / timeout / failed) has no outcome and is in
+  no rate, counted in its own column (``stopped``);
 - outcome counts per strategy (and offset): `counts_table`, `strategy_totals`,
   `failure_modes_table`;
 - rendering, one of each: `markdown_table` and `html_table` (header + rows of strings;
@@ -50,22 +52,41 @@ class SweptDesign(Protocol):
 
 
 # ----------------------------------------------------------------- success rates
-def with_success(df: pl.DataFrame) -> pl.DataFrame:
-    """Add boolean `success` (analyze's outcome == climbed; undecided counts as not)."""
+def stopped_mask(df: pl.DataFrame) -> pl.Expr:
+    """Rows of trials the recorder stopped (status interrupted / timeout / failed: no
+    outcome; analyze/metrics.py STOPPED_STATUSES)."""
+    from climb.analyze.metrics import STOPPED_STATUSES
+
+    if "status" not in df.columns:
+        return pl.lit(False)
+    return pl.col("status").is_in(list(STOPPED_STATUSES)).fill_null(False)
+
+
+def with_success(df: pl.DataFrame, *, include_stopped: bool = False) -> pl.DataFrame:
+    """Add boolean `success` (analyze's outcome == climbed; undecided counts as not).
+    Trials the recorder stopped (`stopped_mask`) are left out unless `include_stopped`:
+    they have no outcome, so they count neither as successes nor as failures."""
     if OUTCOME not in df.columns:
         raise AnalyzeError(f"trials table has no {OUTCOME!r} column (analyze/ classifies "
                            f"outcomes); columns: {', '.join(df.columns[:12])}...")
+    if not include_stopped:
+        df = df.filter(~stopped_mask(df))
     return df.with_columns((pl.col(OUTCOME).fill_null("") == SUCCESS).alias("success"))
 
 
 def success_table(df: pl.DataFrame, by: list[str]) -> pl.DataFrame:
-    """One row per group of `by`: n, k (successes), rate, ci_low, ci_high; sorted by `by`."""
+    """One row per group of `by`: n, k (successes), rate, ci_low, ci_high, stopped (trials
+    the recorder stopped, not in n); sorted by `by`."""
+    flagged = df.with_columns(stopped_mask(df).alias("_stopped"))
+    stopped = flagged.group_by(by).agg(pl.col("_stopped").sum().cast(pl.Int64).alias("stopped"))
     g = (with_success(df).group_by(by, maintain_order=True)
          .agg(pl.len().alias("n"), pl.col("success").sum().cast(pl.Int64).alias("k"))
+         .join(stopped, on=by, how="full", coalesce=True, nulls_equal=True)
+         .with_columns(pl.col("n").fill_null(0), pl.col("k").fill_null(0))
          .sort(by))
     cis = [wilson_interval(int(k), int(n)) for k, n in zip(g["k"], g["n"])]
     return g.with_columns(
-        (pl.col("k") / pl.col("n")).alias("rate"),
+        pl.when(pl.col("n") > 0).then(pl.col("k") / pl.col("n")).otherwise(None).alias("rate"),
         pl.Series("ci_low", [c[0] for c in cis], dtype=pl.Float64),
         pl.Series("ci_high", [c[1] for c in cis], dtype=pl.Float64),
     )
@@ -83,8 +104,9 @@ def counts_table(trials: pl.DataFrame) -> pl.DataFrame:
     """Outcome counts per (strategy, y0_m), with the climbed rate and its 95 % Wilson CI.
 
     Columns: strategy, y0_m, n_files, n_analysed (an outcome was decided), climbed,
-    carried_back, slid, tipped, undecided (no outcome), not_ok (status != ok), rate,
-    ci_low, ci_high.
+    carried_back, slid, tipped, undecided (no outcome decided in a trial that ran its
+    course), stopped (interrupted, timeout or failed: no outcome, not in the rate), not_ok
+    (another status than ok or stopped), rate, ci_low, ci_high.
     """
     return _outcome_counts(trials, ["strategy", "y0_m"])
 
@@ -123,6 +145,9 @@ def binned_counts_table(trials: pl.DataFrame, n_bins: int = Y0_BINS) -> pl.DataF
 
 
 def _outcome_counts(trials: pl.DataFrame, by: list[str]) -> pl.DataFrame:
+    from climb.analyze.metrics import NOT_TRIALS
+
+    trials = trials.filter(~pl.col("status").is_in(list(NOT_TRIALS)))  # no trial: no count
     g = (trials.group_by(*by)
          .agg(pl.len().alias("n_files"),
               pl.col("outcome").is_not_null().sum().alias("n_analysed"),
@@ -130,10 +155,22 @@ def _outcome_counts(trials: pl.DataFrame, by: list[str]) -> pl.DataFrame:
               (pl.col("outcome") == "carried_back").sum().alias("carried_back"),
               (pl.col("outcome") == "slid").sum().alias("slid"),
               (pl.col("outcome") == "tipped").sum().alias("tipped"),
-              pl.col("outcome").is_null().sum().alias("undecided"),
-              (pl.col("status") != "ok").sum().alias("not_ok"))
+              (pl.col("outcome").is_null() & ~_stopped()).sum().alias("undecided"),
+              _stopped().sum().alias("stopped"),
+              (~pl.col("status").is_in(["ok", *_stopped_statuses()])).sum().alias("not_ok"))
          .sort(*by, nulls_last=True))
     return _with_rates(g)
+
+
+def _stopped_statuses() -> list[str]:
+    from climb.analyze.metrics import STOPPED_STATUSES
+
+    return list(STOPPED_STATUSES)
+
+
+def _stopped() -> pl.Expr:
+    """Trials the recorder stopped before they ran their course (no outcome, counted apart)."""
+    return pl.col("status").is_in(_stopped_statuses())
 
 
 def _with_rates(g: pl.DataFrame) -> pl.DataFrame:

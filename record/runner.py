@@ -9,10 +9,13 @@
 
 Where the world starts and when it ends is the scene's (record/scene.py); the loop is the
 same for every world. The pose at t = 0 is recorded (``start_pose`` metadata). Besides the
-scene's end conditions a trial ends at ``duration_s`` of simulated time (``duration``) or
-on the caller's stop flag (``interrupted``: Ctrl-C / SIGTERM in `climb record`). The
-early stops only happen with ``stop_early = true`` (default); they are the recorder's
-opinion, `climb analyze` classifies from the recorded poses on its own.
+scene's end conditions a trial ends at ``duration_s`` of simulated time (``duration``), on
+the caller's stop flag (``interrupted``: Ctrl-C / SIGTERM in `climb record`) or past its
+wall-clock limit (``timeout``: ``wall_limit_s``, record/limits.py, even inside a strategy
+step that never returns). ``interrupted`` and ``timeout`` trials did not run their course:
+they have no outcome (`climb analyze` gives them their own status). The early stops only
+happen with ``stop_early = true`` (default); they are the recorder's opinion, `climb
+analyze` classifies from the recorded poses on its own.
 """
 
 from __future__ import annotations
@@ -29,6 +32,9 @@ from climb.config import TrialConfig
 from climb.errors import RecordError, StrategyError
 from climb.strategy import LoadedStrategy, Strategy, check_command, load_strategy
 from climb.record import messages_out as mo
+from climb.record.limits import TrialStop, WallLimit, interruptible
+from climb.record.limits import pending as stop_pending
+from climb.record.provenance import model_sha256
 from climb.record.recorder import TrialRecorder
 from climb.record.recorder import prestart as prestart_writer
 from climb.record.sense import observe
@@ -59,6 +65,7 @@ def _trial_meta(cfg: TrialConfig, period_s: float, loaded: LoadedStrategy,
             "strategy": cfg.control.strategy, "strategy_reference": loaded.reference,
             "strategy_sha256": loaded.source_sha256, "y0_m": repr(cfg.start.y0_m),
             "schema_version": SCHEMA_VERSION, "climb_version": __version__,
+            "model_sha256": model_sha256(),
             "pybullet_version": version("pybullet"), "mcap_version": version("mcap"),
             "python_version": platform.python_version(), "physics_step_s": repr(cfg.physics.timestep_s),
             "control_rate_hz": repr(1.0 / period_s), "log_rate_hz": repr(1.0 / period_s)}
@@ -68,8 +75,13 @@ def run_trial(cfg: TrialConfig, out_dir: str | Path, *, should_stop: Callable[[]
               view: dict[str, Any] | None = None) -> Path:
     """Simulate one trial and write ``out_dir / (cfg.file_stem + ".mcap")``; return its path.
 
-    `should_stop` is polled every control step; when it returns True the trial ends with
-    termination reason ``interrupted`` and the file is still finished and named.
+    `should_stop` is polled every control step; when it returns True (or a signal handler
+    called `record.limits.request_stop`) the trial ends with termination reason
+    ``interrupted`` and the file is still finished and named. Past the wall-clock limit
+    (``cfg.wall_limit_used_s``, record/limits.py) it ends the same way with reason
+    ``timeout``, even inside a strategy's ``step`` that does not return. A stop before
+    t = 0 records nothing: `record.limits.TrialStop` is raised (a timeout: `StrategyError`
+    for the constructor, `RecordError` for settling).
     `view`: stream the trial live to rerun as well (`record.recorder.TrialRecorder`).
 
     The strategy (``control.strategy``, see climb/strategy.py) is loaded and constructed
@@ -79,31 +91,99 @@ def run_trial(cfg: TrialConfig, out_dir: str | Path, *, should_stop: Callable[[]
     the ``trial`` metadata gets ``termination_reason = "error"`` and the message, and the
     file keeps its ``.part`` name (never a finished-looking recording); the error is raised.
     """
-    loaded = load_strategy(cfg.control.strategy)
-    controller = loaded.build(cfg)
     out = Path(out_dir) / f"{cfg.file_stem}.mcap"
+    loaded = load_strategy(cfg.control.strategy)
     n_sub = control_substeps(cfg)
-    dt = cfg.physics.timestep_s
-    period_s = n_sub * dt
-    pert = draw_perturbation(cfg)
-    wall0 = time.perf_counter()
-    prestart_writer()  # the writer process starts while the world is built and settles
-    with make_world(cfg) as world:
-        settle(world, cfg, pert)
-        writer = TrialRecorder(out, view=view)
+    with WallLimit(cfg.wall_limit_used_s) as wall:
+        lock = _claim(out)
         try:
-            reason, summary = _loop(world, cfg, writer, n_sub, period_s, pert, should_stop,
-                                    loaded, controller)
-        except StrategyError as exc:
-            _finalise_error(writer, cfg, period_s, loaded, str(exc), world)
+            with interruptible():
+                controller = loaded.build(cfg)
+        except TrialStop as stop:
+            lock.discard()
+            if stop.reason == "timeout":
+                raise StrategyError(f"strategy {cfg.control.strategy!r}: its constructor did not "
+                                    f"return within the trial's wall-clock limit "
+                                    f"({wall.limit_s:g} s, wall_limit_s); nothing recorded") from None
             raise
         except BaseException:
-            writer.abort()
+            lock.discard()
             raise
-    meta = dict(summary.pop("trial_config"))
-    meta.update(termination_reason=reason, wall_time_s=f"{time.perf_counter() - wall0:.3f}", **summary)
-    writer.add_metadata("trial", meta)
-    return writer.close()
+        dt = cfg.physics.timestep_s
+        period_s = n_sub * dt
+        pert = draw_perturbation(cfg)
+        wall0 = time.perf_counter()
+        prestart_writer()  # the writer process starts while the world is built and settles
+        try:
+            world_cm = make_world(cfg)
+        except BaseException:
+            lock.discard()
+            raise
+        with world_cm as world:
+            try:
+                with interruptible():
+                    settle(world, cfg, pert)
+            except TrialStop as stop:
+                lock.discard()
+                if stop.reason == "timeout":
+                    raise RecordError(f"settling did not finish within the trial's wall-clock "
+                                      f"limit ({wall.limit_s:g} s, wall_limit_s); nothing "
+                                      "recorded") from None
+                raise
+            except BaseException:
+                lock.discard()
+                raise
+            writer = TrialRecorder(out, view=view, lock=lock)
+            try:
+                reason, summary = _loop(world, cfg, writer, n_sub, period_s, pert, should_stop,
+                                        loaded, controller, wall)
+            except StrategyError as exc:
+                _finalise_error(writer, cfg, period_s, loaded, str(exc), world)
+                raise
+            except OSError as exc:  # a full disk while writing inline: one line, .part kept
+                from climb.errors import TrialFileError
+                from climb.outfiles import describe_os_error
+
+                writer.abort()
+                raise TrialFileError(f"{writer.part_path}: cannot write the recording "
+                                     f"({describe_os_error(exc)}); the .part file is kept") from exc
+            except BaseException:
+                writer.abort()
+                raise
+        meta = dict(summary.pop("trial_config"))
+        meta.update(termination_reason=reason, wall_time_s=f"{time.perf_counter() - wall0:.3f}",
+                    **summary)
+        try:
+            writer.add_metadata("trial", meta)
+            return writer.close()
+        except OSError as exc:
+            from climb.errors import TrialFileError
+            from climb.outfiles import describe_os_error
+
+            writer.abort()
+            raise TrialFileError(f"{writer.part_path}: cannot finish the recording "
+                                 f"({describe_os_error(exc)}); the .part file is kept") from exc
+
+
+def _claim(out: Path):
+    """Take the trial's lock (climb/locks.py) before anything is built; refuse at once if
+    another process records this trial or its finished file is already there."""
+    from climb.locks import PartLock
+    from climb.trialfile import PART_SUFFIX
+
+    if out.exists():
+        raise RecordError(f"{out}: a recording of this trial (same trial id) is already there; "
+                          "it is kept: delete it to record the trial again, or choose another --out")
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise RecordError(f"{out.parent}: cannot create the output folder ({exc.strerror or exc})") from exc
+    lock = PartLock(out.with_name(out.name + PART_SUFFIX))
+    if out.exists():  # finished by another process between the check and the lock
+        lock.release()
+        raise RecordError(f"{out}: a recording of this trial (same trial id) was just finished "
+                          "by another process; it is kept")
+    return lock
 
 
 def _finalise_error(writer: TrialRecorder, cfg: TrialConfig, period_s: float,
@@ -119,7 +199,8 @@ def _finalise_error(writer: TrialRecorder, cfg: TrialConfig, period_s: float,
 
 def _loop(world: World, cfg: TrialConfig, writer: TrialRecorder, n_sub: int, period_s: float,
           pert: StartPerturbation, should_stop: Callable[[], bool] | None,
-          loaded: LoadedStrategy, controller: Strategy) -> tuple[str, dict[str, Any]]:
+          loaded: LoadedStrategy, controller: Strategy, wall: WallLimit | None = None
+          ) -> tuple[str, dict[str, Any]]:
     """Write the trial from t = 0; return the termination reason and the summary for the
     final `trial` metadata (its "trial_config" entry is the metadata written at the start)."""
     geom = world.geom
@@ -161,7 +242,11 @@ def _loop(world: World, cfg: TrialConfig, writer: TrialRecorder, n_sub: int, per
                       length_m=rc.length_m, width_m=rc.width_m, region_b_m=cc.region_b_m, held=held,
                       ground_points=cfg.sense.ground_points, recent_contacts=recent)
         try:
-            raw_cmd = controller.step(obs)
+            with interruptible():  # a step that never returns is stopped (record/limits.py)
+                raw_cmd = controller.step(obs)
+        except TrialStop as stop:
+            reason = stop.reason
+            break
         except Exception as exc:
             from climb.strategy import exception_line
 
@@ -186,8 +271,11 @@ def _loop(world: World, cfg: TrialConfig, writer: TrialRecorder, n_sub: int, per
             write("/events", t_ns, mo.log_msg(t_ns, f"motion {last_motion} -> {cmd.motion}: {cmd.reason}"))
             last_motion = cmd.motion
         # ---- end conditions
-        if should_stop is not None and should_stop():
+        if (should_stop is not None and should_stop()) or stop_pending() == "interrupted":
             reason = "interrupted"
+            break
+        if wall is not None and wall.expired():
+            reason = "timeout"
             break
         if cfg.stop_early:
             ended = end.check(obs, q, states)
@@ -203,7 +291,9 @@ def _loop(world: World, cfg: TrialConfig, writer: TrialRecorder, n_sub: int, per
             if window and i < n_sub - 1:
                 recent.extend(world.ground_contacts())  # all that sensing reads of these steps
     write("/events", t_end_ns, mo.log_msg(t_end_ns, f"end: {reason} at t = {t_end_ns * 1e-9:.3f} s"))
-    recorder_outcome = {"climbed_over": "climbed", "tipped_over": "tipped"}.get(reason, "not_climbed")
+    recorder_outcome = {"climbed_over": "climbed", "tipped_over": "tipped",
+                        "interrupted": "none", "timeout": "none"}.get(reason, "not_climbed")
     return reason, {"trial_config": meta, "start_pose": json.dumps(start_pose), "sim_duration_s": f"{t_end_ns * 1e-9:.6f}",
+                    "wall_limit_s": f"{cfg.wall_limit_used_s:g}",
                     "recorder_outcome": recorder_outcome, "motion_switches": str(switches),
                     "front_guard_fired": str(getattr(controller, "guard_fired", 0))}

@@ -7,7 +7,9 @@ Output folder layout (``--out DIR``)::
     DIR/trials.parquet    one row per trial (analyze/ columns + every swept field)
     DIR/report.md|.html   the analysis report (paper comparison / heat maps up front)
 
-Re-running the same command resumes: finished trials are skipped, partial ones redone.
+Re-running the same command resumes: finished trials are skipped, partial ones redone;
+a finished trial made by another strategy source or climb model code (``strategy_sha256``,
+``model_sha256`` in its metadata) is stale and re-recorded, unless ``--keep-stale``.
 """
 
 from __future__ import annotations
@@ -67,6 +69,10 @@ def _add_common(p: argparse.ArgumentParser, out_default: Path | None = None) -> 
     p.add_argument("--set", action="append", metavar="SECTION.FIELD=VALUE", dest="set_",
                    help="override a field of the base config (repeatable)")
     p.add_argument("--no-analyze", action="store_true", help="record only, skip the analysis")
+    p.add_argument("--keep-stale", action="store_true",
+                   help="on a resume, keep finished trials made by another strategy source or "
+                        "model code as results (default: re-record them, old files kept as "
+                        "NAME.mcap.stale)")
     p.add_argument("--trial-fn", default=DEFAULT_TRIAL_FN, help=argparse.SUPPRESS)
 
 
@@ -91,7 +97,12 @@ def add_parser(subparsers) -> None:
 
 
 def _write_manifest(experiment: Experiment, out: Path, backend_desc: str) -> None:
-    out.mkdir(parents=True, exist_ok=True)
+    from climb.outfiles import describe_os_error, write_text
+
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise SweepError(f"--out {out}: cannot create the folder ({describe_os_error(exc)})") from exc
     manifest = {
         "name": experiment.name, "source": experiment.source,
         "description": experiment.description,
@@ -107,9 +118,8 @@ def _write_manifest(experiment: Experiment, out: Path, backend_desc: str) -> Non
                     **({"world": experiment.worlds[c.trial_id]} if experiment.worlds else {})}
                    for c in experiment.configs],
     }
-    tmp = out / "sweep.json.part"
-    tmp.write_text(json.dumps(manifest, indent=1))
-    tmp.replace(out / "sweep.json")
+    write_text(out / "sweep.json", json.dumps(manifest, indent=1), what="the sweep manifest",
+               error=SweepError)
 
 
 def _record(experiment: Experiment, args: argparse.Namespace):
@@ -118,11 +128,26 @@ def _record(experiment: Experiment, args: argparse.Namespace):
     backend = make_backend(args)
     try:
         _write_manifest(experiment, args.out, backend.description)
-        return run_sweep(experiment, args.out / "runs", backend, trial_fn=args.trial_fn)
+        return run_sweep(experiment, args.out / "runs", backend, trial_fn=args.trial_fn,
+                         keep_stale=args.keep_stale, folder_locked=True)
     finally:
         close = getattr(backend, "close", None)
         if close:
             close()
+
+
+def _one_sweep_per_folder(args: argparse.Namespace):
+    """The folder lock (climb/locks.py), held over the manifest, the trials and the
+    analysis, so a second sweep into the same --out refuses before it writes anything."""
+    from climb.locks import FolderLock
+    from climb.outfiles import describe_os_error
+
+    try:
+        args.out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise SweepError(f"--out {args.out}: cannot create the folder "
+                         f"({describe_os_error(exc)})") from exc
+    return FolderLock(args.out / "runs")
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
@@ -138,6 +163,11 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         except BrokenPipeError:  # `| head`
             sys.stderr.close()
         return 0
+    with _one_sweep_per_folder(args):
+        return _sweep(experiment, args, t0)
+
+
+def _sweep(experiment: Experiment, args: argparse.Namespace, t0: float) -> int:
     outcome = _record(experiment, args)
     if args.no_analyze:
         return 1 if outcome.failed else 0
@@ -155,6 +185,11 @@ def cmd_paper(args: argparse.Namespace) -> int:
 
     t0 = time.monotonic()
     experiment = paper_experiment(parse_set(args.set_))
+    with _one_sweep_per_folder(args):
+        return _paper(experiment, args, t0)
+
+
+def _paper(experiment: Experiment, args: argparse.Namespace, t0: float) -> int:
     outcome = _record(experiment, args)
     if args.no_analyze:
         return 1 if outcome.failed else 0
