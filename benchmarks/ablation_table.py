@@ -142,6 +142,8 @@ def main() -> None:
         mj = b.filter(pl.col(ENGINE) == "mujoco").select("start.y0_m", "seed", pl.col("success").alias("mj"))
         pair = pb.join(mj, on=["start.y0_m", "seed"])
         n = pair.height
+        if not n:
+            continue
         kp, km = int(pair["pb"].sum()), int(pair["mj"].sum())
         same = int((pair["pb"] == pair["mj"]).sum())
         rows.append([s, f"{kp}/{n} ({100 * kp / n:.0f} %)", f"{km}/{n} ({100 * km / n:.0f} %)",
