@@ -8,17 +8,13 @@ Nothing here touches rerun, files or a viewer; `replay.rerun_io` logs the result
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
-try:  # a project dependency (pyproject); the standard library is the fallback
-    from orjson import loads as _loads
-except ImportError:  # pragma: no cover
-    _loads = json.loads
+from orjson import loads as _loads
 
 from climb.config import TrialConfig
 from climb.geometry import d1_triangle

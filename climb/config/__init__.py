@@ -2,11 +2,12 @@
 
 - `climb.config.sections`: one frozen, documented dataclass per concern, validated on
   construction, and `TrialConfig`, whose hash is the trial id;
-- `climb.config.loading`: TOML files, nested dicts with type checks, dotted overrides;
+- `climb.config.fields`: nested dicts with type checks -> the dataclasses (generic);
+- `climb.config.loading`: TOML files, dotted overrides, field paths;
 - `climb.config.scenarios`: scenario files laid over a config.
 """
 
-from climb.config.loading import field_paths, load_config, load_toml
+from climb.config.loading import field_paths, field_value, load_config, load_toml
 from climb.config.scenarios import SCENARIO_DIRS, apply_scenario, find_scenario
 from climb.config.sections import (
     PAPER_Y0_M,
@@ -26,6 +27,7 @@ from climb.config.sections import (
 
 __all__ = [
     "PAPER_Y0_M", "SCENARIO_DIRS", "STRATEGIES", "ControlConfig", "GroundConfig", "MujocoConfig",
-    "ObstacleConfig", "PhysicsConfig", "PybulletConfig", "RobotConfig", "SenseConfig", "SphereConfig", "StartConfig",
-    "TrialConfig", "apply_scenario", "field_paths", "find_scenario", "load_config", "load_toml",
+    "ObstacleConfig", "PhysicsConfig", "PybulletConfig", "RobotConfig", "SenseConfig", "SphereConfig",
+    "StartConfig", "TrialConfig", "apply_scenario", "field_paths", "field_value", "find_scenario",
+    "load_config", "load_toml",
 ]

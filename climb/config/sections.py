@@ -17,10 +17,9 @@ Load from TOML (sections = concerns, unknown keys are errors)::
 
 or override single fields with dotted paths: ``with_overrides({"start.y0_m": -0.1})``.
 The trial id is a hash of the fully resolved config, so a recording names what it is.
-Fields added for scenarios (`obstacles`, `scenario`, `ground.slope_deg`,
-`ground.yaw_deg`) enter that hash only when they differ from their default, so the
-paper's default configs keep the ids (and file names) they had before scenarios existed;
-so do the fields of `[pybullet]` (issue 16).
+The scenario fields (`obstacles`, `scenario`, `ground.slope_deg`, `ground.yaw_deg`) and the
+engine sections added later (`[pybullet]`) enter that hash only when they differ from their
+default: a field that a config leaves at its default never changes its id (docs/scenarios.md).
 """
 
 from __future__ import annotations
@@ -30,17 +29,18 @@ import hashlib
 import json
 import math
 from dataclasses import dataclass, field, fields
-from pathlib import Path
-from typing import Any, get_type_hints
+from typing import Any
 
-from climb.errors import ConfigError
+from climb.config.fields import build, dotted_paths
+from climb.errors import ConfigError, StrategyError
+from climb.strategy import BUILTIN, GROUND_POINTS, check_name, strategy_label
 
-#: The built-in strategies (registered in `climb.strategy.BUILTIN`). `fa` is the paper's
-#: Fig. 7 exactly as written; `baseline` drives both tracks forward; `fa_dwell` is ours (see
-#: record/control.py); `edge_steer` is ours (record/strategies.py). ``control.strategy`` also accepts a name registered by a package
-#: (entry point group ``climb.strategies``) and a reference ``FILE.py:Class`` or
-#: ``package.module:Class`` (see climb/strategy.py).
-STRATEGIES = ("baseline", "fa", "fa_dwell", "edge_steer")
+#: The built-in strategies' names, as they registered themselves (climb/builtin_strategies.py:
+#: `fa` is the paper's Fig. 7 exactly as written, `baseline` drives both tracks forward,
+#: `fa_dwell` and `edge_steer` are ours). ``control.strategy`` also accepts a name
+#: registered by a package (entry point group ``climb.strategies``) and a reference
+#: ``FILE.py:Class`` or ``package.module:Class`` (see climb/strategy.py).
+STRATEGIES = tuple(BUILTIN)
 FRICTION_MODELS = ("pyramid", "cone")
 #: Physics engines behind the same recording contract (record/engine.py).
 ENGINES = ("pybullet", "mujoco")
@@ -53,8 +53,6 @@ OBSTACLE_SHAPES = ("sphere", "cylinder", "box")
 SHAPE_SIZES = {"sphere": ("radius_m",), "cylinder": ("radius_m", "length_m"),
                "box": ("length_m", "width_m", "height_m")}
 MAX_SLOPE_DEG = 40.0
-#: How sensing picks the ground points P1, P3 (record/sense.py, docs/sensing.md).
-GROUND_POINTS = ("support_hull", "crawler_mean")
 CONTACT_WINDOWS = ("control_period", "last_step")
 
 #: The paper's nine initial sphere offsets (m, robot frame y).
@@ -406,19 +404,16 @@ class ControlConfig:
     region_b_m: float = 0.0825
     """b: width of region D2 along the right edge (paper: the grouser band width)."""
     dwell_s: float = 0.5
+    """fa_dwell only: minimum time a Motion 1/2 choice is kept before switching."""
     missing_point: str = "none"
     """What sensing does when a crawler has no ground contact (P1 or P3 missing):
     "none" = the point is missing, S undefined, the controller's motion 0 (default);
     "hold" = use the last point seen on that side, carried with the robot frame (as a
     controller reading its latest contact message would; ours, for the sensitivity study)."""
-    """fa_dwell only: minimum time a Motion 1/2 choice is kept before switching."""
 
     def __post_init__(self) -> None:
         _finite_fields(self, "control")
         if self.strategy not in STRATEGIES:
-            from climb.errors import StrategyError
-            from climb.strategy import check_name  # imports record/: only when needed
-
             try:
                 check_name(self.strategy)
             except StrategyError as exc:
@@ -434,7 +429,8 @@ class ControlConfig:
 
 @dataclass(frozen=True)
 class SenseConfig:
-    """How the controller's sensing turns the contact set into P1, P2, P3 (record/sense.py)."""
+    """How the controller's sensing turns the contact set into P1, P2, P3 (record/sense.py;
+    the choices `climb.strategy.GROUND_POINTS`)."""
 
     ground_points: str = "support_hull"
     """"support_hull" (default): P1, P3 = P2's two neighbours on the support polygon, the
@@ -443,13 +439,13 @@ class SenseConfig:
     (Papadopoulos & Rey 1996, which the paper uses); if P2 lies inside the ground
     contacts' hull, the edge of that hull nearest to P2; fewer than two ground contacts:
     missing. "crawler_mean": the force-weighted mean of the ground contacts left / right
-    of the robot's x axis (the earlier choice; a lifted crawler removes its point)."""
+    of the robot's x axis (a lifted crawler removes its point; docs/sensing.md)."""
     contact_window: str = "control_period"
     """Which robot–ground contacts sensing sees: "control_period" (default) = every
     contact that carried force at any physics step since the last control step (the
     robot's contacts chatter at the physics rate: in a single step the ground contacts
     drop out often, see docs/sensing.md); "last_step" = only those of the last physics
-    step (the earlier behaviour). P2 always comes from the last physics step."""
+    step. P2 always comes from the last physics step."""
 
     def __post_init__(self) -> None:
         if self.ground_points not in GROUND_POINTS:
@@ -554,11 +550,6 @@ class TrialConfig:
         """The obstacles of the world: `obstacles`, or the paper's sphere when it is empty."""
         return self.obstacles or (ObstacleConfig.from_sphere(self.sphere),)
 
-    @property
-    def is_paper_scene(self) -> bool:
-        """The paper's world: one sphere from [sphere] on level ground."""
-        return not self.obstacles and self.ground.slope_deg == 0.0
-
     # ----------------------------------------------------------------- conversions
     def to_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)
@@ -596,17 +587,13 @@ class TrialConfig:
     def file_stem(self) -> str:
         strategy = self.control.strategy
         if ":" in strategy or "/" in strategy:  # a reference: its short label
-            from climb.strategy import strategy_label
-
             strategy = strategy_label(strategy)
         return f"{strategy}_y{self.start.y0_m:+.4f}_s{self.seed}_{self.trial_id}"
 
     @classmethod
     def from_dict(cls, data: dict[str, Any], source: str = "config") -> "TrialConfig":
         """Build from nested dicts (TOML layout); unknown keys and wrong types are errors."""
-        from climb.config.loading import _build
-
-        return _build(cls, data, prefix="", source=source)
+        return build(cls, data, prefix="", source=source)
 
     def with_overrides(self, overrides: dict[str, Any], source: str = "override") -> "TrialConfig":
         """Return a copy with dotted-path fields replaced (``{"start.y0_m": -0.1}``)."""
@@ -626,10 +613,8 @@ class TrialConfig:
                     node = node[part]
                     continue
                 if not isinstance(node, dict) or part not in node:
-                    from climb.config.loading import field_paths
-
                     raise ConfigError(f"{source}: unknown config field {path!r} "
-                                      f"(fields: {', '.join(field_paths())})")
+                                      f"(fields: {', '.join(dotted_paths(TrialConfig))})")
                 if i == len(parts) - 1:
                     if isinstance(node[part], (dict, list, tuple)):
                         raise ConfigError(f"{source}: {path!r} is a section, not a field")
