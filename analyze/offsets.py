@@ -63,12 +63,15 @@ def bin_label(low: float, high: float) -> str:
     return f"[{low:+.3f}, {high:+.3f}]"
 
 
-def with_offset_bins(trials: pl.DataFrame, column: str = "y0_m") -> tuple[pl.DataFrame, bool]:
-    """(`trials` with `column` replaced by its bin's label when the values are sampled,
+def with_offset_bins(trials: pl.DataFrame, column: str = "y0_m",
+                     force: bool = False) -> tuple[pl.DataFrame, bool]:
+    """(`trials` with `column` replaced by its bin's label when the values are sampled
+    (more than `MAX_DISTINCT_OFFSETS` distinct, or `force`: the experiment drew them),
     whether it was binned). The last bin is closed on both ends."""
     if column not in trials.columns:
         return trials, False
-    bins = offset_bins(trials.get_column(column).to_list())
+    values = trials.get_column(column).to_list()
+    bins = offset_bins(values, max_distinct=1 if force else MAX_DISTINCT_OFFSETS)
     if bins is None:
         return trials, False
     edges = [b[1] for b in bins[:-1]]

@@ -132,7 +132,8 @@ def write_report(trials: pl.DataFrame, out_dir: Path, *, title: str = "climb: tr
                  extra_sections: Sequence[Section] = (),
                  fig11_files: Sequence[str | Path] | None = None,
                  provenance: Provenance | None = None,
-                 read_recording: Callable[[str], Any] | None = None) -> Path:
+                 read_recording: Callable[[str], Any] | None = None,
+                 sampled_fields: Sequence[str] = ()) -> Path:
     """Write trials.parquet, trials.csv, summary.md, report.html and figures/*.png into
     `out_dir`; return the path of report.html.
 
@@ -143,6 +144,8 @@ def write_report(trials: pl.DataFrame, out_dir: Path, *, title: str = "climb: tr
     read_recording: how a Fig. 11 trial's `file` is read (default
     `climb.trialfile.read_trial`; ROS 2 bags pass their converted recordings,
     climb.ros2.analysis).
+    sampled_fields: the config fields drawn at random (a [random] experiment); when
+    start.y0_m is one, the per-offset table and Fig. 9 bin it even with few values.
 
     What applies, only: the verdict and the agreement table when the trials test one of
     the paper's findings; the paper's outcome in Fig. 9 only when its grid was run;
@@ -174,7 +177,7 @@ def write_report(trials: pl.DataFrame, out_dir: Path, *, title: str = "climb: tr
             recorded_with=view.get_column("climb_version").drop_nulls().unique().to_list()
             if "climb_version" in view.columns else [])
     paper_grid = covers_paper_grid(view)
-    binned_view, binned = with_offset_bins(view)
+    binned_view, binned = with_offset_bins(view, force="start.y0_m" in sampled_fields)
     counts = _sorted_bins(counts_table(binned_view))
     totals = strategy_totals(view)
     figs: dict[str, bytes] = {"fig9_climbed_per_offset": fig9_png(counts, paper=paper_grid)}

@@ -26,10 +26,11 @@ from climb.analyze.heatmaps import heat_map_markdown, heat_maps
 from climb.analyze.paper import paper_section
 from climb.analyze.report import put_up_front, write_report
 from climb.analyze.scenario_tables import scenario_comparison
-from climb.analyze.tables import STRATEGY, fmt_rate, success_table, with_strategy_labels
+from climb.analyze.tables import INDEX_FIELDS, STRATEGY, fmt_rate, success_table, with_strategy_labels
+from climb.analyze.uncertainty import uncertainty_section
 from climb.config import field_value
 from climb.errors import SweepError
-from climb.sweep.experiment import Experiment
+from climb.sweep.experiment import Experiment, is_uncertainty_experiment
 
 
 @dataclass(frozen=True)
@@ -70,10 +71,10 @@ def _analyze(experiment: Experiment, paths: list[Path], workers: int | None) -> 
     return swept_columns(analyze_paths(paths, workers=workers), experiment)
 
 
-def _write(trials: pl.DataFrame, out_dir: Path, title: str) -> Path:
+def _write(trials: pl.DataFrame, out_dir: Path, title: str, sampled: list[str] | None = None) -> Path:
     """analyze/'s report (trials.parquet, trials.csv, summary.md, report.html, figures/);
-    returns report.html."""
-    return Path(write_report(trials, out_dir, title=title))
+    returns report.html. `sampled`: the [random] fields (binned in its per-offset table)."""
+    return Path(write_report(trials, out_dir, title=title, sampled_fields=sampled or ()))
 
 
 def strategy_lines(trials: pl.DataFrame) -> list[str]:
@@ -91,12 +92,17 @@ def analyze_sweep(experiment: Experiment, paths: list[Path], out_dir: Path,
     t0 = time.monotonic()
     trials = _analyze(experiment, paths, workers)
     view = with_strategy_labels(trials)  # one name per strategy in the sections
+    if experiment.random is not None and is_uncertainty_experiment(experiment):
+        return _analyze_uncertainty(experiment, trials, out_dir, t0)
     if experiment.random is not None:
         header = (f"Experiment {experiment.name!r} ({experiment.source}): {len(experiment)} trials. "
                   f"{experiment.description}")
-        report = _write(trials, out_dir, f"climb sweep: {experiment.name}")
+        report = _write(trials, out_dir, f"climb sweep: {experiment.name}", experiment.sampled_fields)
+        grid_fields = list(dict.fromkeys(f for g in experiment.grids for f in g))
         md, html, figures, lines = benchmark_section(
-            view, experiment.sampled_fields, experiment.random.samples, header)
+            view, experiment.sampled_fields, experiment.random.samples, header,
+            group_fields=[f for f in grid_fields if f not in INDEX_FIELDS],
+            pair_fields=[f for f in grid_fields if f != STRATEGY])
         put_up_front(out_dir, "Benchmark: strategies on the same random worlds", md, html, figures)
         text = [f"{trials.height} trials analysed ({experiment.random.samples} worlds):", *lines]
         return SweepAnalysis(trials, report, "\n".join(text), time.monotonic() - t0)
@@ -119,6 +125,33 @@ def analyze_sweep(experiment: Experiment, paths: list[Path], out_dir: Path,
     put_up_front(out_dir, heading, md, html, figures)
     lines = [f"{trials.height} trials analysed:", *strategy_lines(view)]
     return SweepAnalysis(trials, report, "\n".join(lines), time.monotonic() - t0)
+
+
+def prior_descriptions(experiment: Experiment) -> dict[str, str]:
+    """field path -> its distribution as written in [random] (for the report)."""
+    out: dict[str, str] = {}
+    for path, d in (experiment.random.fields.items() if experiment.random else ()):
+        params = ", ".join(f"{v:g}" if isinstance(v, float) else str(v) for v in d.params)
+        out[path] = f"{d.kind} [{params}]" + (f" clipped to {list(d.clip)}" if d.clip else "")
+    return out
+
+
+def _analyze_uncertainty(experiment: Experiment, trials: pl.DataFrame, out_dir: Path,
+                         t0: float) -> SweepAnalysis:
+    """The uncertainty experiment's report: the verdict over the prior first
+    (analyze/uncertainty.py); every model is a cluster (its ``world`` plus any grid field
+    other than strategy, offset and seed)."""
+    extra = [f for g in experiment.grids for f in g if f not in INDEX_FIELDS]
+    header = (f"Experiment {experiment.name!r} ({experiment.source}): {len(experiment)} trials, "
+              f"{experiment.random.samples} sampled models. {experiment.description}")
+    report = _write(trials, out_dir, f"climb sweep: {experiment.name}", experiment.sampled_fields)
+    md, html, lead = uncertainty_section(trials, experiment.sampled_fields,
+                                         extra_keys=list(dict.fromkeys(extra)),
+                                         prior=prior_descriptions(experiment), header=header)
+    put_up_front(out_dir, "The verdict under the model's uncertainty", md, html, {})
+    text = [f"{trials.height} trials analysed ({experiment.random.samples} sampled models):",
+            *(f"  {ln}" for ln in lead)]
+    return SweepAnalysis(trials, report, "\n".join(text), time.monotonic() - t0)
 
 
 def analyze_paper(experiment: Experiment, paths: list[Path], out_dir: Path,
