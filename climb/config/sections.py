@@ -364,14 +364,15 @@ class PybulletConfig:
     id only when it differs from its default (`TrialConfig.canonical_dict`), so the ids of
     earlier trials stay valid."""
 
-    contact_stiffness_n_m: float = 0.0
-    """0 (default): Bullet's rigid contacts (the solver pushes penetrations out; the sphere
-    under the robot's weight sinks 0.07 mm). > 0: every contact of the world is a
-    spring-damper of this stiffness (N/m) with damping 2 sqrt(k m), m = robot.mass_kg
-    (critical for the robot on one contact), through pybullet's contactStiffness /
-    contactDamping: the switch that makes pybullet's contacts soft like MuJoCo's (in
-    MuJoCo softness is mujoco.contact_timeconst_s; docs/engines.md gives the stiffness
-    that matches each by the sphere's penetration under the robot's weight)."""
+    contact_stiffness_n_m: float = 3.0e5
+    """Every contact of the world is a spring-damper of this stiffness (N/m) with damping
+    2 sqrt(k m), m = robot.mass_kg (critical for the robot on one contact), through
+    pybullet's contactStiffness / contactDamping. The default, 3e5 N/m, makes the sphere
+    sink 0.70 mm under the robot's weight, as MuJoCo's default (mujoco.contact_timeconst_s
+    = 0.01 s, 0.74 mm) does: the same compliance in both engines, about the Hertz
+    indentation of a 5 cm sphere under 192 N on a hard track compound (docs/engines.md,
+    "Modelling choices"). 0 = Bullet's rigid contacts (0.07 mm; the default before issue 16
+    chose the compliance)."""
 
     def __post_init__(self) -> None:
         _finite_fields(self, "pybullet")

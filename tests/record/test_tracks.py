@@ -122,9 +122,9 @@ def test_belt_contacts_with_obstacles_keep_the_belt_link_names(cfg):
 
 def test_pybullet_soft_contacts_sink_the_sphere_as_far_as_the_spring_says():
     """pybullet.contact_stiffness_n_m (issue 16): the sphere under the robot's weight sinks
-    about load / k (3e5 N/m: 0.70 mm, near MuJoCo's 0.74 mm at its base softness) and still
-    rolls under the running belt without slip."""
-    rigid = belt_roll(TrialConfig(), V)
-    soft = belt_roll(TrialConfig().with_overrides({"pybullet.contact_stiffness_n_m": 3e5}), V)
+    about load / k (3e5 N/m, the default: 0.70 mm, near MuJoCo's 0.74 mm at its base
+    softness) and still rolls under the running belt without slip; 0 is Bullet's rigid contact."""
+    rigid = belt_roll(TrialConfig().with_overrides({"pybullet.contact_stiffness_n_m": 0.0}), V)
+    soft = belt_roll(TrialConfig(), V)
     assert rigid.max_penetration_m < 0.2e-3 and 0.5e-3 < soft.max_penetration_m < 1.0e-3
     assert soft.center_speed_m_s == pytest.approx(soft.predicted_center_m_s, rel=0.03)

@@ -34,12 +34,14 @@ PAPER_GRID_STEMS = (
     "fa_y-0.1425_s0_859e204747c1", "fa_y-0.1425_s1_c3cb9fd32d1f", "fa_y-0.1425_s2_7b03764be99f",
 )
 
-#: A few short real trials of the grid and their outcome (outcome, failure mode), pybullet:
-#: the same at commit a0cb912 and after issue 16's belt contacts (de3458e).
+#: A few short real trials of the grid and their outcome (outcome, failure mode), pybullet.
+#: They change only with a deliberate change of the physics: the same at a0cb912 and after
+#: issue 16's belt contacts (de3458e); fa at y0 = -0.1425, seed 0, went from climbed to slid
+#: when pybullet's contacts became as compliant as MuJoCo's (contact_stiffness_n_m = 3e5).
 GOLDEN_OUTCOMES = {
     "baseline_y-0.1425_s0_08f899ab2311": ("climbed", None),
     "baseline_y-0.0025_s1_2cf32686da57": ("carried_back", None),
-    "fa_y-0.1425_s0_859e204747c1": ("climbed", None),
+    "fa_y-0.1425_s0_859e204747c1": ("slid", "riding_sphere"),
     "fa_y-0.1425_s2_7b03764be99f": ("slid", "riding_sphere"),
 }
 
