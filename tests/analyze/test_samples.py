@@ -10,6 +10,10 @@ from climb.analyze.batch import analyze_paths
 from climb.trialfile import read_trial
 
 SAMPLES = sorted((Path(__file__).resolve().parents[2] / "data" / "samples").glob("*.mcap"))
+#: What each sample shows (the model at the commit that recorded them, docs/results.md):
+#: the baseline climbs at the paper's Fig. 10 offset; the paper's strategy does not (it
+#: cycles between its motions and ends on the sphere; the recorder stops at duration_s).
+EXPECTED = {"baseline": ("climbed", "climbed_over"), "fa": ("slid", "duration")}
 
 
 def test_there_are_samples():
@@ -21,14 +25,16 @@ def test_sample_is_complete_and_names_its_config(path):
     rec = read_trial(path)
     assert rec.complete and rec.error is None
     assert rec.trial_meta["trial_id"] in path.name
-    assert rec.trial_meta["termination_reason"] == "climbed_over"
+    strategy = rec.trial_meta["strategy"]
+    assert rec.trial_meta["termination_reason"] == EXPECTED[strategy][1]
 
 
-def test_samples_analyse_as_climbed():
+def test_samples_analyse_as_documented():
     df = analyze_paths(SAMPLES, workers=1)
     assert df["status"].to_list() == ["ok"] * len(SAMPLES)
-    assert df["outcome"].to_list() == ["climbed"] * len(SAMPLES)
-    assert set(df["strategy"].to_list()) == {"baseline", "fa"}
+    assert set(df["strategy"].to_list()) == set(EXPECTED)
+    for strategy, outcome in zip(df["strategy"].to_list(), df["outcome"].to_list()):
+        assert outcome == EXPECTED[strategy][0], strategy
 
 
 def _as_recorded_today(meta: dict):

@@ -74,7 +74,7 @@ def test_pybullet_fields_enter_the_trial_id_only_when_changed():
     the hash, and the canonical dict round-trips."""
     c = TrialConfig()
     assert c.trial_id == "859e204747c1" and "pybullet" not in c.canonical_dict()
-    soft = c.with_overrides({"pybullet.contact_stiffness_n_m": 3e5})
-    assert soft.canonical_dict()["pybullet"] == {"contact_stiffness_n_m": 3e5}
+    soft = c.with_overrides({"pybullet.contact_stiffness_n_m": 0.0})
+    assert soft.canonical_dict()["pybullet"] == {"contact_stiffness_n_m": 0.0}
     assert soft.trial_id != c.trial_id
     assert TrialConfig.from_dict(soft.canonical_dict()).trial_id == soft.trial_id

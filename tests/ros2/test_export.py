@@ -121,11 +121,12 @@ def test_control_period_export_warns(tmp_path, monkeypatch):
 
 
 def test_committed_sample_bag_analyses_like_its_recording():
-    """data/samples/ros2/: the export of the fa sample; same outcome and region entry
-    times as the recording's own analysis. S is recomputed from the bag's contacts, which
-    hold only each control step's last physics step (the sample is recorded with the
-    default sense.contact_window = control_period, docs/ros2.md): its first S < 0 may move
-    by a control step or two, the share of steps without S by a percent."""
+    """data/samples/ros2/: the export of the fa sample: the same outcome and time as the
+    recording's own analysis (from the poses). The sample is recorded with the default
+    sense.contact_window = control_period, whose sensing also read ground contacts of the
+    control period's earlier physics steps; the recording (and so the bag) holds only each
+    control step's last physics step, so S and the regions recomputed from the bag can
+    differ (docs/ros2.md; the exact round trip of last_step recordings is tested above)."""
     from pathlib import Path
 
     from climb.analyze.metrics import analyze_file
@@ -134,9 +135,7 @@ def test_committed_sample_bag_analyses_like_its_recording():
     bag = root / "ros2" / "fa_y-0.1425_s1_c3cb9fd32d1f"
     row = analyze_bags([bag], load_map(bag / MAP_NAME)).trials.row(0, named=True)
     orig = analyze_file(root / "fa_y-0.1425_s1_c3cb9fd32d1f.mcap")
-    assert row["status"] == "ok" and row["outcome"] == orig["outcome"] == "climbed"
-    for col in ("t_outcome_s", "t_enter_d2_s", "t_enter_d1_d2_s"):
-        assert row[col] == pytest.approx(orig[col], abs=1e-9), col
-    assert row["t_s_negative_s"] == pytest.approx(orig["t_s_negative_s"], abs=2 / 60 + 1e-9)
-    assert row["share_motion_0"] == pytest.approx(orig["share_motion_0"], abs=0.01)
+    assert row["status"] == "ok" and row["outcome"] == orig["outcome"]
+    assert row["t_outcome_s"] == pytest.approx(orig["t_outcome_s"], abs=1e-9)
+    assert row["t_enter_d2_s"] == pytest.approx(orig["t_enter_d2_s"], abs=1e-9)
     assert sum(p.stat().st_size for p in bag.iterdir()) < 1_000_000
