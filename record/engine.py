@@ -1,7 +1,9 @@
 """The engine seam: what the runner, the validation and the benchmarks ask of a world.
 
-Two implementations: `record.world.World` (pybullet, the only pybullet code) and
-`record.mujoco_world.MujocoWorld` (MuJoCo, the only MuJoCo code). Both build ground,
+Three implementations: `record.world.World` (pybullet, the only pybullet code),
+`record.mujoco_world.MujocoWorld` (MuJoCo, the only MuJoCo code) and
+`record.ode_world.OdeWorld` (ODE set up as Gazebo sets it up, the only ODE code with its
+binding `record.ode_binding`). All build ground,
 robot and sphere from one `TrialConfig`, and report contacts as `RawContact` lists with
 the same body names ("robot", "ground", "sphere") and the URDF's link names
 ("chassis", "left_belt", "right_front_sprocket", ...). Sensing, control, messages and the
@@ -67,6 +69,10 @@ class Engine(Protocol):
 
 def make_world(cfg: TrialConfig) -> Engine:
     """The world of ``cfg.physics.engine`` (imports only that engine)."""
+    if cfg.physics.engine == "ode":
+        from climb.record.ode_world import OdeWorld
+
+        return OdeWorld(cfg)
     if cfg.physics.engine == "mujoco":
         from climb.record.mujoco_world import MujocoWorld
 

@@ -14,6 +14,7 @@ from climb.config.sections import (
     ControlConfig,
     GroundConfig,
     MujocoConfig,
+    OdeConfig,
     ObstacleConfig,
     PhysicsConfig,
     RobotConfig,
@@ -24,7 +25,7 @@ from climb.config.sections import (
 )
 
 __all__ = [
-    "PAPER_Y0_M", "SCENARIO_DIRS", "STRATEGIES", "ControlConfig", "GroundConfig", "MujocoConfig",
+    "PAPER_Y0_M", "SCENARIO_DIRS", "STRATEGIES", "ControlConfig", "GroundConfig", "MujocoConfig", "OdeConfig",
     "ObstacleConfig", "PhysicsConfig", "RobotConfig", "SenseConfig", "SphereConfig", "StartConfig",
     "TrialConfig", "apply_scenario", "field_paths", "find_scenario", "load_config", "load_toml",
 ]

@@ -1,7 +1,7 @@
 """The one validated configuration of a trial. Defaults are the paper's (Table 1).
 
 A trial is fully described by a `TrialConfig`: one frozen dataclass per concern
-(`robot`, `sphere`, `ground`, `physics`, `mujoco`, `control`, `sense`, `start`), the
+(`robot`, `sphere`, `ground`, `physics`, `mujoco`, `ode`, `control`, `sense`, `start`), the
 scenario's obstacle list (`obstacles`, `[[obstacles]]` in TOML; empty = the paper's single
 sphere of `[sphere]`, see docs/scenarios.md) plus the trial's own fields.
 Each field is documented where it is declared and validated on construction, so a bad
@@ -19,7 +19,8 @@ or override single fields with dotted paths: ``with_overrides({"start.y0_m": -0.
 The trial id is a hash of the fully resolved config, so a recording names what it is.
 Fields added for scenarios (`obstacles`, `scenario`, `ground.slope_deg`,
 `ground.yaw_deg`) enter that hash only when they differ from their default, so the
-paper's default configs keep the ids (and file names) they had before scenarios existed.
+paper's default configs keep the ids (and file names) they had before scenarios existed;
+the `[ode]` section enters it only with ``physics.engine = "ode"`` or when changed.
 """
 
 from __future__ import annotations
@@ -42,7 +43,12 @@ from climb.errors import ConfigError
 STRATEGIES = ("baseline", "fa", "fa_dwell", "edge_steer")
 FRICTION_MODELS = ("pyramid", "cone")
 #: Physics engines behind the same recording contract (record/engine.py).
-ENGINES = ("pybullet", "mujoco")
+ENGINES = ("pybullet", "mujoco", "ode")
+#: ODE (record/ode_world.py): its solvers (Gazebo's <solver><type>), track models and
+#: Gazebo's rules for combining two surfaces' friction coefficients.
+ODE_SOLVERS = ("quick", "world")
+ODE_TRACK_MODELS = ("surface_motion",)
+ODE_FRICTION_COMBINATIONS = ("min", "product")
 MUJOCO_INTEGRATORS = ("implicitfast", "implicit", "Euler", "RK4")
 TRACK_MODELS = ("belt", "wheels")
 MISSING_POINT_MODES = ("none", "hold")
@@ -304,8 +310,10 @@ class PhysicsConfig:
     """Physics engine settings (both engines; MuJoCo-only settings are in `MujocoConfig`)."""
 
     engine: str = "pybullet"
-    """"pybullet" (record/world.py, the default) or "mujoco" (record/mujoco_world.py, the
-    same robot as MJCF; see docs/engines.md). Both run behind the same recording contract."""
+    """"pybullet" (record/world.py, the default), "mujoco" (record/mujoco_world.py, the
+    same robot as MJCF) or "ode" (record/ode_world.py, set up as Gazebo sets up ODE, the
+    paper's engine; needs Debian's libode8); see docs/engines.md. All run behind the same
+    recording contract."""
     timestep_s: float = 1.0 / 240.0
     solver_iterations: int = 50
     """pybullet: numSolverIterations; MuJoCo: opt.iterations (its Newton solver's cap)."""
@@ -368,6 +376,72 @@ class MujocoConfig:
             _positive(f"mujoco.{name}", getattr(self, name))
         if not isinstance(self.noslip_iterations, int) or self.noslip_iterations < 0:
             raise ConfigError(f"mujoco.noslip_iterations = {self.noslip_iterations!r}: must be an integer >= 0")
+
+
+@dataclass(frozen=True)
+class OdeConfig:
+    """ODE-only parameters (used when physics.engine = "ode"; record/ode_world.py,
+    docs/engines.md). Defaults are Gazebo's: its world defaults (SDFormat's <physics><ode>,
+    the osrf/gazebo_tutorials physics_params tutorial) and its collision defaults
+    (<surface><contact><ode> kp, kd), so the world is set up as the paper's Gazebo set it up
+    unless a field says otherwise."""
+
+    max_step_size_s: float = 0.001
+    """Largest ODE step (Gazebo's max_step_size, 1 ms). Each physics.timestep_s is split
+    into the fewest equal ODE steps no longer than this (1/240 s: 5 steps of 0.833 ms), so
+    the control loop runs at the same rate in all engines."""
+    solver: str = "quick"
+    """"quick" (dWorldQuickStep, projected Gauss-Seidel; Gazebo's default) or "world"
+    (dWorldStep, ODE's direct Dantzig LCP solver)."""
+    iterations: int = 50
+    """QuickStep iterations per step (Gazebo's <iters>, 50)."""
+    sor: float = 1.3
+    """QuickStep successive over-relaxation factor (Gazebo's <sor>, 1.3)."""
+    erp: float = 0.2
+    """World error reduction parameter (Gazebo's <erp>, 0.2): joints (the holds). Contacts
+    use the soft ERP of `contact_kp_n_m` and `contact_kd_n_s_m`, as in Gazebo."""
+    cfm: float = 0.0
+    """World constraint force mixing (Gazebo's <cfm>, 0)."""
+    contact_max_correcting_vel_m_s: float = 100.0
+    """Largest velocity at which a contact's penetration is corrected (Gazebo's
+    <contact_max_correcting_vel>, 100 m/s)."""
+    contact_surface_layer_m: float = 0.001
+    """Penetration allowed without correction (Gazebo's <contact_surface_layer>, 1 mm)."""
+    contact_kp_n_m: float = 1e12
+    """Contact stiffness of every surface (Gazebo's <kp>, 1e12 N/m). Gazebo combines two
+    surfaces' kp in series and their kd in sum, and sets each contact's soft ERP = h kp /
+    (h kp + kd) and soft CFM = 1 / (h kp + kd) (h = the ODE step): with the defaults a
+    hard contact (ERP ~ 1, CFM ~ 2e-9)."""
+    contact_kd_n_s_m: float = 1.0
+    """Contact damping of every surface (Gazebo's <kd>, 1)."""
+    friction_combination: str = "min"
+    """How two surfaces' coefficients combine: "min" (Gazebo's ODE: mu = min(mu_a, mu_b),
+    mu2 likewise) or "product" (Bullet's rule, for comparison). With the defaults (robot
+    0.85, ground and sphere 1.0) both give the paper's 0.85."""
+    track_model: str = "surface_motion"
+    """"surface_motion": the belts are rigid parts of the robot's body (plate, lugs and
+    sprockets as in the other engines) and each of their contacts carries the belt
+    surface's velocity (dContactMotion1 along dContactFDir1 = the belt's direction at that
+    contact), as Gazebo's tracked-vehicle plugins drive a track without moving parts."""
+
+    def __post_init__(self) -> None:
+        _finite_fields(self, "ode")
+        for name in ("max_step_size_s", "sor", "contact_max_correcting_vel_m_s", "contact_kp_n_m"):
+            _positive(f"ode.{name}", getattr(self, name))
+        for name in ("cfm", "contact_surface_layer_m", "contact_kd_n_s_m"):
+            _non_negative(f"ode.{name}", getattr(self, name))
+        if self.max_step_size_s > 0.01:
+            raise ConfigError(f"ode.max_step_size_s = {self.max_step_size_s!r}: must be <= 0.01 s")
+        if not 0.0 < self.erp <= 1.0:
+            raise ConfigError(f"ode.erp = {self.erp!r}: must be in (0, 1]")
+        if not isinstance(self.iterations, int) or self.iterations < 1:
+            raise ConfigError(f"ode.iterations = {self.iterations!r}: must be an integer >= 1")
+        for name, value, choices in (("solver", self.solver, ODE_SOLVERS),
+                                     ("track_model", self.track_model, ODE_TRACK_MODELS),
+                                     ("friction_combination", self.friction_combination,
+                                      ODE_FRICTION_COMBINATIONS)):
+            if value not in choices:
+                raise ConfigError(f"ode.{name} = {value!r}: must be one of {', '.join(choices)}")
 
 
 @dataclass(frozen=True)
@@ -474,6 +548,9 @@ class TrialConfig:
     ground: GroundConfig = field(default_factory=GroundConfig)
     physics: PhysicsConfig = field(default_factory=PhysicsConfig)
     mujoco: MujocoConfig = field(default_factory=MujocoConfig)
+    ode: OdeConfig = field(default_factory=OdeConfig)
+    """ODE-only settings; in the trial id only with physics.engine = "ode" or when changed
+    (`canonical_dict`)."""
     control: ControlConfig = field(default_factory=ControlConfig)
     sense: SenseConfig = field(default_factory=SenseConfig)
     start: StartConfig = field(default_factory=StartConfig)
@@ -511,6 +588,13 @@ class TrialConfig:
             if self.mujoco.contact_timeconst_s < 2 * self.physics.timestep_s:
                 raise ConfigError(f"mujoco.contact_timeconst_s = {self.mujoco.contact_timeconst_s!r}: must be "
                                   f">= 2 physics.timestep_s = {2 * self.physics.timestep_s:.4g} s")
+        if self.physics.engine == "ode":
+            if self.robot.track_model != "belt":
+                raise ConfigError(f"robot.track_model = {self.robot.track_model!r}: only \"belt\" is "
+                                  "modelled in ODE (physics.engine = \"ode\"); use pybullet for wheels")
+            if self.physics.friction_model != "pyramid":
+                raise ConfigError(f"physics.friction_model = {self.physics.friction_model!r}: ODE's friction "
+                                  "is a pyramid only (physics.engine = \"ode\"); use \"pyramid\"")
         if self.control.region_b_m > self.robot.width_m:
             raise ConfigError(f"control.region_b_m = {self.control.region_b_m!r}: wider than the robot")
         if not isinstance(self.obstacles, tuple) or not all(isinstance(o, ObstacleConfig) for o in self.obstacles):
@@ -545,6 +629,8 @@ class TrialConfig:
             d["obstacles"] = [dict(o) for o in d["obstacles"]]
         if not d["scenario"]:
             del d["scenario"]
+        if self.physics.engine != "ode" and self.ode == OdeConfig():
+            del d["ode"]  # added with the ODE engine: pybullet/MuJoCo trial ids stay as they were
         for key in ("slope_deg", "yaw_deg"):
             if d["ground"][key] == 0.0:
                 del d["ground"][key]

@@ -1,0 +1,476 @@
+"""The simulated world in ODE, set up as Gazebo sets ODE up: the only ODE code besides the
+binding (`record.ode_binding`).
+
+Same contract as `record.world.World` (pybullet), see `record.engine.Engine`; the world
+parameters are the `[ode]` section (`climb.config.OdeConfig`, Gazebo's defaults).
+
+The robot (``ode.track_model = "surface_motion"``): one rigid body of the paper's mass
+with the inertia of a solid L x W x H box (the URDF's), its origin the centre of mass,
+the robot-frame point (0, 0, H/2) (pybullet's base inertial frame); its geoms are those of
+the URDF (record/urdf.py): the chassis box, per crawler the belt plate, the lugs on the
+outer grouser band and the two end sprockets (cylinders of radius r), all fixed to the
+body. The belts do not move: every contact of a belt geom (plate, lug) or a sprocket
+carries the surface velocity u of the belt there, relative to the robot (u = -omega r
+along the robot's x on the bottom run, u = omega y x (p - c) around a sprocket of centre
+c), as Gazebo's tracked-vehicle plugins drive a track (osrf/gazebo
+plugins/SimpleTrackedVehiclePlugin.cc): fdir1 is the belt's longitudinal direction in
+the contact plane, t = y_robot x n (the robot's x projected on the plane where n is
+along y), and motion1 = -u . t, ODE's target velocity of the robot's point relative to
+the other body along fdir1, so the belt surface does not slip where friction holds it.
+Unlike Gazebo's SimpleTrackedVehiclePlugin, fdir1 is not turned towards a commanded
+centre of rotation (its steering-efficiency shortcut): turning comes from the contacts'
+friction alone, as in the other engines.
+
+Contacts, as Gazebo's ODEPhysics::Collide builds them: up to `MAX_CONTACTS_PER_PAIR`
+points per geom pair from dCollide; surface mode Approx1 (friction limits mu N, a
+pyramid) | Mu2 | SoftERP | SoftCFM, soft ERP/CFM from the surfaces' kp, kd (`OdeConfig`);
+mu along fdir1 and mu2 across, each the combination (`ode.friction_combination`, Gazebo:
+the minimum) of the two surfaces' coefficients. Surfaces: belt geoms mu = robot.friction,
+mu2 = k robot.friction (k = robot.lateral_friction_ratio), sprockets and chassis
+robot.friction both ways, ground ground.friction, obstacles their friction; obstacle
+rolling friction (m) is ODE's rolling friction rho (torque limit rho N, Bullet's meaning).
+
+Readers: poses are the bodies' (x, y, z, w); contacts are those the last ODE step was
+solved with, body A the robot (or the first obstacle), B the other; ``normal_on_b`` is
+ODE's contact normal (from B towards A); the forces are the contact joints' feedback on
+A, split along the normal and the two friction directions.
+Holding an obstacle is a fixed joint to the world; holding the robot vertical is a
+slider joint along world z; both use the world's ERP/CFM.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import math
+
+import numpy as np
+
+from climb.config import ObstacleConfig, TrialConfig
+from climb.errors import RecordError
+from climb.geometry import ground_quat, quat_mul, quat_rotate, yaw_quat
+from climb.record import ode_binding as ode
+from climb.record.sense import MIN_FORCE_N, RawContact
+from climb.record.urdf import SIDES, RobotGeometry, robot_urdf
+from climb.record.world import _CYL_Q, obstacle_inertia, obstacle_name
+
+GROUND = "ground"
+ROBOT = "robot"
+#: dCollide's limit per geom pair (a box on a plane gives its 4 corners).
+MAX_CONTACTS_PER_PAIR = 4
+#: Robot geom kinds: what moves at a contact's surface.
+_CHASSIS, _BELT, _SPROCKET = 0, 1, 2
+_COL = ode.contact_columns()
+
+
+def _wxyz(q) -> ctypes.Array:
+    x, y, z, w = q
+    return (ode.dReal * 4)(w, x, y, z)
+
+
+class OdeWorld:
+    """Ground plane, crawler robot and loose obstacles in one ODE world (implements
+    `record.engine.Engine`; module docstring)."""
+
+    engine_name = "ode"
+
+    def __init__(self, cfg: TrialConfig) -> None:
+        self._ode = lib = ode.load()
+        self.engine_version = ode.version()
+        self.cfg = cfg
+        self.geom = g = RobotGeometry.from_config(cfg.robot)
+        if g.track_model != "belt":
+            raise RecordError(f"robot.track_model = {g.track_model!r} is not modelled in ODE")
+        self.urdf_text = robot_urdf(cfg.robot)
+        oc = cfg.ode
+        lib.dRandSetSeed(0)  # QuickStep reorders rows with ODE's global generator: same run, same result
+        self.world = lib.dWorldCreate()
+        lib.dWorldSetGravity(self.world, 0.0, 0.0, -9.81)
+        lib.dWorldSetERP(self.world, oc.erp)
+        lib.dWorldSetCFM(self.world, oc.cfm)
+        lib.dWorldSetQuickStepNumIterations(self.world, oc.iterations)
+        lib.dWorldSetQuickStepW(self.world, oc.sor)
+        lib.dWorldSetContactMaxCorrectingVel(self.world, oc.contact_max_correcting_vel_m_s)
+        lib.dWorldSetContactSurfaceLayer(self.world, oc.contact_surface_layer_m)
+        self._stepper = lib.dWorldQuickStep if oc.solver == "quick" else lib.dWorldStep
+        self.space = lib.dSimpleSpaceCreate(None)
+        self.group = lib.dJointGroupCreate(0)
+        n_sub = max(1, math.ceil(cfg.physics.timestep_s / oc.max_step_size_s - 1e-9))
+        self._n_sub, self._h = n_sub, cfg.physics.timestep_s / n_sub
+        # Gazebo: kp of two surfaces in series, kd summed, then ERP/CFM for the ODE step h.
+        kp, kd = oc.contact_kp_n_m / 2.0, 2.0 * oc.contact_kd_n_s_m
+        self._soft_erp = self._h * kp / (self._h * kp + kd)
+        self._soft_cfm = 1.0 / (self._h * kp + kd)
+        self._slope = cfg.ground.slope_deg != 0.0
+        self.ground_q = ground_quat(cfg.ground.slope_deg) if self._slope else (0.0, 0.0, 0.0, 1.0)
+        nx, ny, nz = quat_rotate(self.ground_q, (0.0, 0.0, 1.0))
+        self.ground_geom = lib.dCreatePlane(self.space, nx, ny, nz, 0.0)
+        self._build_robot()
+        self.obstacle_cfgs = cfg.obstacle_list
+        self.obstacle_names = [obstacle_name(i) for i in range(len(self.obstacle_cfgs))]
+        self.ob_bodies, self.ob_geoms = [], []
+        for ob in self.obstacle_cfgs:
+            body, geom = self._make_obstacle(ob)
+            self.ob_bodies.append(body)
+            self.ob_geoms.append(geom)
+        self._build_pairs()
+        self._omega = {s: 0.0 for s in SIDES}
+        self._belt = {s: 0.0 for s in SIDES}
+        self._push = (0.0, 0.0)
+        self._n = 0  # contacts of the last ODE step
+
+    # ----------------------------------------------------------------- construction
+    def _body(self, mass_kg: float, inertia: tuple[float, float, float]):
+        lib = self._ode
+        body = lib.dBodyCreate(self.world)
+        m = ode.Mass()
+        lib.dMassSetParameters(ctypes.byref(m), mass_kg, 0.0, 0.0, 0.0, *inertia, 0.0, 0.0, 0.0)
+        lib.dBodySetMass(body, ctypes.byref(m))
+        return body
+
+    def _attach(self, geom, pos, q=None) -> None:
+        lib = self._ode
+        lib.dGeomSetBody(geom, self.robot)
+        lib.dGeomSetOffsetPosition(geom, *pos)
+        if q is not None:
+            lib.dGeomSetOffsetQuaternion(geom, _wxyz(q))
+
+    def _build_robot(self) -> None:
+        """One body, the URDF's collision shapes as geoms (module docstring)."""
+        lib, g, rc = self._ode, self.geom, self.cfg.robot
+        L, W, H = g.length_m, g.width_m, g.height_m
+        m = rc.mass_kg
+        self.robot = self._body(m, (m * (W * W + H * H) / 12, m * (L * L + H * H) / 12, m * (L * L + W * W) / 12))
+        hz = g.com_height_m
+        # geom -> (link name, kind, side, centre in the body frame)
+        self._robot_geoms: list[tuple[int, str, int, str, tuple[float, float, float]]] = []
+        ch_h = H - g.chassis_bottom_m
+        geom = lib.dCreateBox(self.space, L, W, ch_h)
+        self._attach(geom, (0.0, 0.0, g.chassis_bottom_m + ch_h / 2 - hz))
+        self._robot_geoms.append((geom, "chassis", _CHASSIS, "", (0.0, 0.0, 0.0)))
+        tp, r = g.plate_thickness_m, g.sprocket_radius_m
+        about_x = (-math.sqrt(0.5), 0.0, 0.0, math.sqrt(0.5))  # cylinder axis (z) onto y
+        for side in SIDES:
+            s = g.side_sign(side)
+            y_c, y_lug = s * W / 4, s * (W / 2 - g.grouser_band_m / 2)
+            link = f"{side}_belt"
+            geom = lib.dCreateBox(self.space, L, W / 2, tp)
+            self._attach(geom, (0.0, y_c, g.grouser_height_m + tp / 2 - hz))
+            self._robot_geoms.append((geom, link, _BELT, side, (0.0, 0.0, 0.0)))
+            if g.grouser_height_m > 0:
+                for x in g.lug_positions_x():
+                    geom = lib.dCreateBox(self.space, g.grouser_thickness_m, g.grouser_band_m, g.grouser_height_m)
+                    self._attach(geom, (x, y_lug, g.grouser_height_m / 2 - hz))
+                    self._robot_geoms.append((geom, link, _BELT, side, (0.0, 0.0, 0.0)))
+            for wheel, x in (("front_sprocket", L / 2), ("rear_idler", -L / 2)):
+                centre = (x, y_c, g.grouser_height_m + r - hz)
+                geom = lib.dCreateCylinder(self.space, r, W / 2)
+                self._attach(geom, centre, about_x)
+                self._robot_geoms.append((geom, f"{side}_{wheel}", _SPROCKET, side, centre))
+
+    def _make_obstacle(self, ob: ObstacleConfig):
+        lib = self._ode
+        body = self._body(ob.mass_kg, tuple(obstacle_inertia(ob)))
+        if ob.shape == "sphere":
+            geom = lib.dCreateSphere(self.space, ob.radius_m)
+        elif ob.shape == "cylinder":
+            geom = lib.dCreateCylinder(self.space, ob.radius_m, ob.length_m)
+        else:
+            geom = lib.dCreateBox(self.space, ob.length_m, ob.width_m, ob.height_m)
+        lib.dGeomSetBody(geom, body)
+        return body, geom
+
+    def _build_pairs(self) -> None:
+        """Every geom pair that may touch, with its bodies and its contact surface."""
+        cfg, rc, oc = self.cfg, self.cfg.robot, self.cfg.ode
+        combine = min if oc.friction_combination == "min" else (lambda a, b: a * b)
+        mu_r, k = rc.friction, rc.lateral_friction_ratio
+        ground = (cfg.ground.friction, cfg.ground.friction)
+        # (g1, g2, body1, body2, name_a, link_a, name_b, kind, side, centre, mu, mu2, rolling)
+        self._robot_pairs, self._other_pairs = [], []
+        others = [(self.ground_geom, None, GROUND, ground, None)]
+        others += [(geom, body, name, (ob.friction, ob.friction), i)
+                   for i, (geom, body, name, ob) in enumerate(zip(self.ob_geoms, self.ob_bodies,
+                                                                  self.obstacle_names, self.obstacle_cfgs))]
+        for geom_b, body_b, name_b, (mu_b, mu2_b), ob_index in others:
+            for geom_a, link, kind, side, centre in self._robot_geoms:
+                mu_a, mu2_a = (mu_r, k * mu_r) if kind == _BELT else (mu_r, mu_r)
+                self._robot_pairs.append((geom_a, geom_b, self.robot, body_b, ROBOT, link, name_b, kind, side,
+                                          centre, combine(mu_a, mu_b), combine(mu2_a, mu2_b), 0.0, ob_index))
+        for i, (geom, body, name, ob) in enumerate(zip(self.ob_geoms, self.ob_bodies, self.obstacle_names,
+                                                       self.obstacle_cfgs)):
+            mu = combine(ob.friction, cfg.ground.friction)
+            self._other_pairs.append((geom, self.ground_geom, body, None, name, "base", GROUND, _CHASSIS, "",
+                                      (0.0, 0.0, 0.0), mu, mu, ob.rolling_friction, None))
+            for j in range(i + 1, len(self.ob_geoms)):
+                mu = combine(ob.friction, self.obstacle_cfgs[j].friction)
+                self._other_pairs.append((geom, self.ob_geoms[j], body, self.ob_bodies[j], name, "base",
+                                          self.obstacle_names[j], _CHASSIS, "", (0.0, 0.0, 0.0), mu, mu, 0.0, None))
+        # Robot pairs first (contacts() lists the robot's contacts, then the obstacles').
+        self._pairs = self._robot_pairs + self._other_pairs
+        cap = MAX_CONTACTS_PER_PAIR * len(self._pairs)
+        self._buf = (ode.Contact * cap)()
+        self._fb = (ode.JointFeedback * cap)()
+        self._rows = np.frombuffer(self._buf, dtype=np.float64).reshape(cap, _COL["width"])
+        self._modes = np.frombuffer(self._buf, dtype=np.int32).reshape(cap, 2 * _COL["width"])
+        self._fb_rows = np.frombuffer(self._fb, dtype=np.float64).reshape(cap, 16)
+        self._stride = ctypes.sizeof(ode.Contact)
+        self._base = ctypes.addressof(self._buf)
+        self._fb_base = ctypes.addressof(self._fb)
+        self._geom_off = ode.Contact.geom.offset
+        self._pair_of = np.zeros(cap, dtype=np.int64)
+        # Per pair as arrays, for the vectorised surface set-up.
+        self._pair_kind = np.array([p[7] for p in self._pairs])
+        self._pair_robot = np.array([p[4] == ROBOT for p in self._pairs])
+        self._pair_left = np.array([p[8] == "left" for p in self._pairs])
+        self._pair_centre = np.array([p[9] for p in self._pairs], dtype=float).reshape(-1, 3)
+        self._pair_mu = np.array([p[10] for p in self._pairs])
+        self._pair_mu2 = np.array([p[11] for p in self._pairs])
+        self._pair_rho = np.array([p[12] for p in self._pairs])
+        self._ob_radius = [ob.footprint_radius_m + ob.rest_height_m for ob in self.obstacle_cfgs]
+        g = self.geom
+        self._robot_radius = math.hypot(g.length_m / 2 + g.sprocket_radius_m, g.width_m / 2, g.height_m)
+
+    def close(self) -> None:
+        if getattr(self, "world", None) is not None:
+            lib = self._ode
+            lib.dJointGroupDestroy(self.group)
+            lib.dSpaceDestroy(self.space)
+            lib.dWorldDestroy(self.world)
+            self.world = None
+
+    def __enter__(self) -> "OdeWorld":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def attachments(self) -> list[tuple[str, str, bytes]]:
+        return [("robot.urdf", "application/xml", self.urdf_text.encode())]
+
+    # ----------------------------------------------------------------- placement
+    def _set_pose(self, body, pos, q) -> None:
+        lib = self._ode
+        lib.dBodySetPosition(body, *pos)
+        lib.dBodySetQuaternion(body, _wxyz(q))
+        lib.dBodySetLinearVel(body, 0.0, 0.0, 0.0)
+        lib.dBodySetAngularVel(body, 0.0, 0.0, 0.0)
+
+    def place_robot(self, x_m: float, y_m: float, yaw_rad: float, bottom_z_m: float) -> None:
+        """Put the robot level with its frame origin O at (x, y, bottom_z), at rest."""
+        com, q = (x_m, y_m, bottom_z_m + self.geom.com_height_m), yaw_quat(yaw_rad)
+        if self._slope:  # (x, y, bottom_z) and yaw in the ground's frame
+            com, q = quat_rotate(self.ground_q, com), quat_mul(self.ground_q, q)
+        self._set_pose(self.robot, com, q)
+        self._belt = {s: 0.0 for s in SIDES}
+
+    def place_obstacle(self, i: int, x_m: float, y_m: float, yaw_rad: float) -> None:
+        """Obstacle i at rest on the ground over ground-frame (x, y), turned by yaw (a sphere unturned)."""
+        ob = self.obstacle_cfgs[i]
+        q = (0.0, 0.0, 0.0, 1.0) if ob.shape == "sphere" else yaw_quat(yaw_rad)
+        if ob.shape == "cylinder":
+            q = quat_mul(q, _CYL_Q)
+        pos = (x_m, y_m, ob.rest_height_m)
+        if self._slope:
+            q, pos = quat_mul(self.ground_q, q), quat_rotate(self.ground_q, pos)
+        self._set_pose(self.ob_bodies[i], pos, q)
+
+    def hold_obstacle(self, i: int):
+        """Fix obstacle i to the world where it is (a fixed joint; a handle for `release`)."""
+        lib = self._ode
+        joint = lib.dJointCreateFixed(self.world, None)
+        lib.dJointAttach(joint, self.ob_bodies[i], None)
+        lib.dJointSetFixed(joint)
+        return joint
+
+    def hold_robot_vertical(self):
+        """Let the robot move only along world z (a slider joint; a handle for `release`)."""
+        lib = self._ode
+        joint = lib.dJointCreateSlider(self.world, None)
+        lib.dJointAttach(joint, self.robot, None)
+        lib.dJointSetSliderAxis(joint, 0.0, 0.0, 1.0)
+        return joint
+
+    def release(self, handle) -> None:
+        self._ode.dJointDestroy(handle)
+
+    # Obstacle 0 under its paper name (the runner and the validation still call these).
+    def place_sphere(self, x_m: float, y_m: float) -> None:
+        self.place_obstacle(0, x_m, y_m, 0.0)
+
+    def hold_sphere(self):
+        return self.hold_obstacle(0)
+
+    def sphere_pose(self):
+        return self.obstacle_pose(0)
+
+    def sphere_velocity(self):
+        return self.obstacle_velocity(0)
+
+    # ----------------------------------------------------------------- actuation
+    def set_tracks(self, c_left_rad_s: float, c_right_rad_s: float) -> None:
+        """Sprocket commands (rad/s): the belt surfaces move backward at omega*r."""
+        self._omega = {"left": c_left_rad_s, "right": c_right_rad_s}
+
+    def push_robot(self, fx_n: float, fy_n: float) -> None:
+        """A horizontal world-frame force at the robot's centre of mass from now on (validation)."""
+        self._push = (fx_n, fy_n)
+
+    def step(self) -> None:
+        """One physics step (physics.timestep_s): `_n_sub` ODE steps, each with fresh contacts."""
+        lib, h = self._ode, self._h
+        for _ in range(self._n_sub):
+            lib.dJointGroupEmpty(self.group)
+            self._collide()
+            if self._push != (0.0, 0.0):
+                lib.dBodyAddForce(self.robot, self._push[0], self._push[1], 0.0)
+            self._stepper(self.world, h)
+        r, p = self.cfg.robot.sprocket_radius_m, self.geom.grouser_pitch_m
+        dt = self._h * self._n_sub
+        for s in SIDES:
+            b = self._belt[s] - self._omega[s] * r * dt
+            self._belt[s] = b - p * round(b / p)
+
+    def _collide(self) -> None:
+        """Contact joints for this ODE step (module docstring): dCollide on every pair near
+        enough, then every contact's surface set at once, then the joints."""
+        lib, pairs = self._ode, self._pairs
+        collide, stride, base, off = lib.dCollide, self._stride, self._base, self._geom_off
+        n = 0
+        pair_of = self._pair_of
+        rx, ry, rz = ode.vec3(lib.dBodyGetPosition(self.robot))
+        near = []
+        for i, body in enumerate(self.ob_bodies):
+            ox, oy, oz = ode.vec3(lib.dBodyGetPosition(body))
+            near.append((ox - rx) ** 2 + (oy - ry) ** 2 + (oz - rz) ** 2
+                        < (self._robot_radius + self._ob_radius[i]) ** 2)
+        for k, pr in enumerate(pairs):
+            ob_index = pr[13]
+            if ob_index is not None and not near[ob_index]:
+                continue
+            got = collide(pr[0], pr[1], MAX_CONTACTS_PER_PAIR, base + n * stride + off, stride)
+            if got:
+                pair_of[n:n + got] = k
+                n += got
+        self._n = n
+        if n == 0:
+            return
+        rows, modes, pk = self._rows[:n], self._modes[:n], pair_of[:n]
+        robot = self._pair_robot[pk]
+        rows[:, _COL["mu"]] = self._pair_mu[pk]
+        rows[:, _COL["mu2"]] = self._pair_mu2[pk]
+        rows[:, _COL["soft_erp"]] = self._soft_erp
+        rows[:, _COL["soft_cfm"]] = self._soft_cfm
+        rows[:, _COL["rho"]] = rows[:, _COL["rho2"]] = self._pair_rho[pk]
+        rows[:, _COL["rhoN"]] = 0.0
+        mode = ode.CONTACT_APPROX1 | ode.CONTACT_MU2 | ode.CONTACT_SOFT_ERP | ode.CONTACT_SOFT_CFM
+        m = np.full(n, mode, dtype=np.int32)
+        m[robot] |= ode.CONTACT_FDIR1 | ode.CONTACT_MOTION1
+        m[self._pair_rho[pk] > 0] |= ode.CONTACT_ROLLING
+        modes[:, _COL["mode_int32"]] = m
+        if robot.any():
+            self._belt_motion(rows, pk, robot)
+        create, attach, feedback = lib.dJointCreateContact, lib.dJointAttach, lib.dJointSetFeedback
+        world, group, fb = self.world, self.group, self._fb_base
+        for i in range(n):
+            pr = pairs[pair_of[i]]
+            joint = create(world, group, base + i * stride)
+            attach(joint, pr[2], pr[3])
+            feedback(joint, fb + i * 128)
+
+    def _belt_motion(self, rows, pk, robot) -> None:
+        """fdir1 = the belt's direction, motion1 = the belt surface's speed along it, for the
+        robot's contacts (module docstring)."""
+        lib = self._ode
+        R = np.ctypeslib.as_array(lib.dBodyGetRotation(self.robot), shape=(12,)).reshape(3, 4)[:, :3]
+        x_b, y_b = R[:, 0], R[:, 1]
+        rp = np.array(ode.vec3(lib.dBodyGetPosition(self.robot)))
+        nrm = rows[:, _COL["normal"]:_COL["normal"] + 3]
+        t = np.cross(y_b, nrm)
+        length = np.linalg.norm(t, axis=1)
+        flat = length < 1e-6  # normal along the robot's y: the robot's x in the contact plane
+        if flat.any():
+            xp = x_b - (nrm[flat] @ x_b)[:, None] * nrm[flat]
+            t[flat] = xp
+            length[flat] = np.linalg.norm(xp, axis=1)
+        t /= np.maximum(length, 1e-12)[:, None]
+        r = self.cfg.robot.sprocket_radius_m
+        omega = np.where(self._pair_left[pk], self._omega["left"], self._omega["right"])
+        kind = self._pair_kind[pk]
+        u = -(omega * r)[:, None] * x_b[None, :]
+        spr = kind == _SPROCKET
+        if spr.any():
+            centre = rp + self._pair_centre[pk[spr]] @ R.T
+            pos = rows[spr, _COL["pos"]:_COL["pos"] + 3]
+            u[spr] = omega[spr, None] * np.cross(y_b, pos - centre)
+        u[kind == _CHASSIS] = 0.0
+        motion = -np.einsum("ij,ij->i", u, t)
+        rows[:, _COL["fdir1"]:_COL["fdir1"] + 3] = np.where(robot[:, None], t, 0.0)
+        rows[:, _COL["motion1"]] = np.where(robot, motion, 0.0)
+
+    # ----------------------------------------------------------------- named readers
+    def _pose(self, body):
+        lib = self._ode
+        q = lib.dBodyGetQuaternion(body)
+        return ode.vec3(lib.dBodyGetPosition(body)), (q[1], q[2], q[3], q[0])
+
+    def _velocity(self, body):
+        lib = self._ode
+        return ode.vec3(lib.dBodyGetLinearVel(body)), ode.vec3(lib.dBodyGetAngularVel(body))
+
+    def robot_com(self):
+        """Centre of mass (robot-frame point (0, 0, H/2)) in the world, orientation (x, y, z, w)."""
+        return self._pose(self.robot)
+
+    def robot_velocity(self):
+        return self._velocity(self.robot)
+
+    def obstacle_pose(self, i: int):
+        return self._pose(self.ob_bodies[i])
+
+    def obstacle_velocity(self, i: int):
+        return self._velocity(self.ob_bodies[i])
+
+    def _raw(self, only_ground: bool) -> list[RawContact]:
+        n = self._n
+        if n == 0:
+            return []
+        rows, pk = self._rows[:n], self._pair_of[:n]
+        nrm = rows[:, _COL["normal"]:_COL["normal"] + 3]
+        f1 = self._fb_rows[:n, 0:3]
+        fn = np.einsum("ij,ij->i", f1, nrm)
+        t1 = rows[:, _COL["fdir1"]:_COL["fdir1"] + 3].copy()
+        unset = ~self._pair_robot[pk]
+        if unset.any():  # ODE chose fdir1 itself: any unit vector of the contact plane
+            a = np.where(np.abs(nrm[unset, 0:1]) > 0.7, [[0.0, 1.0, 0.0]], [[1.0, 0.0, 0.0]])
+            t = a - np.einsum("ij,ij->i", a, nrm[unset])[:, None] * nrm[unset]
+            t1[unset] = t / np.linalg.norm(t, axis=1)[:, None]
+        t2 = np.cross(nrm, t1)
+        fr1 = np.einsum("ij,ij->i", f1, t1)
+        fr2 = np.einsum("ij,ij->i", f1, t2)
+        pos = rows[:, _COL["pos"]:_COL["pos"] + 3].tolist()
+        depth = rows[:, _COL["depth"]].tolist()
+        nrm_l, t1_l, t2_l = nrm.tolist(), t1.tolist(), t2.tolist()
+        fn_l, fr1_l, fr2_l = fn.tolist(), fr1.tolist(), fr2.tolist()
+        pairs = self._pairs
+        out = []
+        for i, k in enumerate(pk.tolist()):
+            pr = pairs[k]
+            if only_ground and (pr[4] != ROBOT or pr[6] != GROUND or fn_l[i] <= MIN_FORCE_N):
+                continue
+            out.append(RawContact(pr[4], pr[5], pr[6], "base", tuple(pos[i]), tuple(nrm_l[i]), -depth[i],
+                                  fn_l[i], fr1_l[i], tuple(t1_l[i]), fr2_l[i], tuple(t2_l[i])))
+        return out
+
+    def contacts(self) -> list[RawContact]:
+        """Every contact of the last ODE step: the robot's (ground, then obstacles), then
+        each obstacle's with the ground and with the later obstacles."""
+        return self._raw(only_ground=False)
+
+    def ground_contacts(self) -> list[RawContact]:
+        """The force-carrying robot–ground contacts, in `contacts()`'s order (``sense.contact_window``)."""
+        return self._raw(only_ground=True)
+
+    def belt_positions(self) -> dict[str, float]:
+        """Belt travel since placement, within half a lug pitch of rest (the rigid belts of
+        the surface-motion model do not move; this is the surface's phase)."""
+        return dict(self._belt)
