@@ -30,6 +30,7 @@ CONTACT_FDIR1 = 0x002
 CONTACT_SOFT_ERP = 0x008
 CONTACT_SOFT_CFM = 0x010
 CONTACT_MOTION1 = 0x020
+CONTACT_MOTIONN = 0x080
 CONTACT_ROLLING = 0x400
 CONTACT_APPROX1 = 0x7000
 
@@ -111,6 +112,7 @@ _SIGNATURES: dict[str, tuple[object, list[object]]] = {
     "dCreateCylinder": (_P, [_P, _D, _D]),
     "dGeomSetBody": (None, [_P, _P]),
     "dGeomSetOffsetPosition": (None, [_P, _D, _D, _D]),
+    "dGeomBoxSetLengths": (None, [_P, _D, _D, _D]),
     "dGeomSetOffsetQuaternion": (None, [_P, POINTER(dReal)]),
     "dGeomGetPosition": (POINTER(dReal), [_P]),
 }

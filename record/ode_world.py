@@ -62,6 +62,13 @@ _CHASSIS, _BELT, _SPROCKET = 0, 1, 2
 _COL = ode.contact_columns()
 
 
+def _cross(a, b):
+    """Row-wise a x b of (n, 3) arrays (either may be one 3-vector)."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack((a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0), axis=-1)
+
+
 def _wxyz(q) -> ctypes.Array:
     x, y, z, w = q
     return (ode.dReal * 4)(w, x, y, z)
@@ -117,6 +124,11 @@ class OdeWorld:
         self._belt = {s: 0.0 for s in SIDES}
         self._push = (0.0, 0.0)
         self._n = 0  # contacts of the last ODE step
+        self._moving_lugs = cfg.ode.track_model == "surface_motion"
+        xs = self.geom.lug_positions_x()
+        self._x1 = (max(xs) + self.geom.grouser_pitch_m / 2) if xs else 0.0
+        if self._moving_lugs:
+            self._move_lugs()
 
     # ----------------------------------------------------------------- construction
     def _body(self, mass_kg: float, inertia: tuple[float, float, float]):
@@ -143,6 +155,7 @@ class OdeWorld:
         hz = g.com_height_m
         # geom -> (link name, kind, side, centre in the body frame)
         self._robot_geoms: list[tuple[int, str, int, str, tuple[float, float, float]]] = []
+        self._lugs: dict[str, list[list]] = {}  # side -> [geom, x at rest, y, current height]
         ch_h = H - g.chassis_bottom_m
         geom = lib.dCreateBox(self.space, L, W, ch_h)
         self._attach(geom, (0.0, 0.0, g.chassis_bottom_m + ch_h / 2 - hz))
@@ -156,11 +169,13 @@ class OdeWorld:
             geom = lib.dCreateBox(self.space, L, W / 2, tp)
             self._attach(geom, (0.0, y_c, g.grouser_height_m + tp / 2 - hz))
             self._robot_geoms.append((geom, link, _BELT, side, (0.0, 0.0, 0.0)))
+            self._lugs[side] = []
             if g.grouser_height_m > 0:
                 for x in g.lug_positions_x():
                     geom = lib.dCreateBox(self.space, g.grouser_thickness_m, g.grouser_band_m, g.grouser_height_m)
                     self._attach(geom, (x, y_lug, g.grouser_height_m / 2 - hz))
                     self._robot_geoms.append((geom, link, _BELT, side, (0.0, 0.0, 0.0)))
+                    self._lugs[side].append([geom, x, y_lug, g.grouser_height_m])
             for wheel, x in (("front_sprocket", L / 2), ("rear_idler", -L / 2)):
                 centre = (x, y_c, g.grouser_height_m + r - hz)
                 geom = lib.dCreateCylinder(self.space, r, W / 2)
@@ -218,6 +233,11 @@ class OdeWorld:
         self._fb_base = ctypes.addressof(self._fb)
         self._geom_off = ode.Contact.geom.offset
         self._pair_of = np.zeros(cap, dtype=np.int64)
+        self._robot_mode = ode.CONTACT_FDIR1 | ode.CONTACT_MOTION1
+        if self.cfg.ode.track_model == "surface_motion":
+            self._robot_mode |= ode.CONTACT_MOTIONN
+        self._collide_list = [(k, p[0], p[1], p[13]) for k, p in enumerate(self._pairs)]
+        self._pair_bodies = [(p[2], p[3]) for p in self._pairs]
         # Per pair as arrays, for the vectorised surface set-up.
         self._pair_kind = np.array([p[7] for p in self._pairs])
         self._pair_robot = np.array([p[4] == ROBOT for p in self._pairs])
@@ -262,6 +282,8 @@ class OdeWorld:
             com, q = quat_rotate(self.ground_q, com), quat_mul(self.ground_q, q)
         self._set_pose(self.robot, com, q)
         self._belt = {s: 0.0 for s in SIDES}
+        if self._moving_lugs:
+            self._move_lugs()
 
     def place_obstacle(self, i: int, x_m: float, y_m: float, yaw_rad: float) -> None:
         """Obstacle i at rest on the ground over ground-frame (x, y), turned by yaw (a sphere unturned)."""
@@ -318,22 +340,44 @@ class OdeWorld:
     def step(self) -> None:
         """One physics step (physics.timestep_s): `_n_sub` ODE steps, each with fresh contacts."""
         lib, h = self._ode, self._h
+        r, p = self.cfg.robot.sprocket_radius_m, self.geom.grouser_pitch_m
         for _ in range(self._n_sub):
             lib.dJointGroupEmpty(self.group)
             self._collide()
             if self._push != (0.0, 0.0):
                 lib.dBodyAddForce(self.robot, self._push[0], self._push[1], 0.0)
             self._stepper(self.world, h)
-        r, p = self.cfg.robot.sprocket_radius_m, self.geom.grouser_pitch_m
-        dt = self._h * self._n_sub
-        for s in SIDES:
-            b = self._belt[s] - self._omega[s] * r * dt
-            self._belt[s] = b - p * round(b / p)
+            for s in SIDES:  # the belt surface's travel, kept within half a pitch of rest
+                b = self._belt[s] - self._omega[s] * r * h
+                if b > p / 2 or b < -p / 2:
+                    b -= math.copysign(p, b)
+                self._belt[s] = b
+            if self._moving_lugs:
+                self._move_lugs()
+
+    def _move_lugs(self) -> None:
+        """Lugs at their rest x plus the belt's travel; the end lugs taper (height g at
+        |x| <= X1 - w, 0 at X1 = n p + p/2, w = ode.lug_taper_m), so that putting the belt
+        back by one pitch maps the set of lug shapes onto itself (as MuJoCo's)."""
+        lib, g = self._ode, self.geom
+        gh, hz, t, band = g.grouser_height_m, g.com_height_m, g.grouser_thickness_m, g.grouser_band_m
+        w = min(self.cfg.ode.lug_taper_m, g.grouser_pitch_m)
+        x1 = self._x1
+        for side, lugs in self._lugs.items():
+            b = self._belt[side]
+            for lug in lugs:
+                geom, x0, y, h_old = lug
+                x = x0 + b
+                h = max(gh * min(1.0, max(0.0, (x1 - abs(x)) / w)), 1e-6)
+                if h != h_old:
+                    lib.dGeomBoxSetLengths(geom, t, band, h)
+                    lug[3] = h
+                lib.dGeomSetOffsetPosition(geom, x, y, gh - h / 2 - hz)
 
     def _collide(self) -> None:
         """Contact joints for this ODE step (module docstring): dCollide on every pair near
         enough, then every contact's surface set at once, then the joints."""
-        lib, pairs = self._ode, self._pairs
+        lib = self._ode
         collide, stride, base, off = lib.dCollide, self._stride, self._base, self._geom_off
         n = 0
         pair_of = self._pair_of
@@ -343,17 +387,21 @@ class OdeWorld:
             ox, oy, oz = ode.vec3(lib.dBodyGetPosition(body))
             near.append((ox - rx) ** 2 + (oy - ry) ** 2 + (oz - rz) ** 2
                         < (self._robot_radius + self._ob_radius[i]) ** 2)
-        for k, pr in enumerate(pairs):
-            ob_index = pr[13]
+        found = []  # (pair index, contacts)
+        for k, g1, g2, ob_index in self._collide_list:
             if ob_index is not None and not near[ob_index]:
                 continue
-            got = collide(pr[0], pr[1], MAX_CONTACTS_PER_PAIR, base + n * stride + off, stride)
+            got = collide(g1, g2, MAX_CONTACTS_PER_PAIR, base + n * stride + off, stride)
             if got:
-                pair_of[n:n + got] = k
+                found.append((k, got))
                 n += got
         self._n = n
         if n == 0:
             return
+        i = 0
+        for k, got in found:
+            pair_of[i:i + got] = k
+            i += got
         rows, modes, pk = self._rows[:n], self._modes[:n], pair_of[:n]
         robot = self._pair_robot[pk]
         rows[:, _COL["mu"]] = self._pair_mu[pk]
@@ -364,18 +412,22 @@ class OdeWorld:
         rows[:, _COL["rhoN"]] = 0.0
         mode = ode.CONTACT_APPROX1 | ode.CONTACT_MU2 | ode.CONTACT_SOFT_ERP | ode.CONTACT_SOFT_CFM
         m = np.full(n, mode, dtype=np.int32)
-        m[robot] |= ode.CONTACT_FDIR1 | ode.CONTACT_MOTION1
+        m[robot] |= self._robot_mode
         m[self._pair_rho[pk] > 0] |= ode.CONTACT_ROLLING
         modes[:, _COL["mode_int32"]] = m
         if robot.any():
             self._belt_motion(rows, pk, robot)
         create, attach, feedback = lib.dJointCreateContact, lib.dJointAttach, lib.dJointSetFeedback
         world, group, fb = self.world, self.group, self._fb_base
-        for i in range(n):
-            pr = pairs[pair_of[i]]
-            joint = create(world, group, base + i * stride)
-            attach(joint, pr[2], pr[3])
-            feedback(joint, fb + i * 128)
+        i = 0
+        bodies = self._pair_bodies
+        for k, got in found:
+            b1, b2 = bodies[k]
+            for _ in range(got):
+                joint = create(world, group, base + i * stride)
+                attach(joint, b1, b2)
+                feedback(joint, fb + i * 128)
+                i += 1
 
     def _belt_motion(self, rows, pk, robot) -> None:
         """fdir1 = the belt's direction, motion1 = the belt surface's speed along it, for the
@@ -385,8 +437,8 @@ class OdeWorld:
         x_b, y_b = R[:, 0], R[:, 1]
         rp = np.array(ode.vec3(lib.dBodyGetPosition(self.robot)))
         nrm = rows[:, _COL["normal"]:_COL["normal"] + 3]
-        t = np.cross(y_b, nrm)
-        length = np.linalg.norm(t, axis=1)
+        t = _cross(y_b, nrm)
+        length = np.sqrt((t * t).sum(axis=1))
         flat = length < 1e-6  # normal along the robot's y: the robot's x in the contact plane
         if flat.any():
             xp = x_b - (nrm[flat] @ x_b)[:, None] * nrm[flat]
@@ -401,11 +453,13 @@ class OdeWorld:
         if spr.any():
             centre = rp + self._pair_centre[pk[spr]] @ R.T
             pos = rows[spr, _COL["pos"]:_COL["pos"] + 3]
-            u[spr] = omega[spr, None] * np.cross(y_b, pos - centre)
+            u[spr] = omega[spr, None] * _cross(y_b, pos - centre)
         u[kind == _CHASSIS] = 0.0
-        motion = -np.einsum("ij,ij->i", u, t)
+        motion = -(u * t).sum(axis=1)
         rows[:, _COL["fdir1"]:_COL["fdir1"] + 3] = np.where(robot[:, None], t, 0.0)
         rows[:, _COL["motion1"]] = np.where(robot, motion, 0.0)
+        # A lug's face moving towards (or away from) the other body: the normal part of u.
+        rows[:, _COL["motionN"]] = np.where(robot, -(u * nrm).sum(axis=1), 0.0)
 
     # ----------------------------------------------------------------- named readers
     def _pose(self, body):
@@ -444,7 +498,7 @@ class OdeWorld:
             a = np.where(np.abs(nrm[unset, 0:1]) > 0.7, [[0.0, 1.0, 0.0]], [[1.0, 0.0, 0.0]])
             t = a - np.einsum("ij,ij->i", a, nrm[unset])[:, None] * nrm[unset]
             t1[unset] = t / np.linalg.norm(t, axis=1)[:, None]
-        t2 = np.cross(nrm, t1)
+        t2 = _cross(nrm, t1)
         fr1 = np.einsum("ij,ij->i", f1, t1)
         fr2 = np.einsum("ij,ij->i", f1, t2)
         pos = rows[:, _COL["pos"]:_COL["pos"] + 3].tolist()

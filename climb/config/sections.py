@@ -47,7 +47,7 @@ ENGINES = ("pybullet", "mujoco", "ode")
 #: ODE (record/ode_world.py): its solvers (Gazebo's <solver><type>), track models and
 #: Gazebo's rules for combining two surfaces' friction coefficients.
 ODE_SOLVERS = ("quick", "world")
-ODE_TRACK_MODELS = ("surface_motion",)
+ODE_TRACK_MODELS = ("surface_motion", "fixed_lugs")
 ODE_FRICTION_COMBINATIONS = ("min", "product")
 MUJOCO_INTEGRATORS = ("implicitfast", "implicit", "Euler", "RK4")
 TRACK_MODELS = ("belt", "wheels")
@@ -419,14 +419,22 @@ class OdeConfig:
     mu2 likewise) or "product" (Bullet's rule, for comparison). With the defaults (robot
     0.85, ground and sphere 1.0) both give the paper's 0.85."""
     track_model: str = "surface_motion"
-    """"surface_motion": the belts are rigid parts of the robot's body (plate, lugs and
+    """"surface_motion": the belts are parts of the robot's one body (plate, lugs and
     sprockets as in the other engines) and each of their contacts carries the belt
-    surface's velocity (dContactMotion1 along dContactFDir1 = the belt's direction at that
-    contact), as Gazebo's tracked-vehicle plugins drive a track without moving parts."""
+    surface's velocity (dContactMotion1 along dContactFDir1 = the belt's direction there,
+    dContactMotionN for a lug's face), as Gazebo's tracked-vehicle plugins drive a track
+    without moving parts; the lugs' shapes travel with the belt (moved every ODE step and
+    put back by one pitch, as the other engines' belts). "fixed_lugs": Gazebo's plugin
+    literally: the lugs stay where they are on the body and only Motion1 drives (a lug
+    then carries a sphere caught between two lugs along; docs/engines.md)."""
+    lug_taper_m: float = 0.01
+    """surface_motion: travel over which a lug appearing at an end of the belt grows from
+    zero to full height (and a leaving one shrinks), so that putting the belt back by one
+    pitch never puts a full-height lug inside a sphere (as mujoco.lug_taper_m)."""
 
     def __post_init__(self) -> None:
         _finite_fields(self, "ode")
-        for name in ("max_step_size_s", "sor", "contact_max_correcting_vel_m_s", "contact_kp_n_m"):
+        for name in ("max_step_size_s", "sor", "contact_max_correcting_vel_m_s", "contact_kp_n_m", "lug_taper_m"):
             _positive(f"ode.{name}", getattr(self, name))
         for name in ("cfm", "contact_surface_layer_m", "contact_kd_n_s_m"):
             _non_negative(f"ode.{name}", getattr(self, name))
