@@ -7,7 +7,16 @@ import pytest
 from climb.config import TrialConfig
 
 
-ENGINES = ("pybullet", "mujoco")
+def _ode_available() -> bool:
+    from climb.record.ode_binding import available
+
+    return available()
+
+
+#: ODE needs Debian's libode8 (.ci/install-ode.sh); without it its cases skip with that message.
+ODE = pytest.param("ode", marks=pytest.mark.skipif(not _ode_available(),
+                                                   reason="libode.so.8 missing: apt-get install -y libode8"))
+ENGINES = ("pybullet", "mujoco", ODE)
 
 
 @pytest.fixture(scope="session", params=ENGINES)

@@ -24,8 +24,9 @@ MJ = {"physics.engine": "mujoco"}
 def test_engine_is_a_validated_field_defaulting_to_pybullet():
     assert TrialConfig().physics.engine == "pybullet"
     assert TrialConfig().with_overrides(MJ).physics.engine == "mujoco"
-    with pytest.raises(ConfigError, match=r"physics.engine = 'ode'.*pybullet, mujoco"):
-        TrialConfig().with_overrides({"physics.engine": "ode"})
+    assert TrialConfig().with_overrides({"physics.engine": "ode"}).physics.engine == "ode"
+    with pytest.raises(ConfigError, match=r"physics.engine = 'bullet3'.*pybullet, mujoco, ode"):
+        TrialConfig().with_overrides({"physics.engine": "bullet3"})
 
 
 def test_mujoco_only_models_the_belt_track():

@@ -244,7 +244,7 @@ def test_on_a_slope_the_robot_starts_on_the_incline(scenario_recordings):
 
 
 # ------------------------------------------------------------------ validation (slow)
-ENGINES = ["pybullet", "mujoco"]
+from tests.conftest import ENGINES  # noqa: E402
 
 
 @pytest.mark.slow
@@ -284,6 +284,8 @@ def test_braked_robot_holds_below_the_friction_angle_and_slides_above(yaw_deg, e
     from climb.record.validation import slope_hold
 
     low = TrialConfig().with_overrides({"ground.friction": 0.3, "physics.engine": engine})
+    if engine == "ode":  # Bullet's rule (the product), which this test's coefficients assume
+        low = low.with_overrides({"ode.friction_combination": "product"})
     angle = math.degrees(math.atan(0.255 * (0.5 if yaw_deg else 1.0)))
     assert slope_hold(low, 0.9 * angle, yaw_deg).displacement_m < 0.01
     assert slope_hold(low, 1.1 * angle, yaw_deg).displacement_m > 0.05

@@ -1,6 +1,6 @@
-"""Track-model validation (issue: each a test), the same acceptance in both engines
-(pybullet and MuJoCo). See record/validation.py for the set-ups, docs/engines.md for the
-MuJoCo numbers."""
+"""Track-model validation (issue: each a test), the same acceptance in every engine
+(pybullet, MuJoCo and ODE). See record/validation.py for the set-ups, docs/engines.md for
+the MuJoCo and ODE numbers."""
 
 import math
 
@@ -8,6 +8,7 @@ import pytest
 
 from climb.config import TrialConfig
 from climb.record.validation import belt_roll, flat_drive, friction_slide, skid_steer, track_gauge_m
+from tests.conftest import ENGINES
 
 pytestmark = pytest.mark.slow
 
@@ -15,7 +16,7 @@ V = 3.0
 HEADINGS = (0.0, 30.0, 45.0, 90.0)
 
 
-@pytest.fixture(scope="module", params=["pybullet", "mujoco"])
+@pytest.fixture(scope="module", params=ENGINES)
 def cfg(request):
     return TrialConfig().with_overrides({"physics.engine": request.param})
 
@@ -87,7 +88,8 @@ def test_mujoco_turning_does_not_depend_on_the_heading_in_either_cone():
 
 @pytest.mark.parametrize("direction", ["longitudinal", "lateral"])
 def test_every_robot_ground_contact_gets_the_configured_coefficient(cfg, direction):
-    """Bullet multiplies the two coefficients, MuJoCo's explicit pairs carry the product:
-    in both, the braked robot holds at 0.9 x (0.85 m g, laterally x k) and slides at 1.1 x."""
+    """Bullet multiplies the two coefficients, MuJoCo's explicit pairs carry the product,
+    ODE takes Gazebo's minimum (0.85 with the default ground 1.0): in all three the braked
+    robot holds at 0.9 x (0.85 m g, laterally x k) and slides at 1.1 x."""
     assert friction_slide(cfg, direction, 0.9).displacement_m < 0.03
     assert friction_slide(cfg, direction, 1.1).displacement_m > 0.15
