@@ -1,17 +1,19 @@
 """Engines compared on the same trial: real-time factor and recording overhead of MuJoCo
-against pybullet, measured in one run.
+and ODE against pybullet, measured in one run.
 
     python benchmarks/engine_bench.py [--strategy fa] [--y0 -0.1425] [--duration 20] [--repeat 3]
 
-For each engine (physics.engine = pybullet, mujoco), on the same config and seed:
+For each engine (physics.engine = pybullet, mujoco, ode; ODE only with Debian's libode8,
+else it is reported as skipped), on the same config and seed:
 1. Full: `record.runner._loop` (readers, sensing, controller, every message encoded and
    written to MCAP) from the settled start, timed.
 2. Physics only: the same world from the same settled start, replaying the recorded
    commands open-loop (set_tracks + step, nothing read or written). Both engines are
    deterministic, so this is the same trajectory.
 Also the time to build the world and settle it (model generation and compilation for
-MuJoCo, URDF loading for pybullet). Prints JSON: per engine steps/s, real-time factors,
-overhead, and MuJoCo / pybullet ratios. Medians over --repeat runs.
+MuJoCo, URDF loading for pybullet, geom set-up for ODE). Prints JSON: per engine steps/s,
+real-time factors, overhead, and MuJoCo / pybullet and ODE / pybullet ratios. Medians
+over --repeat runs. (ODE's physics step is 5 ODE steps of 0.833 ms, Gazebo's 1 ms at most.)
 """
 
 from __future__ import annotations
@@ -87,13 +89,20 @@ def main() -> None:
             "stop_early": False}
     out = {"trial": {"strategy": args.strategy, "y0_m": args.y0, "duration_s": args.duration,
                      "stop_early": False, "repeats": args.repeat}}
-    for engine in ("pybullet", "mujoco"):
+    from climb.record.ode_binding import MISSING, available
+
+    engines = ["pybullet", "mujoco"] + (["ode"] if available() else [])
+    if "ode" not in engines:
+        out["ode"] = {"skipped": MISSING}
+    for engine in engines:
         out[engine] = bench(TrialConfig().with_overrides({**base, "physics.engine": engine}), args.repeat)
-    pb, mj = out["pybullet"], out["mujoco"]
-    out["mujoco_over_pybullet"] = {
-        "physics_only_speed": round(mj["physics_only_steps_per_s"] / pb["physics_only_steps_per_s"], 2),
-        "recording_speed": round(mj["recording_steps_per_s"] / pb["recording_steps_per_s"], 2),
-        "build_and_settle_time": round(mj["build_and_settle_s"] / pb["build_and_settle_s"], 2)}
+    pb = out["pybullet"]
+    for engine in engines[1:]:
+        e = out[engine]
+        out[f"{engine}_over_pybullet"] = {
+            "physics_only_speed": round(e["physics_only_steps_per_s"] / pb["physics_only_steps_per_s"], 2),
+            "recording_speed": round(e["recording_steps_per_s"] / pb["recording_steps_per_s"], 2),
+            "build_and_settle_time": round(e["build_and_settle_s"] / pb["build_and_settle_s"], 2)}
     print(json.dumps(out, indent=2))
 
 

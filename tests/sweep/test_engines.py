@@ -50,3 +50,21 @@ def test_tables_put_the_engines_side_by_side(tmp_path):
     assert ["baseline", "riding_sphere", "0", "2"] in rows and ["fa", "riding_sphere", "2", "0"] in rows
     md, html = engine_comparison(_trials(exp), exp)
     assert "### Per offset (base config)" in md and "<table>" in html
+
+
+def test_engines_experiment_runs_ode_with_its_own_uncertain_parameters():
+    """data/experiments/engines.toml: the k and r sweeps in all three engines; ODE's ERP, CFM
+    and surface layer only in ODE (pyramid friction only, so no cone for ODE)."""
+    from collections import Counter
+    from pathlib import Path
+
+    exp = load_experiment(Path(__file__).resolve().parents[2] / "data" / "experiments" / "engines.toml")
+    engines = Counter(c.physics.engine for c in exp.configs)
+    assert set(engines) == {"pybullet", "mujoco", "ode"} and engines["ode"] == 1584
+    ode = [c for c in exp.configs if c.physics.engine == "ode"]
+    assert {c.ode.erp for c in ode} == {0.1, 0.2, 0.8} and {c.ode.cfm for c in ode} == {0.0, 1e-5}
+    assert {c.ode.contact_surface_layer_m for c in ode} == {0.0, 0.001}
+    assert {c.robot.lateral_friction_ratio for c in ode} == {0.2, 0.3, 0.5, 0.7, 1.0}
+    assert all(c.physics.friction_model == "pyramid" for c in ode)
+    others = [c for c in exp.configs if c.physics.engine != "ode"]
+    assert all("ode" not in c.canonical_dict() for c in others)
