@@ -26,8 +26,10 @@ points per geom pair from dCollide; surface mode Approx1 (friction limits mu N, 
 pyramid) | Mu2 | SoftERP | SoftCFM, soft ERP/CFM from the surfaces' kp, kd (`OdeConfig`);
 mu along fdir1 and mu2 across, each the combination (`ode.friction_combination`, Gazebo:
 the minimum) of the two surfaces' coefficients. Surfaces: belt geoms mu = robot.friction,
-mu2 = k robot.friction (k = robot.lateral_friction_ratio), sprockets and chassis
-robot.friction both ways, ground ground.friction, obstacles their friction; obstacle
+and against the ground mu2 = k robot.friction (k = robot.lateral_friction_ratio; against
+obstacles the belt is isotropic, as in the other engines, where Gazebo would give a
+surface one mu2 for every contact), sprockets and chassis robot.friction both ways,
+ground ground.friction, obstacles their friction; obstacle
 rolling friction (m) is ODE's rolling friction rho (torque limit rho N, Bullet's meaning).
 
 Readers: poses are the bodies' (x, y, z, w); contacts are those the last ODE step was
@@ -208,7 +210,8 @@ class OdeWorld:
                                                                   self.obstacle_names, self.obstacle_cfgs))]
         for geom_b, body_b, name_b, (mu_b, mu2_b), ob_index in others:
             for geom_a, link, kind, side, centre in self._robot_geoms:
-                mu_a, mu2_a = (mu_r, k * mu_r) if kind == _BELT else (mu_r, mu_r)
+                # The belt's lateral ratio k acts against the ground only (as in the other engines).
+                mu_a, mu2_a = (mu_r, k * mu_r) if kind == _BELT and ob_index is None else (mu_r, mu_r)
                 self._robot_pairs.append((geom_a, geom_b, self.robot, body_b, ROBOT, link, name_b, kind, side,
                                           centre, combine(mu_a, mu_b), combine(mu2_a, mu2_b), 0.0, ob_index))
         for i, (geom, body, name, ob) in enumerate(zip(self.ob_geoms, self.ob_bodies, self.obstacle_names,

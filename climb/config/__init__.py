@@ -6,7 +6,7 @@
 - `climb.config.scenarios`: scenario files laid over a config.
 """
 
-from climb.config.loading import field_paths, load_config, load_toml
+from climb.config.loading import field_paths, field_value, load_config, load_toml
 from climb.config.scenarios import SCENARIO_DIRS, apply_scenario, find_scenario
 from climb.config.sections import (
     PAPER_Y0_M,
@@ -17,6 +17,7 @@ from climb.config.sections import (
     OdeConfig,
     ObstacleConfig,
     PhysicsConfig,
+    PybulletConfig,
     RobotConfig,
     SenseConfig,
     SphereConfig,
@@ -25,7 +26,8 @@ from climb.config.sections import (
 )
 
 __all__ = [
-    "PAPER_Y0_M", "SCENARIO_DIRS", "STRATEGIES", "ControlConfig", "GroundConfig", "MujocoConfig", "OdeConfig",
-    "ObstacleConfig", "PhysicsConfig", "RobotConfig", "SenseConfig", "SphereConfig", "StartConfig",
-    "TrialConfig", "apply_scenario", "field_paths", "find_scenario", "load_config", "load_toml",
+    "PAPER_Y0_M", "SCENARIO_DIRS", "STRATEGIES", "ControlConfig", "GroundConfig", "MujocoConfig",
+    "OdeConfig", "ObstacleConfig", "PhysicsConfig", "PybulletConfig", "RobotConfig", "SenseConfig", "SphereConfig",
+    "StartConfig", "TrialConfig", "apply_scenario", "field_paths", "field_value", "find_scenario",
+    "load_config", "load_toml",
 ]
