@@ -244,7 +244,7 @@ def test_on_a_slope_the_robot_starts_on_the_incline(scenario_recordings):
 
 
 # ------------------------------------------------------------------ validation (slow)
-from tests.conftest import ENGINES  # noqa: E402
+from tests.conftest import ENGINES, ODE  # noqa: E402
 
 
 #: Measured after issue 16 made the belt isotropic against obstacles in pybullet (it had
@@ -259,7 +259,7 @@ _PYBULLET_ISOTROPIC = "pybullet's solver with the isotropic belt-obstacle fricti
 
 def _engines_with_known_failure(which: str, strict: bool = True):
     return [pytest.param("pybullet", marks=pytest.mark.xfail(strict=strict, reason=_PYBULLET_ISOTROPIC + f" ({which})")),
-            "mujoco"]
+            "mujoco", ODE]
 
 
 @pytest.mark.slow
