@@ -13,6 +13,9 @@ import argparse
 import sys
 from pathlib import Path
 
+from climb.cli import clean
+from climb.formats import format_of, selected_by
+
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("analyze", help="classify recorded trials, write trials table and report",
@@ -28,20 +31,27 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                    help="draw Fig. 11 for this recording (repeatable; default: the fa "
                         "trial(s) at y0 = -0.1425)")
     p.add_argument("--title", default="climb: trial analysis", help="report title")
+    p.add_argument("--ros2-map", type=Path, metavar="MAP.toml",
+                   help="the paths are ROS 2 bags (rosbag2 folders or .mcap bags): read them "
+                        "through this map file (docs/ros2.md)")
     p.set_defaults(func=run)
 
 
-def clean(text: str) -> str:
-    """Make file-derived text safe for a terminal: control characters become \\xNN."""
-    return "".join(c if c in "\n\t" or (ord(c) >= 0x20 and ord(c) != 0x7F) else f"\\x{ord(c):02x}"
-                   for c in text)
-
-
 def run(args: argparse.Namespace) -> int:
+    from climb.errors import AnalyzeError
+
+    foreign = selected_by(args)
+    if foreign is not None:  # e.g. ROS 2 bags: their package (climb.ros2) does the reading
+        return foreign.analyze(args)
     from climb.analyze.batch import analyze_paths, find_trials
     from climb.analyze.metrics import metrics_text
     from climb.analyze.report import summary_table_text, write_report
 
+    for p in args.paths:
+        fmt = format_of(p)
+        if fmt is not None:
+            raise AnalyzeError(f"{p}: {fmt.label}; analyse it through a map file: "
+                               f"climb analyze {p} {fmt.flag} MAP.toml ({fmt.doc})")
     found = find_trials(args.paths)
     if found.partial:
         print(f"note: skipped {len(found.partial)} unfinished *.mcap.part file(s) (a recorder "

@@ -19,7 +19,7 @@ from __future__ import annotations
 import base64
 import html
 import re
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -67,8 +67,13 @@ def _ci_rows(df: pl.DataFrame) -> list[dict[str, Any]]:
     return rows
 
 
-COUNT_COLUMNS = ("strategy", "y0_m", "n_files", "climbed", "slid", "tipped", "undecided",
+COUNT_COLUMNS = ("strategy", "y0_m", "n_files", "climbed", "carried_back", "slid", "tipped", "undecided",
                  "not_ok", "climbed rate (95 % CI)")
+OUTCOMES_NOTE = ("Outcomes are climb analyze's classification of the recorded poses "
+                 "(analyze/classify.py). carried_back: the sphere ended behind the robot only "
+                 "because the robot rode it backward, ending more than carried_back_m (0.1 m) "
+                 "behind its start: not a "
+                 "climb. Undecided: a recording that ended early without a decision.")
 
 
 MOTIONS_NOTE = ("Per strategy and commanded motion (0 = S undefined, Fig. 7 has no branch: both "
@@ -96,13 +101,16 @@ def summary_table_text(trials: pl.DataFrame) -> str:
 
 def write_report(trials: pl.DataFrame, out_dir: Path, *, title: str = "climb: trial analysis",
                  extra_sections: Sequence[Section] = (),
-                 fig11_files: Sequence[str | Path] | None = None) -> Path:
+                 fig11_files: Sequence[str | Path] | None = None,
+                 read_recording: Callable[[str], Any] | None = None) -> Path:
     """Write trials.parquet, trials.csv, summary.md, report.html and figures/*.png into
     `out_dir`; return the path of report.html.
 
     trials: `analyze.batch.analyze_paths`'s DataFrame. fig11_files: recordings to draw
     Fig. 11 for (default: the fa trial(s) at y0 = -0.1425, at most 3), each must be a
-    `file` of `trials`. extra_sections are appended (see `Section`).
+    `file` of `trials`. extra_sections are appended (see `Section`). read_recording: how a
+    Fig. 11 trial's `file` is read (default `climb.trialfile.read_trial`; ROS 2 bags pass
+    their converted recordings, climb.ros2.analysis).
     """
     out_dir = Path(out_dir)
     fig_dir = out_dir / "figures"
@@ -129,7 +137,8 @@ def write_report(trials: pl.DataFrame, out_dir: Path, *, title: str = "climb: tr
     fig11_names: list[str] = []
     for i, row in enumerate(fig11_rows):
         try:
-            rec = read_trial(row["file"], topics={"/stability", "/command"})
+            rec = (read_recording(row["file"]) if read_recording is not None
+                   else read_trial(row["file"], topics={"/stability", "/command"}))
             series = trial_series(rec)
         except Exception as exc:  # noqa: BLE001 - a bad file must not stop the report
             fig11_notes.append(f"{row['file']}: no Fig. 11 ({' '.join(str(exc).split())[:150]})")
@@ -172,7 +181,7 @@ def write_report(trials: pl.DataFrame, out_dir: Path, *, title: str = "climb: tr
 def _summary_md(c: dict[str, Any]) -> str:
     tot_cols = [col for col in COUNT_COLUMNS if col != "y0_m"]
     parts = [f"# {c['title']}", "", f"{c['n']} recording(s).", "",
-             "## Outcomes per strategy", "", _md_table(c["totals"], tot_cols), "",
+             "## Outcomes per strategy", "", OUTCOMES_NOTE, "", _md_table(c["totals"], tot_cols), "",
              "## Outcomes per strategy and initial offset", "",
              _md_table(c["counts"], COUNT_COLUMNS), "",
              "## How the slid trials failed", "", _md_table(c["fm"], ["strategy", "failure_mode", "n"]), "",
@@ -228,7 +237,7 @@ def _report_html(c: dict[str, Any], figs: dict[str, bytes]) -> str:
         "<!DOCTYPE html>", '<html lang="en"><head><meta charset="utf-8">',
         f"<title>{esc(c['title'])}</title><style>{_CSS}</style></head><body>",
         f"<h1>{esc(c['title'])}</h1><p>{c['n']} recording(s).</p>",
-        "<h2>Outcomes per strategy</h2>", _html_table(c["totals"], tot_cols),
+        "<h2>Outcomes per strategy</h2>", f"<p>{esc(OUTCOMES_NOTE)}</p>", _html_table(c["totals"], tot_cols),
         "<h2>Outcomes per strategy and initial offset</h2>", _html_table(c["counts"], COUNT_COLUMNS),
         "<h2>How the slid trials failed</h2>", _html_table(c["fm"], ["strategy", "failure_mode", "n"]),
         "<h2>Fig. 9: climbed per offset, with and without the strategy</h2>",

@@ -227,7 +227,8 @@ def expand_paths(paths: list[str]) -> list[Path]:
         if p.is_dir():
             found = sorted(q for q in p.rglob("*")
                            if q.is_file() and (q.name.endswith(".mcap")
-                                               or q.name.endswith(".mcap" + PART_SUFFIX)))
+                                               or q.name.endswith(".mcap" + PART_SUFFIX))
+                           and not (q.parent / "metadata.yaml").is_file())  # ROS 2 bags: see _main
             if not found:
                 out.append(p)  # reported as "not mcap: is a directory"
             out.extend(found)
@@ -321,12 +322,37 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
                    help="with --recover: the output file (one input) or an existing folder")
     p.add_argument("--validate", action="store_true",
                    help="also validate every message against its full JSON Schema (slower)")
+    p.add_argument("--ros2-map", metavar="MAP.toml",
+                   help="for ROS 2 bags: also check that this map's topics and frames are there")
     p.set_defaults(func=_main)
 
 
 def _main(args: argparse.Namespace) -> int:
+    from climb.formats import format_of, formats
+
+    handed: dict[str, list[str]] = {}  # other formats (climb.formats, e.g. ROS 2 bags) report on theirs
+    paths = []
+    for p in args.paths:
+        fmt = format_of(p)
+        if fmt is None:
+            paths.append(p)
+        else:
+            handed.setdefault(fmt.name, []).append(p)
+    for p in list(paths):  # and on their folders inside folders (expand_paths skips their files)
+        if Path(p).is_dir():
+            inside = {f.name: f.find_in(p) for f in formats()}
+            for name, found in inside.items():
+                handed.setdefault(name, []).extend(found)
+            if any(inside.values()) and expand_paths([p]) == [Path(p)]:  # none of ours there
+                paths.remove(p)
     try:
-        return run(args.paths, recover=args.recover, out=args.out, validate=args.validate)
+        code = 0
+        for fmt in formats():
+            if handed.get(fmt.name):
+                code = max(code, fmt.doctor(handed[fmt.name], getattr(args, fmt.map_option, None)))
+        if paths:
+            code = max(code, run(paths, recover=args.recover, out=args.out, validate=args.validate))
+        return code
     except BrokenPipeError:  # `climb doctor ... | head`: stop quietly
         import os
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())

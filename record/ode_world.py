@@ -318,19 +318,6 @@ class OdeWorld:
     def release(self, handle) -> None:
         self._ode.dJointDestroy(handle)
 
-    # Obstacle 0 under its paper name (the runner and the validation still call these).
-    def place_sphere(self, x_m: float, y_m: float) -> None:
-        self.place_obstacle(0, x_m, y_m, 0.0)
-
-    def hold_sphere(self):
-        return self.hold_obstacle(0)
-
-    def sphere_pose(self):
-        return self.obstacle_pose(0)
-
-    def sphere_velocity(self):
-        return self.obstacle_velocity(0)
-
     # ----------------------------------------------------------------- actuation
     def set_tracks(self, c_left_rad_s: float, c_right_rad_s: float) -> None:
         """Sprocket commands (rad/s): the belt surfaces move backward at omega*r."""

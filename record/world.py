@@ -1,7 +1,7 @@
 """The simulated world: the only module that talks to pybullet.
 
 `World` builds ground, robot (URDF from `record.urdf`) and sphere in a private DIRECT
-client, and exposes named readers (`robot_pose`, `sphere_pose`, `contacts`, ...) and
+client, and exposes named readers (`robot_com`, `obstacle_pose`, `contacts`, ...) and
 actuators (`set_tracks`), plus `step()` which advances the physics and keeps the belts
 periodic. It never decides anything: the controller reads an `Observation` built from
 these readers and returns a command; `record.runner` owns the loop.
@@ -63,7 +63,7 @@ def obstacle_inertia(ob: ObstacleConfig) -> list[float]:
 
 
 class World:
-    """Ground plane, crawler robot and loose sphere in one pybullet DIRECT client
+    """Ground plane, crawler robot and loose obstacles in one pybullet DIRECT client
     (implements `record.engine.Engine`)."""
 
     engine_name = "pybullet"
@@ -147,7 +147,6 @@ class World:
         self.obstacle_ids: list[int] = []
         for ob in self.obstacle_cfgs:
             self.obstacle_ids.append(self._make_obstacle(ob))
-        self.sphere_id = self.obstacle_ids[0]
         for j in self._twins:  # the ground meets the track links, obstacles their twins
             p.setCollisionFilterPair(self.robot_id, self.ground_id, j, -1, 0, physicsClientId=c)
         for body in self.obstacle_ids:
@@ -221,10 +220,6 @@ class World:
             if j >= 0 and j not in self._twins:
                 p.resetJointState(self.robot_id, j, 0.0, 0.0, physicsClientId=c)
 
-    def place_sphere(self, x_m: float, y_m: float) -> None:
-        """Obstacle 0 resting on the ground at ground-frame (x, y)."""
-        self.place_obstacle(0, x_m, y_m, 0.0)
-
     def place_obstacle(self, i: int, x_m: float, y_m: float, yaw_rad: float) -> None:
         """Obstacle i resting on the ground, centre over ground-frame (x, y), turned by yaw
         about the ground normal (a sphere is placed unturned), at rest."""
@@ -242,10 +237,6 @@ class World:
             pos = self.to_world(pos)
         p.resetBasePositionAndOrientation(body, pos, q, physicsClientId=c)
         p.resetBaseVelocity(body, [0, 0, 0], [0, 0, 0], physicsClientId=c)
-
-    def hold_sphere(self) -> int:
-        """Fix obstacle 0 to the world where it is (a constraint id for `release`)."""
-        return self.hold_obstacle(0)
 
     def hold_obstacle(self, i: int) -> int:
         """Fix obstacle i to the world where it is (a constraint id for `release`)."""
@@ -316,12 +307,6 @@ class World:
 
     def robot_velocity(self):
         return self._p.getBaseVelocity(self.robot_id, physicsClientId=self.client)
-
-    def sphere_pose(self):
-        return self._p.getBasePositionAndOrientation(self.sphere_id, physicsClientId=self.client)
-
-    def sphere_velocity(self):
-        return self._p.getBaseVelocity(self.sphere_id, physicsClientId=self.client)
 
     def obstacle_pose(self, i: int):
         return self._p.getBasePositionAndOrientation(self.obstacle_ids[i], physicsClientId=self.client)

@@ -107,7 +107,7 @@ def test_resting_robot_carries_its_weight_on_the_lugs_with_belt_frames():
 
     yaw = math.radians(30)
     with OdeWorld(TrialConfig().with_overrides(ODE)) as w:
-        w.place_sphere(50, 50)
+        w.place_obstacle(0, 50.0, 50.0, 0.0)
         w.place_robot(0, 0, yaw, 0.0)
         for _ in range(120):
             w.step()
