@@ -27,11 +27,12 @@ from typing import Any
 import polars as pl
 
 from climb.analyze import figures, motions
-from climb.analyze.metrics import trial_series
+from climb.analyze.metrics import NOT_TRIALS, trial_series
 from climb.analyze.paper import FIG11_STRATEGY, FIG11_Y0_M, agreement_rows, d2_time, select_fig11
-from climb.analyze.tables import (cells, counts_table, failure_modes_table, html_table,
-                                  markdown_table, strategy_totals)
+from climb.analyze.tables import (binned_counts_table, cells, counts_table, failure_modes_table,
+                                  html_table, markdown_table, strategy_totals)
 from climb.errors import AnalyzeError
+from climb.outfiles import describe_os_error, write_bytes, write_output, write_text
 from climb.trialfile import read_trial
 
 
@@ -68,12 +69,14 @@ def _ci_rows(df: pl.DataFrame) -> list[dict[str, Any]]:
 
 
 COUNT_COLUMNS = ("strategy", "y0_m", "n_files", "climbed", "carried_back", "slid", "tipped", "undecided",
-                 "not_ok", "climbed rate (95 % CI)")
+                 "stopped", "not_ok", "climbed rate (95 % CI)")
 OUTCOMES_NOTE = ("Outcomes are climb analyze's classification of the recorded poses "
                  "(analyze/classify.py). carried_back: the sphere ended behind the robot only "
                  "because the robot rode it backward, ending more than carried_back_m (0.1 m) "
                  "behind its start: not a "
-                 "climb. Undecided: a recording that ended early without a decision.")
+                 "climb. Undecided: a recording that ended early without a decision. Stopped: "
+                 "the recorder stopped the trial (interrupted, timeout or failed): no outcome, "
+                 "in no rate.")
 
 
 MOTIONS_NOTE = ("Per strategy and commanded motion (0 = S undefined, Fig. 7 has no branch: both "
@@ -102,7 +105,8 @@ def summary_table_text(trials: pl.DataFrame) -> str:
 def write_report(trials: pl.DataFrame, out_dir: Path, *, title: str = "climb: trial analysis",
                  extra_sections: Sequence[Section] = (),
                  fig11_files: Sequence[str | Path] | None = None,
-                 read_recording: Callable[[str], Any] | None = None) -> Path:
+                 read_recording: Callable[[str], Any] | None = None,
+                 sampled_fields: Sequence[str] = ()) -> Path:
     """Write trials.parquet, trials.csv, summary.md, report.html and figures/*.png into
     `out_dir`; return the path of report.html.
 
@@ -110,7 +114,10 @@ def write_report(trials: pl.DataFrame, out_dir: Path, *, title: str = "climb: tr
     Fig. 11 for (default: the fa trial(s) at y0 = -0.1425, at most 3), each must be a
     `file` of `trials`. extra_sections are appended (see `Section`). read_recording: how a
     Fig. 11 trial's `file` is read (default `climb.trialfile.read_trial`; ROS 2 bags pass
-    their converted recordings, climb.ros2.analysis).
+    their converted recordings, climb.ros2.analysis). sampled_fields: the
+    config fields drawn at random (a [random] experiment); when the offset start.y0_m is
+    one, the per-offset table and Fig. 9 bin it (`analyze.tables.binned_counts_table`)
+    instead of listing each sampled value once.
     """
     out_dir = Path(out_dir)
     fig_dir = out_dir / "figures"
@@ -118,15 +125,21 @@ def write_report(trials: pl.DataFrame, out_dir: Path, *, title: str = "climb: tr
     undefined = motions.s_undefined_table(trials)
     try:
         fig_dir.mkdir(parents=True, exist_ok=True)
-        trials.write_parquet(out_dir / "trials.parquet")
-        trials.write_csv(out_dir / "trials.csv")
-        motion_table.write_csv(out_dir / "motions.csv")
     except OSError as exc:
-        raise AnalyzeError(f"{out_dir}: cannot write the report ({exc.strerror or exc})") from exc
+        raise AnalyzeError(f"{out_dir}: cannot write the report ({describe_os_error(exc)})") from exc
+    # each file whole or absent (climb/outfiles.py): a full disk leaves no empty table
+    write_output(out_dir / "trials.parquet", trials.write_parquet, what="the trials table",
+                 error=AnalyzeError)
+    write_output(out_dir / "trials.csv", trials.write_csv, what="the trials table",
+                 error=AnalyzeError)
+    write_output(out_dir / "motions.csv", motion_table.write_csv, what="the motions table",
+                 error=AnalyzeError)
 
     counts = counts_table(trials)
     totals = strategy_totals(trials)
-    figs: dict[str, bytes] = {"fig9_climbed_per_offset": figures.fig9_png(counts)}
+    y0_binned = "start.y0_m" in sampled_fields
+    shown = binned_counts_table(trials) if y0_binned else counts
+    figs: dict[str, bytes] = {"fig9_climbed_per_offset": figures.fig9_png(shown)}
     if fig11_files is None:
         fig11 = select_fig11(trials)
     else:
@@ -161,20 +174,27 @@ def write_report(trials: pl.DataFrame, out_dir: Path, *, title: str = "climb: tr
                 raise AnalyzeError(f"extra section {sec.heading!r}: figure name {name!r} is taken")
         figs.update(sec.figures)
     for name, png in figs.items():
-        (fig_dir / f"{name}.png").write_bytes(png)
+        write_bytes(fig_dir / f"{name}.png", png, what="a figure", error=AnalyzeError)
 
     not_ok = trials.filter(pl.col("status") != "ok").select("file", "status", "error").to_dicts()
+    foreign = trials.filter(pl.col("status").is_in(list(NOT_TRIALS))).height
+    n_trials = (f"{trials.height - foreign}" if not foreign else
+                f"{trials.height - foreign} (and {foreign} file(s) that are not climb trials)")
     disagree = trials.filter(pl.col("recorder_disagrees").fill_null(False)).select(
         "file", "outcome", "recorder_outcome", "recorder_termination_reason").to_dicts()
     fm = failure_modes_table(trials).to_dicts()
-    ctx = dict(title=title, counts=_ci_rows(counts), totals=_ci_rows(totals), fm=fm,
+    count_rows = _ci_rows(shown)
+    if y0_binned:  # the table shows each bin's range, the figure its midpoint
+        for r in count_rows:
+            r["y0_m"] = r.pop("y0_bin")
+    ctx = dict(title=title, counts=count_rows, totals=_ci_rows(totals), fm=fm,
                motions=motions.summary_rows(motion_table) if motion_table.height else [],
                undefined=undefined.to_dicts() if undefined.height else [],
-               comparison=comparison, not_ok=not_ok, disagree=disagree, n=trials.height,
+               comparison=comparison, not_ok=not_ok, disagree=disagree, n=n_trials,
                fig11_names=fig11_names, fig11_notes=fig11_notes, extra=list(extra_sections))
-    (out_dir / "summary.md").write_text(_summary_md(ctx), encoding="utf-8")
+    write_text(out_dir / "summary.md", _summary_md(ctx), what="the summary", error=AnalyzeError)
     report = out_dir / "report.html"
-    report.write_text(_report_html(ctx, figs), encoding="utf-8")
+    write_text(report, _report_html(ctx, figs), what="the report", error=AnalyzeError)
     return report
 
 
