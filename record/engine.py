@@ -1,7 +1,9 @@
 """The engine seam: what the runner, the validation and the benchmarks ask of a world.
 
-Two implementations: `record.world.World` (pybullet, the only pybullet code) and
-`record.mujoco_world.MujocoWorld` (MuJoCo, the only MuJoCo code). Both build ground,
+Three implementations: `record.world.World` (pybullet, the only pybullet code),
+`record.mujoco_world.MujocoWorld` (MuJoCo, the only MuJoCo code) and
+`record.ode_world.OdeWorld` (ODE set up as Gazebo sets it up, the only ODE code with its
+binding `record.ode_binding`). All build ground,
 robot and the obstacles of ``cfg.obstacle_list`` (the paper's: one sphere) from one
 `TrialConfig`; obstacles are addressed by index (``obstacle_*``), and contacts come as
 `RawContact` lists with the same body names ("robot", "ground", "sphere" for obstacle 0,
@@ -64,6 +66,10 @@ class Engine(Protocol):
 
 def make_world(cfg: TrialConfig) -> Engine:
     """The world of ``cfg.physics.engine`` (imports only that engine)."""
+    if cfg.physics.engine == "ode":
+        from climb.record.ode_world import OdeWorld
+
+        return OdeWorld(cfg)
     if cfg.physics.engine == "mujoco":
         from climb.record.mujoco_world import MujocoWorld
 

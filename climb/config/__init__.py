@@ -18,6 +18,7 @@ from climb.config.sections import (
     ControlConfig,
     GroundConfig,
     MujocoConfig,
+    OdeConfig,
     ObstacleConfig,
     PhysicsConfig,
     PybulletConfig,
@@ -30,7 +31,7 @@ from climb.config.sections import (
 
 __all__ = [
     "PAPER_Y0_M", "SCENARIO_DIRS", "STRATEGIES", "ControlConfig", "GroundConfig", "MujocoConfig",
-    "ObstacleConfig", "PhysicsConfig", "PybulletConfig", "RobotConfig", "SenseConfig", "SphereConfig",
+    "OdeConfig", "ObstacleConfig", "PhysicsConfig", "PybulletConfig", "RobotConfig", "SenseConfig", "SphereConfig",
     "StartConfig", "TrialConfig", "apply_scenario", "field_paths", "field_value", "find_scenario",
     "load_config", "load_toml",
 ]
