@@ -75,7 +75,8 @@ def test_signal_ends_the_trial_cleanly_as_interrupted(tmp_path: Path, sig: int) 
     proc.send_signal(sig)
     out, err = proc.communicate(timeout=60)
     assert "Traceback" not in err
-    assert proc.returncode == 130, err
+    # the exit status convention: 128 + the signal (130 Ctrl-C, 143 SIGTERM; docs/development.md)
+    assert proc.returncode == 128 + sig, err
     finished = list(tmp_path.glob("*.mcap"))
     assert len(finished) == 1 and not list(tmp_path.glob("*.part"))
     assert out.strip().splitlines()[-1] == str(finished[0])
