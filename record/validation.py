@@ -175,14 +175,22 @@ def friction_slide(cfg: TrialConfig, direction: str, force_ratio: float, settle_
     with make_world(cfg) as w:
         w.place_obstacle(0, 50.0, 50.0, 0.0)
         w.place_robot(0.0, 0.0, 0.0, 0.001)
-        for _ in range(round(settle_s / dt)):
-            w.step()
-        (x1, y1, _), _ = w.robot_com()
-        w.push_robot(force if direction == "longitudinal" else 0.0, force if direction == "lateral" else 0.0)
-        for _ in range(round(push_s / dt)):
-            w.step()
-        (x2, y2, _), _ = w.robot_com()
-    return Slide(direction, force, mu, math.hypot(x2 - x1, y2 - y1))
+        moved_m = _settle_and_push(w, direction, force, round(settle_s / dt), round(push_s / dt))
+    return Slide(direction, force, mu, moved_m)
+
+
+def _settle_and_push(w, direction: str, force_n: float, settle_steps: int, push_steps: int) -> float:
+    """Let the placed, braked robot settle, push it along its x ("longitudinal") or y
+    ("lateral") axis with force_n from then on, and return how far its centre of mass
+    moved (m) during the push."""
+    for _ in range(settle_steps):
+        w.step()
+    (x1, y1, _), _ = w.robot_com()
+    w.push_robot(force_n if direction == "longitudinal" else 0.0, force_n if direction == "lateral" else 0.0)
+    for _ in range(push_steps):
+        w.step()
+    (x2, y2, _), _ = w.robot_com()
+    return math.hypot(x2 - x1, y2 - y1)
 
 
 #: The box of `obstacle_slide`: wider and longer than the robot, 5 cm high.
@@ -208,14 +216,8 @@ def obstacle_slide(cfg: TrialConfig, direction: str, force_ratio: float, settle_
         w.place_obstacle(0, 0.0, 0.0, 0.0)
         w.hold_obstacle(0)
         w.place_robot(0.0, 0.0, 0.0, c + 0.001)
-        for _ in range(round(settle_s / dt)):
-            w.step()
-        (x1, y1, _), _ = w.robot_com()
-        w.push_robot(force if direction == "longitudinal" else 0.0, force if direction == "lateral" else 0.0)
-        for _ in range(round(push_s / dt)):
-            w.step()
-        (x2, y2, _), _ = w.robot_com()
-    return Slide(direction, force, mu, math.hypot(x2 - x1, y2 - y1))
+        moved_m = _settle_and_push(w, direction, force, round(settle_s / dt), round(push_s / dt))
+    return Slide(direction, force, mu, moved_m)
 
 
 @dataclass(frozen=True)
