@@ -116,7 +116,8 @@ def analyze_sweep(experiment: Experiment, paths: list[Path], out_dir: Path,
         emd, ehtml = engine_comparison(view, experiment)
         md, html, figures = heat_map_markdown(maps, "")
         md, html = f"{header}\n\n{emd}\n\n{md}", f"<p>{header}</p>{ehtml}{html}"
-        heading = "The engines side by side (pybullet, MuJoCo), then the heat maps"
+        engines = ", ".join(sorted(set(trials.get_column("physics.engine").drop_nulls().to_list())))
+        heading = f"The engines side by side ({engines}), then the heat maps"
     if "scenario" in experiment.swept_fields and "scenario" in trials.columns:
         smd, shtml = scenario_comparison(view, experiment)
         md, html, figures = heat_map_markdown(maps, "")
