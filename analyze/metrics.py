@@ -28,6 +28,7 @@ from climb.analyze.classify import (ClassifyConfig, ObstacleTrack, classify, nor
                                     rotate_inverse, tilt_rad)
 from climb.analyze.regions import region_masks, region_times
 from climb.config import TrialConfig, field_paths
+from climb.config.fields import flatten_dotted
 from climb.errors import AnalyzeError, ClimbError
 from climb.trialfile import TrialRecording, read_trial
 from climb.schemas.messages import SCHEMA_VERSION, SCHEMA_VERSIONS
@@ -52,17 +53,9 @@ _DEFAULT = TrialConfig()
 _DEFAULT_FLAT: dict[str, Any] = {}
 
 
-def _flatten(d: dict[str, Any], prefix: str = "") -> dict[str, Any]:
-    out: dict[str, Any] = {}
-    for k, v in d.items():
-        if isinstance(v, dict):
-            out.update(_flatten(v, f"{prefix}{k}."))
-        else:
-            out[f"{prefix}{k}"] = v
-    return out
 
 
-_DEFAULT_FLAT.update(_flatten(_DEFAULT.to_dict()))
+_DEFAULT_FLAT.update(flatten_dotted(_DEFAULT.to_dict()))
 CONFIG_COLUMNS: tuple[str, ...] = tuple(field_paths())
 _PY_DTYPE = {float: pl.Float64, int: pl.Int64, bool: pl.Boolean, str: pl.String}
 
@@ -129,7 +122,7 @@ def _meta_fields(rec: TrialRecording, row: dict[str, Any]) -> dict[str, Any]:
     flat: dict[str, Any] = {}
     cfg = rec.config
     if cfg is not None:
-        flat = _flatten(cfg)
+        flat = flatten_dotted(cfg)
     for path in CONFIG_COLUMNS:
         if path in flat:
             row[path] = _coerce(flat[path], COLUMNS[path])
@@ -367,7 +360,7 @@ def analyze_file(path: str | Path, cfg: ClassifyConfig = ClassifyConfig()) -> di
 def trial_series(rec: TrialRecording) -> pl.DataFrame:
     """Fig. 11's time series: t_s, p2_x_m, p2_y_m (robot frame), s_rad, motion,
     in_d2, in_d1_d2 (recomputed). Joined on the /stability times."""
-    flat = _flatten(rec.config or {})
+    flat = flatten_dotted(rec.config or {})
     dims = _dims(flat)
     stab = frames.stability_frame(rec.topic("/stability"))
     d2, d12 = region_masks(stab, length_m=dims["length_m"], width_m=dims["width_m"], b_m=dims["b_m"])

@@ -25,6 +25,7 @@ from typing import Any
 
 from climb.config import PAPER_Y0_M, TrialConfig, apply_scenario, field_paths, find_scenario, load_toml
 from climb.config.catalog import did_you_mean, unknown_field_message
+from climb.config.fields import flatten_dotted
 from climb.errors import ConfigError, SweepError
 
 TOP_LEVEL_KEYS = ("name", "description", "base", "grid", "random")
@@ -96,22 +97,12 @@ def is_uncertainty_experiment(experiment: "Experiment") -> bool:
     return False
 
 
-def _flatten(table: dict[str, Any], prefix: str = "") -> dict[str, Any]:
-    """``{"control": {"strategy": [...]}}`` -> ``{"control.strategy": [...]}``."""
-    out: dict[str, Any] = {}
-    for key, value in table.items():
-        path = f"{prefix}{key}"
-        if isinstance(value, dict):
-            out.update(_flatten(value, f"{path}."))
-        else:
-            out[path] = value
-    return out
 
 
 def _check_grid(grid: Any, where: str, source: str) -> dict[str, tuple[Any, ...]]:
     if not isinstance(grid, dict):
         raise SweepError(f"{source}: [{where}] must be a table of field path = [values]")
-    flat = _flatten(grid)
+    flat = flatten_dotted(grid)
     if not flat:
         raise SweepError(f"{source}: [{where}] is empty: list at least one field, "
                          f"e.g. seed = [0, 1, 2]")
@@ -188,7 +179,7 @@ def _number(v: Any) -> bool:
 
 
 def _flatten_random(table: dict[str, Any], prefix: str = "") -> dict[str, Any]:
-    """Like `_flatten`, but a config field's table (its distribution) is a leaf."""
+    """Like `flatten_dotted`, but a config field's table (its distribution) is a leaf."""
     known = set(field_paths())
     out: dict[str, Any] = {}
     for key, value in table.items():

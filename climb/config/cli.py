@@ -8,6 +8,7 @@ import shutil
 
 from climb.cliargs import HelpFormatter, add_config_option, add_set_option, examples, parse_set
 from climb.config.catalog import field_infos, fields_table
+from climb.config.fields import flatten_dotted
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -49,17 +50,9 @@ def run(args: argparse.Namespace) -> int:
         cfg = load_config(args.config)
         if ov:
             cfg = cfg.with_overrides(ov, source="--set")
-        values = _flat(cfg.to_dict())
+        values = flatten_dotted(cfg.to_dict())
     width = shutil.get_terminal_size((120, 24)).columns
     print(fields_table(infos, values, width=max(width, 80)))
     return 0
 
 
-def _flat(d: dict, prefix: str = "") -> dict:
-    out: dict = {}
-    for k, v in d.items():
-        if isinstance(v, dict):
-            out.update(_flat(v, f"{prefix}{k}."))
-        else:
-            out[f"{prefix}{k}"] = v
-    return out

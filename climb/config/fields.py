@@ -15,6 +15,19 @@ from typing import Any, get_args, get_origin, get_type_hints
 from climb.errors import ConfigError
 
 
+
+def flatten_dotted(table: dict[str, Any], prefix: str = "") -> dict[str, Any]:
+    """Nested tables -> dotted paths: ``{"control": {"strategy": "fa"}}`` ->
+    ``{"control.strategy": "fa"}`` (a config's ``to_dict()``, a TOML grid)."""
+    out: dict[str, Any] = {}
+    for key, value in table.items():
+        path = f"{prefix}{key}"
+        if isinstance(value, dict):
+            out.update(flatten_dotted(value, f"{path}."))
+        else:
+            out[path] = value
+    return out
+
 def _type_ok(expected: Any, value: Any) -> tuple[bool, Any]:
     if expected is float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
