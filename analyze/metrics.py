@@ -50,12 +50,7 @@ ANALYSIS_TOPICS = frozenset({"/robot/state", "/sphere/state", "/stability", "/co
 REQUIRED_TOPICS = ("/robot/state", "/sphere/state", "/stability", "/command", "/contacts")
 
 _DEFAULT = TrialConfig()
-_DEFAULT_FLAT: dict[str, Any] = {}
-
-
-
-
-_DEFAULT_FLAT.update(flatten_dotted(_DEFAULT.to_dict()))
+_DEFAULT_FLAT: dict[str, Any] = flatten_dotted(_DEFAULT.to_dict())
 CONFIG_COLUMNS: tuple[str, ...] = tuple(field_paths())
 _PY_DTYPE = {float: pl.Float64, int: pl.Int64, bool: pl.Boolean, str: pl.String}
 
