@@ -50,6 +50,9 @@ class NullRecorder:
     def step(self, *args) -> None:
         pass
 
+    def window(self, *args) -> None:
+        pass
+
     def write(self, *args) -> None:
         pass
 

@@ -59,6 +59,16 @@ def contacts_msg(t_ns: int, contacts: list[RawContact], obs: Observation) -> dic
     return {"timestamp": _time(t_ns), "contacts": pts}
 
 
+def contact_window_msg(t_ns: int, steps: list[tuple[int, list[RawContact]]]) -> dict[str, Any]:
+    """/contacts/window of the control step at `t_ns`: (physics step t_ns, its force-carrying
+    robot-ground contacts) of each earlier physics step of the control period."""
+    return {"timestamp": _time(t_ns),
+            "steps": [{"timestamp": _time(ts), "contacts": [
+                {"link": c.link_a, "position_world": _xyz(c.position_on_b),
+                 "normal_world": _xyz(c.normal_on_b), "normal_force_n": c.normal_force_n}
+                for c in cs]} for ts, cs in steps]}
+
+
 def stability_msg(t_ns: int, obs: Observation) -> dict[str, Any]:
     return {"timestamp": _time(t_ns), "s_rad": obs.s_rad, "theta_rad": list(obs.theta_rad),
             "p1": _xyz(obs.p1), "p2": _xyz(obs.p2), "p3": _xyz(obs.p3), "com": _xyz(obs.com),

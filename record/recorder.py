@@ -64,7 +64,10 @@ WRITER_ENV = "CLIMB_RECORD_WRITER"
 WRITER_MODES = ("process", "inline")
 
 _HEADER = struct.Struct("<I")
-_SPEC, _STEP, _MSG, _META, _ATTACH, _CLOSE, _ABORT = range(7)
+_SPEC, _STEP, _MSG, _META, _ATTACH, _CLOSE, _ABORT, _WINDOW = range(8)
+
+#: The topic of the control period's earlier physics steps' ground contacts (sense.contact_window).
+WINDOW_TOPIC = "/contacts/window"
 
 
 def _fields(cls) -> tuple[str, ...]:
@@ -211,6 +214,9 @@ class _Writing:
         emit("/stability", t_ns, mo.stability_msg(t_ns, obs))
         emit("/command", t_ns, mo.command_msg(t_ns, strategy, cmd))
 
+    def window(self, t_ns: int, steps) -> None:
+        self.emit(WINDOW_TOPIC, t_ns, self.mo.contact_window_msg(t_ns, steps))
+
     def metadata(self, name: str, data: dict[str, str]) -> None:
         self.writer.add_metadata(name, data)
         if self.view is not None:
@@ -318,6 +324,17 @@ class TrialRecorder:
         self._count += 7 + len(states)
         if time.monotonic() - self._sent_at >= BATCH_S:
             self._send()
+
+    def window(self, t_ns: int, steps: list[tuple[int, list]]) -> None:
+        """/contacts/window of the control step at `t_ns` (one message): the force-carrying
+        robot-ground contacts of the control period's earlier physics steps, ``(physics
+        step t_ns, [RawContact, ...])`` each, which that step's sensing read besides its
+        own (``sense.contact_window``)."""
+        if self._inline is not None:
+            return self._inline.window(t_ns, steps)
+        c = self._contact
+        self._ops.append((_WINDOW, t_ns, [(t, [c(k) for k in cs]) for t, cs in steps]))
+        self._count += 1
 
     def write(self, topic: str, log_time_ns: int, obj: dict[str, Any]) -> None:
         """One message (a JSON-ready dict), as `TrialWriter.write`."""
@@ -453,6 +470,8 @@ def _child() -> int:
                                states, slope_deg)
                 elif kind == _MSG:
                     trial.emit(op[1], op[2], op[3])
+                elif kind == _WINDOW:
+                    trial.window(op[1], [(t, [RawContact(*r) for r in rows]) for t, rows in op[2]])
                 elif kind == _SPEC:
                     spec = op[1]
                     obs_fields = tuple(spec["obs_fields"])

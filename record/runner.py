@@ -3,8 +3,8 @@
     config --> world (make_world: pybullet or MuJoCo) --> scene.settle --> loop every control step:
                   readers -> observe (sense.py) -> controller (control.py) -> set_tracks
                   messages_out -> TrialRecorder (/tf, /robot/state, /sphere/state,
-                                                 /obstacles/state, /contacts, /stability,
-                                                 /command, /events)
+                                                 /obstacles/state, /contacts, /contacts/window,
+                                                 /stability, /command, /events)
                --> scene.EndCondition --> metadata `trial` --> NAME.mcap
 
 Where the world starts and when it ends is the scene's (record/scene.py); the loop is the
@@ -229,6 +229,7 @@ def _loop(world: World, cfg: TrialConfig, writer: TrialRecorder, n_sub: int, per
     held: dict | None = {} if cc.missing_point == "hold" else None
     window = cfg.sense.contact_window == "control_period"
     recent: list = []  # contacts of the control period's earlier physics steps (sense.contact_window)
+    recent_steps: list = []  # the same as (physics step t_ns, contacts): /contacts/window
     for k in range(n_steps + 1):
         t_ns = k * period_ns
         t_end_ns = t_ns
@@ -263,6 +264,8 @@ def _loop(world: World, cfg: TrialConfig, writer: TrialRecorder, n_sub: int, per
         # /tf (robot, sphere, other obstacles), /robot/state, /sphere/state, /obstacles/state,
         # /contacts, /stability, /command (built by record.messages_out in the writer
         # process, see record/recorder.py)
+        if recent_steps:  # what this step's sensing read of the earlier physics steps
+            writer.window(t_ns, recent_steps)
         step(t_ns, origin, q, lin, ang, s_pos, s_q, s_lin, s_ang, contacts, obs, strategy, cmd,
              states, slope_deg)
         if cmd.motion != last_motion:
@@ -286,10 +289,13 @@ def _loop(world: World, cfg: TrialConfig, writer: TrialRecorder, n_sub: int, per
             break
         world.set_tracks(cmd.c_left_rad_s, cmd.c_right_rad_s)
         recent = []
+        recent_steps = []
         for i in range(n_sub):
             world.step()
             if window and i < n_sub - 1:
-                recent.extend(world.ground_contacts())  # all that sensing reads of these steps
+                ground = world.ground_contacts()  # all that sensing reads of these steps
+                recent.extend(ground)
+                recent_steps.append((t_ns + (i + 1) * period_ns // n_sub, ground))
     write("/events", t_end_ns, mo.log_msg(t_end_ns, f"end: {reason} at t = {t_end_ns * 1e-9:.3f} s"))
     recorder_outcome = {"climbed_over": "climbed", "tipped_over": "tipped",
                         "interrupted": "none", "timeout": "none"}.get(reason, "not_climbed")

@@ -18,8 +18,11 @@ whose topics hold the JSON messages `climb record` writes (``/robot/state``,
   the map's robot / ground / obstacle patterns (others are dropped and counted); point i
   is ``contact_positions[i]`` (world frame), its normal force ``|wrenches[i].force ·
   contact_normals[i]|``, its friction the rest of that force. With ``sense.contact_window
-  = "control_period"`` the robot-ground contacts of every contacts message since the
-  previous step count too (a bumper publishing faster than the poses).
+  = "control_period"`` the robot-ground contacts of every contacts message stamped after
+  the previous step and before this step's count too, oldest first, as the recorder's
+  sensing reads them (a bumper publishing faster than the poses: Gazebo's at the physics
+  rate, or a climb export of a schema-v3 recording, whose /contacts/window steps it
+  publishes between the control steps).
 - /stability is recomputed with the recorder's own sensing (`climb.record.sense.observe`),
   and /command's ``motion`` is Fig. 7's case for that sensed state (0: S undefined, 1, 2,
   3), as `climb.builtin_strategies.PaperFA` decides it: what the bag's robot was in, not what
@@ -332,10 +335,11 @@ def to_recording(bag_path: str | Path, msgs: dict[str, list[tuple[int, Any]]], t
             if j >= 0 and s.t_ns - set_times[j] <= max_age_ns:
                 contacts = list(sets[j].contacts)
                 if window and prev_abs is not None:
-                    k = j - 1
-                    while k >= 0 and set_times[k] > prev_abs:
-                        recent.extend(sets[k].contacts)
+                    k = j  # the messages stamped in (previous step, this step), oldest first
+                    while k > 0 and set_times[k - 1] > prev_abs:
                         k -= 1
+                    for i in range(k, j):
+                        recent.extend(sets[i].contacts)
             ci = max(j, ci)
             obs = observe(t_ns * 1e-9, contacts, com, q, sp.position, com_height_m=h,
                           length_m=cfg.robot.length_m, width_m=cfg.robot.width_m,

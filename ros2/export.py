@@ -12,10 +12,21 @@ topic                  type                             from
 /robot/odom            nav_msgs/msg/Odometry            /robot/state (child frame "robot" = O)
 /sphere/odom           nav_msgs/msg/Odometry            /sphere/state (child frame "sphere")
 /<body>/odom           nav_msgs/msg/Odometry            /obstacles/state, every other obstacle
-/contacts              gazebo_msgs/msg/ContactsState    /contacts (collision "body::link")
+/contacts              gazebo_msgs/msg/ContactsState    /contacts (collision "body::link") and
+                                                        /contacts/window, each at its own time
 /tracks/command        std_msgs/msg/Float64MultiArray   /command: [c_left, c_right] rad/s
 /robot_description     std_msgs/msg/String              the robot.urdf attachment, at t = 0
 =====================  ===============================  =======================================
+
+/contacts is published as Gazebo's bumper plugin would at the physics rate: one
+ContactsState per control step (every contact) and, for a recording sensed with
+``sense.contact_window = "control_period"`` (schema v3), one per earlier physics step of
+the control period in between, stamped at that physics step, holding the force-carrying
+robot-ground contacts that sensing also read (/contacts/window; their wrench is the normal
+force alone and ``depths`` is empty: friction and depth of those steps are not recorded).
+Analysed with the written map (its ``[sense]`` is the recording's), the bag's sensing
+rebuilds each control step's window from the contacts stamped in (previous step, this
+step]: the same S and regions as recorded.
 
 Odometry twists are in the child frame (ROS convention): the velocity of the child
 frame's origin and the angular velocity. A contact's wrench is the force on body 1:
@@ -49,6 +60,8 @@ from climb.ros2.convert import CUSTOM_TRIAL_KEY
 MAP_NAME = "climb_map.toml"
 ROBOT_ODOM, SPHERE_ODOM = "/robot/odom", "/sphere/odom"
 CONTACTS, COMMAND, TF, DESCRIPTION = "/contacts", "/tracks/command", "/tf", "/robot_description"
+#: Our topic of the control period's earlier physics steps' ground contacts (schema v3).
+WINDOW = "/contacts/window"
 _TRIAL_KEYS = ("trial_id", "strategy", "y0_m", "seed", "termination_reason", "recorder_outcome",
                "climb_version", "pybullet_version", "schema_version")
 
@@ -57,11 +70,11 @@ _TRIAL_KEYS = ("trial_id", "strategy", "y0_m", "seed", "termination_reason", "re
 PRE_SENSE_SENSING = {"ground_points": "crawler_mean", "contact_window": "last_step"}
 
 
-WINDOW_WARNING = ("recorded with sense.contact_window = control_period: its sensing also read "
-                  "ground contacts of the control period's earlier physics steps, which the "
-                  "recording does not hold; S and the regions recomputed from the bag's contacts "
-                  "can differ from the recorded ones (record with --set sense.contact_window="
-                  "last_step for an exact round trip)")
+WINDOW_WARNING = ("recorded with sense.contact_window = control_period before schema version 3: "
+                  "its sensing also read ground contacts of the control period's earlier physics "
+                  "steps, which the recording does not hold (no /contacts/window); S and the "
+                  "regions recomputed from the bag's contacts can differ from the recorded ones "
+                  "(re-record it with this climb for an exact round trip)")
 
 
 @dataclass(frozen=True)
@@ -140,7 +153,8 @@ def contacts_state(store, t_ns: int, msg: dict) -> Any:
             wrenches.append(W(force=_vec(store, force), torque=_vec(store, (0.0, 0.0, 0.0))))
             positions.append(_vec(store, _xyz(c.get("position_world"))))
             normals.append(_vec(store, n))
-            depths.append(-float(c.get("distance_m") or 0.0))
+            if "distance_m" in c:  # not recorded for a /contacts/window step: depths stay empty
+                depths.append(-float(c.get("distance_m") or 0.0))
         states.append(T["gazebo_msgs/msg/ContactState"](
             info="climb", collision1_name=a, collision2_name=b, wrenches=wrenches,
             total_wrench=W(force=_vec(store, total), torque=_vec(store, (0.0, 0.0, 0.0))),
@@ -236,8 +250,7 @@ def export_recording(path: str | Path, out: str | Path) -> Exported:
             write(DESCRIPTION, msgdefs.STRING, first_t, store.types[msgdefs.STRING](data=urdf.decode("utf-8", "replace")))
         _write_tf(rec, store, write)
         _write_odometry(rec, store, write, h)
-        ctd = rec.topic("/contacts")
-        for t_ns, m in zip(ctd.log_time_ns, ctd.decoded()):
+        for t_ns, m in _contact_messages(rec):
             write(CONTACTS, msgdefs.CONTACTS_STATE, t_ns, contacts_state(store, t_ns, m))
         cmd = rec.topic("/command")
         for t_ns, m in zip(cmd.log_time_ns, cmd.decoded()):
@@ -260,9 +273,29 @@ def export_recording(path: str | Path, out: str | Path) -> Exported:
         raise Ros2Error(f"{src}: export failed ({type(exc).__name__}: {' '.join(str(exc).split())[:160]}); "
                         f"the unfinished {part} is kept") from exc
     warnings = ()
-    if bag_map.config.sense.contact_window == "control_period":
+    if (bag_map.config.sense.contact_window == "control_period" and not len(rec.topic(WINDOW))
+            and len(rec.topic("/contacts")) > 1):
         warnings = (WINDOW_WARNING,)
     return Exported(out, out / MAP_NAME, count, warnings)
+
+
+def _contact_messages(rec) -> list[tuple[int, dict]]:
+    """(time, climb.Contacts-like message) of /contacts and of every physics step in
+    /contacts/window, in time order: what a bumper at the physics rate publishes. A window
+    step's contacts are robot-ground with the normal force only (no friction or distance
+    recorded)."""
+    td = rec.topic("/contacts")
+    out = list(zip(td.log_time_ns, td.decoded()))
+    win = rec.topic(WINDOW)
+    for m in win.decoded():
+        for st in m.get("steps") or []:
+            t = int(st["timestamp"]["sec"]) * 1_000_000_000 + int(st["timestamp"]["nsec"])
+            out.append((t, {"contacts": [
+                {"body_a": "robot", "link_a": c.get("link"), "body_b": "ground", "link_b": "base",
+                 "position_world": c.get("position_world"), "normal_world": c.get("normal_world"),
+                 "normal_force_n": c.get("normal_force_n")} for c in st.get("contacts") or []]}))
+    out.sort(key=lambda tm: tm[0])  # stable: never two messages at one time
+    return out
 
 
 def recompress(path: Path) -> None:

@@ -16,13 +16,21 @@ topic               schema                     when
 /sphere/state       climb.BodyState            every control step (obstacle 0, "sphere")
 /obstacles/state    climb.ObstacleStates       every control step: every obstacle (v2)
 /contacts           climb.Contacts             every control step: every contact point
+/contacts/window    climb.ContactWindow        every control step (v3, sense.contact_window =
+                                               control_period): the ground contacts of the
+                                               control period's earlier physics steps
 /stability          climb.Stability            every control step
 /command            climb.Command              every control step (same timestamp)
 /events             foxglove.Log               motion switches, start and end of the trial
 ==================  =========================  ==========================================
 
 Schema versions: "1" had no /obstacles/state (one sphere on level ground); "2" adds it
-(scenarios, docs/scenarios.md). Every reader reads both; a v1 file is the paper's world.
+(scenarios, docs/scenarios.md); "3" adds /contacts/window: the force-carrying robot-ground
+contacts of the control period's earlier physics steps, which sensing also read
+(``sense.contact_window = "control_period"``, docs/sensing.md), so that S and the regions
+can be recomputed from the recorded contacts alone (a v1 / v2 file holds only each
+control step's last physics step). Every reader reads all three; a v1 file is the
+paper's world.
 
 Units are in the field names (``_m``, ``_rad``, ``_n``, ``_rad_s``, ``_m_s``). Positions
 are in the world frame unless the name says ``_robot`` (the paper's robot frame, see
@@ -39,9 +47,10 @@ import typing
 from dataclasses import dataclass
 from typing import Any, Optional, Union
 
-SCHEMA_VERSION = "2"
-#: Every schema version this climb reads (v1: before /obstacles/state existed).
-SCHEMA_VERSIONS = ("1", "2")
+SCHEMA_VERSION = "3"
+#: Every schema version this climb reads (v1: before /obstacles/state existed; v2: before
+#: /contacts/window existed).
+SCHEMA_VERSIONS = ("1", "2", "3")
 
 
 @dataclass(slots=True)
@@ -134,6 +143,46 @@ class Contacts:
 
 
 @dataclass(slots=True)
+class GroundContact:
+    """One force-carrying robot-ground contact point of one physics step (what sensing
+    reads of it: where, and how much normal force)."""
+
+    link: str
+    """The robot's link touching the ground (its body is "robot", the other "ground")."""
+    position_world: Vector3
+    """On the ground's surface (world frame, m), as ContactPoint.position_world."""
+    normal_world: Vector3
+    """Contact normal on the ground, pointing towards the robot."""
+    normal_force_n: float
+
+
+@dataclass(slots=True)
+class PhysicsStepContacts:
+    """The force-carrying robot-ground contacts after one physics step."""
+
+    timestamp: Time
+    """That physics step's simulation time (between the two control steps)."""
+    contacts: list[GroundContact]
+
+
+@dataclass(slots=True)
+class ContactWindow:
+    """The control period's earlier physics steps (topic /contacts/window, schema v3).
+
+    With sense.contact_window = "control_period" sensing counts the force-carrying
+    robot-ground contacts of every physics step since the previous control step: those of
+    this step's last physics step are in /contacts (same log time), the earlier ones
+    (physics.timestep_s apart, oldest first) here. Friction, depth and the robot-frame
+    position of these contacts are not recorded (sensing reads none of them). Written
+    only by recordings with that window, from the second control step on.
+    """
+
+    timestamp: Time
+    """The control step whose sensing read these contacts (= its /contacts log time)."""
+    steps: list[PhysicsStepContacts]
+
+
+@dataclass(slots=True)
 class Stability:
     """The sensing step: P1, P2, P3, Force-Angle stability and regions (topic /stability).
 
@@ -210,6 +259,7 @@ class ObstacleStates:
 MESSAGES: dict[str, type] = {
     "climb.BodyState": BodyState,
     "climb.Contacts": Contacts,
+    "climb.ContactWindow": ContactWindow,
     "climb.Stability": Stability,
     "climb.Command": Command,
     "climb.ObstacleStates": ObstacleStates,
@@ -223,6 +273,7 @@ TOPICS: dict[str, str] = {
     "/sphere/state": "climb.BodyState",
     "/obstacles/state": "climb.ObstacleStates",
     "/contacts": "climb.Contacts",
+    "/contacts/window": "climb.ContactWindow",
     "/stability": "climb.Stability",
     "/command": "climb.Command",
     "/events": "foxglove.Log",
