@@ -4,8 +4,9 @@ from climb.geometry import quat_to_rpy
 from climb.record import messages_out as mo
 from climb.strategy import Command as Cmd
 from climb.record.sense import RawContact, observe
-from climb.schemas.messages import (BodyState, Command, ContactPoint, Contacts, Pose, Quaternion, Stability, Time,
-                              Vector2, Vector3, encode)
+from climb.schemas.messages import (BodyState, Command, ContactPoint, Contacts, ContactWindow, GroundContact,
+                                    PhysicsStepContacts, Pose, Quaternion, Stability, Time, Vector2, Vector3,
+                                    encode)
 
 T_NS = 1_234_567_891
 Q = (0.01, -0.02, 0.1, 0.9947)
@@ -41,6 +42,18 @@ def test_contacts():
                         c.friction_1_n, Vector3(*c.friction_1_dir), c.friction_2_n, Vector3(*c.friction_2_dir),
                         c.distance_m) for c in CONTACTS]
     assert got == encode(Contacts(Time.from_ns(T_NS), pts))
+
+
+def test_contact_window():
+    ground = [c for c in CONTACTS if c.body_b == "ground"]
+    steps = [(T_NS - 12_500_000, ground), (T_NS - 8_333_334, []), (T_NS - 4_166_667, ground[:1])]
+    got = mo.contact_window_msg(T_NS, steps)
+    want = ContactWindow(Time.from_ns(T_NS), [
+        PhysicsStepContacts(Time.from_ns(t), [GroundContact(c.link_a, Vector3(*c.position_on_b),
+                                                            Vector3(*c.normal_on_b), c.normal_force_n) for c in cs])
+        for t, cs in steps])
+    assert got == encode(want)
+    assert [len(s["contacts"]) for s in got["steps"]] == [2, 0, 1]
 
 
 def test_stability():

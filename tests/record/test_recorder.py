@@ -33,6 +33,8 @@ def _trial(path: Path, writer: str, steps: int = 50) -> Path:
         obs = observe(t_ns * 1e-9, CONTACTS, (0.0, 0.0, 0.0475 + k * 1e-4), Q, (0.2, -0.12, 0.05),
                       com_height_m=0.0475, length_m=0.47, width_m=0.33, region_b_m=0.0825)
         cmd = Command(k % 4, 3.0, -3.0 * (k % 2), f"step {k}")
+        if k:  # the earlier physics steps' ground contacts (sense.contact_window)
+            rec.window(t_ns, [(t_ns - 12_500_000, CONTACTS[::2]), (t_ns - 4_166_667, CONTACTS[:1])])
         rec.step(t_ns, obs.frame.origin, Q, (0.1, 0, 0), (0, 0, 0.2), (0.2, -0.12, 0.05),
                  (0, 0, 0, 1), (0, 0, 0), (0, 0, 0), CONTACTS, obs, "fa", cmd,
                  [("sphere", "sphere", (0.1, 0.1, 0.1), (0.2, -0.12, 0.05), (0, 0, 0, 1), (0, 0, 0),
@@ -40,7 +42,7 @@ def _trial(path: Path, writer: str, steps: int = 50) -> Path:
         if k == 10:
             rec.write("/events", t_ns, {"timestamp": {"sec": 0, "nsec": t_ns}, "level": 2,
                                         "message": "ten", "name": "test", "file": "", "line": 0})
-    assert rec.message_count == 8 * steps + 1
+    assert rec.message_count == 8 * steps + 1 + (steps - 1)
     rec.add_metadata("trial", {"termination_reason": "duration"})
     return rec.close()
 
@@ -49,12 +51,14 @@ def test_process_and_inline_write_the_same_messages(tmp_path: Path) -> None:
     a = read_trial(_trial(tmp_path / "p.mcap", "process"))
     b = read_trial(_trial(tmp_path / "i.mcap", "inline"))
     assert a.complete and b.complete
-    assert set(a.topics) == set(b.topics) >= {"/tf", "/contacts", "/stability", "/command", "/events"}
+    assert set(a.topics) == set(b.topics) >= {"/tf", "/contacts", "/contacts/window", "/stability",
+                                              "/command", "/events"}
     for t in a.topics:
         assert a.topics[t].data == b.topics[t].data, t
         assert a.topics[t].log_time_ns == b.topics[t].log_time_ns, t
     assert a.metadata == b.metadata and a.attachments == b.attachments
     assert len(a.topic("/tf")) == 100 and not list(tmp_path.glob("*.part"))
+    assert len(a.topic("/contacts/window")) == 49
 
 
 def test_the_writer_process_serves_the_next_trial(tmp_path: Path) -> None:

@@ -96,3 +96,66 @@ def test_cli_last_line_is_the_path(tmp_path):
     assert r.returncode == 0, r.stderr
     path = r.stdout.strip().splitlines()[-1]
     assert path.endswith(".mcap") and read_trial(path).complete
+
+
+def _raw(c: dict):
+    from climb.record.sense import RawContact
+
+    v = lambda d: (d["x"], d["y"], d["z"])  # noqa: E731
+    if "body_a" not in c:  # a /contacts/window point: robot-ground, normal force only
+        return RawContact("robot", c["link"], "ground", "base", v(c["position_world"]), v(c["normal_world"]),
+                          0.0, c["normal_force_n"], 0.0, (0.0, 0.0, 0.0), 0.0, (0.0, 0.0, 0.0))
+    return RawContact(c["body_a"], c["link_a"], c["body_b"], c["link_b"], v(c["position_world"]),
+                      v(c["normal_world"]), c["distance_m"], c["normal_force_n"], c["friction_1_n"],
+                      v(c["friction_1_dir"]), c["friction_2_n"], v(c["friction_2_dir"]))
+
+
+def test_contact_window_holds_what_sensing_read(short_fa_recording):
+    """Default sensing (sense.contact_window = control_period): /contacts/window holds, for
+    every control step but the first, the earlier physics steps of its period (stamped
+    strictly between the two control steps, oldest first); sensing /contacts plus that
+    window again gives the recorded /stability, in every engine."""
+    from climb.geometry import quat_rotate
+    from climb.record.runner import control_substeps
+    from climb.record.sense import observe
+    from climb.record.urdf import RobotGeometry
+
+    rec = read_trial(short_fa_recording)
+    cfg = TrialConfig.from_dict(rec.config)
+    assert cfg.sense.contact_window == "control_period"
+    n_sub = control_substeps(cfg)
+    stab, cont = rec.topic("/stability"), rec.topic("/contacts")
+    win = rec.topic("/contacts/window")
+    assert win.log_time_ns == stab.log_time_ns[1:]
+    h = RobotGeometry.from_config(cfg.robot).com_height_m
+    windows = dict(zip(win.log_time_ns, win.decoded()))
+    robot = rec.topic("/robot/state").decoded()
+    n_ground = 0
+    for i, (t_ns, st, cm, rb) in enumerate(zip(stab.log_time_ns, stab.decoded(), cont.decoded(), robot)):
+        recent = []
+        if i:
+            steps = windows[t_ns]["steps"]
+            times = [s["timestamp"]["sec"] * 10**9 + s["timestamp"]["nsec"] for s in steps]
+            assert len(steps) == n_sub - 1
+            assert stab.log_time_ns[i - 1] < times[0] and times == sorted(times) and times[-1] < t_ns
+            recent = [_raw(c) for s in steps for c in s["contacts"]]
+            assert all(c.normal_force_n > 1e-6 for c in recent)
+            n_ground += len(recent)
+        o = tuple(rb["pose"]["position"][k] for k in "xyz")
+        q = tuple(rb["pose"]["orientation"][k] for k in "xyzw")
+        com = tuple(a + b for a, b in zip(o, quat_rotate(q, (0.0, 0.0, h))))
+        obs = observe(t_ns * 1e-9, [_raw(c) for c in cm["contacts"]], com, q, (0.0, 0.0, 0.0),
+                      com_height_m=h, length_m=cfg.robot.length_m, width_m=cfg.robot.width_m,
+                      region_b_m=cfg.control.region_b_m, ground_points=cfg.sense.ground_points,
+                      recent_contacts=recent)
+        assert (obs.s_rad is None) == (st["s_rad"] is None), t_ns
+        if obs.s_rad is not None:
+            assert obs.s_rad == pytest.approx(st["s_rad"], abs=1e-9), t_ns
+        assert (obs.in_d2, obs.in_d1_d2) == (st["in_d2"], st["in_d1_d2"]), t_ns
+    assert n_ground > 0
+
+
+def test_last_step_sensing_writes_no_window(tmp_path):
+    cfg = TrialConfig().with_overrides({"duration_s": 0.2, "sense.contact_window": "last_step"})
+    rec = read_trial(run_trial(cfg, tmp_path))
+    assert len(rec.topic("/stability")) > 1 and not len(rec.topic("/contacts/window"))
