@@ -40,6 +40,7 @@ import subprocess
 import sys
 import threading
 import time
+from collections import namedtuple
 from operator import attrgetter
 from pathlib import Path
 from typing import Any
@@ -68,6 +69,10 @@ _SPEC, _STEP, _MSG, _META, _ATTACH, _CLOSE, _ABORT, _WINDOW = range(8)
 
 #: The topic of the control period's earlier physics steps' ground contacts (sense.contact_window).
 WINDOW_TOPIC = "/contacts/window"
+#: The `RawContact` fields /contacts/window keeps (all `messages_out.contact_window_msg`
+#: reads): only these cross the pipe.
+_GROUND_FIELDS = ("link_a", "position_on_b", "normal_on_b", "normal_force_n")
+_GroundRow = namedtuple("_GroundRow", _GROUND_FIELDS)
 
 
 def _fields(cls) -> tuple[str, ...]:
@@ -290,6 +295,7 @@ class TrialRecorder:
             return
         self._inline = None
         self._contact = _getter(_fields(RawContact))
+        self._ground = attrgetter(*_GROUND_FIELDS)
         obs_names = tuple(n for n in _fields(Observation) if n != "frame")
         self._obs = _getter(obs_names)
         self._cmd = _getter(_fields(Command))
@@ -332,8 +338,8 @@ class TrialRecorder:
         own (``sense.contact_window``)."""
         if self._inline is not None:
             return self._inline.window(t_ns, steps)
-        c = self._contact
-        self._ops.append((_WINDOW, t_ns, [(t, [c(k) for k in cs]) for t, cs in steps]))
+        g = self._ground
+        self._ops.append((_WINDOW, t_ns, [(t, [g(k) for k in cs]) for t, cs in steps]))
         self._count += 1
 
     def write(self, topic: str, log_time_ns: int, obj: dict[str, Any]) -> None:
@@ -471,7 +477,7 @@ def _child() -> int:
                 elif kind == _MSG:
                     trial.emit(op[1], op[2], op[3])
                 elif kind == _WINDOW:
-                    trial.window(op[1], [(t, [RawContact(*r) for r in rows]) for t, rows in op[2]])
+                    trial.window(op[1], [(t, [_GroundRow(*r) for r in rows]) for t, rows in op[2]])
                 elif kind == _SPEC:
                     spec = op[1]
                     obs_fields = tuple(spec["obs_fields"])

@@ -72,6 +72,26 @@ def trial(tmp_path_factory) -> Path:
             os.environ["CLIMB_RECORD_WRITER"] = old
 
 
+@pytest.fixture(scope="session")
+def window_trial(tmp_path_factory) -> Path:
+    """The same 3 s fa trial with the default sensing (sense.contact_window =
+    control_period): its /contacts/window holds the earlier physics steps' ground contacts."""
+    from climb.config import load_config
+    from climb.record.runner import run_trial
+
+    old = os.environ.get("CLIMB_RECORD_WRITER")
+    os.environ["CLIMB_RECORD_WRITER"] = "inline"
+    try:
+        cfg = load_config(overrides={"duration_s": 3.0, "seed": 1, "control.strategy": "fa"})
+        assert cfg.sense.contact_window == "control_period"
+        return run_trial(cfg, tmp_path_factory.mktemp("window_trial"))
+    finally:
+        if old is None:
+            os.environ.pop("CLIMB_RECORD_WRITER", None)
+        else:
+            os.environ["CLIMB_RECORD_WRITER"] = old
+
+
 def write_foreign_bag(rec_path: Path, out: Path, *, contacts: bool = True, bare: bool = False,
                       extra_topics: dict[str, str] | None = None) -> Path:
     """Our trial rewritten as a foreign robot's bag: Odometry of base_link (5 cm above O)
@@ -175,3 +195,19 @@ def assert_same_analysis(row: dict, orig: dict, step_s: float, *, contacts: bool
             assert abs(row[c] - orig[c]) <= step_s, c
     assert abs(row["min_s_rad"] - orig["min_s_rad"]) <= 1e-6
     assert np.isclose(row["max_tilt_rad"], orig["max_tilt_rad"], atol=1e-9)
+
+
+def assert_same_sensing(bag_rec, rec, tol_rad: float = 1e-6) -> float:
+    """Every control step's S within `tol_rad` (and defined at the same steps) and the
+    same region flags in a bag's recomputed /stability as in the recording's own; returns
+    the largest |S difference| (rad)."""
+    a, b = bag_rec.topic("/stability").decoded(), rec.topic("/stability").decoded()
+    assert len(a) == len(b)
+    worst = 0.0
+    for x, y in zip(a, b):
+        assert (x["s_rad"] is None) == (y["s_rad"] is None), y["timestamp"]
+        if x["s_rad"] is not None:
+            worst = max(worst, abs(x["s_rad"] - y["s_rad"]))
+        assert (x["in_d2"], x["in_d1_d2"]) == (y["in_d2"], y["in_d1_d2"]), y["timestamp"]
+    assert worst <= tol_rad
+    return worst

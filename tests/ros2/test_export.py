@@ -13,7 +13,7 @@ from climb.ros2.analysis import analyze_bags, bag_replay_data
 from climb.ros2.bag import bag_info, read_topics
 from climb.ros2.bagmap import load_map, map_from_dict, map_toml
 from climb.ros2.export import MAP_NAME, WINDOW_WARNING, export_recording
-from tests.ros2.conftest import assert_same_analysis
+from tests.ros2.conftest import assert_same_analysis, assert_same_sensing
 
 
 @pytest.fixture(scope="module")
@@ -111,31 +111,55 @@ def test_folder_export_and_window_warning(tmp_path, trial, capsys):
     assert main(["analyze", str(tmp_path)]) == 0
 
 
-def test_control_period_export_warns(tmp_path, monkeypatch):
-    from climb.config import load_config
-    from climb.record.runner import run_trial
+def test_default_sensing_round_trips_exactly(window_trial, tmp_path):
+    """A recording with the default sense.contact_window = control_period (schema 3): its
+    /contacts/window steps become ContactsState messages stamped at their physics steps,
+    and the bag's sensing rebuilds each step's window from them: the issue's acceptance
+    (same outcome, entry times within one control step, S within 1e-6) at every step."""
+    from climb.analyze.metrics import analyze_file
+    from climb.trialfile import read_trial
 
-    monkeypatch.setenv("CLIMB_RECORD_WRITER", "inline")
-    path = run_trial(load_config(overrides={"duration_s": 0.5}), tmp_path)
-    assert export_recording(path, tmp_path / "bag").warnings == (WINDOW_WARNING,)
+    exp = export_recording(window_trial, tmp_path / "bag")
+    assert exp.warnings == ()
+    rec = read_trial(window_trial)
+    n = len(rec.topic("/stability"))
+    steps = sum(len(m["steps"]) for m in rec.topic("/contacts/window").decoded())
+    assert steps == 3 * (n - 1)
+    counts = {t: s.count for t, s in bag_info(exp.bag).topics.items()}
+    assert counts["/contacts"] == n + steps and counts["/robot/odom"] == n
+    result = analyze_bags([exp.bag], load_map(exp.map_path))
+    row = result.trials.row(0, named=True)
+    assert_same_analysis(row, analyze_file(window_trial), 1 / 60)
+    assert_same_sensing(result.conversions[str(exp.bag)].recording, rec)
+
+
+def test_a_pre_window_control_period_recording_exports_with_a_warning(window_trial, tmp_path):
+    """A control_period recording from before schema 3 has no /contacts/window: the bag
+    cannot rebuild the window, and the export says so."""
+    from tests.conftest import as_schema_v2
+
+    old = as_schema_v2(window_trial, tmp_path / window_trial.name)
+    assert export_recording(old, tmp_path / "bag").warnings == (WINDOW_WARNING,)
 
 
 def test_committed_sample_bag_analyses_like_its_recording():
-    """data/samples/ros2/: the export of the fa sample: the same outcome and time as the
-    recording's own analysis (from the poses). The sample is recorded with the default
-    sense.contact_window = control_period, whose sensing also read ground contacts of the
-    control period's earlier physics steps; the recording (and so the bag) holds only each
-    control step's last physics step, so S and the regions recomputed from the bag can
-    differ (docs/ros2.md; the exact round trip of last_step recordings is tested above)."""
+    """data/samples/ros2/: the export of the fa sample (20 s, the default sensing,
+    sense.contact_window = control_period, schema 3) analyses as the recording does: the
+    same outcome, every entry time within one control step, S within 1e-6 rad at every
+    control step (and the same region flags), the issue's round-trip acceptance."""
     from pathlib import Path
 
     from climb.analyze.metrics import analyze_file
+    from climb.trialfile import read_trial
 
     root = Path(__file__).resolve().parents[2] / "data" / "samples"
     bag = root / "ros2" / "fa_y-0.1425_s1_c3cb9fd32d1f"
-    row = analyze_bags([bag], load_map(bag / MAP_NAME)).trials.row(0, named=True)
-    orig = analyze_file(root / "fa_y-0.1425_s1_c3cb9fd32d1f.mcap")
-    assert row["status"] == "ok" and row["outcome"] == orig["outcome"]
-    assert row["t_outcome_s"] == pytest.approx(orig["t_outcome_s"], abs=1e-9)
-    assert row["t_enter_d2_s"] == pytest.approx(orig["t_enter_d2_s"], abs=1e-9)
-    assert sum(p.stat().st_size for p in bag.iterdir()) < 1_000_000
+    result = analyze_bags([bag], load_map(bag / MAP_NAME))
+    row = result.trials.row(0, named=True)
+    rec = read_trial(root / "fa_y-0.1425_s1_c3cb9fd32d1f.mcap")
+    assert rec.config["sense"]["contact_window"] == "control_period" and len(rec.topic("/contacts/window"))
+    orig = analyze_file(rec.path)
+    assert_same_analysis(row, orig, 1 / 60)
+    assert row["t_d2_before_s_negative_s"] == pytest.approx(orig["t_d2_before_s_negative_s"], abs=1 / 60)
+    assert_same_sensing(next(iter(result.conversions.values())).recording, rec)
+    assert sum(p.stat().st_size for p in bag.iterdir()) < 2_000_000

@@ -11,6 +11,7 @@ from climb.trialfile import read_trial
 from climb.schemas import schema_json, schema_path
 from climb.schemas.generate import render
 from climb.schemas.messages import MESSAGES, TOPICS
+from tests.conftest import as_schema_v2
 
 
 @pytest.mark.parametrize("name", sorted(MESSAGES))
@@ -61,3 +62,23 @@ def test_tf_and_scene_are_foxglove_messages(short_fa_recording):
     robot = next(e for e in scene[0]["entities"] if e["id"] == "robot")
     assert robot["frame_id"] == "robot" and robot["frame_locked"] and len(robot["cubes"]) > 20
     assert json.loads(rec.trial_meta["config"])["control"]["strategy"] == "fa"
+
+
+def test_a_schema_v2_recording_still_analyses_replays_and_passes_doctor(short_fa_recording, tmp_path):
+    """Recordings from before /contacts/window (v2) stay first-class: doctor says ok,
+    analysis gives the same row, replay loads."""
+    from climb.analyze.metrics import analyze_file
+    from climb.doctor import diagnose
+    from climb.replay.load import load_replay
+
+    old = as_schema_v2(short_fa_recording, tmp_path / short_fa_recording.name)
+    rec = read_trial(old)
+    assert rec.trial_meta["schema_version"] == "2" and "/contacts/window" not in rec.topics
+    assert diagnose(old, validate=True).status == "ok"
+    row, new = analyze_file(old), analyze_file(short_fa_recording)
+    assert row["status"] == "ok" and row["schema_version"] == "2"
+    same = ("outcome", "t_outcome_s", "t_enter_d2_s", "t_enter_d1_d2_s", "t_s_negative_s", "min_s_rad",
+            "motion_switches", "n_steps")
+    assert {k: row[k] for k in same} == {k: new[k] for k in same}
+    data = load_replay(old)
+    assert len(data.stability.t_ns) == len(rec.topic("/stability"))
