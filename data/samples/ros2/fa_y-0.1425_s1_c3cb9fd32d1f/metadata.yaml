@@ -4,17 +4,17 @@ rosbag2_bagfile_information:
   custom_data:
     climb.trial: '{"trial_id": "c3cb9fd32d1f", "strategy": "fa", "y0_m": "-0.1425",
       "seed": "1", "termination_reason": "duration", "recorder_outcome": "not_climbed",
-      "climb_version": "0.1.0", "pybullet_version": "3.2.7", "schema_version": "2"}'
+      "climb_version": "0.1.0", "pybullet_version": "3.2.7", "schema_version": "3"}'
   duration:
     nanoseconds: 20000000400
   files:
   - duration:
       nanoseconds: 20000000400
-    message_count: 6006
+    message_count: 9606
     path: fa_y-0.1425_s1_c3cb9fd32d1f.mcap
     starting_time:
       nanoseconds_since_epoch: 0
-  message_count: 6006
+  message_count: 9606
   relative_file_paths:
   - fa_y-0.1425_s1_c3cb9fd32d1f.mcap
   ros_distro: rosbags
@@ -54,7 +54,7 @@ rosbag2_bagfile_information:
       type: nav_msgs/msg/Odometry
       type_description_hash: 
         RIHS01_3cc97dc7fb7502f8714462c526d369e35b603cfc34d946e3f2eda2766dfec6e0
-  - message_count: 1201
+  - message_count: 4801
     topic_metadata:
       name: /contacts
       offered_qos_profiles: []
