@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from climb.config.sections import ENGINES
 from climb.config import PAPER_Y0_M, TrialConfig, apply_scenario, field_paths, find_scenario, load_toml
 from climb.config.catalog import did_you_mean, unknown_field_message
 from climb.config.fields import flatten_dotted
@@ -135,6 +136,10 @@ class Distribution:
     kind: str
     params: tuple[Any, ...]
     clip: tuple[float, float] | None = None
+    engines: tuple[str, ...] | None = None
+    """The engines in which this unknown exists (``engines = [...]``); in the others the
+    field keeps its base value (the draw is still made, so the other fields' draws do not
+    move). None: every engine."""
 
     def draw(self, rng: Any) -> Any:
         if self.kind == "uniform":
@@ -218,7 +223,7 @@ def _check_random(raw: Any, source: str, grid_fields: set[str]) -> RandomSpec:
                              f"{{ uniform = [low, high] }}, {{ loguniform = [low, high] }}, "
                              f"{{ normal = [mean, sd] }}, {{ choice = [a, b, ...] }}")
         kind = next(k for k in DISTRIBUTIONS if k in spec)
-        extra = set(spec) - {kind, "clip"} if kind == "normal" else set(spec) - {kind}
+        extra = set(spec) - {kind, "clip", "engines"} if kind == "normal" else set(spec) - {kind, "engines"}
         if extra:
             raise SweepError(f"{where} {path}: unknown key(s) {', '.join(sorted(extra))} "
                              f"({'clip = [low, high] only with normal' if 'clip' in extra else 'not a distribution parameter'})")
@@ -246,7 +251,17 @@ def _check_random(raw: Any, source: str, grid_fields: set[str]) -> RandomSpec:
         else:
             if any(isinstance(v, (list, dict)) for v in params):
                 raise SweepError(f"{where} {path}: choice values must be numbers, strings or booleans")
-        fields_[path] = Distribution(kind, tuple(params), clip)
+        engines = None
+        if "engines" in spec:
+            e = spec["engines"]
+            if (not isinstance(e, list) or not e or any(v not in ENGINES for v in e)
+                    or len(set(e)) != len(e)):
+                raise SweepError(f"{where} {path}: engines = {e!r}: give a list of distinct engines "
+                                 f"from {', '.join(ENGINES)}")
+            if path == "physics.engine":
+                raise SweepError(f"{where} {path}: engines = ... cannot limit the engine itself")
+            engines = tuple(e)
+        fields_[path] = Distribution(kind, tuple(params), clip, engines)
     return RandomSpec(samples=samples, seed=seed, fields=fields_,
                       draws_trial_seed="seed" not in grid_fields and "seed" not in fields_)
 
@@ -257,14 +272,24 @@ def expand_random(base: TrialConfig, spec: RandomSpec, grids: list[dict[str, tup
     Returns the configs and trial id -> world index."""
     configs: list[TrialConfig] = []
     worlds: dict[str, int] = {}
+    limited = {p: d.engines for p, d in spec.fields.items() if d.engines is not None}
     for i, world in enumerate(spec.worlds()):
+        everywhere = {p: v for p, v in world.items() if p not in limited}
         try:
-            world_base = base.with_overrides(world, source=source)
+            world_base = base.with_overrides(everywhere, source=source)
         except ConfigError as exc:
             raise SweepError(f"{exc} ([random] world {i}: "
                              + ", ".join(f"{p}={v!r}" for p, v in world.items())
                              + "; narrow the distribution)") from None
         for cfg in (expand(world_base, grids, source) if grids else (world_base,)):
+            here = {p: world[p] for p, engines in limited.items() if cfg.physics.engine in engines}
+            if here:
+                try:
+                    cfg = cfg.with_overrides(here, source=source)
+                except ConfigError as exc:
+                    raise SweepError(f"{exc} ([random] world {i}: "
+                                     + ", ".join(f"{p}={v!r}" for p, v in world.items())
+                                     + "; narrow the distribution)") from None
             if cfg.trial_id not in worlds:
                 worlds[cfg.trial_id] = i
                 configs.append(cfg)

@@ -103,6 +103,52 @@ def test_bad_random_tables_are_one_line(tmp_path, table, needle):
     assert needle in str(err.value) and "\n" not in str(err.value)
 
 
+ENGINE_LIMITED = """
+name = "r"
+[random]
+samples = 12
+seed = 5
+"sphere.radius_m" = {{ uniform = [0.04, 0.07] }}
+"physics.friction_model" = {{ choice = ["pyramid", "cone"]{limit} }}
+"start.x0_m" = {{ uniform = [0.05, 0.21] }}
+[grid]
+"physics.engine" = ["pybullet", "ode"]
+"""
+
+
+def test_an_unknown_limited_to_some_engines_keeps_the_base_value_in_the_others(tmp_path):
+    exp = load_experiment(write(tmp_path, ENGINE_LIMITED.format(limit=', engines = ["pybullet", "mujoco"]')))
+    by_engine: dict[str, dict[int, object]] = {}
+    for c in exp.configs:
+        by_engine.setdefault(c.physics.engine, {})[exp.worlds[c.trial_id]] = c
+    assert len(exp) == 24 and set(by_engine) == {"pybullet", "ode"}
+    assert {c.physics.friction_model for c in by_engine["ode"].values()} == {"pyramid"}
+    assert {c.physics.friction_model for c in by_engine["pybullet"].values()} == {"pyramid", "cone"}
+    for w, pb in by_engine["pybullet"].items():  # the other draws are the same in both engines
+        ode = by_engine["ode"][w]
+        assert (pb.sphere.radius_m, pb.start.x0_m, pb.seed) == (ode.sphere.radius_m, ode.start.x0_m, ode.seed)
+    # the limit changes nothing where the unknown exists: pybullet's trials are the same ones
+    # an unlimited table gives (it cannot be loaded with ODE, whose friction is a pyramid)
+    plain = ENGINE_LIMITED.format(limit="").replace('"pybullet", "ode"', '"pybullet"')
+    assert load_experiment(write(tmp_path, plain)).trial_ids == [
+        c.trial_id for c in exp.configs if c.physics.engine == "pybullet"]
+    with pytest.raises(SweepError, match="ODE's friction is a pyramid only"):
+        load_experiment(write(tmp_path, ENGINE_LIMITED.format(limit="")))
+
+
+@pytest.mark.parametrize("limit, needle", [
+    (', engines = ["bullet"]', "engines = ['bullet']"),
+    (', engines = []', "engines = []"),
+    (', engines = "ode"', "engines = 'ode'"),
+    (', engines = ["ode", "ode"]', "distinct engines"),
+])
+def test_bad_engine_limits_are_one_line(tmp_path, limit, needle):
+    with pytest.raises(SweepError) as err:
+        load_experiment(write(tmp_path, ENGINE_LIMITED.format(limit=limit)))
+    assert needle in str(err.value) and "physics.friction_model" in str(err.value)
+    assert "\n" not in str(err.value)
+
+
 def test_loguniform_is_uniform_in_the_logarithm(tmp_path):
     import math
 
@@ -126,8 +172,8 @@ def test_shipped_uncertainty_experiment():
     assert not is_uncertainty_experiment(load_experiment(EXPERIMENTS / "benchmark.toml"))
     assert not is_uncertainty_experiment(load_experiment(EXPERIMENTS / "paper.toml"))
     n = exp.random.samples
-    assert len(exp) == n * 2 * 9 * 4 and sorted(set(exp.worlds.values())) == list(range(n))
-    # every draw runs in both engines every strategy at the paper's nine offsets, with one
+    assert len(exp) == n * 3 * 9 * 4 and sorted(set(exp.worlds.values())) == list(range(n))
+    # every draw runs in all three engines every strategy at the paper's nine offsets, with one
     # start seed and the same sampled parameters
     per_world: dict[int, set] = {}
     params: dict[int, set] = {}
@@ -136,7 +182,7 @@ def test_shipped_uncertainty_experiment():
         per_world.setdefault(w, set()).add((c.physics.engine, c.control.strategy, c.start.y0_m))
         params.setdefault(w, set()).add((c.seed, c.robot.sprocket_radius_m, c.control.rate_hz,
                                          c.mujoco.contact_timeconst_s, c.pybullet.contact_stiffness_n_m))
-    assert all(len(v) == 72 for v in per_world.values())
+    assert all(len(v) == 108 for v in per_world.values())
     assert all(len(v) == 1 for v in params.values())
     assert {c.start.y0_m for c in exp.configs} == set(PAPER_Y0_M)
     # the prior: every control rate is one the physics step divides exactly
@@ -145,7 +191,10 @@ def test_shipped_uncertainty_experiment():
         assert abs(sub * c.physics.timestep_s * c.control.rate_hz - 1.0) < 1e-9
         assert 0.3 <= c.robot.lateral_friction_ratio <= 0.7
         assert 0.025 <= c.robot.sprocket_radius_m <= 0.0375
-    assert {c.physics.engine for c in exp.configs} == {"pybullet", "mujoco"}
+    assert {c.physics.engine for c in exp.configs} == {"pybullet", "mujoco", "ode"}
+    # the friction cone is an unknown of pybullet and MuJoCo only (ODE has the pyramid)
+    assert {c.physics.friction_model for c in exp.configs if c.physics.engine == "ode"} == {"pyramid"}
+    assert {c.physics.friction_model for c in exp.configs if c.physics.engine != "ode"} == {"pyramid", "cone"}
 
 
 def test_sweep_with_a_missing_strategy_file_stops_before_running(tmp_path):
