@@ -1,6 +1,7 @@
 """Recording overhead: physics-only steps/s vs full recording steps/s, same world and trial.
 
     python benchmarks/record_bench.py [--strategy fa] [--y0 -0.1425] [--duration 20] [--repeat 5]
+        [--writer inline] [--no-window]
 
 1. Full: `record.runner._loop` (readers, sensing, controller, every message handed to
    `record.recorder.TrialRecorder`, which encodes and writes the MCAP in its writer
@@ -73,7 +74,11 @@ def main() -> None:
     ap.add_argument("--rate", type=float, default=None, help="control (= log) rate, Hz (default: config)")
     ap.add_argument("--writer", choices=("process", "inline"), default="process",
                     help="climb.record.recorder writer mode (default: process, as climb record)")
+    ap.add_argument("--no-window", action="store_true",
+                    help="drop /contacts/window (as schema 2 recorded): what the window costs")
     args = ap.parse_args()
+    if args.no_window:
+        TrialRecorder.window = lambda self, *a: None  # type: ignore[method-assign]
     cfg = TrialConfig().with_overrides({"control.strategy": args.strategy, "start.y0_m": args.y0,
                                         "duration_s": args.duration, "stop_early": False,
                                         **({"control.rate_hz": args.rate} if args.rate else {})})
@@ -130,7 +135,7 @@ def main() -> None:
                 "writer_process_cpu_percent": round(100 * pick(cpu["writer"]) / cb, 1)}
 
     print(json.dumps({
-        "writer": args.writer,
+        "writer": args.writer, "contacts_window": not args.no_window,
         "trial": {"strategy": args.strategy, "control_rate_hz": cfg.control.rate_hz, "y0_m": args.y0,
                   "sim_s": steps * cfg.physics.timestep_s, "physics_steps": steps, "control_steps": len(commands)},
         "best": figures(min),
