@@ -41,3 +41,8 @@ class StrategyError(ClimbError):
 
 class Ros2Error(ClimbError):
     """A ROS 2 bag, its map file or an export failed (ros2/; names the bag, topic or key)."""
+
+
+class TuneError(ClimbError):
+    """A tuning file or a study is invalid, or a study cannot go on (tune/; names the file,
+    field and value)."""

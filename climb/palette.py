@@ -18,6 +18,7 @@ BUILTIN_COLOURS: dict[str, str] = {
     "fa": "#0072B2",          # blue: the paper's Fig. 7
     "fa_dwell": "#56B4E9",    # sky blue: fa with a dwell time (ours)
     "edge_steer": "#009E73",  # bluish green: ours
+    "robust": "#CC79A7",      # reddish purple: ours, found by climb tune
 }
 #: Colours for any other strategy, in order of preference.
 OTHER_COLOURS = ("#CC79A7", "#E69F00", "#000000", "#882255", "#8C564B", "#44AA99")

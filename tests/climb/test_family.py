@@ -1,0 +1,138 @@
+"""The tuned strategy family (climb/family.py) on synthetic Observations: pure functions,
+no engine. With the defaults it drives as edge_steer; each behaviour it adds (the paper's
+motions, the time budget, rocking, backing off, turning, re-approaching) is switched on by
+its parameters, and the variant without the sphere's centre reads contacts only."""
+
+from __future__ import annotations
+
+import pytest
+
+from climb.builtin_strategies import EdgeSteer
+from climb.config import TrialConfig
+from climb.errors import StrategyError
+from climb.family import ClimbFamily, FamilyParams, Robust, fields_used
+from climb.strategy import BUILTIN, Observation, RobotFrame, load_strategy
+
+CFG = TrialConfig()
+V = CFG.control.omega_rad_s
+
+
+def obs(t=0.0, p2=(0.1, -0.02), contact=True, centre=None, s=0.3):
+    centre = centre if centre is not None else (p2[0], p2[1], -0.04) if p2 else (0.1, 0.0, -0.04)
+    return Observation(t_s=t, frame=RobotFrame((0, 0, 0), (0, 0, 0, 1)), com=(0, 0, 0.05),
+                       p1=(-0.2, 0.15, 0), p2=(p2[0], p2[1], 0) if p2 else None,
+                       p3=(-0.2, -0.15, 0), p1_robot=(-0.2, 0.15), p2_robot=p2,
+                       p3_robot=(-0.2, -0.15), p_robot=(0, 0), s_rad=s, theta_rad=(),
+                       in_d2=False, in_d1=False, tilt_rad=0.1, sphere_robot=centre,
+                       sphere_contact=contact)
+
+
+def speeds(cmd):
+    return (round(cmd.c_left_rad_s, 9), round(cmd.c_right_rad_s, 9))
+
+
+def test_defaults_drive_as_edge_steer():
+    fam, ref = ClimbFamily(CFG), EdgeSteer(CFG)
+    seq = ([obs(t=0.05 * i, p2=(0.15 - 0.002 * i, -0.01 - 0.002 * i)) for i in range(40)]
+           + [obs(t=2.0 + 0.05 * i, p2=None, contact=i % 3 != 0, centre=(0.05, 0.04, -0.04))
+              for i in range(20)]
+           + [obs(t=3.0 + 0.05 * i, p2=(0.0, 0.05)) for i in range(80)])
+    for o in seq:
+        assert speeds(fam.step(o)) == speeds(ref.step(o)), o.t_s
+
+
+def test_robust_is_a_builtin_member_of_the_family_with_the_defaults():
+    assert BUILTIN["robust"] == "climb.family:Robust"
+    assert load_strategy("robust").cls is Robust
+    assert Robust(CFG).p == FamilyParams()
+    assert "placeholder" in Robust.__doc__.lower()
+    assert load_strategy("family").cls is ClimbFamily
+
+
+def test_the_constructor_takes_and_checks_the_parameters():
+    assert ClimbFamily(CFG, steer_inner=-1.0).p.steer_inner == -1.0
+    with pytest.raises(StrategyError, match="steer_inner = 2.0: outside"):
+        ClimbFamily(CFG, steer_inner=2.0)
+    with pytest.raises(StrategyError, match="unknown parameter.*steer_iner"):
+        ClimbFamily(CFG, steer_iner=0.0)
+    with pytest.raises(StrategyError, match="recoveries = 1.5: must be int"):
+        ClimbFamily(CFG, recoveries=1.5)
+
+
+def test_the_paper_motions_are_members():
+    # Motion 1 (pivot: c_l = -v, c_r = 0) while the sphere is right of centre, Motion 2
+    # (c_r = v, c_l = 0) once it is at the right edge, Motion 3 when S < 0.
+    fam = ClimbFamily(CFG, steer_outer=0.0, steer_inner=-1.0, edge_outer=1.0, edge_inner=0.0,
+                      steer_band_m=0.08, use_force_angle=True, s_over_rad=0.0, m3_hold_s=0.5)
+    c = fam.step(obs(t=0.0, p2=(0.1, -0.02)))
+    assert (c.motion, speeds(c)) == (1, (-V, 0.0))
+    c = fam.step(obs(t=0.1, p2=(0.1, -0.09)))
+    assert (c.motion, speeds(c)) == (2, (0.0, V))
+    c = fam.step(obs(t=0.2, p2=(0.1, -0.02), s=-0.05))
+    assert (c.motion, speeds(c)) == (3, (V, V))
+    assert fam.step(obs(t=0.6, p2=(0.1, -0.02))).motion == 3      # held m3_hold_s
+    assert fam.step(obs(t=0.8, p2=(0.1, -0.02))).motion == 1      # hold over
+
+
+def test_the_time_budget_ends_everything_but_driving_forward():
+    fam = ClimbFamily(CFG, give_up_s=2.0, steer_max_s=10.0)
+    assert fam.step(obs(t=1.9)).motion == 1
+    c = fam.step(obs(t=2.0))
+    assert (c.motion, speeds(c)) == (3, (V, V)) and "give_up_s" in c.reason
+
+
+def carried_run(fam, t_end=6.0, dt=0.1, p2=(0.05, -0.01)):
+    """A robot carried by a sphere that stays put under it near the centre line."""
+    out, t = [], 0.0
+    while t < t_end:
+        c = fam.step(obs(t=round(t, 6), p2=p2))
+        out.append((round(t, 6), c.motion, speeds(c)))
+        t += dt
+    return out
+
+
+def test_a_carried_robot_rocks_backs_off_turns_and_reapproaches():
+    fam = ClimbFamily(CFG, recoveries=1, stuck_s=1.0, stuck_dx_m=0.02, recover_after_s=0.5,
+                      carried_band_m=0.06, rock_cycles=1, rock_period_s=0.4, rock_speed=0.5,
+                      backoff_s=0.5, backoff_speed=1.0, turn_s=0.3, turn_speed=1.0,
+                      turn_outward=True, approach_s=0.5, approach_inner=0.2, steer_max_s=0.0)
+    run = carried_run(fam)
+    motions = [m for _, m, _ in run]
+    first = motions.index(4)
+    assert run[first][0] == pytest.approx(1.5)     # carried after 0.5 s + 1.0 s of no progress
+    assert motions[first:first + 13] == [4] * 4 + [5] * 5 + [6] * 3 + [7]
+    by_motion = {m: s for _, m, s in run[first:]}
+    assert run[first][2] == (0.5 * V, 0.5 * V) and run[first + 2][2] == (-0.5 * V, -0.5 * V)
+    assert by_motion[5] == (-V, -V)
+    # the sphere is on the right (y < 0): outward is a turn to the left (CCW: c_r > c_l)
+    assert by_motion[6] == (-V, V)
+    assert by_motion[7] == (round(0.2 * V, 9), V)          # outer (right) track at v, inner 0.2 v
+    assert motions.count(5) == 5 and 4 not in motions[first + 13:]   # one recovery only
+
+
+def test_turn_inward_and_the_left_side_mirror():
+    fam = ClimbFamily(CFG, recoveries=1, stuck_s=0.5, recover_after_s=0.0, rock_cycles=0,
+                      backoff_s=0.0, turn_s=0.3, turn_outward=False, approach_s=0.0)
+    run = carried_run(fam, t_end=2.0, p2=(0.05, 0.01))   # sphere left of centre
+    assert {s for _, m, s in run if m == 6} == {(-V, V)}  # inward for the left: turn left
+    assert 5 not in {m for _, m, _ in run} and 7 not in {m for _, m, _ in run}
+
+
+def test_no_recovery_while_the_sphere_moves_rearward_or_is_off_centre():
+    fam = ClimbFamily(CFG, recoveries=3, stuck_s=0.5, recover_after_s=0.0)
+    moving = [fam.step(obs(t=0.1 * i, p2=(0.2 - 0.01 * i, -0.01))).motion for i in range(30)]
+    assert not set(moving) & {4, 5, 6, 7}
+    fam = ClimbFamily(CFG, recoveries=3, stuck_s=0.5, recover_after_s=0.0, carried_band_m=0.05)
+    off = [fam.step(obs(t=0.1 * i, p2=(0.05, -0.07))).motion for i in range(30)]
+    assert not set(off) & {4, 5, 6, 7}
+
+
+def test_without_the_sphere_centre_it_reads_contacts_only():
+    with_c = ClimbFamily(CFG)
+    without = ClimbFamily(CFG, use_sphere_centre=False)
+    o = obs(t=0.0, p2=None, contact=True, centre=(0.1, -0.03, -0.04))
+    assert with_c.step(o).motion == 1                 # steers on the centre
+    c = without.step(o)
+    assert (c.motion, speeds(c)) == (0, (V, V)) and "no P2" in c.reason
+    assert "sphere_robot" not in fields_used(without.p)
+    assert fields_used(FamilyParams(use_force_angle=True))[-2:] == ["sphere_robot", "s_rad"]
