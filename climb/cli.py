@@ -2,7 +2,7 @@
 
 Each package contributes its subcommands through an ``add_parser(subparsers)`` function
 that sets ``func`` on its parser, registered in the entry point group ``climb.commands``
-(pyproject.toml: record, analyze, replay, sweep, doctor, ros2), so this ground-floor module
+(pyproject.toml: record, analyze, replay, sweep, tune, doctor, ros2), so this ground-floor module
 names no package above it; `main` dispatches, turns every `ClimbError` into one line on
 stderr, ``climb COMMAND: error: ...`` (exit 2), Ctrl-C into exit 130 and SIGTERM (handled
 as Ctrl-C is) into exit 143, never a traceback for an expected mistake (the exit-status
@@ -22,7 +22,7 @@ from climb.errors import ClimbError
 #: The entry point group of the subcommands (name -> ``module:add_parser``).
 COMMAND_GROUP = "climb.commands"
 #: The order `climb --help` lists them in (others follow, sorted).
-COMMAND_ORDER = ("record", "analyze", "replay", "sweep", "doctor", "ros2", "config")
+COMMAND_ORDER = ("record", "analyze", "replay", "sweep", "tune", "doctor", "ros2", "config")
 
 
 def clean(text: str) -> str:
@@ -75,6 +75,7 @@ OUTPUTS: dict[str, dict[str, str]] = {
     "record": {"out": "folder", "view_save": "file"},
     "paper": {"out": "folder"},
     "sweep": {"out": "folder"},
+    "tune": {"out": "folder"},
     "analyze": {"out": "folder"},
     "replay": {"save": "file"},
     "doctor": {"out": "any"},
@@ -94,7 +95,7 @@ def _paths_in(args: argparse.Namespace):
 
 #: Path arguments given as options (the rest are positional), and those held as strings.
 _OPTION_ATTRS = {"out", "view_save", "save", "config"}
-_PATH_ATTRS = {"paths", "out", "mcap", "experiment"}
+_PATH_ATTRS = {"paths", "out", "mcap", "experiment", "tuning"}
 
 
 def check_paths(args: argparse.Namespace) -> None:

@@ -18,7 +18,7 @@ import time
 from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TextIO
+from typing import Callable, TextIO
 
 from climb.config import TrialConfig
 from climb.sweep.backends import Backend, Job
@@ -108,23 +108,28 @@ def plan(configs: tuple[TrialConfig, ...] | list[TrialConfig], runs_dir: Path
 def run_sweep(experiment: Experiment, runs_dir: Path, backend: Backend, *,
               trial_fn: str = DEFAULT_TRIAL_FN, progress_stream: TextIO | None = None,
               tty: bool | None = None, keep_stale: bool = False,
-              folder_locked: bool = False) -> SweepOutcome:
+              folder_locked: bool = False,
+              on_result: Callable[[TrialResult], None] | None = None) -> SweepOutcome:
     """Record every trial of `experiment` not already in `runs_dir` (see module doc).
 
     One sweep per folder: a second one refuses in one line (`climb.locks.FolderLock`).
     A finished trial made by another strategy source or model code is stale: re-recorded
     (its old file kept as ``NAME.mcap.stale``), or kept as done with `keep_stale`.
     `folder_locked`: the caller holds that lock already (`climb sweep` holds it over the
-    manifest and the analysis too)."""
+    manifest and the analysis too). `on_result`: called with each trial's result as it
+    finishes (`climb tune`'s progress line)."""
     from climb.locks import FolderLock
 
     if folder_locked:
-        return _run_sweep(experiment, runs_dir, backend, trial_fn, progress_stream, tty, keep_stale)
+        return _run_sweep(experiment, runs_dir, backend, trial_fn, progress_stream, tty,
+                          keep_stale, on_result)
     with FolderLock(runs_dir):
-        return _run_sweep(experiment, runs_dir, backend, trial_fn, progress_stream, tty, keep_stale)
+        return _run_sweep(experiment, runs_dir, backend, trial_fn, progress_stream, tty,
+                          keep_stale, on_result)
 
 
-def _run_sweep(experiment, runs_dir, backend, trial_fn, progress_stream, tty, keep_stale):
+def _run_sweep(experiment, runs_dir, backend, trial_fn, progress_stream, tty, keep_stale,
+               on_result=None):
     t0 = time.monotonic()
     p = plan_states(experiment.configs, runs_dir)
     done, partial = list(p.done), p.partial
@@ -160,6 +165,8 @@ def _run_sweep(experiment, runs_dir, backend, trial_fn, progress_stream, tty, ke
         for result in backend.run(jobs, runs_dir, trial_fn):
             outcome.results.append(result)
             progress.update(result)
+            if on_result is not None:
+                on_result(result)
     except KeyboardInterrupt as exc:  # Ctrl-C, or SIGTERM (climb/cli.py: Terminated)
         backend.stop()
         outcome.interrupted = True

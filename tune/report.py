@@ -1,0 +1,219 @@
+"""The study's report: ``OUT/report.md`` and ``OUT/figures/`` (history, importances).
+
+Written from the study (``OUT/study.db``) and the candidates' ``result.json`` (analyze/'s
+outcome and failure mode of each trial), so it can be rewritten at any time from what is
+on disk: the best parameters beside their ranges, which `Observation` fields the winner
+reads, the optimisation history and the parameter importances (optuna.importance,
+fANOVA) as figures, and the best candidate's failure modes per engine.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import sys
+from collections import Counter
+from pathlib import Path
+from typing import Any
+
+from climb.analyze.stats import wilson_interval
+from climb.tune.spec import TuningSpec
+from climb.tune.study import STUDY_DB, candidate_dir
+
+REPORT = "report.md"
+
+
+def _fmt(v: Any) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, float):
+        return f"{v:.4g}"
+    return str(v)
+
+
+def _range(p) -> str:
+    if p.kind == "choice":
+        return "choice " + ", ".join(_fmt(v) for v in p.values)
+    return f"{p.kind} [{_fmt(p.values[0])}, {_fmt(p.values[1])}]"
+
+
+def history_figure(trials: list[Any]) -> bytes:
+    """Each candidate's value (pruned ones at their last intermediate climb rate) and the
+    best so far, against the candidate number."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from optuna.trial import TrialState
+
+    fig, ax = plt.subplots(figsize=(7, 3.6))
+    done = [(t.number, t.value) for t in trials if t.state == TrialState.COMPLETE]
+    pruned = [(t.number, t.intermediate_values[max(t.intermediate_values)])
+              for t in trials if t.state == TrialState.PRUNED and t.intermediate_values]
+    if done:
+        ax.plot(*zip(*done), "o", color="#0072B2", label="evaluated on every world (value)")
+        best, line = -1.0, []
+        for n, v in sorted(done):
+            best = max(best, v)
+            line.append((n, best))
+        ax.step(*zip(*line), where="post", color="#D55E00", label="best so far")
+    if pruned:
+        ax.plot(*zip(*pruned), "x", color="#7F7F7F", label="pruned (climb rate when pruned)")
+    ax.set_xlabel("candidate (optuna trial number)")
+    ax.set_ylabel("climb rate (+ tie break)")
+    ax.set_ylim(-0.02, 1.05)
+    ax.grid(alpha=0.3)
+    ax.legend(loc="lower right", fontsize=8)
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=90, bbox_inches="tight")
+    plt.close(fig)
+    return buf.getvalue()
+
+
+def importances(study) -> tuple[dict[str, float] | None, str]:
+    """optuna's parameter importances (fANOVA, seeded) over the complete candidates, or
+    None and why not."""
+    import optuna
+    from optuna.trial import TrialState
+
+    complete = [t for t in study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))]
+    if len(complete) < 2:
+        return None, f"{len(complete)} candidate(s) evaluated on every world: importances need at least 2"
+    if len({t.value for t in complete}) < 2:
+        return None, "every complete candidate has the same value: nothing to attribute"
+    try:
+        ev = optuna.importance.FanovaImportanceEvaluator(seed=0)
+        return optuna.importance.get_param_importances(study, evaluator=ev), ""
+    except Exception as exc:  # too few distinct parameter values, ...
+        return None, f"optuna.importance could not compute them ({type(exc).__name__}: {exc})"
+
+
+def importance_figure(imp: dict[str, float]) -> bytes:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    names = list(imp)[::-1]
+    fig, ax = plt.subplots(figsize=(6, 0.35 * len(names) + 1.2))
+    ax.barh(names, [imp[n] for n in names], color="#009E73")
+    ax.set_xlabel("importance (fANOVA, share of the value's variance)")
+    ax.grid(alpha=0.3, axis="x")
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=90, bbox_inches="tight")
+    plt.close(fig)
+    return buf.getvalue()
+
+
+def failure_table(rows: list[dict[str, Any]]) -> list[str]:
+    """Markdown: per engine, climbed k/n and the failures by analyze's outcome / failure mode."""
+    by_engine: dict[str, list[dict[str, Any]]] = {}
+    for r in rows:
+        by_engine.setdefault(str(r.get("physics.engine") or "?"), []).append(r)
+    lines = ["| engine | climbed | failures (outcome / failure mode: trials) |", "|---|---|---|"]
+    for eng in sorted(by_engine):
+        rs = by_engine[eng]
+        k = sum(1 for r in rs if r.get("outcome") == "climbed")
+        lo, hi = wilson_interval(k, len(rs))
+        modes = Counter((r.get("failure_mode") or r.get("outcome") or f"no outcome ({r.get('status')})")
+                        for r in rs if r.get("outcome") != "climbed")
+        lines.append(f"| {eng} | {k}/{len(rs)} ({100 * k / len(rs):.0f} %, CI {100 * lo:.0f}–"
+                     f"{100 * hi:.0f} %) | "
+                     + (", ".join(f"{m} {n}" for m, n in modes.most_common()) or "none") + " |")
+    return lines
+
+
+def write_report(spec: TuningSpec, out: Path, study) -> Path:
+    """Write ``OUT/report.md`` and its figures; returns the report's path."""
+    from optuna.trial import TrialState
+
+    figures = out / "figures"
+    figures.mkdir(parents=True, exist_ok=True)
+    trials = study.get_trials(deepcopy=False)
+    states = Counter(t.state.name.lower() for t in trials)
+    md = [f"# climb tune: {spec.name}", "",
+          f"Tuning file `{spec.source}`, family `{spec.family}`; study `{out / STUDY_DB}` "
+          f"(optuna, {spec.sampler} sampler, {spec.pruner} pruner; open it with "
+          f"`optuna-dashboard sqlite:///{out / STUDY_DB}`).", "",
+          f"Each candidate: {spec.samples} worlds x {spec.trials_per_world} trials "
+          f"(engines and other [grid] fields), {spec.duration_s:g} s each, in stages of "
+          f"{', '.join(map(str, spec.stages))} worlds; objective: {spec.metric} "
+          f"(ties broken by {spec.tie_break.replace('_', ' ')}: value = k/n + (1 - mean time to "
+          f"climb / duration) / 2n).", "",
+          f"Candidates: {len(trials)} ("
+          + ", ".join(f"{n} {s}" for s, n in sorted(states.items())) + ").", ""]
+    try:
+        best = study.best_trial
+    except ValueError:
+        best = None
+    if best is None:
+        md += ["No candidate has been evaluated on every world yet.", ""]
+    else:
+        k, n = best.user_attrs.get("climbed", 0), best.user_attrs.get("n", 0)
+        lo, hi = wilson_interval(int(k), int(n)) if n else (0.0, 0.0)
+        t = best.user_attrs.get("mean_t_climb_s")
+        folder = candidate_dir(out, best.number)
+        md += ["## The best candidate", "",
+               f"Candidate #{best.number} (`{folder}/strategy.py`): climbed {k}/{n} "
+               f"({100 * k / max(n, 1):.1f} %, 95 % Wilson CI {100 * lo:.1f}–{100 * hi:.1f} %)"
+               + (f", mean time to climb {t:.2f} s" if t is not None else "")
+               + f"; value {best.value:.4f}.", ""]
+        result = _read_result(folder)
+        params = (result or {}).get("params") or {**spec.defaults(), **best.params}
+        tuned = {p.name: p for p in spec.params}
+        md += ["| parameter | value | range in the tuning file | family default |",
+               "|---|---|---|---|"]
+        defaults = spec.defaults()
+        for name, v in params.items():
+            rng = _range(tuned[name]) if name in tuned else ("fixed" if name in spec.fixed else "default")
+            md.append(f"| {name} | {_fmt(v)} | {rng} | {_fmt(defaults.get(name))} |")
+        md.append("")
+        used = _fields_used(spec, params)
+        if used:
+            md += [f"Observation fields it reads: {', '.join(f'`{f}`' for f in used)}"
+                   + (" (it uses the sphere's centre: measure the variant with "
+                      "use_sphere_centre = false too)" if "sphere_robot" in used else
+                      " (not the sphere's centre)") + ".", ""]
+        if result and result.get("trials"):
+            md += ["### Its failure modes (climb analyze's outcome and failure_mode)", "",
+                   *failure_table(result["trials"]), "",
+                   f"Its recordings: `{folder}/runs/`; the full report: `climb analyze "
+                   f"{folder}/runs --out {folder}/report`; one trial: `climb replay "
+                   f"{folder}/runs/FILE.mcap`.", ""]
+    md += ["## Optimisation history", "", "![history](figures/history.png)", ""]
+    (figures / "history.png").write_bytes(history_figure(trials))
+    imp, why = importances(study)
+    md += ["## Parameter importances", ""]
+    if imp is None:
+        md += [f"Not computed: {why}.", ""]
+    else:
+        (figures / "importances.png").write_bytes(importance_figure(imp))
+        md += ["![importances](figures/importances.png)", "", "| parameter | importance |",
+               "|---|---|", *(f"| {k} | {v:.3f} |" for k, v in imp.items()), ""]
+    top = sorted((t for t in trials if t.state == TrialState.COMPLETE),
+                 key=lambda t: -(t.value or 0))[:10]
+    if top:
+        md += ["## The ten best candidates", "", "| # | climbed | value |", "|---|---|---|",
+               *(f"| {t.number} | {t.user_attrs.get('climbed')}/{t.user_attrs.get('n')} | "
+                 f"{t.value:.4f} |" for t in top), ""]
+    path = out / REPORT
+    path.write_text("\n".join(md))
+    return path
+
+
+def _read_result(folder: Path) -> dict[str, Any] | None:
+    try:
+        return json.loads((folder / "result.json").read_text())
+    except (OSError, ValueError):
+        return None
+
+
+def _fields_used(spec: TuningSpec, params: dict[str, Any]) -> list[str]:
+    module = sys.modules.get(spec.family_cls.__module__)
+    fn = getattr(module, "fields_used", None)
+    if fn is None:
+        return []
+    try:
+        return list(fn(spec.family_cls.Params(**params)))
+    except Exception:
+        return []
