@@ -16,7 +16,6 @@ Output folder layout (``--out DIR``, default ``data/tune/NAME``)::
 from __future__ import annotations
 
 import argparse
-import json
 import time
 from pathlib import Path
 
@@ -95,12 +94,6 @@ def cmd_tune(args: argparse.Namespace) -> int:
 
     backend = make_backend(args)
     try:
-        out.mkdir(parents=True, exist_ok=True)
-        (out / "tune.json").write_text(json.dumps(
-            {"name": spec.name, "source": spec.source, "family": spec.family,
-             "fingerprint": spec.fingerprint(), "stages": list(spec.stages),
-             "samples": spec.samples, "trials_per_world": spec.trials_per_world,
-             "backend": backend.description}, indent=1))
         outcome = run_study(spec, out, backend, budget=args.trials, resume=args.resume)
     except SweepError as exc:
         raise TuneError(str(exc)) from None

@@ -163,9 +163,11 @@ def write_report(spec: TuningSpec, out: Path, study) -> Path:
         tuned = {p.name: p for p in spec.params}
         md += ["| parameter | value | range in the tuning file | family default |",
                "|---|---|---|---|"]
-        defaults = spec.defaults()
+        base = spec.family_cls.PARAMS
+        defaults = {k: getattr(base, k, None) for k in params}
         for name, v in params.items():
-            rng = _range(tuned[name]) if name in tuned else ("fixed" if name in spec.fixed else "default")
+            rng = (_range(tuned[name]) if name in tuned else
+                   "fixed" if name in spec.fixed else "not tuned (the default)")
             md.append(f"| {name} | {_fmt(v)} | {rng} | {_fmt(defaults.get(name))} |")
         md.append("")
         used = _fields_used(spec, params)

@@ -205,7 +205,7 @@ def make_sampler(spec: TuningSpec, offset: int = 0):
     optuna = _quiet_optuna()
     seed = spec.seed + offset
     tpe = optuna.samplers.TPESampler(seed=seed, n_startup_trials=spec.startup_trials,
-                                     multivariate=True, warn_independent_sampling=False)
+                                     multivariate=True)
     if spec.sampler == "cmaes":
         return optuna.samplers.CmaEsSampler(seed=seed, n_startup_trials=spec.startup_trials,
                                             independent_sampler=tpe,
@@ -308,6 +308,15 @@ def open_study(spec: TuningSpec, out: Path, resume: bool, budget: int | None):
     if first is not None:
         study.enqueue_trial(first, user_attrs={"note": "the family's defaults"})
     return study
+
+
+def write_manifest(spec: TuningSpec, out: Path, backend_desc: str) -> None:
+    """``OUT/tune.json``: what the study runs (for a reader; the study itself is study.db)."""
+    (out / "tune.json").write_text(json.dumps(
+        {"name": spec.name, "source": spec.source, "family": spec.family,
+         "fingerprint": spec.fingerprint(), "stages": list(spec.stages),
+         "samples": spec.samples, "trials_per_world": spec.trials_per_world,
+         "backend": backend_desc, "dashboard": f"optuna-dashboard {storage_url(out)}"}, indent=1))
 
 
 class CandidateFailed(Exception):
@@ -421,6 +430,7 @@ def _run_study(spec, out, backend, budget, resume, progress_stream, tty) -> Stud
 
     t0 = time.monotonic()
     study = open_study(spec, out, resume, budget)
+    write_manifest(spec, out, backend.description)
     total = int(study.user_attrs.get("budget", spec.trials))
     finished, complete, pruned, failed = _counts(study)
     state = TuneState(budget=total, finished=finished, at_start=finished, complete=complete,
