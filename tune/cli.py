@@ -37,8 +37,7 @@ def add_parser(subparsers) -> None:
         epilog=examples(
             "climb tune data/experiments/tune.toml --trials 200 --workers 2",
             "climb tune data/experiments/tune.toml --resume              # continue the study",
-            "climb tune data/experiments/tune.toml --resume --trials 300  # raise the budget",
-            "climb tune data/experiments/tune.toml --ray auto             # on a Ray cluster",
+            "climb tune data/experiments/tune.toml --resume --trials 300 --ray auto  # more, on Ray",
             "climb tune data/experiments/tune.toml --dry-run              # check the file only"))
     p.add_argument("tuning", type=Path, help="tuning file (TOML; docs/tuning.md, 'The tuning file')")
     p.add_argument("--out", type=Path, default=None,

@@ -50,7 +50,7 @@ class TuningSpec:
     description: str
     family: str
     """The family's strategy reference as loaded (``module:Class`` or ``/abs/file.py:Class``)."""
-    family_cls: type
+    family_cls: Any
     family_code_sha256: str
     """SHA-256 of the family's module code without docstrings (`climb.record.provenance`)."""
     params: tuple[ParamSpec, ...]
@@ -116,7 +116,7 @@ def _check_keys(table: Any, allowed: tuple[str, ...], where: str) -> dict[str, A
     return table
 
 
-def _load_family(name: Any, source: str) -> tuple[str, type, str]:
+def _load_family(name: Any, source: str) -> tuple[str, Any, str]:
     from climb.strategy import load_strategy, resolve_reference
 
     if not isinstance(name, str) or not name.strip():

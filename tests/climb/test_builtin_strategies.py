@@ -73,11 +73,14 @@ def test_fa_is_stateless_as_written():
 
 
 def test_the_builtins_register_themselves_and_the_config_lists_them():
-    classes = {"baseline": Baseline, "fa": PaperFA, "fa_dwell": DwellFA, "edge_steer": EdgeSteer}
+    from climb.family import Robust
+
+    classes = {"baseline": Baseline, "fa": PaperFA, "fa_dwell": DwellFA, "edge_steer": EdgeSteer,
+               "robust": Robust}
     assert STRATEGIES == tuple(BUILTIN) == tuple(classes)
     for name, cls in classes.items():
         assert load_strategy(name).cls is cls
-        assert BUILTIN[name] == f"climb.builtin_strategies:{cls.__name__}"
+        assert BUILTIN[name] == f"{cls.__module__}:{cls.__name__}"
 
 
 

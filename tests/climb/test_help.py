@@ -17,7 +17,7 @@ from climb.config import field_paths
 from climb.config.catalog import closest, field_infos, unit_of
 
 ROOT = Path(__file__).resolve().parents[2]
-COMMANDS = ("record", "analyze", "replay", "sweep", "paper", "doctor", "export", "config")
+COMMANDS = ("record", "analyze", "replay", "sweep", "paper", "tune", "doctor", "export", "config")
 
 
 def _one_error_line(capsys, command: str) -> str:
