@@ -40,7 +40,7 @@ from climb.strategy import BUILTIN, GROUND_POINTS, check_name, strategy_label
 
 #: The built-in strategies' names, as they registered themselves (climb/builtin_strategies.py:
 #: `fa` is the paper's Fig. 7 exactly as written, `baseline` drives both tracks forward,
-#: `fa_dwell` and `edge_steer` are ours). ``control.strategy`` also accepts a name
+#: `fa_dwell`, `edge_steer` and `robust` (climb/family.py, found by climb tune) are ours). ``control.strategy`` also accepts a name
 #: registered by a package (entry point group ``climb.strategies``) and a reference
 #: ``FILE.py:Class`` or ``package.module:Class`` (see climb/strategy.py).
 STRATEGIES = tuple(BUILTIN)
