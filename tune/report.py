@@ -18,7 +18,7 @@ from typing import Any
 
 from climb.analyze.stats import wilson_interval
 from climb.tune.spec import TuningSpec
-from climb.tune.study import STUDY_DB, candidate_dir
+from climb.tune.study import STUDY_DB, candidate_dir, trial_score
 
 REPORT = "report.md"
 
@@ -149,9 +149,10 @@ def write_report(spec: TuningSpec, out: Path, study) -> Path:
     if best is None:
         md += ["No candidate has been evaluated on every world yet.", ""]
     else:
-        k, n = best.user_attrs.get("climbed", 0), best.user_attrs.get("n", 0)
+        sc = trial_score(best)
+        k, n = sc.climbed, sc.n
         lo, hi = wilson_interval(int(k), int(n)) if n else (0.0, 0.0)
-        t = best.user_attrs.get("mean_t_climb_s")
+        t = sc.mean_t_climb_s
         folder = candidate_dir(out, best.number)
         md += ["## The best candidate", "",
                f"Candidate #{best.number} (`{folder}/strategy.py`): climbed {k}/{n} "
@@ -196,7 +197,7 @@ def write_report(spec: TuningSpec, out: Path, study) -> Path:
                  key=lambda t: -(t.value or 0))[:10]
     if top:
         md += ["## The ten best candidates", "", "| # | climbed | value |", "|---|---|---|",
-               *(f"| {t.number} | {t.user_attrs.get('climbed')}/{t.user_attrs.get('n')} | "
+               *(f"| {t.number} | {trial_score(t).climbed}/{trial_score(t).n} | "
                  f"{t.value:.4f} |" for t in top), ""]
     path = out / REPORT
     path.write_text("\n".join(md))

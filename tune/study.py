@@ -32,7 +32,7 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from climb.errors import TuneError
-from climb.sweep.jobs import TrialResult
+from climb.sweep.jobs import DEFAULT_TRIAL_FN, TrialResult
 from climb.sweep.progress import format_duration
 from climb.tune.spec import TuningSpec
 
@@ -70,6 +70,12 @@ class Score:
     def text(self) -> str:
         t = f", mean time to climb {self.mean_t_climb_s:.2f} s" if self.mean_t_climb_s is not None else ""
         return f"climbed {self.climbed}/{self.n} ({100 * self.rate:.1f} %){t}"
+
+
+def trial_score(frozen) -> Score:
+    """The `Score` a study trial carries (its ``score`` user attribute)."""
+    d = frozen.user_attrs.get("score") or {}
+    return Score(int(d.get("climbed", 0)), int(d.get("n", 0)), d.get("mean_t_climb_s"))
 
 
 def score_rows(rows: list[dict[str, Any]]) -> Score:
@@ -346,12 +352,13 @@ def _best_text(study) -> str:
         b = study.best_trial
     except ValueError:
         return "-"
-    k, n = b.user_attrs.get("climbed"), b.user_attrs.get("n")
-    return (f"#{b.number} climbed {k}/{n} ({100 * k / n:.1f} %)" if n else f"#{b.number} {b.value:.4f}")
+    sc = trial_score(b)
+    return (f"#{b.number} climbed {sc.climbed}/{sc.n} ({100 * sc.rate:.1f} %)" if sc.n
+            else f"#{b.number} {b.value:.4f}")
 
 
 def evaluate(trial, spec: TuningSpec, out: Path, backend, progress: TuneProgress,
-             reported: dict[int, float]) -> float:
+             reported: dict[int, float], trial_fn: str = DEFAULT_TRIAL_FN) -> float:
     """Run one candidate stage by stage (module docstring); returns its value, raises
     ``optuna.TrialPruned`` or `CandidateFailed`."""
     import optuna
@@ -374,8 +381,8 @@ def evaluate(trial, spec: TuningSpec, out: Path, backend, progress: TuneProgress
         progress.draw()
         sub = dataclasses.replace(experiment, configs=configs,
                                   worlds={c.trial_id: experiment.worlds[c.trial_id] for c in configs})
-        outcome = run_sweep(sub, runs, backend, progress_stream=io.StringIO(), tty=False,
-                            on_result=progress.trial_done)
+        outcome = run_sweep(sub, runs, backend, trial_fn=trial_fn, progress_stream=io.StringIO(),
+                            tty=False, on_result=progress.trial_done)
         if outcome.failed:
             r = outcome.failed[0]
             raise CandidateFailed(f"{len(outcome.failed)} trial(s) failed, e.g. "
@@ -387,10 +394,8 @@ def evaluate(trial, spec: TuningSpec, out: Path, backend, progress: TuneProgress
             rows.append(r)
         score = score_rows(rows)
         _write_result(out, number, params, rows, score, spec, state="running" if i + 1 < len(spec.stages) else "complete")
-        trial.set_user_attr("climbed", score.climbed)
-        trial.set_user_attr("n", score.n)
-        trial.set_user_attr("mean_t_climb_s", score.mean_t_climb_s)
-        trial.set_user_attr("worlds", hi)
+        trial.set_user_attr("score", {"climbed": score.climbed, "n": score.n, "worlds": hi,
+                                      "mean_t_climb_s": score.mean_t_climb_s})
         if hi not in reported:
             trial.report(score.rate, step=hi)
             reported[hi] = score.rate
@@ -414,17 +419,18 @@ def _write_result(out: Path, number: int, params: dict[str, Any], rows: list[dic
 
 def run_study(spec: TuningSpec, out: Path, backend, *, budget: int | None = None,
               resume: bool = False, progress_stream: TextIO | None = None,
-              tty: bool | None = None) -> StudyOutcome:
+              tty: bool | None = None, trial_fn: str = DEFAULT_TRIAL_FN) -> StudyOutcome:
     """Run the study in `out` until `budget` candidates (complete, pruned or failed) are
     in it (module docstring). Ctrl-C stops the running candidate (it is continued on
-    --resume) and re-raises `KeyboardInterrupt`."""
+    --resume) and re-raises `KeyboardInterrupt`. `trial_fn`: the sweep's trial function
+    (tests pass a stand-in)."""
     from climb.locks import FolderLock
 
     with FolderLock(out, what="climb tune"):
-        return _run_study(spec, out, backend, budget, resume, progress_stream, tty)
+        return _run_study(spec, out, backend, budget, resume, progress_stream, tty, trial_fn)
 
 
-def _run_study(spec, out, backend, budget, resume, progress_stream, tty) -> StudyOutcome:
+def _run_study(spec, out, backend, budget, resume, progress_stream, tty, trial_fn) -> StudyOutcome:
     optuna = _quiet_optuna()
     from optuna.trial import TrialState
 
@@ -457,7 +463,7 @@ def _run_study(spec, out, backend, budget, resume, progress_stream, tty) -> Stud
             else:
                 trial, reported = study.ask(), {}
             try:
-                value = evaluate(trial, spec, out, backend, progress, reported)
+                value = evaluate(trial, spec, out, backend, progress, reported, trial_fn)
             except optuna.TrialPruned:
                 study.tell(trial, state=TrialState.PRUNED)
                 state.pruned += 1
@@ -471,8 +477,7 @@ def _run_study(spec, out, backend, budget, resume, progress_stream, tty) -> Stud
             else:
                 study.tell(trial, value)
                 state.complete += 1
-                ft = study.trials[trial.number]
-                sc = Score(ft.user_attrs["climbed"], ft.user_attrs["n"], ft.user_attrs.get("mean_t_climb_s"))
+                sc = trial_score(study.trials[trial.number])
                 what = f"#{trial.number} complete: {sc.text()}, value {value:.4f}"
             result.new += 1
             state.finished += 1

@@ -1,0 +1,80 @@
+"""The study loop without physics (tests/tune/tune_fakes.py writes synthetic recordings
+whose outcome is a known function of the parameters): values are the climb rates analyze
+finds, the pruner stops candidates that are worse after the first stage, CMA-ES runs,
+a failing candidate is recorded as failed, and the report is written."""
+
+from __future__ import annotations
+
+import io
+
+import pytest
+
+from climb.sweep.backends import LocalBackend
+from climb.tune.spec import tuning_from_dict
+from climb.tune.study import run_study
+from tests.tune.tune_fakes import fake_climbs
+
+FAKE = "tests.tune.tune_fakes:fake_tune_trial"
+Y0 = [-0.08, -0.04, 0.0, 0.04, 0.08, 0.02]
+
+
+def doc(**study):
+    return {"name": "fake", "family": "family",
+            "study": {"trials": 6, "startup_trials": 2, **study},
+            "pruning": {"stages": [2, 4], "startup_trials": 2},
+            "params": {"steer_inner": {"uniform": [-0.8, 1.0]}},
+            "base": {"duration_s": 7.5, "control": {"rate_hz": 10.0}},
+            "random": {"samples": 6, "seed": 3, "start.y0_m": {"choice": Y0}}}
+
+
+class InProcess(LocalBackend):
+    """The pool's interface, but each trial in this process (fast, and the fake imports)."""
+
+    def run(self, jobs, out_dir, trial_fn):
+        from climb.sweep.jobs import run_job
+
+        for j in jobs:
+            yield run_job(j.cfg_json, str(out_dir), trial_fn)
+
+
+@pytest.mark.slow  # 10-13 s each on the shared machine (SQLite commits, analyze)
+@pytest.mark.parametrize("sampler", ["tpe", "cmaes"])
+def test_values_are_climb_rates_and_bad_candidates_are_pruned(tmp_path, sampler):
+    from optuna.trial import TrialState
+
+    from climb.tune.report import write_report
+
+    spec = tuning_from_dict(doc(sampler=sampler), str(tmp_path / "fake.toml"))
+    exp = spec.experiment(spec.family)
+    y0 = [c.start.y0_m for c in sorted(exp.configs, key=lambda c: exp.worlds[c.trial_id])]
+    res = run_study(spec, tmp_path / "out", InProcess(1), progress_stream=io.StringIO(),
+                    tty=False, trial_fn=FAKE)
+    trials = res.study.trials
+    assert len(trials) == 6 and res.new == 6
+    assert trials[0].params == {"steer_inner": 0.5}                # the family's defaults first
+    for t in trials:
+        inner = t.params["steer_inner"]
+        if t.state == TrialState.COMPLETE:
+            k = sum(fake_climbs(inner, y) for y in y0)
+            assert (t.user_attrs["score"]["climbed"], t.user_attrs["score"]["n"]) == (k, 6)
+            assert k / 6 <= t.value < (k + 1) / 6
+        else:
+            assert t.state == TrialState.PRUNED
+            step = max(t.intermediate_values)
+            assert step in (2, 4)
+            assert t.intermediate_values[step] == sum(fake_climbs(inner, y) for y in y0[:step]) / step
+    report = write_report(spec, tmp_path / "out", res.study)
+    assert "## The best candidate" in report.read_text()
+
+
+def test_a_failing_candidate_is_recorded_as_failed(tmp_path):
+    from optuna.trial import TrialState
+
+    d = doc(trials=2, startup_trials=0)
+    d["params"] = {"steer_inner": {"uniform": [-1.0, -0.95]}}
+    spec = tuning_from_dict(d, str(tmp_path / "fake.toml"))
+    res = run_study(spec, tmp_path / "out", InProcess(1), progress_stream=io.StringIO(),
+                    tty=False, trial_fn=FAKE)
+    assert [t.state for t in res.study.trials] == [TrialState.FAIL] * 2
+    assert "breaks the fake" in res.failed[0]
+    assert "breaks the fake" in res.study.trials[0].user_attrs["error"]
