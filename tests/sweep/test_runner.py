@@ -51,6 +51,18 @@ def test_every_trial_recorded_once_with_its_id(tmp_path):
     assert "climbed_over" in lines[-1] and "12/12 trials recorded" in lines[-1]
 
 
+def test_on_result_sees_every_new_trial(tmp_path):
+    exp = small_experiment(seeds=(0,))
+    seen: list[str] = []
+    out = run_sweep(exp, tmp_path, LocalBackend(1), trial_fn=FAKE, progress_stream=io.StringIO(),
+                    on_result=lambda r: seen.append(r.trial_id))
+    assert sorted(seen) == sorted(r.trial_id for r in out.results) == sorted(exp.trial_ids)
+    seen.clear()
+    run_sweep(exp, tmp_path, LocalBackend(1), trial_fn=FAKE, progress_stream=io.StringIO(),
+              on_result=lambda r: seen.append(r.trial_id))
+    assert seen == []   # all done already
+
+
 def test_second_run_skips_finished_and_redoes_partial(tmp_path):
     exp = small_experiment(seeds=(0,))
     run_sweep(exp, tmp_path, LocalBackend(2), trial_fn=FAKE, progress_stream=io.StringIO())
