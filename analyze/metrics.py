@@ -8,7 +8,7 @@ trial metadata: counted in no table), ``not mcap`` (missing, empty, a folder, no
 counted in no table), ``error`` (the
 analysis could not run: a required topic is missing or a message breaks its schema), or
 one of `STOPPED_STATUSES`: the recorder stopped the trial before it ran its course
-(``interrupted``: Ctrl-C / SIGTERM; ``timeout``: its wall-clock limit; ``failed``: the
+(``interrupted``: Ctrl-C / SIGTERM; ``timeout``: its time limit; ``failed``: the
 strategy raised or returned a bad command). A stopped trial has no outcome (``outcome``
 null, whatever its poses show), is counted apart in every table and is left out of every
 success rate. ``error`` is a one-line reason (null when ok). Column meanings: `COLUMNS`.

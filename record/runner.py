@@ -11,7 +11,7 @@ Where the world starts and when it ends is the scene's (record/scene.py); the lo
 same for every world. The pose at t = 0 is recorded (``start_pose`` metadata). Besides the
 scene's end conditions a trial ends at ``duration_s`` of simulated time (``duration``), on
 the caller's stop flag (``interrupted``: Ctrl-C / SIGTERM in `climb record`) or past its
-wall-clock limit (``timeout``: ``wall_limit_s``, record/limits.py, even inside a strategy
+time limit (``timeout``: ``wall_limit_s``, record/limits.py, even inside a strategy
 step that never returns). ``interrupted`` and ``timeout`` trials did not run their course:
 they have no outcome (`climb analyze` gives them their own status). The early stops only
 happen with ``stop_early = true`` (default); they are the recorder's opinion, `climb
@@ -77,8 +77,8 @@ def run_trial(cfg: TrialConfig, out_dir: str | Path, *, should_stop: Callable[[]
 
     `should_stop` is polled every control step; when it returns True (or a signal handler
     called `record.limits.request_stop`) the trial ends with termination reason
-    ``interrupted`` and the file is still finished and named. Past the wall-clock limit
-    (``cfg.wall_limit_used_s``, record/limits.py) it ends the same way with reason
+    ``interrupted`` and the file is still finished and named. Past the time limit
+    (``cfg.wall_limit_used_s`` of the process's CPU time, record/limits.py) it ends the same way with reason
     ``timeout``, even inside a strategy's ``step`` that does not return. A stop before
     t = 0 records nothing: `record.limits.TrialStop` is raised (a timeout: `StrategyError`
     for the constructor, `RecordError` for settling).
@@ -103,7 +103,7 @@ def run_trial(cfg: TrialConfig, out_dir: str | Path, *, should_stop: Callable[[]
             lock.discard()
             if stop.reason == "timeout":
                 raise StrategyError(f"strategy {cfg.control.strategy!r}: its constructor did not "
-                                    f"return within the trial's wall-clock limit "
+                                    f"return within the trial's time limit "
                                     f"({wall.limit_s:g} s, wall_limit_s); nothing recorded") from None
             raise
         except BaseException:
@@ -126,7 +126,7 @@ def run_trial(cfg: TrialConfig, out_dir: str | Path, *, should_stop: Callable[[]
             except TrialStop as stop:
                 lock.discard()
                 if stop.reason == "timeout":
-                    raise RecordError(f"settling did not finish within the trial's wall-clock "
+                    raise RecordError(f"settling did not finish within the trial's time "
                                       f"limit ({wall.limit_s:g} s, wall_limit_s); nothing "
                                       "recorded") from None
                 raise

@@ -19,7 +19,7 @@ Load from TOML (sections = concerns, unknown keys are errors)::
 or override single fields with dotted paths: ``with_overrides({"start.y0_m": -0.1})``.
 The trial id is a hash of the fully resolved config, so a recording names what it is.
 The scenario fields (`obstacles`, `scenario`, `ground.slope_deg`, `ground.yaw_deg`), the
-engine sections added later (`[pybullet]`) and the wall-clock limit (`wall_limit_s`) enter
+engine sections added later (`[pybullet]`) and the time limit (`wall_limit_s`) enter
 that hash only when they differ from their default: a field that a config leaves at its
 default never changes its id (docs/scenarios.md); the `[ode]` section enters it only with
 ``physics.engine = "ode"`` or when changed.
@@ -69,7 +69,7 @@ MIN_TIMESTEP_S = 1e-5
 MIN_SIZE_M, MAX_SIZE_M = 1e-3, 5.0
 MIN_DENSITY_KG_M3, MAX_DENSITY_KG_M3 = 1.0, 30000.0
 MAX_SETTLE_S = 60.0
-#: Default per-trial wall-clock limit (`TrialConfig.wall_limit_s` = 0): a base plus a
+#: Default per-trial time limit (CPU time of the trial process, record/limits.py) (`TrialConfig.wall_limit_s` = 0): a base plus a
 #: multiple of the simulated duration (60 s for the default 20 s trial).
 WALL_LIMIT_BASE_S, WALL_LIMIT_PER_SIM_S = 20.0, 2.0
 
@@ -652,11 +652,14 @@ class TrialConfig:
     stop_early: bool = True
     """Stop before duration_s on a documented end condition (see record/runner.py)."""
     wall_limit_s: float = 0.0
-    """Wall-clock limit of one trial (s, from the start of `run_trial`): past it the trial
-    ends with termination reason ``timeout`` and its file is finished (a strategy whose
-    step never returns is stopped too; one whose constructor never returns fails, no file).
-    0 (default) = 20 s + 2 x duration_s (60 s for the default 20 s trial). The limit used
-    is recorded (``wall_limit_s`` metadata). Enters the trial id only when not 0."""
+    """Time limit of one trial (s, from the start of `run_trial`), counted in the CPU time
+    of the trial's process so that a loaded machine does not cut trials short (with a
+    wall-clock backstop of 5 x the limit for a strategy that waits; record/limits.py): past
+    it the trial ends with termination reason ``timeout`` and its file is finished (a
+    strategy whose step never returns is stopped too; one whose constructor never returns
+    fails, no file). 0 (default) = 20 s + 2 x duration_s (60 s for the default 20 s trial).
+    The limit used is recorded (``wall_limit_s`` metadata). Enters the trial id only when
+    not 0."""
 
     def __post_init__(self) -> None:
         if not isinstance(self.seed, int) or isinstance(self.seed, bool) or self.seed < 0:
@@ -703,7 +706,7 @@ class TrialConfig:
 
     @property
     def wall_limit_used_s(self) -> float:
-        """The wall-clock limit a trial of this config gets (`wall_limit_s`, 0 = default)."""
+        """The time limit a trial of this config gets (`wall_limit_s`, 0 = default)."""
         if self.wall_limit_s > 0:
             return float(self.wall_limit_s)
         return WALL_LIMIT_BASE_S + WALL_LIMIT_PER_SIM_S * self.duration_s

@@ -1,6 +1,7 @@
 """Issue 21 item 7: nothing hangs. A strategy whose step or constructor never returns is
-stopped by the trial's wall-clock limit (file finished as `timeout` / one line, no file),
-and Ctrl-C / SIGTERM stop `climb record` while such a strategy runs."""
+stopped by the trial's time limit (file finished as `timeout` / one line, no file), a
+loaded machine does not cut a trial short (the limit counts the process's CPU time), and
+Ctrl-C / SIGTERM stop `climb record` while such a strategy runs."""
 
 from __future__ import annotations
 
@@ -33,6 +34,17 @@ class HangsInStep:
         if self.n > 3:
             while True:
                 pass
+        return Command(3, 1.0, 1.0, "forward")
+
+class SleepsInStep:
+    def __init__(self, config):
+        self.n = 0
+
+    def step(self, obs):
+        import time
+        self.n += 1
+        if self.n > 3:
+            time.sleep(1000)  # waits: no CPU time, so only the wall-clock backstop stops it
         return Command(3, 1.0, 1.0, "forward")
 
 class HangsInInit:
@@ -71,9 +83,40 @@ def test_a_constructor_that_never_returns_is_one_line_and_no_file(tmp_path, hang
     cfg = TrialConfig().with_overrides({**FAST, "control.strategy": f"{hanging}:HangsInInit",
                                         "wall_limit_s": 1.0})
     with pytest.raises(StrategyError, match="constructor did not return within the trial's "
-                                            "wall-clock limit"):
+                                            "time limit"):
         run_trial(cfg, tmp_path / "runs")
     assert not any((tmp_path / "runs").iterdir())
+
+
+def test_a_step_that_waits_is_stopped_by_the_wall_clock_backstop(tmp_path, hanging):
+    from climb.record.limits import BACKSTOP_FACTOR
+
+    cfg = TrialConfig().with_overrides({**FAST, "control.strategy": f"{hanging}:SleepsInStep",
+                                        "wall_limit_s": 1.0})
+    t0 = time.monotonic()
+    meta = read_trial(run_trial(cfg, tmp_path / "runs")).metadata["trial"]
+    assert BACKSTOP_FACTOR * 1.0 <= time.monotonic() - t0 < BACKSTOP_FACTOR * 1.0 + 20
+    assert meta["termination_reason"] == "timeout"
+
+
+def test_the_limit_counts_cpu_time_not_the_time_others_take():
+    """A process that gets a fifth of a core (here: sleeping 80 % of the time) is not past a
+    1 s limit after 1.5 s of wall time; one that computes is."""
+    from climb.record.limits import WallLimit
+
+    with WallLimit(1.0) as lim:
+        t0 = time.perf_counter()
+        while time.perf_counter() - t0 < 1.5:
+            time.sleep(0.008)
+            busy = time.perf_counter()
+            while time.perf_counter() - busy < 0.002:
+                pass
+        assert not lim.expired()
+    with WallLimit(0.3) as lim:
+        t0 = time.process_time()
+        while time.process_time() - t0 < 0.35:
+            pass
+        assert lim.expired()
 
 
 def test_the_limit_is_recorded_for_a_normal_trial(tmp_path):
