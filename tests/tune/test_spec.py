@@ -55,6 +55,8 @@ def test_the_shipped_tuning_file_loads():
     assert spec.samples == 60 and spec.trials_per_world == 3   # every world in 3 engines
     exp = spec.experiment(spec.family)
     assert {c.physics.engine for c in exp.configs} == {"pybullet", "mujoco", "ode"}
+    assert {c.physics.friction_model for c in exp.configs if c.physics.engine == "ode"} == {"pyramid"}
+    assert "cone" in {c.physics.friction_model for c in exp.configs}
     assert spec.stages[-1] == 60 and spec.sampler == "tpe"
 
 
