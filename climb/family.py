@@ -122,7 +122,8 @@ def check_params(p: FamilyParams, where: str = "family") -> FamilyParams:
     """Types and `PARAM_RANGES`; a one-line `StrategyError` naming the parameter."""
     for f in fields(p):
         v = getattr(p, f.name)
-        want = {"bool": bool, "int": int, "float": float}[str(f.type)]
+        d = f.default
+        want = bool if isinstance(d, bool) else int if isinstance(d, int) else float
         ok = (isinstance(v, bool) if want is bool else
               isinstance(v, int) and not isinstance(v, bool) if want is int else
               isinstance(v, (int, float)) and not isinstance(v, bool))

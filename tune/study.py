@@ -487,7 +487,9 @@ def _run_study(spec, out, backend, budget, resume, progress_stream, tty, trial_f
     except KeyboardInterrupt:
         result.interrupted = True
         progress.message(f"interrupted: candidate #{state.current} is kept as running and "
-                         f"continued first by the same command with --resume")
+                         "continued first by the same command with --resume"
+                         if state.current is not None else
+                         "interrupted between candidates: the same command with --resume goes on")
         raise
     finally:
         progress.close()
