@@ -2,6 +2,7 @@
 and ODE against pybullet, measured in one run.
 
     python benchmarks/engine_bench.py [--strategy fa] [--y0 -0.1425] [--duration 20] [--repeat 3]
+                                      [--engine ode ...]
 
 For each engine (physics.engine = pybullet, mujoco, ode; ODE only with Debian's libode8,
 else it is reported as skipped), on the same config and seed:
@@ -85,6 +86,8 @@ def main() -> None:
     ap.add_argument("--y0", type=float, default=-0.1425)
     ap.add_argument("--duration", type=float, default=20.0)
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--engine", action="append", choices=("pybullet", "mujoco", "ode"),
+                    help="only this engine (repeatable; default: all three; the ratios need pybullet)")
     args = ap.parse_args()
     base = {"control.strategy": args.strategy, "start.y0_m": args.y0, "duration_s": args.duration,
             "stop_early": False}
@@ -92,13 +95,14 @@ def main() -> None:
                      "stop_early": False, "repeats": args.repeat}}
     from climb.record.ode_binding import MISSING, available
 
-    engines = ["pybullet", "mujoco"] + (["ode"] if available() else [])
-    if "ode" not in engines:
+    wanted = args.engine or ["pybullet", "mujoco", "ode"]
+    engines = [e for e in ("pybullet", "mujoco", "ode") if e in wanted and (e != "ode" or available())]
+    if "ode" in wanted and "ode" not in engines:
         out["ode"] = {"skipped": MISSING}
     for engine in engines:
         out[engine] = bench(TrialConfig().with_overrides({**base, "physics.engine": engine}), args.repeat)
-    pb = out["pybullet"]
-    for engine in engines[1:]:
+    pb = out.get("pybullet")
+    for engine in engines[1:] if pb else []:
         e = out[engine]
         out[f"{engine}_over_pybullet"] = {
             "physics_only_speed": round(e["physics_only_steps_per_s"] / pb["physics_only_steps_per_s"], 2),
