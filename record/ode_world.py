@@ -59,6 +59,9 @@ GROUND = "ground"
 ROBOT = "robot"
 #: dCollide's limit per geom pair (a box on a plane gives its 4 corners).
 MAX_CONTACTS_PER_PAIR = 4
+#: A geom pair is collided only when its bounds come closer than this (m): far pairs,
+#: whose dCollide would find nothing, are skipped (`_candidates`).
+NEAR_MARGIN_M = 0.005
 #: Robot geom kinds: what moves at a contact's surface.
 _CHASSIS, _BELT, _SPROCKET = 0, 1, 2
 _COL = ode.contact_columns()
@@ -113,6 +116,7 @@ class OdeWorld:
         self.ground_q = ground_quat(cfg.ground.slope_deg) if self._slope else (0.0, 0.0, 0.0, 1.0)
         nx, ny, nz = quat_rotate(self.ground_q, (0.0, 0.0, 1.0))
         self.ground_geom = lib.dCreatePlane(self.space, nx, ny, nz, 0.0)
+        self._ground_n = np.array([nx, ny, nz]) / math.sqrt(nx * nx + ny * ny + nz * nz)
         self._build_robot()
         self.obstacle_cfgs = cfg.obstacle_list
         self.obstacle_names = [obstacle_name(i) for i in range(len(self.obstacle_cfgs))]
@@ -157,11 +161,17 @@ class OdeWorld:
         hz = g.com_height_m
         # geom -> (link name, kind, side, centre in the body frame)
         self._robot_geoms: list[tuple[int, str, int, str, tuple[float, float, float]]] = []
-        self._lugs: dict[str, list[list]] = {}  # side -> [geom, x at rest, y, current height]
+        self._lugs: dict[str, list[list]] = {}  # side -> its lugs
+        # Per robot geom: its centre in the body frame and the half extents of a body-axes
+        # box holding it (for `_candidates`; lugs updated by `_move_lugs`).
+        self._geom_offset: list[tuple[float, float, float]] = []
+        self._geom_half: list[tuple[float, float, float]] = []
         ch_h = H - g.chassis_bottom_m
         geom = lib.dCreateBox(self.space, L, W, ch_h)
         self._attach(geom, (0.0, 0.0, g.chassis_bottom_m + ch_h / 2 - hz))
         self._robot_geoms.append((geom, "chassis", _CHASSIS, "", (0.0, 0.0, 0.0)))
+        self._geom_offset.append((0.0, 0.0, g.chassis_bottom_m + ch_h / 2 - hz))
+        self._geom_half.append((L / 2, W / 2, ch_h / 2))
         tp, r = g.plate_thickness_m, g.sprocket_radius_m
         about_x = (-math.sqrt(0.5), 0.0, 0.0, math.sqrt(0.5))  # cylinder axis (z) onto y
         for side in SIDES:
@@ -171,18 +181,26 @@ class OdeWorld:
             geom = lib.dCreateBox(self.space, L, W / 2, tp)
             self._attach(geom, (0.0, y_c, g.grouser_height_m + tp / 2 - hz))
             self._robot_geoms.append((geom, link, _BELT, side, (0.0, 0.0, 0.0)))
+            self._geom_offset.append((0.0, y_c, g.grouser_height_m + tp / 2 - hz))
+            self._geom_half.append((L / 2, W / 4, tp / 2))
             self._lugs[side] = []
             if g.grouser_height_m > 0:
                 for x in g.lug_positions_x():
                     geom = lib.dCreateBox(self.space, g.grouser_thickness_m, g.grouser_band_m, g.grouser_height_m)
                     self._attach(geom, (x, y_lug, g.grouser_height_m / 2 - hz))
+                    # [geom, x at rest, y, height in ODE, geom index, x, height, z (bounds)]
+                    self._lugs[side].append([geom, x, y_lug, g.grouser_height_m, len(self._robot_geoms),
+                                             x, g.grouser_height_m, g.grouser_height_m / 2 - hz])
                     self._robot_geoms.append((geom, link, _BELT, side, (0.0, 0.0, 0.0)))
-                    self._lugs[side].append([geom, x, y_lug, g.grouser_height_m])
+                    self._geom_offset.append((x, y_lug, g.grouser_height_m / 2 - hz))
+                    self._geom_half.append((g.grouser_thickness_m / 2, g.grouser_band_m / 2, g.grouser_height_m / 2))
             for wheel, x in (("front_sprocket", L / 2), ("rear_idler", -L / 2)):
                 centre = (x, y_c, g.grouser_height_m + r - hz)
                 geom = lib.dCreateCylinder(self.space, r, W / 2)
                 self._attach(geom, centre, about_x)
                 self._robot_geoms.append((geom, f"{side}_{wheel}", _SPROCKET, side, centre))
+                self._geom_offset.append(centre)
+                self._geom_half.append((r, W / 4, r))
 
     def _make_obstacle(self, ob: ObstacleConfig):
         lib = self._ode
@@ -252,6 +270,41 @@ class OdeWorld:
         self._ob_radius = [ob.footprint_radius_m + ob.rest_height_m for ob in self.obstacle_cfgs]
         g = self.geom
         self._robot_radius = math.hypot(g.length_m / 2 + g.sprocket_radius_m, g.width_m / 2, g.height_m)
+        # Every contact's surface but the belt motion (fdir1, motion1, motionN), per pair: the
+        # first 15 doubles of a Contact (mode and padding, then the 14 surface doubles).
+        n_pairs, n_surf = len(self._pairs), ode.Contact.geom.offset // 8
+        surf = np.zeros((n_pairs, n_surf))
+        surf[:, _COL["mu"]], surf[:, _COL["mu2"]] = self._pair_mu, self._pair_mu2
+        surf[:, _COL["soft_erp"]], surf[:, _COL["soft_cfm"]] = self._soft_erp, self._soft_cfm
+        surf[:, _COL["rho"]] = surf[:, _COL["rho2"]] = self._pair_rho
+        mode = np.full(n_pairs, ode.CONTACT_APPROX1 | ode.CONTACT_MU2 | ode.CONTACT_SOFT_ERP | ode.CONTACT_SOFT_CFM,
+                       dtype=np.int32)
+        mode[self._pair_robot] |= self._robot_mode
+        mode[self._pair_rho > 0] |= ode.CONTACT_ROLLING
+        surf.view(np.int32)[:, _COL["mode_int32"]] = mode
+        self._surf = surf
+        self._n_surf = n_surf
+        # The bodies' position and rotation, read in place (ODE keeps them in the body).
+        lib = self._ode
+        self._P = np.ctypeslib.as_array(lib.dBodyGetPosition(self.robot), shape=(3,))
+        self._R12 = np.ctypeslib.as_array(lib.dBodyGetRotation(self.robot), shape=(12,))
+        self._R = self._R12.reshape(3, 4)[:, :3]
+        self._ob_P = [np.ctypeslib.as_array(lib.dBodyGetPosition(b), shape=(3,)) for b in self.ob_bodies]
+        # Bounds for `_candidates`: robot geoms as body-axes boxes (centre, half extents) and
+        # bounding spheres (lugs at full height), obstacles as bounding spheres.
+        self._off = np.array(self._geom_offset, dtype=float).reshape(-1, 3)
+        self._half = np.array(self._geom_half, dtype=float).reshape(-1, 3)
+        geom_r = np.sqrt((self._half ** 2).sum(axis=1))
+        ob_r = [ob.radius_m if ob.shape == "sphere"
+                else math.hypot(ob.radius_m, ob.length_m / 2) if ob.shape == "cylinder"
+                else math.sqrt(ob.length_m ** 2 + ob.width_m ** 2 + ob.height_m ** 2) / 2
+                for ob in self.obstacle_cfgs]
+        self._reach2 = [(geom_r + r_o + NEAR_MARGIN_M) ** 2 for r_o in ob_r]
+        self._n_geoms = len(self._robot_geoms)
+        self._far = np.zeros(self._n_geoms, dtype=bool)
+        self._other_idx = list(range(len(self._robot_pairs), len(self._pairs)))
+        self._lug_at = {lug[4]: lug for lugs in self._lugs.values() for lug in lugs}
+        self._dirty: set[int] = set()  # lugs whose ODE geom is not yet where `_move_lugs` put them
 
     def close(self) -> None:
         if getattr(self, "world", None) is not None:
@@ -348,40 +401,72 @@ class OdeWorld:
     def _move_lugs(self) -> None:
         """Lugs at their rest x plus the belt's travel; the end lugs taper (height g at
         |x| <= X1 - w, 0 at X1 = n p + p/2, w = ode.lug_taper_m), so that putting the belt
-        back by one pitch maps the set of lug shapes onto itself (as MuJoCo's)."""
-        lib, g = self._ode, self.geom
-        gh, hz, t, band = g.grouser_height_m, g.com_height_m, g.grouser_thickness_m, g.grouser_band_m
+        back by one pitch maps the set of lug shapes onto itself (as MuJoCo's). Only the
+        bounds here; a lug's ODE geom follows when a pair of it is collided (`_sync_lug`)."""
+        g = self.geom
+        gh, hz = g.grouser_height_m, g.com_height_m
         w = min(self.cfg.ode.lug_taper_m, g.grouser_pitch_m)
         x1 = self._x1
+        off, half = self._off, self._half
         for side, lugs in self._lugs.items():
             b = self._belt[side]
             for lug in lugs:
-                geom, x0, y, h_old = lug
-                x = x0 + b
+                j = lug[4]
+                x = lug[1] + b
                 h = max(gh * min(1.0, max(0.0, (x1 - abs(x)) / w)), 1e-6)
-                if h != h_old:
-                    lib.dGeomBoxSetLengths(geom, t, band, h)
-                    lug[3] = h
-                lib.dGeomSetOffsetPosition(geom, x, y, gh - h / 2 - hz)
+                z = gh - h / 2 - hz
+                lug[5:8] = x, h, z
+                off[j, 0] = x
+                off[j, 2] = z
+                half[j, 2] = h / 2
+        self._dirty = set(self._lug_at)
+
+    def _sync_lug(self, j: int) -> None:
+        """Put lug geom j where `_move_lugs` last put its bounds (its shape first if it changed)."""
+        lib, g = self._ode, self.geom
+        lug = self._lug_at[j]
+        geom, _, y, h_old, _, x, h, z = lug
+        if h != h_old:
+            lib.dGeomBoxSetLengths(geom, g.grouser_thickness_m, g.grouser_band_m, h)
+            lug[3] = h
+        lib.dGeomSetOffsetPosition(geom, x, y, z)
+        self._dirty.discard(j)
+
+    def _candidates(self) -> list[int]:
+        """The pairs that can touch, in `_pairs`' order: a robot geom and the ground when its
+        box reaches within NEAR_MARGIN_M of the plane, a robot geom and an obstacle when
+        their bounding spheres do (and the obstacle is near the robot), every other pair.
+        The skipped pairs are apart, so dCollide would give them no contact."""
+        R, P = self._R, self._P
+        nb = self._ground_n @ R  # the plane's normal in the robot's frame
+        dist = float(self._ground_n @ P) + self._off @ nb - self._half @ np.abs(nb)
+        masks = [dist < NEAR_MARGIN_M]
+        rx, ry, rz = P.tolist()
+        for i, op in enumerate(self._ob_P):
+            ox, oy, oz = op.tolist()
+            if ((ox - rx) ** 2 + (oy - ry) ** 2 + (oz - rz) ** 2
+                    < (self._robot_radius + self._ob_radius[i]) ** 2):
+                d = self._off - (op - P) @ R
+                masks.append((d * d).sum(axis=1) < self._reach2[i])
+            else:
+                masks.append(self._far)
+        return np.flatnonzero(np.concatenate(masks)).tolist() + self._other_idx
 
     def _collide(self) -> None:
-        """Contact joints for this ODE step (module docstring): dCollide on every pair near
-        enough, then every contact's surface set at once, then the joints."""
+        """Contact joints for this ODE step (module docstring): dCollide on every pair that
+        can touch (`_candidates`), then every contact's surface set at once, then the joints."""
         lib = self._ode
         collide, stride, base, off = lib.dCollide, self._stride, self._base, self._geom_off
         n = 0
         pair_of = self._pair_of
-        rx, ry, rz = ode.vec3(lib.dBodyGetPosition(self.robot))
-        near = []
-        for i, body in enumerate(self.ob_bodies):
-            ox, oy, oz = ode.vec3(lib.dBodyGetPosition(body))
-            near.append((ox - rx) ** 2 + (oy - ry) ** 2 + (oz - rz) ** 2
-                        < (self._robot_radius + self._ob_radius[i]) ** 2)
         found = []  # (pair index, contacts)
-        for k, g1, g2, ob_index in self._collide_list:
-            if ob_index is not None and not near[ob_index]:
-                continue
-            got = collide(g1, g2, MAX_CONTACTS_PER_PAIR, base + n * stride + off, stride)
+        pairs, dirty, ng = self._pairs, self._dirty, self._n_geoms
+        n_robot = len(self._robot_pairs)
+        for k in self._candidates():
+            if dirty and k < n_robot and k % ng in dirty:
+                self._sync_lug(k % ng)
+            pr = pairs[k]
+            got = collide(pr[0], pr[1], MAX_CONTACTS_PER_PAIR, base + n * stride + off, stride)
             if got:
                 found.append((k, got))
                 n += got
@@ -392,19 +477,9 @@ class OdeWorld:
         for k, got in found:
             pair_of[i:i + got] = k
             i += got
-        rows, modes, pk = self._rows[:n], self._modes[:n], pair_of[:n]
+        rows, pk = self._rows[:n], pair_of[:n]
         robot = self._pair_robot[pk]
-        rows[:, _COL["mu"]] = self._pair_mu[pk]
-        rows[:, _COL["mu2"]] = self._pair_mu2[pk]
-        rows[:, _COL["soft_erp"]] = self._soft_erp
-        rows[:, _COL["soft_cfm"]] = self._soft_cfm
-        rows[:, _COL["rho"]] = rows[:, _COL["rho2"]] = self._pair_rho[pk]
-        rows[:, _COL["rhoN"]] = 0.0
-        mode = ode.CONTACT_APPROX1 | ode.CONTACT_MU2 | ode.CONTACT_SOFT_ERP | ode.CONTACT_SOFT_CFM
-        m = np.full(n, mode, dtype=np.int32)
-        m[robot] |= self._robot_mode
-        m[self._pair_rho[pk] > 0] |= ode.CONTACT_ROLLING
-        modes[:, _COL["mode_int32"]] = m
+        rows[:, :self._n_surf] = self._surf[pk]
         if robot.any():
             self._belt_motion(rows, pk, robot)
         create, attach, feedback = lib.dJointCreateContact, lib.dJointAttach, lib.dJointSetFeedback
@@ -422,10 +497,9 @@ class OdeWorld:
     def _belt_motion(self, rows, pk, robot) -> None:
         """fdir1 = the belt's direction, motion1 = the belt surface's speed along it, for the
         robot's contacts (module docstring)."""
-        lib = self._ode
-        R = np.ctypeslib.as_array(lib.dBodyGetRotation(self.robot), shape=(12,)).reshape(3, 4)[:, :3]
+        R = self._R
         x_b, y_b = R[:, 0], R[:, 1]
-        rp = np.array(ode.vec3(lib.dBodyGetPosition(self.robot)))
+        rp = self._P
         nrm = rows[:, _COL["normal"]:_COL["normal"] + 3]
         t = _cross(y_b, nrm)
         length = np.sqrt((t * t).sum(axis=1))
