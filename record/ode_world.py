@@ -116,7 +116,8 @@ class OdeWorld:
         self.ground_q = ground_quat(cfg.ground.slope_deg) if self._slope else (0.0, 0.0, 0.0, 1.0)
         nx, ny, nz = quat_rotate(self.ground_q, (0.0, 0.0, 1.0))
         self.ground_geom = lib.dCreatePlane(self.space, nx, ny, nz, 0.0)
-        self._ground_n = np.array([nx, ny, nz]) / math.sqrt(nx * nx + ny * ny + nz * nz)
+        norm = math.sqrt(nx * nx + ny * ny + nz * nz)
+        self._ground_nl = (nx / norm, ny / norm, nz / norm)
         self._build_robot()
         self.obstacle_cfgs = cfg.obstacle_list
         self.obstacle_names = [obstacle_name(i) for i in range(len(self.obstacle_cfgs))]
@@ -163,7 +164,8 @@ class OdeWorld:
         self._robot_geoms: list[tuple[int, str, int, str, tuple[float, float, float]]] = []
         self._lugs: dict[str, list[list]] = {}  # side -> its lugs
         # Per robot geom: its centre in the body frame and the half extents of a body-axes
-        # box holding it (for `_candidates`; lugs updated by `_move_lugs`).
+        # box holding it (for `_candidates`; a lug's box holds it wherever the belt's travel,
+        # within half a pitch of rest, and its taper put it).
         self._geom_offset: list[tuple[float, float, float]] = []
         self._geom_half: list[tuple[float, float, float]] = []
         ch_h = H - g.chassis_bottom_m
@@ -188,12 +190,12 @@ class OdeWorld:
                 for x in g.lug_positions_x():
                     geom = lib.dCreateBox(self.space, g.grouser_thickness_m, g.grouser_band_m, g.grouser_height_m)
                     self._attach(geom, (x, y_lug, g.grouser_height_m / 2 - hz))
-                    # [geom, x at rest, y, height in ODE, geom index, x, height, z (bounds)]
-                    self._lugs[side].append([geom, x, y_lug, g.grouser_height_m, len(self._robot_geoms),
-                                             x, g.grouser_height_m, g.grouser_height_m / 2 - hz])
+                    # [geom, x at rest, y, height in ODE, side]
+                    self._lugs[side].append([geom, x, y_lug, g.grouser_height_m, side])
                     self._robot_geoms.append((geom, link, _BELT, side, (0.0, 0.0, 0.0)))
                     self._geom_offset.append((x, y_lug, g.grouser_height_m / 2 - hz))
-                    self._geom_half.append((g.grouser_thickness_m / 2, g.grouser_band_m / 2, g.grouser_height_m / 2))
+                    self._geom_half.append(((g.grouser_thickness_m + g.grouser_pitch_m) / 2, g.grouser_band_m / 2,
+                                            g.grouser_height_m / 2))
             for wheel, x in (("front_sprocket", L / 2), ("rear_idler", -L / 2)):
                 centre = (x, y_c, g.grouser_height_m + r - hz)
                 geom = lib.dCreateCylinder(self.space, r, W / 2)
@@ -292,19 +294,29 @@ class OdeWorld:
         self._ob_P = [np.ctypeslib.as_array(lib.dBodyGetPosition(b), shape=(3,)) for b in self.ob_bodies]
         # Bounds for `_candidates`: robot geoms as body-axes boxes (centre, half extents) and
         # bounding spheres (lugs at full height), obstacles as bounding spheres.
-        self._off = np.array(self._geom_offset, dtype=float).reshape(-1, 3)
-        self._half = np.array(self._geom_half, dtype=float).reshape(-1, 3)
-        geom_r = np.sqrt((self._half ** 2).sum(axis=1))
+        off = np.array(self._geom_offset, dtype=float).reshape(-1, 3)
+        half = np.array(self._geom_half, dtype=float).reshape(-1, 3)
+        geom_r = np.sqrt((half ** 2).sum(axis=1))
+        self._ground_m = np.hstack([off, half])  # . (R^T n, -|R^T n|) = a geom's lowest point over the plane
+        self._off = off
         ob_r = [ob.radius_m if ob.shape == "sphere"
                 else math.hypot(ob.radius_m, ob.length_m / 2) if ob.shape == "cylinder"
                 else math.sqrt(ob.length_m ** 2 + ob.width_m ** 2 + ob.height_m ** 2) / 2
                 for ob in self.obstacle_cfgs]
-        self._reach2 = [(geom_r + r_o + NEAR_MARGIN_M) ** 2 for r_o in ob_r]
+        # |off - q|^2 < reach^2  <=>  (off, |off|^2 - reach^2) . (-2 q, 1) < -|q|^2
+        self._ob_m = [np.hstack([off, ((off ** 2).sum(axis=1) - (geom_r + r_o + NEAR_MARGIN_M) ** 2)[:, None]])
+                      for r_o in ob_r]
         self._n_geoms = len(self._robot_geoms)
         self._far = np.zeros(self._n_geoms, dtype=bool)
         self._other_idx = list(range(len(self._robot_pairs), len(self._pairs)))
-        self._lug_at = {lug[4]: lug for lugs in self._lugs.values() for lug in lugs}
-        self._dirty: set[int] = set()  # lugs whose ODE geom is not yet where `_move_lugs` put them
+        index = {rg[0]: j for j, rg in enumerate(self._robot_geoms)}
+        self._lug_at = {index[lug[0]]: lug for lugs in self._lugs.values() for lug in lugs}  # geom index -> lug
+        self._dirty: set[int] = set()  # lugs whose ODE geom is not yet where the belt's travel puts them
+        self._mv = memoryview(self._buf).cast("B").cast("d")  # the contacts as doubles, for plain float math
+        self._width = _COL["width"]
+        self._pair_robot_l = self._pair_robot.tolist()
+        self._pair_kind_l = self._pair_kind.tolist()
+        self._pair_left_l = self._pair_left.tolist()
 
     def close(self) -> None:
         if getattr(self, "world", None) is not None:
@@ -399,37 +411,25 @@ class OdeWorld:
                 self._move_lugs()
 
     def _move_lugs(self) -> None:
-        """Lugs at their rest x plus the belt's travel; the end lugs taper (height g at
-        |x| <= X1 - w, 0 at X1 = n p + p/2, w = ode.lug_taper_m), so that putting the belt
-        back by one pitch maps the set of lug shapes onto itself (as MuJoCo's). Only the
-        bounds here; a lug's ODE geom follows when a pair of it is collided (`_sync_lug`)."""
-        g = self.geom
-        gh, hz = g.grouser_height_m, g.com_height_m
-        w = min(self.cfg.ode.lug_taper_m, g.grouser_pitch_m)
-        x1 = self._x1
-        off, half = self._off, self._half
-        for side, lugs in self._lugs.items():
-            b = self._belt[side]
-            for lug in lugs:
-                j = lug[4]
-                x = lug[1] + b
-                h = max(gh * min(1.0, max(0.0, (x1 - abs(x)) / w)), 1e-6)
-                z = gh - h / 2 - hz
-                lug[5:8] = x, h, z
-                off[j, 0] = x
-                off[j, 2] = z
-                half[j, 2] = h / 2
+        """Lugs at their rest x plus the belt's travel (`_sync_lug`), put in ODE only when
+        a pair of theirs is collided (`_collide`)."""
         self._dirty = set(self._lug_at)
 
     def _sync_lug(self, j: int) -> None:
-        """Put lug geom j where `_move_lugs` last put its bounds (its shape first if it changed)."""
+        """Put lug geom j at its rest x plus the belt's travel; the end lugs taper (height g at
+        |x| <= X1 - w, 0 at X1 = n p + p/2, w = ode.lug_taper_m), so that putting the belt
+        back by one pitch maps the set of lug shapes onto itself (as MuJoCo's)."""
         lib, g = self._ode, self.geom
+        gh, hz = g.grouser_height_m, g.com_height_m
+        w = min(self.cfg.ode.lug_taper_m, g.grouser_pitch_m)
         lug = self._lug_at[j]
-        geom, _, y, h_old, _, x, h, z = lug
+        geom, x0, y, h_old, side = lug
+        x = x0 + self._belt[side]
+        h = max(gh * min(1.0, max(0.0, (self._x1 - abs(x)) / w)), 1e-6)
         if h != h_old:
             lib.dGeomBoxSetLengths(geom, g.grouser_thickness_m, g.grouser_band_m, h)
             lug[3] = h
-        lib.dGeomSetOffsetPosition(geom, x, y, z)
+        lib.dGeomSetOffsetPosition(geom, x, y, gh - h / 2 - hz)
         self._dirty.discard(j)
 
     def _candidates(self) -> list[int]:
@@ -437,17 +437,18 @@ class OdeWorld:
         box reaches within NEAR_MARGIN_M of the plane, a robot geom and an obstacle when
         their bounding spheres do (and the obstacle is near the robot), every other pair.
         The skipped pairs are apart, so dCollide would give them no contact."""
-        R, P = self._R, self._P
-        nb = self._ground_n @ R  # the plane's normal in the robot's frame
-        dist = float(self._ground_n @ P) + self._off @ nb - self._half @ np.abs(nb)
-        masks = [dist < NEAR_MARGIN_M]
-        rx, ry, rz = P.tolist()
+        r = self._R12.tolist()
+        px, py, pz = self._P.tolist()
+        nx, ny, nz = self._ground_nl
+        bx, by, bz = nx * r[0] + ny * r[4] + nz * r[8], nx * r[1] + ny * r[5] + nz * r[9], nx * r[2] + ny * r[6] + nz * r[10]
+        lowest = self._ground_m @ (bx, by, bz, -abs(bx), -abs(by), -abs(bz))
+        masks = [lowest < NEAR_MARGIN_M - (nx * px + ny * py + nz * pz)]
         for i, op in enumerate(self._ob_P):
             ox, oy, oz = op.tolist()
-            if ((ox - rx) ** 2 + (oy - ry) ** 2 + (oz - rz) ** 2
-                    < (self._robot_radius + self._ob_radius[i]) ** 2):
-                d = self._off - (op - P) @ R
-                masks.append((d * d).sum(axis=1) < self._reach2[i])
+            dx, dy, dz = ox - px, oy - py, oz - pz
+            if dx * dx + dy * dy + dz * dz < (self._robot_radius + self._ob_radius[i]) ** 2:
+                qx, qy, qz = dx * r[0] + dy * r[4] + dz * r[8], dx * r[1] + dy * r[5] + dz * r[9], dx * r[2] + dy * r[6] + dz * r[10]
+                masks.append(self._ob_m[i] @ (-2 * qx, -2 * qy, -2 * qz, 1.0) < -(qx * qx + qy * qy + qz * qz))
             else:
                 masks.append(self._far)
         return np.flatnonzero(np.concatenate(masks)).tolist() + self._other_idx
@@ -480,8 +481,8 @@ class OdeWorld:
         rows, pk = self._rows[:n], pair_of[:n]
         robot = self._pair_robot[pk]
         rows[:, :self._n_surf] = self._surf[pk]
-        if robot.any():
-            self._belt_motion(rows, pk, robot)
+        if robot.any() and not self._belt_motion(n, found):
+            self._belt_motion_np(rows, pk, robot)
         create, attach, feedback = lib.dJointCreateContact, lib.dJointAttach, lib.dJointSetFeedback
         world, group, fb = self.world, self.group, self._fb_base
         i = 0
@@ -494,9 +495,53 @@ class OdeWorld:
                 feedback(joint, fb + i * 128)
                 i += 1
 
-    def _belt_motion(self, rows, pk, robot) -> None:
+    def _belt_motion(self, n: int, found: list[tuple[int, int]]) -> bool:
         """fdir1 = the belt's direction, motion1 = the belt surface's speed along it, for the
-        robot's contacts (module docstring)."""
+        robot's contacts (module docstring), in plain float math, each operation in
+        `_belt_motion_np`'s order (numpy sums three terms as 0 + a + b + c). False, with
+        nothing written, when a contact is on a sprocket or its normal is along the robot's
+        y: those are left to `_belt_motion_np` (its matrix products are BLAS's)."""
+        mv, width, kind_of = self._mv, self._width, self._pair_kind_l
+        cn, cf, cm1, cmn = _COL["normal"], _COL["fdir1"], _COL["motion1"], _COL["motionN"]
+        rl = self._R12.tolist()
+        x0, x1, x2 = rl[0], rl[4], rl[8]
+        y0, y1, y2 = rl[1], rl[5], rl[9]
+        r = self.cfg.robot.sprocket_radius_m
+        a_left, a_right = -(self._omega["left"] * r), -(self._omega["right"] * r)
+        robot_of, left_of = self._pair_robot_l, self._pair_left_l
+        out = []
+        i = 0
+        for k, got in found:
+            robot, kind = robot_of[k], kind_of[k]
+            if robot and kind == _SPROCKET:
+                return False
+            for _ in range(got):
+                b = i * width
+                if not robot:
+                    out.append((b, 0.0, 0.0, 0.0, 0.0, 0.0))
+                    i += 1
+                    continue
+                n0, n1, n2 = mv[b + cn], mv[b + cn + 1], mv[b + cn + 2]
+                t0, t1, t2 = y1 * n2 - y2 * n1, y2 * n0 - y0 * n2, y0 * n1 - y1 * n0
+                length = math.sqrt(0.0 + t0 * t0 + t1 * t1 + t2 * t2)
+                if length < 1e-6:
+                    return False
+                t0, t1, t2 = t0 / length, t1 / length, t2 / length
+                if kind == _CHASSIS:
+                    u0 = u1 = u2 = 0.0
+                else:
+                    a = a_left if left_of[k] else a_right
+                    u0, u1, u2 = a * x0, a * x1, a * x2
+                out.append((b, t0, t1, t2, -(0.0 + u0 * t0 + u1 * t1 + u2 * t2),
+                            -(0.0 + u0 * n0 + u1 * n1 + u2 * n2)))
+                i += 1
+        for b, t0, t1, t2, m1, mn in out:
+            mv[b + cf], mv[b + cf + 1], mv[b + cf + 2] = t0, t1, t2
+            mv[b + cm1], mv[b + cmn] = m1, mn
+        return True
+
+    def _belt_motion_np(self, rows, pk, robot) -> None:
+        """`_belt_motion` for every contact with numpy (also sprockets and normals along y)."""
         R = self._R
         x_b, y_b = R[:, 0], R[:, 1]
         rp = self._P
