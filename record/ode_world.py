@@ -285,7 +285,8 @@ class OdeWorld:
         mode[self._pair_rho > 0] |= ode.CONTACT_ROLLING
         surf.view(np.int32)[:, _COL["mode_int32"]] = mode
         self._surf = surf
-        self._n_surf = n_surf
+        self._surf_at = [surf[k].ctypes.data for k in range(n_pairs)]  # each pair's template, copied per contact
+        self._surf_bytes = 8 * n_surf
         # The bodies' position and rotation, read in place (ODE keeps them in the body).
         lib = self._ode
         self._P = np.ctypeslib.as_array(lib.dBodyGetPosition(self.robot), shape=(3,))
@@ -475,14 +476,17 @@ class OdeWorld:
         if n == 0:
             return
         i = 0
+        move, surf_at, size, robot_of = ctypes.memmove, self._surf_at, self._surf_bytes, self._pair_robot_l
+        any_robot = False
         for k, got in found:
             pair_of[i:i + got] = k
-            i += got
-        rows, pk = self._rows[:n], pair_of[:n]
-        robot = self._pair_robot[pk]
-        rows[:, :self._n_surf] = self._surf[pk]
-        if robot.any() and not self._belt_motion(n, found):
-            self._belt_motion_np(rows, pk, robot)
+            any_robot = any_robot or robot_of[k]
+            for _ in range(got):
+                move(base + i * stride, surf_at[k], size)
+                i += 1
+        if any_robot and not self._belt_motion(n, found):
+            pk = pair_of[:n]
+            self._belt_motion_np(self._rows[:n], pk, self._pair_robot[pk])
         create, attach, feedback = lib.dJointCreateContact, lib.dJointAttach, lib.dJointSetFeedback
         world, group, fb = self.world, self.group, self._fb_base
         i = 0
