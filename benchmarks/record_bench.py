@@ -1,6 +1,7 @@
 """Recording overhead: physics-only steps/s vs full recording steps/s, same world and trial.
 
     python benchmarks/record_bench.py [--strategy fa] [--y0 -0.1425] [--duration 20] [--repeat 5]
+                                      [--engine pybullet|mujoco|ode]
 
 1. Full: `record.runner._loop` (readers, sensing, controller, every message handed to
    `record.recorder.TrialRecorder`, which encodes and writes the MCAP in its writer
@@ -9,7 +10,7 @@
 2. Closed loop, nothing recorded: the same `_loop` with a recorder that drops everything
    (readers, sensing and controller only: what a trial costs before any recording).
 3. Physics only: the same world from the same settled start, replaying the recorded
-   commands open-loop (set_tracks + stepSimulation, nothing read or written). pybullet is
+   commands open-loop (set_tracks + step, nothing read or written). Every engine is
    deterministic, so this is exactly the same trajectory.
 Each is repeated, interleaved; the figures are given for the best (quietest) and the
 median repeat of each. Prints JSON: steps/s; ``overhead_percent`` (full over physics
@@ -58,7 +59,7 @@ class NullRecorder:
 
     def add_attachment(self, *args) -> None:
         pass
-from climb.record.world import World  # noqa: E402
+from climb.record.engine import make_world  # noqa: E402
 
 
 def main() -> None:
@@ -70,8 +71,11 @@ def main() -> None:
     ap.add_argument("--rate", type=float, default=None, help="control (= log) rate, Hz (default: config)")
     ap.add_argument("--writer", choices=("process", "inline"), default="process",
                     help="climb.record.recorder writer mode (default: process, as climb record)")
+    ap.add_argument("--engine", choices=("pybullet", "mujoco", "ode"), default="pybullet",
+                    help="physics.engine (default: pybullet)")
     args = ap.parse_args()
     cfg = TrialConfig().with_overrides({"control.strategy": args.strategy, "start.y0_m": args.y0,
+                                        "physics.engine": args.engine,
                                         "duration_s": args.duration, "stop_early": False,
                                         **({"control.rate_hz": args.rate} if args.rate else {})})
     n_sub = control_substeps(cfg)
@@ -86,7 +90,7 @@ def main() -> None:
             path = Path(tmp) / f"bench{i}.mcap"
             if args.writer == "process":
                 prestart()  # as run_trial: the writer process starts while the world settles
-            with World(cfg) as w:
+            with make_world(cfg) as w:
                 settle(w, cfg, pert)
                 c0, t0 = time.process_time(), time.perf_counter()
                 writer = TrialRecorder(path, writer=args.writer)
@@ -99,13 +103,13 @@ def main() -> None:
                 cpu["writer"].append(_cpu_s(pid) - w0 if pid else 0.0)
             if commands is None:
                 commands = [(c["c_left_rad_s"], c["c_right_rad_s"]) for c in read_trial(path).topic("/command").decoded()]
-            with World(cfg) as w:
+            with make_world(cfg) as w:
                 settle(w, cfg, pert)
                 c0, t0 = time.process_time(), time.perf_counter()
                 _loop(w, cfg, NullRecorder(), n_sub, period, pert, None, loaded, loaded.build(cfg))
                 wall["closed_loop"].append(time.perf_counter() - t0)
                 cpu["closed_loop"].append(time.process_time() - c0)
-            with World(cfg) as w:
+            with make_world(cfg) as w:
                 settle(w, cfg, pert)
                 c0, t0 = time.process_time(), time.perf_counter()
                 for cl, cr in commands[:-1]:
@@ -127,6 +131,7 @@ def main() -> None:
                 "writer_process_cpu_percent": round(100 * pick(cpu["writer"]) / cb, 1)}
 
     print(json.dumps({
+        "engine": args.engine,
         "writer": args.writer,
         "trial": {"strategy": args.strategy, "control_rate_hz": cfg.control.rate_hz, "y0_m": args.y0,
                   "sim_s": steps * cfg.physics.timestep_s, "physics_steps": steps, "control_steps": len(commands)},
