@@ -607,7 +607,9 @@ class OdeWorld:
         fn = np.einsum("ij,ij->i", f1, nrm)
         t1 = rows[:, _COL["fdir1"]:_COL["fdir1"] + 3].copy()
         unset = ~self._pair_robot[pk]
-        if unset.any():  # ODE chose fdir1 itself: any unit vector of the contact plane
+        # ODE chose fdir1 itself: any unit vector of the contact plane (not needed for the
+        # robot's ground contacts; the other rows do not change theirs)
+        if not only_ground and unset.any():
             a = np.where(np.abs(nrm[unset, 0:1]) > 0.7, [[0.0, 1.0, 0.0]], [[1.0, 0.0, 0.0]])
             t = a - np.einsum("ij,ij->i", a, nrm[unset])[:, None] * nrm[unset]
             t1[unset] = t / np.linalg.norm(t, axis=1)[:, None]
