@@ -469,6 +469,7 @@ def scan_mcap(path: str | Path, *, keep_topic: Callable[[str], bool] | None = No
 def _scan_records(fh: io.BufferedReader, size: int, scan: Scan, sc: _Scanner) -> None:
     pos = len(MCAP_MAGIC)
     first = True
+    zero_from = _zero_tail_start(fh, size)  # a finished file ends in its magic, never in zeros
     crc = zlib.crc32(MCAP_MAGIC)  # of the data section so far (the writer's DataEnd CRC)
     data_end_seen = False
     while True:
@@ -507,6 +508,10 @@ def _scan_records(fh: io.BufferedReader, size: int, scan: Scan, sc: _Scanner) ->
             else:
                 scan.truncated = (f"no footer: file ends inside a {name} record at byte "
                                   f"{pos} ({length} bytes claimed, {left - 9} present)")
+            return
+        if zero_from < pos + 9 + length:  # the write stopped inside this record
+            scan.truncated = (f"no footer: zero-filled tail from byte {zero_from}, inside the "
+                              f"{name or 'private'} record at byte {pos} (typical after a power loss)")
             return
         body = fh.read(length)
         if op == OP_DATA_END and not data_end_seen:
@@ -552,6 +557,30 @@ def _scan_records(fh: io.BufferedReader, size: int, scan: Scan, sc: _Scanner) ->
             else:
                 scan.has_footer = True
             return
+
+
+#: A run of zero bytes at the end of a file at least this long is a zero-filled tail (a
+#: record's own bytes may end in a few zeros, but a file is cut there only by a crash).
+MIN_ZERO_TAIL = 64
+
+
+def _zero_tail_start(fh: io.BufferedReader, size: int) -> int:
+    """Where the file's trailing run of zero bytes begins (`size` if there is none, or it is
+    shorter than `MIN_ZERO_TAIL`)."""
+    here = fh.tell()
+    start = size
+    try:
+        while start > 0:
+            n = min(start, 1 << 16)
+            fh.seek(start - n)
+            block = fh.read(n)
+            stripped = block.rstrip(b"\0")
+            start -= n - len(stripped)
+            if stripped:
+                break
+    finally:
+        fh.seek(here)
+    return start if size - start >= MIN_ZERO_TAIL else size
 
 
 def _all_zero(fh: io.BufferedReader, start: int, size: int) -> bool:

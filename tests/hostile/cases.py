@@ -83,8 +83,13 @@ def build_cases(folder: Path, good: Path) -> dict[str, Case]:
         "corrupt", "unknown record type 0x42")
     put("truncated_60pct", data[: int(len(data) * 0.6)], "incomplete", "no footer")
     put("truncated_in_header", data[:12], "incomplete", "no footer")
-    put("zero_filled_tail", data[: len(data) // 2] + bytes(len(data) // 4), "incomplete",
-        "zero-filled tail")
+    # a power loss leaves a preallocated file's tail zero-filled, from a record boundary or
+    # from inside a record (here: the middle of the second chunk, wherever the writer cut it)
+    at = next(off for off, _ in chunk_offsets(data) if off >= len(data) // 2)
+    put("zero_filled_tail", data[:at] + bytes(len(data) // 4), "incomplete", "zero-filled tail")
+    off1, len1 = chunk_offsets(data)[1]
+    put("zero_filled_tail_in_chunk", data[: off1 + len1 // 2] + bytes(len(data) // 4),
+        "incomplete", "zero-filled tail")
     put("length_claims_gigabytes",
         MAGIC + header_record() + struct.pack("<BQ", 0x06, 5 * 2**30) + b"\x01" * 100,
         "corrupt", "claims 5368709120 bytes")

@@ -23,7 +23,7 @@ from tests.hostile.mcapbytes import MAGIC, chunk_record, header_record, message_
 CLIMB = str(Path(sys.executable).with_name("climb"))
 CASE_NAMES = [
     "random_bytes", "zero_length", "magic_only", "header_then_garbage", "truncated_60pct",
-    "truncated_in_header", "zero_filled_tail", "length_claims_gigabytes",
+    "truncated_in_header", "zero_filled_tail", "zero_filled_tail_in_chunk", "length_claims_gigabytes",
     "chunk_length_claims_terabyte", "chunk_invalid_zstd", "chunk_unknown_compression",
     "chunk_claims_huge_uncompressed", "message_not_json", "message_violates_schema",
     "message_nan", "message_infinity", "message_number_overflow", "message_deeply_nested",
@@ -167,7 +167,7 @@ def test_analyze_paths_flags_each_bad_file(analyzed, name: str) -> None:
     r = rows[f"{name}.mcap"]
     assert r["status"] != "ok", f"{name}: analysed as ok"
     assert r["error"] and _one_line(r["error"]), f"{name}: {r['error']!r}"
-    if name in ("truncated_60pct", "zero_filled_tail"):
+    if name in ("truncated_60pct", "zero_filled_tail", "zero_filled_tail_in_chunk"):
         assert r["status"] == "incomplete"
 
 
