@@ -274,22 +274,19 @@ def expand_random(base: TrialConfig, spec: RandomSpec, grids: list[dict[str, tup
     worlds: dict[str, int] = {}
     limited = {p: d.engines for p, d in spec.fields.items() if d.engines is not None}
     for i, world in enumerate(spec.worlds()):
-        everywhere = {p: v for p, v in world.items() if p not in limited}
-        try:
-            world_base = base.with_overrides(everywhere, source=source)
-        except ConfigError as exc:
-            raise SweepError(f"{exc} ([random] world {i}: "
-                             + ", ".join(f"{p}={v!r}" for p, v in world.items())
-                             + "; narrow the distribution)") from None
+        def apply(cfg: TrialConfig, values: dict[str, Any]) -> TrialConfig:
+            try:
+                return cfg.with_overrides(values, source=source)
+            except ConfigError as exc:
+                raise SweepError(f"{exc} ([random] world {i}: "
+                                 + ", ".join(f"{p}={v!r}" for p, v in world.items())
+                                 + "; narrow the distribution)") from None
+
+        world_base = apply(base, {p: v for p, v in world.items() if p not in limited})
         for cfg in (expand(world_base, grids, source) if grids else (world_base,)):
             here = {p: world[p] for p, engines in limited.items() if cfg.physics.engine in engines}
             if here:
-                try:
-                    cfg = cfg.with_overrides(here, source=source)
-                except ConfigError as exc:
-                    raise SweepError(f"{exc} ([random] world {i}: "
-                                     + ", ".join(f"{p}={v!r}" for p, v in world.items())
-                                     + "; narrow the distribution)") from None
+                cfg = apply(cfg, here)
             if cfg.trial_id not in worlds:
                 worlds[cfg.trial_id] = i
                 configs.append(cfg)
