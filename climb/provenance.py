@@ -52,6 +52,10 @@ def git_commit(where: Path | None = None) -> str | None:
 def engine_version(engine: str) -> str:
     from importlib.metadata import PackageNotFoundError, version
 
+    if engine == "ode":  # a Debian library (libode8), not a Python distribution
+        from climb.record import ode_binding
+
+        return ode_binding.version() if ode_binding.available() else "not installed (apt-get install -y libode8)"
     try:
         return version(ENGINE_DISTRIBUTIONS.get(engine, engine))
     except PackageNotFoundError:

@@ -31,3 +31,14 @@ def test_one_colour_per_strategy_whatever_its_spelling():
     many = strategy_colours(["baseline", "fa", "a.py:X", "b.py:Y", "c.py:Z"])
     assert len(set(many.values())) == 5
     assert rgb255("#0072B2") == (0, 114, 178)
+
+
+def test_ode_version_comes_from_the_debian_library_not_pip():
+    import pytest
+
+    from climb.provenance import engine_version
+    from climb.record import ode_binding
+
+    if not ode_binding.available():
+        pytest.skip("libode8 is not installed (apt-get install -y libode8)")
+    assert engine_version("ode") == ode_binding.version() and engine_version("ode").startswith("0.16")
