@@ -164,31 +164,46 @@ def convex_hull_cw(points: list[Vec2], eps: float = 0.0) -> list[int]:
     """Indices of the convex hull's vertices of `points`, clockwise seen from above (x, y
     right-handed, z up), starting at the lowest-x point. Points on an edge and repeated
     points are not vertices (the first of a repeated point is kept). Fewer than three
-    non-collinear points give the extreme points only (0, 1 or 2 indices)."""
-    order = sorted(range(len(points)), key=lambda i: (points[i][0], points[i][1], i))
-    uniq: list[int] = []
-    for i in order:
-        if uniq and abs(points[i][0] - points[uniq[-1]][0]) <= eps and abs(points[i][1] - points[uniq[-1]][1]) <= eps:
-            continue
-        uniq.append(i)
-    if len(uniq) < 3:
-        return uniq
+    non-collinear points give the extreme points only (0, 1 or 2 indices).
 
-    def chain(seq: list[int]) -> list[int]:
-        out: list[int] = []
-        for i in seq:
-            # keep only right turns (clockwise): pop while o->a->i turns left or is straight
-            while len(out) >= 2 and _cross(points[out[-2]], points[out[-1]], points[i]) >= -eps:
-                out.pop()
-            out.append(i)
+    Andrew's monotone chain with the turn test of `_cross` written out (sensing runs it
+    every control step over every ground contact of the control period): the same float
+    operations in the same order as `_cross`, so the same hull."""
+    order = sorted([(p[0], p[1], i) for i, p in enumerate(points)])
+    ux: list[float] = []
+    uy: list[float] = []
+    ui: list[int] = []
+    for x, y, i in order:
+        if ui and abs(x - ux[-1]) <= eps and abs(y - uy[-1]) <= eps:
+            continue
+        ux.append(x)
+        uy.append(y)
+        ui.append(i)
+    n = len(ui)
+    if n < 3:
+        return ui
+
+    def chain(seq) -> list[int]:
+        out: list[int] = []  # positions in ux/uy
+        for j in seq:
+            bx, by = ux[j], uy[j]
+            # keep only right turns (clockwise): pop while o->a->j turns left or is straight
+            while len(out) >= 2:
+                o, a = out[-2], out[-1]
+                ox, oy = ux[o], uy[o]
+                if (ux[a] - ox) * (by - oy) - (uy[a] - oy) * (bx - ox) >= -eps:
+                    out.pop()
+                else:
+                    break
+            out.append(j)
         return out
 
-    upper = chain(uniq)            # left -> right over the top: clockwise
-    lower = chain(uniq[::-1])      # right -> left along the bottom
+    upper = chain(range(n))            # left -> right over the top: clockwise
+    lower = chain(range(n - 1, -1, -1))  # right -> left along the bottom
     hull = upper[:-1] + lower[:-1]
     if len(hull) < 3:  # all collinear
-        return [uniq[0], uniq[-1]]
-    return hull
+        return [ui[0], ui[-1]]
+    return [ui[j] for j in hull]
 
 
 def point_segment_distance(q: Vec2, a: Vec2, b: Vec2) -> float:

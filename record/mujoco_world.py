@@ -115,6 +115,9 @@ class MujocoWorld:
 
         self._np = np
         self._force = np.zeros(6)
+        # geom id -> 1 robot, 2 ground, 0 obstacle (`ground_points` filters the contact arrays)
+        self._geom_kind = np.array([1 if self._geom_owner[g][0] == ROBOT else 2 if self._geom_owner[g][0] == GROUND
+                                    else 0 for g in range(m.ngeom)], dtype=np.int64)
         self._setup_lug_taper()
         held = (*self.obstacle_names, "robot")
         self._hold_eq = {k: self._id(mujoco.mjtObj.mjOBJ_EQUALITY, f"hold_{k}") for k in held}
@@ -303,6 +306,29 @@ class MujocoWorld:
         (``sense.contact_window``; MuJoCo reads its contact arrays at once, so this filters)."""
         return [c for c in self.contacts()
                 if c.body_a == ROBOT and c.body_b == GROUND and c.normal_force_n > MIN_FORCE_N]
+
+    def ground_points(self) -> list[tuple[tuple[float, float, float], float]]:
+        """`ground_contacts` as (point, normal force) pairs, all sensing reads of them
+        (`record.sense.observe`'s ``recent_ground``): the contact arrays filtered to the
+        robot–ground pairs at once, the force read only for those."""
+        d = self.data
+        n = d.ncon
+        if n == 0:
+            return []
+        con = d.contact
+        kind = self._geom_kind[con.geom[:n]]  # 1 robot, 2 ground (either order)
+        rows = self._np.flatnonzero(kind[:, 0] + kind[:, 1] == 3).tolist()
+        if not rows:
+            return []
+        m, f, contact_force = self.model, self._force, self._mj.mj_contactForce
+        pos = con.pos
+        out = []
+        for i in rows:
+            contact_force(m, d, i, f)
+            fn = abs(float(f[0]))
+            if fn > MIN_FORCE_N:
+                out.append((tuple(pos[i].tolist()), fn))
+        return out
 
     def contacts(self) -> list[RawContact]:
         """Every contact of the robot (with ground and obstacles), of each obstacle with the

@@ -68,6 +68,8 @@ _SPEC, _STEP, _MSG, _META, _ATTACH, _CLOSE, _ABORT = range(7)
 
 
 def _fields(cls) -> tuple[str, ...]:
+    if not dataclasses.is_dataclass(cls):  # a named tuple (RawContact)
+        return tuple(cls._fields)
     return tuple(f.name for f in dataclasses.fields(cls))
 
 

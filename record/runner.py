@@ -165,6 +165,17 @@ def run_trial(cfg: TrialConfig, out_dir: str | Path, *, should_stop: Callable[[]
                                  f"({describe_os_error(exc)}); the .part file is kept") from exc
 
 
+def _ground_points(world: World) -> Callable[[], list]:
+    """The world's ``ground_points`` (the force-carrying robot–ground contacts as (point,
+    force) pairs), or the same from its ``ground_contacts`` for a world without it."""
+    fast = getattr(world, "ground_points", None)
+    if fast is not None:
+        return fast
+    from climb.record.sense import ground_pairs
+
+    return lambda: ground_pairs(world.ground_contacts())
+
+
 def _claim(out: Path):
     """Take the trial's lock (climb/locks.py) before anything is built; refuse at once if
     another process records this trial or its finished file is already there."""
@@ -228,7 +239,9 @@ def _loop(world: World, cfg: TrialConfig, writer: TrialRecorder, n_sub: int, per
     write, step = writer.write, writer.step
     held: dict | None = {} if cc.missing_point == "hold" else None
     window = cfg.sense.contact_window == "control_period"
-    recent: list = []  # contacts of the control period's earlier physics steps (sense.contact_window)
+    ground_points = _ground_points(world)
+    recent: list = []  # (point, force) of the control period's earlier physics steps' ground
+    # contacts (sense.contact_window): all that sensing reads of them
     for k in range(n_steps + 1):
         t_ns = k * period_ns
         t_end_ns = t_ns
@@ -240,7 +253,7 @@ def _loop(world: World, cfg: TrialConfig, writer: TrialRecorder, n_sub: int, per
         contacts = world.contacts()
         obs = observe(t_ns * 1e-9, contacts, com, q, s_pos, com_height_m=geom.com_height_m,
                       length_m=rc.length_m, width_m=rc.width_m, region_b_m=cc.region_b_m, held=held,
-                      ground_points=cfg.sense.ground_points, recent_contacts=recent)
+                      ground_points=cfg.sense.ground_points, recent_ground=recent)
         try:
             with interruptible():  # a step that never returns is stopped (record/limits.py)
                 raw_cmd = controller.step(obs)
@@ -289,7 +302,7 @@ def _loop(world: World, cfg: TrialConfig, writer: TrialRecorder, n_sub: int, per
         for i in range(n_sub):
             world.step()
             if window and i < n_sub - 1:
-                recent.extend(world.ground_contacts())  # all that sensing reads of these steps
+                recent += ground_points()  # all that sensing reads of these steps
     write("/events", t_end_ns, mo.log_msg(t_end_ns, f"end: {reason} at t = {t_end_ns * 1e-9:.3f} s"))
     recorder_outcome = {"climbed_over": "climbed", "tipped_over": "tipped",
                         "interrupted": "none", "timeout": "none"}.get(reason, "not_climbed")

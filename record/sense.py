@@ -38,7 +38,7 @@ come from `climb.geometry`; Force-Angle from `climb.stability`. No pybullet here
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import NamedTuple
 
 from climb.geometry import (LINE_SUPPORT, RobotFrame, Vec2, Vec3, in_d1, in_d2, quat_rotate,
                             support_hull_neighbours, tilt_rad)
@@ -46,7 +46,7 @@ from climb.stability import force_angle, force_angle_line
 from climb.strategy import CRAWLER_MEAN, GROUND_POINTS, SUPPORT_HULL, Observation
 
 __all__ = ["CRAWLER_MEAN", "GROUND_POINTS", "MIN_FORCE_N", "NO_SPHERE_CONTACT", "SUPPORT_HULL",
-           "Observation", "RawContact", "contact_points", "hull_points", "most_loaded",
+           "Observation", "RawContact", "contact_points", "ground_pairs", "hull_points", "most_loaded",
            "observe", "robot_frame"]
 
 MIN_FORCE_N = 1e-6
@@ -54,9 +54,9 @@ MIN_FORCE_N = 1e-6
 NO_SPHERE_CONTACT = "no_sphere_contact"
 
 
-@dataclass(frozen=True, slots=True)
-class RawContact:
-    """One contact point between body A and body B, with names instead of ids."""
+class RawContact(NamedTuple):
+    """One contact point between body A and body B, with names instead of ids (a named
+    tuple: the worlds build one per contact point and physics step, so it must be cheap)."""
 
     body_a: str
     link_a: str
@@ -133,6 +133,38 @@ def _sides(on_ground: list[tuple[Vec3, float]], frame: RobotFrame
     return left, right
 
 
+def _side_flags(on_ground: list[tuple[Vec3, float]], frame: RobotFrame) -> tuple[bool, bool]:
+    """(any point on the left, any on the right): `_sides` without the lists, stopping once
+    both are seen. The robot-frame y is `RobotFrame.to_robot`'s, the same float operations."""
+    if not on_ground:
+        return False, False
+    ox, oy, oz = frame.origin
+    qx, qy, qz, qw = frame.q_inv
+    left = right = False
+    for (px, py, pz), _ in on_ground:
+        vx, vy, vz = px - ox, py - oy, pz - oz
+        tx = 2.0 * (qy * vz - qz * vy)
+        ty = 2.0 * (qz * vx - qx * vz)
+        tz = 2.0 * (qx * vy - qy * vx)
+        if vy + qw * ty + (qz * tx - qx * tz) >= 0.0:
+            left = True
+            if right:
+                break
+        else:
+            right = True
+            if left:
+                break
+    return left, right
+
+
+def ground_pairs(contacts: list[RawContact], robot: str = "robot", ground: str = "ground"
+                 ) -> list[tuple[Vec3, float]]:
+    """The force-carrying robot–ground contacts of `contacts` as (point, force), in order:
+    all that sensing reads of a control period's earlier physics steps (`observe`'s
+    `recent_ground`)."""
+    return _split_obstacles(contacts, robot, ground)[0]
+
+
 def hull_points(on_ground: list[tuple[Vec3, float]], p2: Vec3 | None) -> tuple[Vec3 | None, Vec3 | None, str]:
     """(P1, P3, support case) for ``support_hull`` from the ground contacts and P2 (world);
     cases as `climb.geometry.support_hull_neighbours` plus ``no_sphere_contact``."""
@@ -167,14 +199,17 @@ def _xy(frame: RobotFrame, p: Vec3 | None) -> Vec2 | None:
 def observe(t_s: float, contacts: list[RawContact], com: Vec3, q: tuple[float, float, float, float],
             sphere_pos: Vec3, *, com_height_m: float, length_m: float, width_m: float,
             region_b_m: float, held: dict[str, Vec3] | None = None,
-            ground_points: str = SUPPORT_HULL, recent_contacts: list[RawContact] | None = None) -> Observation:
+            ground_points: str = SUPPORT_HULL, recent_contacts: list[RawContact] | None = None,
+            recent_ground: list[tuple[Vec3, float]] | None = None) -> Observation:
     """Build the Observation of one control step.
 
     `ground_points` (``sense.ground_points``): how P1 and P3 are chosen, ``support_hull``
     (default) or ``crawler_mean`` (module docstring).
     `recent_contacts` (``sense.contact_window = "control_period"``): the contacts of the
     control period's earlier physics steps; their force-carrying robot–ground points
-    count as ground contacts too (P2 comes from `contacts` alone).
+    count as ground contacts too (P2 comes from `contacts` alone). `recent_ground`: the
+    same already reduced to (point, force) pairs (`ground_pairs`, or a world's
+    ``ground_points``), which is what the loop passes; both may be given (pairs first).
     `held` (``control.missing_point = "hold"``): robot-frame P1/P3 last seen; a missing
     ground point is replaced by its held value (moved with the robot frame), and the dict
     is updated with every point seen now.
@@ -185,15 +220,19 @@ def observe(t_s: float, contacts: list[RawContact], com: Vec3, q: tuple[float, f
     on_ground, on_obstacle = _split_obstacles(contacts, "robot", "ground")
     if recent_contacts:
         on_ground = _split_obstacles(recent_contacts, "robot", "ground")[0] + on_ground
+    if recent_ground:
+        on_ground = recent_ground + on_ground
     p2_body = most_loaded(on_obstacle)
     p2 = _weighted_mean(on_obstacle[p2_body]) if p2_body is not None else None
     if p2 is None:
         p2_body = None
-    left, right = _sides(on_ground, frame)
     case: str | None = None
     if ground_points == SUPPORT_HULL:
+        left_on, right_on = _side_flags(on_ground, frame)
         p1, p3, case = hull_points(on_ground, p2)
     else:
+        left, right = _sides(on_ground, frame)
+        left_on, right_on = bool(left), bool(right)
         p1, p3 = _weighted_mean(left), _weighted_mean(right)
     if held is not None:
         for key, pt in (("p1", p1), ("p3", p3)):
@@ -224,4 +263,4 @@ def observe(t_s: float, contacts: list[RawContact], com: Vec3, q: tuple[float, f
                        sphere_contact=p2 is not None, ground_points=ground_points, support_case=case,
                        p2_body=p2_body,
                        obstacle_loads_n=tuple((k, sum(f for _, f in v)) for k, v in on_obstacle.items()),
-                       left_on_ground=bool(left), right_on_ground=bool(right))
+                       left_on_ground=left_on, right_on_ground=right_on)

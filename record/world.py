@@ -27,6 +27,7 @@ uphill, z its normal), which is the world frame on level ground.
 
 from __future__ import annotations
 
+import functools
 import math
 import os
 import tempfile
@@ -38,6 +39,8 @@ from climb.record.urdf import OBSTACLE_TWIN_SUFFIX, SIDES, RobotGeometry, link_o
 
 GROUND = "ground"
 ROBOT = "robot"
+#: One contact from its 12 fields as a tuple (no argument parsing: built per contact point).
+_make_contact = functools.partial(tuple.__new__, RawContact)
 SPHERE = "sphere"
 #: The shape's own rotation in its body frame: a pybullet cylinder's axis is its local z;
 #: ours lies along the body's y (rotation about x by -90 deg maps z onto y).
@@ -163,6 +166,7 @@ class World:
         self.body_names = {self.ground_id: GROUND, self.robot_id: ROBOT}
         self.obstacle_names = [obstacle_name(i) for i in range(len(self.obstacle_ids))]
         self.body_names.update(zip(self.obstacle_ids, self.obstacle_names))
+        self._heads: dict[tuple, tuple[str, str, str, str]] = {}  # names of contact pairs (`_head`)
         self._push = (0.0, 0.0)
         self.set_tracks(0.0, 0.0)
 
@@ -318,21 +322,34 @@ class World:
         """Every contact of the robot (with ground and obstacles), of each obstacle with the
         ground and between obstacles (the default world: robot's, then sphere–ground)."""
         p, c = self._p, self.client
-        raw = list(p.getContactPoints(bodyA=self.robot_id, physicsClientId=c))
+        make, heads = _make_contact, self._heads
+        # the robot's contacts: body A is the robot; a point's last 8 fields are RawContact's
+        out = [make((heads.get((k[2], k[3])) or self._head(k)) + k[6:])
+               for k in p.getContactPoints(bodyA=self.robot_id, physicsClientId=c)]
         ids = self.obstacle_ids
-        for i, body in enumerate(ids):
-            raw += p.getContactPoints(bodyA=body, bodyB=self.ground_id, physicsClientId=c)
-            for other in ids[i + 1:]:
-                raw += p.getContactPoints(bodyA=body, bodyB=other, physicsClientId=c)
-        names, links = self.body_names, self.link_names
-        out = []
-        for k in raw:
-            a, b = k[1], k[2]
-            la = links.get(k[3], str(k[3])) if a == self.robot_id else "base"
-            lb = links.get(k[4], str(k[4])) if b == self.robot_id else "base"
-            out.append(RawContact(names.get(a, str(a)), la, names.get(b, str(b)), lb, k[6], k[7], k[8], k[9],
-                                  k[10], k[11], k[12], k[13]))
+        if ids:
+            raw: list = []
+            for i, body in enumerate(ids):
+                raw += p.getContactPoints(bodyA=body, bodyB=self.ground_id, physicsClientId=c)
+                for other in ids[i + 1:]:
+                    raw += p.getContactPoints(bodyA=body, bodyB=other, physicsClientId=c)
+            out += [make((heads.get((k[1], k[2], None)) or self._head(k, robot=False)) + k[6:])
+                    for k in raw]
         return out
+
+    def _head(self, k, robot: bool = True) -> tuple[str, str, str, str]:
+        """(body_a, link_a, body_b, link_b) of a pybullet contact point, kept per body/link
+        pair (`contacts`): the names as before, built once."""
+        names, links = self.body_names, self.link_names
+        a, b = k[1], k[2]
+        la = links.get(k[3], str(k[3])) if a == self.robot_id else "base"
+        lb = links.get(k[4], str(k[4])) if b == self.robot_id else "base"
+        head = (names.get(a, str(a)), la, names.get(b, str(b)), lb)
+        if robot and a == self.robot_id and b != self.robot_id:
+            self._heads[(b, k[3])] = head
+        elif not robot and a != self.robot_id and b != self.robot_id:
+            self._heads[(a, b, None)] = head
+        return head
 
     def ground_contacts(self) -> list[RawContact]:
         """The force-carrying robot–ground contacts, in `contacts()`'s order: all that sensing
@@ -342,6 +359,13 @@ class World:
         return [RawContact(ROBOT, links.get(k[3], str(k[3])), GROUND, "base", k[6], k[7], k[8], k[9],
                            k[10], k[11], k[12], k[13])
                 for k in p.getContactPoints(bodyA=self.robot_id, physicsClientId=self.client)
+                if k[2] == ground and k[9] > MIN_FORCE_N]
+
+    def ground_points(self) -> list[tuple[tuple[float, float, float], float]]:
+        """`ground_contacts` as (point on the ground, normal force) pairs, all sensing reads
+        of them (`record.sense.observe`'s ``recent_ground``), without building contacts."""
+        ground = self.ground_id
+        return [(k[6], k[9]) for k in self._p.getContactPoints(bodyA=self.robot_id, physicsClientId=self.client)
                 if k[2] == ground and k[9] > MIN_FORCE_N]
 
     def belt_positions(self) -> dict[str, float]:

@@ -1,0 +1,88 @@
+"""Identity check: two folders of recordings hold the same messages, byte for byte.
+
+    python benchmarks/same_messages.py BEFORE_DIR AFTER_DIR
+
+For every ``*.mcap`` under BEFORE_DIR (recursively, matched by relative path in
+AFTER_DIR): every topic has the same number of messages, with the same log times and the
+same payload bytes, in the same order; the metadata records match too, apart from the
+keys that say when, how fast or by which code the file was made (`VOLATILE`). Prints one
+line per differing file and a summary (files, messages, payload bytes compared); exit
+status 1 if anything differs or a file is missing on either side. A speed change to
+record/ must leave this at 0 differences on all 54 `climb paper` files (docs/benchmarks.md).
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from climb.trialfile import read_trial  # noqa: E402
+
+#: Metadata keys that depend on the run, not on the trial: wall time, the code's hash and
+#: version strings, and the `config` JSON (checked separately without its volatile parts).
+VOLATILE = {"wall_time_s", "model_sha256", "climb_version", "strategy_sha256", "mcap_version",
+            "python_version", "physics_engine_version", "pybullet_version", "mujoco_version",
+            "wall_limit_s"}
+
+
+def compare(a: Path, b: Path) -> tuple[list[str], int, int]:
+    """(differences, messages compared, payload bytes compared) of two recordings."""
+    ra, rb = read_trial(a), read_trial(b)
+    diffs: list[str] = []
+    n = size = 0
+    if ra.status != rb.status:
+        diffs.append(f"status {ra.status} vs {rb.status}")
+    for topic in sorted(set(ra.topics) | set(rb.topics)):
+        ta, tb = ra.topic(topic), rb.topic(topic)
+        if len(ta) != len(tb):
+            diffs.append(f"{topic}: {len(ta)} vs {len(tb)} messages")
+            continue
+        if ta.log_time_ns != tb.log_time_ns:
+            diffs.append(f"{topic}: log times differ")
+        for i, (da, db) in enumerate(zip(ta.data, tb.data)):
+            if da != db:
+                diffs.append(f"{topic}: message {i} (t = {ta.log_time_ns[i]} ns) differs: "
+                             f"{da[:120]!r} vs {db[:120]!r}")
+                break
+        n += len(ta)
+        size += sum(len(d) for d in ta.data)
+    for name in sorted(set(ra.metadata) | set(rb.metadata)):
+        ma, mb = ra.metadata.get(name, {}), rb.metadata.get(name, {})
+        for key in sorted((set(ma) | set(mb)) - VOLATILE):
+            if ma.get(key) != mb.get(key):
+                diffs.append(f"metadata {name}.{key}: {str(ma.get(key))[:80]!r} vs "
+                             f"{str(mb.get(key))[:80]!r}")
+    if ra.attachments != rb.attachments:
+        diffs.append("attachments differ")
+    return diffs, n, size
+
+
+def main(argv: list[str]) -> int:
+    if len(argv) != 2:
+        print(__doc__.strip().splitlines()[2].strip(), file=sys.stderr)
+        return 2
+    before, after = Path(argv[0]), Path(argv[1])
+    files_a = {p.relative_to(before) for p in before.rglob("*.mcap")}
+    files_b = {p.relative_to(after) for p in after.rglob("*.mcap")}
+    bad = 0
+    for rel in sorted(files_a ^ files_b):
+        print(f"{rel}: only in {before if rel in files_a else after}")
+        bad += 1
+    total_n = total_bytes = 0
+    for rel in sorted(files_a & files_b):
+        diffs, n, size = compare(before / rel, after / rel)
+        total_n += n
+        total_bytes += size
+        if diffs:
+            bad += 1
+            print(f"{rel}: " + "; ".join(diffs[:5]))
+    common = len(files_a & files_b)
+    print(f"same_messages: {common} files, {total_n} messages, {total_bytes} payload bytes "
+          f"compared; {bad} file(s) differ or are missing")
+    return 1 if bad else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
