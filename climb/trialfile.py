@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import json
 import os
+import struct
 import threading
 import time
 from dataclasses import dataclass, field
@@ -73,9 +74,10 @@ class TrialWriter:
             if self._part_lock is not None:
                 self._part_lock.release()
             raise TrialFileError(f"{self.part_path}: cannot create ({exc.strerror})") from exc
-        self._writer = Writer(self._fh, chunk_size=chunk_size, compression=CompressionType.ZSTD,
-                              enable_data_crcs=True)  # any altered byte is detected
+        self._writer = _writer_class()(self._fh, chunk_size=chunk_size, compression=CompressionType.ZSTD,
+                                       enable_data_crcs=True)  # any altered byte is detected
         self._writer.start(profile=PROFILE, library="climb")
+        self._add = self._writer.add_message_fast
         self._channels: dict[str, int] = {}
         schema_ids: dict[str, int] = {}
         for topic, schema_name in TOPICS.items():
@@ -108,8 +110,7 @@ class TrialWriter:
                                  f"(known: {', '.join(TOPICS)})")
         data = orjson.dumps(obj)  # NaN/inf -> null: never invalid JSON
         with self._lock:
-            self._writer.add_message(channel_id=channel_id, log_time=log_time_ns,
-                                     data=data, publish_time=log_time_ns, sequence=self._seq)
+            self._add(channel_id, log_time_ns, data, self._seq)
             self._seq += 1
             self.message_count += 1
             now = time.monotonic()
@@ -233,6 +234,60 @@ class TrialWriter:
             self.close()
         else:
             self.abort()
+
+
+_WRITER_CLASS: Any = None
+#: A Message record's opcode, record length, channel id, sequence, log and publish times.
+_MESSAGE_HEAD = struct.Struct("<BQHIQQ")
+_OP_MESSAGE = 0x05
+
+
+def _writer_class():
+    """mcap's `Writer` with `add_message_fast`: what ``add_message`` does (statistics,
+    the chunk's message index, the Message record, closing a full chunk), without building
+    a `Message` object and writing its fields one by one. The bytes written are the same
+    (tests/climb/test_trialfile.py compares whole files); it reads the writer's private
+    state, so mcap's version is pinned (pyproject.toml)."""
+    global _WRITER_CLASS
+    if _WRITER_CLASS is not None:
+        return _WRITER_CLASS
+    from mcap.records import MessageIndex
+    from mcap.writer import Writer
+
+    pack = _MESSAGE_HEAD.pack
+
+    class FastWriter(Writer):
+        def add_message_fast(self, channel_id: int, log_time: int, data: bytes, sequence: int) -> None:
+            stats = self._Writer__statistics
+            if stats.message_count == 0:
+                stats.message_start_time = log_time
+            elif log_time < stats.message_start_time:
+                stats.message_start_time = log_time
+            if log_time > stats.message_end_time:
+                stats.message_end_time = log_time
+            stats.channel_message_counts[channel_id] += 1
+            stats.message_count += 1
+            chunk = self._Writer__chunk_builder
+            if chunk.num_messages == 0:
+                chunk.message_start_time = log_time
+            elif log_time < chunk.message_start_time:
+                chunk.message_start_time = log_time
+            if log_time > chunk.message_end_time:
+                chunk.message_end_time = log_time
+            buf = chunk.record_writer._buffer
+            offset = buf.tell()
+            index = chunk.message_indices.get(channel_id)
+            if index is None:
+                index = chunk.message_indices[channel_id] = MessageIndex(channel_id=channel_id, records=[])
+            index.records.append((log_time, offset))
+            chunk.num_messages += 1
+            buf.write(pack(_OP_MESSAGE, 22 + len(data), channel_id, sequence, log_time, log_time))
+            buf.write(data)
+            if offset + 31 + len(data) > self._Writer__chunk_size:
+                self._Writer__finalize_chunk()
+
+    _WRITER_CLASS = FastWriter
+    return FastWriter
 
 
 # ------------------------------------------------------------------------ reading

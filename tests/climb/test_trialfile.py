@@ -170,3 +170,38 @@ def test_missing_and_not_mcap_raise_trial_file_error(tmp_path: Path) -> None:
         read_trial(tmp_path / "text.mcap")
     with pytest.raises(TrialFileError, match="directory"):
         read_trial(tmp_path)
+
+
+def test_fast_message_path_writes_the_same_bytes_as_mcaps_writer(tmp_path: Path) -> None:
+    """`add_message_fast` (the hot path of TrialWriter.write) against mcap's own
+    ``add_message``: same calls, byte-identical files (chunks closed by size and by hand,
+    several channels, out-of-order log times)."""
+    import io
+
+    from mcap.writer import CompressionType, Writer
+
+    from climb.trialfile import _writer_class
+
+    def write(fast: bool) -> bytes:
+        out = io.BytesIO()
+        w = (_writer_class() if fast else Writer)(out, chunk_size=4096, compression=CompressionType.ZSTD,
+                                                  enable_data_crcs=True)
+        w.start(profile="", library="climb")
+        sid = w.register_schema(name="s", encoding="jsonschema", data=b"{}")
+        chans = [w.register_channel(topic=f"/t{i}", message_encoding="json", schema_id=sid) for i in range(3)]
+        for k in range(600):
+            t = 1000 * k + (500 if k % 7 == 3 else 0) - (1500 if k % 11 == 5 else 0)
+            data = json.dumps({"k": k, "pad": "x" * (k % 97)}).encode()
+            if fast:
+                w.add_message_fast(chans[k % 3], t, data, k)
+            else:
+                w.add_message(channel_id=chans[k % 3], log_time=t, data=data, publish_time=t, sequence=k)
+            if k % 150 == 149:
+                w.flush()
+        w.add_metadata("m", {"a": "b"})
+        w.finish()
+        return out.getvalue()
+
+    slow = write(False)
+    assert write(True) == slow
+    assert slow.count(b"zstd") > 5  # chunks were closed by size too
