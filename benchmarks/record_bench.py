@@ -1,24 +1,28 @@
-"""Recording overhead: physics-only steps/s vs full recording steps/s, same world and trial.
+"""What a trial costs beyond its physics: physics only, the closed loop, and recording,
+per engine, interleaved in one run.
 
-    python benchmarks/record_bench.py [--strategy fa] [--y0 -0.1425] [--duration 20] [--repeat 5]
+    python benchmarks/record_bench.py [--engine pybullet mujoco ode] [--repeat 5]
+        [--strategy fa] [--y0 -0.1425] [--duration 20] [--rate HZ] [--writer inline process]
 
-1. Full: `record.runner._loop` (readers, sensing, controller, every message handed to
-   `record.recorder.TrialRecorder`, which encodes and writes the MCAP in its writer
-   process) from the settled start, timed until the file is closed and renamed (the
-   writer process's start-up and its backlog included).
-2. Closed loop, nothing recorded: the same `_loop` with a recorder that drops everything
-   (readers, sensing and controller only: what a trial costs before any recording).
-3. Physics only: the same world from the same settled start, replaying the recorded
-   commands open-loop (set_tracks + stepSimulation, nothing read or written). pybullet is
-   deterministic, so this is exactly the same trajectory.
-Each is repeated, interleaved; the figures are given for the best (quietest) and the
-median repeat of each. Prints JSON: steps/s; ``overhead_percent`` (full over physics
-only, wall time, the headline figure); its split into ``sensing_control_percent`` (2 over
-3: readers, sensing and controller, which run without any recording) and
-``recording_percent`` (1 over 2: what recording adds); the CPU the recording costs the
-simulation process (``recording_cpu_in_simulation_percent``, CPU time of 1 minus 2, over
-the CPU time of 3) and the CPU of the writer process (``writer_process_cpu_percent``, same
-denominator; it runs beside the simulation, on another core when one is free).
+For each engine and each repeat, interleaved (engine by engine, mode by mode), the same
+20 s trial (`fa`, y0 = -0.1425 m, 60 Hz, ``stop_early = false``) from the same settled
+start:
+1. ``physics_only``: the recorded commands replayed open-loop (set_tracks + the physics
+   steps, nothing read or written; each engine is deterministic, so this is the same
+   trajectory).
+2. ``closed_loop``: `record.runner._loop` with a recorder that drops everything: readers,
+   the contact window, sensing and the controller, what a trial costs before recording.
+3. ``inline`` (and/or ``process``): the full `_loop` with `record.recorder.TrialRecorder`
+   writing the MCAP in the simulation process (what sweep workers do) or in its writer
+   process (`climb record`), timed until the file is closed and renamed.
+
+Printed per engine, as the median (and best) over the repeats of ratios measured within
+one repeat (robust to other load): ``closed_loop_cpu_percent`` = CPU of 2 minus CPU of 1,
+over CPU of 1 (target <= 10 % at 60 Hz); ``recording_inline_cpu_percent`` = CPU of 3
+(inline) minus CPU of 2, over CPU of 1 (target <= 15 %); for the writer process,
+``recording_cpu_in_simulation_percent`` (the simulation's extra CPU) and
+``writer_process_cpu_percent`` (the child's CPU), same denominator; wall-time ratios
+beside them. The load average is printed before and after (`uptime`'s first figure).
 """
 
 from __future__ import annotations
@@ -37,6 +41,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from climb.config import TrialConfig  # noqa: E402
 from climb.strategy import load_strategy  # noqa: E402
 from climb.trialfile import read_trial  # noqa: E402
+from climb.record.engine import make_world  # noqa: E402
 from climb.record.recorder import TrialRecorder, prestart  # noqa: E402
 from climb.record.runner import _loop, control_substeps  # noqa: E402
 from climb.record.scene import draw_perturbation, settle  # noqa: E402
@@ -50,6 +55,9 @@ class NullRecorder:
     def step(self, *args) -> None:
         pass
 
+    def window(self, *args) -> None:
+        pass
+
     def write(self, *args) -> None:
         pass
 
@@ -58,91 +66,143 @@ class NullRecorder:
 
     def add_attachment(self, *args) -> None:
         pass
-from climb.record.world import World  # noqa: E402
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--strategy", default="fa")
-    ap.add_argument("--y0", type=float, default=-0.1425)
-    ap.add_argument("--duration", type=float, default=20.0)
-    ap.add_argument("--repeat", type=int, default=5)
-    ap.add_argument("--rate", type=float, default=None, help="control (= log) rate, Hz (default: config)")
-    ap.add_argument("--writer", choices=("process", "inline"), default="process",
-                    help="climb.record.recorder writer mode (default: process, as climb record)")
-    args = ap.parse_args()
-    cfg = TrialConfig().with_overrides({"control.strategy": args.strategy, "start.y0_m": args.y0,
-                                        "duration_s": args.duration, "stop_early": False,
-                                        **({"control.rate_hz": args.rate} if args.rate else {})})
-    n_sub = control_substeps(cfg)
-    period = n_sub * cfg.physics.timestep_s
-    pert = draw_perturbation(cfg)
-    loaded = load_strategy(cfg.control.strategy)
-    wall: dict[str, list[float]] = {"full": [], "closed_loop": [], "physics_only": []}
-    cpu: dict[str, list[float]] = {"full": [], "closed_loop": [], "physics_only": [], "writer": []}
-    commands = None
-    with tempfile.TemporaryDirectory() as tmp:
-        for i in range(args.repeat):
-            path = Path(tmp) / f"bench{i}.mcap"
-            if args.writer == "process":
-                prestart()  # as run_trial: the writer process starts while the world settles
-            with World(cfg) as w:
-                settle(w, cfg, pert)
-                c0, t0 = time.process_time(), time.perf_counter()
-                writer = TrialRecorder(path, writer=args.writer)
-                pid = writer._child.proc.pid if args.writer == "process" else None
-                w0 = _cpu_s(pid) if pid else 0.0
-                _loop(w, cfg, writer, n_sub, period, pert, None, loaded, loaded.build(cfg))
-                writer.close()
-                wall["full"].append(time.perf_counter() - t0)
-                cpu["full"].append(time.process_time() - c0)
-                cpu["writer"].append(_cpu_s(pid) - w0 if pid else 0.0)
-            if commands is None:
-                commands = [(c["c_left_rad_s"], c["c_right_rad_s"]) for c in read_trial(path).topic("/command").decoded()]
-            with World(cfg) as w:
-                settle(w, cfg, pert)
-                c0, t0 = time.process_time(), time.perf_counter()
-                _loop(w, cfg, NullRecorder(), n_sub, period, pert, None, loaded, loaded.build(cfg))
-                wall["closed_loop"].append(time.perf_counter() - t0)
-                cpu["closed_loop"].append(time.process_time() - c0)
-            with World(cfg) as w:
-                settle(w, cfg, pert)
-                c0, t0 = time.process_time(), time.perf_counter()
-                for cl, cr in commands[:-1]:
-                    w.set_tracks(cl, cr)
-                    for _ in range(n_sub):
-                        w.step()
-                wall["physics_only"].append(time.perf_counter() - t0)
-                cpu["physics_only"].append(time.process_time() - c0)
-    steps = (len(commands) - 1) * n_sub
-
-    def figures(pick) -> dict[str, float]:
-        f, c, b = pick(wall["full"]), pick(wall["closed_loop"]), pick(wall["physics_only"])
-        cf, cc, cb = pick(cpu["full"]), pick(cpu["closed_loop"]), pick(cpu["physics_only"])
-        return {"physics_only_steps_per_s": round(steps / b), "recording_steps_per_s": round(steps / f),
-                "overhead_percent": round(100 * (f / b - 1), 1),
-                "sensing_control_percent": round(100 * (c / b - 1), 1),
-                "recording_percent": round(100 * (f / c - 1), 1),
-                "recording_cpu_in_simulation_percent": round(100 * (cf - cc) / cb, 1),
-                "writer_process_cpu_percent": round(100 * pick(cpu["writer"]) / cb, 1)}
-
-    print(json.dumps({
-        "writer": args.writer,
-        "trial": {"strategy": args.strategy, "control_rate_hz": cfg.control.rate_hz, "y0_m": args.y0,
-                  "sim_s": steps * cfg.physics.timestep_s, "physics_steps": steps, "control_steps": len(commands)},
-        "best": figures(min),
-        "median": figures(statistics.median),
-        "wall_s": {k: [round(x, 3) for x in v] for k, v in wall.items()},
-        "cpu_s": {k: [round(x, 3) for x in v] for k, v in cpu.items()},
-        "load_average_1min_after": round(os.getloadavg()[0], 2),
-        "repeats": args.repeat,
-    }, indent=2))
+def engine_available(engine: str) -> str | None:
+    """None, or why `engine` cannot run here (ODE needs libode8)."""
+    try:
+        with make_world(TrialConfig().with_overrides({"physics.engine": engine})):
+            return None
+    except Exception as exc:  # noqa: BLE001 - reported, the other engines still run
+        return f"{type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}"
 
 
 def _cpu_s(pid: int) -> float:
     """CPU seconds (user + system) a process has used so far (Linux /proc)."""
     fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def run_modes(cfg: TrialConfig, modes: list[str], tmp: Path, i: int, commands: list | None
+              ) -> tuple[dict[str, tuple[float, float, float]], list]:
+    """{mode: (wall s, CPU s, writer process CPU s)} of one repeat, and the commands."""
+    n_sub = control_substeps(cfg)
+    period = n_sub * cfg.physics.timestep_s
+    pert = draw_perturbation(cfg)
+    loaded = load_strategy(cfg.control.strategy)
+    out: dict[str, tuple[float, float, float]] = {}
+    for mode in modes:
+        if mode == "physics_only" and commands is None:
+            continue  # needs the commands of a recorded repeat (run after one)
+        if mode == "process":
+            prestart()  # as run_trial: the writer process starts while the world settles
+        with make_world(cfg) as w:
+            settle(w, cfg, pert)
+            c0, t0 = time.process_time(), time.perf_counter()
+            if mode == "physics_only":
+                for cl, cr in commands[:-1]:
+                    w.set_tracks(cl, cr)
+                    for _ in range(n_sub):
+                        w.step()
+                out[mode] = (time.perf_counter() - t0, time.process_time() - c0, 0.0)
+                continue
+            if mode == "closed_loop":
+                _loop(w, cfg, NullRecorder(), n_sub, period, pert, None, loaded, loaded.build(cfg))
+                out[mode] = (time.perf_counter() - t0, time.process_time() - c0, 0.0)
+                continue
+            path = tmp / f"{cfg.physics.engine}_{mode}_{i}.mcap"
+            writer = TrialRecorder(path, writer=mode)
+            pid = writer._child.proc.pid if mode == "process" else None
+            w0 = _cpu_s(pid) if pid else 0.0
+            _loop(w, cfg, writer, n_sub, period, pert, None, loaded, loaded.build(cfg))
+            writer.close()
+            out[mode] = (time.perf_counter() - t0, time.process_time() - c0,
+                         _cpu_s(pid) - w0 if pid else 0.0)
+            if commands is None:
+                commands = [(c["c_left_rad_s"], c["c_right_rad_s"])
+                            for c in read_trial(path).topic("/command").decoded()]
+                out.update(run_modes(cfg, ["physics_only"], tmp, i, commands)[0])
+    return out, commands or []
+
+
+def figures(runs: list[dict[str, tuple[float, float, float]]], pick) -> dict[str, float]:
+    """Per-repeat ratios (percent of the physics-only CPU / wall time), then `pick` over repeats."""
+    def ratio(f) -> float:
+        vals = [f(r) for r in runs]
+        return round(pick(vals), 1)
+
+    phys_cpu = lambda r: r["physics_only"][1]  # noqa: E731
+    phys_wall = lambda r: r["physics_only"][0]  # noqa: E731
+    out = {"closed_loop_cpu_percent": ratio(lambda r: 100 * (r["closed_loop"][1] - phys_cpu(r)) / phys_cpu(r)),
+           "closed_loop_wall_percent": ratio(lambda r: 100 * (r["closed_loop"][0] - phys_wall(r)) / phys_wall(r))}
+    if "inline" in runs[0]:
+        out["recording_inline_cpu_percent"] = ratio(
+            lambda r: 100 * (r["inline"][1] - r["closed_loop"][1]) / phys_cpu(r))
+        out["trial_inline_cpu_over_physics"] = ratio(lambda r: r["inline"][1] / phys_cpu(r) * 100) / 100
+    if "process" in runs[0]:
+        out["recording_cpu_in_simulation_percent"] = ratio(
+            lambda r: 100 * (r["process"][1] - r["closed_loop"][1]) / phys_cpu(r))
+        out["writer_process_cpu_percent"] = ratio(lambda r: 100 * r["process"][2] / phys_cpu(r))
+        out["recording_process_wall_percent"] = ratio(
+            lambda r: 100 * (r["process"][0] - r["closed_loop"][0]) / r["closed_loop"][0])
+    return out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--engine", nargs="+", default=["pybullet", "mujoco", "ode"])
+    ap.add_argument("--strategy", default="fa")
+    ap.add_argument("--y0", type=float, default=-0.1425)
+    ap.add_argument("--duration", type=float, default=20.0)
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--rate", type=float, default=None, help="control (= log) rate, Hz (default: config)")
+    ap.add_argument("--writer", nargs="+", choices=("inline", "process"), default=["inline"],
+                    help="recording modes to time (default: inline, what sweep workers use)")
+    args = ap.parse_args()
+    load0 = os.getloadavg()[0]
+    engines, skipped = [], {}
+    for e in args.engine:
+        why = engine_available(e)
+        if why is None:
+            engines.append(e)
+        else:
+            skipped[e] = why
+    modes = ["closed_loop", *args.writer, "physics_only"]
+    runs: dict[str, list] = {e: [] for e in engines}
+    info: dict[str, dict] = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for e in engines:  # warm-up, not timed: imports, the model hash, first-call caches
+            run_modes(TrialConfig().with_overrides({
+                "control.strategy": args.strategy, "start.y0_m": args.y0, "duration_s": 0.5,
+                "stop_early": False, "physics.engine": e}), modes, Path(tmp), -1, None)
+        commands: dict[str, list | None] = {e: None for e in engines}
+        for i in range(args.repeat):
+            for e in (engines if i % 2 == 0 else engines[::-1]):
+                cfg = TrialConfig().with_overrides({
+                    "control.strategy": args.strategy, "start.y0_m": args.y0, "duration_s": args.duration,
+                    "stop_early": False, "physics.engine": e,
+                    **({"control.rate_hz": args.rate} if args.rate else {})})
+                order = modes if i % 2 == 0 else [*args.writer, "closed_loop", "physics_only"]
+                res, commands[e] = run_modes(cfg, order, Path(tmp), i, commands[e])
+                runs[e].append(res)
+                n_sub = control_substeps(cfg)
+                info[e] = {"control_rate_hz": cfg.control.rate_hz, "physics_steps": (len(commands[e]) - 1) * n_sub,
+                           "control_steps": len(commands[e])}
+    report = {"trial": {"strategy": args.strategy, "y0_m": args.y0, "duration_s": args.duration},
+              "repeats": args.repeat, "load_average_1min_before": round(load0, 2)}
+    for e in engines:
+        steps = info[e]["physics_steps"]
+        report[e] = {**info[e],
+                     "physics_only_steps_per_s": round(steps / statistics.median(r["physics_only"][0] for r in runs[e])),
+                     "physics_cpu_us_per_control_step": round(
+                         1e6 * statistics.median(r["physics_only"][1] for r in runs[e]) / info[e]["control_steps"], 1),
+                     "median": figures(runs[e], statistics.median), "best": figures(runs[e], min),
+                     "cpu_s": {m: [round(r[m][1], 3) for r in runs[e]] for m in runs[e][0]},
+                     "wall_s": {m: [round(r[m][0], 3) for r in runs[e]] for m in runs[e][0]}}
+    for e, why in skipped.items():
+        report[e] = {"skipped": why}
+    report["load_average_1min_after"] = round(os.getloadavg()[0], 2)
+    print(json.dumps(report, indent=2))
 
 
 if __name__ == "__main__":

@@ -1,10 +1,12 @@
 """Where a control step's time goes: per-stage microseconds on one recorded trial.
 
-    python benchmarks/record_profile.py [--duration 20] [--y0 -0.1425]
+    python benchmarks/record_profile.py [--cpu] [--engine pybullet] [--duration 20] [--y0 -0.1425]
 
 Re-runs the loop of `record.runner._loop` stage by stage on the default config (fa,
 60 Hz) and times each stage with perf_counter: reading poses and velocities, reading
-the contact set (`World.contacts`), sensing (`record.sense.observe`), the controller,
+the contact set (`World.contacts`), the contact window (the force-carrying ground
+contacts after each earlier physics step of the control period, ``sense.contact_window``:
+`World.ground_points`, counted apart from the physics), sensing (`record.sense.observe`), the controller,
 building the seven per-step dicts (`record.messages_out`), encoding them (orjson),
 writing them with mcap's writer (`climb.trialfile.TrialWriter.write` minus the encoding),
 handing the step over to the writer process (`record.recorder.TrialRecorder.step`, with
@@ -32,34 +34,51 @@ from climb.record.recorder import TrialRecorder  # noqa: E402
 from climb.record.runner import control_substeps  # noqa: E402
 from climb.record.scene import draw_perturbation, settle  # noqa: E402
 from climb.record.sense import observe  # noqa: E402
-from climb.record.world import World  # noqa: E402
+from climb.record.engine import make_world  # noqa: E402
 from climb.strategy import load_strategy  # noqa: E402
 
-STAGES = ("read poses", "read contacts", "sense", "control", "build dicts", "encode (orjson)",
+STAGES = ("read poses", "read contacts", "contact window", "sense", "control", "build dicts", "encode (orjson)",
           "mcap add_message", "hand-over (process)", "physics")
+
+
+def window_reader(w):
+    """(read the window after one physics step, observe's keyword for it): the world's
+    (point, force) pairs (``recent_ground``), or for code from before them its
+    ``ground_contacts`` (``recent_contacts``), as the runner of that code does."""
+    import inspect
+
+    if "recent_ground" in inspect.signature(observe).parameters:
+        from climb.record.runner import _ground_points
+        return _ground_points(w), "recent_ground"
+    return w.ground_contacts, "recent_contacts"
 
 
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--duration", type=float, default=20.0)
     ap.add_argument("--y0", type=float, default=-0.1425)
+    ap.add_argument("--engine", default="pybullet", choices=("pybullet", "mujoco", "ode"))
     ap.add_argument("--cpu", action="store_true",
                     help="time each stage with process CPU time instead of wall time (less "
                          "sensitive to other load; the writer process's own CPU is not counted)")
     args = ap.parse_args()
     cfg = TrialConfig().with_overrides({"control.strategy": "fa", "start.y0_m": args.y0,
-                                        "duration_s": args.duration, "stop_early": False})
+                                        "duration_s": args.duration, "stop_early": False,
+                                        "physics.engine": args.engine})
     n_sub = control_substeps(cfg)
     period_ns = round(n_sub * cfg.physics.timestep_s * 1e9)
     acc = dict.fromkeys(STAGES, 0.0)
     pc = time.process_time if args.cpu else time.perf_counter
-    with tempfile.TemporaryDirectory() as tmp, World(cfg) as w:
+    with tempfile.TemporaryDirectory() as tmp, make_world(cfg) as w:
         settle(w, cfg, draw_perturbation(cfg))
         writer = TrialWriter(Path(tmp) / "a.mcap")
-        handover = TrialRecorder(Path(tmp) / "b.mcap")
+        handover = TrialRecorder(Path(tmp) / "b.mcap", writer="process")
         geom, rc, cc = w.geom, cfg.robot, cfg.control
         ctrl = load_strategy(cc.strategy).build(cfg)
         n = int(cfg.duration_s * 1e9 // period_ns) + 1
+        window, window_kw = window_reader(w)
+        recent: list = []
+        held = {} if cc.missing_point == "hold" else None
         sphere_size = cfg.obstacle_list[0].size_m
         for k in range(n):
             t_ns = k * period_ns
@@ -72,7 +91,8 @@ def main() -> None:
             contacts = w.contacts()
             t2 = pc()
             obs = observe(t_ns * 1e-9, contacts, com, q, s_pos, com_height_m=geom.com_height_m,
-                          length_m=rc.length_m, width_m=rc.width_m, region_b_m=cc.region_b_m)
+                          length_m=rc.length_m, width_m=rc.width_m, region_b_m=cc.region_b_m,
+                          held=held, ground_points=cfg.sense.ground_points, **{window_kw: recent})
             t3 = pc()
             cmd = ctrl.step(obs)
             t4 = pc()
@@ -97,18 +117,32 @@ def main() -> None:
                           states, 0.0)
             t8 = pc()
             w.set_tracks(cmd.c_left_rad_s, cmd.c_right_rad_s)
-            for _ in range(n_sub):
+            recent = []
+            tw = 0.0
+            for i in range(n_sub):
                 w.step()
+                if i < n_sub - 1:
+                    tw0 = pc()
+                    recent += window()
+                    tw += pc() - tw0
             t9 = pc()
-            for stage, dt in zip(STAGES, (t1 - t0, t2 - t1, t3 - t2, t4 - t3, t5 - t4, t6 - t5,
-                                          (t7 - t6) - (t6 - t5), t8 - t7, t9 - t8)):
+            for stage, dt in zip(STAGES, (t1 - t0, t2 - t1, tw, t3 - t2, t4 - t3, t5 - t4, t6 - t5,
+                                          (t7 - t6) - (t6 - t5), t8 - t7, t9 - t8 - tw)):
                 acc[stage] += dt
         writer.close()
         handover.close()
-    print(f"{n} control steps of {n_sub} physics steps ({cfg.control.rate_hz:g} Hz), "
-          f"{'CPU' if args.cpu else 'wall'} time")
+    import os
+
+    print(f"{args.engine}: {n} control steps of {n_sub} physics steps ({cfg.control.rate_hz:g} Hz), "
+          f"{'CPU' if args.cpu else 'wall'} time, load average {os.getloadavg()[0]:.2f}")
+    phys = acc["physics"]
     for stage, total in acc.items():
-        print(f"{stage:22s} {total * 1e3:8.1f} ms  {total / n * 1e6:7.1f} us/step")
+        print(f"{stage:22s} {total * 1e3:8.1f} ms  {total / n * 1e6:7.1f} us/step  "
+              f"{100 * total / phys:6.1f} % of physics")
+    loop = sum(acc[k] for k in STAGES[:5])
+    rec = sum(acc[k] for k in ("build dicts", "encode (orjson)", "mcap add_message"))
+    print(f"{'closed loop (stages 1-5)':22s} {loop / n * 1e6:7.1f} us/step  {100 * loop / phys:6.1f} % of physics")
+    print(f"{'recording inline':22s} {rec / n * 1e6:7.1f} us/step  {100 * rec / phys:6.1f} % of physics")
 
 
 if __name__ == "__main__":

@@ -38,6 +38,9 @@ from climb.schemas.messages import TOPICS
 MCAP_MAGIC = b"\x89MCAP0\r\n"
 PART_SUFFIX = ".part"
 PROFILE = ""  # no ROS profile: plain JSON messages
+#: zstd level of the chunks: 1 compresses a trial's JSON smaller than mcap's default 3 and
+#: at less than half its CPU (docs/benchmarks.md, "Chunk compression"); readers do not see it.
+ZSTD_LEVEL = 1
 
 
 class TrialWriter:
@@ -76,6 +79,7 @@ class TrialWriter:
             raise TrialFileError(f"{self.part_path}: cannot create ({exc.strerror})") from exc
         self._writer = _writer_class()(self._fh, chunk_size=chunk_size, compression=CompressionType.ZSTD,
                                        enable_data_crcs=True)  # any altered byte is detected
+        self._writer.zstd_level = ZSTD_LEVEL
         self._writer.start(profile=PROFILE, library="climb")
         self._add = self._writer.add_message_fast
         self._channels: dict[str, int] = {}
@@ -251,12 +255,18 @@ def _writer_class():
     global _WRITER_CLASS
     if _WRITER_CLASS is not None:
         return _WRITER_CLASS
-    from mcap.records import MessageIndex
-    from mcap.writer import Writer
+    import zlib
+
+    import zstandard
+    from mcap.records import Chunk, ChunkIndex, MessageIndex
+    from mcap.writer import IndexType, Writer
 
     pack = _MESSAGE_HEAD.pack
 
     class FastWriter(Writer):
+        #: zstd level of the chunks (mcap's writer: 3, zstandard's default).
+        zstd_level = 3
+
         def add_message_fast(self, channel_id: int, log_time: int, data: bytes, sequence: int) -> None:
             stats = self._Writer__statistics
             if stats.message_count == 0:
@@ -285,6 +295,38 @@ def _writer_class():
             buf.write(data)
             if offset + 31 + len(data) > self._Writer__chunk_size:
                 self._Writer__finalize_chunk()
+
+        def _Writer__finalize_chunk(self) -> None:
+            """mcap's own chunk closing (mcap 1.6.0, every chunk zstd), at `zstd_level`."""
+            builder = self._Writer__chunk_builder
+            if not builder or builder.num_messages == 0:
+                return
+            self._Writer__statistics.chunk_count += 1
+            chunk_data = builder.end()
+            compressed = zstandard.ZstdCompressor(level=self.zstd_level).compress(chunk_data)
+            chunk = Chunk(compression="zstd", data=compressed, message_start_time=builder.message_start_time,
+                          message_end_time=builder.message_end_time,
+                          uncompressed_crc=zlib.crc32(chunk_data) if self._Writer__enable_crcs else 0,
+                          uncompressed_size=len(chunk_data))
+            stream, records = self._Writer__stream, self._Writer__record_builder
+            self._Writer__flush()
+            chunk_start_offset = stream.tell()
+            chunk.write(records)
+            chunk_index = ChunkIndex(
+                message_start_time=chunk.message_start_time, message_end_time=chunk.message_end_time,
+                chunk_start_offset=chunk_start_offset, chunk_length=records.count,
+                message_index_offsets={}, message_index_length=0, compression=chunk.compression,
+                compressed_size=len(compressed), uncompressed_size=chunk.uncompressed_size)
+            self._Writer__flush()
+            message_index_start_offset = stream.tell()
+            if self._Writer__index_types & IndexType.MESSAGE:
+                for channel_id, index in builder.message_indices.items():
+                    chunk_index.message_index_offsets[channel_id] = message_index_start_offset + records.count
+                    index.write(records)
+            chunk_index.message_index_length = records.count
+            self._Writer__flush()
+            self._Writer__chunk_indices.append(chunk_index)
+            builder.reset()
 
     _WRITER_CLASS = FastWriter
     return FastWriter
