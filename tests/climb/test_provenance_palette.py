@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from datetime import datetime, timezone
 
+import pytest
+
 from climb import __version__
 from climb.palette import BUILTIN_COLOURS, rgb255, strategy_colour, strategy_colours
 from climb.provenance import command_line, provenance, provenance_lines
@@ -31,3 +33,37 @@ def test_one_colour_per_strategy_whatever_its_spelling():
     many = strategy_colours(["baseline", "fa", "a.py:X", "b.py:Y", "c.py:Z"])
     assert len(set(many.values())) == 5
     assert rgb255("#0072B2") == (0, 114, 178)
+
+
+def test_model_sha256_cache_on_disk_follows_the_files(tmp_path, monkeypatch) -> None:
+    """The on-disk cache returns the hash without reading the code, and any write to a
+    model file (new times) makes it compute the hash again."""
+    from climb.record import provenance
+
+    src = tmp_path / "src"
+    src.mkdir()
+    files = [src / "a.py", src / "b.py"]
+    files[0].write_text("x = 1\n")
+    files[1].write_text("def f():\n    return 2\n")
+    monkeypatch.setattr(provenance, "model_files", lambda: list(files))
+    monkeypatch.setenv(provenance.CACHE_ENV, str(tmp_path / "cache"))
+    provenance.model_sha256.cache_clear()
+    first = provenance.model_sha256()
+    assert first == provenance.compute_model_sha256(files)
+    assert (tmp_path / "cache" / "model_sha256.json").is_file()
+
+    real = provenance.compute_model_sha256
+    monkeypatch.setattr(provenance, "compute_model_sha256", lambda *a: pytest.fail("not cached"))
+    provenance.model_sha256.cache_clear()
+    assert provenance.model_sha256() == first
+
+    monkeypatch.setattr(provenance, "compute_model_sha256", real)
+    files[0].write_text("x = 3\n")
+    provenance.model_sha256.cache_clear()
+    changed = provenance.model_sha256()
+    assert changed != first and changed == real(files)
+
+    monkeypatch.setenv(provenance.CACHE_ENV, "")  # switched off: computed every time
+    provenance.model_sha256.cache_clear()
+    assert provenance.cache_path() is None and provenance.model_sha256() == changed
+    provenance.model_sha256.cache_clear()
