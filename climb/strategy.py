@@ -347,6 +347,10 @@ def check_command(cmd: Any, name: str, t_s: float, limit_rad_s: float) -> Comman
     """The command a step returned, checked: a `Command` (or an object with its four
     fields) with an int motion, finite speeds within +-`limit_rad_s` (with 1e-9 relative
     slack) and a str reason. Raises a one-line `StrategyError` naming the strategy."""
+    if (type(cmd) is Command and type(cmd.motion) is int and type(cmd.reason) is str
+            and type(cmd.c_left_rad_s) is float and type(cmd.c_right_rad_s) is float
+            and abs(cmd.c_left_rad_s) <= limit_rad_s and abs(cmd.c_right_rad_s) <= limit_rad_s):
+        return cmd  # the common case, every control step: nothing to convert or report
     where = f"strategy {name!r} at t = {t_s:.3f} s"
     try:
         motion, c_l, c_r, reason = cmd.motion, cmd.c_left_rad_s, cmd.c_right_rad_s, cmd.reason

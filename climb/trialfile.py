@@ -124,6 +124,30 @@ class TrialWriter:
                 self._timed_flush(now)
         return data
 
+    def write_many(self, log_time_ns: int, messages: list[tuple[str, dict[str, Any]]]) -> list[bytes]:
+        """Write several messages of one log time, in order (one control step's): as
+        `write` each, under one lock and one clock reading; returns their JSON bytes."""
+        channels = self._channels
+        try:
+            encoded = [(channels[topic], orjson.dumps(obj)) for topic, obj in messages]
+        except KeyError as exc:
+            raise TrialFileError(f"{self.part_path}: unknown topic {exc.args[0]!r} "
+                                 f"(known: {', '.join(TOPICS)})") from None
+        add = self._add
+        with self._lock:
+            seq = self._seq
+            for channel_id, data in encoded:
+                add(channel_id, log_time_ns, data, seq)
+                seq += 1
+            self.message_count += seq - self._seq
+            self._seq = seq
+            now = time.monotonic()
+            if self._pending_since is None:
+                self._pending_since = now
+            elif now - self._pending_since >= self._flush_after_s:
+                self._timed_flush(now)
+        return [data for _, data in encoded]
+
     def _timed_flush(self, now: float) -> None:
         """Close the open chunk (caller holds the lock); the flusher thread fsyncs it."""
         self._writer.flush()

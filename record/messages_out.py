@@ -18,8 +18,17 @@ LOG_INFO = 2
 LOG_WARNING = 3
 
 
+_last_time: list = [None, None]  # (t_ns, its dict): a step's messages share one timestamp
+
+
 def _time(t_ns: int) -> dict[str, int]:
-    return {"sec": t_ns // 1_000_000_000, "nsec": t_ns % 1_000_000_000}
+    """The message timestamp of `t_ns`; the same (unmodified) dict for every message of one
+    step, built once."""
+    if _last_time[0] == t_ns:
+        return _last_time[1]
+    d = {"sec": t_ns // 1_000_000_000, "nsec": t_ns % 1_000_000_000}
+    _last_time[0], _last_time[1] = t_ns, d
+    return d
 
 
 def frame_transform(t_ns: int, child: str, translation, rotation) -> dict[str, Any]:
@@ -43,19 +52,42 @@ def _xy(p) -> dict[str, float] | None:
 def body_state(t_ns: int, body: str, position, q, lin, ang) -> dict[str, Any]:
     roll, pitch, yaw = quat_to_rpy(q)
     return {"timestamp": _time(t_ns), "body": body, "frame_id": "world",
-            "pose": {"position": _xyz(position), "orientation": {"x": q[0], "y": q[1], "z": q[2], "w": q[3]}},
-            "linear_velocity_m_s": _xyz(lin), "angular_velocity_rad_s": _xyz(ang),
+            "pose": {"position": None if position is None else {"x": position[0], "y": position[1], "z": position[2]},
+                     "orientation": {"x": q[0], "y": q[1], "z": q[2], "w": q[3]}},
+            "linear_velocity_m_s": None if lin is None else {"x": lin[0], "y": lin[1], "z": lin[2]},
+            "angular_velocity_rad_s": None if ang is None else {"x": ang[0], "y": ang[1], "z": ang[2]},
             "roll_rad": roll, "pitch_rad": pitch, "yaw_rad": yaw}
 
 
 def contacts_msg(t_ns: int, contacts: list[RawContact], obs: Observation) -> dict[str, Any]:
-    to_robot = obs.frame.to_robot
-    pts = [{"body_a": c.body_a, "link_a": c.link_a, "body_b": c.body_b, "link_b": c.link_b,
-            "position_world": _xyz(c.position_on_b), "position_robot": _xyz(to_robot(c.position_on_b)),
-            "normal_world": _xyz(c.normal_on_b), "normal_force_n": c.normal_force_n,
-            "friction_1_n": c.friction_1_n, "friction_1_dir": _xyz(c.friction_1_dir),
-            "friction_2_n": c.friction_2_n, "friction_2_dir": _xyz(c.friction_2_dir),
-            "distance_m": c.distance_m} for c in contacts]
+    """/contacts: every contact of the control step (robot frame: the step's)."""
+    return contacts_in_frame(t_ns, contacts, obs.frame)
+
+
+def contacts_in_frame(t_ns: int, contacts: list[RawContact], frame) -> dict[str, Any]:
+    """climb.Contacts of `contacts`, their robot-frame positions in `frame` (a
+    `climb.geometry.RobotFrame`). The robot-frame position is `RobotFrame.to_robot`
+    written out (the same float operations), the per-contact dicts built in one
+    expression: this runs for every contact of every control step."""
+    ox, oy, oz = frame.origin
+    qx, qy, qz, qw = frame.q_inv
+    pts = []
+    append = pts.append
+    for c in contacts:
+        body_a, link_a, body_b, link_b, p, n, dist, fn, f1, d1, f2, d2 = c
+        px, py, pz = p
+        vx, vy, vz = px - ox, py - oy, pz - oz
+        tx = 2.0 * (qy * vz - qz * vy)
+        ty = 2.0 * (qz * vx - qx * vz)
+        tz = 2.0 * (qx * vy - qy * vx)
+        append({"body_a": body_a, "link_a": link_a, "body_b": body_b, "link_b": link_b,
+                "position_world": {"x": px, "y": py, "z": pz},
+                "position_robot": {"x": vx + qw * tx + (qy * tz - qz * ty), "y": vy + qw * ty + (qz * tx - qx * tz),
+                                   "z": vz + qw * tz + (qx * ty - qy * tx)},
+                "normal_world": {"x": n[0], "y": n[1], "z": n[2]}, "normal_force_n": fn,
+                "friction_1_n": f1, "friction_1_dir": {"x": d1[0], "y": d1[1], "z": d1[2]},
+                "friction_2_n": f2, "friction_2_dir": {"x": d2[0], "y": d2[1], "z": d2[2]},
+                "distance_m": dist})
     return {"timestamp": _time(t_ns), "contacts": pts}
 
 

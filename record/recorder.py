@@ -201,17 +201,24 @@ class _Writing:
 
     def step(self, t_ns, origin, q, lin, ang, s_pos, s_q, s_lin, s_ang, contacts, obs, strategy, cmd,
              states, slope_deg) -> None:
-        mo, emit = self.mo, self.emit
-        emit("/tf", t_ns, mo.frame_transform(t_ns, "robot", origin, q))
-        emit("/tf", t_ns, mo.frame_transform(t_ns, "sphere", s_pos, s_q))
+        mo = self.mo
+        msgs = [("/tf", mo.frame_transform(t_ns, "robot", origin, q)),
+                ("/tf", mo.frame_transform(t_ns, "sphere", s_pos, s_q))]
         for st in states[1:]:  # the other obstacles (body, shape, size, position, q, ...)
-            emit("/tf", t_ns, mo.frame_transform(t_ns, st[0], st[3], st[4]))
-        emit("/robot/state", t_ns, mo.body_state(t_ns, "robot", origin, q, lin, ang))
-        emit("/sphere/state", t_ns, mo.body_state(t_ns, "sphere", s_pos, s_q, s_lin, s_ang))
-        emit("/obstacles/state", t_ns, mo.obstacle_states_msg(t_ns, states, obs, slope_deg))
-        emit("/contacts", t_ns, mo.contacts_msg(t_ns, contacts, obs))
-        emit("/stability", t_ns, mo.stability_msg(t_ns, obs))
-        emit("/command", t_ns, mo.command_msg(t_ns, strategy, cmd))
+            msgs.append(("/tf", mo.frame_transform(t_ns, st[0], st[3], st[4])))
+        msgs += [("/robot/state", mo.body_state(t_ns, "robot", origin, q, lin, ang)),
+                 ("/sphere/state", mo.body_state(t_ns, "sphere", s_pos, s_q, s_lin, s_ang)),
+                 ("/obstacles/state", mo.obstacle_states_msg(t_ns, states, obs, slope_deg)),
+                 ("/contacts", mo.contacts_msg(t_ns, contacts, obs)),
+                 ("/stability", mo.stability_msg(t_ns, obs)),
+                 ("/command", mo.command_msg(t_ns, strategy, cmd))]
+        datas = self.writer.write_many(t_ns, msgs)  # one lock and one clock reading per step
+        if self.view is not None:
+            for (topic, _), data in zip(msgs, datas):
+                self.view.add(topic, t_ns, data)
+                if self.view.failed:
+                    self.view = None
+                    break
 
     def metadata(self, name: str, data: dict[str, str]) -> None:
         self.writer.add_metadata(name, data)

@@ -116,6 +116,7 @@ class EndCondition:
 
     def __init__(self, cfg: TrialConfig, period_s: float) -> None:
         self._cfg = cfg
+        self._robot, self._obstacles = cfg.robot, cfg.obstacle_list  # built once, not per step
         self._normal = ground_normal(cfg.ground.slope_deg)
         self._tip_rad = math.radians(TIP_ANGLE_DEG)
         self._level_rad = math.radians(LEVEL_DEG)
@@ -126,7 +127,7 @@ class EndCondition:
     def check(self, obs: Any, q, states: list[ObstacleState]) -> str | None:
         """``tipped_over``, ``climbed_over`` (held long enough) or None (go on), from the
         step's `Observation`, the robot's orientation q and every obstacle's state."""
-        rc, obstacles = self._cfg.robot, self._cfg.obstacle_list
+        rc, obstacles = self._robot, self._obstacles
         tilt = tilt_from_rad(q, self._normal)
         if tilt > self._tip_rad:
             return "tipped_over"
