@@ -133,6 +133,7 @@ class MujocoWorld:
         a full-height lug appears inside a sphere at the front)."""
         np, m, g = self._np, self.model, self.geom
         self._taper: list[tuple[int, object, object, object, object]] = []
+        self._taper_all = None  # the same for both sides at once (`_apply_taper`)
         xs = g.lug_positions_x()
         if g.grouser_height_m <= 0 or not xs:
             return
@@ -146,14 +147,24 @@ class MujocoWorld:
         self._apply_taper()
 
     def _apply_taper(self) -> None:
-        np, m, q = self._np, self.model, self.data.qpos
-        w = min(self.cfg.mujoco.lug_taper_m, self.geom.grouser_pitch_m)
-        for qa, xs, boxes, feet, (hz, gh) in self._taper:
-            s = np.clip((self._x1 - np.abs(xs + q[qa])) / w, 0.0, 1.0)
-            h = np.maximum(gh * s, 1e-6)
-            m.geom_size[boxes, 2] = h / 2
-            m.geom_pos[boxes, 2] = gh - h / 2 - hz
-            m.geom_pos[feet, 2] = gh - h + self._rl - hz
+        """Both sides' lugs in one pass of array operations (it runs after every physics
+        step): per lug the same operations as side by side, so the same geometry."""
+        if not self._taper:
+            return
+        np, m = self._np, self.model
+        if self._taper_all is None:
+            qas = [qa for qa, xs, *_ in self._taper for _ in range(len(xs))]
+            self._taper_all = (np.array(qas), np.concatenate([t[1] for t in self._taper]),
+                               np.concatenate([t[2] for t in self._taper]),
+                               np.concatenate([t[3] for t in self._taper]),
+                               min(self.cfg.mujoco.lug_taper_m, self.geom.grouser_pitch_m))
+        qas, xs, boxes, feet, w = self._taper_all
+        hz, gh = self._taper[0][4]
+        s = np.minimum(np.maximum((self._x1 - np.abs(xs + self.data.qpos[qas])) / w, 0.0), 1.0)
+        h = np.maximum(gh * s, 1e-6)
+        m.geom_size[boxes, 2] = h / 2
+        m.geom_pos[boxes, 2] = gh - h / 2 - hz
+        m.geom_pos[feet, 2] = gh - h + self._rl - hz
 
     # ----------------------------------------------------------------- ids
     def _id(self, kind, name: str) -> int:

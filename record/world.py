@@ -168,6 +168,8 @@ class World:
         self.body_names.update(zip(self.obstacle_ids, self.obstacle_names))
         self._heads: dict[tuple, tuple[str, str, str, str]] = {}  # names of contact pairs (`_head`)
         self._push = (0.0, 0.0)
+        self._belt_list = list(self.belt_joints.values())  # `step` reads both belts in one call
+        self._half_pitch = self.geom.grouser_pitch_m / 2
         self.set_tracks(0.0, 0.0)
 
     def _make_obstacle(self, ob: ObstacleConfig) -> int:
@@ -297,11 +299,14 @@ class World:
             p.applyExternalForce(self.robot_id, -1, [self._push[0], self._push[1], 0.0], com, p.WORLD_FRAME,
                                  physicsClientId=c)
         p.stepSimulation(physicsClientId=c)
-        pitch = self.geom.grouser_pitch_m
-        for j in self.belt_joints.values():
-            q, qd = p.getJointState(self.robot_id, j, physicsClientId=c)[:2]
-            if q > pitch / 2 or q < -pitch / 2:
-                p.resetJointState(self.robot_id, j, q - math.copysign(pitch, q), qd, physicsClientId=c)
+        half = self._half_pitch
+        belts = self._belt_list
+        if not belts:
+            return
+        for j, (q, qd, *_) in zip(belts, p.getJointStates(self.robot_id, belts, physicsClientId=c)):
+            if q > half or q < -half:
+                p.resetJointState(self.robot_id, j, q - math.copysign(self.geom.grouser_pitch_m, q), qd,
+                                  physicsClientId=c)
 
     # ----------------------------------------------------------------- named readers
     def robot_com(self) -> tuple[tuple[float, float, float], tuple[float, float, float, float]]:
