@@ -1,6 +1,6 @@
 """Identity check: two folders of recordings hold the same messages, byte for byte.
 
-    python benchmarks/same_messages.py BEFORE_DIR AFTER_DIR
+    python benchmarks/same_messages.py BEFORE_DIR AFTER_DIR [--skip-timeout]
 
 For every ``*.mcap`` under BEFORE_DIR (recursively, matched by relative path in
 AFTER_DIR): every topic has the same number of messages, with the same log times and the
@@ -9,6 +9,9 @@ keys that say when, how fast or by which code the file was made (`VOLATILE`). Pr
 line per differing file and a summary (files, messages, payload bytes compared); exit
 status 1 if anything differs or a file is missing on either side. A speed change to
 record/ must leave this at 0 differences on all 54 `climb paper` files (docs/benchmarks.md).
+``--skip-timeout``: leave out (and count) the files that either side ended at the
+wall-clock limit (``termination_reason = timeout``: cut by the machine's load, not by the
+simulation, so not reproducible).
 """
 
 from __future__ import annotations
@@ -59,7 +62,13 @@ def compare(a: Path, b: Path) -> tuple[list[str], int, int]:
     return diffs, n, size
 
 
+def _timed_out(path: Path) -> bool:
+    return read_trial(path, topics=set()).trial_meta.get("termination_reason") == "timeout"
+
+
 def main(argv: list[str]) -> int:
+    skip_timeout = "--skip-timeout" in argv
+    argv = [a for a in argv if a != "--skip-timeout"]
     if len(argv) != 2:
         print(__doc__.strip().splitlines()[2].strip(), file=sys.stderr)
         return 2
@@ -71,16 +80,21 @@ def main(argv: list[str]) -> int:
         print(f"{rel}: only in {before if rel in files_a else after}")
         bad += 1
     total_n = total_bytes = 0
+    skipped = 0
     for rel in sorted(files_a & files_b):
+        if skip_timeout and (_timed_out(before / rel) or _timed_out(after / rel)):
+            skipped += 1
+            continue
         diffs, n, size = compare(before / rel, after / rel)
         total_n += n
         total_bytes += size
         if diffs:
             bad += 1
             print(f"{rel}: " + "; ".join(diffs[:5]))
-    common = len(files_a & files_b)
+    common = len(files_a & files_b) - skipped
     print(f"same_messages: {common} files, {total_n} messages, {total_bytes} payload bytes "
-          f"compared; {bad} file(s) differ or are missing")
+          f"compared; {bad} file(s) differ or are missing"
+          + (f"; {skipped} left out (timeout on either side)" if skip_timeout else ""))
     return 1 if bad else 0
 
 

@@ -116,8 +116,8 @@ class MujocoWorld:
         self._np = np
         self._force = np.zeros(6)
         # geom id -> 1 robot, 2 ground, 0 obstacle (`ground_points` filters the contact arrays)
-        self._geom_kind = np.array([1 if self._geom_owner[g][0] == ROBOT else 2 if self._geom_owner[g][0] == GROUND
-                                    else 0 for g in range(m.ngeom)], dtype=np.int64)
+        self._geom_kind = [1 if self._geom_owner[g][0] == ROBOT else 2 if self._geom_owner[g][0] == GROUND
+                           else 0 for g in range(m.ngeom)]
         self._setup_lug_taper()
         held = (*self.obstacle_names, "robot")
         self._hold_eq = {k: self._id(mujoco.mjtObj.mjOBJ_EQUALITY, f"hold_{k}") for k in held}
@@ -327,8 +327,8 @@ class MujocoWorld:
         if n == 0:
             return []
         con = d.contact
-        kind = self._geom_kind[con.geom[:n]]  # 1 robot, 2 ground (either order)
-        rows = self._np.flatnonzero(kind[:, 0] + kind[:, 1] == 3).tolist()
+        kind = self._geom_kind  # 1 robot, 2 ground (either order)
+        rows = [i for i, (g1, g2) in enumerate(con.geom[:n].tolist()) if kind[g1] + kind[g2] == 3]
         if not rows:
             return []
         m, f, contact_force = self.model, self._force, self._mj.mj_contactForce
