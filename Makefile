@@ -29,11 +29,14 @@ test: lint
 test-fast: lint
 	$(PY) -m pytest -q -m "not slow and not browser"
 
+# Every speed benchmark, pybullet, MuJoCo and ODE side by side (docs/benchmarks.md).
 bench: install
-	$(PY) benchmarks/record_bench.py
+	$(PY) benchmarks/record_bench.py --engine pybullet mujoco ode --repeat 3
+	$(PY) benchmarks/record_profile.py --cpu
+	$(PY) benchmarks/record_profile.py --cpu --engine mujoco
 	$(PY) benchmarks/analyze_bench.py
 	$(PY) benchmarks/replay_bench.py
-	$(PY) benchmarks/sweep_bench.py --trials 27
+	$(PY) benchmarks/sweep_bench.py --trials 8 --engine pybullet mujoco ode --paper
 
 clean:
 	rm -rf $(VENV) .pytest_cache

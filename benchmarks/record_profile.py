@@ -110,8 +110,11 @@ def main() -> None:
             for _, m in msgs:
                 orjson.dumps(m)
             t6 = pc()
-            for topic, m in msgs:
-                writer.write(topic, t_ns, m)
+            if hasattr(writer, "write_many"):  # one control step's messages at once, as the recorder
+                writer.write_many(t_ns, msgs)
+            else:  # code from before write_many
+                for topic, m in msgs:
+                    writer.write(topic, t_ns, m)
             t7 = pc()
             handover.step(t_ns, o, q, lin, ang, s_pos, s_q, s_lin, s_ang, contacts, obs, "fa", cmd,
                           states, 0.0)
