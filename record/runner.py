@@ -237,6 +237,7 @@ def _loop(world: World, cfg: TrialConfig, writer: TrialRecorder, n_sub: int, per
     start_pose = None
     t_end_ns = 0
     write, step = writer.write, writer.step
+    obstacle_pose, obstacle_velocity = world.obstacle_pose, world.obstacle_velocity
     held: dict | None = {} if cc.missing_point == "hold" else None
     window = cfg.sense.contact_window == "control_period"
     ground_points = _ground_points(world)
@@ -247,8 +248,7 @@ def _loop(world: World, cfg: TrialConfig, writer: TrialRecorder, n_sub: int, per
         t_end_ns = t_ns
         com, q = world.robot_com()
         lin, ang = world.robot_velocity()
-        states = [(names[i], ob.shape, ob.size_m, *world.obstacle_pose(i), *world.obstacle_velocity(i))
-                  for i, ob in enumerate(obstacles)]
+        states = [(*shape, *obstacle_pose(i), *obstacle_velocity(i)) for i, shape in enumerate(shapes)]
         _, _, _, s_pos, s_q, s_lin, s_ang = states[0]  # obstacle 0: /sphere/state
         contacts = world.contacts()
         obs = observe(t_ns * 1e-9, contacts, com, q, s_pos, com_height_m=geom.com_height_m,

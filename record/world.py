@@ -169,6 +169,7 @@ class World:
         self._heads: dict[tuple, tuple[str, str, str, str]] = {}  # names of contact pairs (`_head`)
         self._push = (0.0, 0.0)
         self._belt_list = list(self.belt_joints.values())  # `step` reads both belts in one call
+        self._track_plan: list | None = None  # `set_tracks`' joints, built at its first call
         self._half_pitch = self.geom.grouser_pitch_m / 2
         self.set_tracks(0.0, 0.0)
 
@@ -271,20 +272,27 @@ class World:
     # ----------------------------------------------------------------- actuation
     def set_tracks(self, c_left_rad_s: float, c_right_rad_s: float) -> None:
         """Sprocket commands (rad/s): belts slide backward at omega*r, end wheels spin at omega."""
-        p, c, rc = self._p, self.client, self.cfg.robot
+        p, rc = self._p, self.cfg.robot
         r = rc.sprocket_radius_m
-        joints, targets, forces = [], [], []
-        for side, omega in (("left", c_left_rad_s), ("right", c_right_rad_s)):
-            if side in self.belt_joints:
-                joints.append(self.belt_joints[side])
-                targets.append(-omega * r)
-                forces.append(rc.max_track_force_n)
-            for j in self.wheel_joints[side]:
-                joints.append(j)
-                targets.append(omega)
-                forces.append(rc.max_track_force_n * r)
-        p.setJointMotorControlArray(self.robot_id, joints, p.VELOCITY_CONTROL, targetVelocities=targets,
-                                    forces=forces, physicsClientId=c)
+        plan = self._track_plan
+        if plan is None:  # joints and forces, once: (joint, side, is the belt) each
+            plan = []
+            forces = []
+            for k, side in enumerate(("left", "right")):
+                if side in self.belt_joints:
+                    plan.append((self.belt_joints[side], k, True))
+                    forces.append(rc.max_track_force_n)
+                for j in self.wheel_joints[side]:
+                    plan.append((j, k, False))
+                    forces.append(rc.max_track_force_n * r)
+            self._track_plan = plan
+            self._track_joints = [j for j, _, _ in plan]
+            self._track_forces = forces
+        omegas = (c_left_rad_s, c_right_rad_s)
+        targets = [-omegas[k] * r if belt else omegas[k] for _, k, belt in plan]
+        p.setJointMotorControlArray(self.robot_id, self._track_joints, p.VELOCITY_CONTROL,
+                                    targetVelocities=targets, forces=self._track_forces,
+                                    physicsClientId=self.client)
 
     def push_robot(self, fx_n: float, fy_n: float) -> None:
         """Apply a horizontal world-frame force at the robot's base centre of mass from now
