@@ -58,7 +58,7 @@ class TrialWriter:
 
     def __init__(self, path: str | Path, *, flush_interval_s: float = 1.0,
                  chunk_size: int = 512 * 1024, lock: bool = True) -> None:
-        from mcap.writer import CompressionType, Writer
+        from mcap.writer import CompressionType
 
         from climb.locks import PartLock
 
@@ -292,7 +292,8 @@ def _writer_class():
         zstd_level = 3
 
         def add_message_fast(self, channel_id: int, log_time: int, data: bytes, sequence: int) -> None:
-            stats = self._Writer__statistics
+            me: Any = self  # mcap's private state (name-mangled attributes)
+            stats = me._Writer__statistics
             if stats.message_count == 0:
                 stats.message_start_time = log_time
             elif log_time < stats.message_start_time:
@@ -301,7 +302,7 @@ def _writer_class():
                 stats.message_end_time = log_time
             stats.channel_message_counts[channel_id] += 1
             stats.message_count += 1
-            chunk = self._Writer__chunk_builder
+            chunk = me._Writer__chunk_builder
             if chunk.num_messages == 0:
                 chunk.message_start_time = log_time
             elif log_time < chunk.message_start_time:
@@ -317,23 +318,24 @@ def _writer_class():
             chunk.num_messages += 1
             buf.write(pack(_OP_MESSAGE, 22 + len(data), channel_id, sequence, log_time, log_time))
             buf.write(data)
-            if offset + 31 + len(data) > self._Writer__chunk_size:
-                self._Writer__finalize_chunk()
+            if offset + 31 + len(data) > me._Writer__chunk_size:
+                me._Writer__finalize_chunk()
 
         def _Writer__finalize_chunk(self) -> None:
             """mcap's own chunk closing (mcap 1.6.0, every chunk zstd), at `zstd_level`."""
-            builder = self._Writer__chunk_builder
+            me: Any = self
+            builder = me._Writer__chunk_builder
             if not builder or builder.num_messages == 0:
                 return
-            self._Writer__statistics.chunk_count += 1
+            me._Writer__statistics.chunk_count += 1
             chunk_data = builder.end()
             compressed = zstandard.ZstdCompressor(level=self.zstd_level).compress(chunk_data)
             chunk = Chunk(compression="zstd", data=compressed, message_start_time=builder.message_start_time,
                           message_end_time=builder.message_end_time,
-                          uncompressed_crc=zlib.crc32(chunk_data) if self._Writer__enable_crcs else 0,
+                          uncompressed_crc=zlib.crc32(chunk_data) if me._Writer__enable_crcs else 0,
                           uncompressed_size=len(chunk_data))
-            stream, records = self._Writer__stream, self._Writer__record_builder
-            self._Writer__flush()
+            stream, records = me._Writer__stream, me._Writer__record_builder
+            me._Writer__flush()
             chunk_start_offset = stream.tell()
             chunk.write(records)
             chunk_index = ChunkIndex(
@@ -341,15 +343,15 @@ def _writer_class():
                 chunk_start_offset=chunk_start_offset, chunk_length=records.count,
                 message_index_offsets={}, message_index_length=0, compression=chunk.compression,
                 compressed_size=len(compressed), uncompressed_size=chunk.uncompressed_size)
-            self._Writer__flush()
+            me._Writer__flush()
             message_index_start_offset = stream.tell()
-            if self._Writer__index_types & IndexType.MESSAGE:
+            if me._Writer__index_types & IndexType.MESSAGE:
                 for channel_id, index in builder.message_indices.items():
                     chunk_index.message_index_offsets[channel_id] = message_index_start_offset + records.count
                     index.write(records)
             chunk_index.message_index_length = records.count
-            self._Writer__flush()
-            self._Writer__chunk_indices.append(chunk_index)
+            me._Writer__flush()
+            me._Writer__chunk_indices.append(chunk_index)
             builder.reset()
 
     _WRITER_CLASS = FastWriter

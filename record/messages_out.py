@@ -71,7 +71,7 @@ def contacts_in_frame(t_ns: int, contacts: list[RawContact], frame) -> dict[str,
     expression: this runs for every contact of every control step."""
     ox, oy, oz = frame.origin
     qx, qy, qz, qw = frame.q_inv
-    pts = []
+    pts: list[dict[str, Any]] = []
     append = pts.append
     for c in contacts:
         body_a, link_a, body_b, link_b, p, n, dist, fn, f1, d1, f2, d2 = c

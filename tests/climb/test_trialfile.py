@@ -182,10 +182,12 @@ def test_fast_message_path_writes_the_same_bytes_as_mcaps_writer(tmp_path: Path)
 
     from climb.trialfile import _writer_class
 
-    def write(fast: bool) -> bytes:
+    def write(fast: bool, level: int = 3) -> bytes:
         out = io.BytesIO()
         w = (_writer_class() if fast else Writer)(out, chunk_size=4096, compression=CompressionType.ZSTD,
                                                   enable_data_crcs=True)
+        if fast:
+            w.zstd_level = level
         w.start(profile="", library="climb")
         sid = w.register_schema(name="s", encoding="jsonschema", data=b"{}")
         chans = [w.register_channel(topic=f"/t{i}", message_encoding="json", schema_id=sid) for i in range(3)]
@@ -205,3 +207,11 @@ def test_fast_message_path_writes_the_same_bytes_as_mcaps_writer(tmp_path: Path)
     slow = write(False)
     assert write(True) == slow
     assert slow.count(b"zstd") > 5  # chunks were closed by size too
+    other = write(True, level=1)  # the chunk compression is the writer's own (TrialWriter: level 1)
+    assert other != slow
+    from mcap.reader import make_reader
+
+    def messages(data: bytes) -> list:
+        return [(c.topic, m.log_time, m.sequence, m.data) for _, c, m in make_reader(io.BytesIO(data)).iter_messages()]
+
+    assert messages(other) == messages(slow)
