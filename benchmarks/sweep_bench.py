@@ -5,6 +5,7 @@ trials' physics alone; 2 workers against 1; `climb paper` end to end beside its 
     python benchmarks/sweep_bench.py --trials 27 --engine pybullet mujoco ode
     python benchmarks/sweep_bench.py --workers 1 2           # also the 2-vs-1 speed-up
     python benchmarks/sweep_bench.py --paper                 # also `climb paper` (54 trials)
+    python benchmarks/sweep_bench.py --trials 0 --paper      # only `climb paper`
 
 Sweep: the first N trials of the paper's grid (interleaved across strategies and offsets,
 full 20 s trials stopped early by the recorder), run by `climb.sweep.runner.run_sweep` on
@@ -162,7 +163,7 @@ def main() -> None:
     ap.add_argument("--paper", action="store_true", help="also `climb paper` (54 trials) end to end")
     args = ap.parse_args()
     report: dict = {"cpus": os.cpu_count(), "load_average_1min_before": round(os.getloadavg()[0], 2)}
-    for engine in args.engine:
+    for engine in args.engine if args.trials > 0 else []:  # --trials 0: only --paper
         report[engine] = bench_engine(engine, args.trials, sorted(set(args.workers)), args.repeat)
         print(f"{engine}: {json.dumps(report[engine])}", file=sys.stderr)
     if args.paper:
