@@ -271,14 +271,13 @@ class MujocoWorld:
 
     # ----------------------------------------------------------------- named readers
     def _pose(self, a: int):
-        q = self.data.qpos
-        return (float(q[a]), float(q[a + 1]), float(q[a + 2])), _xyzw(q[a + 3:a + 7])
+        x, y, z, qw, qx, qy, qz = self.data.qpos[a:a + 7].tolist()  # one read, Python floats
+        return (x, y, z), (qx, qy, qz, qw)
 
     def _velocity(self, a: int, v: int):
         d = self.data
-        lin = (float(d.qvel[v]), float(d.qvel[v + 1]), float(d.qvel[v + 2]))
-        ang = _rotate_wxyz(d.qpos[a + 3:a + 7], (float(d.qvel[v + 3]), float(d.qvel[v + 4]), float(d.qvel[v + 5])))
-        return lin, ang
+        vx, vy, vz, wx, wy, wz = d.qvel[v:v + 6].tolist()
+        return (vx, vy, vz), _rotate_wxyz(d.qpos[a + 3:a + 7].tolist(), (wx, wy, wz))
 
     def robot_com(self):
         """Chassis frame (robot-frame point (0, 0, H/2)) in the world, orientation (x, y, z, w)."""
