@@ -58,6 +58,10 @@ def main() -> None:
     ap.add_argument("--duration", type=float, default=20.0)
     ap.add_argument("--y0", type=float, default=-0.1425)
     ap.add_argument("--engine", default="pybullet", choices=("pybullet", "mujoco", "ode"))
+    ap.add_argument("--floor", action="store_true",
+                    help="instead: the engine's own calls that sensing needs (poses, velocities, the "
+                         "contact set once and the robot's contacts after each earlier physics step), "
+                         "with nothing done with their results, against the physics (pybullet, mujoco)")
     ap.add_argument("--cpu", action="store_true",
                     help="time each stage with process CPU time instead of wall time (less "
                          "sensitive to other load; the writer process's own CPU is not counted)")
@@ -66,6 +70,8 @@ def main() -> None:
                                         "duration_s": args.duration, "stop_early": False,
                                         "physics.engine": args.engine})
     n_sub = control_substeps(cfg)
+    if args.floor:
+        return floor(cfg, n_sub, time.process_time if args.cpu else time.perf_counter)
     period_ns = round(n_sub * cfg.physics.timestep_s * 1e9)
     acc = dict.fromkeys(STAGES, 0.0)
     pc = time.process_time if args.cpu else time.perf_counter
@@ -146,6 +152,70 @@ def main() -> None:
     rec = sum(acc[k] for k in ("build dicts", "encode (orjson)", "mcap add_message"))
     print(f"{'closed loop (stages 1-5)':22s} {loop / n * 1e6:7.1f} us/step  {100 * loop / phys:6.1f} % of physics")
     print(f"{'recording inline':22s} {rec / n * 1e6:7.1f} us/step  {100 * rec / phys:6.1f} % of physics")
+
+
+def floor(cfg, n_sub: int, pc) -> None:
+    """The engine calls alone (see --floor), interleaved with the physics steps of a recorded
+    trial's commands replayed open-loop, each timed apart."""
+    import os
+
+    from climb.record.runner import run_trial
+    from climb.trialfile import read_trial
+
+    with tempfile.TemporaryDirectory() as tmp:
+        path = run_trial(cfg, tmp)
+        commands = [(c["c_left_rad_s"], c["c_right_rad_s"]) for c in read_trial(path).topic("/command").decoded()]
+    reads = phys = 0.0
+    with make_world(cfg) as w:
+        settle(w, cfg, draw_perturbation(cfg))
+        if cfg.physics.engine == "pybullet":
+            p, c, robot, sphere, ground = w._p, w.client, w.robot_id, w.obstacle_ids[0], w.ground_id
+
+            def now() -> None:
+                p.getBasePositionAndOrientation(robot, physicsClientId=c)
+                p.getBaseVelocity(robot, physicsClientId=c)
+                p.getBasePositionAndOrientation(sphere, physicsClientId=c)
+                p.getBaseVelocity(sphere, physicsClientId=c)
+                p.getContactPoints(bodyA=robot, physicsClientId=c)
+                p.getContactPoints(bodyA=sphere, bodyB=ground, physicsClientId=c)
+
+            def window() -> None:
+                p.getContactPoints(bodyA=robot, physicsClientId=c)
+        else:
+            d, m, f = w.data, w.model, w._force
+            mj = w._mj
+
+            def window() -> None:
+                for i in range(d.ncon):
+                    mj.mj_contactForce(m, d, i, f)
+                d.contact.geom[:d.ncon].tolist()
+
+            def now() -> None:
+                d.qpos[:14].tolist()
+                d.qvel[:12].tolist()
+                d.contact.pos[:d.ncon].tolist()
+                d.contact.frame[:d.ncon].tolist()
+                window()
+        for cl, cr in commands[:-1]:
+            t0 = pc()
+            now()
+            t1 = pc()
+            win = 0.0
+            w.set_tracks(cl, cr)
+            for i in range(n_sub):
+                w.step()
+                if i < n_sub - 1:
+                    t2 = pc()
+                    window()
+                    win += pc() - t2
+            phys += pc() - t1 - win
+            reads += t1 - t0 + win
+    n = len(commands) - 1
+    print(f"{cfg.physics.engine}: engine calls for sensing alone, {n} control steps, load average "
+          f"{os.getloadavg()[0]:.2f}")
+    print(f"  engine reads  {reads / n * 1e6:7.1f} us/step")
+    print(f"  physics       {phys / n * 1e6:7.1f} us/step")
+    print(f"  reads / physics {100 * reads / phys:5.1f} %")
 
 
 if __name__ == "__main__":
