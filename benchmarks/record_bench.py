@@ -3,6 +3,7 @@ per engine, interleaved in one run.
 
     python benchmarks/record_bench.py [--engine pybullet mujoco ode] [--repeat 5]
         [--strategy fa] [--y0 -0.1425] [--duration 20] [--rate HZ] [--writer inline process]
+        [--no-window]
 
 For each engine and each repeat, interleaved (engine by engine, mode by mode), the same
 20 s trial (`fa`, y0 = -0.1425 m, 60 Hz, ``stop_early = false``) from the same settled
@@ -51,6 +52,7 @@ class NullRecorder:
     """Drops every message: the closed loop without recording."""
 
     message_count = 0
+    records_window = False  # the loop reads the contact window only as sensing needs it
 
     def step(self, *args) -> None:
         pass
@@ -158,7 +160,11 @@ def main() -> None:
     ap.add_argument("--rate", type=float, default=None, help="control (= log) rate, Hz (default: config)")
     ap.add_argument("--writer", nargs="+", choices=("inline", "process"), default=["inline"],
                     help="recording modes to time (default: inline, what sweep workers use)")
+    ap.add_argument("--no-window", action="store_true",
+                    help="drop /contacts/window (as schema 2 recorded): what the window costs")
     args = ap.parse_args()
+    if args.no_window:
+        TrialRecorder.window = lambda self, *a: None  # type: ignore[method-assign]
     load0 = os.getloadavg()[0]
     engines, skipped = [], {}
     for e in args.engine:
@@ -189,6 +195,7 @@ def main() -> None:
                 info[e] = {"control_rate_hz": cfg.control.rate_hz, "physics_steps": (len(commands[e]) - 1) * n_sub,
                            "control_steps": len(commands[e])}
     report = {"trial": {"strategy": args.strategy, "y0_m": args.y0, "duration_s": args.duration},
+              "contacts_window": not args.no_window,
               "repeats": args.repeat, "load_average_1min_before": round(load0, 2)}
     for e in engines:
         steps = info[e]["physics_steps"]

@@ -40,6 +40,7 @@ import subprocess
 import sys
 import threading
 import time
+from collections import namedtuple
 from operator import attrgetter
 from pathlib import Path
 from typing import Any
@@ -64,7 +65,14 @@ WRITER_ENV = "CLIMB_RECORD_WRITER"
 WRITER_MODES = ("process", "inline")
 
 _HEADER = struct.Struct("<I")
-_SPEC, _STEP, _MSG, _META, _ATTACH, _CLOSE, _ABORT = range(7)
+_SPEC, _STEP, _MSG, _META, _ATTACH, _CLOSE, _ABORT, _WINDOW = range(8)
+
+#: The topic of the control period's earlier physics steps' ground contacts (sense.contact_window).
+WINDOW_TOPIC = "/contacts/window"
+#: The `RawContact` fields /contacts/window keeps (all `messages_out.contact_window_msg`
+#: reads): only these cross the pipe.
+_GROUND_FIELDS = ("link_a", "position_on_b", "normal_on_b", "normal_force_n")
+_GroundRow = namedtuple("_GroundRow", _GROUND_FIELDS)
 
 
 def _fields(cls) -> tuple[str, ...]:
@@ -220,6 +228,9 @@ class _Writing:
                     self.view = None
                     break
 
+    def window(self, t_ns: int, steps) -> None:
+        self.emit(WINDOW_TOPIC, t_ns, self.mo.contact_window_msg(t_ns, steps))
+
     def metadata(self, name: str, data: dict[str, str]) -> None:
         self.writer.add_metadata(name, data)
         if self.view is not None:
@@ -293,6 +304,7 @@ class TrialRecorder:
             return
         self._inline = None
         self._contact = _getter(_fields(RawContact))
+        self._ground = attrgetter(*_GROUND_FIELDS)
         obs_names = tuple(n for n in _fields(Observation) if n != "frame")
         self._obs = _getter(obs_names)
         self._cmd = _getter(_fields(Command))
@@ -327,6 +339,17 @@ class TrialRecorder:
         self._count += 7 + len(states)
         if time.monotonic() - self._sent_at >= BATCH_S:
             self._send()
+
+    def window(self, t_ns: int, steps: list[tuple[int, list]]) -> None:
+        """/contacts/window of the control step at `t_ns` (one message): the force-carrying
+        robot-ground contacts of the control period's earlier physics steps, ``(physics
+        step t_ns, [RawContact, ...])`` each, which that step's sensing read besides its
+        own (``sense.contact_window``)."""
+        if self._inline is not None:
+            return self._inline.window(t_ns, steps)
+        g = self._ground
+        self._ops.append((_WINDOW, t_ns, [(t, [g(k) for k in cs]) for t, cs in steps]))
+        self._count += 1
 
     def write(self, topic: str, log_time_ns: int, obj: dict[str, Any]) -> None:
         """One message (a JSON-ready dict), as `TrialWriter.write`."""
@@ -462,6 +485,8 @@ def _child() -> int:
                                states, slope_deg)
                 elif kind == _MSG:
                     trial.emit(op[1], op[2], op[3])
+                elif kind == _WINDOW:
+                    trial.window(op[1], [(t, [_GroundRow(*r) for r in rows]) for t, rows in op[2]])
                 elif kind == _SPEC:
                     spec = op[1]
                     obs_fields = tuple(spec["obs_fields"])

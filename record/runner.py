@@ -3,8 +3,8 @@
     config --> world (make_world: pybullet or MuJoCo) --> scene.settle --> loop every control step:
                   readers -> observe (sense.py) -> controller (control.py) -> set_tracks
                   messages_out -> TrialRecorder (/tf, /robot/state, /sphere/state,
-                                                 /obstacles/state, /contacts, /stability,
-                                                 /command, /events)
+                                                 /obstacles/state, /contacts, /contacts/window,
+                                                 /stability, /command, /events)
                --> scene.EndCondition --> metadata `trial` --> NAME.mcap
 
 Where the world starts and when it ends is the scene's (record/scene.py); the loop is the
@@ -37,7 +37,7 @@ from climb.record.limits import pending as stop_pending
 from climb.record.provenance import model_sha256
 from climb.record.recorder import TrialRecorder
 from climb.record.recorder import prestart as prestart_writer
-from climb.record.sense import observe
+from climb.record.sense import ground_pairs, observe
 from climb.record.engine import Engine as World
 from climb.record.engine import make_world
 from climb.record.scene import EndCondition, StartPerturbation, draw_perturbation, settle
@@ -240,9 +240,13 @@ def _loop(world: World, cfg: TrialConfig, writer: TrialRecorder, n_sub: int, per
     obstacle_pose, obstacle_velocity = world.obstacle_pose, world.obstacle_velocity
     held: dict | None = {} if cc.missing_point == "hold" else None
     window = cfg.sense.contact_window == "control_period"
+    # The contact window (sense.contact_window): sensing reads the (point, force) pairs of the
+    # earlier physics steps' force-carrying ground contacts; a recorder that keeps them
+    # (/contacts/window) gets the contacts themselves, (physics step t_ns, contacts) each.
+    records_window = window and getattr(writer, "records_window", True)
     ground_points = _ground_points(world)
-    recent: list = []  # (point, force) of the control period's earlier physics steps' ground
-    # contacts (sense.contact_window): all that sensing reads of them
+    recent: list = []  # (point, force) pairs
+    recent_steps: list = []  # (t_ns, contacts), for /contacts/window
     for k in range(n_steps + 1):
         t_ns = k * period_ns
         t_end_ns = t_ns
@@ -276,6 +280,8 @@ def _loop(world: World, cfg: TrialConfig, writer: TrialRecorder, n_sub: int, per
         # /tf (robot, sphere, other obstacles), /robot/state, /sphere/state, /obstacles/state,
         # /contacts, /stability, /command (built by record.messages_out in the writer
         # process, see record/recorder.py)
+        if recent_steps:  # what this step's sensing read of the earlier physics steps
+            writer.window(t_ns, recent_steps)
         step(t_ns, origin, q, lin, ang, s_pos, s_q, s_lin, s_ang, contacts, obs, strategy, cmd,
              states, slope_deg)
         if cmd.motion != last_motion:
@@ -299,10 +305,16 @@ def _loop(world: World, cfg: TrialConfig, writer: TrialRecorder, n_sub: int, per
             break
         world.set_tracks(cmd.c_left_rad_s, cmd.c_right_rad_s)
         recent = []
+        recent_steps = []
         for i in range(n_sub):
             world.step()
             if window and i < n_sub - 1:
-                recent += ground_points()  # all that sensing reads of these steps
+                if records_window:
+                    ground = world.ground_contacts()
+                    recent += ground_pairs(ground)  # all that sensing reads of these steps
+                    recent_steps.append((t_ns + (i + 1) * period_ns // n_sub, ground))
+                else:
+                    recent += ground_points()
     write("/events", t_end_ns, mo.log_msg(t_end_ns, f"end: {reason} at t = {t_end_ns * 1e-9:.3f} s"))
     recorder_outcome = {"climbed_over": "climbed", "tipped_over": "tipped",
                         "interrupted": "none", "timeout": "none"}.get(reason, "not_climbed")
