@@ -93,12 +93,18 @@ def contacts_in_frame(t_ns: int, contacts: list[RawContact], frame) -> dict[str,
 
 def contact_window_msg(t_ns: int, steps: list[tuple[int, list[RawContact]]]) -> dict[str, Any]:
     """/contacts/window of the control step at `t_ns`: (physics step t_ns, its force-carrying
-    robot-ground contacts) of each earlier physics step of the control period."""
-    return {"timestamp": _time(t_ns),
-            "steps": [{"timestamp": _time(ts), "contacts": [
-                {"link": c.link_a, "position_world": _xyz(c.position_on_b),
-                 "normal_world": _xyz(c.normal_on_b), "normal_force_n": c.normal_force_n}
-                for c in cs]} for ts, cs in steps]}
+    robot-ground contacts) of each earlier physics step of the control period (the dicts
+    in one expression per contact: it runs for every ground contact of every window)."""
+    out = []
+    for ts, cs in steps:
+        pts = []
+        append = pts.append
+        for c in cs:  # a RawContact, or the writer process's row of these four fields
+            p, n = c.position_on_b, c.normal_on_b
+            append({"link": c.link_a, "position_world": {"x": p[0], "y": p[1], "z": p[2]},
+                    "normal_world": {"x": n[0], "y": n[1], "z": n[2]}, "normal_force_n": c.normal_force_n})
+        out.append({"timestamp": {"sec": ts // 1_000_000_000, "nsec": ts % 1_000_000_000}, "contacts": pts})
+    return {"timestamp": _time(t_ns), "steps": out}
 
 
 def stability_msg(t_ns: int, obs: Observation) -> dict[str, Any]:

@@ -314,8 +314,13 @@ class MujocoWorld:
     def ground_contacts(self) -> list[RawContact]:
         """The force-carrying robot–ground contacts, in `contacts()`'s order
         (``sense.contact_window``; MuJoCo reads its contact arrays at once, so this filters)."""
-        return [c for c in self.contacts()
-                if c.body_a == ROBOT and c.body_b == GROUND and c.normal_force_n > MIN_FORCE_N]
+        d = self.data
+        n = d.ncon
+        if n == 0:
+            return []
+        kind = self._geom_kind  # the robot-ground rows only (either geom order: A robot, B ground)
+        rows = [i for i, (g1, g2) in enumerate(d.contact.geom[:n].tolist()) if kind[g1] + kind[g2] == 3]
+        return [c for c in self._contact_rows(rows) if c.normal_force_n > MIN_FORCE_N]
 
     def ground_points(self) -> list[tuple[tuple[float, float, float], float]]:
         """`ground_contacts` as (point, normal force) pairs, all sensing reads of them
@@ -343,9 +348,13 @@ class MujocoWorld:
     def contacts(self) -> list[RawContact]:
         """Every contact of the robot (with ground and obstacles), of each obstacle with the
         ground and between obstacles."""
+        return self._contact_rows(range(self.data.ncon))
+
+    def _contact_rows(self, rows) -> list[RawContact]:
+        """The contacts of MuJoCo's contact rows `rows` (indices into ``data.contact``)."""
         m, d, f = self.model, self.data, self._force
         n = d.ncon
-        if n == 0:
+        if n == 0 or not rows:
             return []
         con = d.contact  # struct of arrays: one numpy read per field, not per contact
         geoms = con.geom[:n].tolist()
@@ -355,7 +364,7 @@ class MujocoWorld:
         owner = self._geom_owner
         contact_force = self._mj.mj_contactForce
         out = []
-        for i in range(n):
+        for i in rows:
             g1, g2 = geoms[i]
             (b1, l1), (b2, l2) = owner[g1], owner[g2]
             contact_force(m, d, i, f)

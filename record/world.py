@@ -368,10 +368,9 @@ class World:
         """The force-carrying robot–ground contacts, in `contacts()`'s order: all that sensing
         reads of a control period's earlier physics steps (``sense.contact_window``), without
         building the rest of the contact set after every physics step."""
-        p, ground, links = self._p, self.ground_id, self.link_names
-        return [RawContact(ROBOT, links.get(k[3], str(k[3])), GROUND, "base", k[6], k[7], k[8], k[9],
-                           k[10], k[11], k[12], k[13])
-                for k in p.getContactPoints(bodyA=self.robot_id, physicsClientId=self.client)
+        ground, make, heads = self.ground_id, _make_contact, self._heads
+        return [make((heads.get((ground, k[3])) or self._head(k)) + k[6:])
+                for k in self._p.getContactPoints(bodyA=self.robot_id, physicsClientId=self.client)
                 if k[2] == ground and k[9] > MIN_FORCE_N]
 
     def ground_points(self) -> list[tuple[tuple[float, float, float], float]]:
