@@ -97,7 +97,7 @@ def contact_window_msg(t_ns: int, steps: list[tuple[int, list[RawContact]]]) -> 
     in one expression per contact: it runs for every ground contact of every window)."""
     out = []
     for ts, cs in steps:
-        pts = []
+        pts: list[dict[str, Any]] = []
         append = pts.append
         for c in cs:  # a RawContact, or the writer process's row of these four fields
             p, n = c.position_on_b, c.normal_on_b
