@@ -79,3 +79,52 @@ def test_neighbours_of_p2_are_the_hull_vertices_around_it():
     assert support_hull_neighbours(ground, (0.0, 0.0))[2] == "inside_ground_hull"
     assert support_hull_neighbours(ground[:1], (0.3, 0.0)) == (0, 0, "line_support")
     assert support_hull_neighbours([], (0.3, 0.0)) == (None, None, "no_ground_contact")
+
+
+def _hull_reference(points, eps=0.0):
+    """Andrew's monotone chain as `convex_hull_cw` was written before issue 18 (a `_cross`
+    call per turn test): the written-out version must give the same indices."""
+    from climb.geometry import _cross
+
+    order = sorted(range(len(points)), key=lambda i: (points[i][0], points[i][1], i))
+    uniq: list[int] = []
+    for i in order:
+        if uniq and abs(points[i][0] - points[uniq[-1]][0]) <= eps and abs(points[i][1] - points[uniq[-1]][1]) <= eps:
+            continue
+        uniq.append(i)
+    if len(uniq) < 3:
+        return uniq
+
+    def chain(seq):
+        out: list[int] = []
+        for i in seq:
+            while len(out) >= 2 and _cross(points[out[-2]], points[out[-1]], points[i]) >= -eps:
+                out.pop()
+            out.append(i)
+        return out
+
+    hull = chain(uniq)[:-1] + chain(uniq[::-1])[:-1]
+    return [uniq[0], uniq[-1]] if len(hull) < 3 else hull
+
+
+def test_convex_hull_matches_the_reference_on_degenerate_and_random_points():
+    import math
+    import random
+
+    from climb.geometry import convex_hull_cw
+
+    rng = random.Random(7)
+    for _ in range(3000):
+        k, mode, a = rng.randint(0, 40), rng.random(), rng.uniform(0, 6.3)
+        pts = []
+        for _ in range(k):
+            if mode < 0.3:  # a coarse grid: repeats and collinear runs
+                x, y = rng.randint(-3, 3) * 0.05, rng.randint(-3, 3) * 0.05
+            elif mode < 0.6:  # points on three rotated lines (a belt's contact rows)
+                u, v = rng.randint(-10, 10) * 0.0123, rng.choice([-0.13, 0.13, 0.0])
+                x, y = u * math.cos(a) - v * math.sin(a), u * math.sin(a) + v * math.cos(a)
+            else:
+                x, y = rng.uniform(-1, 1), rng.uniform(-1, 1)
+            pts.append((x, y))
+        for eps in (0.0, 1e-9):
+            assert convex_hull_cw(pts, eps) == _hull_reference(pts, eps), pts

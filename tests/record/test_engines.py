@@ -161,6 +161,8 @@ def test_ground_contacts_are_the_force_carrying_robot_ground_part_of_contacts(en
             want = [c for c in w.contacts()
                     if c.body_a == "robot" and c.body_b == "ground" and c.normal_force_n > 1e-6]
             assert w.ground_contacts() == want
+            # what sensing reads of them (the contact window): the same pairs, in order
+            assert w.ground_points() == [(c.position_on_b, c.normal_force_n) for c in want]
             seen += len(want)
         assert seen > 0
 

@@ -190,3 +190,36 @@ def test_hold_with_support_hull_fills_in_when_no_ground_contact_is_left():
 def test_unknown_ground_points_is_an_error():
     with pytest.raises(ValueError, match="ground_points"):
         observe(0.0, [], *LEVEL, (0, 0, 0), **{**KW, "ground_points": "hull"})
+
+
+def test_side_flags_are_the_sides_lists_being_non_empty():
+    """`_side_flags` (support_hull's left/right on ground) = bool of `_sides`' lists, in
+    any robot pose (its robot-frame y is `RobotFrame.to_robot`'s)."""
+    import random
+
+    from climb.record.sense import _side_flags, _sides
+
+    rng = random.Random(3)
+    for _ in range(300):
+        q = [rng.uniform(-1, 1) for _ in range(4)]
+        n = sum(v * v for v in q) ** 0.5
+        frame = robot_frame((rng.uniform(-1, 1), rng.uniform(-1, 1), 0.05), tuple(v / n for v in q), 0.0475)
+        pts = [((rng.uniform(-0.4, 0.4), rng.uniform(-0.3, 0.3), rng.uniform(-0.01, 0.01)), 1.0)
+               for _ in range(rng.randint(0, 12))]
+        left, right = _sides(pts, frame)
+        assert _side_flags(pts, frame) == (bool(left), bool(right))
+
+
+def test_recent_ground_pairs_equal_recent_contacts():
+    """The loop passes the window as (point, force) pairs: the same observation as the
+    contacts themselves."""
+    from climb.record.sense import ground_pairs
+
+    now = [contact("robot", "sphere", (0.2, 0.0, 0.05), 5.0), contact("robot", "ground", (0.1, 0.1, 0.0), 3.0)]
+    earlier = [contact("robot", "ground", (-0.2, 0.15, 0.0), 4.0), contact("robot", "ground", (-0.2, -0.15, 0.0), 0.0),
+               contact("robot", "ground", (0.2, -0.15, 0.0), 2.0)]
+    a = observe(0.0, now, *LEVEL, (0.2, 0.0, 0.05), recent_contacts=earlier, **KW)
+    b = observe(0.0, now, *LEVEL, (0.2, 0.0, 0.05), recent_ground=ground_pairs(earlier), **KW)
+    assert (a.p1, a.p2, a.p3, a.s_rad, a.left_on_ground, a.right_on_ground) == \
+        (b.p1, b.p2, b.p3, b.s_rad, b.left_on_ground, b.right_on_ground)
+    assert a.p1 is not None and a.s_rad is not None
