@@ -26,7 +26,8 @@ Contact points (documented choices, ``sense.*``; docs/sensing.md):
   reports speculative contacts within its margin that carry nothing). With
   ``contact_window = "control_period"`` (default) a ground contact that carried force at
   any physics step of the control period counts (the caller passes the earlier steps'
-  contacts as `recent_contacts`); with ``"last_step"`` only the last physics step's.
+  contacts as `recent_contacts`, or as their (point, force) pairs, `recent_ground`, which
+  is what `record.runner` does); with ``"last_step"`` only the last physics step's.
 - A missing point leaves S and D1 undefined (None / False) and the controller falls back
   to its motion 0 (see climb/builtin_strategies.py). `Observation.left_on_ground` /
   `right_on_ground` say whether each crawler side has a force-carrying ground contact
