@@ -67,3 +67,14 @@ def test_model_sha256_cache_on_disk_follows_the_files(tmp_path, monkeypatch) -> 
     provenance.model_sha256.cache_clear()
     assert provenance.cache_path() is None and provenance.model_sha256() == changed
     provenance.model_sha256.cache_clear()
+
+
+def test_ode_version_comes_from_the_debian_library_not_pip():
+    import pytest
+
+    from climb.provenance import engine_version
+    from climb.record import ode_binding
+
+    if not ode_binding.available():
+        pytest.skip("libode8 is not installed (apt-get install -y libode8)")
+    assert engine_version("ode") == ode_binding.version() and engine_version("ode").startswith("0.16")
