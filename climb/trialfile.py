@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import json
 import os
+import struct
 import threading
 import time
 from dataclasses import dataclass, field
@@ -37,6 +38,9 @@ from climb.schemas.messages import TOPICS
 MCAP_MAGIC = b"\x89MCAP0\r\n"
 PART_SUFFIX = ".part"
 PROFILE = ""  # no ROS profile: plain JSON messages
+#: zstd level of the chunks: 1 compresses a trial's JSON smaller than mcap's default 3 and
+#: at less than half its CPU (docs/benchmarks.md, "Chunk compression"); readers do not see it.
+ZSTD_LEVEL = 1
 
 
 class TrialWriter:
@@ -54,7 +58,7 @@ class TrialWriter:
 
     def __init__(self, path: str | Path, *, flush_interval_s: float = 1.0,
                  chunk_size: int = 512 * 1024, lock: bool = True) -> None:
-        from mcap.writer import CompressionType, Writer
+        from mcap.writer import CompressionType
 
         from climb.locks import PartLock
 
@@ -73,9 +77,11 @@ class TrialWriter:
             if self._part_lock is not None:
                 self._part_lock.release()
             raise TrialFileError(f"{self.part_path}: cannot create ({exc.strerror})") from exc
-        self._writer = Writer(self._fh, chunk_size=chunk_size, compression=CompressionType.ZSTD,
-                              enable_data_crcs=True)  # any altered byte is detected
+        self._writer = _writer_class()(self._fh, chunk_size=chunk_size, compression=CompressionType.ZSTD,
+                                       enable_data_crcs=True)  # any altered byte is detected
+        self._writer.zstd_level = ZSTD_LEVEL
         self._writer.start(profile=PROFILE, library="climb")
+        self._add = self._writer.add_message_fast
         self._channels: dict[str, int] = {}
         schema_ids: dict[str, int] = {}
         for topic, schema_name in TOPICS.items():
@@ -108,8 +114,7 @@ class TrialWriter:
                                  f"(known: {', '.join(TOPICS)})")
         data = orjson.dumps(obj)  # NaN/inf -> null: never invalid JSON
         with self._lock:
-            self._writer.add_message(channel_id=channel_id, log_time=log_time_ns,
-                                     data=data, publish_time=log_time_ns, sequence=self._seq)
+            self._add(channel_id, log_time_ns, data, self._seq)
             self._seq += 1
             self.message_count += 1
             now = time.monotonic()
@@ -118,6 +123,30 @@ class TrialWriter:
             elif now - self._pending_since >= self._flush_after_s:
                 self._timed_flush(now)
         return data
+
+    def write_many(self, log_time_ns: int, messages: list[tuple[str, dict[str, Any]]]) -> list[bytes]:
+        """Write several messages of one log time, in order (one control step's): as
+        `write` each, under one lock and one clock reading; returns their JSON bytes."""
+        channels = self._channels
+        try:
+            encoded = [(channels[topic], orjson.dumps(obj)) for topic, obj in messages]
+        except KeyError as exc:
+            raise TrialFileError(f"{self.part_path}: unknown topic {exc.args[0]!r} "
+                                 f"(known: {', '.join(TOPICS)})") from None
+        add = self._add
+        with self._lock:
+            seq = self._seq
+            for channel_id, data in encoded:
+                add(channel_id, log_time_ns, data, seq)
+                seq += 1
+            self.message_count += seq - self._seq
+            self._seq = seq
+            now = time.monotonic()
+            if self._pending_since is None:
+                self._pending_since = now
+            elif now - self._pending_since >= self._flush_after_s:
+                self._timed_flush(now)
+        return [data for _, data in encoded]
 
     def _timed_flush(self, now: float) -> None:
         """Close the open chunk (caller holds the lock); the flusher thread fsyncs it."""
@@ -233,6 +262,100 @@ class TrialWriter:
             self.close()
         else:
             self.abort()
+
+
+_WRITER_CLASS: Any = None
+#: A Message record's opcode, record length, channel id, sequence, log and publish times.
+_MESSAGE_HEAD = struct.Struct("<BQHIQQ")
+_OP_MESSAGE = 0x05
+
+
+def _writer_class():
+    """mcap's `Writer` with `add_message_fast`: what ``add_message`` does (statistics,
+    the chunk's message index, the Message record, closing a full chunk), without building
+    a `Message` object and writing its fields one by one. The bytes written are the same
+    (tests/climb/test_trialfile.py compares whole files); it reads the writer's private
+    state, so mcap's version is pinned (pyproject.toml)."""
+    global _WRITER_CLASS
+    if _WRITER_CLASS is not None:
+        return _WRITER_CLASS
+    import zlib
+
+    import zstandard
+    from mcap.records import Chunk, ChunkIndex, MessageIndex
+    from mcap.writer import IndexType, Writer
+
+    pack = _MESSAGE_HEAD.pack
+
+    class FastWriter(Writer):
+        #: zstd level of the chunks (mcap's writer: 3, zstandard's default).
+        zstd_level = 3
+
+        def add_message_fast(self, channel_id: int, log_time: int, data: bytes, sequence: int) -> None:
+            me: Any = self  # mcap's private state (name-mangled attributes)
+            stats = me._Writer__statistics
+            if stats.message_count == 0:
+                stats.message_start_time = log_time
+            elif log_time < stats.message_start_time:
+                stats.message_start_time = log_time
+            if log_time > stats.message_end_time:
+                stats.message_end_time = log_time
+            stats.channel_message_counts[channel_id] += 1
+            stats.message_count += 1
+            chunk = me._Writer__chunk_builder
+            if chunk.num_messages == 0:
+                chunk.message_start_time = log_time
+            elif log_time < chunk.message_start_time:
+                chunk.message_start_time = log_time
+            if log_time > chunk.message_end_time:
+                chunk.message_end_time = log_time
+            buf = chunk.record_writer._buffer
+            offset = buf.tell()
+            index = chunk.message_indices.get(channel_id)
+            if index is None:
+                index = chunk.message_indices[channel_id] = MessageIndex(channel_id=channel_id, records=[])
+            index.records.append((log_time, offset))
+            chunk.num_messages += 1
+            buf.write(pack(_OP_MESSAGE, 22 + len(data), channel_id, sequence, log_time, log_time))
+            buf.write(data)
+            if offset + 31 + len(data) > me._Writer__chunk_size:
+                me._Writer__finalize_chunk()
+
+        def _Writer__finalize_chunk(self) -> None:
+            """mcap's own chunk closing (mcap 1.6.0, every chunk zstd), at `zstd_level`."""
+            me: Any = self
+            builder = me._Writer__chunk_builder
+            if not builder or builder.num_messages == 0:
+                return
+            me._Writer__statistics.chunk_count += 1
+            chunk_data = builder.end()
+            compressed = zstandard.ZstdCompressor(level=self.zstd_level).compress(chunk_data)
+            chunk = Chunk(compression="zstd", data=compressed, message_start_time=builder.message_start_time,
+                          message_end_time=builder.message_end_time,
+                          uncompressed_crc=zlib.crc32(chunk_data) if me._Writer__enable_crcs else 0,
+                          uncompressed_size=len(chunk_data))
+            stream, records = me._Writer__stream, me._Writer__record_builder
+            me._Writer__flush()
+            chunk_start_offset = stream.tell()
+            chunk.write(records)
+            chunk_index = ChunkIndex(
+                message_start_time=chunk.message_start_time, message_end_time=chunk.message_end_time,
+                chunk_start_offset=chunk_start_offset, chunk_length=records.count,
+                message_index_offsets={}, message_index_length=0, compression=chunk.compression,
+                compressed_size=len(compressed), uncompressed_size=chunk.uncompressed_size)
+            me._Writer__flush()
+            message_index_start_offset = stream.tell()
+            if me._Writer__index_types & IndexType.MESSAGE:
+                for channel_id, index in builder.message_indices.items():
+                    chunk_index.message_index_offsets[channel_id] = message_index_start_offset + records.count
+                    index.write(records)
+            chunk_index.message_index_length = records.count
+            me._Writer__flush()
+            me._Writer__chunk_indices.append(chunk_index)
+            builder.reset()
+
+    _WRITER_CLASS = FastWriter
+    return FastWriter
 
 
 # ------------------------------------------------------------------------ reading

@@ -115,6 +115,9 @@ class MujocoWorld:
 
         self._np = np
         self._force = np.zeros(6)
+        # geom id -> 1 robot, 2 ground, 0 obstacle (`ground_points` filters the contact arrays)
+        self._geom_kind = [1 if self._geom_owner[g][0] == ROBOT else 2 if self._geom_owner[g][0] == GROUND
+                           else 0 for g in range(m.ngeom)]
         self._setup_lug_taper()
         held = (*self.obstacle_names, "robot")
         self._hold_eq = {k: self._id(mujoco.mjtObj.mjOBJ_EQUALITY, f"hold_{k}") for k in held}
@@ -130,6 +133,7 @@ class MujocoWorld:
         a full-height lug appears inside a sphere at the front)."""
         np, m, g = self._np, self.model, self.geom
         self._taper: list[tuple[int, object, object, object, object]] = []
+        self._taper_all = None  # the same for both sides at once (`_apply_taper`)
         xs = g.lug_positions_x()
         if g.grouser_height_m <= 0 or not xs:
             return
@@ -143,14 +147,24 @@ class MujocoWorld:
         self._apply_taper()
 
     def _apply_taper(self) -> None:
-        np, m, q = self._np, self.model, self.data.qpos
-        w = min(self.cfg.mujoco.lug_taper_m, self.geom.grouser_pitch_m)
-        for qa, xs, boxes, feet, (hz, gh) in self._taper:
-            s = np.clip((self._x1 - np.abs(xs + q[qa])) / w, 0.0, 1.0)
-            h = np.maximum(gh * s, 1e-6)
-            m.geom_size[boxes, 2] = h / 2
-            m.geom_pos[boxes, 2] = gh - h / 2 - hz
-            m.geom_pos[feet, 2] = gh - h + self._rl - hz
+        """Both sides' lugs in one pass of array operations (it runs after every physics
+        step): per lug the same operations as side by side, so the same geometry."""
+        if not self._taper:
+            return
+        np, m = self._np, self.model
+        if self._taper_all is None:
+            qas = [qa for qa, xs, *_ in self._taper for _ in range(len(xs))]
+            self._taper_all = (np.array(qas), np.concatenate([t[1] for t in self._taper]),
+                               np.concatenate([t[2] for t in self._taper]),
+                               np.concatenate([t[3] for t in self._taper]),
+                               min(self.cfg.mujoco.lug_taper_m, self.geom.grouser_pitch_m))
+        qas, xs, boxes, feet, w = self._taper_all
+        hz, gh = self._taper[0][4]
+        s = np.minimum(np.maximum((self._x1 - np.abs(xs + self.data.qpos[qas])) / w, 0.0), 1.0)
+        h = np.maximum(gh * s, 1e-6)
+        m.geom_size[boxes, 2] = h / 2
+        m.geom_pos[boxes, 2] = gh - h / 2 - hz
+        m.geom_pos[feet, 2] = gh - h + self._rl - hz
 
     # ----------------------------------------------------------------- ids
     def _id(self, kind, name: str) -> int:
@@ -257,14 +271,13 @@ class MujocoWorld:
 
     # ----------------------------------------------------------------- named readers
     def _pose(self, a: int):
-        q = self.data.qpos
-        return (float(q[a]), float(q[a + 1]), float(q[a + 2])), _xyzw(q[a + 3:a + 7])
+        x, y, z, qw, qx, qy, qz = self.data.qpos[a:a + 7].tolist()  # one read, Python floats
+        return (x, y, z), (qx, qy, qz, qw)
 
     def _velocity(self, a: int, v: int):
         d = self.data
-        lin = (float(d.qvel[v]), float(d.qvel[v + 1]), float(d.qvel[v + 2]))
-        ang = _rotate_wxyz(d.qpos[a + 3:a + 7], (float(d.qvel[v + 3]), float(d.qvel[v + 4]), float(d.qvel[v + 5])))
-        return lin, ang
+        vx, vy, vz, wx, wy, wz = d.qvel[v:v + 6].tolist()
+        return (vx, vy, vz), _rotate_wxyz(d.qpos[a + 3:a + 7].tolist(), (wx, wy, wz))
 
     def robot_com(self):
         """Chassis frame (robot-frame point (0, 0, H/2)) in the world, orientation (x, y, z, w)."""
@@ -301,15 +314,47 @@ class MujocoWorld:
     def ground_contacts(self) -> list[RawContact]:
         """The force-carrying robot–ground contacts, in `contacts()`'s order
         (``sense.contact_window``; MuJoCo reads its contact arrays at once, so this filters)."""
-        return [c for c in self.contacts()
-                if c.body_a == ROBOT and c.body_b == GROUND and c.normal_force_n > MIN_FORCE_N]
+        d = self.data
+        n = d.ncon
+        if n == 0:
+            return []
+        kind = self._geom_kind  # the robot-ground rows only (either geom order: A robot, B ground)
+        rows = [i for i, (g1, g2) in enumerate(d.contact.geom[:n].tolist()) if kind[g1] + kind[g2] == 3]
+        return [c for c in self._contact_rows(rows) if c.normal_force_n > MIN_FORCE_N]
+
+    def ground_points(self) -> list[tuple[tuple[float, float, float], float]]:
+        """`ground_contacts` as (point, normal force) pairs, all sensing reads of them
+        (`record.sense.observe`'s ``recent_ground``): the contact arrays filtered to the
+        robot–ground pairs at once, the force read only for those."""
+        d = self.data
+        n = d.ncon
+        if n == 0:
+            return []
+        con = d.contact
+        kind = self._geom_kind  # 1 robot, 2 ground (either order)
+        rows = [i for i, (g1, g2) in enumerate(con.geom[:n].tolist()) if kind[g1] + kind[g2] == 3]
+        if not rows:
+            return []
+        m, f, contact_force = self.model, self._force, self._mj.mj_contactForce
+        pos = con.pos
+        out = []
+        for i in rows:
+            contact_force(m, d, i, f)
+            fn = abs(float(f[0]))
+            if fn > MIN_FORCE_N:
+                out.append((tuple(pos[i].tolist()), fn))
+        return out
 
     def contacts(self) -> list[RawContact]:
         """Every contact of the robot (with ground and obstacles), of each obstacle with the
         ground and between obstacles."""
+        return self._contact_rows(range(self.data.ncon))
+
+    def _contact_rows(self, rows) -> list[RawContact]:
+        """The contacts of MuJoCo's contact rows `rows` (indices into ``data.contact``)."""
         m, d, f = self.model, self.data, self._force
         n = d.ncon
-        if n == 0:
+        if n == 0 or not rows:
             return []
         con = d.contact  # struct of arrays: one numpy read per field, not per contact
         geoms = con.geom[:n].tolist()
@@ -319,7 +364,7 @@ class MujocoWorld:
         owner = self._geom_owner
         contact_force = self._mj.mj_contactForce
         out = []
-        for i in range(n):
+        for i in rows:
             g1, g2 = geoms[i]
             (b1, l1), (b2, l2) = owner[g1], owner[g2]
             contact_force(m, d, i, f)

@@ -37,7 +37,7 @@ from climb.record.limits import pending as stop_pending
 from climb.record.provenance import model_sha256
 from climb.record.recorder import TrialRecorder
 from climb.record.recorder import prestart as prestart_writer
-from climb.record.sense import observe
+from climb.record.sense import ground_pairs, observe
 from climb.record.engine import Engine as World
 from climb.record.engine import make_world
 from climb.record.scene import EndCondition, StartPerturbation, draw_perturbation, settle
@@ -165,6 +165,17 @@ def run_trial(cfg: TrialConfig, out_dir: str | Path, *, should_stop: Callable[[]
                                  f"({describe_os_error(exc)}); the .part file is kept") from exc
 
 
+def _ground_points(world: World) -> Callable[[], list]:
+    """The world's ``ground_points`` (the force-carrying robot–ground contacts as (point,
+    force) pairs), or the same from its ``ground_contacts`` for a world without it."""
+    fast = getattr(world, "ground_points", None)
+    if fast is not None:
+        return fast
+    from climb.record.sense import ground_pairs
+
+    return lambda: ground_pairs(world.ground_contacts())
+
+
 def _claim(out: Path):
     """Take the trial's lock (climb/locks.py) before anything is built; refuse at once if
     another process records this trial or its finished file is already there."""
@@ -226,22 +237,27 @@ def _loop(world: World, cfg: TrialConfig, writer: TrialRecorder, n_sub: int, per
     start_pose = None
     t_end_ns = 0
     write, step = writer.write, writer.step
+    obstacle_pose, obstacle_velocity = world.obstacle_pose, world.obstacle_velocity
     held: dict | None = {} if cc.missing_point == "hold" else None
     window = cfg.sense.contact_window == "control_period"
-    recent: list = []  # contacts of the control period's earlier physics steps (sense.contact_window)
-    recent_steps: list = []  # the same as (physics step t_ns, contacts): /contacts/window
+    # The contact window (sense.contact_window): sensing reads the (point, force) pairs of the
+    # earlier physics steps' force-carrying ground contacts; a recorder that keeps them
+    # (/contacts/window) gets the contacts themselves, (physics step t_ns, contacts) each.
+    records_window = window and getattr(writer, "records_window", True)
+    ground_points = _ground_points(world)
+    recent: list = []  # (point, force) pairs
+    recent_steps: list = []  # (t_ns, contacts), for /contacts/window
     for k in range(n_steps + 1):
         t_ns = k * period_ns
         t_end_ns = t_ns
         com, q = world.robot_com()
         lin, ang = world.robot_velocity()
-        states = [(names[i], ob.shape, ob.size_m, *world.obstacle_pose(i), *world.obstacle_velocity(i))
-                  for i, ob in enumerate(obstacles)]
+        states = [(*shape, *obstacle_pose(i), *obstacle_velocity(i)) for i, shape in enumerate(shapes)]
         _, _, _, s_pos, s_q, s_lin, s_ang = states[0]  # obstacle 0: /sphere/state
         contacts = world.contacts()
         obs = observe(t_ns * 1e-9, contacts, com, q, s_pos, com_height_m=geom.com_height_m,
                       length_m=rc.length_m, width_m=rc.width_m, region_b_m=cc.region_b_m, held=held,
-                      ground_points=cfg.sense.ground_points, recent_contacts=recent)
+                      ground_points=cfg.sense.ground_points, recent_ground=recent)
         try:
             with interruptible():  # a step that never returns is stopped (record/limits.py)
                 raw_cmd = controller.step(obs)
@@ -293,9 +309,12 @@ def _loop(world: World, cfg: TrialConfig, writer: TrialRecorder, n_sub: int, per
         for i in range(n_sub):
             world.step()
             if window and i < n_sub - 1:
-                ground = world.ground_contacts()  # all that sensing reads of these steps
-                recent.extend(ground)
-                recent_steps.append((t_ns + (i + 1) * period_ns // n_sub, ground))
+                if records_window:
+                    ground = world.ground_contacts()
+                    recent += ground_pairs(ground)  # all that sensing reads of these steps
+                    recent_steps.append((t_ns + (i + 1) * period_ns // n_sub, ground))
+                else:
+                    recent += ground_points()
     write("/events", t_end_ns, mo.log_msg(t_end_ns, f"end: {reason} at t = {t_end_ns * 1e-9:.3f} s"))
     recorder_outcome = {"climbed_over": "climbed", "tipped_over": "tipped",
                         "interrupted": "none", "timeout": "none"}.get(reason, "not_climbed")

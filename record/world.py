@@ -27,6 +27,7 @@ uphill, z its normal), which is the world frame on level ground.
 
 from __future__ import annotations
 
+import functools
 import math
 import os
 import tempfile
@@ -38,6 +39,8 @@ from climb.record.urdf import OBSTACLE_TWIN_SUFFIX, SIDES, RobotGeometry, link_o
 
 GROUND = "ground"
 ROBOT = "robot"
+#: One contact from its 12 fields as a tuple (no argument parsing: built per contact point).
+_make_contact = functools.partial(tuple.__new__, RawContact)
 SPHERE = "sphere"
 #: The shape's own rotation in its body frame: a pybullet cylinder's axis is its local z;
 #: ours lies along the body's y (rotation about x by -90 deg maps z onto y).
@@ -163,7 +166,11 @@ class World:
         self.body_names = {self.ground_id: GROUND, self.robot_id: ROBOT}
         self.obstacle_names = [obstacle_name(i) for i in range(len(self.obstacle_ids))]
         self.body_names.update(zip(self.obstacle_ids, self.obstacle_names))
+        self._heads: dict[tuple, tuple[str, str, str, str]] = {}  # names of contact pairs (`_head`)
         self._push = (0.0, 0.0)
+        self._belt_list = list(self.belt_joints.values())  # `step` reads both belts in one call
+        self._track_plan: list | None = None  # `set_tracks`' joints, built at its first call
+        self._half_pitch = self.geom.grouser_pitch_m / 2
         self.set_tracks(0.0, 0.0)
 
     def _make_obstacle(self, ob: ObstacleConfig) -> int:
@@ -265,20 +272,27 @@ class World:
     # ----------------------------------------------------------------- actuation
     def set_tracks(self, c_left_rad_s: float, c_right_rad_s: float) -> None:
         """Sprocket commands (rad/s): belts slide backward at omega*r, end wheels spin at omega."""
-        p, c, rc = self._p, self.client, self.cfg.robot
+        p, rc = self._p, self.cfg.robot
         r = rc.sprocket_radius_m
-        joints, targets, forces = [], [], []
-        for side, omega in (("left", c_left_rad_s), ("right", c_right_rad_s)):
-            if side in self.belt_joints:
-                joints.append(self.belt_joints[side])
-                targets.append(-omega * r)
-                forces.append(rc.max_track_force_n)
-            for j in self.wheel_joints[side]:
-                joints.append(j)
-                targets.append(omega)
-                forces.append(rc.max_track_force_n * r)
-        p.setJointMotorControlArray(self.robot_id, joints, p.VELOCITY_CONTROL, targetVelocities=targets,
-                                    forces=forces, physicsClientId=c)
+        plan = self._track_plan
+        if plan is None:  # joints and forces, once: (joint, side, is the belt) each
+            plan = []
+            forces = []
+            for k, side in enumerate(("left", "right")):
+                if side in self.belt_joints:
+                    plan.append((self.belt_joints[side], k, True))
+                    forces.append(rc.max_track_force_n)
+                for j in self.wheel_joints[side]:
+                    plan.append((j, k, False))
+                    forces.append(rc.max_track_force_n * r)
+            self._track_plan = plan
+            self._track_joints = [j for j, _, _ in plan]
+            self._track_forces = forces
+        omegas = (c_left_rad_s, c_right_rad_s)
+        targets = [-omegas[k] * r if belt else omegas[k] for _, k, belt in plan]
+        p.setJointMotorControlArray(self.robot_id, self._track_joints, p.VELOCITY_CONTROL,
+                                    targetVelocities=targets, forces=self._track_forces,
+                                    physicsClientId=self.client)
 
     def push_robot(self, fx_n: float, fy_n: float) -> None:
         """Apply a horizontal world-frame force at the robot's base centre of mass from now
@@ -293,11 +307,14 @@ class World:
             p.applyExternalForce(self.robot_id, -1, [self._push[0], self._push[1], 0.0], com, p.WORLD_FRAME,
                                  physicsClientId=c)
         p.stepSimulation(physicsClientId=c)
-        pitch = self.geom.grouser_pitch_m
-        for j in self.belt_joints.values():
-            q, qd = p.getJointState(self.robot_id, j, physicsClientId=c)[:2]
-            if q > pitch / 2 or q < -pitch / 2:
-                p.resetJointState(self.robot_id, j, q - math.copysign(pitch, q), qd, physicsClientId=c)
+        half = self._half_pitch
+        belts = self._belt_list
+        if not belts:
+            return
+        for j, (q, qd, *_) in zip(belts, p.getJointStates(self.robot_id, belts, physicsClientId=c)):
+            if q > half or q < -half:
+                p.resetJointState(self.robot_id, j, q - math.copysign(self.geom.grouser_pitch_m, q), qd,
+                                  physicsClientId=c)
 
     # ----------------------------------------------------------------- named readers
     def robot_com(self) -> tuple[tuple[float, float, float], tuple[float, float, float, float]]:
@@ -318,30 +335,49 @@ class World:
         """Every contact of the robot (with ground and obstacles), of each obstacle with the
         ground and between obstacles (the default world: robot's, then sphere–ground)."""
         p, c = self._p, self.client
-        raw = list(p.getContactPoints(bodyA=self.robot_id, physicsClientId=c))
+        make, heads = _make_contact, self._heads
+        # the robot's contacts: body A is the robot; a point's last 8 fields are RawContact's
+        out = [make((heads.get((k[2], k[3])) or self._head(k)) + k[6:])
+               for k in p.getContactPoints(bodyA=self.robot_id, physicsClientId=c)]
         ids = self.obstacle_ids
-        for i, body in enumerate(ids):
-            raw += p.getContactPoints(bodyA=body, bodyB=self.ground_id, physicsClientId=c)
-            for other in ids[i + 1:]:
-                raw += p.getContactPoints(bodyA=body, bodyB=other, physicsClientId=c)
-        names, links = self.body_names, self.link_names
-        out = []
-        for k in raw:
-            a, b = k[1], k[2]
-            la = links.get(k[3], str(k[3])) if a == self.robot_id else "base"
-            lb = links.get(k[4], str(k[4])) if b == self.robot_id else "base"
-            out.append(RawContact(names.get(a, str(a)), la, names.get(b, str(b)), lb, k[6], k[7], k[8], k[9],
-                                  k[10], k[11], k[12], k[13]))
+        if ids:
+            raw: list = []
+            for i, body in enumerate(ids):
+                raw += p.getContactPoints(bodyA=body, bodyB=self.ground_id, physicsClientId=c)
+                for other in ids[i + 1:]:
+                    raw += p.getContactPoints(bodyA=body, bodyB=other, physicsClientId=c)
+            out += [make((heads.get((k[1], k[2], None)) or self._head(k, robot=False)) + k[6:])
+                    for k in raw]
         return out
+
+    def _head(self, k, robot: bool = True) -> tuple[str, str, str, str]:
+        """(body_a, link_a, body_b, link_b) of a pybullet contact point, kept per body/link
+        pair (`contacts`): the names as before, built once."""
+        names, links = self.body_names, self.link_names
+        a, b = k[1], k[2]
+        la = links.get(k[3], str(k[3])) if a == self.robot_id else "base"
+        lb = links.get(k[4], str(k[4])) if b == self.robot_id else "base"
+        head = (names.get(a, str(a)), la, names.get(b, str(b)), lb)
+        if robot and a == self.robot_id and b != self.robot_id:
+            self._heads[(b, k[3])] = head
+        elif not robot and a != self.robot_id and b != self.robot_id:
+            self._heads[(a, b, None)] = head
+        return head
 
     def ground_contacts(self) -> list[RawContact]:
         """The force-carrying robot–ground contacts, in `contacts()`'s order: all that sensing
         reads of a control period's earlier physics steps (``sense.contact_window``), without
         building the rest of the contact set after every physics step."""
-        p, ground, links = self._p, self.ground_id, self.link_names
-        return [RawContact(ROBOT, links.get(k[3], str(k[3])), GROUND, "base", k[6], k[7], k[8], k[9],
-                           k[10], k[11], k[12], k[13])
-                for k in p.getContactPoints(bodyA=self.robot_id, physicsClientId=self.client)
+        ground, make, heads = self.ground_id, _make_contact, self._heads
+        return [make((heads.get((ground, k[3])) or self._head(k)) + k[6:])
+                for k in self._p.getContactPoints(bodyA=self.robot_id, physicsClientId=self.client)
+                if k[2] == ground and k[9] > MIN_FORCE_N]
+
+    def ground_points(self) -> list[tuple[tuple[float, float, float], float]]:
+        """`ground_contacts` as (point on the ground, normal force) pairs, all sensing reads
+        of them (`record.sense.observe`'s ``recent_ground``), without building contacts."""
+        ground = self.ground_id
+        return [(k[6], k[9]) for k in self._p.getContactPoints(bodyA=self.robot_id, physicsClientId=self.client)
                 if k[2] == ground and k[9] > MIN_FORCE_N]
 
     def belt_positions(self) -> dict[str, float]:
