@@ -31,15 +31,19 @@ def _png(fig) -> bytes:
 
 
 def _shade_motions(ax, t: np.ndarray, motion: np.ndarray) -> None:
+    """Shade each run of one motion from its first sample to the next run's first (the
+    last to the last sample): one collection per motion, not one patch per run (a trial
+    switches motions hundreds of times; 1438 patches took most of the report's time)."""
     if not len(t):
         return
-    start = 0
-    for i in range(1, len(t) + 1):
-        if i == len(t) or motion[i] != motion[start]:
-            end_t = t[i] if i < len(t) else t[-1]
-            m = int(motion[start]) if motion[start] >= 0 else -1
-            ax.axvspan(t[start], end_t, color=MOTION_COLORS.get(m, "white"), alpha=0.6, lw=0)
-            start = i
+    starts = np.r_[0, np.flatnonzero(np.diff(motion)) + 1]
+    ends = np.r_[starts[1:], len(t) - 1]
+    kinds = np.where(motion[starts] >= 0, motion[starts], -1)
+    for m in np.unique(kinds):
+        run = kinds == m
+        x0 = t[starts[run]]
+        ax.broken_barh(np.c_[x0, t[ends[run]] - x0], (0, 1), transform=ax.get_xaxis_transform(),
+                       facecolors=MOTION_COLORS.get(int(m), "white"), alpha=0.6, linewidth=0)
 
 
 #: Line colour and style of each Fig. 11 event, ours and the paper's (legend, not labels
