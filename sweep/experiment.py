@@ -100,6 +100,13 @@ def is_uncertainty_experiment(experiment: "Experiment") -> bool:
 
 
 
+def unknown_key_message(key: Any, allowed: list[str] | tuple[str, ...], known_as: str = "known:") -> str:
+    """``unknown key 'x'; did you mean y? (KNOWN_AS a, b, c)``: a table of an experiment or
+    tuning file with a key it does not take."""
+    hint = did_you_mean(str(key), allowed)
+    return f"unknown key {key!r}; {hint + ' ' if hint else ''}({known_as} {', '.join(allowed)})"
+
+
 def _check_grid(grid: Any, where: str, source: str) -> dict[str, tuple[Any, ...]]:
     if not isinstance(grid, dict):
         raise SweepError(f"{source}: [{where}] must be a table of field path = [values]")
@@ -361,9 +368,7 @@ def experiment_from_dict(data: dict[str, Any], source: str,
     """
     for key in data:
         if key not in TOP_LEVEL_KEYS:
-            hint = did_you_mean(str(key), TOP_LEVEL_KEYS)
-            raise SweepError(f"{source}: unknown key {key!r}; {hint + ' ' if hint else ''}"
-                             f"(an experiment file has {', '.join(TOP_LEVEL_KEYS)})")
+            raise SweepError(f"{source}: {unknown_key_message(key, TOP_LEVEL_KEYS, 'an experiment file has')}")
     name = data.get("name")
     if not isinstance(name, str) or not name.strip():
         raise SweepError(f"{source}: missing name = \"...\" (names the sweep and its report)")

@@ -20,6 +20,7 @@ from typing import Any
 from climb.config import load_toml
 from climb.config.catalog import did_you_mean
 from climb.errors import ConfigError, StrategyError, SweepError, TuneError
+from climb.sweep.experiment import unknown_key_message
 
 TOP_LEVEL_KEYS = ("name", "description", "family", "study", "objective", "pruning", "params",
                   "base", "random", "grid")
@@ -110,9 +111,7 @@ def _check_keys(table: Any, allowed: tuple[str, ...], where: str) -> dict[str, A
         raise TuneError(f"{where} must be a table")
     for key in table:
         if key not in allowed:
-            hint = did_you_mean(str(key), allowed)
-            raise TuneError(f"{where}: unknown key {key!r}; {hint + ' ' if hint else ''}"
-                            f"(known: {', '.join(allowed)})")
+            raise TuneError(f"{where}: {unknown_key_message(key, allowed)}")
     return table
 
 
@@ -206,9 +205,7 @@ def tuning_from_dict(data: dict[str, Any], source: str) -> TuningSpec:
     """Validate a parsed tuning file (see the module docstring)."""
     for key in data:
         if key not in TOP_LEVEL_KEYS:
-            hint = did_you_mean(str(key), TOP_LEVEL_KEYS)
-            raise TuneError(f"{source}: unknown key {key!r}; {hint + ' ' if hint else ''}"
-                            f"(a tuning file has {', '.join(TOP_LEVEL_KEYS)})")
+            raise TuneError(f"{source}: {unknown_key_message(key, TOP_LEVEL_KEYS, 'a tuning file has')}")
     name = data.get("name")
     if not isinstance(name, str) or not name.strip() or "/" in name:
         raise TuneError(f"{source}: name = {name!r}: give the study's name (no '/'), "
