@@ -1,4 +1,6 @@
-"""The strategy family `climb tune` searches (`ClimbFamily`), and `robust`, its built-in member.
+"""The strategy family `climb tune` searches (`ClimbFamily`); `robust`, its built-in member,
+is in climb/robust.py (so that fixing its parameters leaves this module's code, which a
+study's fingerprint hashes, unchanged).
 
 Pure, as the built-ins are: an `Observation` in, a `Command` out, no engine. A family is a
 strategy class whose constructor takes the parameters, ``ClimbFamily(config, **params)``
@@ -54,7 +56,7 @@ from climb.strategy import Command, Observation, register
 if TYPE_CHECKING:
     from climb.config import TrialConfig
 
-__all__ = ["PARAM_RANGES", "ClimbFamily", "FamilyParams", "Robust", "fields_used"]
+__all__ = ["PARAM_RANGES", "ClimbFamily", "FamilyParams", "check_params", "fields_used"]
 
 
 @dataclass(frozen=True)
@@ -284,14 +286,3 @@ class ClimbFamily:
         o, i = outer * self.v, inner * self.v
         return Command(motion, o, i, why) if self.side > 0 else Command(motion, i, o, why)
 
-
-@register("robust", builtin=True)
-class Robust(ClimbFamily):
-    """A member of the family `ClimbFamily` (climb/family.py), PLACEHOLDER until a study is
-    run: its parameters are the family's defaults (`FamilyParams()`, ``edge_steer``'s
-    constants with every other behaviour off), so today it drives as ``edge_steer`` does.
-    The study that will fill them in is ``climb tune data/experiments/tune.toml`` (issue
-    23); its winner's parameters go here, with the tuning file and the study (its
-    ``study.db`` and commit) named in this docstring."""
-
-    PARAMS = FamilyParams()

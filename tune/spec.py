@@ -23,7 +23,7 @@ from climb.errors import ConfigError, StrategyError, SweepError, TuneError
 from climb.sweep.experiment import unknown_key_message
 
 TOP_LEVEL_KEYS = ("name", "description", "family", "study", "objective", "pruning", "params",
-                  "base", "random", "grid")
+                  "candidates", "base", "random", "grid")
 SAMPLERS = ("tpe", "cmaes")
 PRUNERS = ("median", "percentile", "none")
 METRICS = ("climb_rate",)
@@ -74,6 +74,10 @@ class TuningSpec:
     samples: int = 0
     trials_per_world: int = 0
     duration_s: float = 0.0
+    candidates: tuple[dict[str, Any], ...] = ()
+    """[[candidates]]: parameter sets evaluated first, after the family's defaults (each
+    complete over the tuned parameters: the ones a table leaves out keep their defaults).
+    Not part of `fingerprint`: they choose what is tried, not what a value means."""
 
     def defaults(self) -> dict[str, Any]:
         """Every family parameter at its default, then the fixed ones."""
@@ -299,11 +303,45 @@ def tuning_from_dict(data: dict[str, Any], source: str) -> TuningSpec:
     percentile = pruning.get("percentile", 25.0)
     if not _number(percentile) or not 0 < percentile < 100:
         raise TuneError(f"{source}: [pruning] percentile = {percentile!r}: must be in (0, 100)")
+    candidates = _check_candidates(data.get("candidates", []), spec, ranges, source)
     from dataclasses import replace
 
-    return replace(spec, pruner=pruner, stages=tuple(stages), prune_startup_trials=prune_startup,
+    return replace(spec, candidates=candidates, pruner=pruner, stages=tuple(stages), prune_startup_trials=prune_startup,
                    percentile=float(percentile), samples=samples, trials_per_world=per_world,
                    duration_s=float(experiment.base.duration_s))
+
+
+def _check_candidates(raw: Any, spec: TuningSpec, ranges: dict[str, Any],
+                      source: str) -> tuple[dict[str, Any], ...]:
+    """[[candidates]] tables -> full parameter sets over the tuned parameters, each value
+    inside its [params] range (a one-line `TuneError` naming the table and the value)."""
+    if not isinstance(raw, list) or not all(isinstance(c, dict) for c in raw):
+        raise TuneError(f"{source}: candidates must be [[candidates]] tables of parameter = value")
+    tuned = {p.name: p for p in spec.params}
+    defaults = spec.defaults()
+    out = []
+    for i, table in enumerate(raw, 1):
+        where = f"{source}: [[candidates]] #{i}:"
+        for name, v in table.items():
+            if name not in tuned:
+                what = "is fixed in [params]" if name in spec.fixed else "is not a tuned parameter"
+                raise TuneError(f"{where} {name!r} {what} (tuned: {', '.join(tuned)})")
+            p = tuned[name]
+            _check_param(name, v, defaults[name], f"{where}", ranges)
+            if p.kind == "choice":
+                if not any(v == c and type(v) is type(c) for c in p.values):
+                    raise TuneError(f"{where} {name} = {v!r}: not one of its choices {list(p.values)}")
+            elif not p.values[0] <= v <= p.values[1]:
+                raise TuneError(f"{where} {name} = {v!r}: outside its range in [params] "
+                                f"[{p.values[0]}, {p.values[1]}]")
+        full = {name: table.get(name, defaults[name]) for name in tuned}
+        for name, p in tuned.items():   # a default left in place must lie in the range too
+            v = full[name]
+            if p.kind != "choice" and not p.values[0] <= v <= p.values[1]:
+                raise TuneError(f"{where} {name}: its default {v!r} is outside its range in "
+                                f"[params] [{p.values[0]}, {p.values[1]}]: give a value")
+        out.append(full)
+    return tuple(out)
 
 
 def load_tuning(path: str | Path) -> TuningSpec:

@@ -313,6 +313,8 @@ def open_study(spec: TuningSpec, out: Path, resume: bool, budget: int | None):
     first = default_params_in_space(spec)
     if first is not None:
         study.enqueue_trial(first, user_attrs={"note": "the family's defaults"})
+    for i, params in enumerate(spec.candidates, 1):
+        study.enqueue_trial(params, user_attrs={"note": f"[[candidates]] #{i} of the tuning file"})
     return study
 
 

@@ -73,7 +73,7 @@ def test_fa_is_stateless_as_written():
 
 
 def test_the_builtins_register_themselves_and_the_config_lists_them():
-    from climb.family import Robust
+    from climb.robust import Robust
 
     classes = {"baseline": Baseline, "fa": PaperFA, "fa_dwell": DwellFA, "edge_steer": EdgeSteer,
                "robust": Robust}

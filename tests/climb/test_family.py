@@ -10,7 +10,8 @@ import pytest
 from climb.builtin_strategies import EdgeSteer
 from climb.config import TrialConfig
 from climb.errors import StrategyError
-from climb.family import ClimbFamily, FamilyParams, Robust, fields_used
+from climb.family import ClimbFamily, FamilyParams, fields_used
+from climb.robust import Robust
 from climb.strategy import BUILTIN, Observation, RobotFrame, load_strategy
 
 CFG = TrialConfig()
@@ -42,7 +43,7 @@ def test_defaults_drive_as_edge_steer():
 
 
 def test_robust_is_a_builtin_member_of_the_family_with_the_defaults():
-    assert BUILTIN["robust"] == "climb.family:Robust"
+    assert BUILTIN["robust"] == "climb.robust:Robust"
     assert load_strategy("robust").cls is Robust
     assert Robust(CFG).p == FamilyParams()
     assert "placeholder" in Robust.__doc__.lower()
