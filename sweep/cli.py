@@ -69,9 +69,13 @@ def add_parser(subparsers) -> None:
             "climb sweep data/experiments/smoke.toml --out data/smoke",
             "climb sweep data/experiments/sensitivity.toml --dry-run      # list the trials only",
             "climb sweep data/experiments/paper.toml --set physics.engine=mujoco --out data/paper-mujoco",
-            "climb sweep my.toml --out data/my --ray auto                  # on a Ray cluster"))
+            "climb sweep my.toml --out data/my --ray auto                  # on a Ray cluster",
+            "climb sweep data/experiments/benchmark.toml --samples 40 --out data/bench   # its first 40 worlds"))
     p.add_argument("experiment", type=Path, help="experiment file (TOML; see docs/sweeps.md, 'Experiment files')")
     _add_common(p)
+    p.add_argument("--samples", type=int, default=None, metavar="N",
+                   help="only the first N of the file's [random] worlds (the same worlds: "
+                        "running the whole file later in the same --out keeps their trials)")
     p.add_argument("--dry-run", action="store_true",
                    help="validate the file and list the trials, record nothing")
     p.set_defaults(func=cmd_sweep)
@@ -147,7 +151,7 @@ def _one_sweep_per_folder(args: argparse.Namespace):
 
 def cmd_sweep(args: argparse.Namespace) -> int:
     t0 = time.monotonic()
-    experiment = load_experiment(args.experiment, parse_set(args.set))
+    experiment = load_experiment(args.experiment, parse_set(args.set), samples=args.samples)
     if args.dry_run:
         lines = [f"{experiment.source}: {experiment.name!r}, {len(experiment)} trials, "
                  f"swept: {', '.join(experiment.swept_fields)}"]

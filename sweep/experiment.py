@@ -421,12 +421,25 @@ def experiment_from_dict(data: dict[str, Any], source: str,
                       worlds=worlds)
 
 
-def load_experiment(path: str | Path, base_overrides: dict[str, Any] | None = None) -> Experiment:
-    """Read, validate and resolve an experiment file (see the module docstring)."""
+def load_experiment(path: str | Path, base_overrides: dict[str, Any] | None = None,
+                    samples: int | None = None) -> Experiment:
+    """Read, validate and resolve an experiment file (see the module docstring).
+
+    `samples` (``climb sweep --samples N``): only the first N of the [random] worlds; world
+    i is drawn from its own generator, so these are the file's worlds 0..N-1, and a later
+    run of the whole file in the same folder keeps their trials."""
     try:
         data = load_toml(path)
     except ConfigError as exc:
         raise SweepError(str(exc)) from None
+    if samples is not None:
+        table = data.get("random")
+        if not isinstance(table, dict):
+            raise SweepError(f"--samples {samples}: {path} has no [random] worlds to take the first of")
+        have = table.get("samples")
+        if not isinstance(samples, int) or samples < 1 or (isinstance(have, int) and samples > have):
+            raise SweepError(f"--samples {samples}: give 1 to {have} ({path}: [random] samples = {have})")
+        data = {**data, "random": {**table, "samples": samples}}
     return experiment_from_dict(data, str(path), base_overrides)
 
 

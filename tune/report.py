@@ -4,7 +4,7 @@ Written from the study (``OUT/study.db``) and the candidates' ``result.json`` (a
 outcome and failure mode of each trial), so it can be rewritten at any time from what is
 on disk: the best parameters beside their ranges, which `Observation` fields the winner
 reads, the optimisation history and the parameter importances (optuna.importance,
-fANOVA) as figures, and the best candidate's failure modes per engine.
+PED-ANOVA) as figures, and the best candidate's failure modes per engine.
 """
 
 from __future__ import annotations
@@ -70,9 +70,15 @@ def history_figure(trials: list[Any]) -> bytes:
     return buf.getvalue()
 
 
+#: PED-ANOVA's "top" candidates: the best quarter.
+TARGET_QUANTILE = 0.25
+
+
 def importances(study) -> tuple[dict[str, float] | None, str]:
-    """optuna's parameter importances (fANOVA, seeded) over the complete candidates, or
-    None and why not."""
+    """optuna's parameter importances over the complete candidates, or None and why not.
+    PED-ANOVA (optuna's `PedAnovaImportanceEvaluator`: how much each parameter's
+    distribution in the best quarter of the candidates differs from its distribution over
+    all of them), which needs no scikit-learn, unlike fANOVA, and suits a few dozen candidates."""
     import optuna
     from optuna.trial import TrialState
 
@@ -82,7 +88,7 @@ def importances(study) -> tuple[dict[str, float] | None, str]:
     if len({t.value for t in complete}) < 2:
         return None, "every complete candidate has the same value: nothing to attribute"
     try:
-        ev = optuna.importance.FanovaImportanceEvaluator(seed=0)
+        ev = optuna.importance.PedAnovaImportanceEvaluator(target_quantile=TARGET_QUANTILE)
         return optuna.importance.get_param_importances(study, evaluator=ev), ""
     except Exception as exc:  # too few distinct parameter values, ...
         return None, f"optuna.importance could not compute them ({type(exc).__name__}: {exc})"
@@ -97,7 +103,7 @@ def importance_figure(imp: dict[str, float]) -> bytes:
     names = list(imp)[::-1]
     fig, ax = plt.subplots(figsize=(6, 0.35 * len(names) + 1.2))
     ax.barh(names, [imp[n] for n in names], color="#009E73")
-    ax.set_xlabel("importance (fANOVA, share of the value's variance)")
+    ax.set_xlabel("importance (PED-ANOVA: best quarter of the candidates vs all, normalised)")
     ax.grid(alpha=0.3, axis="x")
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=90, bbox_inches="tight")

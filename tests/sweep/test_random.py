@@ -242,3 +242,23 @@ def test_climb_sweep_with_random_worlds_reports_the_paired_benchmark(tmp_path):
     md = (tmp_path / "out" / "summary.md").read_text()
     assert md.index("## Benchmark: strategies on the same random worlds") < md.index("## Outcomes per strategy")
     assert "baseline vs edge_steer" in md and (tmp_path / "out" / "figures" / "benchmark-binned.png").exists()
+
+
+def test_samples_takes_the_files_first_worlds_and_refuses_what_it_cannot(tmp_path, capsys):
+    from climb.cli import main
+
+    bench = Path(__file__).resolve().parents[2] / "data/experiments/benchmark.toml"
+    whole = load_experiment(bench)
+    first = load_experiment(bench, samples=7)
+    ids = [c.trial_id for c in first.configs]
+    assert len(ids) == 7 * len(whole) // whole.random.samples
+    assert set(ids) <= {c.trial_id for c in whole.configs}          # the same trials
+    assert {first.worlds[i] for i in ids} == set(range(7)) and all(whole.worlds[i] == first.worlds[i] for i in ids)
+    for n, expected in [(401, "--samples 401: give 1 to 400"), (0, "--samples 0: give 1 to 400")]:
+        assert main(["sweep", str(bench), "--samples", str(n), "--out", str(tmp_path / "o")]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and expected in err[0], err
+    smoke = bench.parent / "smoke.toml"
+    assert main(["sweep", str(smoke), "--samples", "2", "--out", str(tmp_path / "o")]) == 2
+    assert "has no [random] worlds" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()

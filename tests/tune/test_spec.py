@@ -134,3 +134,28 @@ def test_dry_run_prints_the_space(tmp_path, capsys):
     out = capsys.readouterr().out
     assert "steer_inner: uniform [-1, 1]" in out and "use_sphere_centre = False (fixed)" in out
     assert "2 worlds x 1 = 2 trials of 2 s" in out
+
+
+def test_candidates_are_full_parameter_sets_inside_the_space(tmp_path):
+    text = GOOD.replace("[base]", "[[candidates]]\nsteer_inner = -0.5\n\n[[candidates]]\n"
+                                  "recoveries = 2\nturn_outward = false\n\n[base]")
+    spec = load_tuning(write(tmp_path, text))
+    assert spec.candidates == ({"steer_inner": -0.5, "recoveries": 0, "turn_outward": True},
+                               {"steer_inner": 0.5, "recoveries": 2, "turn_outward": False})
+    # they choose what is tried first, not what a candidate's value means
+    assert spec.fingerprint() == load_tuning(write(tmp_path, GOOD)).fingerprint()
+
+
+@pytest.mark.parametrize("table, expected", [
+    ("steer_inner = 2.0", "[[candidates]] #1: steer_inner: value 2.0 outside the family's range"),
+    ("steer_inner = 0.9\nrecoveries = 3", "[[candidates]] #1: recoveries = 3: outside its range in [params] [0, 2]"),
+    ("use_sphere_centre = true", "[[candidates]] #1: 'use_sphere_centre' is fixed in [params]"),
+    ("stear_inner = 0.1", "[[candidates]] #1: 'stear_inner' is not a tuned parameter"),
+    ("turn_outward = 1", "[[candidates]] #1: turn_outward: value 1 must be a boolean"),
+])
+def test_bad_candidates_give_one_line(tmp_path, capsys, table, expected):
+    f = write(tmp_path, GOOD.replace("[base]", f"[[candidates]]\n{table}\n\n[base]"))
+    assert main(["tune", str(f), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and expected in err[0], err
+    assert not (tmp_path / "out").exists()

@@ -78,3 +78,17 @@ def test_samplers_and_pruners():
     assert isinstance(make_pruner(spec(pruning={"stages": [1], "pruner": "percentile"})),
                       optuna.pruners.PercentilePruner)
     assert isinstance(make_pruner(spec(pruning={"stages": []})), optuna.pruners.NopPruner)
+
+
+def test_importances_find_the_parameter_the_value_depends_on():
+    import optuna
+
+    from climb.tune.report import importances
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    study = optuna.create_study(direction="maximize", sampler=optuna.samplers.RandomSampler(seed=1))
+    study.optimize(lambda t: t.suggest_float("a", 0, 1) + 0 * t.suggest_float("b", 0, 1)
+                   + 0 * t.suggest_int("c", 0, 3), n_trials=24)
+    imp, why = importances(study)
+    assert why == "" and imp is not None
+    assert max(imp, key=imp.__getitem__) == "a" and imp["a"] > 0.5

@@ -78,3 +78,17 @@ def test_a_failing_candidate_is_recorded_as_failed(tmp_path):
     assert [t.state for t in res.study.trials] == [TrialState.FAIL] * 2
     assert "breaks the fake" in res.failed[0]
     assert "breaks the fake" in res.study.trials[0].user_attrs["error"]
+
+
+def test_the_defaults_then_the_files_candidates_are_queued_first(tmp_path):
+    from optuna.trial import TrialState
+
+    from climb.tune.study import open_study
+
+    d = doc()
+    d["candidates"] = [{"steer_inner": -0.8}, {"steer_inner": 0.25}]
+    spec = tuning_from_dict(d, str(tmp_path / "fake.toml"))
+    study = open_study(spec, tmp_path / "out", resume=False, budget=6)
+    waiting = study.get_trials(states=(TrialState.WAITING,))
+    assert [t.system_attrs["fixed_params"] for t in waiting] == [{"steer_inner": 0.5}, {"steer_inner": -0.8},
+                                                                 {"steer_inner": 0.25}]
