@@ -11,6 +11,8 @@ The section gives, for the strategies of the experiment:
   only B, neither), the difference of success rates A - B with Newcombe's (1998)
   square-and-add interval for paired proportions (`paired_difference_ci`), and the exact
   (binomial) McNemar test on the discordant worlds (`mcnemar_exact`);
+- per strategy A (with three or more): A against "any of the others", the per-world best
+  of all the other strategies (`versus_any_of_the_others`), with the same statistics;
 - time to climb: the median ``t_outcome_s`` of the climbed trials per strategy, and per
   pair the median of the paired differences on the worlds both climbed;
 - failure modes: per strategy, how the failures ended (analyze's outcome / failure mode);
@@ -46,6 +48,8 @@ from climb.analyze.tables import STRATEGY, fmt_rate, fmt_value, html_table, mark
 WORLD = "world"
 T_OUTCOME = "t_outcome_s"
 N_BINS = 5
+ANY = "any of "
+"""`versus_any_of_the_others`' B: the per-world best of the strategies named after it."""
 
 
 # ---------------------------------------------------------------- tables
@@ -120,6 +124,36 @@ def pair_results(trials: pl.DataFrame, strategies: list[str] | None = None,
         est, lo, hi = paired_difference_ci(**cnt)
         out.append(PairResult(a, b, **cnt, diff=est, ci_low=lo, ci_high=hi,
                               p_mcnemar=mcnemar_exact(cnt["only_a"], cnt["only_b"]),
+                              median_dt_s=median(dts), n_both_timed=len(dts)))
+    return out
+
+
+def versus_any_of_the_others(trials: pl.DataFrame, strategies: list[str] | None = None,
+                             pair_fields: Sequence[str] = ()) -> list[PairResult]:
+    """Each strategy A against the per-world best of all the others ("any of them": B
+    climbs a world when at least one other strategy does, its time the fastest of those),
+    on the pairing keys every strategy ran; none with fewer than three strategies."""
+    by, _, _ = success_by_world(trials, pair_fields)
+    names = strategies or list(by)
+    if len(names) < 3:
+        return []
+    keys = sorted(set.intersection(*(set(by.get(s, {})) for s in names)), key=repr)
+    out = []
+    for a in names:
+        others = [s for s in names if s != a]
+        cnt = {"both": 0, "only_a": 0, "only_b": 0, "neither": 0}
+        dts = []
+        for k in keys:
+            sa, ta = by[a][k]
+            climbed = [by[o][k][1] for o in others if by[o][k][0]]
+            sb = bool(climbed)
+            cnt["both" if sa and sb else "only_a" if sa else "only_b" if sb else "neither"] += 1
+            times = [t for t in climbed if t is not None]
+            if sa and sb and ta is not None and len(times) == len(climbed):
+                dts.append(ta - min(times))
+        est, lo, hi = paired_difference_ci(**cnt)
+        out.append(PairResult(a, ANY + ", ".join(others), **cnt, diff=est, ci_low=lo,
+                              ci_high=hi, p_mcnemar=mcnemar_exact(cnt["only_a"], cnt["only_b"]),
                               median_dt_s=median(dts), n_both_timed=len(dts)))
     return out
 
@@ -255,7 +289,8 @@ def _p(p: float) -> str:
 def _strategy_and_pair_tables(trials: pl.DataFrame, pair_fields: Sequence[str]
                               ) -> tuple[list[str], list[list[str]], list[str], list[list[str]], list[str]]:
     strat_rows = per_strategy(trials)
-    pairs = pair_results(trials, [r["strategy"] for r in strat_rows], pair_fields)
+    names = [r["strategy"] for r in strat_rows]
+    pairs = pair_results(trials, names, pair_fields) + versus_any_of_the_others(trials, names, pair_fields)
     lines: list[str] = []
     h1 = ["strategy", "climbed (95 % Wilson)", "median time to climb (s)", "failures"]
     r1 = []
@@ -272,10 +307,12 @@ def _strategy_and_pair_tables(trials: pl.DataFrame, pair_fields: Sequence[str]
     r2 = []
     for p in pairs:
         dt = "–" if p.median_dt_s is None else f"{p.median_dt_s:+.2f} (n = {p.n_both_timed})"
-        r2.append([f"{label(p.a)} vs {label(p.b)}", str(p.n),
+        b_label = (ANY + ", ".join(label(x) for x in p.b[len(ANY):].split(", "))
+                   if p.b.startswith(ANY) else label(p.b))
+        r2.append([f"{label(p.a)} vs {b_label}", str(p.n),
                    f"{p.both} / {p.only_a} / {p.only_b} / {p.neither}",
                    f"{_pct(p.diff)} [{_pct(p.ci_low)}, {_pct(p.ci_high)}]", _p(p.p_mcnemar), dt])
-        lines.append(f"  {label(p.a)} - {label(p.b)}: {_pct(p.diff)} points "
+        lines.append(f"  {label(p.a)} - {b_label}: {_pct(p.diff)} points "
                      f"[{_pct(p.ci_low)}, {_pct(p.ci_high)}], McNemar p = {_p(p.p_mcnemar)}")
     return h1, r1, h2, r2, lines
 

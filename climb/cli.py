@@ -45,9 +45,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     parser = argparse.ArgumentParser(
         prog="climb", formatter_class=HelpFormatter,
-        description="Tracked robots crossing loose obstacles: record trials in one of two "
-                    "physics engines, pybullet (the default) or MuJoCo (--set "
-                    "physics.engine=mujoco), one MCAP file each; analyse folders of "
+        description="Tracked robots crossing loose obstacles: record trials in one of three "
+                    "physics engines, pybullet (the default), MuJoCo or ODE (--set "
+                    "physics.engine=mujoco or ode), one MCAP file each; analyse folders of "
                     "recordings; replay one trial in rerun. `climb COMMAND --help` shows each "
                     "command's options, defaults and examples.",
         epilog=examples(

@@ -24,11 +24,11 @@ __all__ = ["add_parser", "parse_set", "run"]
 def add_parser(sub: argparse._SubParsersAction) -> None:
     d, st = TrialConfig(), StartConfig()
     p = sub.add_parser(
-        "record", help="simulate one trial (pybullet or MuJoCo) and write one MCAP file",
+        "record", help="simulate one trial (pybullet, MuJoCo or ODE) and write one MCAP file",
         formatter_class=HelpFormatter,
         description="Simulate one trial and write one MCAP file into --out; the last line of "
                     "stdout is its path. Defaults are the paper's (Table 1); the engine is "
-                    f"{d.physics.engine} unless --set physics.engine=mujoco.",
+                    f"{d.physics.engine} unless --set physics.engine=mujoco (or ode).",
         epilog=examples(
             "climb record --strategy fa --y0 -0.1425 --seed 1 --out data/runs",
             "climb record --strategy baseline --set physics.engine=mujoco --out data/runs",

@@ -6,7 +6,7 @@ import polars as pl
 import pytest
 
 from climb.analyze.benchmark_tables import (benchmark_section, binned_success, pair_results,
-                                            per_strategy)
+                                            per_strategy, versus_any_of_the_others)
 
 
 def _trials():
@@ -32,6 +32,25 @@ def test_pairs_count_each_world_once():
     assert ab.median_dt_s == -1.0 and ab.n_both_timed == 5
     bc = pairs[("B", "C")]
     assert (bc.only_a, bc.only_b) == (5, 0) and bc.median_dt_s is None
+
+
+def test_each_strategy_against_the_per_world_best_of_the_others():
+    t = _trials()
+    # D climbs the odd worlds only (1 s): with B (the even ones) the others cover every world
+    d = [{"control.strategy": "D", "world": w, "outcome": "climbed" if w % 2 else "slid",
+          "t_outcome_s": 1.0 if w % 2 else 20.0, "failure_mode": None, "start.y0_m": 0.0}
+         for w in range(10)]
+    res = {p.a: p for p in versus_any_of_the_others(pl.concat([t, pl.DataFrame(d)], how="diagonal"))}
+    a = res["A"]
+    assert a.b == "any of B, C, D" and (a.both, a.only_a, a.only_b, a.neither) == (10, 0, 0, 0)
+    assert a.diff == 0 and a.p_mcnemar == 1
+    assert a.median_dt_s == pytest.approx(0.0)           # 2 s vs 3 s (B) and 1 s (D): -1 and +1
+    b = res["B"]                                          # A climbs what B misses
+    assert (b.both, b.only_a, b.only_b, b.neither) == (5, 0, 5, 0) and b.diff == -0.5
+    assert res["C"].only_b == 10
+    assert versus_any_of_the_others(t.filter(pl.col("control.strategy") != "C")) == []
+    md = benchmark_section(t, [], 10)[0]
+    assert "| B vs any of A, C |" in md
 
 
 def test_per_strategy_rates_times_and_failures():
