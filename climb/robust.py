@@ -1,22 +1,52 @@
 """`robust`: the built-in member of the strategy family `ClimbFamily` (climb/family.py)
 that a `climb tune` study chose; its own module, so that the family's code, which a study's
-fingerprint hashes, stays the same when the winner's parameters are written here."""
+fingerprint hashes, stays the same when the winner's parameters are written here.
+
+`robust_contacts` (registered, not a built-in) is the same strategy without the sphere's
+centre: it reads contacts, P2 and the time only (issue 23 asks for the variant because a
+real robot senses contacts and tilt more easily than where the sphere is).
+"""
 
 from __future__ import annotations
+
+from dataclasses import replace
 
 from climb.family import ClimbFamily, FamilyParams
 from climb.strategy import register
 
-__all__ = ["Robust"]
+__all__ = ["Robust", "RobustContacts"]
 
 
 @register("robust", builtin=True)
 class Robust(ClimbFamily):
-    """A member of the family `ClimbFamily` (climb/family.py), PLACEHOLDER until a study is
-    run: its parameters are the family's defaults (`FamilyParams()`, ``edge_steer``'s
-    constants with every other behaviour off), so today it drives as ``edge_steer`` does.
-    The study that will fill them in is ``climb tune data/experiments/tune.toml`` (issue
-    23); its winner's parameters go here, with the tuning file and the study (its
-    ``study.db`` and commit) named in this docstring."""
+    """`edge_steer` plus a recovery: back off the sphere when it lies near the centre line.
 
-    PARAMS = FamilyParams()
+    Candidate #1 of the study ``data/tune/robust`` (``climb tune data/experiments/tune.toml
+    --trials 60 --workers 2 --out data/tune/robust``, main at 9b12b6b, stopped after the
+    candidates docs/tuning.md lists; its best; the tuning file's first [[candidates]]
+    table): on the 60 tuning worlds x 3 engines it climbed 115/180 (63.9 %) against the
+    family's defaults' (= `edge_steer`) 95/180.
+
+    What it does (docs/strategies.md, "`robust`"): `edge_steer`'s steering (the sphere's side
+    at v, the other track at v/2 while |y| < 0.06 m, at most 3 s; then both forward), and,
+    from t = 0, whenever the sphere has stayed within 0.06 m of the centre line for 0.5 s
+    (the "carried" test with ``stuck_dx_m = 0.2``, which any sphere that has not passed
+    under the robot fails), at most twice: both tracks back at v for 3 s, which takes the
+    robot off the sphere it rides (the rolling treadmill of docs/engines.md), a turn on
+    the spot for 0.8 s that moves the sphere toward its side's crawler edge, and 1.5 s of
+    re-approach with that track at v and the other at v/2; then the steering again. It
+    reads ``t_s``, ``sphere_contact``, ``p2_robot`` and ``sphere_robot`` (the sphere's
+    centre, only where P2 is missing), not S.
+    """
+
+    PARAMS = replace(FamilyParams(), recoveries=2, stuck_s=0.5, stuck_dx_m=0.2,
+                     carried_band_m=0.06, recover_after_s=0.0, backoff_s=3.0, turn_s=0.8,
+                     approach_s=1.5)
+
+
+@register("robust_contacts")
+class RobustContacts(Robust):
+    """`robust` without the sphere's centre (``use_sphere_centre = False``): where P2 is
+    missing it drives forward instead of steering on the sphere's position."""
+
+    PARAMS = replace(Robust.PARAMS, use_sphere_centre=False)

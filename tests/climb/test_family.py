@@ -42,12 +42,37 @@ def test_defaults_drive_as_edge_steer():
         assert speeds(fam.step(o)) == speeds(ref.step(o)), o.t_s
 
 
-def test_robust_is_a_builtin_member_of_the_family_with_the_defaults():
+def test_robust_is_a_builtin_member_of_the_family_with_the_studys_parameters():
+    from pathlib import Path
+
+    from climb.robust import RobustContacts
+    from climb.tune.spec import load_tuning
+
     assert BUILTIN["robust"] == "climb.robust:Robust"
     assert load_strategy("robust").cls is Robust
-    assert Robust(CFG).p == FamilyParams()
-    assert "placeholder" in Robust.__doc__.lower()
     assert load_strategy("family").cls is ClimbFamily
+    # its docstring names the tuning file's first [[candidates]] table: the same parameters
+    spec = load_tuning(Path(__file__).resolve().parents[2] / "data/experiments/tune.toml")
+    assert "first [[candidates]]" in Robust.__doc__ and "data/tune/robust" in Robust.__doc__
+    assert {k: getattr(Robust.PARAMS, k) for k in spec.candidates[0]} == spec.candidates[0]
+    assert "robust_contacts" not in BUILTIN and load_strategy("robust_contacts").cls is RobustContacts
+    assert fields_used(RobustContacts.PARAMS) == ["t_s", "sphere_contact", "p2_robot"]
+    assert "sphere_robot" in fields_used(Robust.PARAMS)
+
+
+def test_robust_backs_off_a_sphere_near_the_centre_line_and_leaves_one_at_the_edge():
+    r = Robust(CFG)
+    seq = [(round(t, 2), r.step(obs(t=t, p2=(0.12, 0.01)))) for t in [i / 20 for i in range(140)]]
+    motions = {t: c.motion for t, c in seq}
+    assert motions[0.0] == 1 and motions[0.45] == 1           # edge_steer's steering first
+    assert {motions[t] for t in (0.55, 2.0, 3.45)} == {5}      # carried 0.5 s: back off 3 s
+    assert speeds(dict(seq)[2.0]) == (-V, -V)
+    assert motions[3.6] == 6 and motions[4.5] == 7              # turn 0.8 s, re-approach 1.5 s
+    left, right = speeds(dict(seq)[3.6])
+    assert left == V and right == -V                            # sphere on the left: turn right
+    assert motions[5.9] == 1                                    # then steering again
+    edge = Robust(CFG)
+    assert {edge.step(obs(t=i / 20, p2=(0.12, 0.1))).motion for i in range(100)} == {2, 3}
 
 
 def test_the_constructor_takes_and_checks_the_parameters():

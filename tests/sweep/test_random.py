@@ -202,8 +202,9 @@ def test_sweep_with_a_missing_strategy_file_stops_before_running(tmp_path):
         load_experiment(write(tmp_path, 'name = "r"\n[grid]\n"control.strategy" = ["fa", "nope.py:X"]\n'))
 
 
-@pytest.mark.parametrize("name, samples", [("benchmark.toml", 400), ("benchmark-tune.toml", 200)])
-def test_shipped_benchmarks(name, samples):
+@pytest.mark.parametrize("name, samples, per_world", [("benchmark.toml", 400, 5 * 3),
+                                                      ("benchmark-tune.toml", 200, 4)])
+def test_shipped_benchmarks(name, samples, per_world):
     exp = load_experiment(EXPERIMENTS / name)
     assert exp.random.samples == samples
     r = exp.random.fields
@@ -211,7 +212,18 @@ def test_shipped_benchmarks(name, samples):
     assert r["start.x0_m"].params == (0.05, 0.21) and exp.base.start.yaw_jitter_deg == 10.0
     ys = [c.start.y0_m for c in exp.configs]
     assert min(ys) < -0.1 and max(ys) > 0.1  # both sides
-    assert len(exp) == samples * 4 and "edge_steer" in exp.grids[0]["control.strategy"]
+    assert len(exp) == samples * per_world and "edge_steer" in exp.grids[0]["control.strategy"]
+
+
+def test_the_contacts_benchmark_has_the_evaluation_worlds_and_robusts_trials():
+    from climb.config import load_toml
+
+    ev, co = (load_toml(EXPERIMENTS / n) for n in ("benchmark.toml", "benchmark-contacts.toml"))
+    assert (co["base"], co["random"]) == (ev["base"], ev["random"])
+    robust = {c.trial_id for c in load_experiment(EXPERIMENTS / "benchmark.toml", samples=5).configs
+              if c.control.strategy == "robust"}
+    both = load_experiment(EXPERIMENTS / "benchmark-contacts.toml", samples=5).configs
+    assert robust == {c.trial_id for c in both if c.control.strategy == "robust"} and len(robust) == 15
 
 
 def test_evaluation_and_tuning_worlds_differ():
