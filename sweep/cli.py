@@ -67,10 +67,9 @@ def add_parser(subparsers) -> None:
                     "grid's values.",
         epilog=examples(
             "climb sweep data/experiments/smoke.toml --out data/smoke",
-            "climb sweep data/experiments/sensitivity.toml --dry-run      # list the trials only",
             "climb sweep data/experiments/paper.toml --set physics.engine=mujoco --out data/paper-mujoco",
             "climb sweep my.toml --out data/my --ray auto                  # on a Ray cluster",
-            "climb sweep data/experiments/benchmark.toml --samples 40 --out data/bench   # its first 40 worlds"))
+            "climb sweep data/experiments/benchmark.toml --samples 40 --dry-run --out data/bench   # list its first 40 worlds' trials"))
     p.add_argument("experiment", type=Path, help="experiment file (TOML; see docs/sweeps.md, 'Experiment files')")
     _add_common(p)
     p.add_argument("--samples", type=int, default=None, metavar="N",

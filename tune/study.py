@@ -450,7 +450,8 @@ def _run_study(spec, out, backend, budget, resume, progress_stream, tty, trial_f
                      f"trials per candidate (stages {', '.join(map(str, spec.stages))} worlds), "
                      f"{len(spec.params)} parameters, {spec.sampler} sampler, {spec.pruner} "
                      f"pruner; {finished} of {total} candidates done"
-                     + (f", continuing #{', #'.join(str(t.number) for t in leftovers)}" if leftovers else "")
+                     + (f", continuing #{', #'.join(str(t.number) for t in leftovers)}"
+                        if leftovers and finished < total else "")
                      + f" ({backend.description}) -> {out}")
     deadline = t0 + spec.hours * 3600 if spec.hours > 0 else None
     try:
