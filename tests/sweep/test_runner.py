@@ -159,9 +159,12 @@ def _resume_and_check(exp_file: Path, out: Path) -> str:
 
 def test_ctrl_c_stops_cleanly_and_the_rerun_completes(tmp_path):
     exp_file, out = _write_exp(tmp_path), tmp_path / "out"
+    # SIGINT at its default in the child, as in a terminal: a shell starts background jobs
+    # (e.g. `make test &`) with SIGINT ignored, and Python then installs no Ctrl-C handler
     proc = subprocess.Popen([*CLIMB, "sweep", str(exp_file), "--out", str(out), "--workers", "2",
                              "--no-analyze", "--trial-fn", FAKE], env=_cli_env(1.0),
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
         _wait_for_finished(out / "runs", 2)
         proc.send_signal(signal.SIGINT)
