@@ -42,14 +42,14 @@ from typing import Any
 
 import polars as pl
 
-from climb.analyze.stats import mcnemar_exact, median, paired_difference_ci, wilson_interval
+from climb.analyze.stats import mcnemar_exact, median, paired_cell, paired_difference_ci, wilson_interval
 from climb.analyze.tables import STRATEGY, fmt_rate, fmt_value, html_table, markdown_table, with_success
 
 WORLD = "world"
 T_OUTCOME = "t_outcome_s"
 N_BINS = 5
 ANY = "any of "
-"""`versus_any_of_the_others`' B: the per-world best of the strategies named after it."""
+"""`versus_any_of_the_others`' B: "any of " and the strategies it is the per-world best of."""
 
 
 # ---------------------------------------------------------------- tables
@@ -68,6 +68,8 @@ class PairResult:
     median_dt_s: float | None
     """Median of t_climb(A) - t_climb(B) over worlds both climbed (None if none)."""
     n_both_timed: int
+    others: tuple[str, ...] = ()
+    """For `versus_any_of_the_others`: the strategies B is the per-world best of."""
 
     @property
     def n(self) -> int:
@@ -117,8 +119,7 @@ def pair_results(trials: pl.DataFrame, strategies: list[str] | None = None,
         dts = []
         for w in worlds:
             (sa, ta), (sb, tb) = by[a][w], by[b][w]
-            key = "both" if sa and sb else "only_a" if sa else "only_b" if sb else "neither"
-            cnt[key] += 1
+            cnt[paired_cell(sa, sb)] += 1
             if sa and sb and ta is not None and tb is not None:
                 dts.append(ta - tb)
         est, lo, hi = paired_difference_ci(**cnt)
@@ -147,14 +148,15 @@ def versus_any_of_the_others(trials: pl.DataFrame, strategies: list[str] | None 
             sa, ta = by[a][k]
             climbed = [by[o][k][1] for o in others if by[o][k][0]]
             sb = bool(climbed)
-            cnt["both" if sa and sb else "only_a" if sa else "only_b" if sb else "neither"] += 1
+            cnt[paired_cell(sa, sb)] += 1
             times = [t for t in climbed if t is not None]
             if sa and sb and ta is not None and len(times) == len(climbed):
                 dts.append(ta - min(times))
         est, lo, hi = paired_difference_ci(**cnt)
         out.append(PairResult(a, ANY + ", ".join(others), **cnt, diff=est, ci_low=lo,
                               ci_high=hi, p_mcnemar=mcnemar_exact(cnt["only_a"], cnt["only_b"]),
-                              median_dt_s=median(dts), n_both_timed=len(dts)))
+                              median_dt_s=median(dts), n_both_timed=len(dts),
+                              others=tuple(others)))
     return out
 
 
@@ -307,8 +309,7 @@ def _strategy_and_pair_tables(trials: pl.DataFrame, pair_fields: Sequence[str]
     r2 = []
     for p in pairs:
         dt = "–" if p.median_dt_s is None else f"{p.median_dt_s:+.2f} (n = {p.n_both_timed})"
-        b_label = (ANY + ", ".join(label(x) for x in p.b[len(ANY):].split(", "))
-                   if p.b.startswith(ANY) else label(p.b))
+        b_label = ANY + ", ".join(map(label, p.others)) if p.others else label(p.b)
         r2.append([f"{label(p.a)} vs {b_label}", str(p.n),
                    f"{p.both} / {p.only_a} / {p.only_b} / {p.neither}",
                    f"{_pct(p.diff)} [{_pct(p.ci_low)}, {_pct(p.ci_high)}]", _p(p.p_mcnemar), dt])
@@ -335,8 +336,7 @@ def engine_agreement_rows(trials: pl.DataFrame, engine_field: str = "physics.eng
             keys = set(by[a]) & set(by[b])
             cnt = {"both": 0, "only_a": 0, "only_b": 0, "neither": 0}
             for k in keys:
-                sa, sb = by[a][k][0], by[b][k][0]
-                cnt["both" if sa and sb else "only_a" if sa else "only_b" if sb else "neither"] += 1
+                cnt[paired_cell(by[a][k][0], by[b][k][0])] += 1
             n = len(keys)
             same = cnt["both"] + cnt["neither"]
             lo, hi = wilson_interval(same, n)

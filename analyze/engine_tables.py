@@ -27,7 +27,7 @@ import polars as pl
 from climb.analyze import motions
 from climb.analyze.tables import (INDEX_FIELDS, STRATEGY, Y0, SweptDesign, fmt_rate, fmt_value,
                                   html_table, markdown_table, success_table, with_success)
-from climb.analyze.stats import paired_difference_ci, wilson_interval
+from climb.analyze.stats import paired_cell, paired_difference_ci, wilson_interval
 from climb.config import field_value
 
 ENGINE = "physics.engine"
@@ -124,8 +124,7 @@ def engine_agreement(rows: pl.DataFrame, a: str, b: str, pair_on: list[str]) -> 
     unpaired += len(set(outcome[a]) ^ set(outcome[b]))
     cnt = {"both": 0, "only_a": 0, "only_b": 0, "neither": 0}
     for k in keys:
-        sa, sb = outcome[a][k], outcome[b][k]
-        cnt["both" if sa and sb else "only_a" if sa else "only_b" if sb else "neither"] += 1
+        cnt[paired_cell(outcome[a][k], outcome[b][k])] += 1
     return EngineAgreement(a, b, **cnt, unpaired=unpaired)
 
 

@@ -78,6 +78,12 @@ def mcnemar_exact(b: int, c: int) -> float:
     return min(1.0, 2.0 * tail)
 
 
+def paired_cell(a: bool, b: bool) -> str:
+    """Which cell of the paired 2x2 table a pair of outcomes falls in: ``both``, ``only_a``,
+    ``only_b`` or ``neither`` (the names `paired_difference_ci` takes its counts by)."""
+    return "both" if a and b else "only_a" if a else "only_b" if b else "neither"
+
+
 def paired_difference_ci(both: int, only_a: int, only_b: int, neither: int,
                          z: float = 1.96) -> tuple[float, float, float]:
     """Difference of paired success rates p_A - p_B = (only_a - only_b) / n with Newcombe's

@@ -43,6 +43,12 @@ class ParamSpec:
     kind: str
     values: tuple[Any, ...]
 
+    def contains(self, v: Any) -> bool:
+        """`v` is one of the choices (of the same type: True is not 1), or within [low, high]."""
+        if self.kind == "choice":
+            return any(v == c and type(v) is type(c) for c in self.values)
+        return self.values[0] <= v <= self.values[1]
+
 
 @dataclass(frozen=True)
 class TuningSpec:
@@ -328,16 +334,15 @@ def _check_candidates(raw: Any, spec: TuningSpec, ranges: dict[str, Any],
                 raise TuneError(f"{where} {name!r} {what} (tuned: {', '.join(tuned)})")
             p = tuned[name]
             _check_param(name, v, defaults[name], f"{where}", ranges)
-            if p.kind == "choice":
-                if not any(v == c and type(v) is type(c) for c in p.values):
-                    raise TuneError(f"{where} {name} = {v!r}: not one of its choices {list(p.values)}")
-            elif not p.values[0] <= v <= p.values[1]:
-                raise TuneError(f"{where} {name} = {v!r}: outside its range in [params] "
+            if not p.contains(v):
+                raise TuneError(f"{where} {name} = {v!r}: not one of its choices {list(p.values)}"
+                                if p.kind == "choice" else
+                                f"{where} {name} = {v!r}: outside its range in [params] "
                                 f"[{p.values[0]}, {p.values[1]}]")
         full = {name: table.get(name, defaults[name]) for name in tuned}
         for name, p in tuned.items():   # a default left in place must lie in the range too
             v = full[name]
-            if p.kind != "choice" and not p.values[0] <= v <= p.values[1]:
+            if p.kind != "choice" and not p.contains(v):
                 raise TuneError(f"{where} {name}: its default {v!r} is outside its range in "
                                 f"[params] [{p.values[0]}, {p.values[1]}]: give a value")
         out.append(full)

@@ -262,13 +262,8 @@ def suggest(trial, spec: TuningSpec) -> dict[str, Any]:
 def default_params_in_space(spec: TuningSpec) -> dict[str, Any] | None:
     """The family's defaults for the tuned parameters, if every one lies in its range."""
     d = spec.defaults()
-    for p in spec.params:
-        v = d[p.name]
-        if p.kind == "choice":
-            if not any(v == c and type(v) is type(c) for c in p.values):
-                return None
-        elif not p.values[0] <= v <= p.values[1]:
-            return None
+    if not all(p.contains(d[p.name]) for p in spec.params):
+        return None
     return {p.name: d[p.name] for p in spec.params}
 
 

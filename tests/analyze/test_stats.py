@@ -68,3 +68,10 @@ def test_newcombe_paired_interval_properties():
 
 def test_median():
     assert median([3.0, 1.0, 2.0]) == 2.0 and median([4.0, 1.0]) == 2.5 and median([]) is None
+
+
+def test_paired_cell_names_the_2x2_cell():
+    from climb.analyze.stats import paired_cell
+
+    assert [paired_cell(a, b) for a, b in [(True, True), (True, False), (False, True), (False, False)]] \
+        == ["both", "only_a", "only_b", "neither"]

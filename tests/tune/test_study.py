@@ -92,3 +92,12 @@ def test_importances_find_the_parameter_the_value_depends_on():
     imp, why = importances(study)
     assert why == "" and imp is not None
     assert max(imp, key=imp.__getitem__) == "a" and imp["a"] > 0.5
+
+
+def test_a_param_spec_contains_its_range_and_its_choices_by_type():
+    from climb.tune.spec import ParamSpec
+
+    assert ParamSpec("x", "uniform", (0.0, 1.0)).contains(1.0)
+    assert not ParamSpec("x", "uniform", (0.0, 1.0)).contains(1.5)
+    assert ParamSpec("b", "choice", (True, False)).contains(False)
+    assert not ParamSpec("b", "choice", (True, False)).contains(1)   # 1 == True, but not a bool
