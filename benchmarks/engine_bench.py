@@ -6,7 +6,7 @@ and ODE against pybullet, measured in one run.
 
 For each engine (physics.engine = pybullet, mujoco, ode; ODE only with Debian's libode8,
 else it is reported as skipped), on the same config and seed:
-1. Full: `record.runner._loop` (readers, sensing, controller, every message encoded and
+1. Full: `record.runner.record_episode` (readers, sensing, controller, every message encoded and
    written to MCAP) from the settled start, timed.
 2. Physics only: the same world from the same settled start, replaying the recorded
    commands open-loop (set_tracks + step, nothing read or written). Both engines are
@@ -33,14 +33,14 @@ from climb.config import TrialConfig  # noqa: E402
 from climb.strategy import load_strategy  # noqa: E402
 from climb.trialfile import read_trial  # noqa: E402
 from climb.record.recorder import TrialRecorder  # noqa: E402
-from climb.record.engine import make_world  # noqa: E402
-from climb.record.runner import _loop, control_substeps  # noqa: E402
+from climb.record.engines import make_world  # noqa: E402
+from climb.record.episode import Episode, control_substeps  # noqa: E402
+from climb.record.runner import record_episode  # noqa: E402
 from climb.record.scene import draw_perturbation, settle  # noqa: E402
 
 
 def bench(cfg: TrialConfig, repeat: int) -> dict:
     n_sub = control_substeps(cfg)
-    period = n_sub * cfg.physics.timestep_s
     pert = draw_perturbation(cfg)
     loaded = load_strategy(cfg.control.strategy)
     full, bare, setup = [], [], []
@@ -56,7 +56,7 @@ def bench(cfg: TrialConfig, repeat: int) -> dict:
                 setup.append(time.perf_counter() - t0)
                 writer = TrialRecorder(path)
                 t0 = time.perf_counter()
-                _loop(w, cfg, writer, n_sub, period, pert, None, loaded, loaded.build(cfg))
+                record_episode(Episode(w, cfg), writer, loaded, loaded.build(cfg), pert)
                 writer.close()
                 full.append(time.perf_counter() - t0)
             if commands is None:

@@ -11,9 +11,9 @@ start:
 1. ``physics_only``: the recorded commands replayed open-loop (set_tracks + the physics
    steps, nothing read or written; each engine is deterministic, so this is the same
    trajectory).
-2. ``closed_loop``: `record.runner._loop` with a recorder that drops everything: readers,
+2. ``closed_loop``: `record.runner.record_episode` with a recorder that drops everything: readers,
    the contact window, sensing and the controller, what a trial costs before recording.
-3. ``inline`` (and/or ``process``): the full `_loop` with `record.recorder.TrialRecorder`
+3. ``inline`` (and/or ``process``): the full `record_episode` with `record.recorder.TrialRecorder`
    writing the MCAP in the simulation process (what sweep workers do) or in its writer
    process (`climb record`), timed until the file is closed and renamed.
 
@@ -42,9 +42,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from climb.config import TrialConfig  # noqa: E402
 from climb.strategy import load_strategy  # noqa: E402
 from climb.trialfile import read_trial  # noqa: E402
-from climb.record.engine import make_world  # noqa: E402
+from climb.record.engines import make_world  # noqa: E402
 from climb.record.recorder import TrialRecorder, prestart  # noqa: E402
-from climb.record.runner import _loop, control_substeps  # noqa: E402
+from climb.record.episode import Episode, control_substeps  # noqa: E402
+from climb.record.runner import record_episode  # noqa: E402
 from climb.record.scene import draw_perturbation, settle  # noqa: E402
 
 
@@ -52,12 +53,8 @@ class NullRecorder:
     """Drops every message: the closed loop without recording."""
 
     message_count = 0
-    records_window = False  # the loop reads the contact window only as sensing needs it
 
     def step(self, *args) -> None:
-        pass
-
-    def window(self, *args) -> None:
         pass
 
     def write(self, *args) -> None:
@@ -89,7 +86,6 @@ def run_modes(cfg: TrialConfig, modes: list[str], tmp: Path, i: int, commands: l
               ) -> tuple[dict[str, tuple[float, float, float]], list]:
     """{mode: (wall s, CPU s, writer process CPU s)} of one repeat, and the commands."""
     n_sub = control_substeps(cfg)
-    period = n_sub * cfg.physics.timestep_s
     pert = draw_perturbation(cfg)
     loaded = load_strategy(cfg.control.strategy)
     out: dict[str, tuple[float, float, float]] = {}
@@ -109,14 +105,14 @@ def run_modes(cfg: TrialConfig, modes: list[str], tmp: Path, i: int, commands: l
                 out[mode] = (time.perf_counter() - t0, time.process_time() - c0, 0.0)
                 continue
             if mode == "closed_loop":
-                _loop(w, cfg, NullRecorder(), n_sub, period, pert, None, loaded, loaded.build(cfg))
+                record_episode(Episode(w, cfg, keep_window=False), NullRecorder(), loaded, loaded.build(cfg), pert)
                 out[mode] = (time.perf_counter() - t0, time.process_time() - c0, 0.0)
                 continue
             path = tmp / f"{cfg.physics.engine}_{mode}_{i}.mcap"
             writer = TrialRecorder(path, writer=mode)
             pid = writer._child.proc.pid if mode == "process" else None
             w0 = _cpu_s(pid) if pid else 0.0
-            _loop(w, cfg, writer, n_sub, period, pert, None, loaded, loaded.build(cfg))
+            record_episode(Episode(w, cfg), writer, loaded, loaded.build(cfg), pert)
             writer.close()
             out[mode] = (time.perf_counter() - t0, time.process_time() - c0,
                          _cpu_s(pid) - w0 if pid else 0.0)

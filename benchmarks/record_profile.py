@@ -2,7 +2,7 @@
 
     python benchmarks/record_profile.py [--cpu] [--engine pybullet] [--duration 20] [--y0 -0.1425]
 
-Re-runs the loop of `record.runner._loop` stage by stage on the default config (fa,
+Re-runs the loop of `record.runner.record_episode` stage by stage on the default config (fa,
 60 Hz) and times each stage with perf_counter: reading poses and velocities, reading
 the contact set (`World.contacts`), the contact window (the force-carrying ground
 contacts after each earlier physics step of the control period, ``sense.contact_window``:
@@ -34,7 +34,7 @@ from climb.record.recorder import TrialRecorder  # noqa: E402
 from climb.record.runner import control_substeps  # noqa: E402
 from climb.record.scene import draw_perturbation, settle  # noqa: E402
 from climb.record.sense import observe  # noqa: E402
-from climb.record.engine import make_world  # noqa: E402
+from climb.record.engines import make_world  # noqa: E402
 from climb.strategy import load_strategy  # noqa: E402
 
 STAGES = ("read poses", "read contacts", "contact window", "sense", "control", "build dicts", "encode (orjson)",
@@ -48,8 +48,7 @@ def window_reader(w):
     import inspect
 
     if "recent_ground" in inspect.signature(observe).parameters:
-        from climb.record.runner import _ground_points
-        return _ground_points(w), "recent_ground"
+        return w.ground_points, "recent_ground"
     return w.ground_contacts, "recent_contacts"
 
 
@@ -163,7 +162,7 @@ def floor(cfg, n_sub: int, pc) -> None:
     from climb.trialfile import read_trial
 
     with tempfile.TemporaryDirectory() as tmp:
-        path = run_trial(cfg, tmp)
+        path = run_trial(cfg, tmp).path
         commands = [(c["c_left_rad_s"], c["c_right_rad_s"]) for c in read_trial(path).topic("/command").decoded()]
     reads = phys = 0.0
     with make_world(cfg) as w:

@@ -25,7 +25,7 @@ from climb.record.runner import run_trial
 def make_trial(out_dir: Path) -> tuple[Path, str]:
     cfg = TrialConfig().with_overrides({"control.strategy": "fa", "start.y0_m": -0.1425,
                                         "duration_s": 20.0, "stop_early": False})
-    return run_trial(cfg, out_dir), "recorded (record.runner.run_trial, fa, y0 -0.1425, 20 s)"
+    return run_trial(cfg, out_dir).path, "recorded (record.runner.run_trial, fa, y0 -0.1425, 20 s)"
 
 
 def main() -> int:

@@ -49,7 +49,7 @@ def physics_job(cfg_json: str, commands: list[tuple[float, float]]) -> float:
     """One trial's physics alone (world, settling, the commands open-loop); its wall s."""
     t0 = time.perf_counter()
     from climb.config import TrialConfig
-    from climb.record.engine import make_world
+    from climb.record.engines import make_world
     from climb.record.runner import control_substeps
     from climb.record.scene import draw_perturbation, settle
 

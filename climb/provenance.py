@@ -16,10 +16,6 @@ from pathlib import Path
 
 from climb import __version__
 
-#: The Python distribution of each physics engine.
-ENGINE_DISTRIBUTIONS = {"pybullet": "pybullet", "mujoco": "mujoco"}
-
-
 @dataclass(frozen=True)
 class Provenance:
     climb_version: str
@@ -50,16 +46,10 @@ def git_commit(where: Path | None = None) -> str | None:
 
 
 def engine_version(engine: str) -> str:
-    from importlib.metadata import PackageNotFoundError, version
+    """The engine's version installed here, or why it is not (`climb.engines.installed_version`)."""
+    from climb.engines import installed_version
 
-    if engine == "ode":  # a Debian library (libode8), not a Python distribution
-        from climb.record import ode_binding
-
-        return ode_binding.version() if ode_binding.available() else "not installed (apt-get install -y libode8)"
-    try:
-        return version(ENGINE_DISTRIBUTIONS.get(engine, engine))
-    except PackageNotFoundError:
-        return "not installed"
+    return installed_version(engine)
 
 
 def command_line(argv: list[str] | None = None) -> str:

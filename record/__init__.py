@@ -1,7 +1,8 @@
-"""record: simulate one trial (pybullet or MuJoCo) and write it as one MCAP file.
+"""record: simulate one trial (pybullet, MuJoCo or ODE) and write it as one MCAP file.
 
-Public API: `run_trial` (one trial from a `TrialConfig`), `make_world` / `Engine` (the
-physics behind one contract), `observe` / `RawContact` (sensing, pure), `TrialRecorder`
+Public API: `run_trial` (one trial from a `TrialConfig` -> `TrialResult`), `make_world` /
+`Engine` / `check_engine` (the physics behind one contract and its checker), `Episode` /
+`StepRecord` (a trial stepped a control step at a time), `observe` / `RawContact` (sensing, pure), `TrialRecorder`
 (the writer). Imported on first use: ``import climb.record.sense`` loads no engine.
 """
 
@@ -9,11 +10,16 @@ from climb.lazy import lazy_exports
 
 _HOME = {
     "run_trial": "climb.record.runner",
-    "make_world": "climb.record.engine",
-    "Engine": "climb.record.engine",
+    "TrialResult": "climb.record.runner",
+    "make_world": "climb.record.engines",
+    "check_engine": "climb.record.engines",
+    "Engine": "climb.record.engines",
+    "Episode": "climb.record.episode",
+    "StepRecord": "climb.record.episode",
     "observe": "climb.record.sense",
     "RawContact": "climb.record.sense",
     "TrialRecorder": "climb.record.recorder",
 }
-__all__ = ["Engine", "RawContact", "TrialRecorder", "make_world", "observe", "run_trial"]
+__all__ = ["Engine", "Episode", "RawContact", "StepRecord", "TrialRecorder", "TrialResult", "check_engine",
+           "make_world", "observe", "run_trial"]
 __getattr__, __dir__ = lazy_exports(__name__, _HOME)

@@ -143,7 +143,7 @@ def _record(args: argparse.Namespace, cfg, view, server) -> int:
 
     from climb.strategy import load_strategy
 
-    load_strategy(cfg.control.strategy)  # a missing file / class: one line, nothing simulated
+    loaded = load_strategy(cfg.control.strategy)  # a missing file / class: one line, nothing simulated
     stop = {"flag": False, "signal": None}
 
     def on_signal(signum, frame):  # finish the file cleanly, reason "interrupted"
@@ -156,17 +156,15 @@ def _record(args: argparse.Namespace, cfg, view, server) -> int:
         print(f"recording {cfg.control.strategy} y0={cfg.start.y0_m} seed={cfg.seed} "
               f"({cfg.duration_s} s max) ...", file=sys.stderr)
         try:
-            path = run_trial(cfg, args.out, should_stop=lambda: stop["flag"], view=view)
+            result = run_trial(cfg, args.out, should_stop=lambda: stop["flag"], view=view, loaded=loaded)
         except TrialStop:
             print("climb record: interrupted before t = 0; nothing recorded", file=sys.stderr)
             return _signal_code(stop["signal"])
     finally:
         for s, h in old.items():
             signal.signal(s, h)
-    from climb.trialfile import read_trial
-
-    reason = read_trial(path, topics=set()).trial_meta.get("termination_reason", "?")
-    print(f"termination: {reason}", file=sys.stderr)
+    path = result.path
+    print(f"termination: {result.reason}", file=sys.stderr)
     if args.view_save is not None:
         print(f"climb record: live view saved to {args.view_save}; {opens_with(args.view_save)}",
               file=sys.stderr)

@@ -170,7 +170,7 @@ def world_mjcf(cfg: TrialConfig) -> str:
 
 
 def obstacle_body_names(cfg: TrialConfig) -> list[str]:
-    """Body (and geom) names of the obstacles, as pybullet names them (record/world.py)."""
+    """Body (and geom) names of the obstacles, as pybullet names them (record/pybullet_world.py)."""
     return ["sphere" if i == 0 else f"obstacle_{i}" for i in range(len(cfg.obstacle_list))]
 
 
@@ -201,7 +201,7 @@ def _shape(ob: ObstacleConfig) -> str:
 
 def _scenario_bodies(cfg: TrialConfig, out: list[str], geoms: "_Geoms") -> None:
     """Obstacle bodies, holders, and every contact pair of a scenario (module docstring)."""
-    from climb.record.world import obstacle_inertia
+    from climb.record.bodies import obstacle_inertia
 
     rc = cfg.robot
     obstacles = cfg.obstacle_list

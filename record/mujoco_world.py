@@ -1,6 +1,6 @@
 """The simulated world in MuJoCo: the only module that talks to MuJoCo.
 
-Same contract as `record.world.World` (pybullet), see `record.engine.Engine`: the model
+Same contract as `record.pybullet_world.PybulletWorld` (pybullet), see `record.engines.Engine`: the model
 is the MJCF of `record.mjcf.world_mjcf` (the same geometry and config as the URDF);
 readers return world-frame poses with (x, y, z, w) quaternions and the contact set as
 `RawContact` lists with the URDF's link names.
@@ -30,23 +30,11 @@ from climb.config import TrialConfig
 from climb.errors import RecordError
 from climb.geometry import ground_quat, quat_mul, quat_rotate, yaw_quat
 from climb.record.mjcf import SPROCKETS, drive_joints, geom_links, obstacle_body_names, world_mjcf
+from climb.record.bodies import CYLINDER_Q, GROUND, ROBOT, belt_wrap_m
+from climb.record.bodies import obstacle_rank as _rank
+from climb.record.engines import Engine
 from climb.record.sense import MIN_FORCE_N, RawContact
 from climb.record.urdf import SIDES, RobotGeometry, robot_urdf
-from climb.record.world import _CYL_Q
-
-GROUND = "ground"
-ROBOT = "robot"
-SPHERE = "sphere"
-
-
-def _rank(body: str) -> int:
-    """Obstacle index from its name ("sphere" = 0, "obstacle_k" = k): between two obstacles
-    body A is the first, as pybullet reports them."""
-    return 0 if body == SPHERE else int(body.rsplit("_", 1)[-1])
-
-
-def _xyzw(q) -> tuple[float, float, float, float]:
-    return (float(q[1]), float(q[2]), float(q[3]), float(q[0]))
 
 
 def _rotate_wxyz(q, v) -> tuple[float, float, float]:
@@ -58,9 +46,9 @@ def _rotate_wxyz(q, v) -> tuple[float, float, float]:
     return (vx + 2 * (w * cx + cx2), vy + 2 * (w * cy + cy2), vz + 2 * (w * cz + cz2))
 
 
-class MujocoWorld:
+class MujocoWorld(Engine):
     """Ground plane, crawler robot and loose obstacles in one MuJoCo model (implements
-    `record.engine.Engine`)."""
+    `record.engines.Engine`)."""
 
     engine_name = "mujoco"
 
@@ -262,8 +250,8 @@ class MujocoWorld:
         qpos = self.data.qpos
         for s, a in self._belt_q.items():
             q = qpos[a]
-            if q > pitch / 2 or q < -pitch / 2:
-                shift = math.copysign(pitch, q)
+            shift = belt_wrap_m(q, pitch)
+            if shift:
                 qpos[a] = q - shift
                 self._target[f"{s}_belt"] -= shift
         if self._taper:
@@ -292,7 +280,7 @@ class MujocoWorld:
         ob, a, v = self.obstacle_cfgs[i], self._ob_q[i], self._ob_v[i]
         q = (0.0, 0.0, 0.0, 1.0) if ob.shape == "sphere" else yaw_quat(yaw_rad)
         if ob.shape == "cylinder":
-            q = quat_mul(q, _CYL_Q)
+            q = quat_mul(q, CYLINDER_Q)
         pos = (x_m, y_m, ob.rest_height_m)
         if self._slope:
             q = quat_mul(self.ground_q, q)
@@ -382,5 +370,6 @@ class MujocoWorld:
                                   float(f1), t1, float(f2), t2))
         return out
 
-    def belt_positions(self) -> dict[str, float]:
-        return {s: float(self.data.qpos[a]) for s, a in self._belt_q.items()}
+    def to_world(self, p_ground):
+        """A point given in the ground's frame, in the world (identity on level ground)."""
+        return quat_rotate(self.ground_q, p_ground) if self._slope else tuple(p_ground)

@@ -15,11 +15,11 @@ from __future__ import annotations
 import ctypes
 from ctypes import POINTER, Structure, c_double, c_int, c_uint, c_void_p
 
+from climb.engines import ODE_INSTALL_HINT, ODE_LIBRARY, ode_version
 from climb.errors import RecordError
 
-LIBRARY = "libode.so.8"
-MISSING = ("physics.engine = \"ode\" needs the ODE library (libode.so.8): install Debian's package "
-           "with `apt-get install -y libode8`")
+LIBRARY = ODE_LIBRARY
+MISSING = f"physics.engine = \"ode\" needs the ODE library ({ODE_LIBRARY}): {ODE_INSTALL_HINT}"
 
 dReal = c_double
 dVector3 = dReal * 4
@@ -152,16 +152,9 @@ def load() -> ctypes.CDLL:
 
 
 def version() -> str:
-    """ODE's version as Debian packaged it (the library itself reports only its build
-    configuration): from libode8's changelog, else "0.16" (the API this binding declares)."""
-    import gzip
-
-    try:
-        with gzip.open("/usr/share/doc/libode8/changelog.Debian.gz", "rb") as fh:
-            first = fh.readline().decode()
-        return first.split("(", 1)[1].split(")", 1)[0].split(":")[-1].split("-")[0]
-    except (OSError, IndexError, ValueError, EOFError):
-        return "0.16"
+    """ODE's version as Debian packaged it (`climb.engines.ode_version`; "0.16", the API
+    this binding declares, when unknown)."""
+    return ode_version() or "0.16"
 
 
 def contact_columns() -> dict[str, int]:

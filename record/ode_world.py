@@ -1,7 +1,7 @@
 """The simulated world in ODE, set up as Gazebo sets ODE up: the only ODE code besides the
 binding (`record.ode_binding`).
 
-Same contract as `record.world.World` (pybullet), see `record.engine.Engine`; the world
+Same contract as `record.pybullet_world.PybulletWorld` (pybullet), see `record.engines.Engine`; the world
 parameters are the `[ode]` section (`climb.config.OdeConfig`, Gazebo's defaults).
 
 The robot (``ode.track_model = "surface_motion"``): one rigid body of the paper's mass
@@ -53,7 +53,9 @@ from climb.geometry import ground_quat, quat_mul, quat_rotate, yaw_quat
 from climb.record import ode_binding as ode
 from climb.record.sense import MIN_FORCE_N, RawContact
 from climb.record.urdf import SIDES, RobotGeometry, robot_urdf
-from climb.record.world import _CYL_Q, obstacle_inertia, obstacle_name
+from climb.record.bodies import CYLINDER_Q as _CYL_Q
+from climb.record.bodies import obstacle_inertia, obstacle_name
+from climb.record.engines import Engine
 
 GROUND = "ground"
 ROBOT = "robot"
@@ -79,9 +81,9 @@ def _wxyz(q) -> ctypes.Array:
     return (ode.dReal * 4)(w, x, y, z)
 
 
-class OdeWorld:
+class OdeWorld(Engine):
     """Ground plane, crawler robot and loose obstacles in one ODE world (implements
-    `record.engine.Engine`; module docstring)."""
+    `record.engines.Engine`; module docstring)."""
 
     engine_name = "ode"
 
@@ -643,3 +645,11 @@ class OdeWorld:
         """Belt travel since placement, within half a lug pitch of rest (the rigid belts of
         the surface-motion model do not move; this is the surface's phase)."""
         return dict(self._belt)
+
+    def ground_points(self) -> list[tuple[tuple[float, float, float], float]]:
+        """`ground_contacts` as (point, normal force) pairs (`record.sense.ground_pairs`)."""
+        return [(c.position_on_b, c.normal_force_n) for c in self._raw(only_ground=True)]
+
+    def to_world(self, p_ground):
+        """A point given in the ground's frame, in the world (identity on level ground)."""
+        return quat_rotate(self.ground_q, p_ground) if self._slope else tuple(p_ground)

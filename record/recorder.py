@@ -65,7 +65,7 @@ WRITER_ENV = "CLIMB_RECORD_WRITER"
 WRITER_MODES = ("process", "inline")
 
 _HEADER = struct.Struct("<I")
-_SPEC, _STEP, _MSG, _META, _ATTACH, _CLOSE, _ABORT, _WINDOW = range(8)
+_SPEC, _STEP, _MSG, _META, _ATTACH, _CLOSE, _ABORT = range(7)
 
 #: The topic of the control period's earlier physics steps' ground contacts (sense.contact_window).
 WINDOW_TOPIC = "/contacts/window"
@@ -207,19 +207,25 @@ class _Writing:
             if self.view.failed:
                 self.view = None
 
-    def step(self, t_ns, origin, q, lin, ang, s_pos, s_q, s_lin, s_ang, contacts, obs, strategy, cmd,
-             states, slope_deg) -> None:
-        mo = self.mo
+    def step(self, rec) -> None:
+        """One control step's messages (`record.episode.StepRecord`): /contacts/window when
+        the record holds the period's earlier steps, then the eight per-step topics."""
+        mo, t_ns = self.mo, rec.t_ns
+        if rec.window:
+            self.emit(WINDOW_TOPIC, t_ns, mo.contact_window_msg(t_ns, rec.window))
+        states, obs = rec.states, rec.obs
+        _, _, _, s_pos, s_q, s_lin, s_ang = states[0]  # obstacle 0: the sphere
+        origin, q = rec.origin, rec.q
         msgs = [("/tf", mo.frame_transform(t_ns, "robot", origin, q)),
                 ("/tf", mo.frame_transform(t_ns, "sphere", s_pos, s_q))]
         for st in states[1:]:  # the other obstacles (body, shape, size, position, q, ...)
             msgs.append(("/tf", mo.frame_transform(t_ns, st[0], st[3], st[4])))
-        msgs += [("/robot/state", mo.body_state(t_ns, "robot", origin, q, lin, ang)),
+        msgs += [("/robot/state", mo.body_state(t_ns, "robot", origin, q, rec.lin, rec.ang)),
                  ("/sphere/state", mo.body_state(t_ns, "sphere", s_pos, s_q, s_lin, s_ang)),
-                 ("/obstacles/state", mo.obstacle_states_msg(t_ns, states, obs, slope_deg)),
-                 ("/contacts", mo.contacts_msg(t_ns, contacts, obs)),
+                 ("/obstacles/state", mo.obstacle_states_msg(t_ns, states, obs, rec.slope_deg)),
+                 ("/contacts", mo.contacts_msg(t_ns, rec.contacts, obs)),
                  ("/stability", mo.stability_msg(t_ns, obs)),
-                 ("/command", mo.command_msg(t_ns, strategy, cmd))]
+                 ("/command", mo.command_msg(t_ns, rec.strategy, rec.cmd))]
         datas = self.writer.write_many(t_ns, msgs)  # one lock and one clock reading per step
         if self.view is not None:
             for (topic, _), data in zip(msgs, datas):
@@ -227,9 +233,6 @@ class _Writing:
                 if self.view.failed:
                     self.view = None
                     break
-
-    def window(self, t_ns: int, steps) -> None:
-        self.emit(WINDOW_TOPIC, t_ns, self.mo.contact_window_msg(t_ns, steps))
 
     def metadata(self, name: str, data: dict[str, str]) -> None:
         self.writer.add_metadata(name, data)
@@ -326,30 +329,19 @@ class TrialRecorder:
         return self._inline.writer.message_count if self._inline is not None else self._count
 
     # ------------------------------------------------------------ hot path
-    def step(self, t_ns: int, origin, q, lin, ang, s_pos, s_q, s_lin, s_ang, contacts, obs,
-             strategy: str, cmd, states, slope_deg: float) -> None:
-        """One control step: /tf (robot, sphere, every other obstacle), /robot/state,
-        /sphere/state, /obstacles/state, /contacts, /stability, /command, built in the
-        writer process exactly as `record.messages_out` builds them. `states`: one
-        (body, shape, size_m, position, q, lin, ang) tuple per obstacle, the first the sphere."""
-        c = self._contact
-        self._ops.append((_STEP, t_ns, origin, q, lin, ang, s_pos, s_q, s_lin, s_ang,
-                          [c(k) for k in contacts], self._obs(obs), strategy, self._cmd(cmd),
-                          states, slope_deg))
-        self._count += 7 + len(states)
+    def step(self, rec) -> None:
+        """One control step (`record.episode.StepRecord`): /contacts/window (when the record
+        holds the control period's earlier physics steps), /tf (robot, sphere, every other
+        obstacle), /robot/state, /sphere/state, /obstacles/state, /contacts, /stability,
+        /command, built in the writer process exactly as `record.messages_out` builds them."""
+        c, g = self._contact, self._ground
+        window = [(t, [g(k) for k in cs]) for t, cs in rec.window] if rec.window else None
+        self._ops.append((_STEP, rec.t_ns, rec.origin, rec.q, rec.lin, rec.ang, rec.states,
+                          [c(k) for k in rec.contacts], window, self._obs(rec.obs), self._cmd(rec.cmd),
+                          rec.strategy, rec.slope_deg))
+        self._count += 7 + len(rec.states) + (window is not None)
         if time.monotonic() - self._sent_at >= BATCH_S:
             self._send()
-
-    def window(self, t_ns: int, steps: list[tuple[int, list]]) -> None:
-        """/contacts/window of the control step at `t_ns` (one message): the force-carrying
-        robot-ground contacts of the control period's earlier physics steps, ``(physics
-        step t_ns, [RawContact, ...])`` each, which that step's sensing read besides its
-        own (``sense.contact_window``)."""
-        if self._inline is not None:
-            return self._inline.window(t_ns, steps)
-        g = self._ground
-        self._ops.append((_WINDOW, t_ns, [(t, [g(k) for k in cs]) for t, cs in steps]))
-        self._count += 1
 
     def write(self, topic: str, log_time_ns: int, obj: dict[str, Any]) -> None:
         """One message (a JSON-ready dict), as `TrialWriter.write`."""
@@ -459,6 +451,7 @@ def _child() -> int:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent ends the trial and closes us
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
     from climb.geometry import RobotFrame
+    from climb.record.episode import StepRecord
     from climb.record.sense import RawContact
     from climb.strategy import Command, Observation
 
@@ -477,16 +470,15 @@ def _child() -> int:
             for op in pickle.loads(payload):
                 kind = op[0]
                 if kind == _STEP:
-                    (_, t_ns, origin, q, lin, ang, s_pos, s_q, s_lin, s_ang, rows, obs_row,
-                     strategy, cmd_row, states, slope_deg) = op
+                    (_, t_ns, origin, q, lin, ang, states, rows, window, obs_row, cmd_row,
+                     strategy, slope_deg) = op
                     obs = Observation(frame=RobotFrame(origin, q), **dict(zip(obs_fields, obs_row)))
-                    trial.step(t_ns, origin, q, lin, ang, s_pos, s_q, s_lin, s_ang,
-                               [RawContact(*r) for r in rows], obs, strategy, Command(*cmd_row),
-                               states, slope_deg)
+                    if window is not None:
+                        window = [(t, [_GroundRow(*r) for r in cs]) for t, cs in window]
+                    trial.step(StepRecord(t_ns, origin, q, lin, ang, states, [RawContact(*r) for r in rows],
+                                          window or [], obs, Command(*cmd_row), strategy, slope_deg))
                 elif kind == _MSG:
                     trial.emit(op[1], op[2], op[3])
-                elif kind == _WINDOW:
-                    trial.window(op[1], [(t, [_GroundRow(*r) for r in rows]) for t, rows in op[2]])
                 elif kind == _SPEC:
                     spec = op[1]
                     obs_fields = tuple(spec["obs_fields"])

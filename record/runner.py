@@ -1,66 +1,74 @@
-"""One trial, start to file: the runner owns the loop and the writer.
+"""One trial, start to file: the runner drives an episode with a strategy and records it.
 
-    config --> world (make_world: pybullet or MuJoCo) --> scene.settle --> loop every control step:
-                  readers -> observe (sense.py) -> controller (control.py) -> set_tracks
-                  messages_out -> TrialRecorder (/tf, /robot/state, /sphere/state,
-                                                 /obstacles/state, /contacts, /contacts/window,
-                                                 /stability, /command, /events)
-               --> scene.EndCondition --> metadata `trial` --> NAME.mcap
+    config --> world (make_world: the engine of physics.engine) --> Episode (record/episode.py):
+               settle, then every control step:
+                  Reading (record/sensor.py: readers -> observe) -> strategy.step -> Command
+                  StepRecord -> TrialRecorder (/tf, /robot/state, /sphere/state,
+                                               /obstacles/state, /contacts, /contacts/window,
+                                               /stability, /command, /events)
+                  advance (the control period's physics steps) -> end conditions (record/scene.py)
+               --> metadata `trial` --> NAME.mcap  (`run_trial` returns a `TrialResult`)
 
-Where the world starts and when it ends is the scene's (record/scene.py); the loop is the
-same for every world. The pose at t = 0 is recorded (``start_pose`` metadata). Besides the
-scene's end conditions a trial ends at ``duration_s`` of simulated time (``duration``), on
-the caller's stop flag (``interrupted``: Ctrl-C / SIGTERM in `climb record`) or past its
-time limit (``timeout``: ``wall_limit_s``, record/limits.py, even inside a strategy
-step that never returns). ``interrupted`` and ``timeout`` trials did not run their course:
-they have no outcome (`climb analyze` gives them their own status). The early stops only
-happen with ``stop_early = true`` (default); they are the recorder's opinion, `climb
-analyze` classifies from the recorded poses on its own.
+Where the world starts and when it ends is the scene's (record/scene.py); the stepping is
+the episode's, the same for every world and every driver (`climb.env` drives the same
+episode from an agent). The pose at t = 0 is recorded (``start_pose`` metadata). Besides
+the scene's end conditions a trial ends at ``duration_s`` of simulated time
+(``duration``), on the caller's stop flag (``interrupted``: Ctrl-C / SIGTERM in `climb
+record`) or past its time limit (``timeout``: ``wall_limit_s``, record/limits.py, even
+inside a strategy step that never returns). ``interrupted`` and ``timeout`` trials did
+not run their course: they have no outcome (`climb analyze` gives them their own status).
+The early stops only happen with ``stop_early = true`` (default); they are the
+recorder's opinion, `climb analyze` classifies from the recorded poses on its own.
 """
 
 from __future__ import annotations
 
 import json
-import math
 import platform
 import time
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
 
 from climb import __version__
 from climb.config import TrialConfig
+from climb.engines import engine_spec
 from climb.errors import RecordError, StrategyError
 from climb.strategy import LoadedStrategy, Strategy, check_command, load_strategy
 from climb.record import messages_out as mo
+from climb.record.engines import Engine, make_world
+from climb.record.episode import Episode, control_substeps
 from climb.record.limits import TrialStop, WallLimit, interruptible
 from climb.record.limits import pending as stop_pending
 from climb.record.provenance import model_sha256
 from climb.record.recorder import TrialRecorder
 from climb.record.recorder import prestart as prestart_writer
-from climb.record.sense import ground_pairs, observe
-from climb.record.engine import Engine as World
-from climb.record.engine import make_world
-from climb.record.scene import EndCondition, StartPerturbation, draw_perturbation, settle
+from climb.record.scene import StartPerturbation, draw_perturbation
 from climb.schemas.messages import SCHEMA_VERSION
 
+__all__ = ["TrialResult", "control_substeps", "record_episode", "run_trial"]
 
-def control_substeps(cfg: TrialConfig) -> int:
-    """Physics steps per control step (the control period is substeps * timestep)."""
-    n = round(1.0 / (cfg.control.rate_hz * cfg.physics.timestep_s))
-    if n < 1:
-        raise RecordError(f"control.rate_hz = {cfg.control.rate_hz} is faster than the physics "
-                          f"(1 / physics.timestep_s = {1 / cfg.physics.timestep_s:.0f} Hz)")
-    return n
+
+@dataclass(frozen=True)
+class TrialResult:
+    """What `run_trial` made: the finished file, why the trial ended and its `trial` metadata."""
+
+    path: Path
+    reason: str
+    """The termination reason (``duration``, ``climbed_over``, ``interrupted``, ...)."""
+    metadata: dict[str, str] = field(default_factory=dict)
+    """The file's final ``trial`` metadata record."""
 
 
 def _trial_meta(cfg: TrialConfig, period_s: float, loaded: LoadedStrategy,
-                world: World | None = None) -> dict[str, str]:
+                world: Engine | None = None) -> dict[str, str]:
     from importlib.metadata import version
 
-    engine = {} if world is None else {"physics_engine": world.engine_name,
-                                       "physics_engine_version": world.engine_version}
-    if world is not None and world.engine_name == "mujoco":
-        engine["mujoco_version"] = world.engine_version
+    engine: dict[str, str] = {}
+    if world is not None:  # the engine's own version under its name (and older readers' keys)
+        spec = engine_spec(world.engine_name)
+        engine = {"physics_engine": world.engine_name, "physics_engine_version": world.engine_version}
+        engine.update({key: world.engine_version for key in spec.version_keys})
     return {**engine, "config": cfg.canonical_json(), "trial_id": cfg.trial_id, "seed": str(cfg.seed),
             "strategy": cfg.control.strategy, "strategy_reference": loaded.reference,
             "strategy_sha256": loaded.source_sha256, "y0_m": repr(cfg.start.y0_m),
@@ -72,8 +80,11 @@ def _trial_meta(cfg: TrialConfig, period_s: float, loaded: LoadedStrategy,
 
 
 def run_trial(cfg: TrialConfig, out_dir: str | Path, *, should_stop: Callable[[], bool] | None = None,
-              view: dict[str, Any] | None = None) -> Path:
-    """Simulate one trial and write ``out_dir / (cfg.file_stem + ".mcap")``; return its path.
+              view: dict[str, Any] | None = None, loaded: LoadedStrategy | None = None) -> TrialResult:
+    """Simulate one trial and write ``out_dir / (cfg.file_stem + ".mcap")``.
+
+    Returns:
+        `TrialResult`: the file's path, the termination reason and the final metadata.
 
     `should_stop` is polled every control step; when it returns True (or a signal handler
     called `record.limits.request_stop`) the trial ends with termination reason
@@ -83,6 +94,8 @@ def run_trial(cfg: TrialConfig, out_dir: str | Path, *, should_stop: Callable[[]
     t = 0 records nothing: `record.limits.TrialStop` is raised (a timeout: `StrategyError`
     for the constructor, `RecordError` for settling).
     `view`: stream the trial live to rerun as well (`record.recorder.TrialRecorder`).
+    `loaded`: the strategy already loaded (`climb.strategy.load_strategy` of
+    ``control.strategy``), else it is loaded here.
 
     The strategy (``control.strategy``, see climb/strategy.py) is loaded and constructed
     before anything is simulated or written: a missing file or class, a class without
@@ -92,8 +105,9 @@ def run_trial(cfg: TrialConfig, out_dir: str | Path, *, should_stop: Callable[[]
     file keeps its ``.part`` name (never a finished-looking recording); the error is raised.
     """
     out = Path(out_dir) / f"{cfg.file_stem}.mcap"
-    loaded = load_strategy(cfg.control.strategy)
-    n_sub = control_substeps(cfg)
+    if loaded is None:
+        loaded = load_strategy(cfg.control.strategy)
+    control_substeps(cfg)  # a rate the physics cannot run: one line before anything is built
     with WallLimit(cfg.wall_limit_used_s) as wall:
         lock = _claim(out)
         try:
@@ -109,8 +123,6 @@ def run_trial(cfg: TrialConfig, out_dir: str | Path, *, should_stop: Callable[[]
         except BaseException:
             lock.discard()
             raise
-        dt = cfg.physics.timestep_s
-        period_s = n_sub * dt
         pert = draw_perturbation(cfg)
         wall0 = time.perf_counter()
         prestart_writer()  # the writer process starts while the world is built and settles
@@ -120,9 +132,10 @@ def run_trial(cfg: TrialConfig, out_dir: str | Path, *, should_stop: Callable[[]
             lock.discard()
             raise
         with world_cm as world:
+            episode = Episode(world, cfg)
             try:
                 with interruptible():
-                    settle(world, cfg, pert)
+                    episode.settle(pert)
             except TrialStop as stop:
                 lock.discard()
                 if stop.reason == "timeout":
@@ -135,10 +148,10 @@ def run_trial(cfg: TrialConfig, out_dir: str | Path, *, should_stop: Callable[[]
                 raise
             writer = TrialRecorder(out, view=view, lock=lock)
             try:
-                reason, summary = _loop(world, cfg, writer, n_sub, period_s, pert, should_stop,
-                                        loaded, controller, wall)
+                reason, summary = record_episode(episode, writer, loaded, controller, pert,
+                                                 should_stop=should_stop, wall=wall)
             except StrategyError as exc:
-                _finalise_error(writer, cfg, period_s, loaded, str(exc), world)
+                _finalise_error(writer, cfg, episode.period_s, loaded, str(exc), world)
                 raise
             except OSError as exc:  # a full disk while writing inline: one line, .part kept
                 from climb.errors import TrialFileError
@@ -155,7 +168,7 @@ def run_trial(cfg: TrialConfig, out_dir: str | Path, *, should_stop: Callable[[]
                     **summary)
         try:
             writer.add_metadata("trial", meta)
-            return writer.close()
+            path = writer.close()
         except OSError as exc:
             from climb.errors import TrialFileError
             from climb.outfiles import describe_os_error
@@ -163,17 +176,7 @@ def run_trial(cfg: TrialConfig, out_dir: str | Path, *, should_stop: Callable[[]
             writer.abort()
             raise TrialFileError(f"{writer.part_path}: cannot finish the recording "
                                  f"({describe_os_error(exc)}); the .part file is kept") from exc
-
-
-def _ground_points(world: World) -> Callable[[], list]:
-    """The world's ``ground_points`` (the force-carrying robot–ground contacts as (point,
-    force) pairs), or the same from its ``ground_contacts`` for a world without it."""
-    fast = getattr(world, "ground_points", None)
-    if fast is not None:
-        return fast
-    from climb.record.sense import ground_pairs
-
-    return lambda: ground_pairs(world.ground_contacts())
+        return TrialResult(Path(path), reason, {k: str(v) for k, v in meta.items()})
 
 
 def _claim(out: Path):
@@ -198,7 +201,7 @@ def _claim(out: Path):
 
 
 def _finalise_error(writer: TrialRecorder, cfg: TrialConfig, period_s: float,
-                    loaded: LoadedStrategy, message: str, world: World) -> None:
+                    loaded: LoadedStrategy, message: str, world: Engine) -> None:
     """The strategy failed mid-trial: say so in the file, keep it a ``.part``."""
     try:
         meta = _trial_meta(cfg, period_s, loaded, world)
@@ -208,56 +211,31 @@ def _finalise_error(writer: TrialRecorder, cfg: TrialConfig, period_s: float,
         writer.abort()
 
 
-def _loop(world: World, cfg: TrialConfig, writer: TrialRecorder, n_sub: int, period_s: float,
-          pert: StartPerturbation, should_stop: Callable[[], bool] | None,
-          loaded: LoadedStrategy, controller: Strategy, wall: WallLimit | None = None
-          ) -> tuple[str, dict[str, Any]]:
-    """Write the trial from t = 0; return the termination reason and the summary for the
-    final `trial` metadata (its "trial_config" entry is the metadata written at the start)."""
-    geom = world.geom
-    rc, cc = cfg.robot, cfg.control
-    meta = _trial_meta(cfg, period_s, loaded, world)
+def record_episode(episode: Episode, writer: TrialRecorder, loaded: LoadedStrategy,
+                   controller: Strategy, pert: StartPerturbation, *,
+                   should_stop: Callable[[], bool] | None = None, wall: WallLimit | None = None
+                   ) -> tuple[str, dict[str, Any]]:
+    """Drive a settled `episode` with a strategy from t = 0 and write every step; return the
+    termination reason and the summary for the final `trial` metadata (its "trial_config"
+    entry is the metadata written at the start)."""
+    world, cfg = episode.world, episode.cfg
+    meta = _trial_meta(cfg, episode.period_s, loaded, world)
     writer.add_metadata("trial_config", meta)
     for name, media_type, data in world.attachments():
         writer.add_attachment(name, media_type, data)
-    strategy = cc.strategy
-    limit_rad_s = cc.omega_rad_s
-    obstacles = cfg.obstacle_list
-    names = list(world.obstacle_names)
-    shapes = [(n, ob.shape, ob.size_m) for n, ob in zip(names, obstacles)]
-    writer.write("/scene", 0, mo.scene_update(0, geom, cfg.sphere.radius_m, cc.region_b_m, shapes,
-                                              world.ground_q))
-    slope_deg = cfg.ground.slope_deg
-    end = EndCondition(cfg, period_s)
-    n_steps = int(math.floor(cfg.duration_s / period_s + 1e-9))
-    period_ns = round(period_s * 1e9)
+    strategy = cfg.control.strategy
+    limit_rad_s = cfg.control.omega_rad_s
+    shapes = episode.sensor.shapes
+    writer.write("/scene", 0, mo.scene_update(0, world.geom, cfg.sphere.radius_m, cfg.control.region_b_m,
+                                              shapes, world.ground_q))
     last_motion: int | None = None
     switches = 0
     reason = "duration"
     start_pose = None
-    t_end_ns = 0
     write, step = writer.write, writer.step
-    obstacle_pose, obstacle_velocity = world.obstacle_pose, world.obstacle_velocity
-    held: dict | None = {} if cc.missing_point == "hold" else None
-    window = cfg.sense.contact_window == "control_period"
-    # The contact window (sense.contact_window): sensing reads the (point, force) pairs of the
-    # earlier physics steps' force-carrying ground contacts; a recorder that keeps them
-    # (/contacts/window) gets the contacts themselves, (physics step t_ns, contacts) each.
-    records_window = window and getattr(writer, "records_window", True)
-    ground_points = _ground_points(world)
-    recent: list = []  # (point, force) pairs
-    recent_steps: list = []  # (t_ns, contacts), for /contacts/window
-    for k in range(n_steps + 1):
-        t_ns = k * period_ns
-        t_end_ns = t_ns
-        com, q = world.robot_com()
-        lin, ang = world.robot_velocity()
-        states = [(*shape, *obstacle_pose(i), *obstacle_velocity(i)) for i, shape in enumerate(shapes)]
-        _, _, _, s_pos, s_q, s_lin, s_ang = states[0]  # obstacle 0: /sphere/state
-        contacts = world.contacts()
-        obs = observe(t_ns * 1e-9, contacts, com, q, s_pos, com_height_m=geom.com_height_m,
-                      length_m=rc.length_m, width_m=rc.width_m, region_b_m=cc.region_b_m, held=held,
-                      ground_points=cfg.sense.ground_points, recent_ground=recent)
+    reading = episode.start()
+    while True:
+        t_ns, obs = reading.t_ns, reading.obs
         try:
             with interruptible():  # a step that never returns is stopped (record/limits.py)
                 raw_cmd = controller.step(obs)
@@ -270,20 +248,14 @@ def _loop(world: World, cfg: TrialConfig, writer: TrialRecorder, n_sub: int, per
             raise StrategyError(f"strategy {strategy!r} at t = {obs.t_s:.3f} s: step raised "
                                 f"{exception_line(exc)}") from exc
         cmd = check_command(raw_cmd, strategy, obs.t_s, limit_rad_s)
-        origin = obs.frame.origin
         if start_pose is None:
-            start_pose = {"robot_origin_m": list(origin), "robot_orientation_xyzw": list(q),
+            s_pos = reading.states[0][3]
+            start_pose = {"robot_origin_m": list(obs.frame.origin), "robot_orientation_xyzw": list(reading.q),
                           "sphere_center_m": list(s_pos), "sphere_robot_m": list(obs.sphere_robot),
                           "dx0_m": pert.dx_m, "dyaw_rad": pert.dyaw_rad}
             write("/events", t_ns, mo.log_msg(t_ns, f"start: sphere at robot-frame ({obs.sphere_robot[0]:.4f}, "
                                                     f"{obs.sphere_robot[1]:.4f}) m; strategy {strategy}"))
-        # /tf (robot, sphere, other obstacles), /robot/state, /sphere/state, /obstacles/state,
-        # /contacts, /stability, /command (built by record.messages_out in the writer
-        # process, see record/recorder.py)
-        if recent_steps:  # what this step's sensing read of the earlier physics steps
-            writer.window(t_ns, recent_steps)
-        step(t_ns, origin, q, lin, ang, s_pos, s_q, s_lin, s_ang, contacts, obs, strategy, cmd,
-             states, slope_deg)
+        step(episode.record(cmd))  # /contacts/window, /tf, the states, /contacts, /stability, /command
         if cmd.motion != last_motion:
             if last_motion is not None:
                 switches += 1
@@ -296,29 +268,18 @@ def _loop(world: World, cfg: TrialConfig, writer: TrialRecorder, n_sub: int, per
         if wall is not None and wall.expired():
             reason = "timeout"
             break
-        if cfg.stop_early:
-            ended = end.check(obs, q, states)
-            if ended is not None:
-                reason = ended
-                break
-        if k == n_steps:
+        if episode.ended is not None:
+            reason = episode.ended
             break
-        world.set_tracks(cmd.c_left_rad_s, cmd.c_right_rad_s)
-        recent = []
-        recent_steps = []
-        for i in range(n_sub):
-            world.step()
-            if window and i < n_sub - 1:
-                if records_window:
-                    ground = world.ground_contacts()
-                    recent += ground_pairs(ground)  # all that sensing reads of these steps
-                    recent_steps.append((t_ns + (i + 1) * period_ns // n_sub, ground))
-                else:
-                    recent += ground_points()
+        if episode.done:
+            break
+        reading = episode.advance(cmd)
+    t_end_ns = reading.t_ns
     write("/events", t_end_ns, mo.log_msg(t_end_ns, f"end: {reason} at t = {t_end_ns * 1e-9:.3f} s"))
     recorder_outcome = {"climbed_over": "climbed", "tipped_over": "tipped",
                         "interrupted": "none", "timeout": "none"}.get(reason, "not_climbed")
-    return reason, {"trial_config": meta, "start_pose": json.dumps(start_pose), "sim_duration_s": f"{t_end_ns * 1e-9:.6f}",
+    return reason, {"trial_config": meta, "start_pose": json.dumps(start_pose),
+                    "sim_duration_s": f"{t_end_ns * 1e-9:.6f}",
                     "wall_limit_s": f"{cfg.wall_limit_used_s:g}",
                     "recorder_outcome": recorder_outcome, "motion_switches": str(switches),
                     "front_guard_fired": str(getattr(controller, "guard_fired", 0))}

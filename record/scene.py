@@ -1,7 +1,7 @@
 """The scene of a trial: how the world starts (`settle`) and when the trial ends
-(`EndCondition`), for every world the same way.
+(`EndConditions`, one `EndRule` each), for every world the same way.
 
-The runner (record/runner.py) owns the loop; the scene never steps the physics except
+The episode (record/episode.py) owns the loop; the scene never steps the physics except
 while settling before t = 0, as dm_control's Task sits apart from its Environment. Every
 world is ``cfg.obstacle_list`` on a ground that may be inclined; the paper's is one
 sphere on level ground.
@@ -25,23 +25,21 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
 from climb.config import ObstacleConfig, RobotConfig, TrialConfig
 from climb.geometry import RobotFrame, ground_normal, quat_conj, quat_mul, quat_rotate, tilt_from_rad
+from climb.record.sensor import ObstacleState
 
 if TYPE_CHECKING:
-    from climb.record.engine import Engine
+    from climb.record.engines import Engine
 
 TIP_ANGLE_DEG = 60.0
 LEVEL_DEG = 10.0
 CLIMBED_HOLD_S = 0.5
 DROP_CLEARANCE_M = 0.002
-
-#: One obstacle's state in the loop: (body, shape, size_m, position, q, lin, ang).
-ObstacleState = tuple[Any, ...]
 
 
 @dataclass(frozen=True)
@@ -111,35 +109,69 @@ def half_extent_x(q_robot, q_obstacle, ob: ObstacleConfig) -> float:
                for k, axis in enumerate(((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))))
 
 
-class EndCondition:
-    """The recorder's end conditions (module docstring), one `check` per control step."""
+class EndRule(Protocol):
+    """One end condition: `check` is called once per control step, in order from t = 0
+    (a rule may keep state between steps); it returns True when the trial ends."""
 
-    def __init__(self, cfg: TrialConfig, period_s: float) -> None:
-        self._cfg = cfg
-        self._robot, self._obstacles = cfg.robot, cfg.obstacle_list  # built once, not per step
+    name: str
+    """The termination reason it records (``tipped_over``)."""
+
+    def check(self, obs: Any, q, states: list[ObstacleState]) -> bool: ...
+
+
+class TippedOver:
+    """The robot's z axis more than `TIP_ANGLE_DEG` from the ground's normal."""
+
+    name = "tipped_over"
+
+    def __init__(self, cfg: TrialConfig) -> None:
         self._normal = ground_normal(cfg.ground.slope_deg)
         self._tip_rad = math.radians(TIP_ANGLE_DEG)
+
+    def check(self, obs: Any, q, states: list[ObstacleState]) -> bool:
+        return tilt_from_rad(q, self._normal) > self._tip_rad
+
+
+class ClimbedOver:
+    """For `CLIMBED_HOLD_S`: no robot–obstacle contact, every obstacle in the path (judged
+    at the first step) behind the rear idler, both crawlers on the ground and the robot
+    within `LEVEL_DEG` of the ground's normal."""
+
+    name = "climbed_over"
+
+    def __init__(self, cfg: TrialConfig, period_s: float) -> None:
+        self._robot, self._obstacles = cfg.robot, cfg.obstacle_list  # built once, not per step
+        self._normal = ground_normal(cfg.ground.slope_deg)
         self._level_rad = math.radians(LEVEL_DEG)
         self._hold_steps = max(1, round(CLIMBED_HOLD_S / period_s))
         self._in_path: list[bool] | None = None  # set at the first check (t = 0)
         self._climbed_for = 0
 
-    def check(self, obs: Any, q, states: list[ObstacleState]) -> str | None:
-        """``tipped_over``, ``climbed_over`` (held long enough) or None (go on), from the
-        step's `Observation`, the robot's orientation q and every obstacle's state."""
+    def check(self, obs: Any, q, states: list[ObstacleState]) -> bool:
         rc, obstacles = self._robot, self._obstacles
-        tilt = tilt_from_rad(q, self._normal)
-        if tilt > self._tip_rad:
-            return "tipped_over"
         if self._in_path is None:
             self._in_path = [in_path(obs.frame, st, ob, rc) for st, ob in zip(states, obstacles)]
         all_behind = all(behind(obs.frame, st, ob, rc)
                          for st, ob, on in zip(states, obstacles, self._in_path) if on)
         if (not obs.sphere_contact and all_behind and obs.left_on_ground
-                and obs.right_on_ground and tilt < self._level_rad):
+                and obs.right_on_ground and tilt_from_rad(q, self._normal) < self._level_rad):
             self._climbed_for += 1
-            if self._climbed_for >= self._hold_steps:
-                return "climbed_over"
-        else:
-            self._climbed_for = 0
+            return self._climbed_for >= self._hold_steps
+        self._climbed_for = 0
+        return False
+
+
+class EndConditions:
+    """The recorder's end conditions (module docstring), in order: the first rule that
+    fires ends the trial; `check` once per control step from t = 0."""
+
+    def __init__(self, cfg: TrialConfig, period_s: float) -> None:
+        self.rules: list[EndRule] = [TippedOver(cfg), ClimbedOver(cfg, period_s)]
+
+    def check(self, obs: Any, q, states: list[ObstacleState]) -> str | None:
+        """The termination reason of the first rule that fires at this step, or None (go on),
+        from the step's `Observation`, the robot's orientation q and every obstacle's state."""
+        for rule in self.rules:
+            if rule.check(obs, q, states):
+                return rule.name
         return None

@@ -23,7 +23,7 @@ ground):
   it, half its mass, no visual. pybullet's anisotropic friction (the belt's lateral ratio
   k) is a property of a whole link, but k models the track against the ground only;
   against an obstacle the belt is isotropic (robot.friction x obstacle friction, as in
-  MuJoCo). So the world (record/world.py) lets the ground meet only the belt link
+  MuJoCo). So the world (record/pybullet_world.py) lets the ground meet only the belt link
   (anisotropic) and obstacles only its twin (isotropic), by collision filter pairs, and
   reports the twin's contacts under the belt's name (`link_of`).
 """

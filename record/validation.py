@@ -8,7 +8,7 @@ benchmarks/track_validation.py, which prints the table docs/model.md quotes).
    a sphere on the ground under the smooth inner half of one crawler; the belt runs and
    the sphere must roll between belt and ground: no-slip rolling predicts a centre speed
    of v*r/2 and a spin of v*r/(2R).
-Both run in the engine of ``cfg.physics.engine`` (record/engine.py).
+Both run in the engine of ``cfg.physics.engine`` (record/engines.py).
    With a scenario's obstacle list the first obstacle takes the sphere's place (a lying
    cylinder rolls at the same no-slip rates; a box must not roll at all).
 4. `slope_hold`: the braked robot alone on an incline: it holds below the friction angle
@@ -31,7 +31,7 @@ from dataclasses import dataclass
 
 from climb.config import ObstacleConfig, TrialConfig
 from climb.geometry import quat_to_rpy
-from climb.record.engine import make_world
+from climb.record.engines import make_world
 
 
 @dataclass(frozen=True)

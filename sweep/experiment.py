@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from climb.config.sections import ENGINES
+from climb.engines import ENGINES
 from climb.config import PAPER_Y0_M, TrialConfig, apply_scenario, field_paths, find_scenario, load_toml
 from climb.config.catalog import did_you_mean, unknown_field_message
 from climb.config.fields import flatten_dotted

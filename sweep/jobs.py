@@ -114,7 +114,7 @@ def run_job(cfg_json: str, out_dir: str, trial_fn: str = DEFAULT_TRIAL_FN) -> Tr
     cfg = TrialConfig.from_dict(json.loads(cfg_json), source="sweep job")
     try:
         fn = resolve_trial_fn(trial_fn)
-        path = Path(fn(cfg, Path(out_dir)))
+        made = fn(cfg, Path(out_dir))  # `record.runner.TrialResult`, or a path (a trial_fn of tests)
     except Exception as exc:  # one failing trial must not stop the sweep
         if isinstance(exc, ClimbError):
             msg = f"{type(exc).__name__}: {exc}"
@@ -124,7 +124,9 @@ def run_job(cfg_json: str, out_dir: str, trial_fn: str = DEFAULT_TRIAL_FN) -> Tr
             msg = f"{type(exc).__name__}: {exc}{where}"
         return TrialResult(cfg.trial_id, "", "failed", time.perf_counter() - t0,
                            msg.splitlines()[0] if msg else type(exc).__name__)
-    return TrialResult(cfg.trial_id, path.name, read_termination_reason(path),
+    path = Path(getattr(made, "path", made))
+    reason = getattr(made, "reason", None)
+    return TrialResult(cfg.trial_id, path.name, reason if reason is not None else read_termination_reason(path),
                        time.perf_counter() - t0)
 
 

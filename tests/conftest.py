@@ -27,7 +27,7 @@ def short_fa_recording(request, tmp_path_factory):
 
     cfg = TrialConfig().with_overrides({"control.strategy": "fa", "start.y0_m": -0.1425, "duration_s": 1.5,
                                         "physics.engine": request.param})
-    return run_trial(cfg, tmp_path_factory.mktemp(f"short_fa_{request.param}"))
+    return run_trial(cfg, tmp_path_factory.mktemp(f"short_fa_{request.param}")).path
 
 
 def as_schema_v2(src, dst):

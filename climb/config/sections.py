@@ -35,6 +35,8 @@ from dataclasses import dataclass, field, fields
 from typing import Any
 
 from climb.config.fields import build
+from climb.engines import ENGINES as ENGINE_SPECS
+from climb.engines import engine_spec
 from climb.errors import ConfigError, StrategyError
 from climb.strategy import BUILTIN, GROUND_POINTS, check_name, strategy_label
 
@@ -45,8 +47,8 @@ from climb.strategy import BUILTIN, GROUND_POINTS, check_name, strategy_label
 #: ``FILE.py:Class`` or ``package.module:Class`` (see climb/strategy.py).
 STRATEGIES = tuple(BUILTIN)
 FRICTION_MODELS = ("pyramid", "cone")
-#: Physics engines behind the same recording contract (record/engine.py).
-ENGINES = ("pybullet", "mujoco", "ode")
+#: Physics engines behind the same recording contract: the names of `climb.engines.ENGINES`.
+ENGINES = tuple(ENGINE_SPECS)
 #: ODE (record/ode_world.py): its solvers (Gazebo's <solver><type>), track models and
 #: Gazebo's rules for combining two surfaces' friction coefficients.
 ODE_SOLVERS = ("quick", "world")
@@ -339,7 +341,7 @@ class PhysicsConfig:
     """Physics engine settings (both engines; MuJoCo-only settings are in `MujocoConfig`)."""
 
     engine: str = "pybullet"
-    """"pybullet" (record/world.py, the default), "mujoco" (record/mujoco_world.py, the
+    """"pybullet" (record/pybullet_world.py, the default), "mujoco" (record/mujoco_world.py, the
     same robot as MJCF) or "ode" (record/ode_world.py, set up as Gazebo sets up ODE, the
     paper's engine; needs Debian's libode8); see docs/engines.md. All run behind the same
     recording contract."""
@@ -356,8 +358,7 @@ class PhysicsConfig:
 
     def __post_init__(self) -> None:
         _finite_fields(self, "physics")
-        if self.engine not in ENGINES:
-            raise ConfigError(f"physics.engine = {self.engine!r}: must be one of {', '.join(ENGINES)}")
+        engine_spec(self.engine)  # an unknown engine: one line with the closest names
         _positive("physics.timestep_s", self.timestep_s)
         if not MIN_TIMESTEP_S <= self.timestep_s <= 0.01:
             raise ConfigError(f"physics.timestep_s = {self.timestep_s!r}: must be in "
@@ -372,7 +373,7 @@ class PhysicsConfig:
 @dataclass(frozen=True)
 class PybulletConfig:
     """pybullet-only modelling parameters (used when physics.engine = "pybullet"; see
-    record/world.py and docs/engines.md). Added with issue 16: every field enters the trial
+    record/pybullet_world.py and docs/engines.md). Added with issue 16: every field enters the trial
     id only when it differs from its default (`TrialConfig.canonical_dict`), so the ids of
     earlier trials stay valid."""
 
@@ -618,11 +619,6 @@ def _check_rate(rate_hz: float, timestep_s: float) -> None:
                           f"{' or '.join(f'{r:.6g}' for r in near)} Hz")
 
 
-#: Sections added after trial ids were in use (issue 16): `canonical_dict` keeps only their
-#: fields that differ from the default, and drops the section when none does.
-_HASHED_WHEN_CHANGED: dict[str, dict[str, Any]] = {"pybullet": dataclasses.asdict(PybulletConfig())}
-
-
 @dataclass(frozen=True)
 class TrialConfig:
     """One trial: every parameter of the world, the controller and the run."""
@@ -675,20 +671,7 @@ class TrialConfig:
         if not -half_l <= self.start.x0_m <= half_l:
             raise ConfigError(f"start.x0_m = {self.start.x0_m!r}: outside the robot "
                               f"(must be within +-length_m/2 = +-{half_l})")
-        if self.physics.engine == "mujoco":
-            if self.robot.track_model != "belt":
-                raise ConfigError(f"robot.track_model = {self.robot.track_model!r}: only \"belt\" is "
-                                  "modelled in MuJoCo (physics.engine = \"mujoco\"); use pybullet for wheels")
-            if self.mujoco.contact_timeconst_s < 2 * self.physics.timestep_s:
-                raise ConfigError(f"mujoco.contact_timeconst_s = {self.mujoco.contact_timeconst_s!r}: must be "
-                                  f">= 2 physics.timestep_s = {2 * self.physics.timestep_s:.4g} s")
-        if self.physics.engine == "ode":
-            if self.robot.track_model != "belt":
-                raise ConfigError(f"robot.track_model = {self.robot.track_model!r}: only \"belt\" is "
-                                  "modelled in ODE (physics.engine = \"ode\"); use pybullet for wheels")
-            if self.physics.friction_model != "pyramid":
-                raise ConfigError(f"physics.friction_model = {self.physics.friction_model!r}: ODE's friction "
-                                  "is a pyramid only (physics.engine = \"ode\"); use \"pyramid\"")
+        engine_spec(self.physics.engine).check(self)  # what the engine cannot model (climb/engines.py)
         if self.control.region_b_m > self.robot.width_m:
             raise ConfigError(f"control.region_b_m = {self.control.region_b_m!r}: wider than the robot")
         if not isinstance(self.obstacles, tuple) or not all(isinstance(o, ObstacleConfig) for o in self.obstacles):
@@ -730,19 +713,23 @@ class TrialConfig:
             d["obstacles"] = [dict(o) for o in d["obstacles"]]
         if not d["scenario"]:
             del d["scenario"]
-        if self.physics.engine != "ode" and self.ode == OdeConfig():
-            del d["ode"]  # added with the ODE engine: pybullet/MuJoCo trial ids stay as they were
+        for spec in ENGINE_SPECS.values():  # when each engine's section enters the id (climb/engines.py)
+            if spec.section is None or spec.section_in_id == "always":
+                continue
+            defaults = dataclasses.asdict(type(getattr(self, spec.section))())
+            changed = {k: v for k, v in d[spec.section].items() if v != defaults[k]}
+            if spec.section_in_id == "changed":
+                if changed:
+                    d[spec.section] = changed
+                else:
+                    del d[spec.section]
+            elif self.physics.engine != spec.name and not changed:
+                del d[spec.section]  # added after the ids were in use: other engines' ids stay
         for key in ("slope_deg", "yaw_deg"):
             if d["ground"][key] == 0.0:
                 del d["ground"][key]
         if d["wall_limit_s"] == 0.0:
             del d["wall_limit_s"]
-        for section, defaults in _HASHED_WHEN_CHANGED.items():
-            changed = {k: v for k, v in d[section].items() if v != defaults[k]}
-            if changed:
-                d[section] = changed
-            else:
-                del d[section]
         return d
 
     def canonical_json(self) -> str:

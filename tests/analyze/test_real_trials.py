@@ -39,7 +39,7 @@ def recordings(tmp_path_factory):
         base.with_overrides({"control.strategy": "fa", "start.y0_m": -0.1425,
                              "duration_s": 2.0}),
     ]
-    return [runner.run_trial(c, out) for c in cfgs]
+    return [runner.run_trial(c, out).path for c in cfgs]
 
 
 def test_labels_match_an_independent_criterion(recordings):

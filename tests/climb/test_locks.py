@@ -109,7 +109,7 @@ def test_record_onto_an_existing_trial_refuses_and_keeps_it(tmp_path):
 
     cfg = TrialConfig().with_overrides({"duration_s": 0.1, "start.settle_s": 0.1,
                                         "start.release_s": 0.0})
-    path = run_trial(cfg, tmp_path)
+    path = run_trial(cfg, tmp_path).path
     before = path.read_bytes()
     with pytest.raises(ClimbError, match="already there; it is kept"):
         run_trial(cfg, tmp_path)

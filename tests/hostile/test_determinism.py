@@ -56,15 +56,15 @@ def _assert_same(a: dict, b: dict) -> None:
 
 def _record(cfg: TrialConfig, out: str) -> str:
     from climb.record.runner import run_trial
-    return str(run_trial(cfg, Path(out)))
+    return str(run_trial(cfg, Path(out)).path)
 
 
 def test_in_process_twice_and_in_a_subprocess(tmp_path: Path) -> None:
     from climb.record.runner import run_trial
 
     cfg = _cfg(seed=3)
-    a = fingerprint(run_trial(cfg, tmp_path / "a"))
-    b = fingerprint(run_trial(cfg, tmp_path / "b"))
+    a = fingerprint(run_trial(cfg, tmp_path / "a").path)
+    b = fingerprint(run_trial(cfg, tmp_path / "b").path)
     assert sum(len(v[2]) for v in a["topics"].values()) > 500
     _assert_same(a, b)
     proc = subprocess.run([CLIMB, "record", "--strategy", cfg.control.strategy, "--y0",

@@ -1,4 +1,4 @@
-"""The engine seam (record/engine.py): config, the MJCF model, and MuJoCo recordings under
+"""The engine seam (record/engines.py): config, the MJCF model, and MuJoCo recordings under
 the same contract as pybullet's (analyze, doctor, replay read them unchanged)."""
 
 from __future__ import annotations
@@ -126,7 +126,7 @@ def test_belt_contact_frames_turn_with_the_robot():
 # ------------------------------------------------------------------------ the seam
 @pytest.mark.slow
 def test_both_engines_report_the_same_names_on_the_sphere():
-    from climb.record.engine import make_world
+    from climb.record.engines import make_world
     from climb.record.scene import draw_perturbation, settle
 
     seen = {}
@@ -148,7 +148,7 @@ def test_both_engines_report_the_same_names_on_the_sphere():
 @pytest.mark.slow
 @pytest.mark.parametrize("engine", ["pybullet", "mujoco"])
 def test_ground_contacts_are_the_force_carrying_robot_ground_part_of_contacts(engine):
-    from climb.record.engine import make_world
+    from climb.record.engines import make_world
     from climb.record.scene import draw_perturbation, settle
 
     cfg = TrialConfig().with_overrides({"physics.engine": engine})
@@ -173,7 +173,7 @@ def mujoco_recording(tmp_path_factory):
     from climb.record.runner import run_trial
 
     cfg = TrialConfig().with_overrides({**MJ, "control.strategy": "fa", "start.y0_m": -0.1425, "duration_s": 1.5})
-    return run_trial(cfg, tmp_path_factory.mktemp("mujoco_trial"))
+    return run_trial(cfg, tmp_path_factory.mktemp("mujoco_trial")).path
 
 
 @pytest.mark.slow
@@ -212,8 +212,8 @@ def test_mujoco_same_config_and_seed_give_identical_payloads(tmp_path):
     from climb.record.runner import run_trial
 
     cfg = TrialConfig().with_overrides({**MJ, "start.y0_m": -0.0825, "duration_s": 1.0})
-    a = read_trial(run_trial(cfg, tmp_path / "a"))
-    b = read_trial(run_trial(cfg, tmp_path / "b"))
+    a = read_trial(run_trial(cfg, tmp_path / "a").path)
+    b = read_trial(run_trial(cfg, tmp_path / "b").path)
     assert set(a.topics) == set(b.topics)
     for t in a.topics:
         assert a.topics[t].data == b.topics[t].data, t

@@ -70,7 +70,7 @@ def test_a_step_that_never_returns_ends_the_trial_as_timeout(tmp_path, hanging):
     cfg = TrialConfig().with_overrides({**FAST, "control.strategy": f"{hanging}:HangsInStep",
                                         "wall_limit_s": 8.0})  # room for a loaded machine
     t0, cpu0 = time.monotonic(), time.process_time()
-    path = run_trial(cfg, tmp_path / "runs")
+    path = run_trial(cfg, tmp_path / "runs").path
     # the limit is CPU time of the process (all its threads: it may run ahead of wall time)
     assert time.process_time() - cpu0 >= 8.0 - 0.05 and time.monotonic() - t0 < 30
     rec = read_trial(path)
@@ -95,7 +95,7 @@ def test_a_step_that_waits_is_stopped_by_the_wall_clock_backstop(tmp_path, hangi
     cfg = TrialConfig().with_overrides({**FAST, "control.strategy": f"{hanging}:SleepsInStep",
                                         "wall_limit_s": 1.0})
     t0 = time.monotonic()
-    meta = read_trial(run_trial(cfg, tmp_path / "runs")).metadata["trial"]
+    meta = read_trial(run_trial(cfg, tmp_path / "runs").path).metadata["trial"]
     assert BACKSTOP_FACTOR * 1.0 <= time.monotonic() - t0 < BACKSTOP_FACTOR * 1.0 + 20
     assert meta["termination_reason"] == "timeout"
 
@@ -122,7 +122,7 @@ def test_the_limit_counts_cpu_time_not_the_time_others_take():
 
 def test_the_limit_is_recorded_for_a_normal_trial(tmp_path):
     cfg = TrialConfig().with_overrides({**FAST, "duration_s": 0.2})
-    meta = read_trial(run_trial(cfg, tmp_path)).metadata["trial"]
+    meta = read_trial(run_trial(cfg, tmp_path).path).metadata["trial"]
     assert meta["termination_reason"] == "duration" and meta["wall_limit_s"] == "20.4"
 
 

@@ -59,7 +59,7 @@ def test_the_ode_section_leaves_pybullet_and_mujoco_trial_ids_unchanged():
 # ------------------------------------------------------------------------ without the library
 def test_missing_library_is_one_line_naming_the_package(monkeypatch, tmp_path, capsys):
     from climb.cli import main
-    from climb.record.engine import make_world
+    from climb.record.engines import make_world
 
     monkeypatch.setattr(ode_binding, "_lib", None)
     monkeypatch.setattr(ode_binding, "LIBRARY", "libode-not-installed.so.99")
@@ -127,7 +127,7 @@ def ode_recording(tmp_path_factory):
     from climb.record.runner import run_trial
 
     cfg = TrialConfig().with_overrides({**ODE, "control.strategy": "fa", "start.y0_m": -0.1425, "duration_s": 1.5})
-    return run_trial(cfg, tmp_path_factory.mktemp("ode_trial"))
+    return run_trial(cfg, tmp_path_factory.mktemp("ode_trial")).path
 
 
 @pytest.mark.slow
@@ -162,8 +162,8 @@ def test_ode_same_config_and_seed_give_identical_payloads(tmp_path):
     from climb.record.runner import run_trial
 
     cfg = TrialConfig().with_overrides({**ODE, "start.y0_m": -0.0825, "duration_s": 1.0})
-    a = read_trial(run_trial(cfg, tmp_path / "a"))
-    b = read_trial(run_trial(cfg, tmp_path / "b"))
+    a = read_trial(run_trial(cfg, tmp_path / "a").path)
+    b = read_trial(run_trial(cfg, tmp_path / "b").path)
     assert set(a.topics) == set(b.topics)
     for t in a.topics:
         assert a.topics[t].data == b.topics[t].data, t

@@ -54,8 +54,8 @@ def test_attached_urdf_loads_in_pybullet(short_fa_recording, tmp_path):
 
 def test_same_config_and_seed_give_identical_payloads(tmp_path):
     cfg = TrialConfig().with_overrides({"start.y0_m": -0.0825, "duration_s": 0.5})
-    a = read_trial(run_trial(cfg, tmp_path / "a"))
-    b = read_trial(run_trial(cfg, tmp_path / "b"))
+    a = read_trial(run_trial(cfg, tmp_path / "a").path)
+    b = read_trial(run_trial(cfg, tmp_path / "b").path)
     assert set(a.topics) == set(b.topics)
     for t in a.topics:
         assert a.topics[t].data == b.topics[t].data, t
@@ -157,5 +157,5 @@ def test_contact_window_holds_what_sensing_read(short_fa_recording):
 
 def test_last_step_sensing_writes_no_window(tmp_path):
     cfg = TrialConfig().with_overrides({"duration_s": 0.2, "sense.contact_window": "last_step"})
-    rec = read_trial(run_trial(cfg, tmp_path))
+    rec = read_trial(run_trial(cfg, tmp_path).path)
     assert len(rec.topic("/stability")) > 1 and not len(rec.topic("/contacts/window"))

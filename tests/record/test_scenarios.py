@@ -183,7 +183,7 @@ def scenario_recordings(tmp_path_factory):
     paths = {}
     for name in ("log-30deg", "spheres-inline", "slope-10", "box"):
         cfg = load_config(ROOT / "data" / "scenarios" / f"{name}.toml", {"duration_s": 1.0})
-        paths[name] = run_trial(cfg, out)
+        paths[name] = run_trial(cfg, out).path
     return paths
 
 
@@ -217,7 +217,7 @@ def test_mujoco_records_scenarios_too(tmp_path):
     for name in ("spheres-inline", "slope-10"):
         cfg = load_config(ROOT / "data" / "scenarios" / f"{name}.toml",
                           {"duration_s": 0.5, "physics.engine": "mujoco"})
-        path = run_trial(cfg, tmp_path)
+        path = run_trial(cfg, tmp_path).path
         assert diagnose(path, validate=True).status == "ok"
         row = analyze_file(path)
         assert row["status"] == "ok" and row["n_obstacles"] == len(cfg.obstacle_list)

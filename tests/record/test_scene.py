@@ -10,7 +10,7 @@ import pytest
 
 from climb.config import ObstacleConfig, TrialConfig
 from climb.geometry import RobotFrame
-from climb.record.scene import CLIMBED_HOLD_S, EndCondition, StartPerturbation, settle
+from climb.record.scene import CLIMBED_HOLD_S, EndConditions, StartPerturbation, settle
 
 LEVEL = (0.0, 0.0, 0.0, 1.0)
 PERIOD_S = 1 / 60
@@ -26,7 +26,7 @@ def _state(x, y=0.0, body="sphere", size=(0.1, 0.1, 0.1)):
 
 
 def test_tipped_over_beyond_sixty_degrees_from_the_ground_normal():
-    end = EndCondition(TrialConfig(), PERIOD_S)
+    end = EndConditions(TrialConfig(), PERIOD_S)
     def roll(deg):
         return (math.sin(math.radians(deg) / 2), 0.0, 0.0, math.cos(math.radians(deg) / 2))
 
@@ -38,17 +38,17 @@ def test_climbed_over_after_the_hold_time_with_the_sphere_behind_the_idler():
     cfg = TrialConfig()
     rc = cfg.robot
     behind = -rc.length_m / 2 - rc.sprocket_radius_m - 0.05 - 0.001
-    end = EndCondition(cfg, PERIOD_S)
+    end = EndConditions(cfg, PERIOD_S)
     steps = round(CLIMBED_HOLD_S / PERIOD_S)
     assert end.check(_obs(), LEVEL, [_state(0.2)]) is None  # t = 0: the sphere is in the path
     got = [end.check(_obs(), LEVEL, [_state(behind)]) for _ in range(steps)]
     assert got[:-1] == [None] * (steps - 1) and got[-1] == "climbed_over"
     # a contact with the sphere, or a crawler off the ground, restarts the hold
-    end = EndCondition(cfg, PERIOD_S)
+    end = EndConditions(cfg, PERIOD_S)
     for obs in (_obs(contact=True), _obs(left=False)):
         assert all(end.check(obs, LEVEL, [_state(behind)]) is None for _ in range(2 * steps))
     # just short of the idler: never
-    end = EndCondition(cfg, PERIOD_S)
+    end = EndConditions(cfg, PERIOD_S)
     assert all(end.check(_obs(), LEVEL, [_state(behind + 0.002)]) is None for _ in range(2 * steps))
 
 
@@ -56,7 +56,7 @@ def test_an_obstacle_out_of_the_path_at_the_start_does_not_count():
     cfg = TrialConfig(obstacles=(ObstacleConfig(radius_m=0.05), ObstacleConfig(radius_m=0.05, y_m=0.5)))
     rc = cfg.robot
     behind = -rc.length_m / 2 - rc.sprocket_radius_m - 0.06
-    end = EndCondition(cfg, PERIOD_S)
+    end = EndConditions(cfg, PERIOD_S)
     end.check(_obs(), LEVEL, [_state(0.2), _state(0.2, 0.6, "obstacle_1")])
     got = [end.check(_obs(), LEVEL, [_state(behind), _state(0.2, 0.6, "obstacle_1")]) for _ in range(60)]
     assert "climbed_over" in got

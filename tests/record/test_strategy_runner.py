@@ -35,7 +35,7 @@ def _cfg(strategy: str, **ov) -> TrialConfig:
 
 
 def test_file_strategy_records_reference_and_sha256(tmp_path):
-    path = run_trial(_cfg(f"{EXAMPLE}:Cautious"), tmp_path)
+    path = run_trial(_cfg(f"{EXAMPLE}:Cautious"), tmp_path).path
     meta = read_trial(path, topics=set()).trial_meta
     assert meta["strategy_reference"] == f"{EXAMPLE}:Cautious"
     assert meta["strategy_sha256"] == hashlib.sha256(EXAMPLE.read_bytes()).hexdigest()
@@ -44,7 +44,7 @@ def test_file_strategy_records_reference_and_sha256(tmp_path):
 
 
 def test_builtin_records_its_module_source(tmp_path):
-    meta = read_trial(run_trial(_cfg("baseline"), tmp_path), topics=set()).trial_meta
+    meta = read_trial(run_trial(_cfg("baseline"), tmp_path).path, topics=set()).trial_meta
     assert meta["strategy_reference"] == "climb.builtin_strategies:Baseline"
     assert len(meta["strategy_sha256"]) == 64
 

@@ -109,7 +109,7 @@ def test_belt_against_an_obstacle_is_isotropic(cfg, direction):
 def test_belt_contacts_with_obstacles_keep_the_belt_link_names(cfg):
     """Sensing (P2) counts the belt's obstacle contacts as "left_belt" / "right_belt", also
     in pybullet, where they come from the belt's isotropic twin link."""
-    from climb.record.engine import make_world
+    from climb.record.engines import make_world
 
     with make_world(cfg) as w:
         w.place_obstacle(0, 0.0, cfg.robot.width_m / 8, 0.0)

@@ -26,7 +26,7 @@ from climb.record.runner import run_trial
 @pytest.mark.slow
 def test_recorded_trial_replays_one_row_per_step(tmp_path):
     cfg = TrialConfig().with_overrides({"duration_s": 1.5, "start.y0_m": -0.1425})
-    mcap = run_trial(cfg, tmp_path)
+    mcap = run_trial(cfg, tmp_path).path
     rec = read_trial(mcap)
     n = len(rec.topic("/stability"))
     assert n > 60

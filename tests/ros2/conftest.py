@@ -64,7 +64,7 @@ def trial(tmp_path_factory) -> Path:
     try:
         cfg = load_config(overrides={"duration_s": 3.0, "seed": 1, "control.strategy": "fa",
                                      "sense.contact_window": "last_step"})
-        return run_trial(cfg, tmp_path_factory.mktemp("trial"))
+        return run_trial(cfg, tmp_path_factory.mktemp("trial")).path
     finally:
         if old is None:
             os.environ.pop("CLIMB_RECORD_WRITER", None)
@@ -84,7 +84,7 @@ def window_trial(tmp_path_factory) -> Path:
     try:
         cfg = load_config(overrides={"duration_s": 3.0, "seed": 1, "control.strategy": "fa"})
         assert cfg.sense.contact_window == "control_period"
-        return run_trial(cfg, tmp_path_factory.mktemp("window_trial"))
+        return run_trial(cfg, tmp_path_factory.mktemp("window_trial")).path
     finally:
         if old is None:
             os.environ.pop("CLIMB_RECORD_WRITER", None)

@@ -60,7 +60,7 @@ def test_a_few_real_paper_trials_keep_their_outcomes(tmp_path):
     configs = {c.file_stem: c for c in paper_experiment().configs}
     got = {}
     for stem in GOLDEN_OUTCOMES:
-        row = analyze_file(run_trial(configs[stem], tmp_path))
+        row = analyze_file(run_trial(configs[stem], tmp_path).path)
         assert row["status"] == "ok", row["error"]
         got[stem] = (row["outcome"], row["failure_mode"])
     assert got == GOLDEN_OUTCOMES

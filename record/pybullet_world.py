@@ -1,6 +1,6 @@
-"""The simulated world: the only module that talks to pybullet.
+"""The simulated world in pybullet: the only module that talks to pybullet.
 
-`World` builds ground, robot (URDF from `record.urdf`) and sphere in a private DIRECT
+`PybulletWorld` builds ground, robot (URDF from `record.urdf`) and sphere in a private DIRECT
 client, and exposes named readers (`robot_com`, `obstacle_pose`, `contacts`, ...) and
 actuators (`set_tracks`), plus `step()` which advances the physics and keeps the belts
 periodic. It never decides anything: the controller reads an `Observation` built from
@@ -34,40 +34,18 @@ import tempfile
 from climb.config import ObstacleConfig, TrialConfig
 from climb.errors import RecordError
 from climb.geometry import ground_quat, quat_mul, quat_rotate, yaw_quat
+from climb.record.bodies import CYLINDER_Q, GROUND, ROBOT, belt_wrap_m, obstacle_inertia, obstacle_name
+from climb.record.engines import Engine
 from climb.record.sense import MIN_FORCE_N, RawContact
 from climb.record.urdf import OBSTACLE_TWIN_SUFFIX, SIDES, RobotGeometry, link_of, robot_urdf
 
-GROUND = "ground"
-ROBOT = "robot"
 #: One contact from its 12 fields as a tuple (no argument parsing: built per contact point).
 _make_contact = functools.partial(tuple.__new__, RawContact)
-SPHERE = "sphere"
-#: The shape's own rotation in its body frame: a pybullet cylinder's axis is its local z;
-#: ours lies along the body's y (rotation about x by -90 deg maps z onto y).
-_CYL_Q = (-0.7071067811865476, 0.0, 0.0, 0.7071067811865476)
 
 
-def obstacle_name(i: int) -> str:
-    """Body name of obstacle i in every recording ("sphere" for the first, see above)."""
-    return SPHERE if i == 0 else f"obstacle_{i}"
-
-
-def obstacle_inertia(ob: ObstacleConfig) -> list[float]:
-    """Principal moments (kg m^2) in the collision shape's frame (cylinder axis = z)."""
-    m = ob.mass_kg
-    if ob.shape == "sphere":
-        return [0.4 * m * ob.radius_m ** 2] * 3
-    if ob.shape == "cylinder":
-        r, h = ob.radius_m, ob.length_m
-        t = m * (3 * r * r + h * h) / 12.0
-        return [t, t, 0.5 * m * r * r]
-    a, b, c = ob.length_m, ob.width_m, ob.height_m
-    return [m * (b * b + c * c) / 12.0, m * (a * a + c * c) / 12.0, m * (a * a + b * b) / 12.0]
-
-
-class World:
+class PybulletWorld(Engine):
     """Ground plane, crawler robot and loose obstacles in one pybullet DIRECT client
-    (implements `record.engine.Engine`)."""
+    (implements `record.engines.Engine`)."""
 
     engine_name = "pybullet"
 
@@ -170,7 +148,6 @@ class World:
         self._push = (0.0, 0.0)
         self._belt_list = list(self.belt_joints.values())  # `step` reads both belts in one call
         self._track_plan: list | None = None  # `set_tracks`' joints, built at its first call
-        self._half_pitch = self.geom.grouser_pitch_m / 2
         self.set_tracks(0.0, 0.0)
 
     def _make_obstacle(self, ob: ObstacleConfig) -> int:
@@ -206,7 +183,7 @@ class World:
                 pass
             self.client = None
 
-    def __enter__(self) -> "World":
+    def __enter__(self) -> "PybulletWorld":
         return self
 
     def __exit__(self, *exc) -> None:
@@ -238,7 +215,7 @@ class World:
         else:
             q = yaw_quat(yaw_rad)
             if ob.shape == "cylinder":
-                q = quat_mul(q, _CYL_Q)
+                q = quat_mul(q, CYLINDER_Q)
         if self._slope:
             q = quat_mul(self.ground_q, q)
             pos = self.to_world(pos)
@@ -307,14 +284,14 @@ class World:
             p.applyExternalForce(self.robot_id, -1, [self._push[0], self._push[1], 0.0], com, p.WORLD_FRAME,
                                  physicsClientId=c)
         p.stepSimulation(physicsClientId=c)
-        half = self._half_pitch
         belts = self._belt_list
         if not belts:
             return
+        pitch = self.geom.grouser_pitch_m
         for j, (q, qd, *_) in zip(belts, p.getJointStates(self.robot_id, belts, physicsClientId=c)):
-            if q > half or q < -half:
-                p.resetJointState(self.robot_id, j, q - math.copysign(self.geom.grouser_pitch_m, q), qd,
-                                  physicsClientId=c)
+            shift = belt_wrap_m(q, pitch)
+            if shift:
+                p.resetJointState(self.robot_id, j, q - shift, qd, physicsClientId=c)
 
     # ----------------------------------------------------------------- named readers
     def robot_com(self) -> tuple[tuple[float, float, float], tuple[float, float, float, float]]:
@@ -379,7 +356,3 @@ class World:
         ground = self.ground_id
         return [(k[6], k[9]) for k in self._p.getContactPoints(bodyA=self.robot_id, physicsClientId=self.client)
                 if k[2] == ground and k[9] > MIN_FORCE_N]
-
-    def belt_positions(self) -> dict[str, float]:
-        p, c = self._p, self.client
-        return {s: p.getJointState(self.robot_id, j, physicsClientId=c)[0] for s, j in self.belt_joints.items()}
