@@ -31,7 +31,7 @@ from climb.config import TrialConfig  # noqa: E402
 from climb.trialfile import TrialWriter  # noqa: E402
 from climb.record import messages_out as mo  # noqa: E402
 from climb.record.recorder import TrialRecorder  # noqa: E402
-from climb.record.runner import control_substeps  # noqa: E402
+from climb.record.episode import StepRecord, control_substeps  # noqa: E402
 from climb.record.scene import draw_perturbation, settle  # noqa: E402
 from climb.record.sense import observe  # noqa: E402
 from climb.record.engines import make_world  # noqa: E402
@@ -121,8 +121,7 @@ def main() -> None:
                 for topic, m in msgs:
                     writer.write(topic, t_ns, m)
             t7 = pc()
-            handover.step(t_ns, o, q, lin, ang, s_pos, s_q, s_lin, s_ang, contacts, obs, "fa", cmd,
-                          states, 0.0)
+            handover.step(StepRecord(t_ns, o, q, lin, ang, states, contacts, [], obs, cmd, "fa", 0.0))
             t8 = pc()
             w.set_tracks(cmd.c_left_rad_s, cmd.c_right_rad_s)
             recent = []

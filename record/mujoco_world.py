@@ -84,10 +84,15 @@ class MujocoWorld(Engine):
         self._belt_q = {s: int(m.jnt_qposadr[self._joint(f"{s}_belt_joint")]) for s in SIDES}
         self._hinge_q = [int(m.jnt_qposadr[self._joint(f"{s}_{w}_joint")]) for s in SIDES for w in SPROCKETS]
         # Driven joints (belts, sprockets): commanded speed, target position, its constraint.
+        import numpy as np
+
         self._joints = drive_joints()
-        self._speed = {j: 0.0 for j in self._joints}
-        self._target = {j: 0.0 for j in self._joints}
-        self._eq = {j: self._id(mujoco.mjtObj.mjOBJ_EQUALITY, f"{j}_drive") for j in self._joints}
+        self._drive_eq = np.array([self._id(mujoco.mjtObj.mjOBJ_EQUALITY, f"{j}_drive") for j in self._joints])
+        self._speed = np.zeros(len(self._joints))  # per driven joint, in `_joints`' order
+        self._target = np.zeros(len(self._joints))
+        self._belt_j = {s: self._joints.index(f"{s}_belt") for s in SIDES}
+        self._wheel_j = {s: [self._joints.index(f"{s}_{w}") for w in SPROCKETS] for s in SIDES}
+        self._pyramid = m.opt.cone == mujoco.mjtCone.mjCONE_PYRAMIDAL
         links = geom_links(cfg)
         # geom id -> (body name, link name)
         self._geom_owner: dict[int, tuple[str, str]] = {}
@@ -99,8 +104,6 @@ class MujocoWorld(Engine):
                 self._geom_owner[gid] = (name, "base")
             else:
                 self._geom_owner[gid] = (ROBOT, links.get(name, name))
-        import numpy as np
-
         self._np = np
         self._force = np.zeros(6)
         # geom id -> 1 robot, 2 ground, 0 obstacle (`ground_points` filters the contact arrays)
@@ -135,24 +138,48 @@ class MujocoWorld(Engine):
         self._apply_taper()
 
     def _apply_taper(self) -> None:
-        """Both sides' lugs in one pass of array operations (it runs after every physics
-        step): per lug the same operations as side by side, so the same geometry."""
+        """Both sides' lugs at their taper for the belts' travel (it runs after every physics
+        step). Only a lug that can reach the taper zone can change: with the travel kept
+        within half a pitch, those are the outermost lugs of each end (`_taper_moving`); the
+        others keep full height, set once. Every lug gets the same operations as one array
+        pass over all of them would give it (numpy's elementwise float operations are
+        Python's), so the same geometry."""
         if not self._taper:
             return
-        np, m = self._np, self.model
         if self._taper_all is None:
-            qas = [qa for qa, xs, *_ in self._taper for _ in range(len(xs))]
-            self._taper_all = (np.array(qas), np.concatenate([t[1] for t in self._taper]),
-                               np.concatenate([t[2] for t in self._taper]),
-                               np.concatenate([t[3] for t in self._taper]),
-                               min(self.cfg.mujoco.lug_taper_m, self.geom.grouser_pitch_m))
-        qas, xs, boxes, feet, w = self._taper_all
+            self._taper_all = self._taper_plan()
+        m, qpos = self.model, self.data.qpos
+        size, pos = m.geom_size, m.geom_pos
+        x1, w, gh, hz, rl = self._taper_all
+        for qa, x, box, foot in self._taper_moving:
+            s = (x1 - abs(x + float(qpos[qa]))) / w
+            s = min(max(s, 0.0), 1.0)
+            h = max(gh * s, 1e-6)
+            size[box, 2] = h / 2
+            pos[box, 2] = gh - h / 2 - hz
+            pos[foot, 2] = gh - h + rl - hz
+
+    def _taper_plan(self) -> tuple[float, float, float, float, float]:
+        """Full height for the lugs that never reach the taper zone (set once, as the array
+        pass sets them); the others, (belt qpos address, rest x, box, foot) each, are
+        `_taper_moving`. Returns (X1, w, g, hz, foot offset)."""
+        np, m = self._np, self.model
+        w = min(self.cfg.mujoco.lug_taper_m, self.geom.grouser_pitch_m)
         hz, gh = self._taper[0][4]
-        s = np.minimum(np.maximum((self._x1 - np.abs(xs + self.data.qpos[qas])) / w, 0.0), 1.0)
-        h = np.maximum(gh * s, 1e-6)
-        m.geom_size[boxes, 2] = h / 2
-        m.geom_pos[boxes, 2] = gh - h / 2 - hz
-        m.geom_pos[feet, 2] = gh - h + self._rl - hz
+        half_pitch = self.geom.grouser_pitch_m / 2
+        self._taper_moving = []
+        for qa, xs, boxes, feet, _ in self._taper:
+            for x, box, foot in zip(xs.tolist(), boxes.tolist(), feet.tolist()):
+                if abs(x) + half_pitch > self._x1 - w - 1e-9:  # can enter the taper zone
+                    self._taper_moving.append((qa, x, box, foot))
+                    continue
+                s = np.minimum(np.maximum((self._x1 - np.abs(np.array([x]) + 0.0)) / w, 0.0), 1.0)
+                assert s[0] == 1.0  # inside by more than rounding: full height for any travel
+                h = float(np.maximum(gh * s, 1e-6)[0])
+                m.geom_size[box, 2] = h / 2
+                m.geom_pos[box, 2] = gh - h / 2 - hz
+                m.geom_pos[foot, 2] = gh - h + self._rl - hz
+        return self._x1, w, gh, hz, self._rl
 
     # ----------------------------------------------------------------- ids
     def _id(self, kind, name: str) -> int:
@@ -195,8 +222,7 @@ class MujocoWorld(Engine):
         d.qvel[self._robot_v:self._robot_v + 6] = 0.0
         for q in (*self._belt_q.values(), *self._hinge_q):
             d.qpos[q] = 0.0
-        for j in self._target:
-            self._target[j] = 0.0
+        self._target[:] = 0.0
         if self._taper:
             self._apply_taper()
         d.qvel[:] = 0.0
@@ -226,9 +252,8 @@ class MujocoWorld(Engine):
         """Sprocket commands (rad/s): belts slide backward at omega*r, end wheels spin at omega."""
         r = self.cfg.robot.sprocket_radius_m
         for side, omega in (("left", c_left_rad_s), ("right", c_right_rad_s)):
-            self._speed[f"{side}_belt"] = -omega * r
-            for w in SPROCKETS:
-                self._speed[f"{side}_{w}"] = omega
+            self._speed[self._belt_j[side]] = -omega * r
+            self._speed[self._wheel_j[side]] = omega
 
 
     def push_robot(self, fx_n: float, fy_n: float) -> None:
@@ -238,10 +263,9 @@ class MujocoWorld(Engine):
 
     def step(self) -> None:
         """One physics step, then keep each belt within half a grouser pitch of rest."""
-        dt, eq = self.model.opt.timestep, self.model.eq_data
-        for j, e in self._eq.items():
-            self._target[j] += self._speed[j] * dt
-            eq[e, 0] = self._target[j]
+        target = self._target
+        target += self._speed * self.model.opt.timestep  # each joint's target, as one array
+        self.model.eq_data[self._drive_eq, 0] = target
         d = self.data
         if d.eq_active[self._hold_eq["robot"]]:
             d.mocap_pos[self._mocap["robot"], 2] = d.qpos[self._robot_q + 2]
@@ -253,7 +277,7 @@ class MujocoWorld(Engine):
             shift = belt_wrap_m(q, pitch)
             if shift:
                 qpos[a] = q - shift
-                self._target[f"{s}_belt"] -= shift
+                self._target[self._belt_j[s]] -= shift
         if self._taper:
             self._apply_taper()
 
@@ -299,36 +323,62 @@ class MujocoWorld(Engine):
     def obstacle_velocity(self, i: int):
         return self._velocity(self._ob_q[i], self._ob_v[i])
 
+    def _forces(self, rows) -> tuple[list[float], list[float], list[float]]:
+        """(normal, friction 1, friction 2) of the contact rows `rows` in their contact
+        frames: `mujoco.mj_contactForce`'s values for every row at once, from ``efc_force``
+        (pyramidal cones: MuJoCo's ``mju_decodePyramid``, the normal the sum of the edges in
+        order and each friction the difference of an edge pair times its coefficient;
+        elliptic: the forces themselves). tests/record/test_engines.py checks them against
+        ``mj_contactForce`` bit for bit."""
+        np, d = self._np, self.data
+        con = d.contact
+        rows = np.asarray(rows, dtype=np.intp)
+        adr = con.efc_address[rows]
+        dim = con.dim[rows]
+        if len(rows) == 0:
+            return [], [], []
+        if not (dim == 3).all() or (adr < 0).any():  # another condim, or an excluded contact
+            f, out = self._force, ([], [], [])
+            for i in rows.tolist():
+                self._mj.mj_contactForce(self.model, d, i, f)
+                out[0].append(float(f[0]))
+                out[1].append(float(f[1]))
+                out[2].append(float(f[2]))
+            return out
+        efc = d.efc_force
+        if self._pyramid:
+            p0, p1, p2, p3 = efc[adr], efc[adr + 1], efc[adr + 2], efc[adr + 3]
+            fr = con.friction[rows]
+            f0 = ((0.0 + p0) + p1 + p2) + p3
+            return f0.tolist(), ((p0 - p1) * fr[:, 0]).tolist(), ((p2 - p3) * fr[:, 1]).tolist()
+        return efc[adr].tolist(), efc[adr + 1].tolist(), efc[adr + 2].tolist()
+
+    def _ground_rows(self) -> list[int]:
+        """The contact rows between a robot geom and the ground (either geom order)."""
+        kind = self._geom_kind  # 1 robot, 2 ground, 0 obstacle
+        return [i for i, (g1, g2) in enumerate(self.data.contact.geom[:self.data.ncon].tolist())
+                if kind[g1] + kind[g2] == 3]
+
     def ground_contacts(self) -> list[RawContact]:
         """The force-carrying robot–ground contacts, in `contacts()`'s order
         (``sense.contact_window``; MuJoCo reads its contact arrays at once, so this filters)."""
-        d = self.data
-        n = d.ncon
-        if n == 0:
+        if self.data.ncon == 0:
             return []
-        kind = self._geom_kind  # the robot-ground rows only (either geom order: A robot, B ground)
-        rows = [i for i, (g1, g2) in enumerate(d.contact.geom[:n].tolist()) if kind[g1] + kind[g2] == 3]
-        return [c for c in self._contact_rows(rows) if c.normal_force_n > MIN_FORCE_N]
+        return [c for c in self._contact_rows(self._ground_rows()) if c.normal_force_n > MIN_FORCE_N]
 
     def ground_points(self) -> list[tuple[tuple[float, float, float], float]]:
         """`ground_contacts` as (point, normal force) pairs, all sensing reads of them
         (`record.sense.observe`'s ``recent_ground``): the contact arrays filtered to the
-        robot–ground pairs at once, the force read only for those."""
-        d = self.data
-        n = d.ncon
-        if n == 0:
+        robot–ground pairs at once, the forces read only for those."""
+        if self.data.ncon == 0:
             return []
-        con = d.contact
-        kind = self._geom_kind  # 1 robot, 2 ground (either order)
-        rows = [i for i, (g1, g2) in enumerate(con.geom[:n].tolist()) if kind[g1] + kind[g2] == 3]
+        rows = self._ground_rows()
         if not rows:
             return []
-        m, f, contact_force = self.model, self._force, self._mj.mj_contactForce
-        pos = con.pos
+        pos = self.data.contact.pos
         out = []
-        for i in rows:
-            contact_force(m, d, i, f)
-            fn = abs(float(f[0]))
+        for i, f0 in zip(rows, self._forces(rows)[0]):
+            fn = abs(f0)
             if fn > MIN_FORCE_N:
                 out.append((tuple(pos[i].tolist()), fn))
         return out
@@ -340,7 +390,7 @@ class MujocoWorld(Engine):
 
     def _contact_rows(self, rows) -> list[RawContact]:
         """The contacts of MuJoCo's contact rows `rows` (indices into ``data.contact``)."""
-        m, d, f = self.model, self.data, self._force
+        d = self.data
         n = d.ncon
         if n == 0 or not rows:
             return []
@@ -350,13 +400,12 @@ class MujocoWorld(Engine):
         pos = con.pos[:n].tolist()
         dist = con.dist[:n].tolist()
         owner = self._geom_owner
-        contact_force = self._mj.mj_contactForce
+        rows = list(rows)
+        f0s, f1s, f2s = self._forces(rows)
         out = []
-        for i in rows:
+        for i, f0, f1, f2 in zip(rows, f0s, f1s, f2s):
             g1, g2 = geoms[i]
             (b1, l1), (b2, l2) = owner[g1], owner[g2]
-            contact_force(m, d, i, f)
-            f0, f1, f2 = f[0], f[1], f[2]
             fr = frames[i]
             t1 = (fr[3], fr[4], fr[5])
             t2 = (fr[6], fr[7], fr[8])
@@ -366,8 +415,7 @@ class MujocoWorld(Engine):
                 ba, la, bb, lb, nb = b1, l1, b2, l2, (-fr[0], -fr[1], -fr[2])
             else:
                 ba, la, bb, lb, nb = b2, l2, b1, l1, (fr[0], fr[1], fr[2])
-            out.append(RawContact(ba, la, bb, lb, tuple(pos[i]), nb, dist[i], abs(float(f0)),
-                                  float(f1), t1, float(f2), t2))
+            out.append(RawContact(ba, la, bb, lb, tuple(pos[i]), nb, dist[i], abs(f0), f1, t1, f2, t2))
         return out
 
     def to_world(self, p_ground):
