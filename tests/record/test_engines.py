@@ -217,3 +217,31 @@ def test_mujoco_same_config_and_seed_give_identical_payloads(tmp_path):
     assert set(a.topics) == set(b.topics)
     for t in a.topics:
         assert a.topics[t].data == b.topics[t].data, t
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("friction_model", ["pyramid", "cone"])
+def test_mujoco_contact_forces_are_mj_contact_force_bit_for_bit(friction_model):
+    """`MujocoWorld._forces` reads every row's force from efc_force at once; it must give
+    exactly `mujoco.mj_contactForce`'s values (a MuJoCo upgrade that changes them fails here)."""
+    import mujoco
+    import numpy as np
+
+    from climb.record.engines import make_world
+    from climb.record.scene import draw_perturbation, settle
+
+    cfg = TrialConfig().with_overrides({"physics.engine": "mujoco", "physics.friction_model": friction_model})
+    with make_world(cfg) as w:
+        settle(w, cfg, draw_perturbation(cfg))
+        w.set_tracks(3.0, 2.0)
+        f = np.zeros(6)
+        seen = 0
+        for _ in range(600):
+            w.step()
+            n = w.data.ncon
+            got = w._forces(list(range(n)))
+            for i in range(n):
+                mujoco.mj_contactForce(w.model, w.data, i, f)
+                assert (got[0][i], got[1][i], got[2][i]) == (f[0], f[1], f[2])
+                seen += 1
+        assert seen > 1000
