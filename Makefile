@@ -9,7 +9,8 @@ CLIMB  := $(VENV)/bin/climb
 
 install: $(VENV)/.installed
 
-$(VENV)/.installed: pyproject.toml
+# setup.py builds record/ode_step.c (the ODE world's step) into the package: rebuilt when it changes.
+$(VENV)/.installed: pyproject.toml setup.py record/ode_step.c
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
 	$(PY) -m pip install -q -e ".[test,ray]"

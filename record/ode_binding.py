@@ -1,6 +1,11 @@
 """A small ctypes binding to the Open Dynamics Engine (Debian's libode8, ODE 0.16, double
 precision): only what `record.ode_world` uses. No other module loads libode.
 
+It also loads climb's ODE step (record/ode_step.c, built by setup.py into
+``climb.record._ode_step``; `load_step`, `StepWorld`), which runs an ODE step's contacts,
+surfaces and solver in one call through the function addresses of this binding; without
+it `load_step` raises `RecordError` with one line (`STEP_MISSING`).
+
 `load()` opens the library once, checks that it is the double-precision build (``dReal``
 is ``c_double`` here) and declares the argument and result types of every function used.
 Without the library it raises `RecordError` with a one-line message naming the Debian
@@ -13,7 +18,8 @@ Struct layouts are those of ``/usr/include/ode/contact.h`` and ``common.h`` of O
 from __future__ import annotations
 
 import ctypes
-from ctypes import POINTER, Structure, c_double, c_int, c_uint, c_void_p
+import importlib.util
+from ctypes import POINTER, Structure, c_double, c_int, c_int32, c_int64, c_uint, c_void_p
 
 from climb.errors import RecordError
 
@@ -118,6 +124,11 @@ _SIGNATURES: dict[str, tuple[object, list[object]]] = {
 }
 
 _lib: ctypes.CDLL | None = None
+_step_lib: ctypes.CDLL | None = None
+
+STEP_MODULE = "climb.record._ode_step"
+STEP_MISSING = ("physics.engine = \"ode\" needs climb's compiled ODE step (record/ode_step.c), which is not "
+                "built: install a C compiler (`apt-get install -y gcc`), then reinstall climb (`make install`)")
 
 
 def available() -> bool:
@@ -180,3 +191,89 @@ def contact_columns() -> dict[str, int]:
 
 def vec3(ptr) -> tuple[float, float, float]:
     return (ptr[0], ptr[1], ptr[2])
+
+
+# ------------------------------------------------------------------------ climb's ODE step
+class StepApi(Structure):
+    """The ODE functions record/ode_step.c calls (its ``OdeApi``): their addresses."""
+
+    _fields_ = [(name, c_void_p) for name in (
+        "joint_group_empty", "collide", "joint_create_contact", "joint_attach", "joint_set_feedback",
+        "body_add_force", "stepper", "geom_set_offset_position", "geom_box_set_lengths")]
+
+
+_VP, _I32, _D3 = c_void_p, c_int32, c_double * 3
+
+
+class StepWorld(Structure):
+    """record/ode_step.c's ``World``, field by field (comments there): the constants the
+    world fills in once, pointers to its numpy arrays, and the step's state and outputs."""
+
+    _fields_ = [("api", StepApi), ("world", _VP), ("group", _VP), ("robot", _VP), ("robot_pos", _VP),
+                ("robot_rot", _VP), ("n_sub", _I32), ("n_pairs", _I32), ("n_robot_pairs", _I32), ("n_geoms", _I32),
+                ("n_obstacles", _I32), ("n_lugs", _I32), ("h", c_double),
+                ("pair_geom1", _VP), ("pair_geom2", _VP), ("pair_body1", _VP), ("pair_body2", _VP),
+                ("pair_kind", _VP), ("pair_robot", _VP), ("pair_left", _VP), ("pair_ground", _VP), ("pair_centre", _VP),
+                ("surface", _VP),
+                ("surface_doubles", _I32), ("ground_normal", _D3), ("near_margin", c_double),
+                ("ground_m", _VP), ("obstacle_pos", _VP), ("obstacle_reach2", _VP), ("obstacle_m", _VP),
+                ("geom_lug", _VP), ("lug_geom", _VP), ("lug_x0", _VP), ("lug_y", _VP), ("lug_h", _VP),
+                ("lug_left", _VP), ("lug_dirty", _VP), ("grouser_h", c_double), ("com_h", c_double),
+                ("taper_w", c_double), ("lug_x1", c_double), ("lug_thickness", c_double), ("lug_band", c_double),
+                ("moving_lugs", _I32), ("pushing", _I32), ("belt", c_double * 2), ("omega", c_double * 2),
+                ("sprocket_r", c_double), ("pitch", c_double), ("push", c_double * 2),
+                ("mm_rows_ok", _I32), ("mv_rows_ok", _I32), ("cull", _I32),
+                ("contacts", _VP), ("feedback", _VP), ("pair_of", _VP), ("n_contacts", _I32), ("pending", _I32),
+                ("candidate", _VP), ("flat", _VP)]
+
+
+#: record/ode_step.c's functions: name -> (result type, argument types).
+_STEP_SIGNATURES: dict[str, tuple[object, list[object]]] = {
+    "climb_ode_steps": (c_int32, [POINTER(StepWorld), c_int32]),
+    "climb_ode_collide": (c_int32, [POINTER(StepWorld)]),
+    "climb_ode_advance": (None, [POINTER(StepWorld)]),
+    "climb_ode_mm": (None, [c_void_p, c_void_p, c_void_p, c_int32]),
+    "climb_ode_mv": (None, [c_void_p, c_void_p, c_void_p, c_int32]),
+    "climb_ode_read": (c_int32, [POINTER(StepWorld), c_int32, c_double, c_void_p, c_void_p]),
+    "climb_ode_layout": (c_int64, [c_int32]),
+}
+
+
+def step_path() -> str | None:
+    """Where the compiled ODE step is (None when it was not built)."""
+    spec = importlib.util.find_spec(STEP_MODULE)
+    return spec.origin if spec is not None and spec.origin else None
+
+
+def load_step() -> ctypes.CDLL:
+    """record/ode_step.c, with typed functions and its struct layouts checked against this
+    binding's (a stale build fails here, with one line, rather than in a step)."""
+    global _step_lib
+    if _step_lib is not None:
+        return _step_lib
+    path = step_path()
+    if path is None:
+        raise RecordError(STEP_MISSING)
+    try:
+        lib = ctypes.CDLL(path)
+    except OSError as exc:
+        raise RecordError(f"{STEP_MISSING} ({exc})") from exc
+    for name, (res, args) in _STEP_SIGNATURES.items():
+        fn = getattr(lib, name, None)
+        if fn is None:
+            raise RecordError(f"{path}: no {name} (a stale build): reinstall climb (`make install`)")
+        fn.restype = res
+        fn.argtypes = args
+    expect = [ctypes.sizeof(Contact), Contact.geom.offset, Contact.fdir1.offset, ctypes.sizeof(JointFeedback),
+              ctypes.sizeof(StepWorld), StepWorld.contacts.offset, StepWorld.flat.offset, ContactGeom.g1.offset]
+    got = [lib.climb_ode_layout(i) for i in range(len(expect))]
+    if got != expect:
+        raise RecordError(f"{path}: its struct layouts {got} are not the binding's {expect} (a stale build): "
+                          "reinstall climb (`make install`)")
+    _step_lib = lib
+    return lib
+
+
+def address(fn) -> int:
+    """A ctypes function's address (for `StepApi`)."""
+    return ctypes.cast(fn, c_void_p).value

@@ -38,6 +38,25 @@ ODE's contact normal (from B towards A); the forces are the contact joints' feed
 A, split along the normal and the two friction directions.
 Holding an obstacle is a fixed joint to the world; holding the robot vertical is a
 slider joint along world z; both use the world's ERP/CFM.
+
+Stepping: Python builds the world, then each physics step's ODE steps run in one call to
+climb's compiled step (record/ode_step.c, through `ode.load_step`): dJointGroupEmpty, the
+culling of pairs that cannot touch, dCollide on the others in pair order, each contact's
+surface from its pair's template, the belt motion, the lugs moved to the belt's travel,
+the contact joints with their feedback, the push, dWorldQuickStep (or dWorldStep) and the
+belts' travel; the readers are one call too (`climb_ode_read`). The per-pair Python loop
+it replaced (16d7abf: dozens of ctypes crossings per ODE step) was most of an ODE trial;
+now the non-solver part of an ODE step is at most 2.5 µs and dWorldQuickStep's 17 µs
+are nearly all of the physics (docs/engines.md). Every value handed to ODE or returned by a reader is
+16d7abf's to the bit (the C follows that code's float operations in order, without fused
+multiply-adds; `_belt_motion_np` stays as the numpy fallback for a machine whose BLAS
+differs, `_numpy_rows_ok`), so every ODE recording is message-identical to 16d7abf's
+(tests/record/test_ode_step.py; benchmarks/same_messages.py on the 54 paper trials).
+C rather than numba (not a dependency: a large wheel and a JIT warm-up in every sweep
+worker) or dSpaceCollide2 over small spaces (its callback is per near pair, in Python or
+in C anyway, and it reports pairs in the space's order, so the contact order and the
+results would change): a small C file built by setuptools with gcc, ODE's functions
+handed over from the ctypes binding so that it builds without ODE.
 """
 
 from __future__ import annotations
@@ -60,7 +79,7 @@ ROBOT = "robot"
 #: dCollide's limit per geom pair (a box on a plane gives its 4 corners).
 MAX_CONTACTS_PER_PAIR = 4
 #: A geom pair is collided only when its bounds come closer than this (m): far pairs,
-#: whose dCollide would find nothing, are skipped (`_candidates`).
+#: whose dCollide would find nothing, are skipped (record/ode_step.c's `candidates`).
 NEAR_MARGIN_M = 0.005
 #: Robot geom kinds: what moves at a contact's surface.
 _CHASSIS, _BELT, _SPROCKET = 0, 1, 2
@@ -79,6 +98,43 @@ def _wxyz(q) -> ctypes.Array:
     return (ode.dReal * 4)(w, x, y, z)
 
 
+#: The most rows of `_belt_motion_np`'s matrix products record/ode_step.c does itself
+#: (its MAX_CHECKED_ROWS; a step has at most 4 sprockets x 4 contacts per touched body).
+CHECK_ROWS = 64
+_rows_ok: tuple[int, int] | None = None
+
+
+def _numpy_rows_ok(step_lib) -> tuple[int, int]:
+    """Up to how many rows record/ode_step.c's `climb_ode_mm` and `climb_ode_mv` give
+    numpy's ``A @ R.T`` and ``A @ R[:, 0]`` (the two matrix products of `_belt_motion_np`,
+    R the robot's rotation viewed in ODE's 3 x 4 matrix) bit for bit on this machine:
+    numpy hands them to its BLAS, whose kernels (and their fused multiply-adds) depend on
+    the CPU (on x86-64 with AVX2, formulas with fused multiply-adds, found by comparing
+    candidates with numpy on millions of random inputs: record/ode_step.c). Checked once
+    per process on 16 random cases per row count (about 30 ms); a step with more rows than
+    this leaves its belt motion to numpy (`OdeWorld.step`)."""
+    global _rows_ok
+    if _rows_ok is None:
+        rng = np.random.default_rng(0)
+        oks = [0, 0]
+        for which, fn in enumerate((step_lib.climb_ode_mm, step_lib.climb_ode_mv)):
+            for m in range(1, CHECK_ROWS + 1):
+                same = True
+                for _ in range(16):
+                    r12 = rng.uniform(-1.0, 1.0, 12)
+                    rot = r12.reshape(3, 4)[:, :3]
+                    a = rng.standard_normal((m, 3)) * 0.1
+                    ref = a @ rot.T if which == 0 else a @ rot[:, 0]
+                    out = np.empty_like(ref)
+                    fn(a.ctypes.data, r12.ctypes.data, out.ctypes.data, m)
+                    same = same and bool((out.view(np.int64) == ref.view(np.int64)).all())
+                if not same:
+                    break
+                oks[which] = m
+        _rows_ok = (oks[0], oks[1])
+    return _rows_ok
+
+
 class OdeWorld:
     """Ground plane, crawler robot and loose obstacles in one ODE world (implements
     `record.engine.Engine`; module docstring)."""
@@ -87,6 +143,7 @@ class OdeWorld:
 
     def __init__(self, cfg: TrialConfig) -> None:
         self._ode = lib = ode.load()
+        self._step_lib = ode.load_step()
         self.engine_version = ode.version()
         self.cfg = cfg
         self.geom = g = RobotGeometry.from_config(cfg.robot)
@@ -127,15 +184,10 @@ class OdeWorld:
             self.ob_bodies.append(body)
             self.ob_geoms.append(geom)
         self._build_pairs()
-        self._omega = {s: 0.0 for s in SIDES}
-        self._belt = {s: 0.0 for s in SIDES}
-        self._push = (0.0, 0.0)
-        self._n = 0  # contacts of the last ODE step
         self._moving_lugs = cfg.ode.track_model == "surface_motion"
         xs = self.geom.lug_positions_x()
         self._x1 = (max(xs) + self.geom.grouser_pitch_m / 2) if xs else 0.0
-        if self._moving_lugs:
-            self._move_lugs()
+        self._build_step()
 
     # ----------------------------------------------------------------- construction
     def _body(self, mass_kg: float, inertia: tuple[float, float, float]):
@@ -164,7 +216,7 @@ class OdeWorld:
         self._robot_geoms: list[tuple[int, str, int, str, tuple[float, float, float]]] = []
         self._lugs: dict[str, list[list]] = {}  # side -> its lugs
         # Per robot geom: its centre in the body frame and the half extents of a body-axes
-        # box holding it (for `_candidates`; a lug's box holds it wherever the belt's travel,
+        # box holding it (for the culling; a lug's box holds it wherever the belt's travel,
         # within half a pitch of rest, and its taper put it).
         self._geom_offset: list[tuple[float, float, float]] = []
         self._geom_half: list[tuple[float, float, float]] = []
@@ -249,18 +301,11 @@ class OdeWorld:
         self._buf = (ode.Contact * cap)()
         self._fb = (ode.JointFeedback * cap)()
         self._rows = np.frombuffer(self._buf, dtype=np.float64).reshape(cap, _COL["width"])
-        self._modes = np.frombuffer(self._buf, dtype=np.int32).reshape(cap, 2 * _COL["width"])
         self._fb_rows = np.frombuffer(self._fb, dtype=np.float64).reshape(cap, 16)
-        self._stride = ctypes.sizeof(ode.Contact)
-        self._base = ctypes.addressof(self._buf)
-        self._fb_base = ctypes.addressof(self._fb)
-        self._geom_off = ode.Contact.geom.offset
-        self._pair_of = np.zeros(cap, dtype=np.int64)
+        self._pair_of = np.zeros(cap, dtype=np.int64)  # each contact's pair
         self._robot_mode = ode.CONTACT_FDIR1 | ode.CONTACT_MOTION1
         if self.cfg.ode.track_model == "surface_motion":
             self._robot_mode |= ode.CONTACT_MOTIONN
-        self._collide_list = [(k, p[0], p[1], p[13]) for k, p in enumerate(self._pairs)]
-        self._pair_bodies = [(p[2], p[3]) for p in self._pairs]
         # Per pair as arrays, for the vectorised surface set-up.
         self._pair_kind = np.array([p[7] for p in self._pairs])
         self._pair_robot = np.array([p[4] == ROBOT for p in self._pairs])
@@ -284,22 +329,20 @@ class OdeWorld:
         mode[self._pair_robot] |= self._robot_mode
         mode[self._pair_rho > 0] |= ode.CONTACT_ROLLING
         surf.view(np.int32)[:, _COL["mode_int32"]] = mode
-        self._surf = surf
-        self._surf_at = [surf[k].ctypes.data for k in range(n_pairs)]  # each pair's template, copied per contact
-        self._surf_bytes = 8 * n_surf
+        self._surf = surf  # each pair's template, copied per contact
         # The bodies' position and rotation, read in place (ODE keeps them in the body).
         lib = self._ode
         self._P = np.ctypeslib.as_array(lib.dBodyGetPosition(self.robot), shape=(3,))
         self._R12 = np.ctypeslib.as_array(lib.dBodyGetRotation(self.robot), shape=(12,))
         self._R = self._R12.reshape(3, 4)[:, :3]
         self._ob_P = [np.ctypeslib.as_array(lib.dBodyGetPosition(b), shape=(3,)) for b in self.ob_bodies]
-        # Bounds for `_candidates`: robot geoms as body-axes boxes (centre, half extents) and
-        # bounding spheres (lugs at full height), obstacles as bounding spheres.
+        # Bounds for the culling (record/ode_step.c's `candidates`): robot geoms as body-axes
+        # boxes (centre, half extents) and bounding spheres (lugs at full height), obstacles
+        # as bounding spheres.
         off = np.array(self._geom_offset, dtype=float).reshape(-1, 3)
         half = np.array(self._geom_half, dtype=float).reshape(-1, 3)
         geom_r = np.sqrt((half ** 2).sum(axis=1))
         self._ground_m = np.hstack([off, half])  # . (R^T n, -|R^T n|) = a geom's lowest point over the plane
-        self._off = off
         ob_r = [ob.radius_m if ob.shape == "sphere"
                 else math.hypot(ob.radius_m, ob.length_m / 2) if ob.shape == "cylinder"
                 else math.sqrt(ob.length_m ** 2 + ob.width_m ** 2 + ob.height_m ** 2) / 2
@@ -308,16 +351,77 @@ class OdeWorld:
         self._ob_m = [np.hstack([off, ((off ** 2).sum(axis=1) - (geom_r + r_o + NEAR_MARGIN_M) ** 2)[:, None]])
                       for r_o in ob_r]
         self._n_geoms = len(self._robot_geoms)
-        self._far = np.zeros(self._n_geoms, dtype=bool)
-        self._other_idx = list(range(len(self._robot_pairs), len(self._pairs)))
+
+    def _build_step(self) -> None:
+        """record/ode_step.c's ``World`` for this world (`ode.StepWorld`): the ODE functions'
+        addresses, the pairs, bounds and lugs as arrays (kept alive in ``_keep``), and the
+        state it steps: the belts' travel, the lugs' heights and which lugs are stale."""
+        lib, g, cfg = self._ode, self.geom, self.cfg
+        st = self._st = ode.StepWorld()
+        for field, fn in (("joint_group_empty", lib.dJointGroupEmpty), ("collide", lib.dCollide),
+                          ("joint_create_contact", lib.dJointCreateContact), ("joint_attach", lib.dJointAttach),
+                          ("joint_set_feedback", lib.dJointSetFeedback), ("body_add_force", lib.dBodyAddForce),
+                          ("stepper", self._stepper), ("geom_set_offset_position", lib.dGeomSetOffsetPosition),
+                          ("geom_box_set_lengths", lib.dGeomBoxSetLengths)):
+            setattr(st.api, field, ode.address(fn))
+        keep: list = []
+
+        def ptr(values, dtype=None) -> int:
+            arr = ((ctypes.c_void_p * max(1, len(values)))(*values) if dtype is None
+                   else np.ascontiguousarray(values, dtype=dtype))
+            keep.append(arr)
+            return ctypes.addressof(arr) if dtype is None else arr.ctypes.data
+
+        pairs, ng = self._pairs, self._n_geoms
+        st.world, st.group, st.robot = self.world, self.group, self.robot
+        st.robot_pos, st.robot_rot = self._P.ctypes.data, self._R12.ctypes.data
+        st.n_sub, st.h = self._n_sub, self._h
+        st.n_pairs, st.n_robot_pairs, st.n_geoms = len(pairs), len(self._robot_pairs), ng
+        st.pair_geom1, st.pair_geom2 = ptr([p[0] for p in pairs]), ptr([p[1] for p in pairs])
+        st.pair_body1, st.pair_body2 = ptr([p[2] for p in pairs]), ptr([p[3] for p in pairs])
+        st.pair_kind = ptr(self._pair_kind, np.int32)
+        st.pair_robot, st.pair_left = ptr(self._pair_robot, np.int32), ptr(self._pair_left, np.int32)
+        st.pair_ground = ptr([p[4] == ROBOT and p[6] == GROUND for p in pairs], np.int32)
+        st.pair_centre, st.surface = ptr(self._pair_centre, np.float64), ptr(self._surf, np.float64)
+        st.surface_doubles = self._surf.shape[1]
+        st.ground_normal[:] = self._ground_nl
+        st.near_margin = NEAR_MARGIN_M
+        st.ground_m = ptr(self._ground_m, np.float64)
+        n_ob = st.n_obstacles = len(self.ob_bodies)
+        st.obstacle_pos = ptr([p.ctypes.data for p in self._ob_P])
+        st.obstacle_reach2 = ptr([(self._robot_radius + r) ** 2 for r in self._ob_radius], np.float64)
+        st.obstacle_m = ptr(np.stack(self._ob_m) if n_ob else np.zeros((0, ng, 4)), np.float64)
+        # the lugs, in geom order; geom -> lug index (-1: not a lug)
         index = {rg[0]: j for j, rg in enumerate(self._robot_geoms)}
-        self._lug_at = {index[lug[0]]: lug for lugs in self._lugs.values() for lug in lugs}  # geom index -> lug
-        self._dirty: set[int] = set()  # lugs whose ODE geom is not yet where the belt's travel puts them
-        self._mv = memoryview(self._buf).cast("B").cast("d")  # the contacts as doubles, for plain float math
-        self._width = _COL["width"]
-        self._pair_robot_l = self._pair_robot.tolist()
-        self._pair_kind_l = self._pair_kind.tolist()
-        self._pair_left_l = self._pair_left.tolist()
+        lugs = sorted((lug for side in SIDES for lug in self._lugs[side]), key=lambda lug: index[lug[0]])
+        geom_lug = np.full(ng, -1, dtype=np.int32)
+        for i, lug in enumerate(lugs):
+            geom_lug[index[lug[0]]] = i
+        st.n_lugs = len(lugs)
+        st.geom_lug, st.lug_geom = ptr(geom_lug, np.int32), ptr([lug[0] for lug in lugs])
+        st.lug_x0, st.lug_y = ptr([lug[1] for lug in lugs], np.float64), ptr([lug[2] for lug in lugs], np.float64)
+        st.lug_left = ptr([lug[4] == "left" for lug in lugs], np.int32)
+        self._lug_h = np.array([lug[3] for lug in lugs], dtype=np.float64)  # the heights ODE has
+        self._lug_dirty = np.full(len(lugs), int(self._moving_lugs), dtype=np.uint8)
+        st.lug_h, st.lug_dirty = self._lug_h.ctypes.data, self._lug_dirty.ctypes.data
+        st.grouser_h, st.com_h = g.grouser_height_m, g.com_height_m
+        st.taper_w, st.lug_x1 = min(cfg.ode.lug_taper_m, g.grouser_pitch_m), self._x1
+        st.lug_thickness, st.lug_band = g.grouser_thickness_m, g.grouser_band_m
+        st.moving_lugs = int(self._moving_lugs)
+        st.sprocket_r, st.pitch = cfg.robot.sprocket_radius_m, g.grouser_pitch_m
+        st.mm_rows_ok, st.mv_rows_ok = _numpy_rows_ok(self._step_lib)
+        st.contacts, st.feedback = ctypes.addressof(self._buf), ctypes.addressof(self._fb)
+        st.pair_of, st.cull = self._pair_of.ctypes.data, 1
+        st.candidate, st.flat = ptr(np.zeros(len(pairs)), np.uint8), ptr(np.zeros(len(self._pair_of)), np.uint8)
+        self._keep = keep
+        self._st_p = ctypes.pointer(st)
+        self._steps, self._advance = self._step_lib.climb_ode_steps, self._step_lib.climb_ode_advance
+        # the readers' output: 16 doubles and the pair per contact (`climb_ode_read`)
+        self._read_out = np.zeros((len(self._pair_of), 16))
+        self._read_pair = np.zeros(len(self._pair_of), dtype=np.int64)
+        self._read_args = (self._read_out.ctypes.data, self._read_pair.ctypes.data)
+        self._read = self._step_lib.climb_ode_read
+        self._heads = [(p[4], p[5], p[6], "base") for p in pairs]  # RawContact's names per pair
 
     def close(self) -> None:
         if getattr(self, "world", None) is not None:
@@ -350,9 +454,8 @@ class OdeWorld:
         if self._slope:  # (x, y, bottom_z) and yaw in the ground's frame
             com, q = quat_rotate(self.ground_q, com), quat_mul(self.ground_q, q)
         self._set_pose(self.robot, com, q)
-        self._belt = {s: 0.0 for s in SIDES}
-        if self._moving_lugs:
-            self._move_lugs()
+        self._st.belt[:] = (0.0, 0.0)
+        self._lug_dirty[:] = int(self._moving_lugs)
 
     def place_obstacle(self, i: int, x_m: float, y_m: float, yaw_rad: float) -> None:
         """Obstacle i at rest on the ground over ground-frame (x, y), turned by yaw (a sphere unturned)."""
@@ -387,165 +490,32 @@ class OdeWorld:
     # ----------------------------------------------------------------- actuation
     def set_tracks(self, c_left_rad_s: float, c_right_rad_s: float) -> None:
         """Sprocket commands (rad/s): the belt surfaces move backward at omega*r."""
-        self._omega = {"left": c_left_rad_s, "right": c_right_rad_s}
+        self._st.omega[:] = (c_left_rad_s, c_right_rad_s)
 
     def push_robot(self, fx_n: float, fy_n: float) -> None:
         """A horizontal world-frame force at the robot's centre of mass from now on (validation)."""
-        self._push = (fx_n, fy_n)
+        self._st.push[:] = (fx_n, fy_n)
+        self._st.pushing = int((fx_n, fy_n) != (0.0, 0.0))
 
     def step(self) -> None:
-        """One physics step (physics.timestep_s): `_n_sub` ODE steps, each with fresh contacts."""
-        lib, h = self._ode, self._h
-        r, p = self.cfg.robot.sprocket_radius_m, self.geom.grouser_pitch_m
-        for _ in range(self._n_sub):
-            lib.dJointGroupEmpty(self.group)
-            self._collide()
-            if self._push != (0.0, 0.0):
-                lib.dBodyAddForce(self.robot, self._push[0], self._push[1], 0.0)
-            self._stepper(self.world, h)
-            for s in SIDES:  # the belt surface's travel, kept within half a pitch of rest
-                b = self._belt[s] - self._omega[s] * r * h
-                if b > p / 2 or b < -p / 2:
-                    b -= math.copysign(p, b)
-                self._belt[s] = b
-            if self._moving_lugs:
-                self._move_lugs()
-
-    def _move_lugs(self) -> None:
-        """Lugs at their rest x plus the belt's travel (`_sync_lug`), put in ODE only when
-        a pair of theirs is collided (`_collide`)."""
-        self._dirty = set(self._lug_at)
-
-    def _sync_lug(self, j: int) -> None:
-        """Put lug geom j at its rest x plus the belt's travel; the end lugs taper (height g at
-        |x| <= X1 - w, 0 at X1 = n p + p/2, w = ode.lug_taper_m), so that putting the belt
-        back by one pitch maps the set of lug shapes onto itself (as MuJoCo's)."""
-        lib, g = self._ode, self.geom
-        gh, hz = g.grouser_height_m, g.com_height_m
-        w = min(self.cfg.ode.lug_taper_m, g.grouser_pitch_m)
-        lug = self._lug_at[j]
-        geom, x0, y, h_old, side = lug
-        x = x0 + self._belt[side]
-        h = max(gh * min(1.0, max(0.0, (self._x1 - abs(x)) / w)), 1e-6)
-        if h != h_old:
-            lib.dGeomBoxSetLengths(geom, g.grouser_thickness_m, g.grouser_band_m, h)
-            lug[3] = h
-        lib.dGeomSetOffsetPosition(geom, x, y, gh - h / 2 - hz)
-        self._dirty.discard(j)
-
-    def _candidates(self) -> list[int]:
-        """The pairs that can touch, in `_pairs`' order: a robot geom and the ground when its
-        box reaches within NEAR_MARGIN_M of the plane, a robot geom and an obstacle when
-        their bounding spheres do (and the obstacle is near the robot), every other pair.
-        The skipped pairs are apart, so dCollide would give them no contact."""
-        r = self._R12.tolist()
-        px, py, pz = self._P.tolist()
-        nx, ny, nz = self._ground_nl
-        bx, by, bz = nx * r[0] + ny * r[4] + nz * r[8], nx * r[1] + ny * r[5] + nz * r[9], nx * r[2] + ny * r[6] + nz * r[10]
-        lowest = self._ground_m @ (bx, by, bz, -abs(bx), -abs(by), -abs(bz))
-        masks = [lowest < NEAR_MARGIN_M - (nx * px + ny * py + nz * pz)]
-        for i, op in enumerate(self._ob_P):
-            ox, oy, oz = op.tolist()
-            dx, dy, dz = ox - px, oy - py, oz - pz
-            if dx * dx + dy * dy + dz * dz < (self._robot_radius + self._ob_radius[i]) ** 2:
-                qx, qy, qz = dx * r[0] + dy * r[4] + dz * r[8], dx * r[1] + dy * r[5] + dz * r[9], dx * r[2] + dy * r[6] + dz * r[10]
-                masks.append(self._ob_m[i] @ (-2 * qx, -2 * qy, -2 * qz, 1.0) < -(qx * qx + qy * qy + qz * qz))
-            else:
-                masks.append(self._far)
-        return np.flatnonzero(np.concatenate(masks)).tolist() + self._other_idx
-
-    def _collide(self) -> None:
-        """Contact joints for this ODE step (module docstring): dCollide on every pair that
-        can touch (`_candidates`), then every contact's surface set at once, then the joints."""
-        lib = self._ode
-        collide, stride, base, off = lib.dCollide, self._stride, self._base, self._geom_off
-        n = 0
-        pair_of = self._pair_of
-        found = []  # (pair index, contacts)
-        pairs, dirty, ng = self._pairs, self._dirty, self._n_geoms
-        n_robot = len(self._robot_pairs)
-        for k in self._candidates():
-            if dirty and k < n_robot and k % ng in dirty:
-                self._sync_lug(k % ng)
-            pr = pairs[k]
-            got = collide(pr[0], pr[1], MAX_CONTACTS_PER_PAIR, base + n * stride + off, stride)
-            if got:
-                found.append((k, got))
-                n += got
-        self._n = n
-        if n == 0:
-            return
-        i = 0
-        move, surf_at, size, robot_of = ctypes.memmove, self._surf_at, self._surf_bytes, self._pair_robot_l
-        any_robot = False
-        for k, got in found:
-            pair_of[i:i + got] = k
-            any_robot = any_robot or robot_of[k]
-            for _ in range(got):
-                move(base + i * stride, surf_at[k], size)
-                i += 1
-        if any_robot and not self._belt_motion(n, found):
-            pk = pair_of[:n]
-            self._belt_motion_np(self._rows[:n], pk, self._pair_robot[pk])
-        create, attach, feedback = lib.dJointCreateContact, lib.dJointAttach, lib.dJointSetFeedback
-        world, group, fb = self.world, self.group, self._fb_base
-        i = 0
-        bodies = self._pair_bodies
-        for k, got in found:
-            b1, b2 = bodies[k]
-            for _ in range(got):
-                joint = create(world, group, base + i * stride)
-                attach(joint, b1, b2)
-                feedback(joint, fb + i * 128)
-                i += 1
-
-    def _belt_motion(self, n: int, found: list[tuple[int, int]]) -> bool:
-        """fdir1 = the belt's direction, motion1 = the belt surface's speed along it, for the
-        robot's contacts (module docstring), in plain float math, each operation in
-        `_belt_motion_np`'s order (numpy sums three terms as 0 + a + b + c). False, with
-        nothing written, when a contact is on a sprocket or its normal is along the robot's
-        y: those are left to `_belt_motion_np` (its matrix products are BLAS's)."""
-        mv, width, kind_of = self._mv, self._width, self._pair_kind_l
-        cn, cf, cm1, cmn = _COL["normal"], _COL["fdir1"], _COL["motion1"], _COL["motionN"]
-        rl = self._R12.tolist()
-        x0, x1, x2 = rl[0], rl[4], rl[8]
-        y0, y1, y2 = rl[1], rl[5], rl[9]
-        r = self.cfg.robot.sprocket_radius_m
-        a_left, a_right = -(self._omega["left"] * r), -(self._omega["right"] * r)
-        robot_of, left_of = self._pair_robot_l, self._pair_left_l
-        out = []
-        i = 0
-        for k, got in found:
-            robot, kind = robot_of[k], kind_of[k]
-            if robot and kind == _SPROCKET:
-                return False
-            for _ in range(got):
-                b = i * width
-                if not robot:
-                    out.append((b, 0.0, 0.0, 0.0, 0.0, 0.0))
-                    i += 1
-                    continue
-                n0, n1, n2 = mv[b + cn], mv[b + cn + 1], mv[b + cn + 2]
-                t0, t1, t2 = y1 * n2 - y2 * n1, y2 * n0 - y0 * n2, y0 * n1 - y1 * n0
-                length = math.sqrt(0.0 + t0 * t0 + t1 * t1 + t2 * t2)
-                if length < 1e-6:
-                    return False
-                t0, t1, t2 = t0 / length, t1 / length, t2 / length
-                if kind == _CHASSIS:
-                    u0 = u1 = u2 = 0.0
-                else:
-                    a = a_left if left_of[k] else a_right
-                    u0, u1, u2 = a * x0, a * x1, a * x2
-                out.append((b, t0, t1, t2, -(0.0 + u0 * t0 + u1 * t1 + u2 * t2),
-                            -(0.0 + u0 * n0 + u1 * n1 + u2 * n2)))
-                i += 1
-        for b, t0, t1, t2, m1, mn in out:
-            mv[b + cf], mv[b + cf + 1], mv[b + cf + 2] = t0, t1, t2
-            mv[b + cm1], mv[b + cmn] = m1, mn
-        return True
+        """One physics step (physics.timestep_s): `_n_sub` ODE steps, each with fresh contacts,
+        in one call to record/ode_step.c (`climb_ode_steps`: dJointGroupEmpty, dCollide on
+        the pairs that can touch, the surfaces, the belt motion, the lugs, the contact joints,
+        the push, the solver, the belts' travel). A step whose belt motion it leaves to numpy
+        (more sprocket or flat rows than `_numpy_rows_ok` checked) is finished here."""
+        steps, p, n = self._steps, self._st_p, self._n_sub
+        done = steps(p, n)
+        while done < n:
+            k = self._st.n_contacts
+            pk = self._pair_of[:k]
+            self._belt_motion_np(self._rows[:k], pk, self._pair_robot[pk])
+            self._advance(p)
+            done += 1 + steps(p, n - done - 1)
 
     def _belt_motion_np(self, rows, pk, robot) -> None:
-        """`_belt_motion` for every contact with numpy (also sprockets and normals along y)."""
+        """fdir1, motion1, motionN of every contact with numpy, as 16d7abf computed them when a
+        contact was on a sprocket or had its normal along the robot's y (record/ode_step.c's
+        `belt_motion` gives the same bits; this is its fallback and its test oracle)."""
         R = self._R
         x_b, y_b = R[:, 0], R[:, 1]
         rp = self._P
@@ -559,7 +529,7 @@ class OdeWorld:
             length[flat] = np.linalg.norm(xp, axis=1)
         t /= np.maximum(length, 1e-12)[:, None]
         r = self.cfg.robot.sprocket_radius_m
-        omega = np.where(self._pair_left[pk], self._omega["left"], self._omega["right"])
+        omega = np.where(self._pair_left[pk], self._st.omega[0], self._st.omega[1])
         kind = self._pair_kind[pk]
         u = -(omega * r)[:, None] * x_b[None, :]
         spr = kind == _SPROCKET
@@ -597,38 +567,18 @@ class OdeWorld:
     def obstacle_velocity(self, i: int):
         return self._velocity(self.ob_bodies[i])
 
+    def _read_rows(self, only_ground: bool) -> tuple[list[int], list[list[float]]]:
+        """(pair, 16 values) per contact of the last ODE step (record/ode_step.c's
+        `climb_ode_read`: position, normal, distance, normal force, the two friction forces
+        and directions, with 16d7abf's numpy arithmetic to the bit)."""
+        m = self._read(self._st_p, int(only_ground), MIN_FORCE_N, *self._read_args)
+        return self._read_pair[:m].tolist(), self._read_out[:m].tolist()
+
     def _raw(self, only_ground: bool) -> list[RawContact]:
-        n = self._n
-        if n == 0:
-            return []
-        rows, pk = self._rows[:n], self._pair_of[:n]
-        nrm = rows[:, _COL["normal"]:_COL["normal"] + 3]
-        f1 = self._fb_rows[:n, 0:3]
-        fn = np.einsum("ij,ij->i", f1, nrm)
-        t1 = rows[:, _COL["fdir1"]:_COL["fdir1"] + 3].copy()
-        unset = ~self._pair_robot[pk]
-        # ODE chose fdir1 itself: any unit vector of the contact plane (not needed for the
-        # robot's ground contacts; the other rows do not change theirs)
-        if not only_ground and unset.any():
-            a = np.where(np.abs(nrm[unset, 0:1]) > 0.7, [[0.0, 1.0, 0.0]], [[1.0, 0.0, 0.0]])
-            t = a - np.einsum("ij,ij->i", a, nrm[unset])[:, None] * nrm[unset]
-            t1[unset] = t / np.linalg.norm(t, axis=1)[:, None]
-        t2 = _cross(nrm, t1)
-        fr1 = np.einsum("ij,ij->i", f1, t1)
-        fr2 = np.einsum("ij,ij->i", f1, t2)
-        pos = rows[:, _COL["pos"]:_COL["pos"] + 3].tolist()
-        depth = rows[:, _COL["depth"]].tolist()
-        nrm_l, t1_l, t2_l = nrm.tolist(), t1.tolist(), t2.tolist()
-        fn_l, fr1_l, fr2_l = fn.tolist(), fr1.tolist(), fr2.tolist()
-        pairs = self._pairs
-        out = []
-        for i, k in enumerate(pk.tolist()):
-            pr = pairs[k]
-            if only_ground and (pr[4] != ROBOT or pr[6] != GROUND or fn_l[i] <= MIN_FORCE_N):
-                continue
-            out.append(RawContact(pr[4], pr[5], pr[6], "base", tuple(pos[i]), tuple(nrm_l[i]), -depth[i],
-                                  fn_l[i], fr1_l[i], tuple(t1_l[i]), fr2_l[i], tuple(t2_l[i])))
-        return out
+        make, heads = RawContact._make, self._heads
+        pairs, rows = self._read_rows(only_ground)
+        return [make((*heads[k], (v[0], v[1], v[2]), (v[3], v[4], v[5]), v[6], v[7], v[8], (v[9], v[10], v[11]),
+                      v[12], (v[13], v[14], v[15]))) for k, v in zip(pairs, rows)]
 
     def contacts(self) -> list[RawContact]:
         """Every contact of the last ODE step: the robot's (ground, then obstacles), then
@@ -639,7 +589,12 @@ class OdeWorld:
         """The force-carrying robot–ground contacts, in `contacts()`'s order (``sense.contact_window``)."""
         return self._raw(only_ground=True)
 
+    def ground_points(self) -> list[tuple[tuple[float, float, float], float]]:
+        """`ground_contacts` as (point on the ground, normal force) pairs, all sensing reads
+        of them (`record.sense.observe`'s ``recent_ground``), without building contacts."""
+        return [((v[0], v[1], v[2]), v[7]) for v in self._read_rows(True)[1]]
+
     def belt_positions(self) -> dict[str, float]:
         """Belt travel since placement, within half a lug pitch of rest (the rigid belts of
         the surface-motion model do not move; this is the surface's phase)."""
-        return dict(self._belt)
+        return dict(zip(SIDES, self._st.belt))
