@@ -99,40 +99,44 @@ def _wxyz(q) -> ctypes.Array:
 
 
 #: The most rows of `_belt_motion_np`'s matrix products record/ode_step.c does itself
-#: (its MAX_CHECKED_ROWS; a step has at most 4 sprockets x 4 contacts per touched body).
-CHECK_ROWS = 64
+#: (at most its MAX_CHECKED_ROWS, 64): 4 sprockets x 4 contacts on the ground and one
+#: obstacle; flat rows (a normal along the robot's y) did not occur in the paper's trials.
+CHECK_ROWS = 32
 _rows_ok: tuple[int, int] | None = None
 
 
 def _numpy_rows_ok(step_lib) -> tuple[int, int]:
-    """Up to how many rows record/ode_step.c's `climb_ode_mm` and `climb_ode_mv` give
-    numpy's ``A @ R.T`` and ``A @ R[:, 0]`` (the two matrix products of `_belt_motion_np`,
-    R the robot's rotation viewed in ODE's 3 x 4 matrix) bit for bit on this machine:
-    numpy hands them to its BLAS, whose kernels (and their fused multiply-adds) depend on
-    the CPU (on x86-64 with AVX2, formulas with fused multiply-adds, found by comparing
-    candidates with numpy on millions of random inputs: record/ode_step.c). Checked once
-    per process on 16 random cases per row count (about 30 ms); a step with more rows than
-    this leaves its belt motion to numpy (`OdeWorld.step`)."""
+    """`rows_matching_numpy` of record/ode_step.c's products, once per process."""
     global _rows_ok
     if _rows_ok is None:
-        rng = np.random.default_rng(0)
-        oks = [0, 0]
-        for which, fn in enumerate((step_lib.climb_ode_mm, step_lib.climb_ode_mv)):
-            for m in range(1, CHECK_ROWS + 1):
-                same = True
-                for _ in range(16):
-                    r12 = rng.uniform(-1.0, 1.0, 12)
-                    rot = r12.reshape(3, 4)[:, :3]
-                    a = rng.standard_normal((m, 3)) * 0.1
-                    ref = a @ rot.T if which == 0 else a @ rot[:, 0]
-                    out = np.empty_like(ref)
-                    fn(a.ctypes.data, r12.ctypes.data, out.ctypes.data, m)
-                    same = same and bool((out.view(np.int64) == ref.view(np.int64)).all())
-                if not same:
-                    break
-                oks[which] = m
-        _rows_ok = (oks[0], oks[1])
+        _rows_ok = (rows_matching_numpy(step_lib.climb_ode_mm, "mm"), rows_matching_numpy(step_lib.climb_ode_mv, "mv"))
     return _rows_ok
+
+
+def rows_matching_numpy(fn, which: str) -> int:
+    """Up to how many rows (at most CHECK_ROWS) ``fn(a, r12, out, m)`` (record/ode_step.c's
+    `climb_ode_mm` / `climb_ode_mv`, addresses of float64 arrays) gives numpy's ``A @ R.T``
+    ("mm") / ``A @ R[:, 0]`` ("mv"), the two matrix products of `_belt_motion_np` (R the
+    robot's rotation viewed in ODE's 3 x 4 matrix), bit for bit on this machine: numpy
+    hands them to its BLAS, whose kernels (and their fused multiply-adds) depend on the CPU
+    (on x86-64 with AVX2, formulas with fused multiply-adds, found by comparing candidates
+    with numpy on millions of random inputs: record/ode_step.c). Random cases, at least 48
+    rows per row count (about 5 ms); a step with more rows than this leaves its belt motion
+    to numpy (`OdeWorld.step`)."""
+    rng = np.random.default_rng(0)
+    ok = 0
+    for m in range(1, CHECK_ROWS + 1):
+        for _ in range(max(4, 48 // m)):
+            r12 = rng.uniform(-1.0, 1.0, 12)
+            rot = r12.reshape(3, 4)[:, :3]
+            a = rng.standard_normal((m, 3)) * 0.1
+            ref = a @ rot.T if which == "mm" else a @ rot[:, 0]
+            out = np.empty_like(ref)
+            fn(a.ctypes.data, r12.ctypes.data, out.ctypes.data, m)
+            if not (out.view(np.int64) == ref.view(np.int64)).all():
+                return ok
+        ok = m
+    return ok
 
 
 class OdeWorld:

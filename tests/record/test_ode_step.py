@@ -6,6 +6,7 @@ the oracle of every ODE step's belt motion and every physics step's contacts."""
 
 from __future__ import annotations
 
+import ctypes
 import hashlib
 import shutil
 import subprocess
@@ -122,6 +123,31 @@ def test_a_fresh_world_repeats_its_trajectory():
             return repr(out)
 
     assert run() == run()
+
+
+def test_the_start_up_check_catches_a_blas_that_is_not_the_shims_arithmetic():
+    """The shim's matrix products are numpy's here (x86-64 OpenBLAS), and the check that
+    decides so rejects the same products computed without fused multiply-adds (what
+    another BLAS kernel could do): those steps would then go to numpy."""
+    from climb.record.ode_world import CHECK_ROWS, rows_matching_numpy
+
+    lib = ode_binding.load_step()
+    if rows_matching_numpy(lib.climb_ode_mm, "mm") < CHECK_ROWS:
+        pytest.skip("numpy's BLAS here is not the one record/ode_step.c reproduces")
+    assert rows_matching_numpy(lib.climb_ode_mv, "mv") == CHECK_ROWS
+
+    def plain(which):
+        def fn(a_p, r_p, out_p, m):
+            a = np.ctypeslib.as_array((ctypes.c_double * (3 * m)).from_address(a_p)).reshape(m, 3)
+            r = np.ctypeslib.as_array((ctypes.c_double * 12).from_address(r_p)).reshape(3, 4)[:, :3]
+            out = np.ctypeslib.as_array((ctypes.c_double * (3 * m if which == "mm" else m)).from_address(out_p))
+            rows = (r if which == "mm" else r[:, :1].T)
+            prod = [(x[0] * y[0] + x[1] * y[1]) + x[2] * y[2] for x in a.tolist() for y in rows.tolist()]
+            out[:] = prod
+        return fn
+
+    assert rows_matching_numpy(plain("mm"), "mm") < 2
+    assert rows_matching_numpy(plain("mv"), "mv") < 2
 
 
 # ------------------------------------------------------------------------ 16d7abf's results
