@@ -59,6 +59,10 @@ class TrialResult:
     metadata: dict[str, str] = field(default_factory=dict)
     """The file's final ``trial`` metadata record."""
 
+    def __fspath__(self) -> str:
+        """A result is path-like (its file): ``read_trial(run_trial(cfg, out))`` works."""
+        return str(self.path)
+
 
 def _trial_meta(cfg: TrialConfig, period_s: float, loaded: LoadedStrategy,
                 world: Engine | None = None) -> dict[str, str]:
