@@ -19,7 +19,7 @@ _HOME = {
     "analyze_paths": "climb.analyze.batch",
     "analyze_recording": "climb.analyze.metrics",
     "write_report": "climb.analyze.report",
-    "Section": "climb.analyze.report",
+    "Section": "climb.analyze.document",
     "ClassifyConfig": "climb.analyze.classify",
     "wilson_interval": "climb.analyze.stats",
 }

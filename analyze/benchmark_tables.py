@@ -28,7 +28,8 @@ the engines' agreement per strategy on the same worlds. A trial that cannot be p
 (no world, or a second trial with the same key) is counted and named in the section,
 never dropped silently.
 
-The statistics are `analyze.stats`'s pure functions on counts.
+The statistics are `analyze.stats`'s (`PairedCounts`); `benchmark_section` is the
+sweep report's section of a [random] experiment.
 """
 
 from __future__ import annotations
@@ -42,8 +43,10 @@ from typing import Any
 
 import polars as pl
 
-from climb.analyze.stats import mcnemar_exact, median, paired_cell, paired_difference_ci, wilson_interval
-from climb.analyze.tables import STRATEGY, fmt_rate, fmt_value, html_table, markdown_table, with_success
+from climb.analyze.context import ReportContext
+from climb.analyze.document import Block, Figure, Paragraph, Section, Table
+from climb.analyze.stats import PairedCounts, median, wilson_interval
+from climb.analyze.tables import INDEX_FIELDS, STRATEGY, fmt_rate, fmt_value, with_success
 
 WORLD = "world"
 T_OUTCOME = "t_outcome_s"
@@ -55,25 +58,57 @@ ANY = "any of "
 # ---------------------------------------------------------------- tables
 @dataclass(frozen=True)
 class PairResult:
+    """Strategies A and B on the same worlds: the paired counts and their statistics."""
+
     a: str
     b: str
-    both: int
-    only_a: int
-    only_b: int
-    neither: int
-    diff: float
-    ci_low: float
-    ci_high: float
-    p_mcnemar: float
+    counts: PairedCounts
     median_dt_s: float | None
     """Median of t_climb(A) - t_climb(B) over worlds both climbed (None if none)."""
     n_both_timed: int
     others: tuple[str, ...] = ()
     """For `versus_any_of_the_others`: the strategies B is the per-world best of."""
 
+    @classmethod
+    def of(cls, a: str, b: str, pairs: list[tuple[bool, bool]], dts: list[float],
+           others: tuple[str, ...] = ()) -> "PairResult":
+        return cls(a, b, PairedCounts.of(pairs), median(dts), len(dts), others)
+
+    @property
+    def both(self) -> int:
+        return self.counts.both
+
+    @property
+    def only_a(self) -> int:
+        return self.counts.only_a
+
+    @property
+    def only_b(self) -> int:
+        return self.counts.only_b
+
+    @property
+    def neither(self) -> int:
+        return self.counts.neither
+
     @property
     def n(self) -> int:
-        return self.both + self.only_a + self.only_b + self.neither
+        return self.counts.n
+
+    @property
+    def diff(self) -> float:
+        return self.counts.difference()[0]
+
+    @property
+    def ci_low(self) -> float:
+        return self.counts.difference()[1]
+
+    @property
+    def ci_high(self) -> float:
+        return self.counts.difference()[2]
+
+    @property
+    def p_mcnemar(self) -> float:
+        return self.counts.mcnemar()
 
 
 def strategies_in(trials: pl.DataFrame) -> list[str]:
@@ -115,17 +150,13 @@ def pair_results(trials: pl.DataFrame, strategies: list[str] | None = None,
     out = []
     for a, b in combinations(names, 2):
         worlds = sorted(set(by.get(a, {})) & set(by.get(b, {})), key=repr)
-        cnt = {"both": 0, "only_a": 0, "only_b": 0, "neither": 0}
-        dts = []
+        pairs, dts = [], []
         for w in worlds:
             (sa, ta), (sb, tb) = by[a][w], by[b][w]
-            cnt[paired_cell(sa, sb)] += 1
+            pairs.append((sa, sb))
             if sa and sb and ta is not None and tb is not None:
                 dts.append(ta - tb)
-        est, lo, hi = paired_difference_ci(**cnt)
-        out.append(PairResult(a, b, **cnt, diff=est, ci_low=lo, ci_high=hi,
-                              p_mcnemar=mcnemar_exact(cnt["only_a"], cnt["only_b"]),
-                              median_dt_s=median(dts), n_both_timed=len(dts)))
+        out.append(PairResult.of(a, b, pairs, dts))
     return out
 
 
@@ -142,21 +173,16 @@ def versus_any_of_the_others(trials: pl.DataFrame, strategies: list[str] | None 
     out = []
     for a in names:
         others = [s for s in names if s != a]
-        cnt = {"both": 0, "only_a": 0, "only_b": 0, "neither": 0}
-        dts = []
+        pairs, dts = [], []
         for k in keys:
             sa, ta = by[a][k]
             climbed = [by[o][k][1] for o in others if by[o][k][0]]
             sb = bool(climbed)
-            cnt[paired_cell(sa, sb)] += 1
+            pairs.append((sa, sb))
             times = [t for t in climbed if t is not None]
             if sa and sb and ta is not None and len(times) == len(climbed):
                 dts.append(ta - min(times))
-        est, lo, hi = paired_difference_ci(**cnt)
-        out.append(PairResult(a, ANY + ", ".join(others), **cnt, diff=est, ci_low=lo,
-                              ci_high=hi, p_mcnemar=mcnemar_exact(cnt["only_a"], cnt["only_b"]),
-                              median_dt_s=median(dts), n_both_timed=len(dts),
-                              others=tuple(others)))
+        out.append(PairResult.of(a, ANY + ", ".join(others), pairs, dts, tuple(others)))
     return out
 
 
@@ -289,7 +315,7 @@ def _p(p: float) -> str:
 
 
 def _strategy_and_pair_tables(trials: pl.DataFrame, pair_fields: Sequence[str]
-                              ) -> tuple[list[str], list[list[str]], list[str], list[list[str]], list[str]]:
+                              ) -> tuple[Table, Table, list[str]]:
     strat_rows = per_strategy(trials)
     names = [r["strategy"] for r in strat_rows]
     pairs = pair_results(trials, names, pair_fields) + versus_any_of_the_others(trials, names, pair_fields)
@@ -310,39 +336,32 @@ def _strategy_and_pair_tables(trials: pl.DataFrame, pair_fields: Sequence[str]
     for p in pairs:
         dt = "–" if p.median_dt_s is None else f"{p.median_dt_s:+.2f} (n = {p.n_both_timed})"
         b_label = ANY + ", ".join(map(label, p.others)) if p.others else label(p.b)
-        r2.append([f"{label(p.a)} vs {b_label}", str(p.n),
-                   f"{p.both} / {p.only_a} / {p.only_b} / {p.neither}",
+        r2.append([f"{label(p.a)} vs {b_label}", str(p.n), p.counts.cells(),
                    f"{_pct(p.diff)} [{_pct(p.ci_low)}, {_pct(p.ci_high)}]", _p(p.p_mcnemar), dt])
         lines.append(f"  {label(p.a)} - {b_label}: {_pct(p.diff)} points "
                      f"[{_pct(p.ci_low)}, {_pct(p.ci_high)}], McNemar p = {_p(p.p_mcnemar)}")
-    return h1, r1, h2, r2, lines
+    return Table.of(h1, r1), Table.of(h2, r2), lines
 
 
 def engine_agreement_rows(trials: pl.DataFrame, engine_field: str = "physics.engine",
                           pair_fields: Sequence[str] = ()) -> list[list[str]]:
     """Per strategy and pair of engines, on the worlds both engines ran (paired on the
-    world and `pair_fields`): worlds, both / only A / only B / neither, the share with the
-    same outcome (Wilson) and A − B (Newcombe)."""
-    from climb.analyze.engine_tables import engine_order
+    world and `pair_fields`, `analyze.engine_tables.pair_engines`): worlds, both / only A /
+    only B / neither, the share with the same outcome (Wilson) and A − B (Newcombe)."""
+    from climb.analyze.engine_tables import pair_engines
+    from climb.analyze.pooling import engine_order
 
     engines = engine_order(trials[engine_field].drop_nulls().unique().to_list())
-    others = [f for f in pair_fields if f != engine_field]
+    on = [WORLD, *(f for f in pair_fields if f != engine_field)]
     rows = []
     for s in strategies_in(trials):
         sub = trials.filter(pl.col(STRATEGY) == s)
-        by = {e: success_by_world(sub.filter(pl.col(engine_field) == e), others)[0].get(s, {})
-              for e in engines}
         for a, b in combinations(engines, 2):
-            keys = set(by[a]) & set(by[b])
-            cnt = {"both": 0, "only_a": 0, "only_b": 0, "neither": 0}
-            for k in keys:
-                cnt[paired_cell(by[a][k][0], by[b][k][0])] += 1
-            n = len(keys)
-            same = cnt["both"] + cnt["neither"]
-            lo, hi = wilson_interval(same, n)
-            est, dlo, dhi = paired_difference_ci(**cnt)
-            rows.append([label(s), f"{a} vs {b}", str(n),
-                         f"{cnt['both']} / {cnt['only_a']} / {cnt['only_b']} / {cnt['neither']}",
+            c = pair_engines(sub, a, b, on, required=(WORLD,), engine_field=engine_field).counts
+            n, same = c.n, c.same
+            lo, hi = c.agreement()
+            est, dlo, dhi = c.difference()
+            rows.append([label(s), f"{a} vs {b}", str(n), c.cells(),
                          "–" if not n else f"{same}/{n} ({100 * same / n:.0f} %, CI {100 * lo:.0f}–{100 * hi:.0f} %)",
                          f"{_pct(est)} [{_pct(dlo)}, {_pct(dhi)}]"])
     return rows
@@ -354,21 +373,21 @@ def _combos(trials: pl.DataFrame, group_fields: Sequence[str]) -> list[dict[str,
     return trials.select(list(group_fields)).unique(maintain_order=True).to_dicts()
 
 
-def benchmark_section(trials: pl.DataFrame, sampled_fields: list[str], n_worlds: int,
-                      header: str = "", group_fields: Sequence[str] = (),
-                      pair_fields: Sequence[str] | None = None
-                      ) -> tuple[str, str, dict[str, bytes], list[str]]:
-    """(markdown, html with <!--fig:NAME-->, figures, summary lines) of the benchmark.
+ENGINE_HEADER = ["strategy", "engines A vs B", "worlds", "both / only A / only B / neither",
+                 "same outcome (95 % Wilson)", "A − B (points, 95 % Newcombe)"]
+
+
+def benchmark_blocks(trials: pl.DataFrame, sampled_fields: Sequence[str], n_worlds: int,
+                     group_fields: Sequence[str] = (), pair_fields: Sequence[str] | None = None
+                     ) -> tuple[list[Block], list[str]]:
+    """(blocks, summary lines) of the benchmark.
 
     group_fields: grid fields other than strategy, offset and seed (e.g. physics.engine):
     one pair of tables per combination of their values. pair_fields: the fields that,
     with the world, make a pairing key (default: `group_fields`)."""
-    from html import escape
-
     group_fields = [f for f in group_fields if f in trials.columns]
     pair_fields = list(group_fields) if pair_fields is None else [f for f in pair_fields if f in trials.columns]
-    md: list[str] = [header, ""] if header else []
-    html: list[str] = [f"<p>{escape(header)}</p>"] if header else []
+    blocks: list[Block] = []
     lines: list[str] = []
     _, no_world, repeated = success_by_world(trials, pair_fields)
     combos = _combos(trials, group_fields)
@@ -384,33 +403,44 @@ def benchmark_section(trials: pl.DataFrame, sampled_fields: list[str], n_worlds:
         intro += (f" Not paired (counted in the success tables, not in the paired ones): "
                   f"{no_world} trials without a world index, {repeated} trials repeating a "
                   f"pairing key already taken.")
-    md += [intro, ""]
-    html.append(f"<p>{escape(intro)}</p>")
+    blocks.append(Paragraph(intro))
     for combo in combos:
         sub = trials
         for f, v in combo.items():
             sub = sub.filter(pl.col(f) == v) if v is not None else sub.filter(pl.col(f).is_null())
-        h1, r1, h2, r2, sub_lines = _strategy_and_pair_tables(sub, pair_fields)
+        t1, t2, sub_lines = _strategy_and_pair_tables(sub, pair_fields)
         if combo:
             title = ", ".join(f"{f} = {fmt_value(v)}" for f, v in combo.items())
-            md += [f"### {title}", ""]
-            html.append(f"<h3>{escape(title)}</h3>")
+            blocks.append(Section(title, (t1, t2)))
             lines.append(f" {title}:")
-        md += [markdown_table(h1, r1), "", markdown_table(h2, r2), ""]
-        html += [html_table(h1, r1), html_table(h2, r2)]
+        else:
+            blocks += [t1, t2]
         lines += sub_lines
     if "physics.engine" in group_fields:
         rows = engine_agreement_rows(trials, "physics.engine", pair_fields)
-        h = ["strategy", "engines A vs B", "worlds", "both / only A / only B / neither",
-             "same outcome (95 % Wilson)", "A − B (points, 95 % Newcombe)"]
-        title = "The engines on the same worlds"
-        md += [f"### {title}", "", markdown_table(h, rows), ""]
-        html += [f"<h3>{escape(title)}</h3>", html_table(h, rows)]
+        blocks.append(Section("The engines on the same worlds", (Table.of(ENGINE_HEADER, rows),)))
         lines += [f"  {r[0]}, {r[1]}: same outcome {r[4]}, A - B {r[5]}" for r in rows]
-    figures: dict[str, bytes] = {}
     fields = [f for f in sampled_fields if f in trials.columns]
     if fields:
-        figures["benchmark-binned"] = binned_figure(trials, fields)
-        md += ["![success by sampled factor](figures/benchmark-binned.png)", ""]
-        html += ["<!--fig:benchmark-binned-->"]
-    return "\n".join(md), "".join(html), figures, lines
+        blocks.append(Figure("benchmark-binned", binned_figure(trials, fields), "success by sampled factor"))
+    return blocks, lines
+
+
+def benchmark(ctx: ReportContext) -> tuple[list[Block], list[str]] | None:
+    """The benchmark's blocks and summary lines, once per report; None unless the
+    experiment has [random] worlds and is not an uncertainty experiment."""
+    d = ctx.design
+    if d is None or d.samples is None or d.uncertainty:
+        return None
+    grid = d.grid_fields
+    return ctx.once("benchmark", lambda: benchmark_blocks(
+        ctx.trials, d.sampled_fields, d.samples or 0,
+        group_fields=[f for f in grid if f not in INDEX_FIELDS],
+        pair_fields=[f for f in grid if f != STRATEGY]))
+
+
+def benchmark_section(trials: pl.DataFrame, ctx: ReportContext) -> Section | None:
+    """The sweep report's section of a randomized benchmark."""
+    made = benchmark(ctx)
+    return None if made is None else Section("Benchmark: strategies on the same random worlds",
+                                             tuple(made[0]))

@@ -76,7 +76,7 @@ def run(args: argparse.Namespace) -> int:
     if single:
         print(clean(metrics_text(trials.row(0, named=True))))
     else:
-        print(clean(summary_table_text(trials)))
+        print(clean(summary_table_text(trials, verdict=True)))
     if args.out is not None:
         report = write_report(trials, args.out, title=args.title,
                               fig11_files=[str(f) for f in args.fig11] if args.fig11 else None)

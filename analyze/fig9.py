@@ -18,13 +18,11 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import polars as pl  # noqa: E402
 
-from climb.analyze.paper import PAPER_OFFSETS_CLIMBED  # noqa: E402
-from climb.config import PAPER_Y0_M  # noqa: E402
+from climb.analyze.paper_numbers import N_OFFSETS, PAPER_Y0_M  # noqa: E402
+from climb.analyze.paper_numbers import OFFSETS_CLIMBED as PAPER_OFFSETS_CLIMBED  # noqa: E402
+from climb.analyze.paper_numbers import PER_OFFSET_CLIMBED as PAPER_PER_OFFSET_CLIMBED  # noqa: E402
 from climb.palette import PAPER_COLOUR, strategy_colours  # noqa: E402
 
-#: The paper's Fig. 9 per offset, where its text says it (with the strategy: climbed at
-#: every offset; without it the text gives only the count, `PAPER_OFFSETS_CLIMBED`).
-PAPER_PER_OFFSET_CLIMBED = {"fa": 1.0}
 PAPER_LABELS = {"baseline": "without the strategy (baseline)", "fa": "with the strategy (fa, Fig. 7)"}
 #: Panel order: the paper's two methods first, as in its figure.
 ORDER = ("baseline", "fa")
@@ -81,8 +79,8 @@ def fig9_png(counts: pl.DataFrame, *, paper: bool) -> bytes:
             handles["paper: climbed at this offset (its text)"] = pb
         title = PAPER_LABELS.get(strat, strat) if paper else strat
         if paper and strat in PAPER_OFFSETS_CLIMBED and strat not in PAPER_PER_OFFSET_CLIMBED:
-            title += ("  —  paper: climbed at 3 of 9 offsets (right); which ones, only its "
-                      "figure shows")
+            title += (f"  —  paper: climbed at {PAPER_OFFSETS_CLIMBED[strat]} of {N_OFFSETS} offsets "
+                      "(right); which ones, only its figure shows")
         ax.set_title(title, fontsize=8.5, loc="left", color=colour)
         ax.set_ylim(0, 1.2)
         ax.set_yticks([0, 0.5, 1.0])
@@ -92,7 +90,7 @@ def fig9_png(counts: pl.DataFrame, *, paper: bool) -> bytes:
             sa = axes[row][1]
             if strat in PAPER_OFFSETS_CLIMBED:
                 ours_offsets = int(((sub.get_column("climbed") * 2) > sub.get_column("n_analysed")).sum())
-                total = len(PAPER_Y0_M)
+                total = N_OFFSETS
                 sa.bar([0], [ours_offsets], color=colour, width=0.6)
                 sa.bar([1], [PAPER_OFFSETS_CLIMBED[strat]], color="white", edgecolor=PAPER_COLOUR,
                        hatch="///", width=0.6)

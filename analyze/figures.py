@@ -17,10 +17,10 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import polars as pl  # noqa: E402
 
+from climb.analyze.paper_numbers import T_D2_S, T_S_NEGATIVE_S  # noqa: E402
+
 
 MOTION_COLORS = {0: "#dddddd", 1: "#fde0a0", 2: "#b9e3b0", 3: "#b7cff0"}
-PAPER_T_D2_S = 4.5
-PAPER_T_S_NEG_S = 5.2
 
 
 def _png(fig) -> bytes:
@@ -50,8 +50,8 @@ def _shade_motions(ax, t: np.ndarray, motion: np.ndarray) -> None:
 #: on the lines: events a few tenths of a second apart would overprint each other).
 EVENT_STYLES = (("#000000", "--"), ("#E69F00", "-."), ("#CC79A7", (0, (5, 1, 1, 1))),
                 ("#009E73", (0, (1, 1))), ("#56B4E9", "--"))
-PAPER_EVENT_STYLE = {"paper: P2 enters D2, ≈ 4.5 s": ("#7F7F7F", (0, (2, 2)), PAPER_T_D2_S),
-                     "paper: S < 0, ≈ 5.2 s": ("#7F7F7F", (0, (6, 2)), PAPER_T_S_NEG_S)}
+PAPER_EVENT_STYLE = {f"paper: P2 enters D2, ≈ {T_D2_S} s": ("#7F7F7F", (0, (2, 2)), T_D2_S),
+                     f"paper: S < 0, ≈ {T_S_NEGATIVE_S} s": ("#7F7F7F", (0, (6, 2)), T_S_NEGATIVE_S)}
 
 
 def fig11_png(series: pl.DataFrame, *, title: str, width_m: float, b_m: float,

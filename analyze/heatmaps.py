@@ -8,7 +8,7 @@ Which trials a heat map of F uses: those whose *other* swept parameters are at t
 config's value (the one-at-a-time slice through the default). For a parameter whose base
 value is not among its grid values the heat map of F averages over it instead (said in
 the caption). A table beside each map gives the success rate per (strategy, value) over
-all offsets.
+all offsets. `heat_map_section` is the sweep report's section (a grid sweep's).
 """
 
 from __future__ import annotations
@@ -19,8 +19,11 @@ from typing import Any
 
 import polars as pl
 
+from climb.analyze import paper_numbers as paper
+from climb.analyze.context import ReportContext
+from climb.analyze.document import Block, Figure, Paragraph, Section, Table
 from climb.analyze.tables import (INDEX_FIELDS, STRATEGY, Y0, SweptDesign, fmt_rate, fmt_value,
-                                  html_table, markdown_table, success_table)
+                                  success_table)
 from climb.config import field_value
 
 
@@ -128,61 +131,61 @@ def fig9_halves(maps: list[HeatMap]) -> list[dict[str, Any]]:
                 st = sub.filter(pl.col(STRATEGY) == strategy)
                 row[strategy] = st.filter(pl.col("k") * 2 > pl.col("n")).height if st.height else None
             b, f = row["baseline"], row["fa"]
-            row["baseline_half"] = None if b is None else b * 3 <= n_off  # the paper: 3 of 9
+            # the paper: 3 of 9
+            row["baseline_half"] = None if b is None else \
+                b * paper.N_OFFSETS <= n_off * paper.OFFSETS_CLIMBED["baseline"]
             row["fa_half"] = None if f is None else f == n_off
             out.append(row)
     return out
 
 
-def _halves_table(maps: list[HeatMap]) -> tuple[list[str], list[list[str]]]:
+def _halves_table(maps: list[HeatMap]) -> Table:
     def yes(v: bool | None) -> str:
         return "–" if v is None else ("yes" if v else "no")
 
-    head = ["parameter = value", "baseline: offsets climbed", "fa: offsets climbed",
-            "baseline half holds (climbed at <= 1/3 of offsets)", "fa half holds (all offsets)"]
-    rows = []
     def cnt(k: int | None, offsets: int) -> str:
         return "–" if k is None else f"{k}/{offsets}"
 
-    for r in fig9_halves(maps):
-        rows.append([f"{r['field']} = {fmt_value(r['value'])}", cnt(r["baseline"], r["offsets"]),
-                     cnt(r["fa"], r["offsets"]),
-                     yes(r["baseline_half"]), yes(r["fa_half"])])
-    return head, rows
+    head = ["parameter = value", "baseline: offsets climbed", "fa: offsets climbed",
+            "baseline half holds (climbed at <= 1/3 of offsets)", "fa half holds (all offsets)"]
+    rows = [[f"{r['field']} = {fmt_value(r['value'])}", cnt(r["baseline"], r["offsets"]),
+             cnt(r["fa"], r["offsets"]), yes(r["baseline_half"]), yes(r["fa_half"])]
+            for r in fig9_halves(maps)]
+    return Table.of(head, rows)
 
 
-def heat_map_markdown(maps: list[HeatMap], header: str = "") -> tuple[str, str, dict[str, bytes]]:
-    """(markdown, html, figures) of every heat map with its overall table; figures are
-    linked as figures/NAME.png (markdown) and placed with <!--fig:NAME--> (html)."""
-    from html import escape
-    md: list[str] = []
-    html: list[str] = []
-    figures: dict[str, bytes] = {}
-    intro = ("Each map: rows = the parameter's values, columns = the initial offset y0, "
-             "one panel per strategy; colour = fraction of trials that climbed over (analyze/'s "
-             "classification), cells = climbed/trials and the 95 % Wilson interval. The other "
-             "swept parameters are held at the base config's value. Paper's Fig. 9: without "
-             "the strategy the robot climbed at 3 of 9 offsets, with it at all 9.")
+INTRO = ("Each map: rows = the parameter's values, columns = the initial offset y0, "
+         "one panel per strategy; colour = fraction of trials that climbed over (analyze/'s "
+         "classification), cells = climbed/trials and the 95 % Wilson interval. The other "
+         "swept parameters are held at the base config's value. " + paper.FIG9_SENTENCE)
+HALVES_INTRO = ("Where does each half of Fig. 9 hold? An offset counts as climbed when "
+                "more than half of its trials climbed; the other parameters at the base value.")
+
+
+def heat_map_blocks(maps: list[HeatMap]) -> list[Block]:
+    """Every heat map (drawn once) with its overall table, after the Fig. 9 halves."""
     if not maps:
-        intro = "No modelling parameter was swept (only strategy, offsets, seeds): no heat map."
-    md += [header, intro] if header else [intro]
-    html += [f"<p>{escape(header)}</p>" if header else "", f"<p>{intro}</p>"]
-    if maps:
-        hh, hr = _halves_table(maps)
-        halves_intro = ("Where does each half of Fig. 9 hold? An offset counts as climbed when "
-                        "more than half of its trials climbed; the other parameters at the base value.")
-        md += ["### Where each half of Fig. 9 holds", halves_intro, markdown_table(hh, hr)]
-        html += ["<h3>Where each half of Fig. 9 holds</h3>", f"<p>{halves_intro}</p>", html_table(hh, hr)]
+        return [Paragraph("No modelling parameter was swept (only strategy, offsets, seeds): "
+                          "no heat map.")]
+    blocks: list[Block] = [Paragraph(INTRO),
+                           Section("Where each half of Fig. 9 holds",
+                                   (Paragraph(HALVES_INTRO), _halves_table(maps)))]
     for hm in maps:
-        name = figure_name(hm.field)
-        figures[name] = heat_map_png(hm)
         head = ["strategy", hm.field, "climbed over all offsets (95 % CI)"]
         rows = [[r[STRATEGY], fmt_value(r[hm.field]), fmt_rate(r["k"], r["n"], r["ci_low"], r["ci_high"])]
                 for r in hm.overall.iter_rows(named=True)]
-        note = (f" Averaged over {', '.join(hm.averaged)} (base value not in its grid)."
+        note = (f"Averaged over {', '.join(hm.averaged)} (base value not in its grid)."
                 if hm.averaged else "")
-        md += [f"### {hm.field}{note}", f"![{hm.field}](figures/{name}.png)",
-               markdown_table(head, rows)]
-        html += [f"<h3>{escape(hm.field)}</h3>", f"<p>{escape(note)}</p>" if note else "",
-                 f"<!--fig:{name}-->", html_table(head, rows)]
-    return "\n\n".join(md), "".join(html), figures
+        blocks.append(Section(hm.field, (*((Paragraph(note),) if note else ()),
+                                         Figure(figure_name(hm.field), heat_map_png(hm), hm.field),
+                                         Table.of(head, rows))))
+    return blocks
+
+
+def heat_map_section(trials: pl.DataFrame, ctx: ReportContext) -> Section | None:
+    """The heat maps of a grid sweep (not `climb paper`, not a [random] experiment)."""
+    d = ctx.design
+    if d is None or d.paper or d.samples is not None:
+        return None
+    return Section("Success rate over the swept parameters (heat maps)",
+                   tuple(heat_map_blocks(heat_maps(trials, d))))

@@ -97,7 +97,7 @@ COLUMNS: dict[str, pl.DataType] = {
     "recorder_disagrees": pl.Boolean,  # recorder_outcome vs ours (null if not comparable)
     "schema_version": pl.String,
     "climb_version": pl.String,
-    "pybullet_version": pl.String,
+    "engine_version": pl.String,      # the version of the trial's own engine (`engine_version`)
 }
 # s_undefined_share and the motions' mechanisms per motion k (m{k}_*): analyze.motions
 COLUMNS.update(motions.COLUMNS)
@@ -127,12 +127,25 @@ def _meta_fields(rec: TrialRecording, row: dict[str, Any]) -> dict[str, Any]:
     row["y0_m"] = y0 if y0 is not None else _coerce(meta.get("y0_m"), pl.Float64)
     seed = row.get("seed")
     row["seed"] = seed if seed is not None else _coerce(meta.get("seed"), pl.Int64)
-    for key in ("schema_version", "climb_version", "pybullet_version"):
+    for key in ("schema_version", "climb_version"):
         row[key] = meta.get(key) or None
+    row["engine_version"] = engine_version(meta, row.get("physics.engine"))
     final = rec.metadata.get("trial", {})
     row["recorder_termination_reason"] = final.get("termination_reason") or None
     row["recorder_outcome"] = final.get("recorder_outcome") or None
     return flat
+
+
+def engine_version(meta: dict[str, Any], engine: str | None) -> str | None:
+    """The version of the engine that made the trial: ``physics_engine_version`` from the
+    metadata; in an older recording (without it) ``mujoco_version`` for MuJoCo and
+    ``pybullet_version`` for pybullet (the default engine then), else unknown (None)."""
+    if meta.get("physics_engine_version"):
+        return str(meta["physics_engine_version"])
+    engine = engine or meta.get("physics_engine") or "pybullet"
+    if engine not in ("pybullet", "mujoco"):
+        return None
+    return meta.get(f"{engine}_version") or None
 
 
 def _coerce(value: Any, dtype: pl.DataType) -> Any:

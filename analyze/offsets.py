@@ -1,49 +1,19 @@
-"""What of a report applies to which trials: whether the paper's grid was run (the
-paper-only sections need it), the Fig. 11 trial, sampled offsets binned for tables and
-figures, and the one-sentence verdict that opens a paper comparison.
+"""Sampled offsets binned for the report's tables and Fig. 9: a grid's offsets each have
+their row, drawn ones (more than `MAX_DISTINCT_OFFSETS`, or a [random] y0) fall into
+`OFFSET_BINS` equal-width ranges.
 
 Pure functions of the trials DataFrame (`analyze.batch.analyze_paths`' columns).
 """
 
 from __future__ import annotations
 
-from typing import Any, Sequence
+from typing import Sequence
 
 import polars as pl
 
-from climb.config import PAPER_Y0_M
-
-#: The paper's two methods: without the strategy (baseline) and with it (fa, Fig. 7).
-PAPER_STRATEGIES = ("baseline", "fa")
 #: An offset column with more distinct values than this is binned (a sampled field).
 MAX_DISTINCT_OFFSETS = 12
 OFFSET_BINS = 6
-
-
-def paper_world(trials: pl.DataFrame) -> pl.DataFrame:
-    """The trials in the paper's world: one sphere on level ground."""
-    out = trials
-    if "n_obstacles" in out.columns:
-        out = out.filter(pl.col("n_obstacles").fill_null(1) <= 1)
-    if "ground.slope_deg" in out.columns:
-        out = out.filter(pl.col("ground.slope_deg").fill_null(0.0) == 0.0)
-    return out
-
-
-def paper_offsets_run(trials: pl.DataFrame, strategy: str) -> int:
-    """How many of the paper's nine offsets have a `strategy` trial in the paper's world."""
-    if trials.height == 0 or "y0_m" not in trials.columns:
-        return 0
-    sub = paper_world(trials).filter(pl.col("strategy") == strategy)
-    seen = {round(float(v), 6) for v in sub.get_column("y0_m").drop_nulls().to_list()}
-    return len(seen & {round(v, 6) for v in PAPER_Y0_M})
-
-
-def covers_paper_grid(trials: pl.DataFrame) -> bool:
-    """The paper's Fig. 9 grid was run: baseline and fa at all nine offsets, paper world.
-    Only then do the report's paper-only sections (Fig. 9 against the paper, the
-    agreement table's Fig. 9 rows, the paper panel) appear."""
-    return all(paper_offsets_run(trials, s) == len(PAPER_Y0_M) for s in PAPER_STRATEGIES)
 
 
 def offset_bins(values: Sequence[float], max_distinct: int = MAX_DISTINCT_OFFSETS,
@@ -85,21 +55,3 @@ def with_offset_bins(trials: pl.DataFrame, column: str = "y0_m",
 
     return trials.with_columns(pl.col(column).map_elements(which, return_dtype=pl.String)
                                .alias(column)), True
-
-
-def verdict_sentence(rows: Sequence[dict[str, Any]]) -> str:
-    """One sentence from the agreement table's rows (item, paper, ours, verdict): how many
-    of the paper's findings this run reproduces, and which it does not."""
-    judged = [r for r in rows if r.get("verdict") in ("agrees", "disagrees")]
-    if not judged:
-        return "Verdict: these trials do not test any of the paper's findings."
-    agree = [r["item"] for r in judged if r["verdict"] == "agrees"]
-    disagree = [r["item"] for r in judged if r["verdict"] == "disagrees"]
-    n = len(judged)
-    if not disagree:
-        return f"Verdict: this run reproduces all {n} of the paper's findings it tests."
-    if not agree:
-        return (f"Verdict: this run reproduces none of the {n} paper findings it tests "
-                f"(the table says where it disagrees).")
-    return (f"Verdict: this run reproduces {len(agree)} of the {n} paper findings it tests "
-            f"({'; '.join(agree)}) and disagrees on the other {len(disagree)} (table below).")

@@ -1,164 +1,171 @@
-"""The batch report: trials table -> trials.parquet, trials.csv, summary.md, report.html,
-figures/*.png.
+"""The batch report: trials table -> trials.parquet, trials.csv, motions.csv, summary.md,
+report.html, figures/*.png, written in one pass.
 
-    >>> from climb.analyze.report import Section, write_report
-    >>> write_report(trials, Path("data/report"),
-    ...              extra_sections=[Section("Sensitivity", markdown="...", html="<p>...</p>",
-    ...                                      figures={"heat_friction": png_bytes})])
+    >>> from climb.analyze.report import write_report
+    >>> write_report(trials, Path("data/report"))
 
-Tables and comparisons are pure functions of the trials DataFrame (`analyze.tables`,
-`analyze.paper`); figures come from `analyze.figures`. The only input read here is
-each Fig. 11 trial's own recording (its time series). report.html is one self-contained
-file (figures embedded as base64 PNG, no external links needed) and every string that
-comes from a recording is escaped with html.escape. `put_up_front` inserts a section
-right after the title of a written report (the sweep's own section leads).
+The report is one `analyze.document.Document`: a lead (the verdict line,
+`analyze.verdict`; where it comes from; the experiment; the number of recordings) and the
+sections of `SECTIONS`, each a function ``(trials, context) -> Section | None`` that
+decides itself whether it applies to these trials (`analyze.context.ReportContext`:
+title, provenance, the sweep's experiment, the Fig. 11 choice, extra sections). Both
+files are rendered from that one document (`analyze.render`), so summary.md and
+report.html hold the same sections in the same order; every file is written whole or not
+at all (climb/outfiles.py). The only input read here is each Fig. 11 trial's own
+recording (its time series).
 """
 
 from __future__ import annotations
 
-import base64
-import html
-import re
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import polars as pl
 
-from climb.analyze import figures, motions
-from climb.analyze.fig9 import fig9_png
-from climb.analyze.metrics import NOT_TRIALS, trial_series
-from climb.analyze.offsets import covers_paper_grid, verdict_sentence, with_offset_bins
-from climb.analyze.paper import agreement_rows, d2_time, select_fig11
-from climb.analyze.tables import (cells, counts_table, failure_modes_table, html_table,
-                                  markdown_table, strategy_totals, with_strategy_labels)
+from climb.analyze import sections
+from climb.analyze.benchmark_tables import benchmark_section
+from climb.analyze.context import DEFAULT_TITLE, ReportContext, SweepDesign
+from climb.analyze.document import Block, Bullets, Document, Paragraph, Section
+from climb.analyze.engine_tables import engine_section
+from climb.analyze.heatmaps import heat_map_section
+from climb.analyze.metrics import NOT_TRIALS
+from climb.analyze.paper import agreement_section, paper_section
+from climb.analyze.pooling import ENGINE, sort_split
+from climb.analyze.render import markdown_table, to_html, to_markdown
+from climb.analyze.scenario_tables import scenario_section
+from climb.analyze.tables import with_strategy_labels
+from climb.analyze.uncertainty import uncertainty_section
+from climb.analyze.verdict import verdict_line
 from climb.errors import AnalyzeError
 from climb.outfiles import describe_os_error, write_bytes, write_output, write_text
 from climb.provenance import Provenance, provenance_lines
 from climb.provenance import provenance as make_provenance
-from climb.trialfile import read_trial
+
+SectionFn = Callable[[pl.DataFrame, ReportContext], "Section | None"]
+
+#: Every report's sections, in order; each returns None where it does not apply.
+SECTIONS: tuple[SectionFn, ...] = (
+    agreement_section,             # the trials test a finding of the paper
+    sections.fig9_paper_section,   # the paper's grid was run: Fig. 9 beside the paper's
+    paper_section,                 # climb paper: the Fig. 9 / Fig. 11 tables
+    uncertainty_section,           # an uncertainty experiment
+    benchmark_section,             # a [random] benchmark
+    engine_section,                # a grid sweep over physics.engine
+    scenario_section,              # a grid sweep over scenario
+    heat_map_section,              # any grid sweep
+    sections.outcomes_section,
+    sections.offsets_section,
+    sections.failure_modes_section,
+    sections.fig9_section,         # any other set of trials: Fig. 9 after the counts
+    sections.fig11_section,
+    sections.motions_section,
+    sections.s_undefined_section,
+    sections.disagreements_section,
+    sections.not_ok_section,
+)
+
+__all__ = ["SECTIONS", "ReportContext", "Section", "SweepDesign", "build_document",
+           "report_context", "summary_table_text", "write_report"]
 
 
-@dataclass(frozen=True)
-class Section:
-    """An extra report section (e.g. the sweep's sensitivity heat maps).
-
-    heading: plain text; markdown: body for summary.md; html: body for report.html
-    (trusted HTML: escape file-derived strings yourself); figures: name -> PNG bytes,
-    written to figures/<name>.png, linked from summary.md and embedded in report.html.
-    """
-
-    heading: str
-    markdown: str = ""
-    html: str = ""
-    figures: dict[str, bytes] = field(default_factory=dict)
+def summary_table_text(trials: pl.DataFrame, verdict: bool = False) -> str:
+    """The counts table as Markdown (what `climb analyze` prints), split as the report's;
+    with `verdict`, the report's verdict line first."""
+    ctx = ReportContext(with_strategy_labels(trials))
+    t = sections.summary_table(ctx)
+    table = markdown_table(t.header, t.rows)
+    return f"{verdict_line(ctx.trials, ctx)}\n\n{table}" if verdict else table
 
 
-# --------------------------------------------------------------------- rendering
-def _md_table(rows: list[dict[str, Any]], columns: Sequence[str]) -> str:
-    return markdown_table(columns, cells(rows, columns))
+def engine_versions(trials: pl.DataFrame) -> str:
+    """"pybullet 3.2.7 (54 trials), mujoco 3.3.0 (54 trials)": each engine with the
+    version its recordings name (column engine_version), or "" without either column."""
+    if ENGINE not in trials.columns or "engine_version" not in trials.columns or not trials.height:
+        return ""
+    t = trials.filter(~pl.col("status").is_in(list(NOT_TRIALS))).with_columns(
+        pl.col(ENGINE).fill_null("pybullet"), pl.col("engine_version").fill_null("unknown"))
+    g = sort_split(t.group_by(ENGINE, "engine_version").agg(pl.len().alias("n")), (ENGINE, "engine_version"))
+    return ", ".join(f"{r[ENGINE]} {r['engine_version']} ({r['n']} trial{'' if r['n'] == 1 else 's'})"
+                     for r in g.iter_rows(named=True))
 
 
-def _html_table(rows: list[dict[str, Any]], columns: Sequence[str]) -> str:
-    return html_table(columns, cells(rows, columns))
+def _lead(ctx: ReportContext) -> list[Block]:
+    view = ctx.trials
+    prov = ctx.provenance
+    if prov is None:
+        # a recording from before physics.engine existed was made with pybullet
+        prov = make_provenance(
+            engines=view.get_column(ENGINE).fill_null("pybullet").unique().to_list()
+            if ENGINE in view.columns and view.height else [],
+            recorded_with=view.get_column("climb_version").drop_nulls().unique().to_list()
+            if "climb_version" in view.columns else [])
+    facts = provenance_lines(prov)
+    recorded = engine_versions(view)
+    if recorded:
+        facts.append(f"engines of the recordings: {recorded}")
+    foreign = view.filter(pl.col("status").is_in(list(NOT_TRIALS))).height if view.height else 0
+    n = (f"{view.height - foreign}" if not foreign else
+         f"{view.height - foreign} (and {foreign} file(s) that are not climb trials)")
+    lead: list[Block] = [Paragraph(verdict_line(view, ctx), style="verdict"),
+                         Bullets(tuple(facts), style="provenance")]
+    if ctx.design is not None:
+        lead.append(Paragraph(ctx.design.header()))
+    lead.append(Paragraph(f"{n} recording(s)."))
+    return lead
 
 
-def _ci_rows(df: pl.DataFrame) -> list[dict[str, Any]]:
-    rows = df.to_dicts()
-    for r in rows:
-        r["climbed rate (95 % CI)"] = ("" if r.get("rate") is None else
-                                       f"{r['rate']:.2f} ({r['ci_low']:.2f}-{r['ci_high']:.2f})")
-    return rows
+def build_document(ctx: ReportContext) -> Document:
+    """The report of `ctx.trials`: the lead, then every section of `SECTIONS` that applies,
+    then `ctx.extra`."""
+    found = [s for s in (fn(ctx.trials, ctx) for fn in SECTIONS) if s is not None]
+    return Document(ctx.title, tuple(_lead(ctx)), (*found, *ctx.extra))
 
 
-COUNT_COLUMNS = ("strategy", "y0_m", "n_files", "climbed", "carried_back", "slid", "tipped", "undecided",
-                 "stopped", "not_ok", "climbed rate (95 % CI)")
-OUTCOMES_NOTE = ("Outcomes are climb analyze's classification of the recorded poses "
-                 "(analyze/classify.py). carried_back: the sphere ended behind the robot only "
-                 "because the robot rode it backward, ending more than carried_back_m (0.1 m) "
-                 "behind its start: not a "
-                 "climb. Undecided: a recording that ended early without a decision. Stopped: "
-                 "the recorder stopped the trial (interrupted, timeout or failed): no outcome, "
-                 "in no rate.")
+def report_context(trials: pl.DataFrame, *, title: str = DEFAULT_TITLE,
+                   extra_sections: Sequence[Section] = (),
+                   fig11_files: Sequence[str | Path] | None = None,
+                   provenance: Provenance | None = None,
+                   read_recording: Callable[[str], Any] | None = None,
+                   design: SweepDesign | None = None) -> ReportContext:
+    """The context of the report of `trials` (see `write_report` for the arguments)."""
+    return ReportContext(with_strategy_labels(trials), title=title, provenance=provenance,
+                         design=design, read_recording=read_recording, extra=tuple(extra_sections),
+                         fig11_files=None if fig11_files is None else tuple(str(f) for f in fig11_files))
 
 
-MOTIONS_NOTE = ("Per strategy and commanded motion (0 = S undefined, Fig. 7 has no branch: both "
-                "tracks forward): control steps; the mean rate of the sphere contact P2 in the "
-                "robot frame over consecutive steps with P2 (motion of the earlier step, pairs "
-                "faster than 1 m/s skipped), 95 % cluster-bootstrap interval over trials; whether "
-                "that is Fig. 6's direction; the mean yaw rate (Motion 1's ideal pivot about the "
-                "right crawler: v r / (W/2) = 0.68 rad/s at the defaults); the instantaneous centre "
-                "of rotation (robot frame, weighted median); how often it lies nearer P2 (the "
-                "sphere) than P3; the mean share of the robot's weight on the sphere.")
-UNDEFINED_NOTE = ("Of the control steps with a sphere contact, the share whose Force-Angle S is "
-                  "undefined (pooled over trials; smallest and largest trial). Of the steps with S "
-                  "defined (mean over trials): a line support (P1 = P3: the robot on one ground "
-                  "point and the sphere), and a counter-clockwise P1 -> P2 -> P3 seen from above "
-                  "(support_hull: P2 inside the ground contacts' hull; crawler_mean: the sphere "
-                  "contact behind the ground points).")
-UNDEFINED_COLUMNS = ("strategy", "n_trials", "sphere_contact_steps", "s_undefined_share",
-                     "min_trial_share", "max_trial_share", "line_support_share", "ccw_share")
-
-
-def summary_table_text(trials: pl.DataFrame) -> str:
-    """The counts table as markdown (what `climb analyze` prints)."""
-    return _md_table(_ci_rows(counts_table(trials)), COUNT_COLUMNS)
-
-
-#: Where a sweep's own section goes (`put_up_front`): after the verdict, the agreement
-#: table and, for the paper's grid, Fig. 9.
-FRONT_MARK = "<!-- climb report: front -->"
-
-
-def applicable_agreement(rows: Sequence[dict[str, Any]], *, paper_grid: bool,
-                         fig11: bool) -> list[dict[str, Any]]:
-    """The agreement rows that apply to these trials: the Fig. 9 rows only when the
-    paper's grid was run, the Fig. 11 rows only when the Fig. 11 trial is in the set."""
-    return [r for r in rows
-            if (r["item"].startswith("Fig. 9") and paper_grid)
-            or (r["item"].startswith("Fig. 11") and fig11)]
-
-
-def _sorted_bins(counts: pl.DataFrame) -> pl.DataFrame:
-    """Binned offsets ("[-0.150, -0.100]") in numeric order."""
-    if counts.height == 0 or counts.schema.get("y0_m") != pl.String:
-        return counts
-    key = pl.col("y0_m").str.strip_chars("[").str.split(",").list.first().cast(pl.Float64)
-    return counts.with_columns(key.alias("__k")).sort("strategy", "__k", nulls_last=True).drop("__k")
-
-
-def write_report(trials: pl.DataFrame, out_dir: Path, *, title: str = "climb: trial analysis",
+def write_report(trials: pl.DataFrame, out_dir: Path, *, title: str = DEFAULT_TITLE,
                  extra_sections: Sequence[Section] = (),
                  fig11_files: Sequence[str | Path] | None = None,
                  provenance: Provenance | None = None,
                  read_recording: Callable[[str], Any] | None = None,
-                 sampled_fields: Sequence[str] = ()) -> Path:
-    """Write trials.parquet, trials.csv, summary.md, report.html and figures/*.png into
-    `out_dir`; return the path of report.html.
+                 design: SweepDesign | None = None,
+                 context: ReportContext | None = None) -> Path:
+    """Write trials.parquet, trials.csv, motions.csv, summary.md, report.html and
+    figures/*.png into `out_dir`; return the path of report.html.
 
     trials: `analyze.batch.analyze_paths`'s DataFrame. fig11_files: recordings to draw
     Fig. 11 for (default: the fa trial(s) at y0 = -0.1425 in the paper's world, at most
-    3), each must be a `file` of `trials`. extra_sections are appended (see `Section`).
+    3), each a `file` of `trials`. extra_sections: appended at the end (analyze.document).
     provenance: where the report comes from (default: this process, `climb.provenance`).
     read_recording: how a Fig. 11 trial's `file` is read (default
     `climb.trialfile.read_trial`; ROS 2 bags pass their converted recordings,
-    climb.ros2.analysis).
-    sampled_fields: the config fields drawn at random (a [random] experiment); when
-    start.y0_m is one, the per-offset table and Fig. 9 bin it even with few values.
-
-    What applies, only: the verdict and the agreement table when the trials test one of
-    the paper's findings; the paper's outcome in Fig. 9 only when its grid was run;
-    Fig. 11 only when there is a trial to draw; offsets binned when they were sampled;
-    each strategy under one name.
+    climb.ros2.analysis). design: the experiment of a sweep (sweep/analysis.py): its own
+    sections lead, its sampled fields bin the offsets. context: `report_context`'s (then
+    the other keywords are not used), for a caller that reads what the sections computed.
     """
     out_dir = Path(out_dir)
-    fig_dir = out_dir / "figures"
-    view = with_strategy_labels(trials)
-    motion_table = motions.motions_table(view)
-    undefined = motions.s_undefined_table(view)
+    ctx = context if context is not None else report_context(
+        trials, title=title, extra_sections=extra_sections, fig11_files=fig11_files,
+        provenance=provenance, read_recording=read_recording, design=design)
+    doc = build_document(ctx)
+    names: set[str] = set()
+    for fig in doc.figures():
+        if fig.name in names:
+            raise AnalyzeError(f"{out_dir}: two figures of the report are named {fig.name!r}")
+        names.add(fig.name)
     try:
-        fig_dir.mkdir(parents=True, exist_ok=True)
+        (out_dir / "figures").mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise AnalyzeError(f"{out_dir}: cannot write the report ({describe_os_error(exc)})") from exc
     # each file whole or absent (climb/outfiles.py): a full disk leaves no empty table
@@ -166,250 +173,12 @@ def write_report(trials: pl.DataFrame, out_dir: Path, *, title: str = "climb: tr
                  error=AnalyzeError)
     write_output(out_dir / "trials.csv", trials.write_csv, what="the trials table",
                  error=AnalyzeError)
-    write_output(out_dir / "motions.csv", motion_table.write_csv, what="the motions table",
+    motions = sections.motion_table(ctx)
+    write_output(out_dir / "motions.csv", motions.write_csv, what="the motions table",
                  error=AnalyzeError)
-
-    if provenance is None:
-        # a recording from before physics.engine existed was made with pybullet
-        provenance = make_provenance(
-            engines=view.get_column("physics.engine").fill_null("pybullet").unique().to_list()
-            if "physics.engine" in view.columns and view.height else [],
-            recorded_with=view.get_column("climb_version").drop_nulls().unique().to_list()
-            if "climb_version" in view.columns else [])
-    paper_grid = covers_paper_grid(view)
-    binned_view, binned = with_offset_bins(view, force="start.y0_m" in sampled_fields)
-    counts = _sorted_bins(counts_table(binned_view))
-    totals = strategy_totals(view)
-    figs: dict[str, bytes] = {"fig9_climbed_per_offset": fig9_png(counts, paper=paper_grid)}
-    if fig11_files is None:
-        fig11 = select_fig11(view)
-    else:
-        wanted = {str(f) for f in fig11_files}
-        fig11 = view.filter(pl.col("file").is_in(list(wanted)))
-    fig11_rows = fig11.to_dicts()
-    fig11_notes: list[str] = []
-    fig11_names: list[str] = []
-    for i, row in enumerate(fig11_rows):
-        try:
-            rec = (read_recording(row["file"]) if read_recording is not None
-                   else read_trial(row["file"], topics={"/stability", "/command"}))
-            series = trial_series(rec)
-        except Exception as exc:  # noqa: BLE001 - a bad file must not stop the report
-            fig11_notes.append(f"{row['file']}: no Fig. 11 ({' '.join(str(exc).split())[:150]})")
-            continue
-        width = row.get("robot.width_m") or 0.33
-        b = row.get("control.region_b_m") or 0.0825
-        times = {"P2 in D2": d2_time(row),
-                 "P2 in D1∩D2": row.get("t_enter_d1_d2_s"), "S < 0": row.get("t_s_negative_s"),
-                 f"{row.get('outcome') or 'no outcome'}": row.get("t_outcome_s")}
-        name = f"fig11_trial{i + 1}"
-        ttl = (f"{Path(row['file']).name}: strategy {row.get('strategy')}, y0 = {row.get('y0_m')}, "
-               f"seed {row.get('seed')}, outcome {row.get('outcome')}")
-        figs[name] = figures.fig11_png(series, title=ttl, width_m=width, b_m=b, times=times)
-        fig11_names.append(name)
-    paper_fig11 = fig11_files is None and bool(fig11_rows)
-    comparison = applicable_agreement(agreement_rows(view, fig11_rows if paper_fig11 else ()),
-                                      paper_grid=paper_grid, fig11=paper_fig11)
-
-    for sec in extra_sections:
-        for name in sec.figures:
-            if name in figs:
-                raise AnalyzeError(f"extra section {sec.heading!r}: figure name {name!r} is taken")
-        figs.update(sec.figures)
-    for name, png in figs.items():
-        write_bytes(fig_dir / f"{name}.png", png, what="a figure", error=AnalyzeError)
-
-    not_ok = view.filter(pl.col("status") != "ok").select("file", "status", "error").to_dicts()
-    foreign = view.filter(pl.col("status").is_in(list(NOT_TRIALS))).height
-    n_trials = (f"{view.height - foreign}" if not foreign else
-                f"{view.height - foreign} (and {foreign} file(s) that are not climb trials)")
-    disagree = view.filter(pl.col("recorder_disagrees").fill_null(False)).select(
-        "file", "outcome", "recorder_outcome", "recorder_termination_reason").to_dicts()
-    fm = failure_modes_table(view).to_dicts()
-    ctx = dict(title=title, counts=_ci_rows(counts), totals=_ci_rows(totals), fm=fm,
-               motions=motions.summary_rows(motion_table) if motion_table.height else [],
-               undefined=undefined.to_dicts() if undefined.height else [],
-               comparison=comparison,
-               verdict=verdict_sentence(comparison) if comparison else "",
-               provenance=provenance_lines(provenance), paper_grid=paper_grid, binned=binned,
-               not_ok=not_ok, disagree=disagree, n=n_trials,
-               fig11_names=fig11_names, fig11_notes=fig11_notes, extra=list(extra_sections))
-    write_text(out_dir / "summary.md", _summary_md(ctx), what="the summary", error=AnalyzeError)
+    for fig in doc.figures():
+        write_bytes(out_dir / "figures" / f"{fig.name}.png", fig.png, what="a figure", error=AnalyzeError)
+    write_text(out_dir / "summary.md", to_markdown(doc), what="the summary", error=AnalyzeError)
     report = out_dir / "report.html"
-    write_text(report, _report_html(ctx, figs), what="the report", error=AnalyzeError)
+    write_text(report, to_html(doc), what="the report", error=AnalyzeError)
     return report
-
-
-FIG9_NOTE_PAPER = ("Each panel: the share of this run's trials that climbed over at each "
-                   "initial offset (95 % Wilson interval, trials climbed / run above each bar), "
-                   "hatched: the paper's outcome where its text gives one; right: offsets "
-                   "climbed (at least 2 of 3 trials), this run and the paper.")
-FIG9_NOTE = ("The share of trials that climbed over at each initial offset, per strategy "
-             "(95 % Wilson interval, trials climbed / run above each bar).")
-
-
-def _offset_heading(c: dict[str, Any]) -> str:
-    return ("Outcomes per strategy and initial offset"
-            + (" (offsets sampled: binned into equal-width ranges)" if c["binned"] else ""))
-
-
-def _summary_md(c: dict[str, Any]) -> str:
-    tot_cols = [col for col in COUNT_COLUMNS if col != "y0_m"]
-    fig9 = ["## Fig. 9: climbed per offset" + (", this run beside the paper" if c["paper_grid"] else ""),
-            "", FIG9_NOTE_PAPER if c["paper_grid"] else FIG9_NOTE, "",
-            "![Fig. 9](figures/fig9_climbed_per_offset.png)", ""]
-    parts = [f"# {c['title']}", "", *(f"- {line}" for line in c["provenance"]), "",
-             f"{c['n']} recording(s).", ""]
-    if c["comparison"]:
-        parts += [f"**{c['verdict']}**", "", "## Agreement with the paper", "",
-                  _md_table(c["comparison"], ["item", "paper", "ours", "verdict"]), ""]
-    if c["paper_grid"]:
-        parts += fig9
-    parts += [FRONT_MARK, "",
-              "## Outcomes per strategy", "", OUTCOMES_NOTE, "", _md_table(c["totals"], tot_cols), "",
-              f"## {_offset_heading(c)}", "", _md_table(c["counts"], COUNT_COLUMNS), ""]
-    if c["fm"]:
-        parts += ["## How the slid trials failed", "",
-                  _md_table(c["fm"], ["strategy", "failure_mode", "n"]), ""]
-    if not c["paper_grid"]:
-        parts += fig9
-    if c["fig11_names"] or c["fig11_notes"]:
-        parts += ["## Fig. 11: P2 and S over time", ""]
-        parts += [f"![{n}](figures/{n}.png)" for n in c["fig11_names"]]
-        parts += [*(f"- {note}" for note in c["fig11_notes"]), ""]
-    if c["motions"]:
-        parts += ["## What each motion does (Fig. 6), measured", "", MOTIONS_NOTE, "",
-                  _md_table(c["motions"], motions.SUMMARY_COLUMNS), "",
-                  "Every column, with intervals: motions.csv.", ""]
-    if c["undefined"]:
-        parts += ["## Where S is undefined", "", UNDEFINED_NOTE, "",
-                  _md_table(c["undefined"], UNDEFINED_COLUMNS), ""]
-    if c["disagree"]:
-        parts += ["## Where the recorder's own opinion differs", "",
-                  _md_table(c["disagree"], ["file", "outcome", "recorder_outcome",
-                                            "recorder_termination_reason"]), ""]
-    if c["not_ok"]:
-        parts += ["## Files not fully analysed", "", _md_table(c["not_ok"], ["file", "status", "error"]), ""]
-    for sec in c["extra"]:
-        parts += [f"## {sec.heading}", "", sec.markdown, ""]
-        parts += [f"![{n}](figures/{n}.png)" for n in sec.figures] + [""]
-    return "\n".join(parts)
-
-
-_CSS = """body{font-family:sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;color:#222}
-table{border-collapse:collapse;margin:0.5em 0 1.5em;font-size:0.85em}
-td,th{border:1px solid #ccc;padding:3px 6px;text-align:left}th{background:#f3f3f3}
-img{max-width:100%;border:1px solid #eee}td.agrees{background:#e4f5e0}
-.provenance{color:#555;font-size:0.85em}.verdict{font-weight:bold;font-size:1.1em}
-.verdict-agrees{background:#e4f5e0}.verdict-disagrees{background:#fbe3e3}"""
-
-
-def _img(name: str, png: bytes) -> str:
-    data = base64.b64encode(png).decode("ascii")
-    return f'<figure><img alt="{html.escape(name)}" src="data:image/png;base64,{data}"></figure>'
-
-
-def _report_html(c: dict[str, Any], figs: dict[str, bytes]) -> str:
-    esc = html.escape
-    tot_cols = [col for col in COUNT_COLUMNS if col != "y0_m"]
-    comp_rows = "".join(
-        f'<tr class="verdict-{esc(r["verdict"].replace(" ", "-"))}"><td>{esc(r["item"])}</td>'
-        f'<td>{esc(r["paper"])}</td><td>{esc(r["ours"])}</td><td>{esc(r["verdict"])}</td></tr>'
-        for r in c["comparison"])
-    fig9 = ["<h2>Fig. 9: climbed per offset" + (", this run beside the paper" if c["paper_grid"] else "")
-            + "</h2>", f"<p>{esc(FIG9_NOTE_PAPER if c['paper_grid'] else FIG9_NOTE)}</p>",
-            _img("fig9", figs["fig9_climbed_per_offset"])]
-    parts = [
-        "<!DOCTYPE html>", '<html lang="en"><head><meta charset="utf-8">',
-        f"<title>{esc(c['title'])}</title><style>{_CSS}</style></head><body>",
-        f"<h1>{esc(c['title'])}</h1>",
-        '<ul class="provenance">' + "".join(f"<li>{esc(line)}</li>" for line in c["provenance"])
-        + "</ul>", f"<p>{c['n']} recording(s).</p>"]
-    if c["comparison"]:
-        parts += [f'<p class="verdict">{esc(c["verdict"])}</p>', "<h2>Agreement with the paper</h2>",
-                  "<table><thead><tr><th>item</th><th>paper</th><th>ours</th><th>verdict</th></tr>"
-                  f"</thead><tbody>{comp_rows}</tbody></table>"]
-    if c["paper_grid"]:
-        parts += fig9
-    parts += [FRONT_MARK,
-              "<h2>Outcomes per strategy</h2>", f"<p>{esc(OUTCOMES_NOTE)}</p>",
-              _html_table(c["totals"], tot_cols),
-              f"<h2>{esc(_offset_heading(c))}</h2>", _html_table(c["counts"], COUNT_COLUMNS)]
-    if c["fm"]:
-        parts += ["<h2>How the slid trials failed</h2>",
-                  _html_table(c["fm"], ["strategy", "failure_mode", "n"])]
-    if not c["paper_grid"]:
-        parts += fig9
-    if c["fig11_names"] or c["fig11_notes"]:
-        parts += ["<h2>Fig. 11: P2 and S over time</h2>"]
-        parts += [_img(n, figs[n]) for n in c["fig11_names"]]
-        parts += [f"<p>{esc(note)}</p>" for note in c["fig11_notes"]]
-    if c["motions"]:
-        parts += ["<h2>What each motion does (Fig. 6), measured</h2>", f"<p>{esc(MOTIONS_NOTE)}</p>",
-                  _html_table(c["motions"], motions.SUMMARY_COLUMNS),
-                  "<p>Every column, with intervals: motions.csv.</p>"]
-    if c["undefined"]:
-        parts += ["<h2>Where S is undefined</h2>", f"<p>{esc(UNDEFINED_NOTE)}</p>",
-                  _html_table(c["undefined"], UNDEFINED_COLUMNS)]
-    if c["disagree"]:
-        parts += ["<h2>Where the recorder's own opinion differs</h2>",
-                  _html_table(c["disagree"], ["file", "outcome", "recorder_outcome",
-                                              "recorder_termination_reason"])]
-    if c["not_ok"]:
-        parts += ["<h2>Files not fully analysed</h2>",
-                  _html_table(c["not_ok"], ["file", "status", "error"])]
-    for sec in c["extra"]:
-        parts += [f"<h2>{esc(sec.heading)}</h2>", sec.html]
-        parts += [_img(n, figs[n]) for n in sec.figures]
-    parts.append("</body></html>")
-    return "\n".join(parts)
-
-
-FRONT_BEGIN = "<!-- climb sweep: front matter -->"
-FRONT_END = "<!-- /climb sweep: front matter -->"
-
-
-def put_up_front(out_dir: Path, heading: str, markdown: str, html_body: str,
-                 figures: dict[str, bytes]) -> None:
-    """Insert a section right after the title of summary.md and report.html (which
-    `write_report` wrote), and write its figures to figures/NAME.png.
-
-    `markdown` links figures as ``figures/NAME.png``, `html_body` marks where each goes
-    with ``<!--fig:NAME-->`` (embedded as base64, as the report's own); figures not
-    placed are appended.
-
-    `write_report` appends extra sections at the end; a sweep's own section must lead: it
-    goes where `write_report` left `FRONT_MARK` (after the verdict, the agreement table and
-    the paper's Fig. 9), else right after the title. The section is delimited by HTML
-    comments, so re-running replaces it. Where no title is found the section goes first.
-    """
-    fig_dir = out_dir / "figures"
-    fig_dir.mkdir(parents=True, exist_ok=True)
-    for name, png in figures.items():
-        (fig_dir / f"{name}.png").write_bytes(png)
-    md_block = "\n".join([FRONT_BEGIN, f"## {heading}", "", markdown, "",
-                          *(f"![{n}](figures/{n}.png)" for n in figures
-                            if f"(figures/{n}.png)" not in markdown), FRONT_END, ""])
-    for name, png in figures.items():  # self-contained HTML: embed at <!--fig:NAME-->
-        img = _img(name, png)
-        marker = f"<!--fig:{name}-->"
-        html_body = html_body.replace(marker, img) if marker in html_body else html_body + img
-    html_block = f"{FRONT_BEGIN}<h2>{html.escape(heading)}</h2>{html_body}{FRONT_END}"
-    strip = re.compile(re.escape(FRONT_BEGIN) + ".*?" + re.escape(FRONT_END) + "\n?", re.S)
-    md_path, html_path = out_dir / "summary.md", out_dir / "report.html"
-    if md_path.exists():
-        text = strip.sub("", md_path.read_text(encoding="utf-8"))
-        if FRONT_MARK in text:
-            at = text.index(FRONT_MARK)
-        else:
-            m = re.search(r"^# .*\n(\n[^#\n].*\n)?", text, re.M)
-            at = m.end() if m else 0
-        md_path.write_text(text[:at] + "\n" + md_block + text[at:], encoding="utf-8")
-    if html_path.exists():
-        text = strip.sub("", html_path.read_text(encoding="utf-8"))
-        if FRONT_MARK in text:
-            at = text.index(FRONT_MARK)
-        else:
-            m = re.search(r"</h1>(<p>[^<]*</p>)?", text)
-            at = m.end() if m else (text.find("<body>") + len("<body>") if "<body>" in text else 0)
-        html_path.write_text(text[:at] + html_block + text[at:], encoding="utf-8")

@@ -19,8 +19,9 @@ from __future__ import annotations
 import polars as pl
 
 from climb.analyze.classify import FAILURE_MODES
-from climb.analyze.tables import (STRATEGY, SweptDesign, fmt_rate, html_table, markdown_table,
-                                  success_table, with_success)
+from climb.analyze.context import ReportContext
+from climb.analyze.document import Block, Paragraph, Section, Table
+from climb.analyze.tables import STRATEGY, SweptDesign, fmt_rate, success_table, with_success
 
 SCENARIO = "scenario"
 SHORT = {"riding_sphere": "riding", "sphere_ahead": "ahead", "slid_sideways": "sideways",
@@ -102,18 +103,28 @@ def mechanism_table(trials: pl.DataFrame, experiment: SweptDesign | None = None)
     return head, rows
 
 
-def scenario_comparison(trials: pl.DataFrame, experiment: SweptDesign | None = None) -> tuple[str, str]:
-    """(markdown, html) of the section (module docstring)."""
+INTRO = ("Success per scenario and strategy (analyze's outcome `climbed`: every obstacle in the "
+         "path behind the robot, robot level on the ground; 95 % Wilson intervals), then how the "
+         "other trials ended (riding = high-centred on the deciding obstacle, ahead = it stayed in "
+         "front, sideways = it left by a side; docs/scenarios.md).")
+MECH_NOTE = ("Mechanisms (medians over the trials): share of control steps in each of Fig. 7's "
+             "motions (m0 = a contact point missing, drive forward; the baseline reports m0 always"
+             "), motion switches, travel of the first obstacle and of the robot, "
+             "maximum tilt from the world's vertical.")
+
+
+def scenario_blocks(trials: pl.DataFrame, experiment: SweptDesign | None = None) -> list[Block]:
+    """The section's blocks (module docstring)."""
     h1, r1, h2, r2 = scenario_tables(trials, experiment)
-    intro = ("Success per scenario and strategy (analyze's outcome `climbed`: every obstacle in the "
-             "path behind the robot, robot level on the ground; 95 % Wilson intervals), then how the "
-             "other trials ended (riding = high-centred on the deciding obstacle, ahead = it stayed in "
-             "front, sideways = it left by a side; docs/scenarios.md).")
     h3, r3 = mechanism_table(trials, experiment)
-    mech = ("Mechanisms (medians over the trials): share of control steps in each of Fig. 7's "
-            "motions (m0 = a contact point missing, drive forward; the baseline reports m0 always"
-            "), motion switches, travel of the first obstacle and of the robot, "
-            "maximum tilt from the world's vertical.")
-    md = f"{intro}\n\n{markdown_table(h1, r1)}\n\n{markdown_table(h2, r2)}\n\n{mech}\n\n{markdown_table(h3, r3)}"
-    html = f"<p>{intro}</p>{html_table(h1, r1)}{html_table(h2, r2)}<p>{mech}</p>{html_table(h3, r3)}"
-    return md, html
+    return [Paragraph(INTRO), Table.of(h1, r1), Table.of(h2, r2), Paragraph(MECH_NOTE), Table.of(h3, r3)]
+
+
+def scenario_section(trials: pl.DataFrame, ctx: ReportContext) -> Section | None:
+    """Scenarios side by side: a grid sweep with ``scenario`` swept."""
+    d = ctx.design
+    if d is None or d.paper or d.samples is not None or SCENARIO not in d.swept_fields \
+            or SCENARIO not in trials.columns:
+        return None
+    return Section("Scenarios side by side (success and failure modes per scenario and strategy)",
+                   tuple(scenario_blocks(trials, d)))

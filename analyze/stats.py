@@ -1,5 +1,6 @@
-"""Small statistics for the reports: the Wilson score interval, paired comparisons
-(Newcombe's interval, the exact McNemar test), medians and cluster-bootstrap means.
+"""Small statistics for the reports: the Wilson score interval (once, at one z), the
+paired 2x2 counts (`PairedCounts`: Newcombe's interval of the difference, the exact
+McNemar test, the share with the same outcome), medians and cluster-bootstrap means.
 
 Pure functions on counts and arrays, tested against published and hand values."""
 
@@ -7,10 +8,30 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable
+from dataclasses import dataclass
+
+#: The two-sided 95 % normal quantile (1.959964, as the textbooks round it): the z of
+#: every interval of the reports (the reports' numbers were computed with it).
+Z_95 = 1.96
 
 
-def wilson_interval(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
-    """95 % (z = 1.96) Wilson score interval of a proportion k / n, as (low, high) in [0, 1].
+def wilson_score(p: float, n: float, z: float = Z_95) -> tuple[float, float]:
+    """Wilson's score interval (low, high) of a proportion p observed on n observations;
+    n need not be an integer (an effective sample size, analyze.uncertainty). n <= 0 ->
+    (0.0, 1.0): nothing is known. p = 0 gives low 0, p = 1 high 1 exactly."""
+    if n <= 0:
+        return 0.0, 1.0
+    z2 = z * z
+    denom = 1.0 + z2 / n
+    centre = (p + z2 / (2 * n)) / denom
+    half = z * math.sqrt(max(0.0, p * (1 - p) / n + z2 / (4 * n * n))) / denom
+    low = 0.0 if p <= 0 else max(0.0, centre - half)
+    high = 1.0 if p >= 1 else min(1.0, centre + half)
+    return low, high
+
+
+def wilson_interval(k: int, n: int, z: float = Z_95) -> tuple[float, float]:
+    """95 % Wilson score interval of a proportion k / n, as (low, high) in [0, 1].
 
     Wilson (1927); unlike the normal approximation it stays inside [0, 1] and is sensible
     at k = 0 or k = n and small n (3 trials: 3/3 -> (0.44, 1.0)). n = 0 -> (0.0, 1.0):
@@ -18,16 +39,7 @@ def wilson_interval(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
     """
     if n < 0 or k < 0 or k > n:
         raise ValueError(f"wilson_interval: need 0 <= k <= n, got k={k}, n={n}")
-    if n == 0:
-        return 0.0, 1.0
-    p = k / n
-    z2 = z * z
-    denom = 1.0 + z2 / n
-    centre = (p + z2 / (2 * n)) / denom
-    half = z * math.sqrt(p * (1 - p) / n + z2 / (4 * n * n)) / denom
-    low = 0.0 if k == 0 else max(0.0, centre - half)
-    high = 1.0 if k == n else min(1.0, centre + half)
-    return low, high
+    return wilson_score(k / n if n else 0.0, n, z)
 
 
 def pooled_mean_interval(sums, weights, n_boot: int = 2000, seed: int = 0,
@@ -78,14 +90,8 @@ def mcnemar_exact(b: int, c: int) -> float:
     return min(1.0, 2.0 * tail)
 
 
-def paired_cell(a: bool, b: bool) -> str:
-    """Which cell of the paired 2x2 table a pair of outcomes falls in: ``both``, ``only_a``,
-    ``only_b`` or ``neither`` (the names `paired_difference_ci` takes its counts by)."""
-    return "both" if a and b else "only_a" if a else "only_b" if b else "neither"
-
-
 def paired_difference_ci(both: int, only_a: int, only_b: int, neither: int,
-                         z: float = 1.96) -> tuple[float, float, float]:
+                         z: float = Z_95) -> tuple[float, float, float]:
     """Difference of paired success rates p_A - p_B = (only_a - only_b) / n with Newcombe's
     square-and-add (hybrid score) interval for paired data (Newcombe 1998, Stat. Med. 17,
     2635; method 10, with its continuity-corrected correlation estimate), built on the
@@ -118,3 +124,48 @@ def paired_difference_ci(both: int, only_a: int, only_b: int, neither: int,
     ua, lb = u_a - p_a, p_b - l_b
     high = est + math.sqrt(max(0.0, lb * lb + ua * ua - 2 * phi * lb * ua))
     return est, max(-1.0, low), min(1.0, high)
+
+
+@dataclass(frozen=True)
+class PairedCounts:
+    """The paired 2x2 table of two methods A and B on the same units (worlds, trials):
+    both succeeded, only A, only B, neither. Every paired comparison of the reports
+    (strategies on the same worlds, engines on the same worlds) is one of these."""
+
+    both: int = 0
+    only_a: int = 0
+    only_b: int = 0
+    neither: int = 0
+
+    @classmethod
+    def of(cls, pairs: Iterable[tuple[bool, bool]]) -> "PairedCounts":
+        """Tally (A succeeded, B succeeded) pairs."""
+        c = [0, 0, 0, 0]
+        for a, b in pairs:
+            c[0 if a and b else 1 if a else 2 if b else 3] += 1
+        return cls(*c)
+
+    @property
+    def n(self) -> int:
+        return self.both + self.only_a + self.only_b + self.neither
+
+    @property
+    def same(self) -> int:
+        """Pairs with the same outcome (both or neither)."""
+        return self.both + self.neither
+
+    def difference(self, z: float = Z_95) -> tuple[float, float, float]:
+        """p_A - p_B with Newcombe's paired interval (`paired_difference_ci`)."""
+        return paired_difference_ci(self.both, self.only_a, self.only_b, self.neither, z)
+
+    def agreement(self) -> tuple[float, float]:
+        """Wilson interval of the share of pairs with the same outcome."""
+        return wilson_interval(self.same, self.n)
+
+    def mcnemar(self) -> float:
+        """Exact McNemar p on the discordant pairs."""
+        return mcnemar_exact(self.only_a, self.only_b)
+
+    def cells(self) -> str:
+        """``both / only A / only B / neither``."""
+        return f"{self.both} / {self.only_a} / {self.only_b} / {self.neither}"

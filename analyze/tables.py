@@ -5,17 +5,16 @@
   Wilson interval (`ci_low`, `ci_high`, fractions): `success_table`, `fmt_rate`; a trial
   the recorder stopped (status interrupted / timeout / failed) has no outcome and is in
   no rate, counted in its own column (``stopped``);
-- outcome counts per strategy (and offset): `counts_table`, `strategy_totals`,
-  `failure_modes_table`;
-- rendering, one of each: `markdown_table` and `html_table` (header + rows of strings;
-  `cells` turns dict rows into string rows).
+- outcome counts per strategy (and offset), split by any fields (analyze.pooling):
+  `counts_table`, `strategy_totals`, `failure_modes_table`;
+- cells: `fmt_rate`, `fmt_cell`, `fmt_value`, `cells` (dict rows -> string rows); the
+  renderers are `analyze.render`'s.
 
 Pure polars, no files.
 """
 
 from __future__ import annotations
 
-import html as html_mod
 import math
 from collections.abc import Mapping, Sequence
 from typing import Any, Protocol
@@ -112,54 +111,24 @@ def with_strategy_labels(df: pl.DataFrame) -> pl.DataFrame:
 
 
 # ----------------------------------------------------------------- outcome counts
-def counts_table(trials: pl.DataFrame) -> pl.DataFrame:
-    """Outcome counts per (strategy, y0_m), with the climbed rate and its 95 % Wilson CI.
+def counts_table(trials: pl.DataFrame, split: Sequence[str] = ()) -> pl.DataFrame:
+    """Outcome counts per (strategy, *split, y0_m), with the climbed rate and its 95 %
+    Wilson CI. split: fields that split the rows (analyze.pooling), e.g. the engine.
 
-    Columns: strategy, y0_m, n_files, n_analysed (an outcome was decided), climbed,
+    Columns: strategy, the split fields, y0_m, n_files, n_analysed (an outcome was decided), climbed,
     carried_back, slid, tipped, undecided (no outcome decided in a trial that ran its
     course), stopped (interrupted, timeout or failed: no outcome, not in the rate), not_ok
     (another status than ok or stopped), rate, ci_low, ci_high.
     """
-    return _outcome_counts(trials, ["strategy", "y0_m"])
-
-
-#: Bins of a sampled offset in the per-offset table (equal-count, over all trials).
-Y0_BINS = 6
-
-
-def binned_counts_table(trials: pl.DataFrame, n_bins: int = Y0_BINS) -> pl.DataFrame:
-    """`counts_table` with y0_m binned, for a sampled offset (each value appears once, so
-    a row per value says nothing): `n_bins` equal-count bins over all trials' y0_m; y0_m
-    is then the bin's midpoint and ``y0_bin`` its range (``"-0.1650 to -0.1100"``). Trials
-    without y0_m keep a null row."""
-    ys = sorted(v for v in trials.get_column("y0_m").to_list() if v is not None)
-    if len(set(ys)) <= n_bins:
-        return counts_table(trials).with_columns(
-            pl.col("y0_m").map_elements(lambda v: f"{v:+.4f}", return_dtype=pl.String).alias("y0_bin"))
-    edges = [ys[min(len(ys) - 1, (i * len(ys)) // n_bins)] for i in range(n_bins)] + [ys[-1]]
-
-    def which(v: float | None) -> int | None:
-        if v is None:
-            return None
-        for i in range(n_bins - 1, -1, -1):
-            if v >= edges[i]:
-                return i
-        return 0
-
-    labels = [f"{edges[i]:+.4f} to {edges[i + 1]:+.4f}" for i in range(n_bins)]
-    mids = [round((edges[i] + edges[i + 1]) / 2, 6) for i in range(n_bins)]
-    b = trials.with_columns(pl.col("y0_m").map_elements(which, return_dtype=pl.Int64).alias("__bin"))
-    g = _outcome_counts(b, ["strategy", "__bin"])
-    return g.with_columns(
-        pl.col("__bin").map_elements(lambda i: mids[i], return_dtype=pl.Float64).alias("y0_m"),
-        pl.col("__bin").map_elements(lambda i: labels[i], return_dtype=pl.String).alias("y0_bin"),
-    ).drop("__bin")
+    return _outcome_counts(trials, ["strategy", *split, "y0_m"])
 
 
 def _outcome_counts(trials: pl.DataFrame, by: list[str]) -> pl.DataFrame:
     from climb.analyze.metrics import NOT_TRIALS
+    from climb.analyze.pooling import sort_split, with_split_columns
 
     trials = trials.filter(~pl.col("status").is_in(list(NOT_TRIALS)))  # no trial: no count
+    trials = with_split_columns(trials, by)
     g = (trials.group_by(*by)
          .agg(pl.len().alias("n_files"),
               pl.col("outcome").is_not_null().sum().alias("n_analysed"),
@@ -169,9 +138,8 @@ def _outcome_counts(trials: pl.DataFrame, by: list[str]) -> pl.DataFrame:
               (pl.col("outcome") == "tipped").sum().alias("tipped"),
               (pl.col("outcome").is_null() & ~_stopped()).sum().alias("undecided"),
               _stopped().sum().alias("stopped"),
-              (~pl.col("status").is_in(["ok", *_stopped_statuses()])).sum().alias("not_ok"))
-         .sort(*by, nulls_last=True))
-    return _with_rates(g)
+              (~pl.col("status").is_in(["ok", *_stopped_statuses()])).sum().alias("not_ok")))
+    return _with_rates(sort_split(g, by))
 
 
 def _stopped_statuses() -> list[str]:
@@ -195,16 +163,19 @@ def _with_rates(g: pl.DataFrame) -> pl.DataFrame:
         pl.Series("ci_high", [c[1] for c in cis], dtype=pl.Float64))
 
 
-def strategy_totals(trials: pl.DataFrame) -> pl.DataFrame:
-    """Counts per strategy over all offsets (same columns as `counts_table`, no y0_m)."""
-    return _outcome_counts(trials, ["strategy"])
+def strategy_totals(trials: pl.DataFrame, split: Sequence[str] = ()) -> pl.DataFrame:
+    """Counts per strategy (and split field) over all offsets (the columns of
+    `counts_table`, no y0_m)."""
+    return _outcome_counts(trials, ["strategy", *split])
 
 
-def failure_modes_table(trials: pl.DataFrame) -> pl.DataFrame:
-    """How the slid trials failed, per strategy."""
-    return (trials.filter(pl.col("outcome") == "slid")
-            .group_by("strategy", "failure_mode").agg(pl.len().alias("n"))
-            .sort("strategy", "failure_mode", nulls_last=True))
+def failure_modes_table(trials: pl.DataFrame, split: Sequence[str] = ()) -> pl.DataFrame:
+    """How the slid trials failed, per strategy (and split field)."""
+    from climb.analyze.pooling import sort_split, with_split_columns
+
+    by = ["strategy", *split, "failure_mode"]
+    return sort_split(with_split_columns(trials, split).filter(pl.col("outcome") == "slid")
+                      .group_by(by).agg(pl.len().alias("n")), by)
 
 
 # ----------------------------------------------------------------- rendering
@@ -225,20 +196,3 @@ def fmt_value(v: Any) -> str:
 def cells(rows: Sequence[Mapping[str, Any]], columns: Sequence[str]) -> list[list[str]]:
     """Dict rows -> string rows, in `columns` order (missing keys: "")."""
     return [[fmt_cell(r.get(c)) for c in columns] for r in rows]
-
-
-def markdown_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
-    """A markdown table; "|" in a cell is escaped and a newline becomes a space."""
-    def cell(v: str) -> str:
-        return v.replace("|", "\\|").replace("\n", " ")
-    out = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
-    out += ["| " + " | ".join(cell(c) for c in r) + " |" for r in rows]
-    return "\n".join(out)
-
-
-def html_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
-    """An HTML table; every header and cell is escaped."""
-    esc = html_mod.escape
-    head = "".join(f"<th>{esc(h)}</th>" for h in header)
-    body = "".join("<tr>" + "".join(f"<td>{esc(c)}</td>" for c in r) + "</tr>" for r in rows)
-    return f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"

@@ -36,7 +36,8 @@ Per strategy:
   share in which the strategy climbs at every offset, and in which the model reproduces
   the paper's Fig. 9 (strategy at every offset, baseline at most three of nine).
 
-The tables are pure functions of the trials DataFrame; `uncertainty_section` renders them.
+The tables are pure functions of the trials DataFrame; `uncertainty_blocks` lays them out,
+`uncertainty_section` is the sweep report's section.
 Nothing is dropped silently: trials without a model index are counted and named.
 """
 
@@ -44,21 +45,24 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from collections.abc import Mapping
 from typing import Any, Sequence
 
 import numpy as np
 import polars as pl
 
-from climb.analyze.stats import wilson_interval
-from climb.analyze.tables import OUTCOME, STRATEGY, Y0, html_table, markdown_table
+from climb.analyze import paper_numbers as paper
+from climb.analyze.context import ReportContext
+from climb.analyze.document import Block, Bullets, Paragraph, Section, Table
+from climb.analyze.stats import Z_95, wilson_interval, wilson_score
+from climb.analyze.tables import INDEX_FIELDS, OUTCOME, STRATEGY, Y0
 from climb.analyze.tables import SUCCESS as CLIMBED
 
 WORLD = "world"
 ENGINE = "physics.engine"
 BASELINE = "baseline"
-Z_95 = 1.959963984540054
 #: Paper, Fig. 9: without the strategy the robot climbed at 3 of the 9 offsets.
-PAPER_BASELINE_OFFSETS = 3
+PAPER_BASELINE_OFFSETS = paper.OFFSETS_CLIMBED["baseline"]
 
 
 # ---------------------------------------------------------------- pure statistics
@@ -74,20 +78,6 @@ class RateCI:
     high: float
     n_eff: float
     """The effective sample size the interval used (clusters <= n_eff <= n)."""
-
-
-def _wilson_float(p: float, n_eff: float, z: float = Z_95) -> tuple[float, float]:
-    """Wilson's score interval for a proportion p observed on n_eff (not necessarily an
-    integer) effective observations."""
-    if n_eff <= 0:
-        return 0.0, 1.0
-    z2 = z * z
-    denom = 1.0 + z2 / n_eff
-    centre = (p + z2 / (2 * n_eff)) / denom
-    half = z * math.sqrt(max(0.0, p * (1 - p) / n_eff + z2 / (4 * n_eff * n_eff))) / denom
-    low = 0.0 if p <= 0 else max(0.0, centre - half)
-    high = 1.0 if p >= 1 else min(1.0, centre + half)
-    return low, high
 
 
 def cluster_rate_ci(k: Sequence[float], n: Sequence[float], z: float = Z_95) -> RateCI:
@@ -115,7 +105,7 @@ def cluster_rate_ci(k: Sequence[float], n: Sequence[float], z: float = Z_95) -> 
         else:  # no spread between models: at p = 0 or 1 one observation per model
             n_eff = float(m) if p in (0.0, 1.0) else total_n
         n_eff = min(max(n_eff, float(m)), total_n)
-    lo, hi = _wilson_float(p, n_eff, z)
+    lo, hi = wilson_score(p, n_eff, z)
     return RateCI(int(round(total_k)), int(round(total_n)), m, p, lo, hi, n_eff)
 
 
@@ -402,8 +392,11 @@ class EnginePair:
 
 def engine_pairs(trials: pl.DataFrame, engine_field: str = "physics.engine",
                  baseline: str = BASELINE) -> list[EnginePair]:
-    """Per strategy and pair of engines: the trials paired on (draw, offset, seed)."""
+    """Per strategy and pair of engines: the trials paired on (draw, offset, seed)
+    (`analyze.engine_tables.pair_engines`; a stopped trial counts as not climbed here)."""
     from itertools import combinations
+
+    from climb.analyze.engine_tables import pair_engines
 
     df = _success(trials).filter(pl.col(WORLD).is_not_null())
     on = [c for c in (WORLD, Y0, "seed") if c in df.columns]
@@ -412,15 +405,19 @@ def engine_pairs(trials: pl.DataFrame, engine_field: str = "physics.engine",
     for s in strategies_in(df, baseline):
         sub = df.filter(pl.col(STRATEGY) == s)
         for a, b in combinations(engines, 2):
-            ja = sub.filter(pl.col(engine_field) == a).select([*on, pl.col("success").alias("sa")])
-            jb = sub.filter(pl.col(engine_field) == b).select([*on, pl.col("success").alias("sb")])
-            j = ja.unique(subset=on, keep="first").join(jb.unique(subset=on, keep="first"), on=on)
-            per = (j.group_by(WORLD).agg(pl.len().alias("n"), (pl.col("sa") == pl.col("sb")).sum().alias("same"),
-                                         pl.col("sa").sum().alias("ka"), pl.col("sb").sum().alias("kb"))
-                   .sort(WORLD))
-            n = per["n"].to_list()
-            out.append(EnginePair(s, a, b, cluster_rate_ci(per["same"].to_list(), n),
-                                  paired_cluster_difference_ci(per["ka"].to_list(), per["kb"].to_list(), n, n)))
+            p = pair_engines(sub, a, b, on, required=on, include_stopped=True, engine_field=engine_field)
+            per: dict[Any, list[int]] = {}
+            for key, sa, sb in p.pairs:
+                n_same_ka_kb = per.setdefault(key[0], [0, 0, 0, 0])
+                n_same_ka_kb[0] += 1
+                n_same_ka_kb[1] += sa == sb
+                n_same_ka_kb[2] += sa
+                n_same_ka_kb[3] += sb
+            draws = [per[w] for w in sorted(per)]
+            n = [d[0] for d in draws]
+            out.append(EnginePair(s, a, b, cluster_rate_ci([d[1] for d in draws], n),
+                                  paired_cluster_difference_ci([d[2] for d in draws],
+                                                               [d[3] for d in draws], n, n)))
     return out
 
 
@@ -439,10 +436,6 @@ def _label(strategy: str) -> str:
     except ImportError:  # pragma: no cover
         return strategy
     return strategy_label(strategy)
-
-
-def _tables(header: list[str], rows: list[list[str]]) -> tuple[str, str]:
-    return markdown_table(header, rows), html_table(header, rows)
 
 
 def _models(v: StrategyVerdict) -> str:
@@ -468,40 +461,36 @@ def headline_lines(vs: list[StrategyVerdict], baseline: str = BASELINE) -> list[
     return lines
 
 
-def uncertainty_section(trials: pl.DataFrame, sampled_fields: Sequence[str], *,
-                        extra_keys: Sequence[str] = (), prior: dict[str, str] | None = None,
-                        header: str = "", baseline: str = BASELINE) -> tuple[str, str, list[str]]:
-    """(markdown, html, summary lines) of the uncertainty report: the verdict first (climb
-    rate over the prior, difference to the baseline, share of models in which the paper's
-    claim holds), then each model's offsets climbed, then the verdict per sampled field."""
-    from html import escape
+METHOD = ("A model: one sampled draw of the parameters (in each combination of the other "
+          "[grid] fields, if any). Trials are clustered by draw (the same physics for all "
+          "offsets of a model, the same parameters for the models of a draw). Climb rate: "
+          "pooled over the models, 95 % cluster-robust Wilson interval (Wilson's score "
+          "interval on the effective sample size from the between-draw variance, between the "
+          "number of draws and of trials). Difference to the baseline: square-and-add "
+          "(Newcombe) combination of the two intervals with the correlation of the draws' "
+          "rates. Claim: the strategy climbs at more offsets than the baseline in that model "
+          "(an offset counts when most of its trials there climbed); share of models, with "
+          "Wilson's interval over the draws (cluster-robust when a draw holds several models). "
+          f"Fig. 9: the strategy at every offset and the baseline at most {PAPER_BASELINE_OFFSETS}.")
 
+
+def uncertainty_blocks(trials: pl.DataFrame, sampled_fields: Sequence[str], *,
+                       extra_keys: Sequence[str] = (), prior: Mapping[str, str] | None = None,
+                       baseline: str = BASELINE) -> tuple[list[Block], list[StrategyVerdict]]:
+    """(blocks, verdicts) of the uncertainty report: the verdict first (climb rate
+    over the prior, difference to the baseline, share of models in which the paper's claim
+    holds), then each model's offsets climbed, then the verdict per sampled field."""
     keys = model_key_columns(trials, extra_keys)
     dropped = trials.filter(pl.any_horizontal(pl.col(c).is_null() for c in keys)).height
     vs = verdicts(trials, keys, baseline)
     lead = headline_lines(vs, baseline)
-    md: list[str] = [header, ""] if header else []
-    html: list[str] = [f"<p>{escape(header)}</p>"] if header else []
-    md += ["**The verdict over the prior** (each line: one strategy over every sampled model "
-           "and the paper's offsets):", "", *(f"- {ln}" for ln in lead), ""]
-    html += ["<p><b>The verdict over the prior</b> (each line: one strategy over every sampled "
-             "model and the paper's offsets):</p><ul>",
-             *(f"<li>{escape(ln)}</li>" for ln in lead), "</ul>"]
-    method = ("A model: one sampled draw of the parameters (in each combination of the other "
-              "[grid] fields, if any). Trials are clustered by draw (the same physics for all "
-              "offsets of a model, the same parameters for the models of a draw). Climb rate: "
-              "pooled over the models, 95 % cluster-robust Wilson interval (Wilson's score "
-              "interval on the effective sample size from the between-draw variance, between the "
-              "number of draws and of trials). Difference to the baseline: square-and-add "
-              "(Newcombe) combination of the two intervals with the correlation of the draws' "
-              "rates. Claim: the strategy climbs at more offsets than the baseline in that model "
-              "(an offset counts when most of its trials there climbed); share of models, with "
-              "Wilson's interval over the draws (cluster-robust when a draw holds several models). "
-              f"Fig. 9: the strategy at every offset and the baseline at most {PAPER_BASELINE_OFFSETS}.")
-    if dropped:
-        method += f" {dropped} trials carry no model index and are left out of these tables."
-    md += [method, ""]
-    html.append(f"<p>{escape(method)}</p>")
+    blocks: list[Block] = [
+        Paragraph("The verdict over the prior (each line: one strategy over every sampled model "
+                  "and the paper's offsets):", style="strong"),
+        Bullets(tuple(lead))]
+    method = METHOD + (f" {dropped} trials carry no model index and are left out of these tables."
+                       if dropped else "")
+    blocks.append(Paragraph(method))
     h1 = ["strategy", "models", "climbed, trials", "climb rate over the prior (95 % CI)",
           f"vs {_label(baseline)}, points (95 % CI)", "claim holds in (models, 95 % CI)",
           "climbs at every offset (models)", "reproduces Fig. 9 (models)"]
@@ -515,23 +504,15 @@ def uncertainty_section(trials: pl.DataFrame, sampled_fields: Sequence[str], *,
                    f"{c.holds}/{c.models} = {_pct(c.holds / c.models)} ({_pct(c.low)}–{_pct(c.high)})",
                    "–" if c is None else f"{c.all_offsets}/{c.models}",
                    "–" if c is None else f"{c.fig9}/{c.models}"])
-    t_md, t_html = _tables(h1, r1)
-    md += [t_md, ""]
-    html.append(t_html)
+    blocks.append(Table.of(h1, r1))
     incomplete = [f"{_label(v.strategy)}: {v.claim.incomplete}" for v in vs
                   if v.claim is not None and v.claim.incomplete]
     if incomplete:
-        note = ("Models in which a strategy and the baseline ran different offsets (compared on "
-                "the offsets both ran): " + ", ".join(incomplete) + ".")
-        md += [note, ""]
-        html.append(f"<p>{escape(note)}</p>")
+        blocks.append(Paragraph("Models in which a strategy and the baseline ran different offsets "
+                                "(compared on the offsets both ran): " + ", ".join(incomplete) + "."))
     if prior:
-        md += ["The prior: " + "; ".join(f"`{f}` {d}" for f, d in prior.items()) + ".", ""]
-        html.append("<p>The prior: " + "; ".join(f"<code>{escape(f)}</code> {escape(d)}"
-                                                  for f, d in prior.items()) + ".</p>")
-    # the engines on the same draws
-    engine_keys = [k for k in keys if k == "physics.engine"]
-    if engine_keys:
+        blocks.append(Paragraph("The prior: " + "; ".join(f"`{f}` {d}" for f, d in prior.items()) + "."))
+    if "physics.engine" in keys:  # the engines on the same draws
         h = ["strategy", "engines A vs B", "paired trials", "same outcome (95 % CI)",
              "A − B, points (95 % CI)"]
         rows_e = [[_label(e.strategy), f"{e.a} vs {e.b}", str(e.agreement.n),
@@ -539,22 +520,16 @@ def uncertainty_section(trials: pl.DataFrame, sampled_fields: Sequence[str], *,
                    f"({_pct(e.agreement.low)}–{_pct(e.agreement.high)})",
                    f"{_pts(e.difference.diff)} ({_pts(e.difference.low)} to {_pts(e.difference.high)})"]
                   for e in engine_pairs(trials)]
-        t_md, t_html = _tables(h, rows_e)
-        title = "The engines on the same draws"
         note = ("Each draw's trials in one engine paired with the same draw, offset and seed in the "
                 "other; intervals clustered by draw (cluster-robust Wilson; square-and-add).")
-        md += [f"### {title}", "", note, "", t_md, ""]
-        html += [f"<h3>{escape(title)}</h3>", f"<p>{escape(note)}</p>", t_html]
+        blocks.append(Section("The engines on the same draws", (Paragraph(note), Table.of(h, rows_e))))
     # each model
     strategies, rows = per_model_rows(trials, keys, sampled_fields, baseline)
     shown = [f for f in sampled_fields if f in trials.columns and f not in keys]
     h2 = [*keys, *shown, *(f"{_label(s)}: offsets climbed" for s in strategies)]
     r2 = [[*(_fmt_value(r[c]) for c in keys), *(_fmt_value(r[f]) for f in shown),
            *("–" if r[s] is None else f"{r[s][0]}/{r[s][1]}" for s in strategies)] for r in rows]
-    t_md, t_html = _tables(h2, r2)
-    title = "Each sampled model: offsets climbed per strategy"
-    md += [f"### {title}", "", t_md, ""]
-    html += [f"<h3>{escape(title)}</h3>", t_html]
+    blocks.append(Section("Each sampled model: offsets climbed per strategy", (Table.of(h2, r2),)))
     # per sampled field
     others = [s for s in strategies if s != baseline]
     h3 = ["sampled field", "value / bin", "models",
@@ -573,8 +548,24 @@ def uncertainty_section(trials: pl.DataFrame, sampled_fields: Sequence[str], *,
                     cells.append(f"{h}/{m}")
             r3.append(cells)
     if r3:
-        t_md, t_html = _tables(h3, r3)
-        title = "The verdict per sampled field (values, or three equal-count bins of the models)"
-        md += [f"### {title}", "", t_md, ""]
-        html += [f"<h3>{escape(title)}</h3>", t_html]
-    return "\n".join(md), "".join(html), lead
+        blocks.append(Section("The verdict per sampled field (values, or three equal-count bins "
+                              "of the models)", (Table.of(h3, r3),)))
+    return blocks, vs
+
+
+def uncertainty(ctx: ReportContext) -> tuple[list[Block], list[StrategyVerdict]] | None:
+    """The uncertainty report's blocks and verdicts, once per report; None unless the
+    experiment is an uncertainty experiment."""
+    d = ctx.design
+    if d is None or not d.uncertainty:
+        return None
+    extra = list(dict.fromkeys(f for g in d.grids for f in g if f not in INDEX_FIELDS))
+    return ctx.once("uncertainty", lambda: uncertainty_blocks(
+        ctx.trials, d.sampled_fields, extra_keys=extra, prior=d.prior))
+
+
+def uncertainty_section(trials: pl.DataFrame, ctx: ReportContext) -> Section | None:
+    """The sweep report's section of an uncertainty experiment."""
+    made = uncertainty(ctx)
+    return None if made is None else Section("The verdict under the model's uncertainty",
+                                             tuple(made[0]))

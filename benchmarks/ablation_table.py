@@ -41,7 +41,8 @@ from climb.analyze.motions import motions_table  # noqa: E402
 from climb.record.validation import flat_drive  # noqa: E402
 from climb.analyze.engine_tables import ENGINE, parameter_slices  # noqa: E402
 from climb.sweep.experiment import load_experiment  # noqa: E402
-from climb.analyze.tables import markdown_table, with_success  # noqa: E402
+from climb.analyze.render import markdown_table  # noqa: E402
+from climb.analyze.tables import with_success  # noqa: E402
 
 STRATEGIES = ("baseline", "fa")
 

@@ -108,12 +108,11 @@ def write_bag_report(result: BagAnalysis, out_dir: Path, title: str) -> Path:
     """`climb.analyze.report.write_report` on the bags' rows (Fig. 11 and the comparison
     with the paper for the fa bags at the paper's y0, read from their conversions), plus a
     section on the bags: the notes, and Fig. 11 of up to three other bags with contacts."""
-    import html
-
     from climb.analyze import figures
+    from climb.analyze.document import Bullets, Figure, Section
     from climb.analyze.metrics import trial_series
     from climb.analyze.paper import select_fig11
-    from climb.analyze.report import Section, write_report
+    from climb.analyze.report import write_report
 
     paper_fig11 = set(select_fig11(result.trials).get_column("file").to_list()) \
         if result.trials.height else set()
@@ -134,11 +133,11 @@ def write_bag_report(result: BagAnalysis, out_dir: Path, title: str) -> Path:
     notes = result.notes()
     if figs:
         notes.append("P2 and S over time (as Fig. 11) for bags other than fa at the paper's y0: below.")
-    md = "\n".join(f"- {n}" for n in notes)
-    body = "<ul>" + "".join(f"<li>{html.escape(n)}</li>" for n in notes) + "</ul>"
+    section = Section("ROS 2 bags", (Bullets(tuple(notes)),
+                                     *(Figure(name, png, name) for name, png in figs.items())))
     return write_report(result.trials, out_dir, title=title,
                         read_recording=lambda f: result.conversions[f].recording,
-                        extra_sections=[Section("ROS 2 bags", markdown=md, html=body, figures=figs)])
+                        extra_sections=[section])
 
 
 def bag_replay_data(path: str | Path, bag_map: BagMap, *, with_analysis: bool = True):

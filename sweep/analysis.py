@@ -4,10 +4,9 @@
 experiment's recordings (not whatever else is in the folder), then make sure every swept
 field is a column (analyze/ adds every config field as a dotted-path column; a row it
 could not read gets the value from the experiment's own config by trial id), then
-`analyze.report.write_report` with the sweep's own section first
-(`analyze.report.put_up_front`): the paper comparison (`analyze.paper`), the benchmark
-(`analyze.benchmark_tables`) or the heat maps (`analyze.heatmaps`), after the engines
-(`analyze.engine_tables`) or scenarios (`analyze.scenario_tables`) side by side.
+`analyze.report.write_report` with the experiment as its `SweepDesign`: the report's
+sections decide themselves which apply (the paper comparison, the uncertainty verdict,
+the benchmark, the engines and scenarios side by side, the heat maps), in one pass.
 """
 
 from __future__ import annotations
@@ -15,19 +14,16 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 import polars as pl
 
 from climb.analyze.batch import analyze_paths
-from climb.analyze.benchmark_tables import benchmark_section
-from climb.analyze.engine_tables import engine_comparison
-from climb.analyze.heatmaps import heat_map_markdown, heat_maps
-from climb.analyze.paper import paper_section
-from climb.analyze.report import put_up_front, write_report
-from climb.analyze.scenario_tables import scenario_comparison
-from climb.analyze.tables import INDEX_FIELDS, STRATEGY, fmt_rate, success_table, with_strategy_labels
-from climb.analyze.uncertainty import uncertainty_section
+from climb.analyze.benchmark_tables import benchmark
+from climb.analyze.context import SweepDesign
+from climb.analyze.paper import counts_lines
+from climb.analyze.report import report_context, write_report
+from climb.analyze.tables import STRATEGY, fmt_rate, success_table, with_strategy_labels
+from climb.analyze.uncertainty import headline_lines, uncertainty
 from climb.config import field_value
 from climb.errors import SweepError
 from climb.sweep.experiment import Experiment, is_uncertainty_experiment
@@ -71,10 +67,17 @@ def _analyze(experiment: Experiment, paths: list[Path], workers: int | None) -> 
     return swept_columns(analyze_paths(paths, workers=workers), experiment)
 
 
-def _write(trials: pl.DataFrame, out_dir: Path, title: str, sampled: list[str] | None = None) -> Path:
-    """analyze/'s report (trials.parquet, trials.csv, summary.md, report.html, figures/);
-    returns report.html. `sampled`: the [random] fields (binned in its per-offset table)."""
-    return Path(write_report(trials, out_dir, title=title, sampled_fields=sampled or ()))
+def design_of(experiment: Experiment, paper: bool = False) -> SweepDesign:
+    """The experiment as the report's sections read it (analyze.context.SweepDesign)."""
+    rnd = experiment.random
+    return SweepDesign(
+        name=experiment.name, source=str(experiment.source), description=experiment.description,
+        n_trials=len(experiment), base=experiment.base, grids=tuple(experiment.grids),
+        swept_fields=list(experiment.swept_fields),
+        sampled_fields=tuple(experiment.sampled_fields) if rnd is not None else (),
+        samples=rnd.samples if rnd is not None else None,
+        uncertainty=rnd is not None and is_uncertainty_experiment(experiment),
+        paper=paper, prior=prior_descriptions(experiment))
 
 
 def strategy_lines(trials: pl.DataFrame) -> list[str]:
@@ -87,45 +90,23 @@ def strategy_lines(trials: pl.DataFrame) -> list[str]:
 
 def analyze_sweep(experiment: Experiment, paths: list[Path], out_dir: Path,
                   workers: int | None = None) -> SweepAnalysis:
-    """Analyse a sweep; its report leads with the heat maps of the swept parameters, or,
-    for an experiment with [random] worlds, with the benchmark (analyze/benchmark_tables.py)."""
+    """Analyse a sweep; its report leads with its own sections: the uncertainty verdict
+    or the benchmark for an experiment with [random] worlds, else the engines and
+    scenarios side by side and the heat maps of the swept parameters."""
     t0 = time.monotonic()
     trials = _analyze(experiment, paths, workers)
-    view = with_strategy_labels(trials)  # one name per strategy in the sections
-    if experiment.random is not None and is_uncertainty_experiment(experiment):
-        return _analyze_uncertainty(experiment, trials, out_dir, t0)
-    if experiment.random is not None:
-        header = (f"Experiment {experiment.name!r} ({experiment.source}): {len(experiment)} trials. "
-                  f"{experiment.description}")
-        report = _write(trials, out_dir, f"climb sweep: {experiment.name}", experiment.sampled_fields)
-        grid_fields = list(dict.fromkeys(f for g in experiment.grids for f in g))
-        md, html, figures, lines = benchmark_section(
-            view, experiment.sampled_fields, experiment.random.samples, header,
-            group_fields=[f for f in grid_fields if f not in INDEX_FIELDS],
-            pair_fields=[f for f in grid_fields if f != STRATEGY])
-        put_up_front(out_dir, "Benchmark: strategies on the same random worlds", md, html, figures)
-        text = [f"{trials.height} trials analysed ({experiment.random.samples} worlds):", *lines]
-        return SweepAnalysis(trials, report, "\n".join(text), time.monotonic() - t0)
-    maps = heat_maps(view, experiment)
-    header = (f"Experiment {experiment.name!r} ({experiment.source}): {len(experiment)} trials, "
-              f"swept {', '.join(experiment.swept_fields)}. {experiment.description}")
-    report = _write(trials, out_dir, f"climb sweep: {experiment.name}")
-    md, html, figures = heat_map_markdown(maps, header)
-    heading = "Success rate over the swept parameters (heat maps)"
-    if "physics.engine" in experiment.swept_fields and "physics.engine" in trials.columns:
-        emd, ehtml = engine_comparison(view, experiment)
-        md, html, figures = heat_map_markdown(maps, "")
-        md, html = f"{header}\n\n{emd}\n\n{md}", f"<p>{header}</p>{ehtml}{html}"
-        engines = ", ".join(sorted(set(trials.get_column("physics.engine").drop_nulls().to_list())))
-        heading = f"The engines side by side ({engines}), then the heat maps"
-    if "scenario" in experiment.swept_fields and "scenario" in trials.columns:
-        smd, shtml = scenario_comparison(view, experiment)
-        md, html, figures = heat_map_markdown(maps, "")
-        md, html = f"{header}\n\n{smd}\n\n{md}", f"<p>{header}</p>{shtml}{html}"
-        heading = "Scenarios side by side (success and failure modes per scenario and strategy)"
-    put_up_front(out_dir, heading, md, html, figures)
-    lines = [f"{trials.height} trials analysed:", *strategy_lines(view)]
-    return SweepAnalysis(trials, report, "\n".join(lines), time.monotonic() - t0)
+    design = design_of(experiment)
+    ctx = report_context(trials, title=f"climb sweep: {experiment.name}", design=design)
+    report = write_report(trials, out_dir, context=ctx)
+    unc, bench = uncertainty(ctx), benchmark(ctx)
+    if unc is not None:
+        text = [f"{trials.height} trials analysed ({design.samples} sampled models):",
+                *(f"  {ln}" for ln in headline_lines(unc[1]))]
+    elif bench is not None:
+        text = [f"{trials.height} trials analysed ({design.samples} worlds):", *bench[1]]
+    else:
+        text = [f"{trials.height} trials analysed:", *strategy_lines(ctx.trials)]
+    return SweepAnalysis(trials, report, "\n".join(text), time.monotonic() - t0)
 
 
 def prior_descriptions(experiment: Experiment) -> dict[str, str]:
@@ -137,32 +118,12 @@ def prior_descriptions(experiment: Experiment) -> dict[str, str]:
     return out
 
 
-def _analyze_uncertainty(experiment: Experiment, trials: pl.DataFrame, out_dir: Path,
-                         t0: float) -> SweepAnalysis:
-    """The uncertainty experiment's report: the verdict over the prior first
-    (analyze/uncertainty.py); every model is a cluster (its ``world`` plus any grid field
-    other than strategy, offset and seed)."""
-    extra = [f for g in experiment.grids for f in g if f not in INDEX_FIELDS]
-    header = (f"Experiment {experiment.name!r} ({experiment.source}): {len(experiment)} trials, "
-              f"{experiment.random.samples} sampled models. {experiment.description}")
-    report = _write(trials, out_dir, f"climb sweep: {experiment.name}", experiment.sampled_fields)
-    md, html, lead = uncertainty_section(trials, experiment.sampled_fields,
-                                         extra_keys=list(dict.fromkeys(extra)),
-                                         prior=prior_descriptions(experiment), header=header)
-    put_up_front(out_dir, "The verdict under the model's uncertainty", md, html, {})
-    text = [f"{trials.height} trials analysed ({experiment.random.samples} sampled models):",
-            *(f"  {ln}" for ln in lead)]
-    return SweepAnalysis(trials, report, "\n".join(text), time.monotonic() - t0)
-
-
 def analyze_paper(experiment: Experiment, paths: list[Path], out_dir: Path,
                   workers: int | None = None) -> SweepAnalysis:
     """Analyse the paper's grid; its report leads with the Fig. 9 / Fig. 11 comparison."""
     t0 = time.monotonic()
     trials = _analyze(experiment, paths, workers)
-    by_id: dict[str, Any] = {p.name.rsplit("_", 1)[-1].removesuffix(".mcap"): p for p in paths}
-    comp = paper_section(trials, by_id)
-    report = _write(trials, out_dir, "climb paper: the paper's experiment (Fig. 9, Fig. 11), re-run")
-    put_up_front(out_dir, "Comparison with the paper (Fig. 9, Fig. 11)", comp.markdown,
-                 comp.html, comp.figures)
-    return SweepAnalysis(trials, report, "\n".join(comp.counts), time.monotonic() - t0)
+    report = write_report(trials, out_dir, design=design_of(experiment, paper=True),
+                          title="climb paper: the paper's experiment (Fig. 9, Fig. 11), re-run")
+    counts = counts_lines(with_strategy_labels(trials))
+    return SweepAnalysis(trials, report, "\n".join(counts), time.monotonic() - t0)

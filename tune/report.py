@@ -16,7 +16,11 @@ from collections import Counter
 from pathlib import Path
 from typing import Any
 
+from climb.analyze.document import Block, Document, Figure, Paragraph, Section, Table
+from climb.analyze.render import to_markdown
 from climb.analyze.stats import wilson_interval
+from climb.errors import TuneError
+from climb.outfiles import write_bytes, write_text
 from climb.tune.spec import TuningSpec
 from climb.tune.study import STUDY_DB, candidate_dir, trial_score
 
@@ -111,102 +115,106 @@ def importance_figure(imp: dict[str, float]) -> bytes:
     return buf.getvalue()
 
 
-def failure_table(rows: list[dict[str, Any]]) -> list[str]:
-    """Markdown: per engine, climbed k/n and the failures by analyze's outcome / failure mode."""
+def failure_table(rows: list[dict[str, Any]]) -> Table:
+    """Per engine, climbed k/n and the failures by analyze's outcome / failure mode."""
     by_engine: dict[str, list[dict[str, Any]]] = {}
     for r in rows:
         by_engine.setdefault(str(r.get("physics.engine") or "?"), []).append(r)
-    lines = ["| engine | climbed | failures (outcome / failure mode: trials) |", "|---|---|---|"]
+    out = []
     for eng in sorted(by_engine):
         rs = by_engine[eng]
         k = sum(1 for r in rs if r.get("outcome") == "climbed")
         lo, hi = wilson_interval(k, len(rs))
         modes = Counter((r.get("failure_mode") or r.get("outcome") or f"no outcome ({r.get('status')})")
                         for r in rs if r.get("outcome") != "climbed")
-        lines.append(f"| {eng} | {k}/{len(rs)} ({100 * k / len(rs):.0f} %, CI {100 * lo:.0f}–"
-                     f"{100 * hi:.0f} %) | "
-                     + (", ".join(f"{m} {n}" for m, n in modes.most_common()) or "none") + " |")
-    return lines
+        out.append([eng, f"{k}/{len(rs)} ({100 * k / len(rs):.0f} %, CI {100 * lo:.0f}–{100 * hi:.0f} %)",
+                    ", ".join(f"{m} {n}" for m, n in modes.most_common()) or "none"])
+    return Table.of(["engine", "climbed", "failures (outcome / failure mode: trials)"], out)
+
+
+def _best_section(spec: TuningSpec, out: Path, best) -> Section:
+    sc = trial_score(best)
+    k, n = sc.climbed, sc.n
+    lo, hi = wilson_interval(int(k), int(n)) if n else (0.0, 0.0)
+    t = sc.mean_t_climb_s
+    folder = candidate_dir(out, best.number)
+    blocks: list[Block] = [Paragraph(
+        f"Candidate #{best.number} (`{folder}/strategy.py`): climbed {k}/{n} "
+        f"({100 * k / max(n, 1):.1f} %, 95 % Wilson CI {100 * lo:.1f}–{100 * hi:.1f} %)"
+        + (f", mean time to climb {t:.2f} s" if t is not None else "")
+        + f"; value {best.value:.4f}.")]
+    result = _read_result(folder)
+    params = (result or {}).get("params") or {**spec.defaults(), **best.params}
+    tuned = {p.name: p for p in spec.params}
+    base = spec.family_cls.PARAMS
+    defaults = {k: getattr(base, k, None) for k in params}
+    blocks.append(Table.of(
+        ["parameter", "value", "range in the tuning file", "family default"],
+        [[name, _fmt(v), _range(tuned[name]) if name in tuned else
+          "fixed" if name in spec.fixed else "not tuned (the default)", _fmt(defaults.get(name))]
+         for name, v in params.items()]))
+    used = _fields_used(spec, params)
+    if used:
+        blocks.append(Paragraph(
+            f"Observation fields it reads: {', '.join(f'`{f}`' for f in used)}"
+            + (" (it uses the sphere's centre: measure the variant with "
+               "use_sphere_centre = false too)" if "sphere_robot" in used else
+               " (not the sphere's centre)") + "."))
+    if result and result.get("trials"):
+        blocks.append(Section("Its failure modes (climb analyze's outcome and failure_mode)", (
+            failure_table(result["trials"]),
+            Paragraph(f"Its recordings: `{folder}/runs/`; the full report: `climb analyze "
+                      f"{folder}/runs --out {folder}/report`; one trial: `climb replay "
+                      f"{folder}/runs/FILE.mcap`."))))
+    return Section("The best candidate", tuple(blocks))
 
 
 def write_report(spec: TuningSpec, out: Path, study) -> Path:
-    """Write ``OUT/report.md`` and its figures; returns the report's path."""
+    """Write ``OUT/report.md`` and its figures (each whole or not at all); returns the
+    report's path."""
     from optuna.trial import TrialState
 
-    figures = out / "figures"
-    figures.mkdir(parents=True, exist_ok=True)
     trials = study.get_trials(deepcopy=False)
     states = Counter(t.state.name.lower() for t in trials)
-    md = [f"# climb tune: {spec.name}", "",
-          f"Tuning file `{spec.source}`, family `{spec.family}`; study `{out / STUDY_DB}` "
-          f"(optuna, {spec.sampler} sampler, {spec.pruner} pruner; open it with "
-          f"`optuna-dashboard sqlite:///{out / STUDY_DB}`).", "",
-          f"Each candidate: {spec.samples} worlds x {spec.trials_per_world} trials "
-          f"(engines and other [grid] fields), {spec.duration_s:g} s each, in stages of "
-          f"{', '.join(map(str, spec.stages))} worlds; objective: {spec.metric} "
-          f"(ties broken by {spec.tie_break.replace('_', ' ')}: value = k/n + (1 - mean time to "
-          f"climb / duration) / 2n).", "",
-          f"Candidates: {len(trials)} ("
-          + ", ".join(f"{n} {s}" for s, n in sorted(states.items())) + ").", ""]
+    lead: list[Block] = [
+        Paragraph(f"Tuning file `{spec.source}`, family `{spec.family}`; study `{out / STUDY_DB}` "
+                  f"(optuna, {spec.sampler} sampler, {spec.pruner} pruner; open it with "
+                  f"`optuna-dashboard sqlite:///{out / STUDY_DB}`)."),
+        Paragraph(f"Each candidate: {spec.samples} worlds x {spec.trials_per_world} trials "
+                  f"(engines and other [grid] fields), {spec.duration_s:g} s each, in stages of "
+                  f"{', '.join(map(str, spec.stages))} worlds; objective: {spec.metric} "
+                  f"(ties broken by {spec.tie_break.replace('_', ' ')}: value = k/n + (1 - mean time "
+                  f"to climb / duration) / 2n)."),
+        Paragraph(f"Candidates: {len(trials)} ("
+                  + ", ".join(f"{n} {s}" for s, n in sorted(states.items())) + ").")]
     try:
         best = study.best_trial
     except ValueError:
         best = None
     if best is None:
-        md += ["No candidate has been evaluated on every world yet.", ""]
-    else:
-        sc = trial_score(best)
-        k, n = sc.climbed, sc.n
-        lo, hi = wilson_interval(int(k), int(n)) if n else (0.0, 0.0)
-        t = sc.mean_t_climb_s
-        folder = candidate_dir(out, best.number)
-        md += ["## The best candidate", "",
-               f"Candidate #{best.number} (`{folder}/strategy.py`): climbed {k}/{n} "
-               f"({100 * k / max(n, 1):.1f} %, 95 % Wilson CI {100 * lo:.1f}–{100 * hi:.1f} %)"
-               + (f", mean time to climb {t:.2f} s" if t is not None else "")
-               + f"; value {best.value:.4f}.", ""]
-        result = _read_result(folder)
-        params = (result or {}).get("params") or {**spec.defaults(), **best.params}
-        tuned = {p.name: p for p in spec.params}
-        md += ["| parameter | value | range in the tuning file | family default |",
-               "|---|---|---|---|"]
-        base = spec.family_cls.PARAMS
-        defaults = {k: getattr(base, k, None) for k in params}
-        for name, v in params.items():
-            rng = (_range(tuned[name]) if name in tuned else
-                   "fixed" if name in spec.fixed else "not tuned (the default)")
-            md.append(f"| {name} | {_fmt(v)} | {rng} | {_fmt(defaults.get(name))} |")
-        md.append("")
-        used = _fields_used(spec, params)
-        if used:
-            md += [f"Observation fields it reads: {', '.join(f'`{f}`' for f in used)}"
-                   + (" (it uses the sphere's centre: measure the variant with "
-                      "use_sphere_centre = false too)" if "sphere_robot" in used else
-                      " (not the sphere's centre)") + ".", ""]
-        if result and result.get("trials"):
-            md += ["### Its failure modes (climb analyze's outcome and failure_mode)", "",
-                   *failure_table(result["trials"]), "",
-                   f"Its recordings: `{folder}/runs/`; the full report: `climb analyze "
-                   f"{folder}/runs --out {folder}/report`; one trial: `climb replay "
-                   f"{folder}/runs/FILE.mcap`.", ""]
-    md += ["## Optimisation history", "", "![history](figures/history.png)", ""]
-    (figures / "history.png").write_bytes(history_figure(trials))
+        lead.append(Paragraph("No candidate has been evaluated on every world yet."))
+    secs: list[Section] = [] if best is None else [_best_section(spec, out, best)]
+    figures = {"history": history_figure(trials)}
+    secs.append(Section("Optimisation history", (Figure("history", figures["history"], "history"),)))
     imp, why = importances(study)
-    md += ["## Parameter importances", ""]
     if imp is None:
-        md += [f"Not computed: {why}.", ""]
+        secs.append(Section("Parameter importances", (Paragraph(f"Not computed: {why}."),)))
     else:
-        (figures / "importances.png").write_bytes(importance_figure(imp))
-        md += ["![importances](figures/importances.png)", "", "| parameter | importance |",
-               "|---|---|", *(f"| {k} | {v:.3f} |" for k, v in imp.items()), ""]
+        figures["importances"] = importance_figure(imp)
+        secs.append(Section("Parameter importances", (
+            Figure("importances", figures["importances"], "importances"),
+            Table.of(["parameter", "importance"], [[k, f"{v:.3f}"] for k, v in imp.items()]))))
     top = sorted((t for t in trials if t.state == TrialState.COMPLETE),
                  key=lambda t: -(t.value or 0))[:10]
     if top:
-        md += ["## The ten best candidates", "", "| # | climbed | value |", "|---|---|---|",
-               *(f"| {t.number} | {trial_score(t).climbed}/{trial_score(t).n} | "
-                 f"{t.value:.4f} |" for t in top), ""]
+        secs.append(Section("The ten best candidates", (Table.of(
+            ["#", "climbed", "value"],
+            [[t.number, f"{trial_score(t).climbed}/{trial_score(t).n}", f"{t.value:.4f}"] for t in top]),)))
+    doc = Document(f"climb tune: {spec.name}", tuple(lead), tuple(secs))
+    for name, png in figures.items():
+        write_bytes(out / "figures" / f"{name}.png", png, what="a figure", error=TuneError)
     path = out / REPORT
-    path.write_text("\n".join(md))
+    write_text(path, to_markdown(doc), what="the tuning report", error=TuneError)
     return path
 
 

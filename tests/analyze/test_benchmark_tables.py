@@ -5,8 +5,17 @@ from __future__ import annotations
 import polars as pl
 import pytest
 
-from climb.analyze.benchmark_tables import (benchmark_section, binned_success, pair_results,
+from climb.analyze.benchmark_tables import (benchmark_blocks, binned_success, pair_results,
                                             per_strategy, versus_any_of_the_others)
+from climb.analyze.document import Figure
+from climb.analyze.render import blocks_html, blocks_markdown
+
+
+def benchmark_section(trials, sampled, n_worlds, **kw):
+    """(markdown, html, figures, summary lines) of the benchmark's blocks."""
+    blocks, lines = benchmark_blocks(trials, sampled, n_worlds, **kw)
+    figs = {b.name: b.png for b in blocks if isinstance(b, Figure)}
+    return blocks_markdown(blocks, 3), blocks_html(blocks, 3), figs, lines
 
 
 def _trials():
@@ -66,7 +75,7 @@ def test_binned_success_and_section():
     assert a["n"].sum() == 10 and a["rate"].to_list() == [1.0] * 5
     md, html, figs, lines = benchmark_section(_trials(), ["start.y0_m"], 10)
     assert "A vs B" in md and "5 / 5 / 0 / 0" in md and "+50.0" in md
-    assert figs["benchmark-binned"].startswith(b"\x89PNG") and "<!--fig:benchmark-binned-->" in html
+    assert figs["benchmark-binned"].startswith(b"\x89PNG") and 'alt="success by sampled factor"' in html
     assert any(ln.strip().startswith("A - B: +50.0 points") for ln in lines)
 
 

@@ -3,7 +3,8 @@ hand-made trials table: one column per engine, one-at-a-time slices, counts righ
 
 import polars as pl
 
-from climb.analyze.engine_tables import engine_comparison, engine_tables, parameter_slices
+from climb.analyze.engine_tables import engine_tables, parameter_slices
+from climb.analyze.render import blocks_html, blocks_markdown
 from climb.sweep.experiment import load_experiment
 
 
@@ -40,7 +41,9 @@ def test_slices_hold_the_other_parameters_at_base(tmp_path):
 
 def test_tables_put_the_engines_side_by_side(tmp_path):
     exp = _experiment(tmp_path)
-    tables = {t[0]: t for t in engine_tables(_trials(exp), exp)}
+    sections = engine_tables(_trials(exp), exp)
+    tables = {s.title: (s.title, s.blocks[0].text, list(s.blocks[1].header), [list(r) for r in s.blocks[1].rows])
+              for s in sections}
     _, _, header, rows = tables["Success per setting, engines side by side"]
     assert header[2:4] == ["pybullet: climbed (95 % CI)", "mujoco: climbed (95 % CI)"]
     assert header[4:] == ["pybullet = mujoco: same outcome (paired worlds)",
@@ -50,7 +53,7 @@ def test_tables_put_the_engines_side_by_side(tmp_path):
     assert base["fa"][0].startswith("0/2") and base["fa"][1].startswith("2/2")
     _, _, header, rows = tables["Failure modes (base config)"]
     assert ["baseline", "riding_sphere", "0", "2"] in rows and ["fa", "riding_sphere", "2", "0"] in rows
-    md, html = engine_comparison(_trials(exp), exp)
+    md, html = blocks_markdown(sections, 3), blocks_html(sections, 3)
     assert "### Per offset (base config)" in md and "<table>" in html
 
 
@@ -61,7 +64,8 @@ def test_every_setting_has_the_engines_paired_agreement_and_difference(tmp_path)
     flip = ((pl.col("physics.engine") == "mujoco") & (pl.col("control.strategy") == "baseline")
             & (pl.col("robot.lateral_friction_ratio") == 1.0) & (pl.col("start.y0_m") == 0.0))
     t = t.with_columns(pl.when(flip).then(pl.lit("climbed")).otherwise(pl.col("outcome")).alias("outcome"))
-    tables = {x[0]: x for x in engine_tables(t, exp)}
+    tables = {s.title: (s.title, s.blocks[0].text, s.blocks[1].header, [list(r) for r in s.blocks[1].rows])
+              for s in engine_tables(t, exp)}
     _, intro, _, rows = tables["Success per setting, engines side by side"]
     cells = {(r[0], r[1]): r[4:] for r in rows}
     assert cells[("base config", "baseline")][0].startswith("0/2 (0 %")  # never the same outcome
@@ -79,8 +83,9 @@ def test_agreement_pairs_on_the_world_and_names_unpaired_trials():
                          "world": [0, 0, 1, 1, 2], "start.y0_m": [0.0] * 5,
                          "outcome": ["climbed", "climbed", "climbed", "slid", "slid"]})
     ea = engine_agreement(rows, "pybullet", "mujoco", ["start.y0_m", "world"])
-    assert (ea.both, ea.only_a, ea.only_b, ea.neither, ea.unpaired) == (1, 1, 0, 0, 1)
-    assert ea.agreement[0] == 0.5 and ea.agreement_cell().startswith("1/2 (50 %")
+    c = ea.counts
+    assert (c.both, c.only_a, c.only_b, c.neither, ea.unpaired) == (1, 1, 0, 0, 1)
+    assert c.same / c.n == 0.5 and ea.agreement_cell().startswith("1/2 (50 %")
     # without the world every trial has the same key: one pair, the rest repeat it
     assert engine_agreement(rows, "pybullet", "mujoco", ["start.y0_m"]).unpaired == 3
 

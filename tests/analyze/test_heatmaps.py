@@ -5,7 +5,9 @@ from __future__ import annotations
 
 import polars as pl
 
-from climb.analyze.heatmaps import HeatMap, fig9_halves, heat_map_markdown, heat_maps, slice_for
+from climb.analyze.document import Figure
+from climb.analyze.heatmaps import HeatMap, fig9_halves, heat_map_blocks, heat_maps, slice_for
+from climb.analyze.render import blocks_html, blocks_markdown
 from climb.sweep.experiment import experiment_from_dict
 
 
@@ -47,11 +49,16 @@ def test_heat_map_slices_hold_the_other_parameters_at_base():
 
 def test_heat_map_section_has_a_figure_and_ci_per_parameter():
     exp = _sens_experiment()
-    md, html, figures = heat_map_markdown(heat_maps(_sens_trials(exp), exp), "header")
+    blocks = heat_map_blocks(heat_maps(_sens_trials(exp), exp))
+    md, html = blocks_markdown(blocks), blocks_html(blocks)
+    figures = {b.blocks[i].name: b.blocks[i].png for b in blocks if hasattr(b, "blocks")
+               for i in range(len(b.blocks)) if isinstance(b.blocks[i], Figure)}
     assert set(figures) == {"heatmap_robot_sprocket_radius_m", "heatmap_physics_friction_model"}
     assert all(png[:8] == b"\x89PNG\r\n\x1a\n" for png in figures.values())
     assert "figures/heatmap_robot_sprocket_radius_m.png" in md and "CI" in md
-    assert "<!--fig:heatmap_physics_friction_model-->" in html
+    # each map drawn once, embedded in the HTML where the Markdown links it
+    assert md.count("figures/heatmap_physics_friction_model.png") == 1
+    assert html.count('alt="physics.friction_model"') == 1 and "data:image/png;base64," in html
 
 
 def test_fig9_halves_says_where_each_half_holds():

@@ -1,11 +1,12 @@
-"""Which report sections apply, offsets binned, the verdict sentence."""
+"""Which trials test the paper's grid, offsets binned, the verdict sentence."""
 
 from __future__ import annotations
 
 import polars as pl
 
-from climb.analyze.offsets import (covers_paper_grid, offset_bins, paper_offsets_run,
-                                   verdict_sentence, with_offset_bins)
+from climb.analyze.offsets import offset_bins, with_offset_bins
+from climb.analyze.paper import covers_paper_grid, paper_offsets_run
+from climb.analyze.verdict import verdict_sentence
 from climb.config import PAPER_Y0_M
 
 
@@ -38,8 +39,8 @@ def test_verdict_says_reproduces_only_where_it_does():
     rows = [{"item": "A", "verdict": "agrees"}, {"item": "B", "verdict": "disagrees"},
             {"item": "C", "verdict": "no data"}]
     s = verdict_sentence(rows)
-    assert s.startswith("Verdict: this run reproduces 1 of the 2 paper findings it tests (A)")
+    assert s.startswith("this run reproduces 1 of the 2 paper findings it tests (A)")
     assert "disagrees on the other 1" in s and "B" not in s
     assert "reproduces none" in verdict_sentence(rows[1:])
     assert "all 1" in verdict_sentence(rows[:1])
-    assert "do not test" in verdict_sentence(rows[2:])
+    assert "tests none" in verdict_sentence(rows[2:])

@@ -8,7 +8,8 @@ import pytest
 from climb.analyze.batch import analyze_paths, rows_to_frame
 from climb.analyze.metrics import empty_row
 from climb.analyze.paper import agreement_rows
-from climb.analyze.report import FRONT_BEGIN, Section, put_up_front, write_report
+from climb.analyze.document import Figure, Paragraph, Section
+from climb.analyze.report import write_report
 from climb.analyze.tables import counts_table
 from climb.config import PAPER_Y0_M, TrialConfig
 from climb.testing import scenario, write_trial
@@ -27,8 +28,8 @@ def report_dir(tmp_path_factory):
     evil.write_bytes(b"<img src=x onerror=alert(2)>")
     trials = analyze_paths([runs], workers=1)
     out = tmp_path / "report"
-    sec = Section("Sensitivity <b>", markdown="a heat map", html="<p>heat</p>",
-                  figures={"heat_friction": _tiny_png()})
+    sec = Section("Sensitivity <b>", (Paragraph("a heat map <script>"),
+                                      Figure("heat_friction", _tiny_png(), "heat_friction")))
     path = write_report(trials, out, title="t & <t>", extra_sections=[sec])
     return out, path, trials
 
@@ -65,6 +66,7 @@ def test_html_is_self_contained_and_escaped(report_dir):
     text = path.read_text()
     assert "<img src=x" not in text and "&lt;img src=x onerror=alert(1)&gt;" in text
     assert "Sensitivity &lt;b&gt;" in text and "t &amp; &lt;t&gt;" in text
+    assert "<script>" not in text and "a heat map &lt;script&gt;" in text
     srcs = re.findall(r'src="([^"]*)"', text)
     assert srcs and all(s.startswith("data:image/png;base64,") for s in srcs)
     assert "http://" not in text and "https://" not in text
@@ -155,23 +157,6 @@ def test_fig11_d2_time_zero_is_used_not_skipped():
     assert comp["P2 enters D2"]["verdict"] == "disagrees"
 
 
-def test_front_matter_goes_right_after_the_title_and_is_replaced_on_rerun(tmp_path):
-    (tmp_path / "summary.md").write_text("# Title\n\n3 recording(s).\n\n## Outcomes\n\nx\n")
-    (tmp_path / "report.html").write_text("<html><body><h1>T</h1><p>3 recording(s).</p>"
-                                          "<h2>Outcomes</h2></body></html>")
-    for _ in range(2):
-        put_up_front(tmp_path, "Paper", "table here ![f](figures/f.png)", "<p>t</p><!--fig:f-->",
-                     {"f": b"\x89PNG fake"})
-    md = (tmp_path / "summary.md").read_text()
-    assert md.count(FRONT_BEGIN) == 1
-    assert md.index("## Paper") < md.index("## Outcomes") and md.index("# Title") < md.index("## Paper")
-    assert md.count("figures/f.png") == 1
-    html = (tmp_path / "report.html").read_text()
-    assert html.count("<h2>Paper</h2>") == 1 and html.index("<h2>Paper</h2>") < html.index("Outcomes")
-    assert "data:image/png;base64," in html and "<!--fig:f-->" not in html
-    assert (tmp_path / "figures" / "f.png").read_bytes() == b"\x89PNG fake"
-
-
 def _row(strategy, y0, outcome="slid", **kw):
     r = empty_row(f"{strategy}_{y0}.mcap")
     r.update({"strategy": strategy, "control.strategy": strategy, "y0_m": y0,
@@ -189,7 +174,8 @@ def test_a_custom_experiment_gets_no_paper_section_and_binned_offsets(tmp_path):
     out = tmp_path / "r"
     write_report(rows_to_frame(rows), out, title="climb sweep: mine")
     md = (out / "summary.md").read_text()
-    assert "Agreement with the paper" not in md and "Verdict" not in md
+    assert "Agreement with the paper" not in md and "paper findings" not in md
+    assert md.splitlines()[2].startswith("**Verdict: climbed (95 % Wilson CI): baseline 20/30")
     assert "beside the paper" not in md and "Fig. 11" not in md
     assert "/abs/path" not in md and "my_strategies.SideBias" in md
     per_offset = [ln for ln in md.splitlines() if ln.startswith("| my_strategies.SideBias | [")]
@@ -212,3 +198,16 @@ def test_the_paper_grid_report_says_its_verdict_first(tmp_path):
     verdict = md[first:].splitlines()[0]
     assert "reproduces none of the" in verdict  # both Fig. 9 rows disagree here
     assert md.count("![Fig. 9]") == 1 and "this run beside the paper" in md
+
+
+def test_summary_and_html_hold_the_same_sections_in_the_same_order(report_dir):
+    import html as html_mod
+
+    out, path, _ = report_dir
+    md, page = (out / "summary.md").read_text(), path.read_text()
+    md_heads = re.findall(r"^#{2,4} (.*)$", md, re.M)
+    html_heads = [html_mod.unescape(h) for h in re.findall(r"<h[2-4]>(.*?)</h[2-4]>", page)]
+    assert md_heads == html_heads and md_heads[-1] == "Sensitivity <b>"
+    assert md.count("\n|---") == page.count("<table>")
+    # the verdict line opens both, before where the report comes from
+    assert md.splitlines()[2].startswith("**Verdict:") and page.index('class="verdict"') < page.index("<ul")

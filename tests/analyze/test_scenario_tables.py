@@ -2,7 +2,8 @@
 
 import polars as pl
 
-from climb.analyze.scenario_tables import mechanism_table, scenario_comparison, scenario_tables
+from climb.analyze.render import blocks_html, blocks_markdown
+from climb.analyze.scenario_tables import mechanism_table, scenario_blocks, scenario_tables
 
 
 def _trials():
@@ -38,5 +39,6 @@ def test_success_and_endings_per_scenario_and_strategy():
 def test_mechanisms_and_markdown():
     head, rows = mechanism_table(_trials())
     assert rows[0][:2] == ["box", "baseline"] and dict(zip(head, rows[0]))["max tilt deg"] == "23"
-    md, html = scenario_comparison(_trials())
+    blocks = scenario_blocks(_trials())
+    md, html = blocks_markdown(blocks), blocks_html(blocks)
     assert md.count("| slope-10 |") >= 3 and "<table>" in html

@@ -70,8 +70,21 @@ def test_median():
     assert median([3.0, 1.0, 2.0]) == 2.0 and median([4.0, 1.0]) == 2.5 and median([]) is None
 
 
-def test_paired_cell_names_the_2x2_cell():
-    from climb.analyze.stats import paired_cell
+def test_paired_counts_tally_the_2x2_table_and_its_statistics():
+    from climb.analyze.stats import PairedCounts
 
-    assert [paired_cell(a, b) for a, b in [(True, True), (True, False), (False, True), (False, False)]] \
-        == ["both", "only_a", "only_b", "neither"]
+    c = PairedCounts.of([(True, True), (True, False), (False, True), (False, False), (True, False)])
+    assert (c.both, c.only_a, c.only_b, c.neither, c.n, c.same) == (1, 2, 1, 1, 5, 2)
+    assert c.difference() == paired_difference_ci(1, 2, 1, 1)
+    assert c.mcnemar() == mcnemar_exact(2, 1) and c.agreement() == wilson_interval(2, 5)
+    assert c.cells() == "1 / 2 / 1 / 1"
+
+
+def test_one_wilson_for_integer_and_effective_sample_sizes():
+    from climb.analyze.stats import Z_95, wilson_score
+
+    assert Z_95 == 1.96
+    for k, n in [(0, 3), (2, 3), (3, 3), (7, 10)]:
+        assert wilson_interval(k, n) == wilson_score(k / n, n)
+    lo, hi = wilson_score(0.5, 10.5)  # an effective (not integer) sample size
+    assert wilson_interval(5, 10)[0] < lo < 0.5 < hi < wilson_interval(5, 10)[1]

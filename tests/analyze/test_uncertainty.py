@@ -8,10 +8,18 @@ import pytest
 
 from climb.analyze.stats import wilson_interval
 from climb.analyze.uncertainty import (by_sampled_field, cluster_rate_ci, model_table,
-                                       paired_cluster_difference_ci, uncertainty_section,
+                                       paired_cluster_difference_ci, uncertainty_blocks,
                                        verdicts)
+from climb.analyze.render import blocks_html, blocks_markdown
+from climb.analyze.uncertainty import headline_lines
 
 Y0 = (-0.1425, -0.1225, -0.1025, -0.0825, -0.0625, -0.0425, -0.0225, -0.0025, 0.0)
+
+
+def _section(t, sampled, extra_keys=(), prior=None):
+    """(markdown, html, lead lines) of the uncertainty section's blocks."""
+    blocks, vs = uncertainty_blocks(t, sampled, extra_keys=extra_keys, prior=prior)
+    return blocks_markdown(blocks, 3), blocks_html(blocks, 3), headline_lines(vs)
 
 
 # ---------------------------------------------------------------- statistics
@@ -138,7 +146,7 @@ def test_a_missing_trial_is_compared_on_the_common_offsets_and_named():
     # fa climbed at every offset of model 0's grid, but the baseline's missing trial makes
     # the model incomplete, not "all offsets" for fa's own row (fa ran all nine there)
     assert vs["fa"].claim.all_offsets == 3
-    md, _, _ = uncertainty_section(t, ["physics.engine"])
+    md, _, _ = _section(t, ["physics.engine"])
     assert "ran different offsets" in md and "fa: 1" in md.replace("`", "")
 
 
@@ -165,11 +173,11 @@ def test_by_sampled_field_bins_choices_by_value_and_numbers_by_count():
 def test_section_leads_with_the_verdict_and_names_unpaired_trials():
     t = pl.concat([_trials(), _trials(1).with_columns(pl.lit(None, pl.Int64).alias("world"),
                                                        (pl.col("trial_id") + "x").alias("trial_id"))])
-    md, html, lead = uncertainty_section(t, ["physics.engine", "robot.lateral_friction_ratio"],
-                                         header="Experiment 'u'.", prior={"physics.engine": "choice"})
+    md, html, lead = _section(t, ["physics.engine", "robot.lateral_friction_ratio"],
+                              prior={"physics.engine": "choice"})
     first = md.split("\n")
-    assert first[0] == "Experiment 'u'." and first[2].startswith("**The verdict over the prior**")
-    assert first[4].startswith("- baseline: climbs in 33 %") and "6 models" in first[4]
+    assert first[0].startswith("**The verdict over the prior")
+    assert first[2].startswith("- baseline: climbs in 33 %") and "6 models" in first[2]
     assert "holds in 3 of 6 models" in lead[1]
     assert "27 trials carry no model index" in md
     assert "Each sampled model" in md and "The verdict per sampled field" in md
@@ -198,7 +206,7 @@ def test_engines_in_the_grid_make_two_models_per_draw_clustered_by_draw():
     lo, hi = wilson_interval(3, 6)
     assert (fa.claim.low, fa.claim.high) == pytest.approx((lo, hi), abs=1e-3)
     assert fa.claim.high - fa.claim.low > wilson_interval(6, 12)[1] - wilson_interval(6, 12)[0]
-    md, _, lead = uncertainty_section(t, ["robot.lateral_friction_ratio"], extra_keys=["physics.engine"])
+    md, _, lead = _section(t, ["robot.lateral_friction_ratio"], extra_keys=["physics.engine"])
     assert "12 models from 6 sampled draws" in lead[1]
     assert "| physics.engine | mujoco | 6 |" in md
 
@@ -217,7 +225,7 @@ def test_engine_pairs_on_the_same_draws():
     fa = pairs["fa"]
     assert (fa.a, fa.b, fa.agreement.k, fa.agreement.n) == ("pybullet", "mujoco", 27, 54)
     assert fa.difference.diff == pytest.approx(0.5) and fa.agreement.clusters == 6
-    md, _, _ = uncertainty_section(t, [], extra_keys=["physics.engine"])
+    md, _, _ = _section(t, [], extra_keys=["physics.engine"])
     assert "The engines on the same draws" in md and "| fa | pybullet vs mujoco | 54 | 27/54 = 50 %" in md
 
 

@@ -100,5 +100,6 @@ def test_climb_sweep_benchmark_over_engines_pairs_per_engine_and_bins_offsets(tm
     assert "Not paired" not in md
     start = md.index("## Outcomes per strategy and initial offset (offsets sampled")
     per_offset = md[start:md.index("\n## ", start + 1)]
-    # binned (at most 6 equal-width ranges, empty ones left out), not 12 values
-    assert 2 <= per_offset.count("| baseline | [") <= 6, per_offset
+    # binned (at most 6 equal-width ranges, empty ones left out), not 12 values; per engine
+    assert 2 <= per_offset.count("| baseline | pybullet | [") <= 6, per_offset
+    assert per_offset.count("| baseline | mujoco | [") == per_offset.count("| baseline | pybullet | [")
