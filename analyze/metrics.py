@@ -138,14 +138,17 @@ def _meta_fields(rec: TrialRecording, row: dict[str, Any]) -> dict[str, Any]:
 
 def engine_version(meta: dict[str, Any], engine: str | None) -> str | None:
     """The version of the engine that made the trial: ``physics_engine_version`` from the
-    metadata; in an older recording (without it) ``mujoco_version`` for MuJoCo and
-    ``pybullet_version`` for pybullet (the default engine then), else unknown (None)."""
+    metadata; in an older recording (without it) the engine's older keys
+    (`climb.engines.EngineSpec.version_keys`, ``mujoco_version``) or ``pybullet_version``
+    for pybullet (the default engine then), else unknown (None)."""
+    from climb.engines import ENGINES
+
     if meta.get("physics_engine_version"):
         return str(meta["physics_engine_version"])
     engine = engine or meta.get("physics_engine") or "pybullet"
-    if engine not in ("pybullet", "mujoco"):
-        return None
-    return meta.get(f"{engine}_version") or None
+    spec = ENGINES.get(engine)
+    keys = ("pybullet_version",) if engine == "pybullet" else (spec.version_keys if spec else ())
+    return next((str(meta[k]) for k in keys if meta.get(k)), None)
 
 
 def _coerce(value: Any, dtype: pl.DataType) -> Any:

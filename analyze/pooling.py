@@ -37,8 +37,11 @@ def config_columns(trials: pl.DataFrame) -> list[str]:
 
 
 def engine_order(present: Sequence[str | None]) -> list[str]:
-    """pybullet, mujoco, then any other engine alphabetically."""
-    order = ["pybullet", "mujoco"]
+    """The registry's order (`climb.engines.ENGINES`: pybullet, mujoco, ode), then any
+    other engine alphabetically."""
+    from climb.engines import ENGINES
+
+    order = list(ENGINES)
     names = [e for e in present if e is not None]
     return [e for e in order if e in names] + sorted(e for e in set(names) if e not in order)
 
