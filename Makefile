@@ -9,8 +9,8 @@ CLIMB  := $(VENV)/bin/climb
 
 install: $(VENV)/.installed
 
-# setup.py builds record/ode_step.c (the ODE world's step) into the package: rebuilt when it changes.
-$(VENV)/.installed: pyproject.toml setup.py record/ode_step.c
+# setup.py builds record/ode_step.c (the ODE world's step) and record/msgjson.c (the step messages) into the package: rebuilt when they change.
+$(VENV)/.installed: pyproject.toml setup.py record/ode_step.c record/msgjson.c record/shortest.cpp
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
 	$(PY) -m pip install -q -e ".[test,ray]"

@@ -330,7 +330,9 @@ def load_strategy(name: str) -> LoadedStrategy:
     """Find the class for a registered name or reference; raises a one-line `StrategyError`
     naming the strategy (missing file / module / class, no ``step``)."""
     check_name(name)
-    reference = name if is_reference(name) else registered_names()[name]
+    # a built-in or registered name needs no look at the installed entry points (a scan of
+    # every distribution's metadata: ~10 ms per trial)
+    reference = name if is_reference(name) else (_REGISTRY.get(name) or registered_names()[name])
     if not is_reference(reference):
         raise StrategyError(f"strategy {name!r}: registered as {reference!r}, expected module:Class")
     target, _, attr = reference.rpartition(":")

@@ -148,6 +148,28 @@ class TrialWriter:
                 self._timed_flush(now)
         return [data for _, data in encoded]
 
+    def write_encoded(self, log_time_ns: int, messages: list[tuple[str, bytes]]) -> None:
+        """`write_many` of messages already encoded: (topic, JSON bytes) each, one log time."""
+        channels = self._channels
+        try:
+            encoded = [(channels[topic], data) for topic, data in messages]
+        except KeyError as exc:
+            raise TrialFileError(f"{self.part_path}: unknown topic {exc.args[0]!r} "
+                                 f"(known: {', '.join(TOPICS)})") from None
+        add = self._add
+        with self._lock:
+            seq = self._seq
+            for channel_id, data in encoded:
+                add(channel_id, log_time_ns, data, seq)
+                seq += 1
+            self.message_count += seq - self._seq
+            self._seq = seq
+            now = time.monotonic()
+            if self._pending_since is None:
+                self._pending_since = now
+            elif now - self._pending_since >= self._flush_after_s:
+                self._timed_flush(now)
+
     def _timed_flush(self, now: float) -> None:
         """Close the open chunk (caller holds the lock); the flusher thread fsyncs it."""
         self._writer.flush()

@@ -9,6 +9,8 @@ from __future__ import annotations
 
 from typing import Any
 
+import orjson
+
 from climb.geometry import quat_to_rpy
 from climb.record.sense import RawContact
 from climb.record.urdf import SIDES, RobotGeometry
@@ -135,6 +137,50 @@ def command_msg(t_ns: int, strategy: str, cmd) -> dict[str, Any]:
 
 def log_msg(t_ns: int, message: str, level: int = LOG_INFO, name: str = "climb.record") -> dict[str, Any]:
     return {"timestamp": _time(t_ns), "level": level, "message": message, "name": name, "file": "", "line": 0}
+
+
+# ------------------------------------------------------------------------ one control step
+try:  # the same bytes from C (record/msgjson.c), when it was built
+    from climb.record import _msgjson
+except ImportError:  # pragma: no cover - a build without a C compiler
+    _msgjson = None  # type: ignore[assignment]
+
+
+def step_messages(rec) -> list[tuple[str, dict[str, Any]]]:
+    """A `record.episode.StepRecord`'s messages, in the order they are written:
+    /contacts/window (when the record holds the period's earlier physics steps), /tf
+    (robot, sphere, every other obstacle), /robot/state, /sphere/state, /obstacles/state,
+    /contacts, /stability, /command."""
+    t_ns, states, obs = rec.t_ns, rec.states, rec.obs
+    msgs = []
+    if rec.window:
+        msgs.append(("/contacts/window", contact_window_msg(t_ns, rec.window)))
+    _, _, _, s_pos, s_q, s_lin, s_ang = states[0]  # obstacle 0: the sphere
+    origin, q = rec.origin, rec.q
+    msgs += [("/tf", frame_transform(t_ns, "robot", origin, q)),
+             ("/tf", frame_transform(t_ns, "sphere", s_pos, s_q))]
+    for st in states[1:]:  # the other obstacles (body, shape, size, position, q, ...)
+        msgs.append(("/tf", frame_transform(t_ns, st[0], st[3], st[4])))
+    msgs += [("/robot/state", body_state(t_ns, "robot", origin, q, rec.lin, rec.ang)),
+             ("/sphere/state", body_state(t_ns, "sphere", s_pos, s_q, s_lin, s_ang)),
+             ("/obstacles/state", obstacle_states_msg(t_ns, states, obs, rec.slope_deg)),
+             ("/contacts", contacts_msg(t_ns, rec.contacts, obs)),
+             ("/stability", stability_msg(t_ns, obs)),
+             ("/command", command_msg(t_ns, rec.strategy, rec.cmd))]
+    return msgs
+
+
+def encode_step(rec, *, fast: bool = True) -> list[tuple[str, bytes]]:
+    """`step_messages` as JSON bytes (orjson's): from record/msgjson.c when built (the same
+    bytes without the dicts; tests/record/test_msgjson.py), else from the dicts. A step
+    holding a value the C path does not write (not an exact float, int, bool, str or None)
+    takes the dicts' path, so orjson decides about it as it always did."""
+    if fast and _msgjson is not None:
+        try:
+            return _msgjson.step(rec)
+        except TypeError:
+            pass
+    return [(topic, orjson.dumps(obj)) for topic, obj in step_messages(rec)]
 
 
 # ------------------------------------------------------------------------ /scene

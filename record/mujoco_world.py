@@ -25,6 +25,7 @@ Notes on the mapping:
 from __future__ import annotations
 
 import math
+from typing import Any
 
 from climb.config import TrialConfig
 from climb.errors import RecordError
@@ -123,7 +124,8 @@ class MujocoWorld(Engine):
         by one pitch maps the set of lug shapes onto itself (see docs/engines.md: without it
         a full-height lug appears inside a sphere at the front)."""
         np, m, g = self._np, self.model, self.geom
-        self._taper: list[tuple[int, object, object, object, object]] = []
+        self._taper: list[tuple[int, Any, Any, Any, Any]] = []  # (belt qpos address, xs, boxes, feet, (hz, g))
+        self._taper_moving: list[tuple[int, float, int, int]] = []
         self._taper_all = None  # the same for both sides at once (`_apply_taper`)
         xs = g.lug_positions_x()
         if g.grouser_height_m <= 0 or not xs:
@@ -338,7 +340,8 @@ class MujocoWorld(Engine):
         if len(rows) == 0:
             return [], [], []
         if not (dim == 3).all() or (adr < 0).any():  # another condim, or an excluded contact
-            f, out = self._force, ([], [], [])
+            f = self._force
+            out: tuple[list[float], list[float], list[float]] = ([], [], [])
             for i in rows.tolist():
                 self._mj.mj_contactForce(self.model, d, i, f)
                 out[0].append(float(f[0]))

@@ -41,6 +41,11 @@ from climb.record.urdf import OBSTACLE_TWIN_SUFFIX, SIDES, RobotGeometry, link_o
 
 #: One contact from its 12 fields as a tuple (no argument parsing: built per contact point).
 _make_contact = functools.partial(tuple.__new__, RawContact)
+#: DIRECT clients of closed worlds, kept for the process's next world: connecting costs
+#: about 20 ms, a world reset (`_build` starts with resetSimulation) much less, and a
+#: world on a reused client steps exactly as one on a new client (every object, setting
+#: and cache is rebuilt; tests/record/test_engines.py compares whole trials).
+_IDLE_CLIENTS: list[int] = []
 
 
 class PybulletWorld(Engine):
@@ -58,11 +63,21 @@ class PybulletWorld(Engine):
         self.cfg = cfg
         self.geom = RobotGeometry.from_config(cfg.robot)
         self.urdf_text = robot_urdf(cfg.robot)
+        self.client = None
+        while _IDLE_CLIENTS and self.client is None:
+            c = _IDLE_CLIENTS.pop()
+            if p.isConnected(physicsClientId=c):
+                self.client = c
+        if self.client is None:
+            try:
+                self.client = p.connect(p.DIRECT)
+            except p.error as exc:  # pragma: no cover - pybullet could not start
+                raise RecordError(f"pybullet could not start a DIRECT client: {exc}") from exc
         try:
-            self.client = p.connect(p.DIRECT)
-        except p.error as exc:  # pragma: no cover - pybullet could not start
-            raise RecordError(f"pybullet could not start a DIRECT client: {exc}") from exc
-        self._build()
+            self._build()
+        except BaseException:
+            self.close()
+            raise
 
     # ----------------------------------------------------------------- construction
     def _build(self) -> None:
@@ -177,11 +192,15 @@ class PybulletWorld(Engine):
 
     def close(self) -> None:
         if self.client is not None:
-            try:
-                self._p.disconnect(physicsClientId=self.client)
+            c, self.client = self.client, None
+            try:  # emptied now (a closed world holds nothing), kept for the next world
+                self._p.resetSimulation(physicsClientId=c)
+                if not _IDLE_CLIENTS:
+                    _IDLE_CLIENTS.append(c)
+                    return
+                self._p.disconnect(physicsClientId=c)
             except self._p.error:  # pragma: no cover
                 pass
-            self.client = None
 
     def __enter__(self) -> "PybulletWorld":
         return self

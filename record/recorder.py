@@ -209,26 +209,13 @@ class _Writing:
 
     def step(self, rec) -> None:
         """One control step's messages (`record.episode.StepRecord`): /contacts/window when
-        the record holds the period's earlier steps, then the eight per-step topics."""
-        mo, t_ns = self.mo, rec.t_ns
-        if rec.window:
-            self.emit(WINDOW_TOPIC, t_ns, mo.contact_window_msg(t_ns, rec.window))
-        states, obs = rec.states, rec.obs
-        _, _, _, s_pos, s_q, s_lin, s_ang = states[0]  # obstacle 0: the sphere
-        origin, q = rec.origin, rec.q
-        msgs = [("/tf", mo.frame_transform(t_ns, "robot", origin, q)),
-                ("/tf", mo.frame_transform(t_ns, "sphere", s_pos, s_q))]
-        for st in states[1:]:  # the other obstacles (body, shape, size, position, q, ...)
-            msgs.append(("/tf", mo.frame_transform(t_ns, st[0], st[3], st[4])))
-        msgs += [("/robot/state", mo.body_state(t_ns, "robot", origin, q, rec.lin, rec.ang)),
-                 ("/sphere/state", mo.body_state(t_ns, "sphere", s_pos, s_q, s_lin, s_ang)),
-                 ("/obstacles/state", mo.obstacle_states_msg(t_ns, states, obs, rec.slope_deg)),
-                 ("/contacts", mo.contacts_msg(t_ns, rec.contacts, obs)),
-                 ("/stability", mo.stability_msg(t_ns, obs)),
-                 ("/command", mo.command_msg(t_ns, rec.strategy, rec.cmd))]
-        datas = self.writer.write_many(t_ns, msgs)  # one lock and one clock reading per step
+        the record holds the period's earlier steps, then the eight per-step topics,
+        encoded at once (`record.messages_out.encode_step`)."""
+        t_ns = rec.t_ns
+        encoded = self.mo.encode_step(rec)
+        self.writer.write_encoded(t_ns, encoded)  # one lock and one clock reading per step
         if self.view is not None:
-            for (topic, _), data in zip(msgs, datas):
+            for topic, data in encoded:
                 self.view.add(topic, t_ns, data)
                 if self.view.failed:
                     self.view = None

@@ -245,3 +245,21 @@ def test_mujoco_contact_forces_are_mj_contact_force_bit_for_bit(friction_model):
                 assert (got[0][i], got[1][i], got[2][i]) == (f[0], f[1], f[2])
                 seen += 1
         assert seen > 1000
+
+
+@pytest.mark.slow
+def test_a_pybullet_world_on_a_reused_client_steps_as_on_a_new_one(tmp_path):
+    """Closed worlds leave their DIRECT client to the next world of the process
+    (record/pybullet_world.py); a trial after another is the same trial message by message."""
+    from climb.record import pybullet_world
+    from climb.record.runner import run_trial
+
+    cfg = TrialConfig().with_overrides({"duration_s": 1.0, "control.strategy": "fa", "start.y0_m": -0.1})
+    other = cfg.with_overrides({"start.y0_m": 0.05, "seed": 3})
+    pybullet_world._IDLE_CLIENTS.clear()
+    first = read_trial(run_trial(cfg, tmp_path / "fresh"))
+    assert pybullet_world._IDLE_CLIENTS  # the client was kept
+    run_trial(other, tmp_path / "between")
+    again = read_trial(run_trial(cfg, tmp_path / "reused"))
+    for topic in ("/tf", "/contacts", "/contacts/window", "/stability", "/command"):
+        assert again.topic(topic).data == first.topic(topic).data, topic
