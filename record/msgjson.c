@@ -349,14 +349,24 @@ static int window(Buf *b, long long t, PyObject *steps) {
         if (!cs) goto done;
         int bad = 0;
         for (Py_ssize_t j = 0; !bad && j < PySequence_Fast_GET_SIZE(cs); j++) {
+            /* a RawContact (12 fields) or the writer process's row of its four (link_a,
+               position_on_b, normal_on_b, normal_force_n) */
             PyObject *c = PySequence_Fast_GET_ITEM(cs, j);
-            PyObject *link = attr(c, "link_a"), *pos = attr(c, "position_on_b"), *nrm = attr(c, "normal_on_b"),
-                     *fn = attr(c, "normal_force_n");
-            bad = !link || !pos || !nrm || !fn
-                || (j && PUT(b, ",")) || PUT(b, "{\"link\":") || put_value(b, link)
+            PyObject *link, *pos, *nrm, *fn;
+            if (PyTuple_Check(c) && PyTuple_GET_SIZE(c) == 12) {
+                link = PyTuple_GET_ITEM(c, 1); pos = PyTuple_GET_ITEM(c, 4);
+                nrm = PyTuple_GET_ITEM(c, 5); fn = PyTuple_GET_ITEM(c, 7);
+            } else if (PyTuple_Check(c) && PyTuple_GET_SIZE(c) == 4) {
+                link = PyTuple_GET_ITEM(c, 0); pos = PyTuple_GET_ITEM(c, 1);
+                nrm = PyTuple_GET_ITEM(c, 2); fn = PyTuple_GET_ITEM(c, 3);
+            } else {
+                PyErr_SetString(PyExc_TypeError, "msgjson: a window contact is a RawContact or its 4-field row");
+                bad = 1;
+                break;
+            }
+            bad = (j && PUT(b, ",")) || PUT(b, "{\"link\":") || put_value(b, link)
                 || PUT(b, ",\"position_world\":") || put_vec(b, pos, 3) || PUT(b, ",\"normal_world\":") || put_vec(b, nrm, 3)
                 || PUT(b, ",\"normal_force_n\":") || put_value(b, fn) || PUT(b, "}");
-            Py_XDECREF(link); Py_XDECREF(pos); Py_XDECREF(nrm); Py_XDECREF(fn);
         }
         Py_DECREF(cs);
         if (bad || PUT(b, "]}")) goto done;

@@ -4,24 +4,24 @@
 // fixed notation for decimal exponents -5 to 15 ("0.000015", "1000000000000000.0"),
 // otherwise d.ddd e+X / e-X without zero padding ("1e+16", "1e-7").
 #include <charconv>
-#include <cstdlib>
-#include <cstring>
 
 extern "C" int climb_format_double(double v, char *out) {
     char sci[40];
     auto r = std::to_chars(sci, sci + sizeof sci, v, std::chars_format::scientific);
     if (r.ec != std::errc()) return -1;
-    *r.ptr = '\0';
-    // sci = [-]d[.ddd]e(+|-)XX
-    const char *p = sci;
+    // sci = [-]d[.ddd]e(+|-)XX, at most 17 significant digits
+    const char *p = sci, *end = r.ptr;
     int k = 0;
     if (*p == '-') out[k++] = *p++;
-    char digits[24];
+    char digits[20];
     int n = 0;
-    const char *e = std::strchr(p, 'e');
-    for (const char *q = p; q < e; q++)
-        if (*q != '.') digits[n++] = *q;
-    int x = std::atoi(e + 1);
+    digits[n++] = *p++;
+    if (*p == '.')
+        for (p++; *p != 'e'; p++) digits[n++] = *p;
+    bool neg = p[1] == '-';
+    int x = 0;
+    for (const char *q = p + 2; q < end; q++) x = 10 * x + (*q - '0');
+    if (neg) x = -x;
     if (x >= -5 && x < 16) {
         if (x >= 0) {
             for (int i = 0; i <= x; i++) out[k++] = i < n ? digits[i] : '0';
@@ -44,13 +44,13 @@ extern "C" int climb_format_double(double v, char *out) {
             for (int i = 1; i < n; i++) out[k++] = digits[i];
         }
         out[k++] = 'e';
-        out[k++] = x < 0 ? '-' : '+';
-        int ax = x < 0 ? -x : x;
-        char tmp[8];
-        int m = 0;
-        do { tmp[m++] = (char)('0' + ax % 10); ax /= 10; } while (ax);
-        if (x > 0 && m < 2) tmp[m++] = '0';  // repr's "e+16" has two digits at least
-        while (m) out[k++] = tmp[--m];
+        out[k++] = neg ? '-' : '+';
+        // the exponent's digits as to_chars wrote them, without its leading zero when
+        // negative ("e-07" -> "e-7"; "e+16" keeps both digits, as repr)
+        const char *q = p + 2;
+        if (neg)
+            while (q < end - 1 && *q == '0') q++;
+        while (q < end) out[k++] = *q++;
     }
     return k;
 }

@@ -12,6 +12,7 @@ import pytest
 from climb.errors import TrialFileError
 from climb.trialfile import read_trial
 from climb.strategy import Command
+from climb.record.episode import StepRecord
 from climb.record.recorder import TrialRecorder
 from climb.record.sense import RawContact, observe
 
@@ -33,12 +34,11 @@ def _trial(path: Path, writer: str, steps: int = 50) -> Path:
         obs = observe(t_ns * 1e-9, CONTACTS, (0.0, 0.0, 0.0475 + k * 1e-4), Q, (0.2, -0.12, 0.05),
                       com_height_m=0.0475, length_m=0.47, width_m=0.33, region_b_m=0.0825)
         cmd = Command(k % 4, 3.0, -3.0 * (k % 2), f"step {k}")
-        if k:  # the earlier physics steps' ground contacts (sense.contact_window)
-            rec.window(t_ns, [(t_ns - 12_500_000, CONTACTS[::2]), (t_ns - 4_166_667, CONTACTS[:1])])
-        rec.step(t_ns, obs.frame.origin, Q, (0.1, 0, 0), (0, 0, 0.2), (0.2, -0.12, 0.05),
-                 (0, 0, 0, 1), (0, 0, 0), (0, 0, 0), CONTACTS, obs, "fa", cmd,
-                 [("sphere", "sphere", (0.1, 0.1, 0.1), (0.2, -0.12, 0.05), (0, 0, 0, 1), (0, 0, 0),
-                   (0, 0, 0))], 0.0)
+        # the earlier physics steps' ground contacts (sense.contact_window), from the second step
+        window = [(t_ns - 12_500_000, CONTACTS[::2]), (t_ns - 4_166_667, CONTACTS[:1])] if k else []
+        rec.step(StepRecord(t_ns, obs.frame.origin, Q, (0.1, 0, 0), (0, 0, 0.2),
+                            [("sphere", "sphere", (0.1, 0.1, 0.1), (0.2, -0.12, 0.05), (0, 0, 0, 1),
+                              (0, 0, 0), (0, 0, 0))], CONTACTS, window, obs, cmd, "fa", 0.0))
         if k == 10:
             rec.write("/events", t_ns, {"timestamp": {"sec": 0, "nsec": t_ns}, "level": 2,
                                         "message": "ten", "name": "test", "file": "", "line": 0})
