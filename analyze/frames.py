@@ -194,12 +194,10 @@ def ground_contact_frame(td: TopicData, robot_body: str, ground_body: str = "gro
     total robot-ground normal force (``left_load_n``, ``right_load_n``) and the force-weighted
     mean contact point in the robot frame (``left_x_m``, ``left_y_m``, ``left_z_m``, ``right_*``;
     null without contact on that side)."""
-    check_objects(td, topic)
     t = pl.DataFrame([pl.Series("t_ns", td.log_time_ns, dtype=pl.Int64)]).with_row_index("msg")
     if not len(td):
         return t.drop("msg")
-    raw = _decode(td, topic, GROUND_CONTACTS_DTYPE)
-    pts = raw.with_row_index("msg").explode("contacts").unnest("contacts")
+    pts = _contact_points(td, topic)
     if "body_a" not in pts.columns:
         return t.drop("msg")
     pair = (((pl.col("body_a") == robot_body) & (pl.col("body_b") == ground_body))
@@ -228,6 +226,26 @@ SPHERE_CONTACTS_DTYPE = pl.Struct({"contacts": pl.List(pl.Struct({
     "body_a": pl.String, "body_b": pl.String, "normal_force_n": pl.Float64,
     "friction_1_n": pl.Float64, "friction_1_dir": _V3, "friction_2_n": pl.Float64,
     "friction_2_dir": _V3}))})
+#: Every /contacts field the readers below use: the topic is decoded once per recording.
+ALL_CONTACTS_DTYPE = pl.Struct({"contacts": pl.List(pl.Struct({
+    "body_a": pl.String, "body_b": pl.String, "normal_force_n": pl.Float64,
+    "position_robot": _V3, "friction_1_n": pl.Float64, "friction_1_dir": _V3,
+    "friction_2_n": pl.Float64, "friction_2_dir": _V3}))})
+
+
+def _contact_points(td: TopicData, topic: str) -> pl.DataFrame:
+    """/contacts decoded once (`ALL_CONTACTS_DTYPE`) and kept on `td`: one row per contact,
+    ``msg`` its message's index (every message checked with `check_objects` first)."""
+    key = (topic, len(td))
+    cached = td.__dict__.get("_climb_contacts")
+    if cached is not None and cached[0] == key:
+        return cached[1]
+    check_objects(td, topic)
+    raw = _decode(td, topic, ALL_CONTACTS_DTYPE)
+    _require(raw, td, topic, {"contacts": "contacts"})
+    pts = raw.with_row_index("msg").explode("contacts").unnest("contacts")
+    td.__dict__["_climb_contacts"] = (key, pts)
+    return pts
 
 
 def sphere_load_frame(td: TopicData, robot_body: str, sphere_body: str,
@@ -235,13 +253,11 @@ def sphere_load_frame(td: TopicData, robot_body: str, sphere_body: str,
     """/contacts -> t_ns, sphere_load_n (total robot-sphere normal force, N) and
     sphere_friction_h_n (magnitude of the horizontal (world x, y) part of the summed
     robot-sphere friction forces, N), every message; 0 without robot-sphere contact."""
-    check_objects(td, topic)
     t = pl.DataFrame([pl.Series("t_ns", td.log_time_ns, dtype=pl.Int64)]).with_row_index("msg")
     empty = t.with_columns(pl.lit(0.0).alias("sphere_load_n"), pl.lit(0.0).alias("sphere_friction_h_n"))
     if not len(td):
         return empty.drop("msg")
-    raw = _decode(td, topic, SPHERE_CONTACTS_DTYPE)
-    pts = raw.with_row_index("msg").explode("contacts").unnest("contacts")
+    pts = _contact_points(td, topic)
     if "body_a" not in pts.columns:
         return empty.drop("msg")
     pair = (((pl.col("body_a") == robot_body) & (pl.col("body_b") == sphere_body))

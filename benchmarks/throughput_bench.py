@@ -72,14 +72,36 @@ def build_baseline(commit: str, cache: Path) -> Path:
     return exe
 
 
+def _become_subreaper() -> None:
+    """Orphaned descendants (a pool's forkserver outlives the command that started it) are
+    re-parented to this process instead of init, so that their CPU time is counted when
+    they are reaped (Linux prctl PR_SET_CHILD_SUBREAPER)."""
+    import ctypes
+
+    libc = ctypes.CDLL(None, use_errno=True)
+    if libc.prctl(36, 1, 0, 0, 0) != 0:
+        print("throughput_bench: cannot become a child subreaper: CPU times miss orphaned "
+              "processes", file=sys.stderr)
+
+
+def _reap_all() -> None:
+    """Wait for every remaining descendant (see `_become_subreaper`)."""
+    while True:
+        try:
+            os.waitpid(-1, 0)
+        except ChildProcessError:
+            return
+
+
 def run(exe: Path, workload: Path, out: Path, extra: list[str]) -> tuple[float, float]:
-    """(wall s, CPU s of the command and its processes) of one ``climb sweep``."""
+    """(wall s, CPU s of the command and all its processes) of one ``climb sweep``."""
     shutil.rmtree(out, ignore_errors=True)
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     proc = subprocess.run([str(exe), "sweep", str(workload), "--out", str(out), *extra],
                           capture_output=True, text=True, cwd=str(exe.parents[2]))
     wall = time.perf_counter() - t0
+    _reap_all()
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     if proc.returncode != 0:
         raise SystemExit(f"{exe}: climb sweep failed ({proc.returncode}): {proc.stderr.strip()[-500:]}")
@@ -106,6 +128,7 @@ def main() -> None:
     ap.add_argument("--per-engine", action="store_true",
                     help="also trials per CPU-second per engine (one sweep per engine and version)")
     args = ap.parse_args()
+    _become_subreaper()
     new = REPO / ".venv" / "bin" / "climb"
     old = build_baseline(args.baseline, args.cache)
     work = args.keep or Path(tempfile.mkdtemp(prefix="climb-throughput-"))
