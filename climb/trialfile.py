@@ -156,14 +156,10 @@ class TrialWriter:
         except KeyError as exc:
             raise TrialFileError(f"{self.part_path}: unknown topic {exc.args[0]!r} "
                                  f"(known: {', '.join(TOPICS)})") from None
-        add = self._add
         with self._lock:
-            seq = self._seq
-            for channel_id, data in encoded:
-                add(channel_id, log_time_ns, data, seq)
-                seq += 1
-            self.message_count += seq - self._seq
-            self._seq = seq
+            self._writer.add_messages_fast(log_time_ns, encoded, self._seq)
+            self._seq += len(encoded)
+            self.message_count += len(encoded)
             now = time.monotonic()
             if self._pending_since is None:
                 self._pending_since = now
@@ -342,6 +338,52 @@ def _writer_class():
             buf.write(data)
             if offset + 31 + len(data) > me._Writer__chunk_size:
                 me._Writer__finalize_chunk()
+
+        def add_messages_fast(self, log_time: int, messages: list[tuple[int, bytes]], sequence: int) -> None:
+            """`add_message_fast` of several messages of one log time, sequence numbers
+            from `sequence` on: the same records, indexes and chunk closing as one call
+            each, with the bookkeeping done once per call."""
+            me: Any = self
+            if not messages:
+                return
+            stats = me._Writer__statistics
+            if stats.message_count == 0 or log_time < stats.message_start_time:
+                stats.message_start_time = log_time
+            if log_time > stats.message_end_time:
+                stats.message_end_time = log_time
+            counts = stats.channel_message_counts
+            limit = me._Writer__chunk_size
+            k, n = 0, len(messages)
+            while k < n:
+                chunk = me._Writer__chunk_builder
+                if chunk.num_messages == 0 or log_time < chunk.message_start_time:
+                    chunk.message_start_time = log_time
+                if log_time > chunk.message_end_time:
+                    chunk.message_end_time = log_time
+                buf = chunk.record_writer._buffer
+                offset = buf.tell()
+                indices = chunk.message_indices
+                parts = []
+                full = False
+                while k < n:
+                    channel_id, data = messages[k]
+                    index = indices.get(channel_id)
+                    if index is None:
+                        index = indices[channel_id] = MessageIndex(channel_id=channel_id, records=[])
+                    index.records.append((log_time, offset))
+                    parts.append(pack(_OP_MESSAGE, 22 + len(data), channel_id, sequence + k, log_time, log_time))
+                    parts.append(data)
+                    counts[channel_id] += 1
+                    offset += 31 + len(data)
+                    k += 1
+                    chunk.num_messages += 1
+                    if offset > limit:
+                        full = True
+                        break
+                buf.write(b"".join(parts))
+                stats.message_count += len(parts) // 2
+                if full:
+                    me._Writer__finalize_chunk()
 
         def _Writer__finalize_chunk(self) -> None:
             """mcap's own chunk closing (mcap 1.6.0, every chunk zstd), at `zstd_level`."""

@@ -215,3 +215,40 @@ def test_fast_message_path_writes_the_same_bytes_as_mcaps_writer(tmp_path: Path)
         return [(c.topic, m.log_time, m.sequence, m.data) for _, c, m in make_reader(io.BytesIO(data)).iter_messages()]
 
     assert messages(other) == messages(slow)
+
+
+def test_one_call_per_step_writes_the_same_bytes_as_one_call_per_message(tmp_path: Path) -> None:
+    """`add_messages_fast` (one control step's messages at once, TrialWriter.write_encoded)
+    against `add_message_fast` message by message: byte-identical files, chunks closed by
+    size in the middle of a step included."""
+    import io
+
+    from mcap.writer import CompressionType
+
+    from climb.trialfile import _writer_class
+
+    def write(batched: bool) -> bytes:
+        out = io.BytesIO()
+        w = _writer_class()(out, chunk_size=4096, compression=CompressionType.ZSTD, enable_data_crcs=True)
+        w.start(profile="", library="climb")
+        sid = w.register_schema(name="s", encoding="jsonschema", data=b"{}")
+        chans = [w.register_channel(topic=f"/t{i}", message_encoding="json", schema_id=sid) for i in range(3)]
+        seq = 0
+        for step in range(200):
+            t = 1000 * step - (2500 if step % 13 == 4 else 0)
+            msgs = [(chans[(step + j) % 3], json.dumps({"s": step, "j": j, "pad": "y" * ((step * 7 + j) % 300)}).encode())
+                    for j in range(1 + step % 9)]
+            if batched:
+                w.add_messages_fast(t, msgs, seq)
+            else:
+                for j, (c, data) in enumerate(msgs):
+                    w.add_message_fast(c, t, data, seq + j)
+            seq += len(msgs)
+            if step % 61 == 60:
+                w.flush()
+        w.finish()
+        return out.getvalue()
+
+    one_by_one = write(False)
+    assert write(True) == one_by_one
+    assert one_by_one.count(b"zstd") > 10
