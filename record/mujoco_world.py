@@ -93,7 +93,6 @@ class MujocoWorld(Engine):
         self._target = np.zeros(len(self._joints))
         self._belt_j = {s: self._joints.index(f"{s}_belt") for s in SIDES}
         self._wheel_j = {s: [self._joints.index(f"{s}_{w}") for w in SPROCKETS] for s in SIDES}
-        self._pyramid = m.opt.cone == mujoco.mjtCone.mjCONE_PYRAMIDAL
         links = geom_links(cfg)
         # geom id -> (body name, link name)
         self._geom_owner: dict[int, tuple[str, str]] = {}
@@ -327,34 +326,20 @@ class MujocoWorld(Engine):
 
     def _forces(self, rows) -> tuple[list[float], list[float], list[float]]:
         """(normal, friction 1, friction 2) of the contact rows `rows` in their contact
-        frames: `mujoco.mj_contactForce`'s values for every row at once, from ``efc_force``
-        (pyramidal cones: MuJoCo's ``mju_decodePyramid``, the normal the sum of the edges in
-        order and each friction the difference of an edge pair times its coefficient;
-        elliptic: the forces themselves). tests/record/test_engines.py checks them against
-        ``mj_contactForce`` bit for bit."""
-        np, d = self._np, self.data
-        con = d.contact
-        rows = np.asarray(rows, dtype=np.intp)
-        adr = con.efc_address[rows]
-        dim = con.dim[rows]
-        if len(rows) == 0:
-            return [], [], []
-        if not (dim == 3).all() or (adr < 0).any():  # another condim, or an excluded contact
-            f = self._force
-            out: tuple[list[float], list[float], list[float]] = ([], [], [])
-            for i in rows.tolist():
-                self._mj.mj_contactForce(self.model, d, i, f)
-                out[0].append(float(f[0]))
-                out[1].append(float(f[1]))
-                out[2].append(float(f[2]))
-            return out
-        efc = d.efc_force
-        if self._pyramid:
-            p0, p1, p2, p3 = efc[adr], efc[adr + 1], efc[adr + 2], efc[adr + 3]
-            fr = con.friction[rows]
-            f0 = ((0.0 + p0) + p1 + p2) + p3
-            return f0.tolist(), ((p0 - p1) * fr[:, 0]).tolist(), ((p2 - p3) * fr[:, 1]).tolist()
-        return efc[adr].tolist(), efc[adr + 1].tolist(), efc[adr + 2].tolist()
+        frames (`mujoco.mj_contactForce`, one call per row: cheaper than any array pass
+        over the few contacts of a step)."""
+        m, d, f = self.model, self.data, self._force
+        contact_force = self._mj.mj_contactForce
+        f0s: list[float] = []
+        f1s: list[float] = []
+        f2s: list[float] = []
+        for i in rows:
+            contact_force(m, d, i, f)
+            a, b, c = f[0:3].tolist()
+            f0s.append(a)
+            f1s.append(b)
+            f2s.append(c)
+        return f0s, f1s, f2s
 
     def _ground_rows(self) -> list[int]:
         """The contact rows between a robot geom and the ground (either geom order)."""
