@@ -7,7 +7,14 @@
 Folder scan: ``*.mcap`` recursively, sorted. ``*.mcap.part`` files (a recorder still
 writing, or one that crashed) are never treated as finished trials: a folder scan lists
 them in `Found.partial` and skips them (the CLI prints a note); name one explicitly to
-analyse it (it gets status ``incomplete`` at best).
+analyse it (it gets status ``incomplete`` at best). A link that cannot be followed (a
+loop, a dangling link) gets a row of its own (status ``not mcap``, saying which).
+
+One trial, one row: a trial id found in several files (a backup copy in a subfolder) is
+counted once, from the first file in sorted order; the others are skipped and listed
+(`Analysis.duplicates`, the CLI prints them) when they hold the same recording (the same
+analysis row), and are an `AnalyzeError` (one line naming both files) when they do not:
+which of two different recordings of one trial counts is not for the analysis to guess.
 """
 
 from __future__ import annotations
@@ -52,16 +59,25 @@ def find_trials(paths: list[Path]) -> Found:
             # but not the data files of a ROS 2 bag
             files = sorted(q for q in p.rglob("*.mcap") if not _in_bag(q, p))
             found.partial.extend(sorted(q for q in p.rglob("*" + PART_SUFFIX) if q.is_file()))
-        elif p.exists():
+        elif p.exists() or p.is_symlink():  # a dangling link or a loop: a row says which
             files = [p]
         else:
             raise AnalyzeError(f"{p}: no such file or folder (give recordings or folders of them)")
         for f in files:
-            key = f.resolve()
+            key = _identity(f)
             if key not in seen:
                 seen.add(key)
                 found.files.append(f)
     return found
+
+
+def _identity(path: Path) -> Path:
+    """The file `path` names (links resolved), or the link itself when it cannot be
+    resolved (a loop, a dangling link: it gets a row of its own that says so)."""
+    try:
+        return path.resolve(strict=True)
+    except (OSError, RuntimeError):
+        return path.absolute()
 
 
 def _in_bag(path: Path, root: Path) -> bool:
@@ -85,9 +101,43 @@ def default_workers() -> int:
     return os.cpu_count() or 1
 
 
+@dataclass(frozen=True)
+class Duplicate:
+    """A copy of a trial already counted (the same recording under another path)."""
+
+    trial_id: str
+    kept: str
+    skipped: str
+
+
+@dataclass
+class Analysis:
+    """What `analyze_tree` returns: one row per trial, and the copies it skipped."""
+
+    trials: polars.DataFrame
+    duplicates: list[Duplicate] = field(default_factory=list)
+
+    def duplicate_notes(self) -> list[str]:
+        """One line per trial found more than once: which file counted, which were skipped."""
+        by_id: dict[str, list[Duplicate]] = {}
+        for d in self.duplicates:
+            by_id.setdefault(d.trial_id, []).append(d)
+        return [f"trial {tid} found {len(ds) + 1} times (the same recording): counted "
+                f"{ds[0].kept}; skipped {', '.join(d.skipped for d in ds)}"
+                for tid, ds in by_id.items()]
+
+
 def analyze_paths(paths: list[Path], workers: int | None = None) -> polars.DataFrame:
     """Analyse every file in `paths` (folders are expanded with `find_trials`); one row
-    per file, columns `analyze.metrics.COLUMNS` then the config's dotted paths.
+    per trial, columns `analyze.metrics.COLUMNS` then the config's dotted paths
+    (`analyze_tree`, without the list of skipped copies)."""
+    return analyze_tree(paths, workers).trials
+
+
+def analyze_tree(paths: list[Path], workers: int | None = None) -> Analysis:
+    """Analyse every file in `paths` (folders are expanded with `find_trials`); one row
+    per trial (module docstring: a copy of a trial already counted is skipped and listed,
+    two different recordings of one trial id raise `AnalyzeError`).
 
     workers: processes (default: every core; 1 = in this process; fewer than
     `POOL_MIN_FILES` files always run in this process). Rows come back in
@@ -105,7 +155,52 @@ def analyze_paths(paths: list[Path], workers: int | None = None) -> polars.DataF
         with ProcessPoolExecutor(max_workers=n_workers, mp_context=get_context("forkserver"),
                                  initializer=_init_worker) as pool:
             rows = list(pool.map(_analyze_one, files, chunksize=chunk))
-    return rows_to_frame(rows)
+    rows, duplicates = one_row_per_trial(rows)
+    return Analysis(rows_to_frame(rows), duplicates)
+
+
+def _same_row(a: dict[str, Any], b: dict[str, Any]) -> str | None:
+    """None when rows `a` and `b` say the same of their trial (all but the file name),
+    else the first column that differs."""
+    import math
+
+    for key in a.keys() | b.keys():
+        if key == "file":
+            continue
+        va, vb = a.get(key), b.get(key)
+        if key == "error" and isinstance(va, str) and isinstance(vb, str):
+            va, vb = va.replace(a["file"], "FILE"), vb.replace(b["file"], "FILE")
+        if va == vb or (isinstance(va, float) and isinstance(vb, float)
+                        and math.isnan(va) and math.isnan(vb)):
+            continue
+        return key
+    return None
+
+
+def one_row_per_trial(rows: list[dict[str, Any]]) -> tuple[list[dict[str, Any]], list[Duplicate]]:
+    """Keep the first row of each trial id (rows without one are all kept); a later row of
+    the same id is a skipped `Duplicate` if it says the same, an `AnalyzeError` if not."""
+    first: dict[str, dict[str, Any]] = {}
+    kept: list[dict[str, Any]] = []
+    duplicates: list[Duplicate] = []
+    for row in rows:
+        tid = row.get("trial_id")
+        if not tid:
+            kept.append(row)
+            continue
+        seen = first.get(tid)
+        if seen is None:
+            first[tid] = row
+            kept.append(row)
+            continue
+        differs = _same_row(seen, row)
+        if differs is not None:
+            raise AnalyzeError(
+                f"trial {tid}: two different recordings of it, {seen['file']} and {row['file']} "
+                f"({differs}: {seen.get(differs)!r} vs {row.get(differs)!r}); one trial counts "
+                "once: move one of them out of the analysed folders")
+        duplicates.append(Duplicate(tid, seen["file"], row["file"]))
+    return kept, duplicates
 
 
 def rows_to_frame(rows: list[dict[str, Any]]) -> polars.DataFrame:

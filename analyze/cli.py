@@ -51,7 +51,7 @@ def run(args: argparse.Namespace) -> int:
     foreign = selected_by(args)
     if foreign is not None:  # e.g. ROS 2 bags: their package (climb.ros2) does the reading
         return foreign.analyze(args)
-    from climb.analyze.batch import analyze_paths, find_trials
+    from climb.analyze.batch import analyze_tree, find_trials
     from climb.analyze.metrics import metrics_text
     from climb.analyze.report import summary_table_text, write_report
 
@@ -71,8 +71,11 @@ def run(args: argparse.Namespace) -> int:
                                  + ", ".join(str(p) for p in args.paths)
                                  + "; give recordings or folders holding them (climb record "
                                    "writes them into data/runs)"))
-    trials = analyze_paths(found.files, workers=args.workers)
-    single = len(found.files) == 1 and args.out is None and not args.paths[0].is_dir()
+    analysis = analyze_tree(found.files, workers=args.workers)
+    trials = analysis.trials
+    for note in analysis.duplicate_notes():
+        print(clean(f"note: {note}"), file=sys.stderr)
+    single = trials.height == 1 and args.out is None and not args.paths[0].is_dir()
     if single:
         print(clean(metrics_text(trials.row(0, named=True))))
     else:

@@ -66,6 +66,8 @@ def parse_set(items: list[str] | None) -> dict[str, Any]:
             value = tomllib.loads(f"v = {raw.strip()}")["v"]
         except tomllib.TOMLDecodeError:
             value = raw.strip()  # a bare word: a string
+        except RecursionError:
+            raise ConfigError(f"--set {key}=...: the value nests arrays too deeply") from None
         out[key] = value
     return out
 

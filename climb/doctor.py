@@ -200,6 +200,7 @@ def diagnose(path: str | Path, *, validate: bool = False, keep_order: bool = Fal
     if scan.messages_lost_in_damaged_chunks:
         notes.append(f"{scan.messages_lost_in_damaged_chunks} messages of the summary "
                      "were not readable")
+    notes.extend(scan.notes)
     notes.extend(scan.problems[1:])
     notes.extend(content[1:] if status == "corrupt" and content and reason == content[0]
                  else content)
@@ -325,7 +326,8 @@ def run(paths: list[str], *, recover: bool = False, out: str | None = None,
         except TrialFileError as exc:
             print(f"climb doctor: error: {printable(str(exc))}", file=stderr)
             continue
-        lost = "" if res.messages_lost is None else f", {res.messages_lost} lost"
+        lost = (", how many were lost is unknown (no summary survived to count them)"
+                if res.messages_lost is None else f", {res.messages_lost} lost")
         print(f"recovered  {printable(str(res.output))}  ({res.messages_saved} messages saved"
               f"{lost}; {res.metadata_saved} metadata, {res.attachments_saved} attachment(s); "
               f"from {printable(str(path))})", file=stdout)
@@ -368,18 +370,23 @@ def _main(args: argparse.Namespace) -> int:
             paths.append(p)
         else:
             handed.setdefault(fmt.name, []).append(p)
-    for p in list(paths):  # and on their folders inside folders (expand_paths skips their files)
-        if Path(p).is_dir():
-            inside = {f.name: f.find_in(p) for f in formats()}
-            for name, found in inside.items():
-                handed.setdefault(name, []).extend(found)
-            if any(inside.values()) and not recordings_in(Path(p)):  # none of ours there
-                paths.remove(p)
+    for p in list(paths):  # and on theirs inside folders: bag folders and loose bag files,
+        if Path(p).is_dir():  # said of as `climb doctor FILE` says of them
+            claimed: set[Path] = set()
+            for fmt in formats():
+                found = fmt.find_in(p)
+                handed.setdefault(fmt.name, []).extend(found)
+                claimed.update(Path(f).absolute() for f in found)
+            if claimed:
+                at = paths.index(p)
+                paths[at:at + 1] = [str(q) for q in recordings_in(Path(p))
+                                    if q.absolute() not in claimed]
     try:
         code = 0
         for fmt in formats():
             if handed.get(fmt.name):
-                code = max(code, fmt.doctor(handed[fmt.name], getattr(args, fmt.map_option, None)))
+                code = max(code, fmt.doctor(handed[fmt.name], getattr(args, fmt.map_option, None),
+                                            recover=args.recover, out=args.out))
         if paths:
             code = max(code, run(paths, recover=args.recover, out=args.out, validate=args.validate))
         return code

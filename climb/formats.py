@@ -30,13 +30,14 @@ class ForeignFormat:
     claims: Callable[[str | Path], bool]
     """Is `path` (a file or folder) a recording of this format?"""
     find_in: Callable[[str | Path], list[str]]
-    """The recordings of this format inside folder `path` (those that are folders)."""
+    """The recordings of this format inside folder `path` (folders and files)."""
     analyze: Callable[[argparse.Namespace], int]
     """``climb analyze PATH... --MAP-OPTION MAP``."""
     replay_data: Callable[..., Any]
     """(path, map_path, *, with_analysis) -> `climb.replay.columns.ReplayData`."""
-    doctor: Callable[[list[str], str | None], int]
-    """(paths, map_path) -> exit code of ``climb doctor``."""
+    doctor: Callable[..., int]
+    """(paths, map_path, *, recover=False, out=None) -> exit code of ``climb doctor``
+    (`recover`: write a recovered copy of each damaged one, beside it or into `out`)."""
 
     @property
     def flag(self) -> str:

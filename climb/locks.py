@@ -9,11 +9,14 @@ SIGKILL), so a lock can never be left behind "stale":
   A second writer of the same trial refuses in one line (`LockHeld`); a resume asks
   `part_is_live` and never deletes a ``.part`` a live process holds.
 - `FolderLock` on ``FOLDER/.climb-sweep.lock``: held by `climb sweep` / `climb paper` for
-  the whole run; a second sweep into the same folder refuses in one line.
+  the whole run; a second sweep into the same folder refuses in one line (`climb export`
+  holds one beside the bag folder it writes, ``.BAG.climb-export.lock``).
 
 `rename_no_replace` finishes a file: it never replaces a file that is already there
 (``link`` + ``unlink``, which fails on an existing name; a file system without hard links
-falls back to a check and ``os.replace``).
+falls back to a check and ``os.replace``). `keep_aside` moves a file out of the way under
+the first free numbered name (``NAME.stale``, ``NAME.stale.2``, ...): a kept file is
+never overwritten by the next one.
 """
 
 from __future__ import annotations
@@ -166,15 +169,17 @@ def remove_if_not_live(part_path: str | Path) -> bool:
 
 
 class FolderLock:
-    """An exclusive lock on ``folder / .climb-sweep.lock`` (one sweep per folder).
+    """An exclusive lock on ``folder / .climb-sweep.lock`` (one sweep per folder), or on
+    ``folder / name`` (`climb export`: one writer per bag folder, ``.BAG.climb-export.lock``).
 
     Raises `LockHeld` naming the holder's process id when another live sweep holds it.
     `release` removes the lock file (under the lock); one left by a killed sweep is
     harmless (nobody holds it) and is taken over by the next sweep.
     """
 
-    def __init__(self, folder: str | Path, *, what: str = "climb sweep") -> None:
-        self.path = Path(folder) / SWEEP_LOCK_NAME
+    def __init__(self, folder: str | Path, *, what: str = "climb sweep",
+                 name: str = SWEEP_LOCK_NAME) -> None:
+        self.path = Path(folder) / name
         for _ in range(20):
             try:
                 self.path.parent.mkdir(parents=True, exist_ok=True)
@@ -235,3 +240,21 @@ def rename_no_replace(src: str | Path, dst: str | Path) -> None:
         os.replace(src, dst)
         return
     os.unlink(src)
+
+
+def keep_aside(path: str | Path, suffix: str) -> Path:
+    """Rename `path` to ``NAME<suffix>``, or, when that is taken (an earlier generation),
+    ``NAME<suffix>.2``, ``.3``, ...: the first free name, never replacing a file. Returns
+    the new path."""
+    path = Path(path)
+    for n in range(1, 10_000):
+        aside = path.with_name(path.name + suffix + (f".{n}" if n > 1 else ""))
+        if aside.exists() or aside.is_symlink():
+            continue
+        try:
+            rename_no_replace(path, aside)
+        except TrialFileError:
+            continue  # taken meanwhile: the next number
+        return aside
+    raise TrialFileError(f"{path}: 9999 kept copies ({path.name}{suffix}.N) already; "
+                         "delete some")

@@ -128,6 +128,12 @@ class Scan:
     """Damage found, one line each, in file order (the file is corrupt if non-empty)."""
     end_offset: int = 0
     """Byte offset where reading stopped."""
+    notes: list[str] = field(default_factory=list)
+    """What the reader did beyond the file-order scan (e.g. read through the summary's
+    chunk index), one line each."""
+    read_by_index: bool = False
+    """The messages were read through the summary's indexes (`read_by_index`): the
+    file-order scan lost more of them (damaged framing)."""
 
     @property
     def status(self) -> str:
@@ -424,6 +430,9 @@ def scan_mcap(path: str | Path, *, keep_topic: Callable[[str], bool] | None = No
     p = Path(path)
     try:
         st = p.stat()
+    except OSError as exc:
+        raise TrialFileError(_unreadable(p, exc)) from None
+    try:
         if stat.S_ISDIR(st.st_mode):
             raise TrialFileError(f"{p}: is a directory, not a recording")
         if not stat.S_ISREG(st.st_mode):
@@ -452,6 +461,12 @@ def scan_mcap(path: str | Path, *, keep_topic: Callable[[str], bool] | None = No
             text = " ".join(str(exc).split())[:160] or type(exc).__name__
             scan.problems.append(f"unreadable after byte {scan.end_offset}: "
                                  f"{type(exc).__name__}: {text}")
+        if scan.problems or scan.truncated is not None or not scan.has_footer \
+                or scan.orphan_messages:
+            try:
+                _use_indexes(fh, size, scan, keep_topic, keep_order)
+            except (OSError, MemoryError, ValueError, struct.error, _Bad):
+                pass  # the indexes are a second chance only: the file-order scan stands
         if scan.has_footer and scan.statistics_message_count is not None and not scan.problems:
             seen = scan.message_count + scan.orphan_messages
             if seen != scan.statistics_message_count:
@@ -464,6 +479,25 @@ def scan_mcap(path: str | Path, *, keep_topic: Callable[[str], bool] | None = No
             scan.problems.append(f"{scan.orphan_messages} messages on channels whose "
                                  "definition was lost")
     return scan
+
+
+def _unreadable(p: Path, exc: OSError) -> str:
+    """One line on a path that cannot be opened: a dangling symbolic link, a link loop,
+    missing, no permission."""
+    import errno
+    import os
+
+    if exc.errno == errno.ELOOP:
+        return f"{p}: a symbolic link loop (it points back to itself), not a recording"
+    if p.is_symlink():
+        try:
+            target = os.readlink(p)
+        except OSError:
+            target = "?"
+        return f"{p}: a dangling symbolic link (its target {target} does not exist)"
+    if isinstance(exc, FileNotFoundError):
+        return f"{p}: no such file"
+    return f"{p}: cannot read ({exc.strerror or exc})"
 
 
 def _scan_records(fh: io.BufferedReader, size: int, scan: Scan, sc: _Scanner) -> None:
@@ -557,6 +591,209 @@ def _scan_records(fh: io.BufferedReader, size: int, scan: Scan, sc: _Scanner) ->
             else:
                 scan.has_footer = True
             return
+
+
+# ------------------------------------------------------------ reading by the indexes
+#: The Footer record: opcode, length, summary start, summary offset start, summary CRC.
+_FOOTER = struct.Struct("<BQQQI")
+
+
+@dataclass
+class _ChunkIndex:
+    start: int
+    length: int
+    """Of the whole Chunk record (opcode and length included), as the index says."""
+    message_indexes: dict[int, int]
+    """channel id -> offset of its MessageIndex record (after the chunk)."""
+
+
+def _u16_u64_map(c: _Cursor) -> dict[int, int]:
+    n = c.u32()
+    if n % 10 or c.pos + n > c.end:
+        raise _Bad(f"a map of {n} bytes is not whole u16/u64 pairs")
+    out = {}
+    for _ in range(n // 10):
+        key = c.u16()
+        out[key] = c.u64()
+    return out
+
+
+def _footer_at_end(fh: io.BufferedReader, size: int) -> tuple[int, int, int] | None:
+    """(footer offset, summary start, summary CRC) when the file ends in a Footer record
+    and the closing magic, else None."""
+    n = _FOOTER.size + len(MCAP_MAGIC)
+    if size < len(MCAP_MAGIC) + n:
+        return None
+    fh.seek(size - n)
+    tail = fh.read(n)
+    if tail[-len(MCAP_MAGIC):] != MCAP_MAGIC:
+        return None
+    op, length, summary_start, _offsets, crc = _FOOTER.unpack_from(tail)
+    if op != OP_FOOTER or length != 20:
+        return None
+    return size - n, summary_start, crc
+
+
+def _read_record(fh: io.BufferedReader, offset: int, length: int, op: int, limit: int) -> bytes:
+    """The body of the record of `length` bytes (opcode and length prefix included, as an
+    index gives it) at `offset`; its own length field is not trusted (it may be the damage)."""
+    if offset < len(MCAP_MAGIC) or length < 9 or offset + length > limit \
+            or length > MAX_RECORD_BYTES:
+        raise _Bad(f"an index points to {length} bytes at byte {offset}, outside the data")
+    fh.seek(offset)
+    head = fh.read(9)
+    if len(head) < 9 or head[0] != op:
+        raise _Bad(f"an index points to byte {offset}, which holds no "
+                   f"{OPCODE_NAMES.get(op, hex(op))} record")
+    return fh.read(length - 9)
+
+
+def _use_indexes(fh: io.BufferedReader, size: int, scan: Scan,
+                 keep_topic: Callable[[str], bool] | None, keep_order: bool) -> None:
+    """A second reading of a damaged file through what survives of its indexes: the
+    summary section (schemas, channels, statistics), its chunk indexes (each chunk read
+    where the index says, with the index's length), the message indexes after each chunk
+    (the messages of a chunk whose own framing is damaged, when its data is as written)
+    and the metadata and attachment indexes. The larger of the two readings is kept
+    (`Scan.read_by_index`); the metadata and attachments of both are kept."""
+    found = _footer_at_end(fh, size)
+    if found is None:
+        return
+    footer_at, summary_start, summary_crc = found
+    if scan.truncated is not None:
+        # the data seemed to end early, but the file ends in its footer: not a cut file, a
+        # record whose framing (its length) is damaged
+        why = scan.truncated.removeprefix("no footer: ")
+        scan.problems.append(f"{why}; yet the file ends in its footer at byte {footer_at}: "
+                             "the record's framing is damaged, the file is not cut short")
+        scan.truncated = None
+    if not len(MCAP_MAGIC) < summary_start < footer_at:
+        return
+    fh.seek(summary_start)
+    summary = fh.read(footer_at - summary_start)
+    fh.seek(summary_start)
+    trusted = True
+    if summary_crc:
+        crc = zlib.crc32(fh.read(footer_at - summary_start + 9 + 16))
+        trusted = crc == summary_crc
+    idx = Scan(path=scan.path, size_bytes=size, library=scan.library)
+    sc = _Scanner(idx, keep_topic, keep_order)
+    chunks: list[_ChunkIndex] = []
+    meta_at: list[tuple[int, int]] = []
+    attach_at: list[tuple[int, int]] = []
+    pos = 0
+    while pos + 9 <= len(summary):
+        op, length = _REC_HEAD.unpack_from(summary, pos)
+        if pos + 9 + length > len(summary):
+            break  # damaged framing in the summary: keep what was read
+        c = _Cursor(summary, pos + 9, pos + 9 + length)
+        try:
+            if op == OP_SCHEMA:
+                sch = _parse_schema(c)
+                idx.schemas.setdefault(sch.id, sch)
+            elif op == OP_CHANNEL:
+                sc.channel(_parse_channel(c))
+            elif op == OP_CHUNK_INDEX:
+                c.u64(), c.u64()  # message start/end time
+                start, length_ = c.u64(), c.u64()
+                chunks.append(_ChunkIndex(start, length_, _u16_u64_map(c)))
+            elif op == OP_METADATA_INDEX:
+                meta_at.append((c.u64(), c.u64()))
+            elif op == OP_ATTACHMENT_INDEX:
+                attach_at.append((c.u64(), c.u64()))
+            elif op == OP_STATISTICS and trusted:
+                idx.statistics_message_count = c.u64()
+        except _Bad:
+            pass  # one unreadable index record: the others still count
+        pos += 9 + length
+    for ci in sorted(chunks, key=lambda ci: ci.start):
+        idx.chunks_read += 1
+        try:
+            _chunk_by_index(fh, ci, summary_start, sc)
+        except _Bad:
+            idx.chunks_damaged += 1
+    for op, offsets in ((OP_METADATA, meta_at), (OP_ATTACHMENT, attach_at)):
+        for offset, length in offsets:
+            try:
+                sc.record(op, _read_record(fh, offset, length, op, summary_start), offset, fh)
+            except _Bad:
+                pass
+    # the larger reading wins; what either read of metadata and attachments is kept
+    if idx.message_count > scan.message_count:
+        before = scan.message_count
+        for sid, sch in scan.schemas.items():
+            idx.schemas.setdefault(sid, sch)
+        scan.schemas = idx.schemas
+        for cid, ch in scan.channels.items():
+            idx.channels.setdefault(cid, ch)
+        scan.channels = idx.channels
+        scan.messages, scan.message_counts = idx.messages, idx.message_counts
+        scan.time_span_ns, scan.ordered = idx.time_span_ns, idx.ordered
+        scan.orphan_messages = idx.orphan_messages
+        scan.chunks_read, scan.chunks_damaged = idx.chunks_read, idx.chunks_damaged
+        scan.read_by_index = True
+        scan.notes.append(f"read through the summary's chunk index: {idx.message_count} "
+                          f"messages in {idx.chunks_read - idx.chunks_damaged} of "
+                          f"{idx.chunks_read} chunks (reading the file in order gave {before})")
+    for item in idx.metadata:
+        if item not in scan.metadata:
+            scan.metadata.append(item)
+    names = {a.name for a in scan.attachments}
+    scan.attachments.extend(a for a in idx.attachments if a.name not in names)
+    if scan.statistics_message_count is None:
+        scan.statistics_message_count = idx.statistics_message_count
+
+
+def _chunk_by_index(fh: io.BufferedReader, ci: _ChunkIndex, data_end: int, sc: _Scanner) -> None:
+    """Read one chunk where its index says; when its records' framing is damaged but its
+    data is as written (its CRC matches, or it has none), read its messages one by one
+    where its message indexes say."""
+    body = _read_record(fh, ci.start, ci.length, OP_CHUNK, data_end)
+    c = _Cursor(body)
+    c.u64(), c.u64()
+    size, crc = c.u64(), c.u32()
+    compression = c.string()
+    raw = _decompress(compression, c.take(c.u64()), size)
+    if crc and zlib.crc32(raw) != crc:
+        raise _Bad("chunk CRC mismatch (the data was altered)")
+    try:
+        sc.messages_in(raw, ci.start)
+        return
+    except _Bad:
+        if not ci.message_indexes:
+            raise
+    found: list[tuple[int, tuple[int, int, int, int, bytes]]] = []
+    for offset in ci.message_indexes.values():
+        mi = _Cursor(_read_record(fh, offset, _message_index_length(fh, offset, data_end),
+                                  OP_MESSAGE_INDEX, data_end))
+        mi.u16()
+        n = mi.u32()
+        for _ in range(min(n, mi.end - mi.pos) // 16):
+            mi.u64()  # log time (the message says it too)
+            at = mi.u64()
+            if at + 9 + 22 > len(raw) or raw[at] != OP_MESSAGE:
+                continue
+            length = _U64.unpack_from(raw, at + 1)[0]
+            if length < 22 or at + 9 + length > len(raw):
+                continue
+            cid, seq, log_ns, pub_ns = _MSG_HEAD.unpack_from(raw, at + 9)
+            found.append((at, (cid, seq, log_ns, pub_ns, raw[at + 9 + 22:at + 9 + length])))
+    if not found:
+        raise _Bad("no message of the chunk could be read through its message indexes")
+    found.sort(key=lambda f: f[0])
+    sc.add_messages([rec for _, rec in found])
+
+
+def _message_index_length(fh: io.BufferedReader, offset: int, data_end: int) -> int:
+    """The whole length of the MessageIndex record at `offset` (from its own length field,
+    bounded by the data section)."""
+    if offset + 9 > data_end:
+        raise _Bad(f"a message index at byte {offset}, past the data")
+    fh.seek(offset)
+    op, length = _REC_HEAD.unpack(fh.read(9))
+    if op != OP_MESSAGE_INDEX or offset + 9 + length > data_end:
+        raise _Bad(f"no MessageIndex record at byte {offset}")
+    return 9 + length
 
 
 #: A run of zero bytes at the end of a file at least this long is a zero-filled tail (a

@@ -63,6 +63,10 @@ def write_output(path: str | Path, write: Callable[[Path], None], *, what: str,
         raise
     except Exception as exc:  # e.g. polars' ComputeError around "No space left on device"
         text = " ".join(str(exc).split())[:200] or type(exc).__name__
+        if disk_is_full(path.parent) and "space" not in text:
+            # a library that says something else ("parquet: File out of specification:
+            # Invalid thrift") when its writes failed for want of space
+            text = f"{os_error_hint(OSError(errno.ENOSPC, ''))}; the library said: {text}"
         raise error(f"{path}: cannot write {what} ({text})") from exc
     finally:
         try:
@@ -72,6 +76,19 @@ def write_output(path: str | Path, write: Callable[[Path], None], *, what: str,
         except OSError:
             pass
     return path
+
+
+#: Free space (bytes) below which a failed write is put down to a full disk.
+FULL_DISK_BYTES = 1 << 20
+
+
+def disk_is_full(folder: str | Path) -> bool:
+    """Less than `FULL_DISK_BYTES` free for this user in the file system of `folder`."""
+    try:
+        st = os.statvfs(folder)
+    except (OSError, AttributeError):
+        return False
+    return st.f_bavail * st.f_frsize < FULL_DISK_BYTES
 
 
 def write_text(path: str | Path, text: str, *, what: str,

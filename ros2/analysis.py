@@ -16,7 +16,7 @@ from typing import Any, Sequence
 from climb.errors import Ros2Error
 from climb.ros2.bag import BagInfo, bag_info, find_bags, read_topics
 from climb.ros2.bagmap import BagMap
-from climb.ros2.convert import Conversion, to_recording
+from climb.ros2.convert import RECOVERED_KEY, Conversion, to_recording
 
 ROBOT_DESCRIPTION = "/robot_description"
 NO_CONTACTS_NOTE = ("Region entry times, S and the motion table are empty for bags whose map names "
@@ -53,7 +53,8 @@ def load_bag(path: str | Path, bag_map: BagMap, checked: tuple[BagInfo, dict[str
             raise Ros2Error(f"{p}: {role}: topic {topic} has no messages")
     desc = msgs.get(ROBOT_DESCRIPTION) or []
     return to_recording(p, msgs, types, bag_map, custom_data=info.custom_data,
-                        robot_description=desc[-1][1].data if desc else None)
+                        robot_description=desc[-1][1].data if desc else None,
+                        status=info.status, reason=info.reason)
 
 
 def analyze_conversion(conv: Conversion) -> dict[str, Any]:
@@ -188,7 +189,11 @@ def _urdf_in_pose_frame(data, bag_map: BagMap) -> None:
 def doctor_text(path: str | Path, bag_map: BagMap | None = None) -> tuple[str, bool]:
     """(report, ok) for `climb doctor BAG`: topics, types, counts, rates; the map's topics."""
     info = bag_info(path)
-    lines = [f"{info.path}: ROS 2 bag ({info.storage}), {len(info.topics)} topic(s)"]
+    lines = [f"{info.path}: ROS 2 bag ({info.storage}), {len(info.topics)} topic(s)"
+             + (f"; {info.status}: {info.reason}" if info.status != "ok" else "")]
+    if info.status != "ok":
+        lines.append(f"  read as far as it goes (every message of every intact chunk); "
+                     f"climb doctor --recover {path} writes them as a new bag")
     if info.start_ns is not None and info.end_ns is not None:
         lines.append(f"  log time {info.start_ns / 1e9:.3f} .. {info.end_ns / 1e9:.3f} s "
                      f"({(info.end_ns - info.start_ns) / 1e9:.3f} s)")
@@ -197,29 +202,32 @@ def doctor_text(path: str | Path, bag_map: BagMap | None = None) -> tuple[str, b
     for t, s in sorted(info.topics.items()):
         rate = f"{s.rate_hz:.1f} Hz" if s.rate_hz is not None else "-"
         lines.append(f"  {t:{width}s}  {s.msgtype or '(several types)':38s} {s.count:7d} {rate:>9s}")
-    ok = True
+    map_ok = True
     if bag_map is not None:
         lines.append(f"map {bag_map.source}:")
         for role, topic in bag_map.topics().items():
             s = info.topics.get(topic)
             if s is None:
-                ok = False
+                map_ok = False
                 lines.append(f"  {role:14s} {topic}: MISSING")
                 continue
             lines.append(f"  {role:14s} {topic}: present ({s.msgtype}, {s.count} messages)")
         try:
             bag_map.check(info.types(), str(path))
         except Ros2Error as exc:
-            ok = False
+            map_ok = False
             lines.append(f"  problem: {exc}")
-        if ok:
+        if map_ok:
             try:
                 load_bag(path, bag_map, (info, bag_map.check(info.types(), str(path))))
             except Ros2Error as exc:
-                ok = False
+                map_ok = False
                 lines.append(f"  problem: {exc}")
             else:
                 lines.append("  the map's topics and frames are all present")
     if "climb.trial" in info.custom_data:
         lines.append("  exported by climb (custom_data climb.trial holds the trial's labels)")
-    return "\n".join(lines), ok
+    if RECOVERED_KEY in info.custom_data:
+        lines.append("  a copy written by climb doctor --recover (custom_data climb.recovered): "
+                     "the trial itself is incomplete")
+    return "\n".join(lines), map_ok and info.status == "ok"

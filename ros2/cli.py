@@ -85,9 +85,14 @@ def replay_data(path: Path, map_path: Path | None, *, with_analysis: bool):
     return bag_replay_data(path, load_map(map_path), with_analysis=with_analysis)
 
 
-def doctor(paths: list[str], map_path: str | None) -> int:
-    """`climb doctor BAG... [--ros2-map MAP]`: topics, types, counts, rates; the map's topics."""
+def doctor(paths: list[str], map_path: str | None, *, recover: bool = False,
+           out: str | None = None) -> int:
+    """`climb doctor BAG... [--ros2-map MAP] [--recover [--out PATH]]`: topics, types,
+    counts, rates; the map's topics; a damaged bag (its MCAP cut short or with a damaged
+    chunk) is read as far as it goes, and with --recover written as a new bag
+    (``BAG.recovered``, climb.ros2.bag.recover_bag)."""
     from climb.ros2.analysis import doctor_text
+    from climb.ros2.bag import damage, default_recovered, recover_bag
     from climb.ros2.bagmap import load_map
 
     bag_map = load_map(map_path) if map_path else None
@@ -96,9 +101,26 @@ def doctor(paths: list[str], map_path: str | None) -> int:
         try:
             text, good = doctor_text(p, bag_map)
         except Ros2Error as exc:
-            text, good = f"{p}: {exc}", False
+            msg = str(exc)
+            text, good = (msg if msg.startswith(str(p)) else f"{p}: {msg}"), False
         print(clean(text))
         ok = ok and good
+        if not recover or good:
+            continue
+        try:
+            if damage(p) is None:
+                continue  # not damaged storage: nothing a copy would mend
+            dst = None
+            if out is not None:
+                dst = Path(out) / default_recovered(Path(p)).name if Path(out).is_dir() else Path(out)
+            res = recover_bag(p, dst)
+        except Ros2Error as exc:
+            print(clean(f"climb doctor: error: {exc}"), file=sys.stderr)
+            continue
+        lost = ("how many were lost is unknown" if res.messages_lost is None
+                else f"{res.messages_lost} lost")
+        print(clean(f"recovered  {res.output}/  ({res.messages_saved} messages saved, {lost}; "
+                    f"from {p})"))
     return 0 if ok else 1
 
 
@@ -108,12 +130,13 @@ def _is_bag(path: str | Path) -> bool:
     return is_bag(path)
 
 
-def _bag_folders(path: str | Path) -> list[str]:
+def _bags_in(path: str | Path) -> list[str]:
+    """The bags inside folder `path`: rosbag2 folders and loose ROS 2 .mcap files."""
     from climb.ros2.bag import find_bags
 
-    return [str(b) for b in find_bags([path]) if b.is_dir()]
+    return [str(b) for b in find_bags([path])]
 
 
 register_format(ForeignFormat(
     name="ros2", label="a ROS 2 bag", doc="docs/ros2.md", map_option="ros2_map",
-    claims=_is_bag, find_in=_bag_folders, analyze=analyze, replay_data=replay_data, doctor=doctor))
+    claims=_is_bag, find_in=_bags_in, analyze=analyze, replay_data=replay_data, doctor=doctor))

@@ -253,9 +253,13 @@ def _dumps(obj: Any) -> bytes:
 
 def to_recording(bag_path: str | Path, msgs: dict[str, list[tuple[int, Any]]], types: dict[str, str],
                  bag_map: BagMap, *, custom_data: dict[str, str] | None = None,
-                 robot_description: str | None = None) -> Conversion:
+                 robot_description: str | None = None, status: str = "ok",
+                 reason: str | None = None) -> Conversion:
     """Build the recording (module docstring). `msgs`: topic -> [(log ns, message)] as
-    `climb.ros2.bag.read_topics` returns; `types`: role -> message type (`BagMap.check`)."""
+    `climb.ros2.bag.read_topics` returns; `types`: role -> message type (`BagMap.check`).
+    `status` / `reason`: a damaged bag's (`climb.ros2.bag.BagInfo`): the recording is
+    then incomplete or corrupt, as climb's reader says of a damaged recording; a bag that
+    `climb doctor --recover` wrote is incomplete."""
     from climb.record import messages_out as mo
     from climb.builtin_strategies import PaperFA
     from climb.record.sense import observe
@@ -368,14 +372,21 @@ def to_recording(bag_path: str | Path, msgs: dict[str, list[tuple[int, Any]]], t
                      "obstacle patterns")
     meta = _metadata(bag_path, bag_map, custom_data or {}, start_robot_y, len(steps))
     attachments = {"robot.urdf": robot_description.encode()} if robot_description else {}
+    recovered = (custom_data or {}).get(RECOVERED_KEY)
+    if status == "ok" and recovered is not None:
+        status = "incomplete"
+        reason = f"recovered by climb doctor --recover ({recovered[:200]}): the trial itself is incomplete"
     rec = TrialRecording(path=Path(bag_path),
                          topics={k: TopicData(v[0], v[1], v[2]) for k, v in topics.items()},
-                         metadata=meta, attachments=attachments, complete=True, error=None)
+                         metadata=meta, attachments=attachments, complete=status == "ok",
+                         error=reason if status != "ok" else None, status=status)
     return Conversion(rec, notes, has_contacts=bag_map.contacts is not None)
 
 
 #: rosbag2 custom_data key under which `climb export` keeps the trial's own metadata (JSON).
 CUSTOM_TRIAL_KEY = "climb.trial"
+#: ... and the one `climb doctor --recover` adds to a bag it recovered (climb.ros2.bag).
+RECOVERED_KEY = "climb.recovered"
 
 
 def _metadata(bag_path: str | Path, bag_map: BagMap, custom: dict[str, str],

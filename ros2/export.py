@@ -51,7 +51,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from climb.errors import Ros2Error
+from climb.errors import Ros2Error, TrialFileError
 from climb.geometry import quat_conj, quat_rotate
 from climb.ros2 import msgdefs
 from climb.ros2.bagmap import BagMap, CommandSource, ContactsSource, PoseSource, map_toml
@@ -192,13 +192,31 @@ def export_map(rec, strategy: str, y0: float | None) -> BagMap:
 
 
 def export_recording(path: str | Path, out: str | Path) -> Exported:
-    """Write the recording at `path` as the rosbag2 folder `out` (must not exist)."""
+    """Write the recording at `path` as the rosbag2 folder `out` (must not exist).
+
+    One writer per bag folder: the export holds ``.OUT.climb-export.lock`` beside it
+    (climb/locks.py) from before it looks at `out` until the folder is finished, so a
+    second export to the same folder at the same time refuses in one line."""
+    from climb.locks import FolderLock, LockHeld
+
+    out = Path(out)
+    try:
+        lock = FolderLock(out.parent, what="climb export", name=f".{out.name}.climb-export.lock")
+    except LockHeld:
+        raise Ros2Error(f"--ros2 {out}: another climb export is writing this bag folder now; "
+                        "wait for it to finish, or give another folder") from None
+    except TrialFileError as exc:  # the folder cannot be written
+        raise Ros2Error(f"--ros2 {out}: {exc}") from None
+    with lock:
+        return _export_locked(Path(path), out)
+
+
+def _export_locked(src: Path, out: Path) -> Exported:
     from rosbags.rosbag2 import StoragePlugin, Writer
 
     from climb.record.urdf import RobotGeometry
     from climb.trialfile import read_trial
 
-    src, out = Path(path), Path(out)
     if out.exists():
         raise Ros2Error(f"--ros2 {out}: exists already; give a new folder (it is created)")
     rec = read_trial(src)

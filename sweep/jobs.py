@@ -184,9 +184,10 @@ def clear_partial(cfg: TrialConfig, out_dir: Path, aside_suffix: str = ".invalid
 
     A ``.part`` file is deleted unless a live process holds it (climb/locks.py). A
     finished-looking file that is damaged or names another trial id is kept aside as
-    ``NAME.mcap.invalid`` (a stale one as ``NAME.mcap.stale``: never silently deleted).
+    ``NAME.mcap.invalid`` (a stale one as ``NAME.mcap.stale``: never silently deleted, and
+    never over an earlier generation: the next is ``NAME.mcap.stale.2``, climb/locks.py).
     """
-    from climb.locks import remove_if_not_live
+    from climb.locks import keep_aside, remove_if_not_live
 
     path = out_dir / trial_file_name(cfg)
     part = path.with_name(path.name + PART_SUFFIX)
@@ -196,7 +197,5 @@ def clear_partial(cfg: TrialConfig, out_dir: Path, aside_suffix: str = ".invalid
             raise SweepError(f"{part}: being written by another live process; wait for it")
         removed.append(part)
     if path.exists():
-        aside = path.with_name(path.name + aside_suffix)
-        path.replace(aside)
-        removed.append(aside)
+        removed.append(keep_aside(path, aside_suffix))
     return removed

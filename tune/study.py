@@ -267,6 +267,32 @@ def default_params_in_space(spec: TuningSpec) -> dict[str, Any] | None:
     return {p.name: d[p.name] for p in spec.params}
 
 
+#: The first 16 bytes of every SQLite 3 database file.
+SQLITE_HEADER = b"SQLite format 3\x00"
+
+
+def _first_line(exc: BaseException) -> str:
+    text = " ".join(str(exc).split("\n", 1)[0].split())
+    return (text[:200] or type(exc).__name__)
+
+
+def check_study_db(db: Path) -> None:
+    """One-line `TuneError` for a ``study.db`` that cannot be a study: empty (it is never
+    rewritten: the study it held may be elsewhere), or not an SQLite database."""
+    try:
+        with db.open("rb") as fh:
+            head = fh.read(len(SQLITE_HEADER))
+    except OSError as exc:
+        raise TuneError(f"{db}: cannot read ({exc.strerror or exc})") from exc
+    if not head:
+        raise TuneError(f"{db}: empty (0 bytes), no study to continue; it is kept: delete it "
+                        "to start a new study there, or give another --out")
+    if head != SQLITE_HEADER:
+        raise TuneError(f"{db}: not an SQLite database (its first bytes are not SQLite's "
+                        "header), so no study climb can continue; restore it from a backup, "
+                        "or give another --out (or delete it) to start a new study")
+
+
 def open_study(spec: TuningSpec, out: Path, resume: bool, budget: int | None):
     """Create (or, with `resume`, load) the study in ``OUT/study.db``."""
     optuna = _quiet_optuna()
@@ -278,13 +304,22 @@ def open_study(spec: TuningSpec, out: Path, resume: bool, budget: int | None):
         raise TuneError(f"{out}: holds a study already ({db}); continue it with --resume, or "
                         "give another --out")
     out.mkdir(parents=True, exist_ok=True)
-    storage = optuna.storages.RDBStorage(storage_url(out))
     if resume:
-        names = [s.study_name for s in optuna.get_all_study_summaries(storage)]
+        check_study_db(db)
+    try:
+        storage = optuna.storages.RDBStorage(storage_url(out))
+        names = [s.study_name for s in optuna.get_all_study_summaries(storage)] if resume else []
+        if resume and spec.name in names:
+            study = optuna.load_study(study_name=spec.name, storage=storage)
+            _ = study.trials, study.user_attrs  # every table read once: damage shows here
+    except Exception as exc:  # sqlalchemy's errors for a damaged database: one line
+        raise TuneError(f"{db}: cannot read the study ({_first_line(exc)}): the file is "
+                        "damaged; restore it from a backup, or give another --out (or delete "
+                        "it) to start a new study") from None
+    if resume:
         if spec.name not in names:
             raise TuneError(f"{db}: has no study {spec.name!r} (the tuning file's name); it has "
                             f"{', '.join(names) or 'none'}")
-        study = optuna.load_study(study_name=spec.name, storage=storage)
         was = study.user_attrs.get("fingerprint")
         if was != spec.fingerprint():
             raise TuneError(f"{spec.source}: its family, parameter ranges, worlds, objective or "

@@ -249,6 +249,21 @@ def _body_state(t_ns: int, body: str, xyz, q, rpy) -> dict:
             "roll_rad": float(rpy[0]), "pitch_rad": float(rpy[1]), "yaw_rad": float(rpy[2])}
 
 
+def synthetic_trial_id(trial: SyntheticTrial, *options) -> str:
+    """The trial id a synthetic recording carries: 12 hex digits of a hash of its config,
+    its arrays and `write_trial`'s options. Not the config's own id (a synthetic trial is
+    not what that config records), so that two different synthetic trials never claim one
+    trial id (analysis counts a trial id once) while the same one written twice does."""
+    import hashlib
+
+    h = hashlib.sha256(trial.config.canonical_json().encode())
+    for f in ("t_s", "robot_xyz", "robot_rpy", "sphere_xyz", "p2_robot", "s_rad", "motion",
+              "sphere_load_n"):
+        h.update(np.ascontiguousarray(getattr(trial, f)).tobytes())
+    h.update(repr(options).encode())
+    return h.hexdigest()[:12]
+
+
 def write_trial(path: str | Path, trial: SyntheticTrial, *,
                 ground_points_per_side: int = 2,
                 termination_reason: str = "duration",
@@ -267,7 +282,9 @@ def write_trial(path: str | Path, trial: SyntheticTrial, *,
     """
     cfg = trial.config
     L, W, b = cfg.robot.length_m, cfg.robot.width_m, cfg.control.region_b_m
-    meta = {"config": json.dumps(cfg.to_dict(), sort_keys=True), "trial_id": cfg.trial_id,
+    meta = {"config": json.dumps(cfg.to_dict(), sort_keys=True),
+            "trial_id": synthetic_trial_id(trial, termination_reason, recorder_outcome,
+                                           omit_topics, extra_messages),
             "seed": str(cfg.seed), "strategy": cfg.control.strategy,
             "y0_m": repr(cfg.start.y0_m), "schema_version": SCHEMA_VERSION,
             "climb_version": CLIMB_VERSION, "pybullet_version": "synthetic",
