@@ -10,11 +10,14 @@ them in `Found.partial` and skips them (the CLI prints a note); name one explici
 analyse it (it gets status ``incomplete`` at best). A link that cannot be followed (a
 loop, a dangling link) gets a row of its own (status ``not mcap``, saying which).
 
-One trial, one row: a trial id found in several files (a backup copy in a subfolder) is
-counted once, from the first file in sorted order; the others are skipped and listed
-(`Analysis.duplicates`, the CLI prints them) when they hold the same recording (the same
-analysis row), and are an `AnalyzeError` (one line naming both files) when they do not:
-which of two different recordings of one trial counts is not for the analysis to guess.
+One trial, one row: a trial id found in several sound files (a backup copy in a
+subfolder) is counted once, from the first file in sorted order; the others are skipped
+and listed (`Analysis.duplicates`, the CLI prints them) when they hold the same recording
+(the same messages, `analyze.metrics.content_digest`), and are an `AnalyzeError` (one line
+naming both files) when they do not: which of two different recordings of one trial
+counts is not for the analysis to guess. A damaged file (status incomplete, corrupt,
+error, ...) keeps its own row, which says what is wrong with it, and is in no rate; a
+damaged copy of a trial that is also there whole is named in a note.
 """
 
 from __future__ import annotations
@@ -108,6 +111,8 @@ class Duplicate:
     trial_id: str
     kept: str
     skipped: str
+    status: str = ""
+    """The status of the row that counts (``ok``, ``incomplete``, ...)."""
 
 
 @dataclass
@@ -116,15 +121,24 @@ class Analysis:
 
     trials: polars.DataFrame
     duplicates: list[Duplicate] = field(default_factory=list)
+    damaged_copies: list[Duplicate] = field(default_factory=list)
+    """Damaged files of a trial that is also there whole (kept as rows of their own:
+    ``kept`` is the whole one, ``skipped`` the damaged one, ``status`` its status)."""
 
     def duplicate_notes(self) -> list[str]:
         """One line per trial found more than once: which file counted, which were skipped."""
         by_id: dict[str, list[Duplicate]] = {}
         for d in self.duplicates:
             by_id.setdefault(d.trial_id, []).append(d)
-        return [f"trial {tid} found {len(ds) + 1} times (the same recording): counted "
-                f"{ds[0].kept}; skipped {', '.join(d.skipped for d in ds)}"
+        return [f"trial {tid} found {len(ds) + 1} times (the same recording"
+                f"{', ' + ds[0].status if ds[0].status else ''}): counted {ds[0].kept}; "
+                f"skipped {', '.join(d.skipped for d in ds)}"
                 for tid, ds in by_id.items()]
+
+    def damaged_copy_of(self) -> dict[str, str]:
+        """file -> one clause for each damaged copy of a trial that counts from another."""
+        return {d.skipped: f"a damaged copy of trial {d.trial_id}, which counts from {d.kept}"
+                for d in self.damaged_copies}
 
 
 def analyze_paths(paths: list[Path], workers: int | None = None) -> polars.DataFrame:
@@ -156,7 +170,23 @@ def analyze_tree(paths: list[Path], workers: int | None = None) -> Analysis:
                                  initializer=_init_worker) as pool:
             rows = list(pool.map(_analyze_one, files, chunksize=chunk))
     rows, duplicates = one_row_per_trial(rows)
-    return Analysis(rows_to_frame(rows), duplicates)
+    return Analysis(rows_to_frame(rows), duplicates, damaged_copies(rows))
+
+
+def damaged_copies(rows: list[dict[str, Any]]) -> list[Duplicate]:
+    """The damaged rows (`SOUND` statuses excepted) of trial ids that also have a sound row."""
+    sound = {r["trial_id"]: r["file"] for r in rows
+             if r.get("trial_id") and r.get("status") in sound_statuses()}
+    return [Duplicate(r["trial_id"], sound[r["trial_id"]], r["file"], r.get("status") or "")
+            for r in rows if r.get("trial_id") in sound and r.get("status") not in sound_statuses()]
+
+
+def sound_statuses() -> tuple[str, ...]:
+    """Rows of a whole recording: ``ok``, and those with no outcome for a reason of the
+    trial's own (stopped by the recorder, diverged); one trial id counts once among them."""
+    from climb.analyze.metrics import STOPPED_STATUSES
+
+    return ("ok", *STOPPED_STATUSES)
 
 
 def _same_row(a: dict[str, Any], b: dict[str, Any]) -> str | None:
@@ -178,14 +208,20 @@ def _same_row(a: dict[str, Any], b: dict[str, Any]) -> str | None:
 
 
 def one_row_per_trial(rows: list[dict[str, Any]]) -> tuple[list[dict[str, Any]], list[Duplicate]]:
-    """Keep the first row of each trial id (rows without one are all kept); a later row of
-    the same id is a skipped `Duplicate` if it says the same, an `AnalyzeError` if not."""
+    """Keep the first sound row of each trial id (rows without one, and damaged ones, are
+    all kept); a later sound row of the same id is a skipped `Duplicate` if it holds the same recording (the same
+    `analyze.metrics.content_digest`, or without one the same row), an `AnalyzeError` if
+    not."""
+    from climb.analyze.metrics import CONTENT_KEY
+
+    sound = sound_statuses()
+
     first: dict[str, dict[str, Any]] = {}
     kept: list[dict[str, Any]] = []
     duplicates: list[Duplicate] = []
     for row in rows:
         tid = row.get("trial_id")
-        if not tid:
+        if not tid or row.get("status") not in sound:  # a damaged file: its own row
             kept.append(row)
             continue
         seen = first.get(tid)
@@ -193,13 +229,21 @@ def one_row_per_trial(rows: list[dict[str, Any]]) -> tuple[list[dict[str, Any]],
             first[tid] = row
             kept.append(row)
             continue
-        differs = _same_row(seen, row)
+        if seen.get(CONTENT_KEY) and row.get(CONTENT_KEY):
+            differs = None if seen[CONTENT_KEY] == row[CONTENT_KEY] else "the messages"
+        else:
+            differs = _same_row(seen, row)
+        if differs == "the messages":
+            raise AnalyzeError(
+                f"trial {tid}: two different recordings of it, {seen['file']} and {row['file']} "
+                "(their messages differ); one trial counts once: move one of them out of the "
+                "analysed folders")
         if differs is not None:
             raise AnalyzeError(
                 f"trial {tid}: two different recordings of it, {seen['file']} and {row['file']} "
                 f"({differs}: {seen.get(differs)!r} vs {row.get(differs)!r}); one trial counts "
                 "once: move one of them out of the analysed folders")
-        duplicates.append(Duplicate(tid, seen["file"], row["file"]))
+        duplicates.append(Duplicate(tid, seen["file"], row["file"], seen.get("status") or ""))
     return kept, duplicates
 
 

@@ -62,6 +62,11 @@ import numpy as np
 from climb.geometry import ground_quat, quat_conj, quat_mul, quat_rotate
 
 OUTCOMES = ("climbed", "carried_back", "slid", "tipped")
+#: The status of a trial whose poses no physical world allows (`impossible`): no outcome,
+#: in no rate, counted apart (as a timed-out trial is).
+DIVERGED = "diverged"
+#: Standard gravity (m/s^2), for the potential energy of `impossible`.
+G_M_S2 = 9.80665
 FAILURE_MODES = ("riding_sphere", "sphere_ahead", "slid_sideways", "stalled", "other")
 
 
@@ -105,9 +110,23 @@ class ClassifyConfig:
     obstacle of the study: conveying an obstacle under a robot that holds its ground moves
     the robot back less than that."""
 
+    max_depth_m: float = 0.05
+    """A body further below the ground than this is no trajectory of the world
+    (`impossible`): the robot frame origin O (on its bottom plane), or an obstacle's
+    centre more than its largest half-extent plus this. The ground is a rigid plane whose
+    contacts give a few mm (the paper's robot sinks 0.7 mm into pybullet's and MuJoCo's)."""
+    energy_margin_j: float = 20.0
+    """The mechanical energy of robot and obstacles (kinetic from the poses' finite
+    differences, plus potential) may rise over any stretch of time by at most what the
+    belts can put in (`input_power_w`) times its length plus this margin; more is energy
+    from nowhere (`impossible`). The 162 reference recordings of the paper's trials (three
+    engines) come to 0 J beyond the bound; the largest rise of their energy at all is 8.6 J
+    (the robot climbing onto the sphere)."""
+
     def __post_init__(self) -> None:
         for name in ("tip_angle_rad", "upright_tilt_rad", "on_ground_z_m", "hold_s",
-                     "final_window_s", "stall_window_s", "stall_travel_m"):
+                     "final_window_s", "stall_window_s", "stall_travel_m", "max_depth_m",
+                     "energy_margin_j"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise ValueError(f"ClassifyConfig.{name} = {v!r}: must be a number > 0")
@@ -246,6 +265,69 @@ def _in_ground_frame(slope_deg: float, robot_xyz: np.ndarray, q: np.ndarray,
     obstacles = [ObstacleTrack(o.body, o.shape, o.size_m, rotate_inverse(g, o.xyz),
                                quat_mul_rows(g_inv, normalised(o.q)), o.final_load_n) for o in obstacles]
     return rotate_inverse(g, robot_xyz), quat_mul_rows(g_inv, q), obstacles
+
+
+# ------------------------------------------------------------------- plausibility
+def input_power_w(omega_rad_s: float, sprocket_radius_m: float, max_track_force_n: float,
+                  weight_n: float) -> float:
+    """An upper bound (W) on the power the belts can put into the world: both belts at
+    their force limit, plus friction as large as three times the total weight (the largest
+    friction coefficient climb accepts), all at the commanded belt speed omega r."""
+    return abs(omega_rad_s) * sprocket_radius_m * (2.0 * max_track_force_n + 3.0 * weight_n)
+
+
+def energy_rise_j(t_s: np.ndarray, xyz: list[np.ndarray], masses_kg: list[float],
+                  power_w: float) -> tuple[float, float, float]:
+    """The largest rise of mechanical energy over any stretch of time beyond what
+    `power_w` can put in over it: max over t1 <= t2 of E(t2) - E(t1) - P (t2 - t1), with
+    E = sum m (g z + |v|^2 / 2) (world positions, v from central differences). Returns
+    (that excess in J, t1, t2)."""
+    n = len(t_s)
+    e = np.zeros(n)
+    dt = np.gradient(t_s) if n > 1 else np.ones(n)
+    dt = np.where(dt > 0, dt, np.inf)
+    for pos, m in zip(xyz, masses_kg):
+        v = np.gradient(pos, axis=0) / dt[:, None] if n > 1 else np.zeros_like(pos)
+        e += m * (G_M_S2 * pos[:, 2] + 0.5 * np.einsum("ij,ij->i", v, v))
+    f = e - power_w * t_s
+    low = np.minimum.accumulate(f)
+    rise = f - low
+    i2 = int(np.argmax(rise))
+    i1 = int(np.argmin(f[: i2 + 1]))
+    return float(rise[i2]), float(t_s[i1]), float(t_s[i2])
+
+
+def impossible(t_s: np.ndarray, robot_xyz: np.ndarray, robot_q: np.ndarray,
+               obstacles: list[ObstacleTrack], *, slope_deg: float = 0.0,
+               robot_mass_kg: float | None = None, obstacle_masses_kg: list[float] | None = None,
+               power_w: float | None = None, cfg: ClassifyConfig = ClassifyConfig()) -> str | None:
+    """Why these poses are no trajectory of a physical world (one line), else None: a
+    body far below the ground (`ClassifyConfig.max_depth_m`), non-finite poses, or (given
+    the masses and the belts' power bound) energy rising faster than the belts can put it
+    in (`ClassifyConfig.energy_margin_j`). Such a recording is a simulation that diverged:
+    status `DIVERGED`, no outcome."""
+    if not (np.isfinite(robot_xyz).all() and np.isfinite(robot_q).all()
+            and all(np.isfinite(o.xyz).all() for o in obstacles)):
+        return "a pose is not a finite number: the simulation diverged"
+    rxyz, _q, ground_obs = _in_ground_frame(slope_deg, robot_xyz, normalised(robot_q), obstacles)
+    bodies = [("the robot", -(rxyz[:, 2] - cfg.ground_z_m))]
+    bodies += [(f"obstacle {o.body}", -(o.xyz[:, 2] - cfg.ground_z_m) - max(o.size_m) / 2)
+               for o in ground_obs]
+    for name, depth in bodies:
+        below = depth > cfg.max_depth_m
+        if below.any():
+            i = int(np.argmax(below))
+            return (f"{name} sinks more than {cfg.max_depth_m:g} m below the ground from t = "
+                    f"{t_s[i]:.3f} s ({float(depth.max()):.3g} m at the deepest): the "
+                    "simulation diverged")
+    if robot_mass_kg is not None and obstacle_masses_kg is not None and power_w is not None:
+        excess, t1, t2 = energy_rise_j(t_s, [robot_xyz] + [o.xyz for o in obstacles],
+                                       [robot_mass_kg] + list(obstacle_masses_kg), power_w)
+        if excess > cfg.energy_margin_j:
+            return (f"the energy of robot and obstacles rises by {excess:.0f} J more than the "
+                    f"belts can put in from t = {t1:.3f} to {t2:.3f} s (at most {power_w:.0f} "
+                    "W): energy from nowhere, the simulation diverged")
+    return None
 
 
 # ------------------------------------------------------------------- classification

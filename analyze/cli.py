@@ -87,7 +87,9 @@ def run(args: argparse.Namespace) -> int:
     bad = trials.filter(trials.get_column("status") != "ok")
     if bad.height:
         print(f"{bad.height} of {trials.height} file(s) not fully analysed:", file=sys.stderr)
+        copies = analysis.damaged_copy_of()
         for r in bad.select("file", "status", "error").iter_rows(named=True):
-            print(clean(f"  {r['file']}: {r['status']}: {r['error']}"), file=sys.stderr)
+            also = f" ({copies[r['file']]})" if r["file"] in copies else ""
+            print(clean(f"  {r['file']}: {r['status']}: {r['error']}{also}"), file=sys.stderr)
         return 1
     return 0

@@ -24,8 +24,8 @@ import numpy as np
 import polars as pl
 
 from climb.analyze import frames, motions
-from climb.analyze.classify import (ClassifyConfig, ObstacleTrack, classify, normalised, roll_pitch_rad,
-                                    rotate_inverse, tilt_rad)
+from climb.analyze.classify import (DIVERGED, G_M_S2, ClassifyConfig, ObstacleTrack, classify, impossible,
+                                    input_power_w, normalised, roll_pitch_rad, rotate_inverse, tilt_rad)
 from climb.analyze.regions import region_masks, region_times
 from climb.config import TrialConfig, field_paths
 from climb.config.fields import flatten_dotted
@@ -35,7 +35,9 @@ from climb.schemas.messages import SCHEMA_VERSION, SCHEMA_VERSIONS
 
 #: Recorder termination reasons of a trial that did not run its course -> its status.
 STOPPED_REASONS = {"interrupted": "interrupted", "timeout": "timeout", "error": "failed"}
-STOPPED_STATUSES = tuple(STOPPED_REASONS.values())
+#: Statuses with no outcome, in no rate, counted apart (the ``stopped`` column): the
+#: recorder's stops, and ``diverged`` (poses no physical world allows, `classify.impossible`).
+STOPPED_STATUSES = (*STOPPED_REASONS.values(), DIVERGED)
 #: Status of an MCAP file without climb's trial metadata (another tool's file), and of a
 #: path that is no MCAP at all (missing, empty, a folder): `climb doctor`'s words.
 NOT_A_TRIAL = "not a trial"
@@ -213,8 +215,32 @@ def analyze_recording(rec: TrialRecording, cfg: ClassifyConfig = ClassifyConfig(
         row["outcome"] = row["failure_mode"] = row["t_outcome_s"] = None
         row["outcome_obstacle"] = None
         row["outcome_reason"] = problems[0]
+    diverged = row.pop(_DIVERGED_KEY, None)
+    if diverged and row["status"] in ("ok", "incomplete", "corrupt"):
+        problems.insert(0, f"physically impossible: {diverged}: no outcome")
+        row["status"] = DIVERGED
+        row["outcome"] = row["failure_mode"] = row["t_outcome_s"] = None
+        row["outcome_obstacle"] = None
+        row["outcome_reason"] = problems[0]
     row["error"] = "; ".join(problems)[:400] if problems else None
     return row
+
+
+#: Row key (dropped before the row is returned) of `classify.impossible`'s reason.
+_DIVERGED_KEY = "_diverged"
+
+
+def _energy_inputs(rec: TrialRecording, flat: dict[str, Any]) -> tuple[float, list[float], float] | None:
+    """(robot mass, obstacle masses, the belts' power bound) from the recording's config,
+    or None when it does not load (a hand-made or foreign config: no energy check)."""
+    try:
+        cfg = TrialConfig.from_dict(rec.config or {}, source="recording")
+    except Exception:
+        return None
+    masses = [o.mass_kg for o in cfg.obstacle_list]
+    weight = (cfg.robot.mass_kg + sum(masses)) * G_M_S2
+    return cfg.robot.mass_kg, masses, input_power_w(
+        cfg.control.omega_rad_s, cfg.robot.sprocket_radius_m, cfg.robot.max_track_force_n, weight)
 
 
 def _analyze_into(rec: TrialRecording, row: dict[str, Any], flat: dict[str, Any],
@@ -245,6 +271,13 @@ def _analyze_into(rec: TrialRecording, row: dict[str, Any], flat: dict[str, Any]
                 radius = _coerce(flat.get("sphere.radius_m"), pl.Float64) or float(_DEFAULT_FLAT["sphere.radius_m"])
                 scene = [ObstacleTrack.sphere(sxyz, radius, load)], 0.0
             row["n_obstacles"] = len(scene[0])
+            energy = _energy_inputs(rec, flat)
+            if energy is not None and len(energy[1]) != len(scene[0]):
+                energy = None  # the obstacles recorded are not the config's
+            row[_DIVERGED_KEY] = impossible(
+                t, rxyz, q, scene[0], slope_deg=scene[1], cfg=cfg,
+                **({} if energy is None else {"robot_mass_kg": energy[0],
+                                              "obstacle_masses_kg": energy[1], "power_w": energy[2]}))
             out = classify(t, rxyz, q, scene[0], length_m=dims["length_m"], width_m=dims["width_m"],
                            slope_deg=scene[1], complete=is_finished(rec), cfg=cfg)
             row["outcome"], row["failure_mode"] = out.outcome, out.failure_mode
@@ -343,13 +376,37 @@ def analyze_file(path: str | Path, cfg: ClassifyConfig = ClassifyConfig()) -> di
         row["status"], row["error"] = NOT_MCAP, str(exc)
         return row
     try:
-        return analyze_recording(rec, cfg)
+        row = analyze_recording(rec, cfg)
+        row[CONTENT_KEY] = content_digest(rec)
+        return row
     except Exception as exc:  # a bug, not bad input: keep the folder going, say so
         row = empty_row(path)
         row["status"] = "error"
         row["error"] = f"analysis failed (internal error, please report): {type(exc).__name__}: " \
                        f"{' '.join(str(exc).split())[:160]}"
         return row
+
+
+#: Row key (not a column: `analyze.batch.rows_to_frame` keeps only `COLUMNS`) of the
+#: digest of what a recording holds (`content_digest`): two files of one trial id with
+#: the same digest are copies of one recording (`analyze.batch.one_row_per_trial`).
+CONTENT_KEY = "_content_sha256"
+
+
+def content_digest(rec: TrialRecording) -> str:
+    """SHA-256 over the messages analysis read (topic, log times and raw bytes, in order)
+    and the ``trial`` metadata: equal for a copy of a file, and for a recovered copy and the
+    file it was recovered from (recovery keeps every message's bytes)."""
+    import hashlib
+
+    h = hashlib.sha256()
+    for topic in sorted(rec.topics):
+        td = rec.topics[topic]
+        h.update(topic.encode() + b"\0" + np.asarray(td.log_time_ns, dtype=np.int64).tobytes())
+        for raw in td.data:
+            h.update(raw)
+    h.update(repr(sorted((rec.metadata.get("trial") or {}).items())).encode())
+    return h.hexdigest()
 
 
 def trial_series(rec: TrialRecording) -> pl.DataFrame:

@@ -3,7 +3,8 @@
 - success rates: a trial succeeded when analyze classified it ``climbed`` (column
   `OUTCOME`; the recorder's own opinion is never used); every rate carries its 95 %
   Wilson interval (`ci_low`, `ci_high`, fractions): `success_table`, `fmt_rate`; a trial
-  the recorder stopped (status interrupted / timeout / failed) has no outcome and is in
+  the recorder stopped (status interrupted / timeout / failed), or whose simulation
+  diverged (status diverged: poses no physical world allows), has no outcome and is in
   no rate, counted in its own column (``stopped``);
 - outcome counts per strategy (and offset): `counts_table`, `strategy_totals`,
   `failure_modes_table`;
@@ -53,8 +54,9 @@ class SweptDesign(Protocol):
 
 # ----------------------------------------------------------------- success rates
 def stopped_mask(df: pl.DataFrame) -> pl.Expr:
-    """Rows of trials the recorder stopped (status interrupted / timeout / failed: no
-    outcome; analyze/metrics.py STOPPED_STATUSES)."""
+    """Rows of trials the recorder stopped (status interrupted / timeout / failed) or
+    whose simulation diverged (status diverged): no outcome; analyze/metrics.py
+    STOPPED_STATUSES."""
     from climb.analyze.metrics import STOPPED_STATUSES
 
     if "status" not in df.columns:

@@ -25,7 +25,8 @@ from climb.trialfile import read_trial  # noqa: E402
 
 #: Metadata keys that depend on the run, not on the trial: wall time, the code's hash and
 #: version strings, and the `config` JSON (checked separately without its volatile parts).
-VOLATILE = {"wall_time_s", "model_sha256", "climb_version", "strategy_sha256", "mcap_version",
+VOLATILE = {"wall_time_s", "model_sha256", "climb_version", "strategy_sha256", "strategy_sources",
+            "mcap_version",
             "python_version", "physics_engine_version", "pybullet_version", "mujoco_version",
             "wall_limit_s"}
 

@@ -41,12 +41,25 @@ Naming a strategy (``control.strategy``, ``climb record --strategy``, a sweep's 
 - ``package.module:Class``: an importable module.
 
 A registered name is looked up to a ``module:Class`` reference too, so built-ins go
-through the same loader. The trial metadata records the reference and the SHA-256 of the
-source file that defines the class (``strategy_reference``, ``strategy_sha256``).
+through the same loader. The trial metadata records the reference and the strategy's
+fingerprint (``strategy_reference``, ``strategy_sha256``, ``strategy_sources``).
+
+The fingerprint (`LoadedStrategy.source_sha256`) covers the source the strategy depends
+on, not only the file that defines the class: that file, and every module it imports
+(at the top or inside a function, directly or through another such module) from its own
+package (a ``package.module:Class``), its own folder (a ``FILE.py:Class``: sibling modules
+and packages) or climb (e.g. `climb.family`, which ``robust`` builds on), found by
+reading the ``import`` statements (`strategy_sources`). climb's strategy contract and
+model code (`API_MODULES`) are left out: ``model_sha256`` (record/provenance.py) covers
+them. A strategy of one file keeps the file's own SHA-256 as its fingerprint (as before
+the dependencies were followed); with dependencies it is the SHA-256 of their list. What
+the reading cannot follow (a module imported by a name computed at run time, data files
+read) is listed in `LoadedStrategy.unseen`, and a resumed sweep says so.
 """
 
 from __future__ import annotations
 
+import ast
 import hashlib
 import importlib
 import importlib.util
@@ -175,7 +188,15 @@ class LoadedStrategy:
     cls: type
     source_path: str
     source_sha256: str
-    """SHA-256 (hex) of the source file that defines the class ('' if it has none)."""
+    """The strategy's fingerprint (hex; '' if it has no source): the SHA-256 of the file that
+    defines the class, or, when it imports modules of its own package, folder or climb,
+    of the list of `sources` (module docstring)."""
+    sources: tuple[tuple[str, str], ...] = ()
+    """(label, SHA-256) of every source file the fingerprint covers, the defining file
+    first (labels: paths from the package's or folder's parent, ``mypkg/helper.py``)."""
+    unseen: tuple[str, ...] = ()
+    """What the fingerprint cannot follow, one line each (``mypkg/x.py:12 imports a module
+    by a name computed at run time``)."""
 
     def build(self, config: Any) -> Strategy:
         """``cls(config)``; any exception becomes a one-line `StrategyError`."""
@@ -326,6 +347,172 @@ def _get_class(name: str, module: Any, attr: str, where: str) -> type:
     return obj
 
 
+# ----------------------------------------------------------------- the fingerprint
+#: climb's modules that a strategy uses as its contract (this API, the geometry and
+#: stability it computes with, the config it is given, the errors, the message schemas):
+#: `strategy_sources` does not follow them; ``model_sha256`` covers their code.
+API_MODULES = ("climb.strategy", "climb.geometry", "climb.stability", "climb.config",
+               "climb.errors", "climb.schemas")
+
+
+def _is_api(module: str) -> bool:
+    return any(module == m or module.startswith(m + ".") for m in API_MODULES)
+
+
+def _type_checking_only(node: Any) -> bool:
+    test = getattr(node, "test", None)
+    return (isinstance(test, ast.Name) and test.id == "TYPE_CHECKING") or (
+        isinstance(test, ast.Attribute) and test.attr == "TYPE_CHECKING")
+
+
+def _imports(tree: Any) -> tuple[list[tuple[str, int, tuple[str, ...], int]], list[int]]:
+    """The imports of a module's syntax tree, ``if TYPE_CHECKING:`` blocks left out:
+    (module or '', relative level, names imported from it, line) each; and the lines of
+    calls that import a module by a computed name (importlib.import_module, __import__)."""
+    found: list[tuple[str, int, tuple[str, ...], int]] = []
+    dynamic: list[int] = []
+    stack = [tree]
+    while stack:
+        node = stack.pop()
+        if isinstance(node, ast.If) and _type_checking_only(node):
+            stack.extend(node.orelse)
+            continue
+        if isinstance(node, ast.Import):
+            found.extend((a.name, 0, (), node.lineno) for a in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            found.append((node.module or "", node.level, tuple(a.name for a in node.names),
+                          node.lineno))
+        elif isinstance(node, ast.Call):
+            f = node.func
+            fname = f.attr if isinstance(f, ast.Attribute) else f.id if isinstance(f, ast.Name) else ""
+            if fname in ("import_module", "__import__") and not (
+                    node.args and isinstance(node.args[0], ast.Constant)):
+                dynamic.append(node.lineno)
+            elif fname in ("import_module", "__import__") and node.args:
+                found.append((str(node.args[0].value), 0, (), node.lineno))
+        stack.extend(ast.iter_child_nodes(node))
+    return found, dynamic
+
+
+class _Scope:
+    """Where a strategy's own modules live: a package (by name) or a folder of modules."""
+
+    def __init__(self, package: str | None, folder: Path) -> None:
+        self.package = package
+        self.folder = folder
+        """The package's folder (its __init__.py's), or the folder of the modules."""
+
+    def label(self, path: Path) -> str:
+        base = self.folder.parent if self.package else self.folder
+        try:
+            return path.relative_to(base).as_posix()
+        except ValueError:
+            return path.name
+
+    def find(self, module: str) -> Path | None:
+        """The source file of `module` if it is one of this scope's, else None."""
+        parts = module.split(".")
+        if self.package is not None:
+            if parts[0] != self.package:
+                return None
+            loaded = sys.modules.get(module)
+            src = getattr(loaded, "__file__", None) if loaded is not None else None
+            if src:
+                return Path(src)
+            try:
+                spec = importlib.util.find_spec(module)
+            except Exception:  # a parent that does not import, a name that is no module
+                return None
+            return Path(spec.origin) if spec is not None and spec.origin else None
+        here = self.folder
+        for part in parts[:-1]:
+            here = here / part
+        for candidate in (here / parts[-1] / "__init__.py", here / f"{parts[-1]}.py"):
+            if candidate.is_file():
+                return candidate
+        return None
+
+
+def _package_of(module: str, path: Path) -> str:
+    """The package a module's relative imports start from."""
+    return module if path.name == "__init__.py" else module.rpartition(".")[0]
+
+
+def strategy_sources(source: Path, module: str | None) -> tuple[list[tuple[str, Path]], list[str]]:
+    """The source files a strategy depends on (module docstring): (label, path) of the file
+    that defines it (`source`; its module name `module`, None for a file reference), then
+    of every module it imports from its own package or folder and from climb (not
+    `API_MODULES`), sorted by label; and what cannot be followed."""
+    source = source.resolve()
+    top = (module or "").split(".")[0]
+    pkg = sys.modules.get(top) if module else None
+    scopes = []
+    if pkg is not None and getattr(pkg, "__path__", None) and module:
+        scopes.append(_Scope(top, Path(list(pkg.__path__)[0]).resolve()))
+    else:
+        scopes.append(_Scope(None, source.parent))
+    import climb
+
+    if not (scopes[0].package == "climb"):
+        scopes.append(_Scope("climb", Path(climb.__file__).resolve().parent))
+    found: dict[Path, str] = {}
+    unseen: list[str] = []
+    queue: list[tuple[Path, str | None, _Scope]] = [(source, module, scopes[0])]
+    while queue:
+        path, mod, scope = queue.pop()
+        if path in found:
+            continue
+        found[path] = scope.label(path)
+        try:
+            tree = ast.parse(path.read_bytes())
+        except (OSError, SyntaxError, ValueError):
+            continue
+        imports, dynamic = _imports(tree)
+        unseen += [f"{found[path]}:{line} imports a module by a name computed at run time"
+                   for line in dynamic]
+        for name, level, names, _line in imports:
+            if level:
+                if mod is None:
+                    continue  # a file reference has no package to be relative to
+                base = _package_of(mod, path).split(".")
+                base = base[:len(base) - (level - 1)] if level > 1 else base
+                name = ".".join([*base, name] if name else base)
+            # `import a.b` follows a.b; `from a import n` follows a.n where n is a module,
+            # and a itself for the names that are not (they are defined in a); the
+            # packages a module sits in are not followed (their __init__ is not its source)
+            subs = [f"{name}.{n}" for n in names if n != "*"]
+            hits = [(c, h) for c in subs for sc in scopes for h in [sc.find(c)] if h is not None]
+            candidates = [c for c, _ in hits]
+            if not names or len(hits) < len(names):
+                candidates.append(name)
+            for cand in dict.fromkeys(candidates):
+                if cand.split(".")[0] == "climb" and _is_api(cand):
+                    continue
+                for sc in scopes:
+                    hit = sc.find(cand)
+                    if hit is not None:
+                        hit = hit.resolve()
+                        if hit not in found and hit.suffix == ".py":
+                            queue.append((hit, cand if sc.package else None, sc))
+                        break
+    first = [(found[source], source)]
+    rest = sorted((label, p) for p, label in found.items() if p != source)
+    return first + rest, unseen
+
+
+def _fingerprint(files: list[tuple[str, Path]]) -> tuple[str, tuple[tuple[str, str], ...]]:
+    sources = []
+    for label, path in files:
+        try:
+            sources.append((label, hashlib.sha256(path.read_bytes()).hexdigest()))
+        except OSError:
+            sources.append((label, ""))
+    if len(sources) == 1:  # one file: its own SHA-256, as before dependencies were followed
+        return sources[0][1], tuple(sources)
+    h = hashlib.sha256("".join(f"{label}\0{sha}\n" for label, sha in sources).encode())
+    return h.hexdigest(), tuple(sources)
+
+
 def load_strategy(name: str) -> LoadedStrategy:
     """Find the class for a registered name or reference; raises a one-line `StrategyError`
     naming the strategy (missing file / module / class, no ``step``)."""
@@ -336,11 +523,18 @@ def load_strategy(name: str) -> LoadedStrategy:
     target, _, attr = reference.rpartition(":")
     if _is_file_target(target):
         cls, src = _load_file(name, target, attr)
+        module = None
     else:
         cls, src = _load_module(name, target, attr)
+        module = getattr(cls, "__module__", None) or target
     path, digest = _sha256_file(src)
+    if not digest:
+        return LoadedStrategy(name=name, reference=reference, cls=cls, source_path=path,
+                              source_sha256=digest)
+    files, unseen = strategy_sources(Path(path), module)
+    fingerprint, sources = _fingerprint(files)
     return LoadedStrategy(name=name, reference=reference, cls=cls, source_path=path,
-                          source_sha256=digest)
+                          source_sha256=fingerprint, sources=sources, unseen=tuple(unseen))
 
 
 def check_command(cmd: Any, name: str, t_s: float, limit_rad_s: float) -> Command:

@@ -138,7 +138,7 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _record(args: argparse.Namespace, cfg, view, server) -> int:
-    from climb.record.limits import TrialStop, request_stop
+    from climb.record.limits import TrialStop, WallLimit, request_stop
     from climb.record.runner import run_trial
 
     from climb.strategy import load_strategy
@@ -149,9 +149,12 @@ def _record(args: argparse.Namespace, cfg, view, server) -> int:
     def on_signal(signum, frame):  # finish the file cleanly, reason "interrupted"
         stop["flag"] = True
         stop["signal"] = stop["signal"] or signum
-        request_stop("interrupted")  # at once if a strategy is running (record/limits.py)
+        # at once if a strategy is running; asked twice, or ignored by the strategy for
+        # limits.GRACE_S, the watchdog ends the trial without it (record/limits.py)
+        request_stop("interrupted", exit_code=_signal_code(signum))
 
     old = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+    WallLimit.print_path = True  # the last stdout line is the recording's path, always
     try:
         print(f"recording {cfg.control.strategy} y0={cfg.start.y0_m} seed={cfg.seed} "
               f"({cfg.duration_s} s max) ...", file=sys.stderr)
@@ -165,8 +168,13 @@ def _record(args: argparse.Namespace, cfg, view, server) -> int:
             signal.signal(s, h)
     from climb.trialfile import read_trial
 
-    reason = read_trial(path, topics=set()).trial_meta.get("termination_reason", "?")
+    meta = read_trial(path, topics=set()).trial_meta
+    reason = meta.get("termination_reason", "?")
     print(f"termination: {reason}", file=sys.stderr)
+    if reason == "timeout":  # the file is finished, but the trial did not run its course
+        print(f"climb record: the trial reached its time limit ({meta.get('wall_limit_s', '?')} s "
+              "of CPU time, wall_limit_s) before it ended; its recording says so "
+              "(termination_reason = timeout)", file=sys.stderr)
     if args.view_save is not None:
         print(f"climb record: live view saved to {args.view_save}; {opens_with(args.view_save)}",
               file=sys.stderr)
@@ -178,7 +186,9 @@ def _record(args: argparse.Namespace, cfg, view, server) -> int:
             server.wait()
         except KeyboardInterrupt as exc:  # Ctrl-C or SIGTERM (climb/cli.py): run() stops the server
             return _signal_code(signal.SIGTERM if type(exc).__name__ == "Terminated" else signal.SIGINT)
-    return _signal_code(stop["signal"]) if stop["flag"] else 0
+    if stop["flag"]:
+        return _signal_code(stop["signal"])
+    return 1 if reason == "timeout" else 0
 
 
 def _signal_code(signum) -> int:

@@ -32,7 +32,7 @@ from climb.config import TrialConfig
 from climb.errors import RecordError, StrategyError
 from climb.strategy import LoadedStrategy, Strategy, check_command, load_strategy
 from climb.record import messages_out as mo
-from climb.record.limits import TrialStop, WallLimit, interruptible
+from climb.record.limits import TrialStop, WallLimit, abandoned_trial, interruptible
 from climb.record.limits import pending as stop_pending
 from climb.record.provenance import model_sha256
 from climb.record.recorder import TrialRecorder
@@ -64,6 +64,7 @@ def _trial_meta(cfg: TrialConfig, period_s: float, loaded: LoadedStrategy,
     return {**engine, "config": cfg.canonical_json(), "trial_id": cfg.trial_id, "seed": str(cfg.seed),
             "strategy": cfg.control.strategy, "strategy_reference": loaded.reference,
             "strategy_sha256": loaded.source_sha256, "y0_m": repr(cfg.start.y0_m),
+            "strategy_sources": json.dumps(dict(loaded.sources), sort_keys=True),
             "schema_version": SCHEMA_VERSION, "climb_version": __version__,
             "model_sha256": model_sha256(),
             "pybullet_version": version("pybullet"), "mcap_version": version("mcap"),
@@ -96,6 +97,7 @@ def run_trial(cfg: TrialConfig, out_dir: str | Path, *, should_stop: Callable[[]
     n_sub = control_substeps(cfg)
     with WallLimit(cfg.wall_limit_used_s) as wall:
         lock = _claim(out)
+        wall.on_abandon(lambda reason: lock.discard())  # a strategy that never returns: limits.py
         try:
             with interruptible():
                 controller = loaded.build(cfg)
@@ -134,6 +136,8 @@ def run_trial(cfg: TrialConfig, out_dir: str | Path, *, should_stop: Callable[[]
                 lock.discard()
                 raise
             writer = TrialRecorder(out, view=view, lock=lock)
+            wall.on_abandon(lambda reason: abandoned_trial(
+                writer, _trial_meta(cfg, period_s, loaded, world), reason))
             try:
                 reason, summary = _loop(world, cfg, writer, n_sub, period_s, pert, should_stop,
                                         loaded, controller, wall)

@@ -7,6 +7,11 @@ trials finish, so the sweep runner, progress and analysis do not know which one 
   single-threaded numerical libraries in each; the workers ignore SIGINT so that Ctrl-C
   (or SIGTERM, climb/cli.py) reaches only the sweep, which stops them, and die with the
   sweep when it is killed (``PR_SET_PDEATHSIG``, climb/procs.py): no orphan keeps recording.
+  A worker that ends (a strategy that would not stop, which record/limits.py's watchdog
+  ends after finishing its trial as ``timeout``; a crash inside an engine) breaks
+  Python's pool: the sweep then starts a new pool for the trials not done, reports a
+  trial the dead worker finished from its file, and fails one only when its pool died
+  twice while it was being recorded (`MAX_POOL_DEATHS`).
 - `RayBackend(address)`: one Ray task per trial (1 CPU each) on an existing cluster
   (``"auto"``, ``"HOST:PORT"``) or on the Ray instance this process already started.
   Each task records into a temporary folder on its node and returns the file's bytes,
@@ -87,6 +92,10 @@ def _worker_env(env: dict[str, str]):
             os.environ.pop(k, None)
 
 
+#: A trial being recorded when its pool died this many times is failed, not run again.
+MAX_POOL_DEATHS = 2
+
+
 class LocalBackend:
     """A process pool on this machine (default: one worker per CPU)."""
 
@@ -101,8 +110,34 @@ class LocalBackend:
         return f"local, {self.workers} worker{'s' if self.workers != 1 else ''}"
 
     def run(self, jobs: list[Job], out_dir: Path, trial_fn: str) -> Iterator[TrialResult]:
-        if not jobs:
-            return
+        from climb.sweep.jobs import read_termination_reason
+        from climb.trialfile import PART_SUFFIX
+
+        queue = list(jobs)
+        deaths: dict[str, int] = {}
+        while queue:
+            lost: list[Job] = []
+            yield from self._run_pool(queue, out_dir, trial_fn, lost)
+            queue = []
+            for job in lost:  # the pool died under these: a worker was ended (module docstring)
+                path = out_dir / job.file_name
+                if path.exists():  # its trial was finished meanwhile (the watchdog does that)
+                    yield TrialResult(job.trial_id, job.file_name, read_termination_reason(path), 0.0)
+                    continue
+                if path.with_name(path.name + PART_SUFFIX).exists():  # it was being recorded
+                    deaths[job.trial_id] = deaths.get(job.trial_id, 0) + 1
+                    if deaths[job.trial_id] >= MAX_POOL_DEATHS:
+                        yield TrialResult(job.trial_id, "", "failed", 0.0,
+                                          f"worker process died {MAX_POOL_DEATHS} times while "
+                                          "recording this trial (a crash inside the engine?)")
+                        continue
+                queue.append(job)
+
+    def _run_pool(self, jobs: list[Job], out_dir: Path, trial_fn: str,
+                  lost: list[Job]) -> Iterator[TrialResult]:
+        """One pool over `jobs`; the jobs a dying pool took with it go to `lost`."""
+        from concurrent.futures.process import BrokenProcessPool
+
         ctx = multiprocessing.get_context("spawn")
         self._pool = ProcessPoolExecutor(max_workers=min(self.workers, len(jobs)),
                                          mp_context=ctx, initializer=_worker_init,
@@ -121,7 +156,9 @@ class LocalBackend:
                 for fut in done:
                     try:
                         yield fut.result()
-                    except Exception as exc:  # a worker died (e.g. a crash inside pybullet)
+                    except BrokenProcessPool:  # a worker ended: every job of this pool fails
+                        lost.append(by_future[fut])
+                    except Exception as exc:
                         yield _crashed(by_future[fut], "worker process died", exc)
         finally:
             self.stop()

@@ -130,15 +130,21 @@ def run_job(cfg_json: str, out_dir: str, trial_fn: str = DEFAULT_TRIAL_FN) -> Tr
 
 def current_provenance(cfg: TrialConfig) -> dict[str, str]:
     """What a new recording of `cfg` would carry: ``strategy_sha256`` (the strategy's
-    source file now) and ``model_sha256`` (climb's model code now, record/provenance.py)."""
+    fingerprint now: its source and the modules it imports, climb/strategy.py),
+    ``strategy_sources`` (their list) and ``model_sha256`` (climb's model code now,
+    record/provenance.py); and, not recorded, ``strategy_unseen``: what the fingerprint
+    cannot follow (one line each)."""
     from climb.record.provenance import model_sha256
     from climb.strategy import load_strategy
 
     try:
-        sha = load_strategy(cfg.control.strategy).source_sha256
-    except ClimbError:
-        sha = ""  # cannot be loaded now: the trial itself will say why
-    return {"strategy_sha256": sha, "model_sha256": model_sha256()}
+        loaded = load_strategy(cfg.control.strategy)
+    except ClimbError:  # cannot be loaded now: the trial itself will say why
+        return {"strategy_sha256": "", "strategy_sources": "{}", "model_sha256": model_sha256(),
+                "strategy_unseen": ""}
+    return {"strategy_sha256": loaded.source_sha256,
+            "strategy_sources": json.dumps(dict(loaded.sources), sort_keys=True),
+            "model_sha256": model_sha256(), "strategy_unseen": "\n".join(loaded.unseen)}
 
 
 def stale_reason(meta: dict[str, str], now: dict[str, str]) -> str:
@@ -148,7 +154,7 @@ def stale_reason(meta: dict[str, str], now: dict[str, str]) -> str:
     without ``model_sha256`` predates the hash: its model code is unknown, so it is stale."""
     old_sha = meta.get("strategy_sha256")
     if old_sha is not None and now.get("strategy_sha256") and old_sha != now["strategy_sha256"]:
-        return "strategy source changed"
+        return "strategy source changed"  # its file, or a module it imports
     old_model = meta.get("model_sha256")
     if old_model is None:
         return "made before climb recorded its model code" if "climb_version" in meta else ""

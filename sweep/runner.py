@@ -70,10 +70,28 @@ class Plan:
     """Finished, but made by another strategy source or model code: (config, why)."""
     live: list[TrialConfig] = field(default_factory=list)
     """Being recorded by another live process now (its .part is locked)."""
+    notes: list[str] = field(default_factory=list)
+    """What the resume cannot check (`unseen_notes`)."""
 
     def stale_text(self) -> str:
         counts = Counter(why for _, why in self.stale)
         return ", ".join(f"{why}: {n}" for why, n in sorted(counts.items()))
+
+
+def unseen_notes(plan: Plan, now_by_strategy: dict[str, dict[str, str]]) -> list[str]:
+    """One line per strategy of finished trials whose fingerprint cannot follow all it
+    depends on (`climb.strategy.LoadedStrategy.unseen`): a change there is not seen."""
+    done = Counter(c.control.strategy for c in plan.done)
+    out = []
+    for name, n in done.items():
+        unseen = (now_by_strategy.get(name) or {}).get("strategy_unseen", "")
+        if unseen:
+            first = unseen.splitlines()
+            more = f" (+{len(first) - 1} more)" if len(first) > 1 else ""
+            out.append(f"{n} finished trials of strategy {name} kept as done, but its "
+                       f"fingerprint cannot see everything it depends on: {first[0]}{more}; "
+                       "if that changed, delete those recordings to record them again")
+    return out
 
 
 def plan_states(configs, runs_dir: Path, *, check_stale: bool = True) -> Plan:
@@ -94,6 +112,7 @@ def plan_states(configs, runs_dir: Path, *, check_stale: bool = True) -> Plan:
         else:
             {"done": out.done, "partial": out.partial, "todo": out.todo,
              "live": out.live}[state].append(cfg)
+    out.notes = unseen_notes(out, now_by_strategy)
     return out
 
 
@@ -133,7 +152,7 @@ def _run_sweep(experiment, runs_dir, backend, trial_fn, progress_stream, tty, ke
     t0 = time.monotonic()
     p = plan_states(experiment.configs, runs_dir)
     done, partial = list(p.done), p.partial
-    notes: list[str] = []
+    notes: list[str] = list(p.notes)
     if p.stale and keep_stale:
         done += [c for c, _ in p.stale]
         notes.append(f"{len(p.stale)} finished trials are stale ({p.stale_text()}); kept as "

@@ -146,6 +146,8 @@ def _load_family(name: Any, source: str) -> tuple[str, Any, str]:
 
         text = Path(loaded.source_path).read_text() if loaded.source_path else ""
         code = hashlib.sha256(code_digest(text)).hexdigest() if text else ""
+        if len(loaded.sources) > 1:  # and the modules it imports (climb/strategy.py)
+            code = hashlib.sha256(f"{code}\0{loaded.source_sha256}".encode()).hexdigest()
     except (OSError, SyntaxError):
         code = loaded.source_sha256
     return loaded.reference, cls, code

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import fields
+from functools import lru_cache
 from typing import Any, get_args, get_origin, get_type_hints
 
 from climb.errors import ConfigError
@@ -51,6 +52,43 @@ def _item_type(expected: Any) -> type | None:
     return None
 
 
+@lru_cache(maxsize=None)
+def type_hints(cls: type) -> dict[str, Any]:
+    """`typing.get_type_hints` of a config dataclass, evaluated once per class (it
+    compiles every annotation each call: most of the time building a config took)."""
+    return get_type_hints(cls)
+
+
+_SCALARS = frozenset({float, int, str, bool, type(None)})
+
+
+@lru_cache(maxsize=None)
+def field_names(cls: type) -> tuple[str, ...] | None:
+    """The field names of dataclass `cls` (None for any other type), once per class."""
+    return tuple(f.name for f in fields(cls)) if dataclasses.is_dataclass(cls) else None
+
+
+def as_dict(obj: Any) -> Any:
+    """`dataclasses.asdict` for the config dataclasses (fields of scalars, nested
+    dataclasses and tuples of them), without its deep copies of immutable values: the
+    same dicts, values and tuple/list types."""
+    t = type(obj)
+    if t in _SCALARS:
+        return obj
+    names = field_names(t)
+    if names is not None:
+        out = {}
+        for n in names:
+            v = getattr(obj, n)
+            out[n] = v if type(v) in _SCALARS else as_dict(v)
+        return out
+    if isinstance(obj, (tuple, list)):
+        return t(as_dict(v) for v in obj)
+    if isinstance(obj, dict):
+        return {k: as_dict(v) for k, v in obj.items()}
+    return obj
+
+
 def build(cls: type, data: Any, prefix: str = "", source: str = "config",
           list_name: str | None = None) -> Any:
     """``cls(**data)`` with nested tables built and every value checked; a bad key, type
@@ -59,7 +97,7 @@ def build(cls: type, data: Any, prefix: str = "", source: str = "config",
     where = prefix.rstrip(".") or "top level"
     if not isinstance(data, dict):
         raise ConfigError(f"{source}: [{where}] must be a table")
-    hints = get_type_hints(cls)
+    hints = type_hints(cls)
     known = {f.name for f in fields(cls)}
     for key in data:
         if key not in known:
@@ -100,7 +138,7 @@ def build(cls: type, data: Any, prefix: str = "", source: str = "config",
 def dotted_paths(cls: type, prefix: str = "") -> list[str]:
     """Every dotted field path of a config dataclass (``robot.length_m``, ..., ``seed``);
     list fields (``obstacles``) are left out: set ``obstacles.N.field`` instead."""
-    hints = get_type_hints(cls)
+    hints = type_hints(cls)
     out: list[str] = []
     for f in fields(cls):
         if _item_type(hints[f.name]) is not None:

@@ -32,9 +32,10 @@ import hashlib
 import json
 import math
 from dataclasses import dataclass, field, fields
+from functools import lru_cache
 from typing import Any
 
-from climb.config.fields import build
+from climb.config.fields import as_dict, build, field_names, type_hints
 from climb.errors import ConfigError, StrategyError
 from climb.strategy import BUILTIN, GROUND_POINTS, check_name, strategy_label
 
@@ -69,6 +70,67 @@ MIN_TIMESTEP_S = 1e-5
 MIN_SIZE_M, MAX_SIZE_M = 1e-3, 5.0
 MIN_DENSITY_KG_M3, MAX_DENSITY_KG_M3 = 1.0, 30000.0
 MAX_SETTLE_S = 60.0
+#: The range of every physical field that the model supports (issue 34 item 6): dotted
+#: field -> (low, high, unit), both ends allowed; a value outside is a one-line
+#: `ConfigError` naming the field, the value and the range (docs/recording-format.md,
+#: "Physical bounds", lists them with the reasons). They hold values climb cannot
+#: simulate honestly, not values it merely finds unusual: a robot of 1e30 kg sinks through
+#: the ground, a belt at 1e9 rad/s flings it into the air, and the analysis would report
+#: an outcome for either. ``obstacles.*`` bounds each [[obstacles]] entry.
+BOUNDS: dict[str, tuple[float, float, str]] = {
+    # the robot: from a toy of 5 cm to a vehicle of 5 m; the contact compliance (pybullet's
+    # 3e5 N/m, MuJoCo's 0.01 s) keeps up to 200 kg within 7 mm of the surface
+    "robot.length_m": (0.05, 5.0, "m"), "robot.width_m": (0.05, 5.0, "m"),
+    "robot.height_m": (0.01, 2.0, "m"), "robot.mass_kg": (0.5, 200.0, "kg"),
+    "robot.friction": (0.01, 3.0, ""), "robot.grouser_height_m": (0.0, 0.1, "m"),
+    "robot.grouser_pitch_m": (0.005, 0.5, "m"), "robot.grouser_thickness_m": (0.001, 0.2, "m"),
+    "robot.sprocket_radius_m": (0.005, 0.5, "m"), "robot.lateral_friction_ratio": (0.01, 1.0, ""),
+    "robot.max_track_force_n": (1.0, 20000.0, "N"), "robot.road_wheels": (2, 64, ""),
+    "sphere.friction": (0.01, 3.0, ""), "sphere.rolling_friction": (0.0, 0.1, "m"),
+    "ground.friction": (0.01, 3.0, ""),
+    "obstacles.friction": (0.01, 3.0, ""), "obstacles.rolling_friction": (0.0, 0.1, "m"),
+    "obstacles.x_m": (-5.0, 5.0, "m"), "obstacles.y_m": (-5.0, 5.0, "m"),
+    "obstacles.yaw_deg": (-360.0, 360.0, "deg"),
+    "physics.solver_iterations": (1, 10000, ""),
+    "pybullet.contact_stiffness_n_m": (0.0, 1e10, "N/m"),
+    "mujoco.belt_armature_kg": (0.001, 100.0, "kg"), "mujoco.lug_taper_m": (1e-6, 0.05, "m"),
+    "mujoco.contact_timeconst_s": (0.0, 1.0, "s"), "mujoco.impratio": (0.01, 100.0, ""),
+    "mujoco.noslip_iterations": (0, 1000, ""),
+    # ODE: the step as physics.timestep_s; the solver's documented ranges
+    "ode.max_step_size_s": (MIN_TIMESTEP_S, 0.01, "s"), "ode.iterations": (1, 10000, ""),
+    "ode.sor": (0.1, 2.0, ""), "ode.cfm": (0.0, 1.0, ""),
+    "ode.contact_max_correcting_vel_m_s": (0.001, 10000.0, "m/s"),
+    "ode.contact_surface_layer_m": (0.0, 0.05, "m"), "ode.contact_kp_n_m": (100.0, 1e15, "N/m"),
+    "ode.contact_kd_n_s_m": (0.0, 1e9, "N s/m"), "ode.lug_taper_m": (1e-6, 0.05, "m"),
+    # the controller: a belt of r = 0.0375 m at 50 rad/s runs at 1.9 m/s, 8 mm per
+    # physics step; the lugs are moved back by one pitch (4 cm) each time they pass it
+    "control.omega_rad_s": (0.001, 50.0, "rad/s"), "control.rate_hz": (1.0, 100000.0, "Hz"),
+    "control.dwell_s": (0.0, 60.0, "s"),
+    "start.x0_jitter_m": (0.0, 0.1, "m"), "start.yaw_jitter_deg": (0.0, 180.0, "deg"),
+    "duration_s": (0.001, 3600.0, "s"), "wall_limit_s": (0.0, 86400.0, "s"),
+}
+
+
+@lru_cache(maxsize=None)
+def _bounds_of(prefix: str) -> list[tuple[str, str, float, float, str]]:
+    """(field name, dotted key, low, high, unit) of the `BOUNDS` of one section."""
+    head = f"{prefix}." if prefix else ""
+    return [(key[len(head):], key, lo, hi, unit) for key, (lo, hi, unit) in BOUNDS.items()
+            if key.startswith(head) and "." not in key[len(head):]]
+
+
+def _bounded(obj: Any, prefix: str) -> None:
+    """Refuse a field of `obj` outside its `BOUNDS` range (after the field's own checks,
+    whose messages stay as they were)."""
+    for name, key, lo, hi, unit in _bounds_of(prefix):
+        v = getattr(obj, name, None)
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            continue
+        if not lo <= v <= hi:
+            raise ConfigError(f"{key} = {v!r}: outside the range the model supports (must be "
+                              f"in [{lo:g}, {hi:g}]{' ' + unit if unit else ''})")
+
+
 #: Default per-trial time limit (CPU time of the trial process, record/limits.py) (`TrialConfig.wall_limit_s` = 0): a base plus a
 #: multiple of the simulated duration (60 s for the default 20 s trial).
 WALL_LIMIT_BASE_S, WALL_LIMIT_PER_SIM_S = 20.0, 2.0
@@ -100,10 +162,10 @@ def _density(name: str, value: float) -> None:
 
 
 def _finite_fields(obj: Any, prefix: str) -> None:
-    for f in fields(obj):
-        v = getattr(obj, f.name)
+    for name in field_names(type(obj)) or ():
+        v = getattr(obj, name)
         if isinstance(v, float) and not math.isfinite(v):
-            raise ConfigError(f"{prefix}.{f.name} = {v!r}: must be a finite number")
+            raise ConfigError(f"{prefix}.{name} = {v!r}: must be a finite number")
 
 
 @dataclass(frozen=True)
@@ -169,6 +231,7 @@ class RobotConfig:
         if 2 * self.sprocket_radius_m + self.grouser_height_m > self.height_m + 1e-9:
             raise ConfigError(f"robot.sprocket_radius_m = {self.sprocket_radius_m!r}: the sprocket "
                               f"(diameter + grousers) must fit in robot.height_m = {self.height_m}")
+        _bounded(self, "robot")
 
 
 @dataclass(frozen=True)
@@ -192,6 +255,7 @@ class SphereConfig:
         _density("sphere.density_kg_m3", self.density_kg_m3)
         _positive("sphere.friction", self.friction)
         _non_negative("sphere.rolling_friction", self.rolling_friction)
+        _bounded(self, "sphere")
 
     @property
     def mass_kg(self) -> float:
@@ -220,6 +284,7 @@ class GroundConfig:
             raise ConfigError(f"ground.slope_deg = {self.slope_deg!r}: must be in [0, {MAX_SLOPE_DEG}] deg")
         if not -180.0 <= self.yaw_deg <= 180.0:
             raise ConfigError(f"ground.yaw_deg = {self.yaw_deg!r}: must be in [-180, 180] deg")
+        _bounded(self, "ground")
 
 
 @dataclass(frozen=True)
@@ -283,6 +348,7 @@ class ObstacleConfig:
         _density("obstacles.density_kg_m3", self.density_kg_m3)
         _positive("obstacles.friction", self.friction)
         _non_negative("obstacles.rolling_friction", self.rolling_friction)
+        _bounded(self, "obstacles")
 
     @property
     def volume_m3(self) -> float:
@@ -367,6 +433,7 @@ class PhysicsConfig:
         if self.friction_model not in FRICTION_MODELS:
             raise ConfigError(f"physics.friction_model = {self.friction_model!r}: must be one of "
                               f"{', '.join(FRICTION_MODELS)}")
+        _bounded(self, "physics")
 
 
 @dataclass(frozen=True)
@@ -389,6 +456,7 @@ class PybulletConfig:
     def __post_init__(self) -> None:
         _finite_fields(self, "pybullet")
         _non_negative("pybullet.contact_stiffness_n_m", self.contact_stiffness_n_m)
+        _bounded(self, "pybullet")
 
 
 @dataclass(frozen=True)
@@ -429,6 +497,7 @@ class MujocoConfig:
             _positive(f"mujoco.{name}", getattr(self, name))
         if not isinstance(self.noslip_iterations, int) or self.noslip_iterations < 0:
             raise ConfigError(f"mujoco.noslip_iterations = {self.noslip_iterations!r}: must be an integer >= 0")
+        _bounded(self, "mujoco")
 
 
 @dataclass(frozen=True)
@@ -503,6 +572,7 @@ class OdeConfig:
                                       ODE_FRICTION_COMBINATIONS)):
             if value not in choices:
                 raise ConfigError(f"ode.{name} = {value!r}: must be one of {', '.join(choices)}")
+        _bounded(self, "ode")
 
 
 @dataclass(frozen=True)
@@ -543,6 +613,7 @@ class ControlConfig:
         if self.missing_point not in MISSING_POINT_MODES:
             raise ConfigError(f"control.missing_point = {self.missing_point!r}: must be one of "
                               f"{', '.join(MISSING_POINT_MODES)}")
+        _bounded(self, "control")
 
 
 @dataclass(frozen=True)
@@ -602,6 +673,7 @@ class StartConfig:
         if self.settle_s + self.release_s > MAX_SETTLE_S:
             raise ConfigError(f"start.settle_s + start.release_s = {self.settle_s + self.release_s!r}: "
                               f"settling takes at most {MAX_SETTLE_S:g} s")
+        _bounded(self, "start")
 
 
 def _check_rate(rate_hz: float, timestep_s: float) -> None:
@@ -703,6 +775,7 @@ class TrialConfig:
             raise ConfigError(f"wall_limit_s = {self.wall_limit_s!r}: must be a number >= 0 "
                               "(0 = the default limit)")
         _check_rate(self.control.rate_hz, self.physics.timestep_s)
+        _bounded(self, "")
 
     @property
     def wall_limit_used_s(self) -> float:
@@ -718,7 +791,7 @@ class TrialConfig:
 
     # ----------------------------------------------------------------- conversions
     def to_dict(self) -> dict[str, Any]:
-        return dataclasses.asdict(self)
+        return as_dict(self)
 
     def canonical_dict(self) -> dict[str, Any]:
         """`to_dict` without the scenario fields that hold their default (module docstring):
@@ -746,7 +819,11 @@ class TrialConfig:
         return d
 
     def canonical_json(self) -> str:
-        return json.dumps(self.canonical_dict(), sort_keys=True, separators=(",", ":"))
+        cached = self.__dict__.get("_canonical_json")  # frozen: computed once per config
+        if cached is None:
+            cached = json.dumps(self.canonical_dict(), sort_keys=True, separators=(",", ":"))
+            self.__dict__["_canonical_json"] = cached
+        return cached
 
     @property
     def trial_id(self) -> str:
@@ -760,6 +837,39 @@ class TrialConfig:
             strategy = strategy_label(strategy)
         return f"{strategy}_y{self.start.y0_m:+.4f}_s{self.seed}_{self.trial_id}"
 
+    def _replaced(self, overrides: dict[str, Any]) -> "TrialConfig | None":
+        """`with_overrides` by `dataclasses.replace` of the sections touched: the same
+        config (every section's and the trial's checks run), without rebuilding the rest
+        from dicts. None (the general path decides, with its messages) for anything but
+        ``section.field`` / ``field`` paths to scalars given a value of the field's type,
+        and when a check refuses."""
+        sections: dict[str, dict[str, Any]] = {}
+        top: dict[str, Any] = {}
+        hints = type_hints(TrialConfig)
+        for path, value in overrides.items():
+            parts = path.split(".")
+            if len(parts) == 1:
+                owner, name, changes = TrialConfig, parts[0], top
+            elif len(parts) == 2 and parts[0] in hints and dataclasses.is_dataclass(hints[parts[0]]):
+                if parts[0] == "sphere" and self.obstacles:
+                    return None
+                owner, name = hints[parts[0]], parts[1]
+                changes = sections.setdefault(parts[0], {})
+            else:
+                return None
+            expected = type_hints(owner).get(name)
+            if expected is float and type(value) in (int, float):
+                value = float(value)
+            elif expected not in (int, str, bool) or type(value) is not expected:
+                return None
+            changes[name] = value
+        try:
+            for name, changes in sections.items():
+                top[name] = dataclasses.replace(getattr(self, name), **changes)
+            return dataclasses.replace(self, **top)
+        except (ConfigError, TypeError, ValueError):
+            return None
+
     @classmethod
     def from_dict(cls, data: dict[str, Any], source: str = "config") -> "TrialConfig":
         """Build from nested dicts (TOML layout); unknown keys and wrong types are errors."""
@@ -767,6 +877,9 @@ class TrialConfig:
 
     def with_overrides(self, overrides: dict[str, Any], source: str = "override") -> "TrialConfig":
         """Return a copy with dotted-path fields replaced (``{"start.y0_m": -0.1}``)."""
+        fast = self._replaced(overrides)
+        if fast is not None:
+            return fast
         data = self.to_dict()
         data["obstacles"] = [dict(o) for o in data["obstacles"]]
         for path, value in overrides.items():
