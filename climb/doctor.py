@@ -20,8 +20,12 @@ tool's file); ``not mcap`` = missing, empty or not an MCAP file. `climb analyze`
 same words for the same files.
 
 ``--recover`` writes, for every file that is not ok, a new valid indexed MCAP with every
-message of every intact chunk (`climb.recover`), beside it as ``NAME.recovered.mcap`` or
-at ``--out``, never overwriting anything, and says how many messages it saved.
+message of every intact chunk (`climb.recover`: read in file order and through every
+index that survives, the larger kept), beside it as ``NAME.recovered.mcap`` or at
+``--out``, never overwriting anything, and says how many messages it saved and how many
+were lost (or that the loss is unknown). ROS 2 bags are handed to their package
+(`climb.formats`), folders' loose bag files included; it recovers a damaged bag as
+``BAG.recovered/``.
 """
 
 from __future__ import annotations

@@ -10,7 +10,10 @@ This is the one place that parses MCAP bytes for reading (`climb.trialfile.read_
 * a damaged chunk whose record framing is intact (bad compression, bad CRC, garbage inside)
   is skipped and scanning continues with the next record, so every message of every other
   chunk is kept; damaged framing (an impossible length, an unknown record type) stops the
-  scan there;
+  scan there; a file that is not ok and still ends in its footer is read a second time
+  through what survives of its indexes (summary, chunk, message, metadata and attachment
+  indexes: `_use_indexes`) and the larger reading is kept (`Scan.read_by_index`), so a
+  flipped bit in one record's length loses nothing the indexes can find;
 * nothing from the file is ever evaluated (no pickle, no eval): messages stay raw bytes.
 
 The outcome is a `Scan`: schemas, channels, messages, metadata, attachments and a

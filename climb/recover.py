@@ -2,7 +2,10 @@
 
 `recover_file(src, dst)` copies every message of every intact chunk of `src` (in file
 order, with its channel, sequence, log and publish times), every readable schema, channel,
-metadata record and attachment into a new file `dst`, and adds one metadata record
+metadata record and attachment into a new file `dst` (what `climb.mcapscan` reads: the
+larger of its file-order scan and its reading through every index that survives, the
+summary, chunk and message indexes; docs/doctor.md, "The recovery rule"), and adds one
+metadata record
 ``recovered`` (source file, its status and reason, messages saved and lost) so nobody
 mistakes the copy for a finished trial (`read_trial` reports it as incomplete). The source
 is only read, never modified; `dst` is written as ``dst.part`` (locked, climb/locks.py:

@@ -385,11 +385,12 @@ def _imports(tree: Any) -> tuple[list[tuple[str, int, tuple[str, ...], int]], li
         elif isinstance(node, ast.Call):
             f = node.func
             fname = f.attr if isinstance(f, ast.Attribute) else f.id if isinstance(f, ast.Name) else ""
-            if fname in ("import_module", "__import__") and not (
-                    node.args and isinstance(node.args[0], ast.Constant)):
-                dynamic.append(node.lineno)
-            elif fname in ("import_module", "__import__") and node.args:
-                found.append((str(node.args[0].value), 0, (), node.lineno))
+            if fname in ("import_module", "__import__"):
+                arg = node.args[0] if node.args else None
+                if isinstance(arg, ast.Constant) and isinstance(arg.value, str):
+                    found.append((arg.value, 0, (), node.lineno))
+                else:
+                    dynamic.append(node.lineno)
         stack.extend(ast.iter_child_nodes(node))
     return found, dynamic
 

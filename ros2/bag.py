@@ -382,7 +382,7 @@ class ScannedBag:
 
     def messages(self) -> list[tuple[str, int, bytes]]:
         """(topic, log time ns, raw CDR) of every message read, in log-time order."""
-        out = []
+        out: list[tuple[str, int, bytes]] = []
         for scan in self.scans:
             for cid, msgs in scan.messages.items():
                 topic = scan.channels[cid].topic

@@ -6,7 +6,6 @@ scenario file is refused, and the trial ids of the defaults do not move."""
 
 from __future__ import annotations
 
-import re
 from pathlib import Path
 
 import pytest
