@@ -9,6 +9,7 @@ No timing is asserted: each subprocess only has a generous safety timeout."""
 
 from __future__ import annotations
 
+import os
 import signal
 import subprocess
 import sys
@@ -56,7 +57,19 @@ class Hung:
             pass
 '''
 
-SAFETY_S = 240  # generous: a loaded 2-core machine runs these several times slower
+#: Generous: a loaded 2-core machine runs these several times slower (CLIMB_TEST_SAFETY_S
+#: overrides it, e.g. to check quickly that an old climb fails them).
+SAFETY_S = float(os.environ.get("CLIMB_TEST_SAFETY_S", "240"))
+
+
+def _wait(proc: subprocess.Popen) -> tuple[str, str]:
+    """communicate() within SAFETY_S; a process still running then is killed (never left)."""
+    try:
+        return proc.communicate(timeout=SAFETY_S)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.communicate()
+        raise
 
 
 def _write(tmp_path: Path) -> Path:
@@ -82,7 +95,7 @@ def _finished(tmp_path: Path) -> Path:
 
 def test_the_time_limit_ends_a_strategy_that_swallows_every_stop(tmp_path: Path) -> None:
     proc = _record(tmp_path, "Stubborn", "--set", "wall_limit_s=2")
-    out, err = proc.communicate(timeout=SAFETY_S)
+    out, err = _wait(proc)
     assert proc.returncode == 1, err
     path = _finished(tmp_path)
     meta = read_trial(path, topics=set()).metadata["trial"]
@@ -100,13 +113,15 @@ def test_signals_end_it_too(tmp_path: Path, sig: int, code: int, twice: bool) ->
     stuck = tmp_path / "stuck"
     t0 = time.monotonic()
     while not stuck.exists():
-        assert proc.poll() is None and time.monotonic() - t0 < SAFETY_S, proc.communicate()
+        if proc.poll() is not None or time.monotonic() - t0 > SAFETY_S:
+            proc.kill()
+            raise AssertionError(proc.communicate())
         time.sleep(0.05)
     proc.send_signal(sig)
     if twice:
         time.sleep(0.5)
         proc.send_signal(sig)
-    out, err = proc.communicate(timeout=SAFETY_S)
+    out, err = _wait(proc)
     assert proc.returncode == code, err
     meta = read_trial(_finished(tmp_path), topics=set()).metadata["trial"]
     assert meta["termination_reason"] == "interrupted" and "abandoned" in meta
@@ -114,7 +129,7 @@ def test_signals_end_it_too(tmp_path: Path, sig: int, code: int, twice: bool) ->
 
 def test_a_cooperative_timeout_exits_1(tmp_path: Path) -> None:
     proc = _record(tmp_path, "Hung", "--set", "wall_limit_s=2")
-    out, err = proc.communicate(timeout=SAFETY_S)
+    out, err = _wait(proc)
     assert proc.returncode == 1, err
     meta = read_trial(_finished(tmp_path), topics=set()).metadata["trial"]
     assert meta["termination_reason"] == "timeout" and "abandoned" not in meta
@@ -126,10 +141,18 @@ def test_a_sweep_goes_on_past_it(tmp_path: Path) -> None:
     exp = tmp_path / "exp.toml"
     exp.write_text(f'name = "stubborn"\n[base]\nduration_s = 1.0\nwall_limit_s = 2.0\n'
                    f'[grid]\n"control.strategy" = ["{src}:Stubborn", "baseline"]\n')
-    proc = subprocess.run([sys.executable, "-m", "climb.cli", "sweep", str(exp), "--out",
-                           str(tmp_path / "out"), "--workers", "1", "--no-analyze"],
-                          capture_output=True, text=True, timeout=SAFETY_S)
-    assert "Traceback" not in proc.stderr and proc.returncode == 0, proc.stderr
+    proc = subprocess.Popen([sys.executable, "-m", "climb.cli", "sweep", str(exp), "--out",
+                             str(tmp_path / "out"), "--workers", "1", "--no-analyze"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
+    try:
+        _, err = _wait(proc)
+    finally:
+        try:
+            os.killpg(proc.pid, signal.SIGKILL)  # the sweep's workers too, if it was killed
+        except ProcessLookupError:
+            pass
+    assert "Traceback" not in err and proc.returncode == 0, err
     runs = tmp_path / "out" / "runs"
     reasons = {p.name.split("_")[0]: read_trial(p, topics=set()).metadata["trial"]["termination_reason"]
                for p in runs.glob("*.mcap")}

@@ -24,7 +24,7 @@ FAKE = "tests.sweep.sweep_fakes:fake_trial"
 
 STRATEGY = """
 from climb.strategy import Command
-from mypkg.helper import SPEED
+from fingerprinted_pkg.helper import SPEED
 from . import tables
 
 
@@ -33,7 +33,7 @@ class Mine:
         self.v = SPEED * tables.GAIN * config.control.omega_rad_s
 
     def step(self, obs):
-        import mypkg.late  # imported only when it runs: followed all the same
+        import fingerprinted_pkg.late  # imported only when it runs: followed all the same
         return Command(3, self.v, self.v, "forward")
 """
 
@@ -56,7 +56,7 @@ class InProcess:
 
 @pytest.fixture
 def package(tmp_path: Path, monkeypatch) -> Path:
-    pkg = tmp_path / "mypkg"
+    pkg = tmp_path / "fingerprinted_pkg"
     pkg.mkdir()
     (pkg / "__init__.py").write_text("")
     (pkg / "strategy.py").write_text(STRATEGY)
@@ -66,13 +66,20 @@ def package(tmp_path: Path, monkeypatch) -> Path:
     (pkg / "unused.py").write_text("Y = 1\n")
     monkeypatch.syspath_prepend(str(tmp_path))
     monkeypatch.setenv("CLIMB_FAKE_PROVENANCE", "1")
+    _forget()
     yield pkg
-    for name in [m for m in sys.modules if m == "mypkg" or m.startswith("mypkg.")]:
+    _forget()
+
+
+def _forget() -> None:
+    for name in [m for m in sys.modules
+                 if m == "fingerprinted_pkg" or m.startswith("fingerprinted_pkg.")]:
         del sys.modules[name]
+    importlib.invalidate_caches()
 
 
 def _sweep(runs: Path) -> tuple[object, str]:
-    exp = experiment_from_dict({"name": "s", "grid": {"control.strategy": ["mypkg.strategy:Mine"],
+    exp = experiment_from_dict({"name": "s", "grid": {"control.strategy": ["fingerprinted_pkg.strategy:Mine"],
                                                      "seed": [0]}}, "test")
     err = io.StringIO()
     out = run_sweep(exp, runs, InProcess(), trial_fn=FAKE, progress_stream=err)
@@ -93,10 +100,10 @@ def test_a_changed_helper_module_makes_the_trials_stale(package: Path, tmp_path:
 
 
 def test_the_followed_modules_are_recorded(package: Path, tmp_path: Path) -> None:
-    loaded = load_strategy("mypkg.strategy:Mine")
+    loaded = load_strategy("fingerprinted_pkg.strategy:Mine")
     labels = [label for label, _ in loaded.sources]
-    assert labels == ["mypkg/strategy.py", "mypkg/helper.py", "mypkg/late.py", "mypkg/tables.py"]
-    assert dict(loaded.sources)["mypkg/helper.py"] == hashlib.sha256(b"SPEED = 1.0\n").hexdigest()
+    assert labels == ["fingerprinted_pkg/strategy.py", "fingerprinted_pkg/helper.py", "fingerprinted_pkg/late.py", "fingerprinted_pkg/tables.py"]
+    assert dict(loaded.sources)["fingerprinted_pkg/helper.py"] == hashlib.sha256(b"SPEED = 1.0\n").hexdigest()
     runs = tmp_path / "runs"
     _sweep(runs)
     meta = read_trial(next(runs.glob("*.mcap")), topics=set()).metadata["trial"]
@@ -106,15 +113,15 @@ def test_the_followed_modules_are_recorded(package: Path, tmp_path: Path) -> Non
 
 def test_what_the_fingerprint_cannot_follow_is_said_on_resume(package: Path, tmp_path: Path) -> None:
     (package / "tables.py").write_text("import importlib\nGAIN = 1.0\n"
-                                       "MOD = importlib.import_module('mypkg.' + 'late')\n")
+                                       "MOD = importlib.import_module('fingerprinted_pkg.' + 'late')\n")
     importlib.invalidate_caches()
-    assert load_strategy("mypkg.strategy:Mine").unseen == (
-        "mypkg/tables.py:3 imports a module by a name computed at run time",)
+    assert load_strategy("fingerprinted_pkg.strategy:Mine").unseen == (
+        "fingerprinted_pkg/tables.py:3 imports a module by a name computed at run time",)
     runs = tmp_path / "runs"
     _sweep(runs)
     _, err = _sweep(runs)
-    assert ("1 finished trials of strategy mypkg.strategy:Mine kept as done, but its fingerprint "
-            "cannot see everything it depends on: mypkg/tables.py:3 imports a module") in err
+    assert ("1 finished trials of strategy fingerprinted_pkg.strategy:Mine kept as done, but its fingerprint "
+            "cannot see everything it depends on: fingerprinted_pkg/tables.py:3 imports a module") in err
 
 
 def test_builtin_fingerprints_stay_meaningful() -> None:
