@@ -13,11 +13,11 @@ import numpy as np
 import pytest
 
 from climb.analyze.batch import analyze_paths
-from climb.analyze.classify import DIVERGED
 from climb.analyze.metrics import analyze_file
 from climb.testing import scenario, write_trial
 
 REPO = Path(__file__).resolve().parents[2]
+DIVERGED = "diverged"  # climb.analyze.classify.DIVERGED
 
 
 def _sunk(tmp_path: Path) -> Path:

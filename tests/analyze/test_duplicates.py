@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from climb.analyze.batch import analyze_tree
+from climb.analyze.batch import analyze_paths
 from climb.cli import main
 from climb.errors import AnalyzeError
 from tests.hostile.mcapbytes import rewrite, small_trial
@@ -24,9 +24,11 @@ def tree(tmp_path: Path) -> Path:
 
 
 def test_a_copy_is_counted_once_and_named(tree: Path, capsys) -> None:
+    trials = analyze_paths([tree], workers=1)
+    assert trials.get_column("file").to_list() == [str(tree / "a.mcap")]
+    from climb.analyze.batch import analyze_tree
+
     res = analyze_tree([tree], workers=1)
-    assert res.trials.height == 1
-    assert res.trials.get_column("file").to_list() == [str(tree / "a.mcap")]
     assert [(d.kept, d.skipped) for d in res.duplicates] == [
         (str(tree / "a.mcap"), str(tree / "backup" / "a.mcap"))]
     code = main(["analyze", str(tree)])
@@ -46,10 +48,11 @@ def test_different_recordings_under_one_id_are_an_error(tree: Path, capsys) -> N
 
     rewrite(tree / "a.mcap", other.with_suffix(".tmp"), message=edit)
     other.with_suffix(".tmp").replace(other)
-    with pytest.raises(AnalyzeError, match="two different recordings"):
-        analyze_tree([tree], workers=1)
     code = main(["analyze", str(tree)])
     err = capsys.readouterr().err
     lines = [ln for ln in err.splitlines() if ln.startswith("climb analyze: error:")]
     assert code == 2 and len(lines) == 1 and "Traceback" not in err
     assert str(tree / "a.mcap") in lines[0] and str(other) in lines[0]
+    assert "two different recordings" in lines[0]
+    with pytest.raises(AnalyzeError, match="two different recordings"):
+        analyze_paths([tree], workers=1)

@@ -10,9 +10,11 @@ from pathlib import Path
 
 import pytest
 
+import climb.config.sections as sections
 from climb.config import TrialConfig
-from climb.config.sections import BOUNDS
 from climb.errors import ConfigError
+
+BOUNDS = getattr(sections, "BOUNDS", {})  # the table of the bounds (none before issue 34)
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -96,6 +98,7 @@ def test_every_shipped_scenario_is_accepted(path: Path):
 
 
 def test_the_docs_list_every_bound():
+    assert BOUNDS, "climb.config.sections.BOUNDS is missing"
     text = (REPO / "docs" / "recording-format.md").read_text()
     for field, (lo, hi, unit) in BOUNDS.items():
         row = next((ln for ln in text.splitlines() if ln.startswith(f"| `{field}` |")), None)

@@ -6,7 +6,6 @@ from __future__ import annotations
 import hashlib
 import io
 
-from climb.locks import keep_aside
 from climb.sweep.backends import LocalBackend
 from climb.sweep.experiment import experiment_from_dict
 from climb.sweep.runner import run_sweep
@@ -48,6 +47,8 @@ def test_each_stale_generation_is_kept(tmp_path, monkeypatch):
 
 
 def test_keep_aside_takes_the_first_free_number(tmp_path):
+    from climb.locks import keep_aside
+
     for i in range(3):
         (tmp_path / "a.mcap").write_text(str(i))
         keep_aside(tmp_path / "a.mcap", ".stale")
