@@ -271,13 +271,15 @@ def _analyze_into(rec: TrialRecording, row: dict[str, Any], flat: dict[str, Any]
                 radius = _coerce(flat.get("sphere.radius_m"), pl.Float64) or float(_DEFAULT_FLAT["sphere.radius_m"])
                 scene = [ObstacleTrack.sphere(sxyz, radius, load)], 0.0
             row["n_obstacles"] = len(scene[0])
-            energy = _energy_inputs(rec, flat)
-            if energy is not None and len(energy[1]) != len(scene[0]):
-                energy = None  # the obstacles recorded are not the config's
-            row[_DIVERGED_KEY] = impossible(
-                t, rxyz, q, scene[0], slope_deg=scene[1], cfg=cfg,
-                **({} if energy is None else {"robot_mass_kg": energy[0],
-                                              "obstacle_masses_kg": energy[1], "power_w": energy[2]}))
+            if "ros2" not in rec.metadata:  # a simulation of climb's (a bag's frames are its own)
+                energy = _energy_inputs(rec, flat)
+                if energy is not None and len(energy[1]) != len(scene[0]):
+                    energy = None  # the obstacles recorded are not the config's
+                row[_DIVERGED_KEY] = impossible(
+                    t, rxyz, q, scene[0], slope_deg=scene[1], cfg=cfg,
+                    **({} if energy is None else {"robot_mass_kg": energy[0],
+                                                  "obstacle_masses_kg": energy[1],
+                                                  "power_w": energy[2]}))
             out = classify(t, rxyz, q, scene[0], length_m=dims["length_m"], width_m=dims["width_m"],
                            slope_deg=scene[1], complete=is_finished(rec), cfg=cfg)
             row["outcome"], row["failure_mode"] = out.outcome, out.failure_mode
