@@ -38,7 +38,7 @@ from climb.strategy import LoadedStrategy, Strategy, check_command, load_strateg
 from climb.record import messages_out as mo
 from climb.record.engines import Engine, make_world
 from climb.record.episode import Episode, control_substeps
-from climb.record.limits import TrialStop, WallLimit, interruptible
+from climb.record.limits import TrialStop, WallLimit, abandoned_trial, interruptible
 from climb.record.limits import pending as stop_pending
 from climb.record.provenance import model_sha256
 from climb.record.recorder import TrialRecorder
@@ -76,6 +76,7 @@ def _trial_meta(cfg: TrialConfig, period_s: float, loaded: LoadedStrategy,
     return {**engine, "config": cfg.canonical_json(), "trial_id": cfg.trial_id, "seed": str(cfg.seed),
             "strategy": cfg.control.strategy, "strategy_reference": loaded.reference,
             "strategy_sha256": loaded.source_sha256, "y0_m": repr(cfg.start.y0_m),
+            "strategy_sources": json.dumps(dict(loaded.sources), sort_keys=True),
             "schema_version": SCHEMA_VERSION, "climb_version": __version__,
             "model_sha256": model_sha256(),
             "pybullet_version": version("pybullet"), "mcap_version": version("mcap"),
@@ -114,6 +115,7 @@ def run_trial(cfg: TrialConfig, out_dir: str | Path, *, should_stop: Callable[[]
     control_substeps(cfg)  # a rate the physics cannot run: one line before anything is built
     with WallLimit(cfg.wall_limit_used_s) as wall:
         lock = _claim(out)
+        wall.on_abandon(lambda reason: lock.discard())  # a strategy that never returns: limits.py
         try:
             with interruptible():
                 controller = loaded.build(cfg)
@@ -151,6 +153,8 @@ def run_trial(cfg: TrialConfig, out_dir: str | Path, *, should_stop: Callable[[]
                 lock.discard()
                 raise
             writer = TrialRecorder(out, view=view, lock=lock)
+            wall.on_abandon(lambda reason: abandoned_trial(
+                writer, _trial_meta(cfg, episode.period_s, loaded, world), reason))
             try:
                 reason, summary = record_episode(episode, writer, loaded, controller, pert,
                                                  should_stop=should_stop, wall=wall)

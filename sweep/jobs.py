@@ -132,15 +132,21 @@ def run_job(cfg_json: str, out_dir: str, trial_fn: str = DEFAULT_TRIAL_FN) -> Tr
 
 def current_provenance(cfg: TrialConfig) -> dict[str, str]:
     """What a new recording of `cfg` would carry: ``strategy_sha256`` (the strategy's
-    source file now) and ``model_sha256`` (climb's model code now, record/provenance.py)."""
+    fingerprint now: its source and the modules it imports, climb/strategy.py),
+    ``strategy_sources`` (their list) and ``model_sha256`` (climb's model code now,
+    record/provenance.py); and, not recorded, ``strategy_unseen``: what the fingerprint
+    cannot follow (one line each)."""
     from climb.record.provenance import model_sha256
     from climb.strategy import load_strategy
 
     try:
-        sha = load_strategy(cfg.control.strategy).source_sha256
-    except ClimbError:
-        sha = ""  # cannot be loaded now: the trial itself will say why
-    return {"strategy_sha256": sha, "model_sha256": model_sha256()}
+        loaded = load_strategy(cfg.control.strategy)
+    except ClimbError:  # cannot be loaded now: the trial itself will say why
+        return {"strategy_sha256": "", "strategy_sources": "{}", "model_sha256": model_sha256(),
+                "strategy_unseen": ""}
+    return {"strategy_sha256": loaded.source_sha256,
+            "strategy_sources": json.dumps(dict(loaded.sources), sort_keys=True),
+            "model_sha256": model_sha256(), "strategy_unseen": "\n".join(loaded.unseen)}
 
 
 def stale_reason(meta: dict[str, str], now: dict[str, str]) -> str:
@@ -150,7 +156,7 @@ def stale_reason(meta: dict[str, str], now: dict[str, str]) -> str:
     without ``model_sha256`` predates the hash: its model code is unknown, so it is stale."""
     old_sha = meta.get("strategy_sha256")
     if old_sha is not None and now.get("strategy_sha256") and old_sha != now["strategy_sha256"]:
-        return "strategy source changed"
+        return "strategy source changed"  # its file, or a module it imports
     old_model = meta.get("model_sha256")
     if old_model is None:
         return "made before climb recorded its model code" if "climb_version" in meta else ""
@@ -186,9 +192,10 @@ def clear_partial(cfg: TrialConfig, out_dir: Path, aside_suffix: str = ".invalid
 
     A ``.part`` file is deleted unless a live process holds it (climb/locks.py). A
     finished-looking file that is damaged or names another trial id is kept aside as
-    ``NAME.mcap.invalid`` (a stale one as ``NAME.mcap.stale``: never silently deleted).
+    ``NAME.mcap.invalid`` (a stale one as ``NAME.mcap.stale``: never silently deleted, and
+    never over an earlier generation: the next is ``NAME.mcap.stale.2``, climb/locks.py).
     """
-    from climb.locks import remove_if_not_live
+    from climb.locks import keep_aside, remove_if_not_live
 
     path = out_dir / trial_file_name(cfg)
     part = path.with_name(path.name + PART_SUFFIX)
@@ -198,7 +205,5 @@ def clear_partial(cfg: TrialConfig, out_dir: Path, aside_suffix: str = ".invalid
             raise SweepError(f"{part}: being written by another live process; wait for it")
         removed.append(part)
     if path.exists():
-        aside = path.with_name(path.name + aside_suffix)
-        path.replace(aside)
-        removed.append(aside)
+        removed.append(keep_aside(path, aside_suffix))
     return removed
