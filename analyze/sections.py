@@ -34,7 +34,7 @@ OUTCOMES_NOTE = ("Outcomes are climb analyze's classification of the recorded po
                  "because the robot rode it backward, ending more than carried_back_m (0.1 m) "
                  "behind its start: not a "
                  "climb. Undecided: a recording that ended early without a decision. Stopped: "
-                 "the recorder stopped the trial (interrupted, timeout or failed): no outcome, "
+                 "the recorder stopped the trial (interrupted, timeout or failed) or its trajectory diverged: no outcome, "
                  "in no rate.")
 MOTIONS_NOTE = ("Per strategy and commanded motion (0 = S undefined, Fig. 7 has no branch: both "
                 "tracks forward): control steps; the mean rate of the sphere contact P2 in the "

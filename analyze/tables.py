@@ -119,7 +119,7 @@ def counts_table(trials: pl.DataFrame, split: Sequence[str] = ()) -> pl.DataFram
 
     Columns: strategy, the split fields, y0_m, n_files, n_analysed (an outcome was decided), climbed,
     carried_back, slid, tipped, undecided (no outcome decided in a trial that ran its
-    course), stopped (interrupted, timeout or failed: no outcome, not in the rate), not_ok
+    course), stopped (interrupted, timeout, failed or diverged: no outcome, not in the rate), not_ok
     (another status than ok or stopped), rate, ci_low, ci_high.
     """
     return _outcome_counts(trials, ["strategy", *split, "y0_m"])
