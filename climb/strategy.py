@@ -316,9 +316,15 @@ def _load_module(name: str, target: str, attr: str) -> tuple[type, str]:
 def _get_class(name: str, module: Any, attr: str, where: str) -> type:
     obj = module
     for part in attr.split("."):
-        obj = getattr(obj, part, None)
+        owner, obj = obj, getattr(obj, part, None)
         if obj is None:
-            raise StrategyError(f"strategy {name!r}: {where} defines no {attr}")
+            from climb.config.catalog import did_you_mean
+
+            classes = [n for n, v in vars(owner).items()
+                       if inspect.isclass(v) and not n.startswith("_")]
+            hint = did_you_mean(part, classes)
+            raise StrategyError(f"strategy {name!r}: {where} defines no {attr}"
+                                + (f"; {hint}" if hint else ""))
     if not inspect.isclass(obj):
         raise StrategyError(f"strategy {name!r}: {attr} in {where} is not a class")
     if not callable(getattr(obj, "step", None)):

@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 from climb.cliargs import (
+    EXIT_FAILED,
     HelpFormatter,
     add_config_option,
     add_set_option,
@@ -16,7 +17,7 @@ from climb.cliargs import (
     parse_set,
 )
 from climb.config import STRATEGIES, StartConfig, TrialConfig, load_config
-from climb.errors import ConfigError
+from climb.errors import ClimbError, ConfigError, StrategyError
 
 __all__ = ["add_parser", "parse_set", "run"]
 
@@ -138,6 +139,7 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _record(args: argparse.Namespace, cfg, view, server) -> int:
+    from climb.cli import printable
     from climb.record.limits import TrialStop, request_stop
     from climb.record.runner import run_trial
 
@@ -160,6 +162,14 @@ def _record(args: argparse.Namespace, cfg, view, server) -> int:
         except TrialStop:
             print("climb record: interrupted before t = 0; nothing recorded", file=sys.stderr)
             return _signal_code(stop["signal"])
+        except StrategyError as exc:
+            part = _failed_part(cfg, args.out)
+            if part is None:  # before t = 0 (loading, the constructor): nothing was done
+                raise
+            # the trial ran and failed: exit 1 (a trial failed), not 2 (nothing done)
+            print(f"climb record: error: {printable(str(exc))}; the recording up to the "
+                  f"error is kept as {part} (termination: error)", file=sys.stderr)
+            return EXIT_FAILED
     finally:
         for s, h in old.items():
             signal.signal(s, h)
@@ -179,6 +189,21 @@ def _record(args: argparse.Namespace, cfg, view, server) -> int:
         except KeyboardInterrupt as exc:  # Ctrl-C or SIGTERM (climb/cli.py): run() stops the server
             return _signal_code(signal.SIGTERM if type(exc).__name__ == "Terminated" else signal.SIGINT)
     return _signal_code(stop["signal"]) if stop["flag"] else 0
+
+
+def _failed_part(cfg: TrialConfig, out: Path) -> Path | None:
+    """The ``.part`` file of a trial its strategy stopped mid-run (the runner keeps it, its
+    ``trial`` metadata saying ``termination_reason = error``), or None."""
+    from climb.trialfile import PART_SUFFIX, read_trial
+
+    part = Path(out) / f"{cfg.file_stem}.mcap{PART_SUFFIX}"
+    if not part.is_file():
+        return None
+    try:
+        meta = read_trial(part, topics=set()).metadata.get("trial") or {}
+    except ClimbError:
+        return None
+    return part if meta.get("termination_reason") == "error" else None
 
 
 def _signal_code(signum) -> int:

@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -27,6 +28,8 @@ CHROMIUM_ARGS = ["--no-sandbox", "--disable-quic", "--no-first-run",
                  "--disable-background-networking", "--disable-component-update", "--disable-sync",
                  "--use-gl=angle", "--use-angle=swiftshader", "--enable-unsafe-swiftshader"]
 VIEWPORT = (1400, 800)
+#: Seconds between screenshots while waiting for a `ready` condition (`capture`).
+POLL_S = 2.0
 
 #: Regions of the screenshot (fractions of width/height: left, top, right, bottom) where the
 #: default layout puts the 3D view and the S panel (replay.layout.default_layout, with the
@@ -100,12 +103,16 @@ def time_bar(png: Path) -> tuple[int, int, int] | None:
 
 def capture(url: str, out_png: Path, *, wait_s: float = 25.0, timeout_s: float = 90.0,
             viewport: tuple[int, int] = VIEWPORT, executable: Path = CHROMIUM,
-            at_fraction: float | None = None) -> Path:
+            at_fraction: float | None = None,
+            ready: Callable[[Path], bool] | None = None) -> Path:
     """Open `url` in headless Chromium, let the viewer draw for `wait_s`, save `out_png`.
 
-    `at_fraction` (0-1): first move the time cursor there (a click on the time bar, which
-    spans the recording), then screenshot. Every wait is bounded: page load by
-    `timeout_s`, the canvas by `timeout_s`.
+    `ready`: instead of one fixed wait, screenshot every `POLL_S` until ``ready(out_png)``
+    holds, for at most `wait_s` (the last screenshot stays when it never does): the viewer
+    takes as long as the machine's load makes it, and a caller that knows what a drawn
+    page looks like waits for exactly that. `at_fraction` (0-1): first move the time
+    cursor there (a click on the time bar, which spans the recording), then screenshot.
+    Every wait is bounded: page load by `timeout_s`, the canvas by `timeout_s`.
     """
     if not executable.exists():
         raise ReplayError(f"{executable}: Chromium is not installed; run .ci/install-browser.sh "
@@ -124,8 +131,16 @@ def capture(url: str, out_png: Path, *, wait_s: float = 25.0, timeout_s: float =
                 page = browser.new_page(viewport={"width": viewport[0], "height": viewport[1]})
                 page.goto(url, wait_until="load", timeout=timeout_s * 1000)
                 page.wait_for_selector("canvas", state="attached", timeout=timeout_s * 1000)
-                time.sleep(wait_s)
-                page.screenshot(path=str(out_png), timeout=timeout_s * 1000)
+                if ready is None:
+                    time.sleep(wait_s)
+                    page.screenshot(path=str(out_png), timeout=timeout_s * 1000)
+                else:
+                    give_up = time.monotonic() + wait_s
+                    while True:
+                        page.screenshot(path=str(out_png), timeout=timeout_s * 1000)
+                        if ready(out_png) or time.monotonic() >= give_up:
+                            break
+                        time.sleep(POLL_S)
                 if at_fraction is not None:
                     bar = time_bar(out_png)
                     if bar is None:
@@ -143,9 +158,12 @@ def capture(url: str, out_png: Path, *, wait_s: float = 25.0, timeout_s: float =
 
 
 def screenshot_trial(mcap: Path, out_png: Path, *, wait_s: float = 25.0,
-                     log_path: Path | None = None, at_s: float | None = None) -> dict[str, RegionStats]:
+                     log_path: Path | None = None, at_s: float | None = None,
+                     ready: Callable[[Path], bool] | None = None,
+                     timeout_s: float = 90.0) -> dict[str, RegionStats]:
     """Serve `mcap` on 127.0.0.1, screenshot it (at simulation time `at_s`, else at the
-    end, where the viewer opens), return the pixel stats of both regions."""
+    end, where the viewer opens), return the pixel stats of both regions. `ready`,
+    `wait_s`, `timeout_s`: as `capture` (with `ready`, `wait_s` is the longest wait)."""
     from climb.replay.load import load_replay
     from climb.replay.serve import Server, free_port
 
@@ -156,9 +174,11 @@ def screenshot_trial(mcap: Path, out_png: Path, *, wait_s: float = 25.0,
         if not 0 <= at_s <= end_s:
             raise ReplayError(f"--at {at_s}: outside the recording (0 to {end_s:.2f} s)")
         fraction = at_s / end_s if end_s > 0 else 0.0
-    with Server(web_port=free_port(), grpc_port=free_port(), log_path=log_path) as server:
+    with Server(web_port=free_port(), grpc_port=free_port(), log_path=log_path,
+                startup_timeout_s=max(30.0, timeout_s)) as server:
         server.send(data)
-        capture(server.url, out_png, wait_s=wait_s, at_fraction=fraction)
+        capture(server.url, out_png, wait_s=wait_s, timeout_s=timeout_s, at_fraction=fraction,
+                ready=ready)
     return {"3d": region_stats(out_png, REGION_3D), "s": region_stats(out_png, REGION_S)}
 
 

@@ -64,7 +64,7 @@ def add_parser(subparsers) -> None:
         description="Record every trial of an experiment file (the cartesian product of its "
                     "[grid] lists over [base], or [random] worlds) in parallel, resumably, then "
                     "analyse them. --set changes the base config; a swept field keeps the "
-                    "grid's values.",
+                    "grid's values (with a warning naming the field).",
         epilog=examples(
             "climb sweep data/experiments/smoke.toml --out data/smoke",
             "climb sweep data/experiments/paper.toml --set physics.engine=mujoco --out data/paper-mujoco",
@@ -148,9 +148,25 @@ def _one_sweep_per_folder(args: argparse.Namespace):
     return FolderLock(args.out / "runs")
 
 
+def warn_swept_overrides(experiment: Experiment, set_items: list[str], command: str) -> list[str]:
+    """One warning line on stderr per ``--set FIELD=VALUE`` whose field the experiment
+    sweeps (its [grid] or [random] values are used, not the --set one); returns the fields."""
+    swept = set(experiment.swept_fields)
+    where = "its grid" if experiment.source == "climb paper" else experiment.source
+    hit = []
+    for item in set_items or []:
+        path = item.partition("=")[0].strip()
+        if path in swept and path not in hit:
+            hit.append(path)
+            print(f"climb {command}: warning: --set {item} is ignored: {path} is swept by "
+                  f"{where}, whose values are used", file=sys.stderr)
+    return hit
+
+
 def cmd_sweep(args: argparse.Namespace) -> int:
     t0 = time.monotonic()
     experiment = load_experiment(args.experiment, parse_set(args.set), samples=args.samples)
+    warn_swept_overrides(experiment, args.set, "sweep")
     if args.dry_run:
         lines = [f"{experiment.source}: {experiment.name!r}, {len(experiment)} trials, "
                  f"swept: {', '.join(experiment.swept_fields)}"]
@@ -183,6 +199,7 @@ def cmd_paper(args: argparse.Namespace) -> int:
 
     t0 = time.monotonic()
     experiment = paper_experiment(parse_set(args.set))
+    warn_swept_overrides(experiment, args.set, "paper")
     with _one_sweep_per_folder(args):
         return _paper(experiment, args, t0)
 

@@ -158,18 +158,18 @@ def test_control_characters_from_files_are_escaped(good: Path, tmp_path: Path) -
 def test_cli_exit_codes_and_no_traceback(good: Path, tmp_path: Path) -> None:
     junk = tmp_path / "junk.mcap"
     junk.write_bytes(b"\x89MCAP0\r\n" + bytes(range(256)) * 4)
-    ok = subprocess.run([CLIMB, "doctor", str(good)], capture_output=True, text=True, timeout=60)
+    ok = subprocess.run([CLIMB, "doctor", str(good)], capture_output=True, text=True, timeout=300)
     assert ok.returncode == 0, ok.stderr
     text = tmp_path / "text.mcap"
     text.write_text("not a recording")
     bad = subprocess.run([CLIMB, "doctor", str(good), str(junk), str(text)],
-                         capture_output=True, text=True, timeout=60)
+                         capture_output=True, text=True, timeout=300)
     assert bad.returncode == 1
     assert "Traceback" not in bad.stderr + bad.stdout
     heads = [line for line in bad.stdout.splitlines() if not line.startswith(" ")]
     assert [h.split("  ")[0] for h in heads] == ["ok", "corrupt", "not mcap"]
     missing = subprocess.run([CLIMB, "doctor", str(good), str(tmp_path / "none.mcap")],
-                             capture_output=True, text=True, timeout=60)
+                             capture_output=True, text=True, timeout=300)
     assert missing.returncode == 2 and missing.stdout == ""
     assert missing.stderr.startswith("climb doctor: error: ") and "Traceback" not in missing.stderr
 

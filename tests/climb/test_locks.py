@@ -23,7 +23,7 @@ CLIMB = [sys.executable, "-m", "climb.cli"]
 
 def _hold_lock_in_child(part: Path) -> subprocess.Popen:
     code = ("import sys, time; from climb.locks import PartLock; l = PartLock(sys.argv[1]); "
-            "print('locked', flush=True); time.sleep(60)")
+            "print('locked', flush=True); time.sleep(3600)")  # until the test kills it
     proc = subprocess.Popen([sys.executable, "-c", code, str(part)], stdout=subprocess.PIPE,
                             text=True, start_new_session=True)
     assert proc.stdout.readline().strip() == "locked"
@@ -51,7 +51,7 @@ def test_a_lock_dies_with_its_process(tmp_path):
             PartLock(part)
     finally:
         os.killpg(proc.pid, signal.SIGKILL)
-        proc.wait(timeout=10)
+        proc.wait(timeout=60)
     assert not part_is_live(part)
     PartLock(part).release()  # free again: nothing stale is left
 
@@ -101,7 +101,7 @@ def test_a_sweep_keeps_a_part_a_live_process_holds(tmp_path):
         assert "1 trials are being recorded by another process now" in err.getvalue()
     finally:
         os.killpg(proc.pid, signal.SIGKILL)
-        proc.wait(timeout=10)
+        proc.wait(timeout=60)
 
 
 def test_record_onto_an_existing_trial_refuses_and_keeps_it(tmp_path):
@@ -125,12 +125,12 @@ def test_two_concurrent_climb_records_leave_one_good_file(tmp_path):
     procs = [subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                               text=True, start_new_session=True) for _ in range(2)]
     try:
-        results = [p.communicate(timeout=120) for p in procs]
+        results = [p.communicate(timeout=600) for p in procs]
     finally:
         for p in procs:
             if p.poll() is None:
                 os.killpg(p.pid, signal.SIGKILL)
-                p.wait(timeout=10)
+                p.wait(timeout=60)
     codes = sorted(p.returncode for p in procs)
     assert codes == [0, 2], results
     loser = results[[p.returncode for p in procs].index(2)][1]

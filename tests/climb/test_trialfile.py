@@ -7,6 +7,7 @@ import sys
 import threading
 import time
 from pathlib import Path
+from types import SimpleNamespace
 
 import pytest
 
@@ -76,21 +77,47 @@ def _on_disk(part: Path) -> int:
     return scan_mcap(part, keep_topic=lambda _t: False).message_count
 
 
-def test_slow_writes_are_on_disk_within_the_flush_interval(tmp_path: Path) -> None:
-    """Every message written more than flush_interval_s ago is in a closed chunk."""
+class FakeMonotonic:
+    """The writer's clock (`time.monotonic`), moved by the test: the flush rule is about
+    wall time, and a loaded machine must not decide whether the test passes."""
+
+    def __init__(self) -> None:
+        self.now_s = 50.0
+
+    def monotonic(self) -> float:
+        return self.now_s
+
+
+@pytest.fixture
+def clock(monkeypatch) -> FakeMonotonic:
+    from climb import trialfile
+
+    fake = FakeMonotonic()
+    monkeypatch.setattr(trialfile, "time", SimpleNamespace(monotonic=fake.monotonic))
+    return fake
+
+
+def _poll(cond, limit_s: float = 120.0) -> bool:
+    """Wait (real time, polling) until `cond()` holds or `limit_s` passed; its last value."""
+    give_up = time.monotonic() + limit_s
+    while not cond() and time.monotonic() < give_up:
+        time.sleep(0.01)
+    return cond()
+
+
+def test_slow_writes_are_on_disk_within_the_flush_interval(tmp_path: Path, clock) -> None:
+    """Every message written more than flush_interval_s ago is in a closed chunk: a write
+    closes the chunk once its oldest message is 0.8 intervals old (here checked on the
+    writing thread alone, one write every 0.04 s of the writer's clock)."""
     interval_s = 0.3
     w = TrialWriter(tmp_path / "e.mcap", flush_interval_s=interval_s)
     written_at: list[float] = []
     worst_lag = 0
-    t_end = time.monotonic() + 1.6
-    i = 0
-    while time.monotonic() < t_end:
+    for i in range(40):  # 1.6 s of writer time
         w.write("/events", i, _log(i))
-        written_at.append(time.monotonic())
-        i += 1
-        time.sleep(0.04)
-        now = time.monotonic()
-        must = sum(1 for t in written_at if now - t > interval_s)
+        written_at.append(clock.now_s)
+        clock.now_s += 0.04
+        must = sum(1 for t in written_at if clock.now_s - t > interval_s)
         worst_lag = max(worst_lag, must - _on_disk(w.part_path))
     assert worst_lag <= 0, f"{worst_lag} messages older than {interval_s} s were not on disk"
     assert len(w.flush_times) >= 3  # chunks closed by the time rule, not by size
@@ -99,14 +126,16 @@ def test_slow_writes_are_on_disk_within_the_flush_interval(tmp_path: Path) -> No
     w.close()
 
 
-def test_idle_writer_still_flushes(tmp_path: Path) -> None:
-    """No writes after a burst: the background flusher closes the chunk anyway."""
+def test_idle_writer_still_flushes(tmp_path: Path, clock) -> None:
+    """No writes after a burst: the background flusher closes the chunk once the writer's
+    clock says an interval passed, and not before."""
     w = TrialWriter(tmp_path / "f.mcap", flush_interval_s=0.2)
     for i in range(5):
         w.write("/events", i, _log(i))
+    time.sleep(0.1)  # five of the flusher's ticks (0.02 s) in real time: the clock stands
     assert _on_disk(w.part_path) == 0  # still in the open chunk
-    time.sleep(0.45)
-    assert _on_disk(w.part_path) == 5
+    clock.now_s += 0.2
+    assert _poll(lambda: _on_disk(w.part_path) == 5), "the idle chunk was never flushed"
     w.close()
     assert not any(t.name == "trialwriter-flush" for t in threading.enumerate())
 

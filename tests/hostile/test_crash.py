@@ -2,7 +2,9 @@
 
 These run `climb record` in a subprocess (physics: marked slow). The simulator runs about
 15x faster than real time here, so "a few seconds of wall time" needs a long simulated
-trial: ``--duration 300 --set stop_early=false``.
+trial: ``--duration 300 --set stop_early=false``. Every wait polls for what the test needs
+(simulated time in the .part file, messages handed to the recorder) instead of sleeping a
+fixed time, so a loaded machine only makes the tests slower (issue 33 item 1).
 """
 
 from __future__ import annotations
@@ -53,7 +55,7 @@ sys.exit(main(sys.argv[2:]))
 """
 
 
-def _wait_for_part(folder: Path, proc: subprocess.Popen, timeout_s: float = 60) -> Path:
+def _wait_for_part(folder: Path, proc: subprocess.Popen, timeout_s: float = 600) -> Path:
     t_end = time.monotonic() + timeout_s
     while time.monotonic() < t_end:
         parts = list(folder.glob("*.mcap.part"))
@@ -66,14 +68,34 @@ def _wait_for_part(folder: Path, proc: subprocess.Popen, timeout_s: float = 60) 
     raise AssertionError("no .part file appeared")
 
 
+def _wait_for_steps(part: Path, proc: subprocess.Popen, n_steps: int,
+                    timeout_s: float = 600) -> None:
+    """Poll until the .part file holds `n_steps` /robot/state messages (on disk: what a
+    crash keeps from now on); the limit only bounds a broken run."""
+    t_end = time.monotonic() + timeout_s
+    while time.monotonic() < t_end:
+        if len(read_trial(part, topics={"/robot/state"}).topic("/robot/state")) >= n_steps:
+            return
+        if proc.poll() is not None:
+            raise AssertionError(f"recorder exited early: {proc.communicate()}")
+        time.sleep(0.2)
+    proc.kill()
+    raise AssertionError(f"{part} never reached {n_steps} steps")
+
+
+def _side_log(side: Path) -> list[tuple[float, int]]:
+    lines = side.read_text().splitlines() if side.exists() else []
+    return [(float(t), int(n)) for t, n in (ln.split() for ln in lines if ln.count(" ") == 1)]
+
+
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT], ids=["SIGTERM", "SIGINT"])
 def test_signal_ends_the_trial_cleanly_as_interrupted(tmp_path: Path, sig: int) -> None:
     proc = subprocess.Popen([CLIMB, *LONG, "--out", str(tmp_path)], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
-    _wait_for_part(tmp_path, proc)
-    time.sleep(2.0)
+    part = _wait_for_part(tmp_path, proc)
+    _wait_for_steps(part, proc, 120)  # 2 s of simulated time at 60 Hz
     proc.send_signal(sig)
-    out, err = proc.communicate(timeout=60)
+    out, err = proc.communicate(timeout=300)
     assert "Traceback" not in err
     # the exit status convention: 128 + the signal (130 Ctrl-C, 143 SIGTERM; docs/development.md)
     assert proc.returncode == 128 + sig, err
@@ -99,17 +121,24 @@ def test_sigkill_loses_at_most_the_last_second(tmp_path: Path, group: bool) -> N
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             start_new_session=group)
     part = _wait_for_part(out_dir, proc)
-    time.sleep(3.0)
+    # 2000 messages handed over, then 1.5 s more of wall time: the criterion below (what
+    # was handed over 1 s before the kill) then counts at least those 2000, load or not
+    t_end = time.monotonic() + 600
+    while not (_side_log(side) and _side_log(side)[-1][1] >= 2000) and time.monotonic() < t_end:
+        assert proc.poll() is None, proc.communicate()
+        time.sleep(0.05)
+    t_2000 = next(t for t, n in _side_log(side) if n >= 2000)
+    while time.monotonic() < t_2000 + 1.5:
+        time.sleep(0.05)
     t_kill = time.monotonic()
     if group:
         os.killpg(proc.pid, signal.SIGKILL)
     else:
         proc.send_signal(signal.SIGKILL)
-    proc.communicate(timeout=30)
+    proc.communicate(timeout=300)
     assert proc.returncode == -signal.SIGKILL
     assert not list(out_dir.glob("*.mcap")), "a killed recorder must not leave a finished name"
-    log = [line.split() for line in side.read_text().splitlines() if line.count(" ") == 1]
-    stamps = [(float(t), int(n)) for t, n in log]
+    stamps = _side_log(side)
     written_total = stamps[-1][1]
     must_keep = max((n for t, n in stamps if t <= t_kill - 1.0), default=0)
     assert must_keep > 1000, "the recorder should have been writing for seconds"
@@ -117,7 +146,7 @@ def test_sigkill_loses_at_most_the_last_second(tmp_path: Path, group: bool) -> N
     d = diagnose(part)
     assert d.status == "incomplete", d.reason
     doctor = subprocess.run([CLIMB, "doctor", "--recover", str(part)], capture_output=True,
-                            text=True, timeout=120)
+                            text=True, timeout=600)
     assert doctor.returncode == 1 and "Traceback" not in doctor.stderr
     m = re.search(r"^recovered  (\S+)  \((\d+) messages saved", doctor.stdout, re.M)
     assert m, doctor.stdout + doctor.stderr
@@ -133,7 +162,7 @@ def test_sigkill_loses_at_most_the_last_second(tmp_path: Path, group: bool) -> N
     assert all(b - a == period for a, b in zip(steps, steps[1:])), "a gap in the recovered steps"
 
     ana = subprocess.run([CLIMB, "analyze", str(part), str(recovered), "--workers", "1"],
-                         capture_output=True, text=True, timeout=300)
+                         capture_output=True, text=True, timeout=600)
     assert "Traceback" not in ana.stdout + ana.stderr
     assert ana.returncode == 1
     for p in (part, recovered):
@@ -146,9 +175,9 @@ def test_sigkill_of_plain_climb_record_is_recoverable(tmp_path: Path) -> None:
     proc = subprocess.Popen([CLIMB, *LONG, "--out", str(tmp_path)], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE)
     part = _wait_for_part(tmp_path, proc)
-    time.sleep(2.0)
+    _wait_for_steps(part, proc, 250)
     proc.kill()
-    proc.communicate(timeout=30)
+    proc.communicate(timeout=300)
     rec = read_trial(part)
     assert rec.status == "incomplete" and "trial_config" in rec.metadata
     assert "robot.urdf" in rec.attachments

@@ -69,7 +69,7 @@ def test_in_process_twice_and_in_a_subprocess(tmp_path: Path) -> None:
     _assert_same(a, b)
     proc = subprocess.run([CLIMB, "record", "--strategy", cfg.control.strategy, "--y0",
                            repr(cfg.start.y0_m), "--seed", "3", "--duration", "1.5", "--out",
-                           str(tmp_path / "c")], capture_output=True, text=True, timeout=120)
+                           str(tmp_path / "c")], capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stderr
     _assert_same(a, fingerprint(Path(proc.stdout.strip().splitlines()[-1])))
 

@@ -3,7 +3,9 @@
 Invariants for every input: `read_trial` returns or raises `TrialFileError` (nothing else),
 quickly; what it returns is never invented (each topic is a subset of the original, in
 order); `diagnose` never raises and always gives one of the four statuses; a finished file
-with any byte changed is never reported ``ok``.
+with any byte changed is never reported ``ok``. "Quickly" is counted in this process's CPU
+time, and hypothesis' per-example deadline (wall time) is off: a loaded machine must not
+fail these (issue 33 item 1).
 """
 
 from __future__ import annotations
@@ -20,7 +22,7 @@ from climb.errors import TrialFileError
 from climb.trialfile import TrialRecording, read_trial
 from tests.hostile.mcapbytes import MAGIC, header_record, small_trial
 
-FUZZ = settings(max_examples=60, deadline=2000,
+FUZZ = settings(max_examples=60, deadline=None,
                 suppress_health_check=[HealthCheck.function_scoped_fixture])
 STATUSES = {"ok", "incomplete", "corrupt", "not mcap"}
 
@@ -37,14 +39,14 @@ def original(tmp_path_factory: pytest.TempPathFactory) -> tuple[bytes, TrialReco
 
 
 def _read(path: Path) -> TrialRecording | None:
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     try:
         rec = read_trial(path)
     except TrialFileError as exc:
         assert str(exc).startswith(str(path)), "the error names the file"
         assert "\n" not in str(exc)
         rec = None
-    assert time.perf_counter() - t0 < 2.0
+    assert time.process_time() - t0 < 2.0  # CPU time: no input makes the reader spin
     d = diagnose(path)
     assert d.status in STATUSES
     assert d.reason is None or "\n" not in d.reason
@@ -124,7 +126,7 @@ DAMAGE = dict(fraction=st.floats(0.0, 1.0), edits=st.lists(
     st.tuples(st.floats(0.0, 1.0, exclude_max=True), st.integers(1, 255)), max_size=3))
 
 
-@settings(max_examples=25, deadline=5000,
+@settings(max_examples=25, deadline=None,
           suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(**DAMAGE)
 def test_analyze_file_survives_damage(tmp_path: Path, original, fraction: float, edits) -> None:
@@ -143,7 +145,7 @@ def test_analyze_file_survives_damage(tmp_path: Path, original, fraction: float,
         assert row["status"] != "ok" or p.read_bytes() == original[0]
 
 
-@settings(max_examples=25, deadline=5000,
+@settings(max_examples=25, deadline=None,
           suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(**DAMAGE)
 def test_load_replay_survives_damage(tmp_path: Path, original, fraction: float, edits) -> None:

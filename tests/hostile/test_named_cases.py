@@ -1,7 +1,9 @@
 """Named hostile files through every reader: read_trial, climb doctor, analyze, replay.
 
 For each case: a one-line error naming the file and the problem, bounded memory and time,
-the rest of the batch analysed, no traceback, no HTML injected into the report.
+the rest of the batch analysed, no traceback, no HTML injected into the report. "Time" is
+this process's CPU time (`time.process_time`): the work a file makes the reader do, which
+a loaded machine does not inflate as it does wall time (issue 33 item 1).
 """
 
 from __future__ import annotations
@@ -50,14 +52,14 @@ def _one_line(text: str) -> bool:
 @pytest.mark.parametrize("name", CASE_NAMES)
 def test_read_trial(cases: dict[str, Case], name: str) -> None:
     case = cases[name]
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     try:
         rec = read_trial(case.path)
     except TrialFileError as exc:
         assert case.status == "not mcap"
         assert str(exc).startswith(f"{case.path}: ") and _one_line(str(exc))
         return
-    assert time.perf_counter() - t0 < 2.0
+    assert time.process_time() - t0 < 2.0  # milliseconds of work: no file makes it spin
     assert case.status != "not mcap"
     if name in CONTENT_CASES:  # valid bytes: the reader hands raw bytes on, never decodes
         assert rec.complete and rec.status == "ok"
@@ -78,7 +80,7 @@ def test_doctor_status_and_reason(cases: dict[str, Case], name: str) -> None:
 def test_doctor_batch_cli_one_line_per_file(cases: dict[str, Case], good: Path) -> None:
     folder = cases["random_bytes"].path.parent
     proc = subprocess.run([CLIMB, "doctor", str(good), str(folder)], capture_output=True,
-                          text=True, timeout=120)
+                          text=True, timeout=600)
     assert proc.returncode == 1
     assert "Traceback" not in proc.stdout + proc.stderr
     heads = [line for line in proc.stdout.splitlines() if not line.startswith(" ")]
@@ -103,9 +105,9 @@ def test_zip_bomb_chunk_costs_bounded_memory(tmp_path: Path) -> None:
                                     uncompressed_size=100) + chunk_record(inner))
     tracemalloc.start()
     try:
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         rec = read_trial(bomb)
-        elapsed = time.perf_counter() - t0
+        elapsed = time.process_time() - t0
         _, peak = tracemalloc.get_traced_memory()
     finally:
         tracemalloc.stop()
@@ -144,9 +146,9 @@ def _gap(kind: str, name: str):
 def analyzed(cases: dict[str, Case], good: Path):
     batch = _analyze_batch()
     files = [good] + [cases[n].path for n in CASE_NAMES]
-    t0 = time.perf_counter()
+    t0 = time.process_time()  # workers=1: all of it in this process
     df = batch.analyze_paths(files, workers=1)
-    elapsed = time.perf_counter() - t0
+    elapsed = time.process_time() - t0
     return df, files, elapsed
 
 

@@ -41,7 +41,7 @@ def test_mujoco_contacts_must_be_slower_than_two_steps():
 
 def test_cli_bad_engine_is_one_line_and_writes_nothing(tmp_path):
     r = subprocess.run([sys.executable, "-m", "climb.cli", "record", "--set", "physics.engine=bullet3",
-                        "--out", str(tmp_path)], capture_output=True, text=True, timeout=60)
+                        "--out", str(tmp_path)], capture_output=True, text=True, timeout=300)
     assert r.returncode == 2 and "physics.engine" in r.stderr and "Traceback" not in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1 and list(tmp_path.iterdir()) == []
 

@@ -70,7 +70,7 @@ def test_seeds_perturb_the_start():
 
 def _climb(*args, cwd=None):
     return subprocess.run([sys.executable, "-m", "climb.cli", *args], capture_output=True, text=True, cwd=cwd,
-                          timeout=120)
+                          timeout=600)
 
 
 @pytest.mark.parametrize("args, needle", [

@@ -63,7 +63,7 @@ def test_command_over_the_limit_stops_the_trial_and_keeps_a_part_file(tmp_path):
     assert "exceeds the configured limit" in rec.trial_meta["error"]
     assert len(rec.topic("/command")) == 4  # the four good steps, not the bad one
     doctor = subprocess.run([sys.executable, "-m", "climb.cli", "doctor", str(part)],
-                            capture_output=True, text=True, timeout=60)
+                            capture_output=True, text=True, timeout=300)
     assert doctor.returncode == 1
     assert doctor.stdout.startswith("incomplete") and "stopped on an error" in doctor.stdout
 
@@ -77,7 +77,7 @@ def test_missing_class_fails_before_anything_is_written(tmp_path):
 
 def _climb(*args, cwd):
     return subprocess.run([sys.executable, "-m", "climb.cli", *args], capture_output=True,
-                          text=True, cwd=cwd, timeout=120)
+                          text=True, cwd=cwd, timeout=600)
 
 
 def test_climb_record_with_a_relative_file_reference(tmp_path):
@@ -98,7 +98,37 @@ def test_climb_record_with_a_relative_file_reference(tmp_path):
 def test_climb_record_bad_strategy_is_one_line(tmp_path, strategy, needle):
     (tmp_path / "mine.py").write_text(EXAMPLE.read_text())
     res = _climb("record", "--strategy", strategy, "--out", "runs", cwd=tmp_path)
-    assert res.returncode != 0
+    assert res.returncode == 2  # nothing was done
     err = [ln for ln in res.stderr.splitlines() if "pybullet build time" not in ln]
     assert len(err) == 1 and needle in err[0] and "Traceback" not in res.stderr
     assert not (tmp_path / "runs").exists()
+
+
+def test_climb_record_exits_1_when_the_strategy_fails_mid_trial(tmp_path):
+    """Issue 33 item 7: the trial ran and failed (its .part is kept): 1, not 2."""
+    (tmp_path / "fast.py").write_text(FAST_AFTER)
+    res = _climb("record", "--strategy", "fast.py:FastAfter", "--duration", "0.5", "--out", "runs",
+                 cwd=tmp_path)
+    assert res.returncode == 1, res.stderr
+    parts = list((tmp_path / "runs").glob("*.mcap.part"))
+    assert len(parts) == 1 and not list((tmp_path / "runs").glob("*.mcap"))
+    err = [ln for ln in res.stderr.splitlines() if ln.startswith("climb record: error: ")]
+    assert len(err) == 1 and "exceeds the configured limit" in err[0]
+    assert f"kept as runs/{parts[0].name}" in err[0] and "Traceback" not in res.stderr
+
+
+def test_climb_record_exits_2_when_the_strategy_fails_before_t0(tmp_path):
+    (tmp_path / "bad.py").write_text("class Bad:\n    def __init__(self, config):\n"
+                                     "        raise ValueError('no')\n"
+                                     "    def step(self, obs):\n        pass\n")
+    res = _climb("record", "--strategy", "bad.py:Bad", "--out", "runs", cwd=tmp_path)
+    assert res.returncode == 2 and "Traceback" not in res.stderr
+    assert not (tmp_path / "runs").exists() or not any((tmp_path / "runs").iterdir())
+
+
+def test_a_misspelt_class_gets_the_closest_names(tmp_path):
+    """Issue 33 item 8: a typo in the class part of FILE.py:Class, as in a registered name."""
+    with pytest.raises(StrategyError, match=r"defines no Cautios; did you mean Cautious\?"):
+        run_trial(_cfg(f"{EXAMPLE}:Cautios"), tmp_path)
+    with pytest.raises(StrategyError, match=r"defines no baseline; did you mean Baseline\?"):
+        run_trial(_cfg("climb.builtin_strategies:baseline"), tmp_path)

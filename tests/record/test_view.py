@@ -78,7 +78,7 @@ def test_view_streams_the_replay_entities_and_leaves_the_mcap_unchanged(tmp_path
 ])
 def test_bad_view_options_are_one_line_errors(tmp_path: Path, extra: list[str], words: str) -> None:
     res = subprocess.run([CLIMB, *ARGS, "--out", str(tmp_path), *extra], capture_output=True,
-                         text=True, timeout=60, cwd=tmp_path)
+                         text=True, timeout=300, cwd=tmp_path)
     assert res.returncode == 2
     assert "Traceback" not in res.stderr and words in res.stderr
     assert not list(tmp_path.glob("*.mcap*"))
@@ -131,15 +131,14 @@ def test_a_signal_to_climb_record_view_leaves_no_rerun_server(tmp_path: Path, si
                             env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             start_new_session=True)
     try:
-        deadline = time.monotonic() + 90
-        for line in proc.stderr:
-            if "until Ctrl-C" in line or time.monotonic() > deadline:
+        for line in proc.stderr:  # the line comes, or stderr closes (the process ended)
+            if "until Ctrl-C" in line:
                 break
         assert _server_pids(web), "the server did not start"
         proc.send_signal(sig)
-        proc.wait(timeout=20)
-        t0 = time.monotonic()
-        while _server_pids(web) and time.monotonic() - t0 < 10:
+        proc.wait(timeout=300)
+        t0 = time.monotonic()  # polls; the limit only bounds a broken run
+        while _server_pids(web) and time.monotonic() - t0 < 300:
             time.sleep(0.05)
         assert not _server_pids(web)
     finally:
@@ -147,6 +146,6 @@ def test_a_signal_to_climb_record_view_leaves_no_rerun_server(tmp_path: Path, si
             os.kill(pid, signal.SIGKILL)
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait(timeout=10)
+            proc.wait(timeout=60)
     if sig == signal.SIGTERM:
         assert proc.returncode == 143

@@ -33,14 +33,26 @@ def _skip_without_browser() -> None:
 def test_web_viewer_draws_the_3d_view_and_the_s_panel(trial_path, tmp_path):
     _skip_without_browser()
     png = tmp_path / "replay.png"
-    stats = screenshot_trial(trial_path, png, wait_s=20.0, log_path=tmp_path / "rerun.log")
+    # The viewer draws when the machine lets it (20 s on a quiet one, longer beside other
+    # jobs): screenshots are taken until the page shows what this test asserts, for up to
+    # 5 minutes, instead of one after a fixed wait (issue 33 item 1).
+    stats = screenshot_trial(trial_path, png, wait_s=300.0, timeout_s=300.0, ready=_shows_the_trial,
+                             log_path=tmp_path / "rerun.log")
     assert png.stat().st_size > 10_000
     assert stats["3d"].drawn, f"3D view looks blank: {stats['3d']}"
     assert stats["s"].drawn, f"S panel looks blank: {stats['s']}"
-    # ... and they show the data: the robot body in the 3D view, the S line (more than
-    # its legend dot) in the S panel.
-    assert colour_pixels(png, REGION_3D, ROBOT_RGB, tol=60) > 1000
-    assert colour_pixels(png, REGION_S, SERIES_RGBA["s"]) > 300
+    assert _shows_the_data(png)
+
+
+def _shows_the_data(png) -> bool:
+    """The robot body in the 3D view, the S line (more than its legend dot) in the S panel."""
+    return (colour_pixels(png, REGION_3D, ROBOT_RGB, tol=60) > 1000
+            and colour_pixels(png, REGION_S, SERIES_RGBA["s"]) > 300)
+
+
+def _shows_the_trial(png) -> bool:
+    return (region_stats(png, REGION_3D).drawn and region_stats(png, REGION_S).drawn
+            and _shows_the_data(png))
 
 
 def test_region_check_tells_blank_from_drawn(tmp_path):

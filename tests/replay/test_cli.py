@@ -28,7 +28,7 @@ def test_not_mcap_is_one_line_error_without_traceback(tmp_path):
     bad = tmp_path / "bad.mcap"
     bad.write_text("this is not a recording\n")
     proc = subprocess.run(CLIMB + ["replay", str(bad), "--save", str(tmp_path / "x.rrd")],
-                          capture_output=True, text=True, timeout=60)
+                          capture_output=True, text=True, timeout=300)
     assert proc.returncode == 2
     assert proc.stderr.strip().splitlines() == [
         f"climb replay: error: {bad}: not an MCAP file (bad magic bytes)"]
@@ -73,7 +73,7 @@ def test_serve_binds_loopback_only_and_stops_on_sigterm(trial_path):
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         line = ""
-        deadline = time.monotonic() + 60
+        deadline = time.monotonic() + 600  # polls; the limit only bounds a broken run
         while time.monotonic() < deadline and not line.startswith("http://"):
             line = proc.stdout.readline().strip()
             if proc.poll() is not None:
@@ -84,9 +84,9 @@ def test_serve_binds_loopback_only_and_stops_on_sigterm(trial_path):
         assert _listening(web) == loopback and _listening(grpc) == loopback
     finally:
         proc.send_signal(signal.SIGTERM)
-        code = proc.wait(timeout=20)
+        code = proc.wait(timeout=300)
     assert code == 0
-    deadline = time.monotonic() + 10
+    deadline = time.monotonic() + 300
     while time.monotonic() < deadline and (_listening(web) or _listening(grpc)):
         time.sleep(0.1)
     assert not _listening(web) and not _listening(grpc), "the rerun server outlived climb replay"
@@ -101,7 +101,7 @@ def test_serve_on_a_busy_port_is_a_one_line_error(trial_path):
         port = busy.getsockname()[1]
         proc = subprocess.run(CLIMB + ["replay", str(trial_path), "--serve", "--web-port", str(port),
                                        "--grpc-port", str(free_port())],
-                              capture_output=True, text=True, timeout=60)
+                              capture_output=True, text=True, timeout=300)
     assert proc.returncode == 2
     assert proc.stderr.strip().splitlines()[-1].startswith(
         "climb replay: error: rerun --serve-web exited with code")

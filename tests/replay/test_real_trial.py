@@ -34,7 +34,7 @@ def test_recorded_trial_replays_one_row_per_step(tmp_path):
     assert data.shapes_source == "scene" and data.complete
     rrd = write_rrd(data, tmp_path / "real.rrd")
     assert subprocess.run([rerun_executable(), "rrd", "verify", str(rrd)], capture_output=True,
-                          timeout=60).returncode == 0
+                          timeout=300).returncode == 0
     rows: dict[str, int] = {}
     for chunk in RrdReader(rrd).stream().to_chunks():
         if chunk.timeline_names:

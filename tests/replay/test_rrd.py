@@ -97,7 +97,7 @@ def test_log_rows_and_blueprint_stored(chunks, rrd_path):
 
 def test_rerun_rrd_verify_passes(rrd_path):
     out = subprocess.run([rerun_executable(), "rrd", "verify", str(rrd_path)],
-                         capture_output=True, text=True, timeout=60)
+                         capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stderr[-2000:]
 
 
@@ -105,7 +105,7 @@ def test_truncated_trial_converts_and_verifies(truncated_path, tmp_path):
     data = load_replay(truncated_path, with_analysis=False)
     rrd = write_rrd(data, tmp_path / "partial.rrd")
     out = subprocess.run([rerun_executable(), "rrd", "verify", str(rrd)], capture_output=True,
-                         text=True, timeout=60)
+                         text=True, timeout=300)
     assert out.returncode == 0, out.stderr[-2000:]
     s = [c for c in RrdReader(rrd).stream().to_chunks()
          if c.entity_path == f"{L.PLOT_S}/s" and c.timeline_names]

@@ -2,10 +2,12 @@
 
 `fake_trial(cfg, out_dir)` writes a small but real trial file with `TrialWriter`: its
 messages are a deterministic function of the config, its metadata carries the trial id
-and a termination reason, like the recorder's. Set CLIMB_FAKE_SLEEP_S to make each trial
-take that long (wall time, for the interrupt/resume test), CLIMB_FAKE_REASON to force
-the termination reason, CLIMB_FAKE_PROVENANCE to write the strategy and model hashes as the
-recorder does; seed 13 raises.
+and a termination reason, like the recorder's. CLIMB_FAKE_HOLD_AFTER=N: a trial that starts
+when N finished recordings are in its folder writes its first message and then waits (up
+to ten minutes, until the sweep stops it), so an interrupt test knows how many trials
+finished whatever the machine's speed. CLIMB_FAKE_REASON forces the termination reason,
+CLIMB_FAKE_PROVENANCE writes the strategy and model hashes as the recorder does; seed 13
+raises.
 """
 
 from __future__ import annotations
@@ -28,7 +30,9 @@ def fake_outcome(cfg: TrialConfig) -> str:
 def fake_trial(cfg: TrialConfig, out_dir: Path) -> Path:
     if cfg.seed == 13:
         raise RuntimeError("seed 13 is unlucky")
-    sleep_s = float(os.environ.get("CLIMB_FAKE_SLEEP_S", "0"))
+    hold_after = os.environ.get("CLIMB_FAKE_HOLD_AFTER")
+    hold = hold_after is not None and sum(
+        p.suffix == ".mcap" for p in Path(out_dir).iterdir()) >= int(hold_after)
     path = Path(out_dir) / (cfg.file_stem + ".mcap")
     meta = {"config": cfg.canonical_json(), "trial_id": cfg.trial_id, "seed": cfg.seed,
             "strategy": cfg.control.strategy, "y0_m": cfg.start.y0_m}
@@ -46,8 +50,10 @@ def fake_trial(cfg: TrialConfig, out_dir: Path) -> Path:
                 "motion": 3 if i > 5 else 1, "c_left_rad_s": cfg.start.y0_m * i,
                 "c_right_rad_s": float(cfg.seed), "reason": "fake"})
             w.flush()
-            if sleep_s:
-                time.sleep(sleep_s / steps)
+            if hold:  # mid-write (a .part) until the sweep stops this worker
+                give_up = time.monotonic() + 600
+                while time.monotonic() < give_up:
+                    time.sleep(0.05)
         reason = os.environ.get("CLIMB_FAKE_REASON") or fake_outcome(cfg)
         w.add_metadata("trial", {**meta, "termination_reason": reason,
                                  "sim_duration_s": 0.15, "start_pose": json.dumps([0, 0, 0])})

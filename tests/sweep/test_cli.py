@@ -45,6 +45,29 @@ def test_dry_run_lists_the_trials(capsys):
     assert "4 trials" in out[0] and len(out) == 5 and out[1].startswith("baseline_y-0.1425_s0_")
 
 
+def test_set_on_a_swept_field_warns_naming_it(capsys):
+    """Issue 33 item 7: the grid's values win; the --set that changes nothing says so."""
+    smoke = REPO / "data/experiments/smoke.toml"
+    code = main(["sweep", str(smoke), "--out", "/nonexistent", "--dry-run",
+                 "--set", "seed=3", "--set", "stop_early=false"])
+    err = capsys.readouterr().err.splitlines()
+    assert code == 0
+    assert err == [f"climb sweep: warning: --set seed=3 is ignored: seed is swept by {smoke}, "
+                   "whose values are used"]
+
+
+def test_paper_warns_for_the_fields_of_its_grid(capsys):
+    from climb.sweep.cli import warn_swept_overrides
+    from climb.sweep.experiment import paper_experiment
+
+    exp = paper_experiment({"start.y0_m": 0.0, "robot.lateral_friction_ratio": 0.7})
+    assert warn_swept_overrides(exp, ["start.y0_m=0.0", "robot.lateral_friction_ratio=0.7"],
+                                "paper") == ["start.y0_m"]
+    assert capsys.readouterr().err.strip() == ("climb paper: warning: --set start.y0_m=0.0 is "
+                                               "ignored: start.y0_m is swept by its grid, whose "
+                                               "values are used")
+
+
 def test_workers_and_ray_exclude_each_other(tmp_path, capsys):
     assert main(["sweep", str(REPO / "data/experiments/smoke.toml"), "--out", str(tmp_path),
                  "--ray", "auto", "--workers", "2"]) == 2

@@ -123,9 +123,13 @@ def test_tty_progress_rewrites_one_line(tmp_path):
     assert summary.startswith("sweep finished")
 
 
-def _cli_env(sleep_s: float) -> dict:
-    env = dict(os.environ, CLIMB_FAKE_SLEEP_S=str(sleep_s),
-               PYTHONPATH=str(REPO))
+def _cli_env(hold_after: int | None = None) -> dict:
+    """The fake trial's settings: with `hold_after`, trials that start once that many are
+    finished hold mid-write until the sweep stops them (tests/sweep/sweep_fakes.py)."""
+    env = dict(os.environ, PYTHONPATH=str(REPO))
+    env.pop("CLIMB_FAKE_HOLD_AFTER", None)
+    if hold_after is not None:
+        env["CLIMB_FAKE_HOLD_AFTER"] = str(hold_after)
     return env
 
 
@@ -135,10 +139,17 @@ def _write_exp(tmp_path: Path) -> Path:
     return exp
 
 
-def _wait_for_finished(runs: Path, n: int, timeout_s: float = 60) -> None:
+def _wait_for_finished(runs: Path, n: int, timeout_s: float = 600) -> None:
+    """Poll until `n` trials are finished and one more is held mid-write (a .part); the
+    limit only bounds a broken run (issue 33 item 1: no test depends on the machine's speed)."""
+    def ready() -> bool:
+        names = [p.name for p in runs.iterdir()] if runs.exists() else []
+        return (sum(n.endswith(".mcap") for n in names) >= n
+                and any(n.endswith(".mcap.part") for n in names))
+
     t0 = time.monotonic()
     while time.monotonic() - t0 < timeout_s:
-        if runs.exists() and sum(p.suffix == ".mcap" for p in runs.iterdir()) >= n:
+        if ready():
             return
         time.sleep(0.05)
     raise AssertionError(f"fewer than {n} trials finished in {timeout_s} s")
@@ -147,7 +158,7 @@ def _wait_for_finished(runs: Path, n: int, timeout_s: float = 60) -> None:
 def _resume_and_check(exp_file: Path, out: Path) -> str:
     res = subprocess.run([*CLIMB, "sweep", str(exp_file), "--out", str(out), "--workers", "2",
                           "--no-analyze", "--trial-fn", FAKE],
-                         env=_cli_env(0), capture_output=True, text=True, timeout=120)
+                         env=_cli_env(), capture_output=True, text=True, timeout=600)
     assert res.returncode == 0, res.stderr
     names = files_in(out / "runs")
     assert len(names) == 10 and all(n.endswith(".mcap") for n in names), names
@@ -162,13 +173,13 @@ def test_ctrl_c_stops_cleanly_and_the_rerun_completes(tmp_path):
     # SIGINT at its default in the child, as in a terminal: a shell starts background jobs
     # (e.g. `make test &`) with SIGINT ignored, and Python then installs no Ctrl-C handler
     proc = subprocess.Popen([*CLIMB, "sweep", str(exp_file), "--out", str(out), "--workers", "2",
-                             "--no-analyze", "--trial-fn", FAKE], env=_cli_env(1.0),
+                             "--no-analyze", "--trial-fn", FAKE], env=_cli_env(hold_after=2),
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
         _wait_for_finished(out / "runs", 2)
         proc.send_signal(signal.SIGINT)
-        _, stderr = proc.communicate(timeout=30)
+        _, stderr = proc.communicate(timeout=300)
     finally:
         if proc.poll() is None:
             proc.kill()
@@ -176,7 +187,8 @@ def test_ctrl_c_stops_cleanly_and_the_rerun_completes(tmp_path):
     assert "sweep interrupted" in stderr and "run the same command again to resume" in stderr
     assert "Traceback" not in stderr
     finished_before = {p.name for p in (out / "runs").iterdir() if p.suffix == ".mcap"}
-    assert 2 <= len(finished_before) < 10
+    # two, or three when a worker started its trial just before the second one finished
+    assert 2 <= len(finished_before) <= 3
     stderr2 = _resume_and_check(exp_file, out)
     assert f"{len(finished_before)} already done" in stderr2
 
@@ -184,15 +196,14 @@ def test_ctrl_c_stops_cleanly_and_the_rerun_completes(tmp_path):
 def test_kill_9_part_way_then_resume_loses_and_duplicates_nothing(tmp_path):
     exp_file, out = _write_exp(tmp_path), tmp_path / "out"
     proc = subprocess.Popen([*CLIMB, "sweep", str(exp_file), "--out", str(out), "--workers", "2",
-                             "--no-analyze", "--trial-fn", FAKE], env=_cli_env(1.0),
+                             "--no-analyze", "--trial-fn", FAKE], env=_cli_env(hold_after=3),
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                             start_new_session=True)
     try:
-        _wait_for_finished(out / "runs", 3)
-        time.sleep(0.3)  # the next trials are mid-write: .part files
+        _wait_for_finished(out / "runs", 3)  # ... and the next trials mid-write: .part files
     finally:
         os.killpg(proc.pid, signal.SIGKILL)  # the sweep and its workers, nothing else
-        proc.wait(timeout=10)
+        proc.wait(timeout=300)
     leftovers = files_in(out / "runs")
     assert any(n.endswith(".part") for n in leftovers), leftovers
     stderr = _resume_and_check(exp_file, out)
@@ -227,7 +238,7 @@ def _live_group_members(pgid: int) -> list[int]:
     return out
 
 
-def _wait_group_gone(pgid: int, timeout_s: float = 15) -> list[int]:
+def _wait_group_gone(pgid: int, timeout_s: float = 300) -> list[int]:
     t0 = time.monotonic()
     while time.monotonic() - t0 < timeout_s:
         left = _live_group_members(pgid)
@@ -242,13 +253,13 @@ def test_kill_9_of_the_sweep_alone_takes_its_workers_with_it(tmp_path):
     recording as an orphan, and the rerun of the same command completes."""
     exp_file, out = _write_exp(tmp_path), tmp_path / "out"
     proc = subprocess.Popen([*CLIMB, "sweep", str(exp_file), "--out", str(out), "--workers", "2",
-                             "--no-analyze", "--trial-fn", FAKE], env=_cli_env(1.0),
+                             "--no-analyze", "--trial-fn", FAKE], env=_cli_env(hold_after=2),
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                             start_new_session=True)
     try:
-        _wait_for_finished(out / "runs", 2)
-        os.kill(proc.pid, signal.SIGKILL)  # the sweep only: its workers must follow
-        proc.wait(timeout=10)
+        _wait_for_finished(out / "runs", 2)  # the workers hold their trials: only the
+        os.kill(proc.pid, signal.SIGKILL)    # sweep's death can end them
+        proc.wait(timeout=300)
         left = _wait_group_gone(proc.pid)
         assert not left, f"orphaned workers still running: {left}"
     finally:
@@ -262,13 +273,13 @@ def test_kill_9_of_the_sweep_alone_takes_its_workers_with_it(tmp_path):
 def test_sigterm_stops_the_sweep_as_ctrl_c_does(tmp_path):
     exp_file, out = _write_exp(tmp_path), tmp_path / "out"
     proc = subprocess.Popen([*CLIMB, "sweep", str(exp_file), "--out", str(out), "--workers", "2",
-                             "--no-analyze", "--trial-fn", FAKE], env=_cli_env(1.0),
+                             "--no-analyze", "--trial-fn", FAKE], env=_cli_env(hold_after=2),
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             start_new_session=True)
     try:
         _wait_for_finished(out / "runs", 2)
         proc.send_signal(signal.SIGTERM)
-        _, stderr = proc.communicate(timeout=30)
+        _, stderr = proc.communicate(timeout=300)
         assert not _wait_group_gone(proc.pid)
     finally:
         try:
