@@ -2,8 +2,10 @@
 
     python benchmarks/same_messages.py BEFORE_DIR AFTER_DIR [--skip-timeout]
 
-For every ``*.mcap`` under BEFORE_DIR (recursively, matched by relative path in
-AFTER_DIR): every topic has the same number of messages, with the same log times and the
+For every ``*.mcap`` under BEFORE_DIR (recursively, matched in AFTER_DIR by folder and
+trial id, the 12 hex digits a trial's file name ends in, so recordings named before the
+engine entered file names (issue 33: ``fa_y-0.0425_s0_ID.mcap``) match today's
+(``fa_ode_y-0.0425_s0_ID.mcap``); other names by relative path): every topic has the same number of messages, with the same log times and the
 same payload bytes, in the same order; the metadata records match too, apart from the
 keys that say when, how fast or by which code the file was made (`VOLATILE`). Prints one
 line per differing file and a summary (files, messages, payload bytes compared); exit
@@ -22,6 +24,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from climb.trialfile import read_trial  # noqa: E402
+from climb.trialnames import trial_id_of  # noqa: E402
 
 #: Metadata keys that depend on the run, not on the trial: wall time, the code's hash and
 #: version strings, and the `config` JSON (checked separately without its volatile parts).
@@ -66,6 +69,21 @@ def _timed_out(path: Path) -> bool:
     return read_trial(path, topics=set()).trial_meta.get("termination_reason") == "timeout"
 
 
+def _by_trial(root: Path) -> tuple[dict[tuple[str, str], Path], list[Path]]:
+    """Every ``*.mcap`` under `root` by (folder, trial id or, for other names, the name),
+    as paths relative to `root`; and the files whose key an earlier one had already."""
+    out: dict[tuple[str, str], Path] = {}
+    twice: list[Path] = []
+    for p in sorted(root.rglob("*.mcap")):
+        rel = p.relative_to(root)
+        key = (str(rel.parent), trial_id_of(rel.name) or rel.name)
+        if key in out:
+            twice.append(rel)
+        else:
+            out[key] = rel
+    return out, twice
+
+
 def main(argv: list[str]) -> int:
     skip_timeout = "--skip-timeout" in argv
     argv = [a for a in argv if a != "--skip-timeout"]
@@ -73,25 +91,32 @@ def main(argv: list[str]) -> int:
         print(__doc__.strip().splitlines()[2].strip(), file=sys.stderr)
         return 2
     before, after = Path(argv[0]), Path(argv[1])
-    files_a = {p.relative_to(before) for p in before.rglob("*.mcap")}
-    files_b = {p.relative_to(after) for p in after.rglob("*.mcap")}
     bad = 0
-    for rel in sorted(files_a ^ files_b):
-        print(f"{rel}: only in {before if rel in files_a else after}")
+    files_a, twice_a = _by_trial(before)
+    files_b, twice_b = _by_trial(after)
+    for folder, twice in ((before, twice_a), (after, twice_b)):
+        for rel in twice:
+            print(f"{rel}: a second file of the same trial id in {folder}")
+            bad += 1
+    for key in sorted(files_a.keys() ^ files_b.keys()):
+        rel = files_a.get(key) or files_b[key]
+        print(f"{rel}: only in {before if key in files_a else after}")
         bad += 1
     total_n = total_bytes = 0
     skipped = 0
-    for rel in sorted(files_a & files_b):
-        if skip_timeout and (_timed_out(before / rel) or _timed_out(after / rel)):
+    for key in sorted(files_a.keys() & files_b.keys()):
+        a, b = before / files_a[key], after / files_b[key]
+        if skip_timeout and (_timed_out(a) or _timed_out(b)):
             skipped += 1
             continue
-        diffs, n, size = compare(before / rel, after / rel)
+        diffs, n, size = compare(a, b)
         total_n += n
         total_bytes += size
         if diffs:
             bad += 1
-            print(f"{rel}: " + "; ".join(diffs[:5]))
-    common = len(files_a & files_b) - skipped
+            shown = files_a[key] if files_a[key] == files_b[key] else f"{files_a[key]} vs {files_b[key]}"
+            print(f"{shown}: " + "; ".join(diffs[:5]))
+    common = len(files_a.keys() & files_b.keys()) - skipped
     print(f"same_messages: {common} files, {total_n} messages, {total_bytes} payload bytes "
           f"compared; {bad} file(s) differ or are missing"
           + (f"; {skipped} left out (timeout on either side)" if skip_timeout else ""))

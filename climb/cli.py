@@ -149,7 +149,38 @@ def _on_sigterm(signum, frame) -> None:
     raise Terminated()
 
 
+#: Exit status when the reader of stdout went away (``climb config | head``): 128 + SIGPIPE,
+#: as for a command stopped by that signal (130 Ctrl-C, 143 SIGTERM).
+EXIT_BROKEN_PIPE = 141
+
+
+def _quiet_broken_pipe() -> int:
+    """stdout's reader is gone: say nothing (not even at exit, when Python flushes stdout
+    again), stop with `EXIT_BROKEN_PIPE`."""
+    import os
+
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            os.dup2(devnull, stream.fileno())
+        except (OSError, ValueError):
+            pass
+    os.close(devnull)
+    return EXIT_BROKEN_PIPE
+
+
 def main(argv: list[str] | None = None) -> int:
+    """Run one subcommand; its exit status (the rule in climb/cliargs.py). A closed pipe
+    on stdout (``climb config | head``) ends any command quietly (`EXIT_BROKEN_PIPE`)."""
+    try:
+        code = _main(argv)
+        sys.stdout.flush()  # here, not at exit: a closed pipe is then caught below
+        return code
+    except BrokenPipeError:
+        return _quiet_broken_pipe()
+
+
+def _main(argv: list[str] | None) -> int:
     import signal
 
     if signal.getsignal(signal.SIGTERM) is signal.SIG_DFL:
@@ -169,6 +200,8 @@ def main(argv: list[str] | None = None) -> int:
     except ClimbError as exc:
         print(f"climb {args.command}: error: {printable(str(exc))}", file=sys.stderr)
         return 2
+    except BrokenPipeError:
+        raise  # main: quietly
     except OSError as exc:  # a full disk, a read-only folder, ... met where nothing expected it
         from climb.outfiles import describe_os_error
 

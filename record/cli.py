@@ -17,7 +17,7 @@ from climb.cliargs import (
     parse_set,
 )
 from climb.config import STRATEGIES, StartConfig, TrialConfig, load_config
-from climb.errors import ClimbError, ConfigError, StrategyError
+from climb.errors import ClimbError, ConfigError, RecordError, StrategyError
 
 __all__ = ["add_parser", "parse_set", "run"]
 
@@ -146,6 +146,11 @@ def _record(args: argparse.Namespace, cfg, view, server) -> int:
     from climb.strategy import load_strategy
 
     load_strategy(cfg.control.strategy)  # a missing file / class: one line, nothing simulated
+    legacy = Path(args.out) / f"{cfg.legacy_file_stem}.mcap"
+    if legacy.exists():  # this trial, named as before the engine entered file names
+        raise RecordError(f"{legacy}: a recording of this trial (same trial id) is already "
+                          "there; it is kept: delete it to record the trial again, or choose "
+                          "another --out")
     stop = {"flag": False, "signal": None}
 
     def on_signal(signum, frame):  # finish the file cleanly, reason "interrupted"

@@ -3,7 +3,7 @@
     climb analyze my_bag/ --ros2-map my_robot.toml --out data/real
     climb replay my_bag/ --ros2-map my_robot.toml --save run.rrd
     climb doctor my_bag/
-    climb export data/samples/fa_y-0.1425_s1_c3cb9fd32d1f.mcap --ros2 data/bags/fa
+    climb export data/samples/fa_pybullet_y-0.1425_s1_c3cb9fd32d1f.mcap --ros2 data/bags/fa
 
 Modules (docs/ros2.md):
 

@@ -2,7 +2,7 @@
 ``climb replay`` and ``climb doctor`` hand over to here when given a bag or a map (this
 module registers ROS 2 bags as a `climb.formats.ForeignFormat` when it is imported).
 
-    climb export data/samples/fa_y-0.1425_s1_c3cb9fd32d1f.mcap --ros2 data/bags/fa
+    climb export data/samples/fa_pybullet_y-0.1425_s1_c3cb9fd32d1f.mcap --ros2 data/bags/fa
     climb analyze data/bags/fa --ros2-map data/bags/fa/climb_map.toml --out data/real
     climb replay data/bags/fa --ros2-map data/bags/fa/climb_map.toml --save data/fa.rrd
     climb doctor data/bags/fa [--ros2-map data/bags/fa/climb_map.toml]

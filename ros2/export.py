@@ -1,6 +1,6 @@
 """One of our recordings -> a rosbag2 folder (MCAP storage, CDR) and the map file for it.
 
-    climb export data/samples/fa_y-0.1425_s1_c3cb9fd32d1f.mcap --ros2 data/bags/fa
+    climb export data/samples/fa_pybullet_y-0.1425_s1_c3cb9fd32d1f.mcap --ros2 data/bags/fa
     climb export data/runs --ros2 data/bags/           # one bag folder per recording
 
 Topics written (log time = header stamp = the recording's simulation time):

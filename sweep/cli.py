@@ -171,11 +171,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         lines = [f"{experiment.source}: {experiment.name!r}, {len(experiment)} trials, "
                  f"swept: {', '.join(experiment.swept_fields)}"]
         lines += [cfg.file_stem for cfg in experiment.configs]
-        try:
-            sys.stdout.write("\n".join(lines) + "\n")
-            sys.stdout.flush()
-        except BrokenPipeError:  # `| head`
-            sys.stderr.close()
+        sys.stdout.write("\n".join(lines) + "\n")  # `| head`: climb/cli.py stops quietly
         return 0
     with _one_sweep_per_folder(args):
         return _sweep(experiment, args, t0)

@@ -7,7 +7,9 @@ The real one is `DEFAULT_TRIAL_FN` (the recorder); tests pass stand-ins.
 A trial's file is ``cfg.file_stem + ".mcap"`` and its stem ends in the trial id, a hash of
 the resolved config, so the folder itself records which trials are done: `trial_state`
 says whether a trial's finished file is there (``done``), only a ``.part`` of it
-(``partial``: redo it) or nothing (``todo``).
+(``partial``: redo it) or nothing (``todo``). A folder recorded before the engine entered
+the names (issue 33) holds ``cfg.legacy_file_stem + ".mcap"`` instead: both names of a
+trial are looked for (`trial_file_names`), so such a folder resumes without re-recording.
 """
 
 from __future__ import annotations
@@ -54,7 +56,22 @@ class TrialResult:
 
 
 def trial_file_name(cfg: TrialConfig) -> str:
+    """The name a new recording of `cfg` gets."""
     return cfg.file_stem + ".mcap"
+
+
+def trial_file_names(cfg: TrialConfig) -> tuple[str, str]:
+    """Every name a recording of `cfg` may have: today's (`trial_file_name`) first, then
+    the one without the engine that recordings made before issue 33 have."""
+    return (cfg.file_stem + ".mcap", cfg.legacy_file_stem + ".mcap")
+
+
+def finished_trial_file(cfg: TrialConfig, out_dir: Path) -> Path | None:
+    """The finished-looking file of `cfg` in `out_dir` under either name, or None."""
+    for name in trial_file_names(cfg):
+        if (out_dir / name).exists():
+            return out_dir / name
+    return None
 
 
 def resolve_trial_fn(spec: str) -> Callable[[TrialConfig, Path], Path]:
@@ -165,18 +182,18 @@ def trial_state(cfg: TrialConfig, out_dir: Path, now: dict[str, str] | None = No
     or ``todo``."""
     from climb.locks import part_is_live
 
-    path = out_dir / trial_file_name(cfg)
-    part = path.with_name(path.name + PART_SUFFIX)
-    if part.exists() and part_is_live(part):
+    parts = [out_dir / (name + PART_SUFFIX) for name in trial_file_names(cfg)]
+    if any(part.exists() and part_is_live(part) for part in parts):
         return "live"
-    if path.exists():
+    path = finished_trial_file(cfg, out_dir)
+    if path is not None:
         meta = finished_trial_meta(path) or {}
         if (meta.get("trial_id") == cfg.trial_id
                 and meta.get("termination_reason") not in INCOMPLETE_REASONS):
             why = stale_reason(meta, now) if now is not None else ""
             return f"stale:{why}" if why else "done"
         return "partial"
-    return "partial" if part.exists() else "todo"
+    return "partial" if any(part.exists() for part in parts) else "todo"
 
 
 def clear_partial(cfg: TrialConfig, out_dir: Path, aside_suffix: str = ".invalid") -> list[Path]:
@@ -188,15 +205,16 @@ def clear_partial(cfg: TrialConfig, out_dir: Path, aside_suffix: str = ".invalid
     """
     from climb.locks import remove_if_not_live
 
-    path = out_dir / trial_file_name(cfg)
-    part = path.with_name(path.name + PART_SUFFIX)
     removed: list[Path] = []
-    if part.exists():
-        if not remove_if_not_live(part):
-            raise SweepError(f"{part}: being written by another live process; wait for it")
-        removed.append(part)
-    if path.exists():
-        aside = path.with_name(path.name + aside_suffix)
-        path.replace(aside)
-        removed.append(aside)
+    for name in trial_file_names(cfg):  # today's name and the one before issue 33
+        path = out_dir / name
+        part = path.with_name(path.name + PART_SUFFIX)
+        if part.exists():
+            if not remove_if_not_live(part):
+                raise SweepError(f"{part}: being written by another live process; wait for it")
+            removed.append(part)
+        if path.exists():
+            aside = path.with_name(path.name + aside_suffix)
+            path.replace(aside)
+            removed.append(aside)
     return removed

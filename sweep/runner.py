@@ -24,7 +24,7 @@ from climb.config import TrialConfig
 from climb.sweep.backends import Backend, Job
 from climb.sweep.experiment import Experiment
 from climb.sweep.jobs import (DEFAULT_TRIAL_FN, TrialResult, clear_partial, current_provenance,
-                              trial_file_name, trial_state)
+                              finished_trial_file, trial_file_name, trial_state)
 from climb.sweep.progress import Progress, ProgressState, format_duration
 
 
@@ -174,8 +174,8 @@ def _run_sweep(experiment, runs_dir, backend, trial_fn, progress_stream, tty, ke
     finally:
         progress.close()
         outcome.wall_s = time.monotonic() - t0
-    outcome.paths = [runs_dir / trial_file_name(c) for c in experiment.configs
-                     if (runs_dir / trial_file_name(c)).exists()]
+    found = (finished_trial_file(c, runs_dir) for c in experiment.configs)  # either name
+    outcome.paths = [p for p in found if p is not None]
     progress.message(outcome.summary(len(experiment)))
     for r in outcome.failed:
         progress.message(f"  failed: {r.file_name or r.trial_id}: {r.error}")

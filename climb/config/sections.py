@@ -755,10 +755,27 @@ class TrialConfig:
 
     @property
     def file_stem(self) -> str:
+        """The recording's file name without ``.mcap``: strategy, engine, offset, seed and
+        trial id, e.g. ``fa_ode_y-0.0425_s0_c848de6f36d3`` (climb/trialnames.py)."""
+        from climb.trialnames import stem
+
+        return stem(self._strategy_label, self.physics.engine, self.start.y0_m, self.seed,
+                    self.trial_id)
+
+    @property
+    def legacy_file_stem(self) -> str:
+        """The name recordings of this trial had before the engine entered it (issue 33),
+        e.g. ``fa_y-0.0425_s0_c848de6f36d3``: folders recorded then still hold it."""
+        from climb.trialnames import legacy_stem
+
+        return legacy_stem(self._strategy_label, self.start.y0_m, self.seed, self.trial_id)
+
+    @property
+    def _strategy_label(self) -> str:
         strategy = self.control.strategy
         if ":" in strategy or "/" in strategy:  # a reference: its short label
             strategy = strategy_label(strategy)
-        return f"{strategy}_y{self.start.y0_m:+.4f}_s{self.seed}_{self.trial_id}"
+        return strategy
 
     @classmethod
     def from_dict(cls, data: dict[str, Any], source: str = "config") -> "TrialConfig":

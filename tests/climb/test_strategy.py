@@ -117,7 +117,7 @@ def test_resolve_and_label(tmp_path):
     assert strategy_label("/a/b/my.py:Cautious") == "my.Cautious"
     assert strategy_label("pkg.mod:C") == "pkg.mod.C" and strategy_label("fa") == "fa"
     cfg = TrialConfig().with_overrides({"control.strategy": "/a/b/my.py:Cautious"})
-    assert cfg.file_stem.startswith("my.Cautious_y") and "/" not in cfg.file_stem
+    assert cfg.file_stem.startswith("my.Cautious_pybullet_y") and "/" not in cfg.file_stem
 
 
 @pytest.mark.parametrize("cmd, needle", [

@@ -40,7 +40,7 @@ def test_file_strategy_records_reference_and_sha256(tmp_path):
     assert meta["strategy_reference"] == f"{EXAMPLE}:Cautious"
     assert meta["strategy_sha256"] == hashlib.sha256(EXAMPLE.read_bytes()).hexdigest()
     assert meta["termination_reason"] == "duration"
-    assert path.name.startswith("my_strategies.Cautious_y")
+    assert path.name.startswith("my_strategies.Cautious_pybullet_y")
 
 
 def test_builtin_records_its_module_source(tmp_path):

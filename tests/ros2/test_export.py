@@ -101,7 +101,7 @@ def test_folder_export_and_window_warning(tmp_path, trial, capsys):
     runs = tmp_path / "runs"
     runs.mkdir()
     shutil.copy(trial, runs / "a.mcap")
-    shutil.copy("data/samples/fa_y-0.1425_s1_c3cb9fd32d1f.mcap", runs / "b.mcap")
+    shutil.copy("data/samples/fa_pybullet_y-0.1425_s1_c3cb9fd32d1f.mcap", runs / "b.mcap")
     assert main(["export", str(runs), "--ros2", str(tmp_path / "out")]) == 0
     assert sorted(p.name for p in (tmp_path / "out").iterdir()) == ["a", "b"]
     assert (tmp_path / "out" / "b" / MAP_NAME).is_file()
@@ -156,7 +156,7 @@ def test_committed_sample_bag_analyses_like_its_recording():
     bag = root / "ros2" / "fa_y-0.1425_s1_c3cb9fd32d1f"
     result = analyze_bags([bag], load_map(bag / MAP_NAME))
     row = result.trials.row(0, named=True)
-    rec = read_trial(root / "fa_y-0.1425_s1_c3cb9fd32d1f.mcap")
+    rec = read_trial(root / "fa_pybullet_y-0.1425_s1_c3cb9fd32d1f.mcap")
     assert rec.config["sense"]["contact_window"] == "control_period" and len(rec.topic("/contacts/window"))
     orig = analyze_file(rec.path)
     assert_same_analysis(row, orig, 1 / 60)

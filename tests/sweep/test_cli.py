@@ -42,7 +42,7 @@ def test_dry_run_lists_the_trials(capsys):
     assert main(["sweep", str(REPO / "data/experiments/smoke.toml"), "--out", "/nonexistent",
                  "--dry-run"]) == 0
     out = capsys.readouterr().out.splitlines()
-    assert "4 trials" in out[0] and len(out) == 5 and out[1].startswith("baseline_y-0.1425_s0_")
+    assert "4 trials" in out[0] and len(out) == 5 and out[1].startswith("baseline_pybullet_y-0.1425_s0_")
 
 
 def test_set_on_a_swept_field_warns_naming_it(capsys):

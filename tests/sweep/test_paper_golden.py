@@ -1,7 +1,9 @@
 """Golden tests of the paper's grid (`climb paper`): what a refactor must not change.
 
 The file stems (strategy, offset, seed, trial id) of the 54 trials come from the configs
-alone, so a change to them means a change to the config or to its canonical form. The
+alone, so a change to them means a change to the config or to its canonical form. They are
+listed as named before the engine entered file names (issue 33), `legacy_file_stem`: the
+trial ids are the same, and today's names add the engine after the strategy. The
 outcomes of a few real trials (slow) are `climb analyze`'s of the default engine
 (pybullet). A deliberate change to the physics or the config updates these lists, and
 docs/results.md says what it changed.
@@ -47,9 +49,13 @@ GOLDEN_OUTCOMES = {
 
 
 def test_the_paper_grid_has_its_trial_ids():
-    stems = sorted(c.file_stem for c in paper_experiment().configs)
+    configs = paper_experiment().configs
+    stems = sorted(c.legacy_file_stem for c in configs)
     assert len(stems) == 54
     assert stems == sorted(PAPER_GRID_STEMS)
+    for c in configs:  # today's names: the same, with the engine after the strategy
+        strategy, rest = c.legacy_file_stem.split("_y", 1)
+        assert c.file_stem == f"{strategy}_pybullet_y{rest}"
 
 
 @pytest.mark.slow
@@ -57,7 +63,7 @@ def test_a_few_real_paper_trials_keep_their_outcomes(tmp_path):
     from climb.analyze.metrics import analyze_file
     from climb.record.runner import run_trial
 
-    configs = {c.file_stem: c for c in paper_experiment().configs}
+    configs = {c.legacy_file_stem: c for c in paper_experiment().configs}
     got = {}
     for stem in GOLDEN_OUTCOMES:
         row = analyze_file(run_trial(configs[stem], tmp_path))
