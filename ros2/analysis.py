@@ -16,6 +16,7 @@ from typing import Any, Sequence
 from climb.errors import Ros2Error
 from climb.ros2.bag import BagInfo, bag_info, find_bags, read_topics
 from climb.ros2.bagmap import BagMap
+from climb.ros2.contactnames import name_lines
 from climb.ros2.convert import Conversion, to_recording
 
 ROBOT_DESCRIPTION = "/robot_description"
@@ -197,6 +198,9 @@ def doctor_text(path: str | Path, bag_map: BagMap | None = None) -> tuple[str, b
     for t, s in sorted(info.topics.items()):
         rate = f"{s.rate_hz:.1f} Hz" if s.rate_hz is not None else "-"
         lines.append(f"  {t:{width}s}  {s.msgtype or '(several types)':38s} {s.count:7d} {rate:>9s}")
+    names = _collision_names(path, info)
+    for topic, found in names.items():
+        lines += name_lines(topic, found)
     ok = True
     if bag_map is not None:
         lines.append(f"map {bag_map.source}:")
@@ -219,7 +223,34 @@ def doctor_text(path: str | Path, bag_map: BagMap | None = None) -> tuple[str, b
                 ok = False
                 lines.append(f"  problem: {exc}")
             else:
-                lines.append("  the map's topics and frames are all present")
+                problems = _unmatched(bag_map, names)
+                lines += [f"  problem: {p}" for p in problems]
+                ok = not problems
+                if ok:
+                    lines.append("  the map's topics and frames are all present")
     if "climb.trial" in info.custom_data:
         lines.append("  exported by climb (custom_data climb.trial holds the trial's labels)")
     return "\n".join(lines), ok
+
+
+def _collision_names(path: str | Path, info: BagInfo) -> dict[str, Any]:
+    """Topic -> collision names (`climb.ros2.contactnames`) of every ContactsState topic."""
+    from climb.ros2 import msgdefs
+    from climb.ros2.contactnames import collision_names
+
+    topics = [t for t, s in sorted(info.topics.items()) if s.msgtype in msgdefs.CONTACT_TYPES]
+    if not topics:
+        return {}
+    msgs = read_topics(path, topics)
+    return {t: collision_names(msgs.get(t) or []) for t in topics}
+
+
+def _unmatched(bag_map: BagMap, names: dict[str, Any]) -> list[str]:
+    """One problem per map [contacts] pattern that matches no collision name in the bag."""
+    from climb.ros2.contactnames import unmatched_patterns, unmatched_problem
+
+    c = bag_map.contacts
+    if c is None or c.topic not in names:
+        return []
+    return [unmatched_problem(role, pat, c, names[c.topic], bag_map.source)
+            for role, pat in unmatched_patterns(c, names[c.topic])]

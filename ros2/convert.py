@@ -365,7 +365,8 @@ def to_recording(bag_path: str | Path, msgs: dict[str, list[tuple[int, Any]]], t
             del topics[name]
     elif not any(c.contacts for c in sets):
         notes.append(f"no contact on {bag_map.contacts.topic} matched the map's robot / ground / "
-                     "obstacle patterns")
+                     "obstacle patterns (`climb doctor BAG --ros2-map MAP` names each pattern "
+                     "that matches nothing and lists the bag's collision names)")
     meta = _metadata(bag_path, bag_map, custom_data or {}, start_robot_y, len(steps))
     attachments = {"robot.urdf": robot_description.encode()} if robot_description else {}
     rec = TrialRecording(path=Path(bag_path),

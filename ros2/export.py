@@ -186,9 +186,25 @@ def export_map(rec, strategy: str, y0: float | None) -> BagMap:
         raise Ros2Error(f"{rec.path}: its config does not load ({exc})") from exc
     return BagMap(robot_pose=PoseSource(ROBOT_ODOM), obstacle_pose=PoseSource(SPHERE_ODOM),
                   contacts=ContactsSource(CONTACTS, ("robot::*",), ("ground::*",),
-                                          ("sphere::*", "obstacle_*::*")),
+                                          _obstacle_patterns(rec)),
                   command=CommandSource(COMMAND), world_frame="world", time="header",
                   strategy=strategy, y0_m=y0, config=cfg, source=MAP_NAME)
+
+
+def _obstacle_patterns(rec) -> tuple[str, ...]:
+    """``BODY::*`` for each obstacle body the recording's contacts name (``sphere``, then
+    ``obstacle_1``, ...), so that every pattern of the map matches a contact in the bag
+    (`climb doctor` calls one that matches none a problem); ``sphere::*`` if none is."""
+    import json
+
+    bodies: set[str] = set()
+    for topic in ("/contacts", "/contacts/window"):
+        for data in rec.topic(topic).data:
+            for c in json.loads(data).get("contacts") or []:
+                bodies.update((c.get("body_a"), c.get("body_b")))
+    found = sorted(b for b in bodies if isinstance(b, str) and b not in ("robot", "ground"))
+    found.sort(key=lambda b: (b != "sphere", b))
+    return tuple(f"{b}::*" for b in found) or ("sphere::*",)
 
 
 def export_recording(path: str | Path, out: str | Path) -> Exported:
