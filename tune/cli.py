@@ -36,12 +36,15 @@ def add_parser(subparsers) -> None:
                     "sqlite:///OUT/study.db` shows it. Writes OUT/report.md at the end.",
         epilog=examples(
             "climb tune data/experiments/tune.toml --trials 200 --workers 2",
+            "climb tune data/experiments/tune-smoke.toml                  # a small study, about a minute",
+            "climb tune data/experiments/tune.toml --samples 3 --engines pybullet --trials 3  # a quick try",
             "climb tune data/experiments/tune.toml --resume              # continue the study",
             "climb tune data/experiments/tune.toml --resume --trials 300 --ray auto  # more, on Ray",
             "climb tune data/experiments/tune.toml --dry-run              # check the file only"))
     p.add_argument("tuning", type=Path, help="tuning file (TOML; docs/tuning.md, 'The tuning file')")
     p.add_argument("--out", type=Path, default=None,
-                   help="output folder (default: data/tune/NAME, NAME from the tuning file)")
+                   help="output folder (default: data/tune/NAME, NAME from the tuning file; "
+                        "with --samples/--engines data/tune/NAME-samplesN-ENGINES)")
     p.add_argument("--trials", type=int, default=None, metavar="N",
                    help="budget: candidates in the study in all, finished or pruned (default: "
                         "[study] trials of the file; on --resume the study's own budget)")
@@ -51,14 +54,34 @@ def add_parser(subparsers) -> None:
                    help="local worker processes per candidate (default: one per CPU)")
     p.add_argument("--ray", metavar="ADDRESS", default=None,
                    help="run the trials on an existing Ray cluster: 'auto' or HOST:PORT")
+    p.add_argument("--samples", type=int, default=None, metavar="N",
+                   help="only the first N of the file's [random] worlds (as climb sweep "
+                        "--samples; pruning stages at N or more fall away): a small, quick study")
+    p.add_argument("--engines", default=None, metavar="E1,E2",
+                   help="run the worlds in these engines only (pybullet, mujoco, ode; "
+                        "comma-separated; default: the file's [grid] physics.engine)")
     p.add_argument("--dry-run", action="store_true",
                    help="validate the tuning file, print the search space and the trials per "
                         "candidate, run nothing")
     p.set_defaults(func=cmd_tune)
 
 
+def _engines(args: argparse.Namespace) -> tuple[str, ...] | None:
+    if args.engines is None:
+        return None
+    return tuple(e.strip() for e in args.engines.split(",") if e.strip())
+
+
 def _out(args: argparse.Namespace, name: str) -> Path:
-    return args.out if args.out is not None else Path("data/tune") / name
+    """--out, else data/tune/NAME (a smaller study of the file gets its own folder: another
+    study, which the full one's folder would refuse)."""
+    if args.out is not None:
+        return args.out
+    if args.samples is not None:
+        name += f"-samples{args.samples}"
+    if args.engines is not None:
+        name += "-" + "-".join(_engines(args) or ())
+    return Path("data/tune") / name
 
 
 def _space_lines(spec) -> list[str]:
@@ -80,7 +103,7 @@ def cmd_tune(args: argparse.Namespace) -> int:
     t0 = time.monotonic()
     if args.trials is not None and args.trials < 1:
         raise TuneError(f"--trials {args.trials}: must be >= 1")
-    spec = load_tuning(args.tuning)
+    spec = load_tuning(args.tuning, samples=args.samples, engines=_engines(args))
     out = _out(args, spec.name)
     if args.dry_run:
         print("\n".join(_space_lines(spec)))

@@ -349,8 +349,15 @@ def _check_candidates(raw: Any, spec: TuningSpec, ranges: dict[str, Any],
     return tuple(out)
 
 
-def load_tuning(path: str | Path) -> TuningSpec:
-    """Read and validate a tuning file (see the module docstring)."""
+def load_tuning(path: str | Path, *, samples: int | None = None,
+                engines: tuple[str, ...] | None = None) -> TuningSpec:
+    """Read and validate a tuning file (see the module docstring).
+
+    `samples` (``climb tune --samples N``): only the first N of its [random] worlds, as
+    ``climb sweep --samples`` (world i is drawn from its own generator: the same worlds);
+    pruning stages at N worlds or more fall away. `engines` (``--engines``): run the worlds
+    in these engines only (the [grid]'s ``physics.engine``). Either makes another study
+    (other worlds: another fingerprint)."""
     p = Path(path)
     if not p.is_file():
         raise TuneError(f"{path}: no such tuning file")
@@ -358,4 +365,47 @@ def load_tuning(path: str | Path) -> TuningSpec:
         data = load_toml(p)
     except ConfigError as exc:
         raise TuneError(str(exc)) from None
+    if samples is not None:
+        data = with_samples(data, samples, str(path))
+    if engines is not None:
+        data = with_engines(data, engines, str(path))
     return tuning_from_dict(data, str(path))
+
+
+def with_samples(data: dict[str, Any], samples: int, source: str) -> dict[str, Any]:
+    """The tuning file's tables with only the first `samples` [random] worlds."""
+    table = data.get("random")
+    if not isinstance(table, dict):
+        raise TuneError(f"--samples {samples}: {source} has no [random] worlds to take the first of")
+    have = table.get("samples")
+    if not _int(samples) or samples < 1 or (_int(have) and samples > have):
+        raise TuneError(f"--samples {samples}: give 1 to {have} ({source}: [random] samples = {have})")
+    out = {**data, "random": {**table, "samples": samples}}
+    pruning = data.get("pruning")
+    if isinstance(pruning, dict) and isinstance(pruning.get("stages"), list):
+        stages = [s for s in pruning["stages"] if not _int(s) or s < samples]
+        out["pruning"] = {**pruning, "stages": stages}
+    return out
+
+
+def with_engines(data: dict[str, Any], engines: tuple[str, ...], source: str) -> dict[str, Any]:
+    """The tuning file's tables with its worlds run in `engines` only."""
+    from climb.config.sections import ENGINES
+
+    if not engines:
+        raise TuneError(f"--engines: give one or more of {', '.join(ENGINES)}, comma-separated")
+    for e in engines:
+        if e not in ENGINES:
+            hint = did_you_mean(e, ENGINES)
+            raise TuneError(f"--engines {','.join(engines)}: {e!r} is not an engine; "
+                            f"{hint + ' ' if hint else ''}(engines: {', '.join(ENGINES)})")
+    if len(set(engines)) != len(engines):
+        raise TuneError(f"--engines {','.join(engines)}: an engine is listed twice")
+    grid = dict(data.get("grid") or {})
+    physics = grid.get("physics")
+    if isinstance(physics, dict) and "engine" in physics:  # [grid.physics] engine = [...]
+        grid["physics"] = {k: v for k, v in physics.items() if k != "engine"}
+        if not grid["physics"]:
+            del grid["physics"]
+    grid["physics.engine"] = list(engines)
+    return {**data, "grid": grid}

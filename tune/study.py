@@ -295,6 +295,7 @@ def open_study(spec: TuningSpec, out: Path, resume: bool, budget: int | None):
         study.pruner = make_pruner(spec)
         if budget is not None:
             study.set_user_attr("budget", budget)
+        enqueue_fixed(study, spec, int(study.user_attrs.get("budget", spec.trials)))
         return study
     study = optuna.create_study(storage=storage, study_name=spec.name, direction="maximize",
                                 sampler=make_sampler(spec), pruner=make_pruner(spec))
@@ -305,12 +306,45 @@ def open_study(spec: TuningSpec, out: Path, resume: bool, budget: int | None):
              "budget": budget if budget is not None else spec.trials}
     for k, v in attrs.items():
         study.set_user_attr(k, v)
+    study.set_user_attr(ENQUEUED, 0)
+    enqueue_fixed(study, spec, attrs["budget"])
+    return study
+
+
+#: Study user attribute: how many of `fixed_queue` are queued so far (a study made before
+#: it existed queued them all at once).
+ENQUEUED = "enqueued"
+
+
+def fixed_queue(spec: TuningSpec) -> list[tuple[dict[str, Any], str]]:
+    """The candidates evaluated before the sampler's, in order, with their notes: the
+    family's defaults (where they lie in the ranges), then the file's [[candidates]]."""
+    out = []
     first = default_params_in_space(spec)
     if first is not None:
-        study.enqueue_trial(first, user_attrs={"note": "the family's defaults"})
-    for i, params in enumerate(spec.candidates, 1):
-        study.enqueue_trial(params, user_attrs={"note": f"[[candidates]] #{i} of the tuning file"})
-    return study
+        out.append((first, "the family's defaults"))
+    out += [(params, f"[[candidates]] #{i} of the tuning file")
+            for i, params in enumerate(spec.candidates, 1)]
+    return out
+
+
+def enqueue_fixed(study, spec: TuningSpec, budget: int) -> int:
+    """Queue (optuna's enqueue_trial) those of `fixed_queue` not queued yet that fit the
+    `budget` (candidates in the study in all), keeping one place for the sampler while
+    none of its candidates is in the study: a budget of 3 is the defaults, one
+    [[candidates]] and one sampled candidate (the rest are queued when --resume raises the
+    budget). Returns how many were queued now."""
+    queue = fixed_queue(spec)
+    done = int(study.user_attrs.get(ENQUEUED, len(queue)))
+    trials = study.get_trials(deepcopy=False)
+    sampled = sum(1 for t in trials if "note" not in t.user_attrs)
+    room = budget - len(trials) - (1 if budget >= 2 and sampled == 0 else 0)
+    n = max(0, min(len(queue) - done, room))
+    for params, note in queue[done:done + n]:
+        study.enqueue_trial(params, user_attrs={"note": note})
+    if n:
+        study.set_user_attr(ENQUEUED, done + n)
+    return n
 
 
 def write_manifest(spec: TuningSpec, out: Path, backend_desc: str) -> None:

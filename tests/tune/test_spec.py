@@ -159,3 +159,45 @@ def test_bad_candidates_give_one_line(tmp_path, capsys, table, expected):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and expected in err[0], err
     assert not (tmp_path / "out").exists()
+
+
+def test_samples_and_engines_make_a_smaller_study_of_the_same_worlds():
+    """Issue 33 item 5: --samples N (the first N worlds, as climb sweep --samples) and
+    --engines; the pruning stages at N worlds or more fall away."""
+    full = load_tuning(REPO / "data/experiments/tune.toml")
+    small = load_tuning(REPO / "data/experiments/tune.toml", samples=3, engines=("pybullet",))
+    assert small.samples == 3 and small.trials_per_world == 1 and small.stages == (3,)
+    exp, exp_full = small.experiment(small.family), full.experiment(full.family)
+    assert {c.physics.engine for c in exp.configs} == {"pybullet"}
+    first3 = {c.trial_id for c in exp_full.configs
+              if exp_full.worlds[c.trial_id] < 3 and c.physics.engine == "pybullet"}
+    assert {c.trial_id for c in exp.configs} == first3        # the same worlds' trials
+    assert small.fingerprint() != full.fingerprint()           # another study
+    two = load_tuning(REPO / "data/experiments/tune.toml", samples=10, engines=("ode", "mujoco"))
+    assert two.stages == (6, 10) and two.trials_per_world == 2
+
+
+@pytest.mark.parametrize("args, needle", [
+    (["--samples", "0"], "--samples 0: give 1 to 60"),
+    (["--samples", "61"], "--samples 61: give 1 to 60"),
+    (["--engines", "pybulet"], "'pybulet' is not an engine; did you mean pybullet?"),
+    (["--engines", "ode,ode"], "listed twice"),
+])
+def test_bad_samples_or_engines_are_one_line(args, needle, capsys):
+    assert main(["tune", str(REPO / "data/experiments/tune.toml"), *args, "--dry-run"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and needle in err and err.startswith("climb tune: error: ")
+
+
+def test_the_dry_run_of_a_small_study(capsys):
+    assert main(["tune", str(REPO / "data/experiments/tune.toml"), "--samples", "3",
+                 "--engines", "pybullet,mujoco", "--dry-run"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert out[1].strip() == "per candidate: 3 worlds x 2 = 6 trials of 20 s, stages 3 worlds"
+
+
+def test_the_smoke_tuning_file_loads():
+    spec = load_tuning(REPO / "data/experiments/tune-smoke.toml")
+    assert spec.samples == 3 and spec.trials_per_world == 1 and spec.trials == 3
+    assert len(spec.candidates) == 1
+    assert {c.physics.engine for c in spec.experiment(spec.family).configs} == {"pybullet"}

@@ -92,3 +92,49 @@ def test_the_defaults_then_the_files_candidates_are_queued_first(tmp_path):
     waiting = study.get_trials(states=(TrialState.WAITING,))
     assert [t.system_attrs["fixed_params"] for t in waiting] == [{"steer_inner": 0.5}, {"steer_inner": -0.8},
                                                                  {"steer_inner": 0.25}]
+
+
+def _queued(study):
+    from optuna.trial import TrialState
+
+    return [t.system_attrs["fixed_params"] for t in study.get_trials(states=(TrialState.WAITING,))]
+
+
+def test_a_tiny_budget_keeps_a_place_for_the_sampler(tmp_path):
+    """Issue 33 item 5: budget 3 with the defaults and two [[candidates]]: the defaults,
+    the first candidate and one sampled candidate; a resume with a larger budget queues
+    the rest."""
+    from climb.tune.study import open_study
+
+    d = doc()
+    d["candidates"] = [{"steer_inner": -0.8}, {"steer_inner": 0.25}]
+    spec = tuning_from_dict(d, str(tmp_path / "fake.toml"))
+    study = open_study(spec, tmp_path / "out", resume=False, budget=3)
+    assert _queued(study) == [{"steer_inner": 0.5}, {"steer_inner": -0.8}]
+    study.tell(study.ask(), 0.1)  # the two queued ones ...
+    study.tell(study.ask(), 0.2)
+    sampled = study.ask()         # ... then the sampler's
+    assert "note" not in sampled.user_attrs
+    study.tell(sampled, 0.3)
+    again = open_study(spec, tmp_path / "out", resume=True, budget=5)
+    assert _queued(again) == [{"steer_inner": 0.25}]
+    one = open_study(spec, tmp_path / "one", resume=False, budget=1)
+    assert _queued(one) == [{"steer_inner": 0.5}]  # a budget of one: the defaults
+
+
+def test_the_report_counts_the_budget(tmp_path):
+    """Budget 3: three candidates in the study, all evaluated, none left waiting."""
+    from climb.tune.report import write_report
+
+    d = doc(trials=3, startup_trials=1)
+    d["candidates"] = [{"steer_inner": -0.8}, {"steer_inner": 0.25}]
+    d["pruning"] = {"pruner": "none"}
+    d["random"]["samples"] = 2
+    spec = tuning_from_dict(d, str(tmp_path / "fake.toml"))
+    res = run_study(spec, tmp_path / "out", InProcess(1), progress_stream=io.StringIO(),
+                    tty=False, trial_fn=FAKE)
+    assert len(res.study.trials) == 3 and res.new == 3
+    assert [t.user_attrs.get("note") for t in res.study.trials] == [
+        "the family's defaults", "[[candidates]] #1 of the tuning file", None]
+    report = write_report(spec, tmp_path / "out", res.study).read_text()
+    assert "Candidates: 3 (3 complete)." in report
