@@ -35,12 +35,10 @@ def add_parser(subparsers) -> None:
                     "--resume continues it after Ctrl-C or a crash, and `optuna-dashboard "
                     "sqlite:///OUT/study.db` shows it. Writes OUT/report.md at the end.",
         epilog=examples(
-            "climb tune data/experiments/tune.toml --trials 200 --workers 2",
             "climb tune data/experiments/tune-smoke.toml                  # a small study, about a minute",
-            "climb tune data/experiments/tune.toml --samples 3 --engines pybullet --trials 3  # a quick try",
-            "climb tune data/experiments/tune.toml --resume              # continue the study",
-            "climb tune data/experiments/tune.toml --resume --trials 300 --ray auto  # more, on Ray",
-            "climb tune data/experiments/tune.toml --dry-run              # check the file only"))
+            "climb tune data/experiments/tune.toml --trials 200 --workers 2",
+            "climb tune data/experiments/tune.toml --resume --trials 300  # continue it, a larger budget",
+            "climb tune data/experiments/tune.toml --samples 3 --engines pybullet --dry-run  # a smaller study"))
     p.add_argument("tuning", type=Path, help="tuning file (TOML; docs/tuning.md, 'The tuning file')")
     p.add_argument("--out", type=Path, default=None,
                    help="output folder (default: data/tune/NAME, NAME from the tuning file; "
