@@ -112,12 +112,21 @@ def _write_manifest(experiment: Experiment, out: Path, backend_desc: str) -> Non
             "fields": {k: {d.kind: list(d.params), **({"clip": list(d.clip)} if d.clip else {})}
                        for k, d in experiment.random.fields.items()}},
         "backend": backend_desc,
-        "trials": [{"trial_id": c.trial_id, "file": c.file_stem + ".mcap",
+        "trials": [{"trial_id": c.trial_id, "file": _file_name(c, out / "runs"),
                     **({"world": experiment.worlds[c.trial_id]} if experiment.worlds else {})}
                    for c in experiment.configs],
     }
     write_text(out / "sweep.json", json.dumps(manifest, indent=1), what="the sweep manifest",
                error=SweepError)
+
+
+def _file_name(cfg, runs: Path) -> str:
+    """The trial's file: the one already in `runs` (today's name or the one without the
+    engine, climb/trialnames.py), else the name a new recording gets."""
+    from climb.sweep.jobs import finished_trial_file, trial_file_name
+
+    found = finished_trial_file(cfg, runs)
+    return found.name if found is not None else trial_file_name(cfg)
 
 
 def _record(experiment: Experiment, args: argparse.Namespace):
