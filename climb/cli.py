@@ -56,7 +56,8 @@ def build_parser() -> argparse.ArgumentParser:
             "climb paper                       # the paper's 54 trials and their report",
             "climb config robot                # the robot's config fields, defaults, units")
         + "\n\nexit status: 0 done; 1 some inputs or trials failed (listed on stderr); "
-          "2 usage error or bad input, nothing done; 130 Ctrl-C; 143 SIGTERM")
+          "2 usage error or bad input, nothing done; 130 Ctrl-C; 141 stdout closed (| head); "
+          "143 SIGTERM")
     parser.add_argument("--version", action="version", version=f"climb {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     commands = command_entry_points()

@@ -4,7 +4,8 @@
 Exit status, the same for every command (docs/development.md, "Exit status"):
 0 = done; 1 = the command ran but some of its inputs or trials failed (each listed on
 stderr); 2 = nothing was done: a usage error or bad input (one line
-``climb COMMAND: error: ...``); 130 = interrupted by Ctrl-C, 143 = stopped by SIGTERM.
+``climb COMMAND: error: ...``); 130 = interrupted by Ctrl-C, 141 = stdout's reader went
+away (``| head``, quietly: climb/cli.py), 143 = stopped by SIGTERM.
 """
 
 from __future__ import annotations
