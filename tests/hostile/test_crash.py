@@ -153,7 +153,10 @@ def test_sigkill_loses_at_most_the_last_second(tmp_path: Path, group: bool) -> N
     recovered, saved = Path(m.group(1)), int(m.group(2))
     print(f"\nkill test: written {written_total}, written >= 1 s before the kill {must_keep}, "
           f"recovered {saved} ({written_total - saved} lost)")
-    assert must_keep <= saved <= written_total
+    # the side log is written after each hand-over, so a kill between the two leaves at most
+    # one call's messages (the largest step seen) handed over but not logged
+    per_call = max(b - a for (_, a), (_, b) in zip(stamps, stamps[1:]))
+    assert must_keep <= saved <= written_total + per_call
     rec = read_trial(recovered)
     assert rec.status == "incomplete"
     steps = rec.topic("/robot/state").log_time_ns
