@@ -56,7 +56,8 @@ def build_parser() -> argparse.ArgumentParser:
             "climb paper                       # the paper's 54 trials and their report",
             "climb config robot                # the robot's config fields, defaults, units")
         + "\n\nexit status: 0 done; 1 some inputs or trials failed (listed on stderr); "
-          "2 usage error or bad input, nothing done; 130 Ctrl-C; 143 SIGTERM")
+          "2 usage error or bad input, nothing done; 130 Ctrl-C; 141 stdout closed (| head); "
+          "143 SIGTERM")
     parser.add_argument("--version", action="version", version=f"climb {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     commands = command_entry_points()
@@ -149,7 +150,38 @@ def _on_sigterm(signum, frame) -> None:
     raise Terminated()
 
 
+#: Exit status when the reader of stdout went away (``climb config | head``): 128 + SIGPIPE,
+#: as for a command stopped by that signal (130 Ctrl-C, 143 SIGTERM).
+EXIT_BROKEN_PIPE = 141
+
+
+def _quiet_broken_pipe() -> int:
+    """stdout's reader is gone: say nothing (not even at exit, when Python flushes stdout
+    again), stop with `EXIT_BROKEN_PIPE`."""
+    import os
+
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            os.dup2(devnull, stream.fileno())
+        except (OSError, ValueError):
+            pass
+    os.close(devnull)
+    return EXIT_BROKEN_PIPE
+
+
 def main(argv: list[str] | None = None) -> int:
+    """Run one subcommand; its exit status (the rule in climb/cliargs.py). A closed pipe
+    on stdout (``climb config | head``) ends any command quietly (`EXIT_BROKEN_PIPE`)."""
+    try:
+        code = _main(argv)
+        sys.stdout.flush()  # here, not at exit: a closed pipe is then caught below
+        return code
+    except BrokenPipeError:
+        return _quiet_broken_pipe()
+
+
+def _main(argv: list[str] | None) -> int:
     import signal
 
     if signal.getsignal(signal.SIGTERM) is signal.SIG_DFL:
@@ -169,6 +201,8 @@ def main(argv: list[str] | None = None) -> int:
     except ClimbError as exc:
         print(f"climb {args.command}: error: {printable(str(exc))}", file=sys.stderr)
         return 2
+    except BrokenPipeError:
+        raise  # main: quietly
     except OSError as exc:  # a full disk, a read-only folder, ... met where nothing expected it
         from climb.outfiles import describe_os_error
 

@@ -64,7 +64,7 @@ def add_parser(subparsers) -> None:
         description="Record every trial of an experiment file (the cartesian product of its "
                     "[grid] lists over [base], or [random] worlds) in parallel, resumably, then "
                     "analyse them. --set changes the base config; a swept field keeps the "
-                    "grid's values.",
+                    "grid's values (with a warning naming the field).",
         epilog=examples(
             "climb sweep data/experiments/smoke.toml --out data/smoke",
             "climb sweep data/experiments/paper.toml --set physics.engine=mujoco --out data/paper-mujoco",
@@ -112,12 +112,21 @@ def _write_manifest(experiment: Experiment, out: Path, backend_desc: str) -> Non
             "fields": {k: {d.kind: list(d.params), **({"clip": list(d.clip)} if d.clip else {})}
                        for k, d in experiment.random.fields.items()}},
         "backend": backend_desc,
-        "trials": [{"trial_id": c.trial_id, "file": c.file_stem + ".mcap",
+        "trials": [{"trial_id": c.trial_id, "file": _file_name(c, out / "runs"),
                     **({"world": experiment.worlds[c.trial_id]} if experiment.worlds else {})}
                    for c in experiment.configs],
     }
     write_text(out / "sweep.json", json.dumps(manifest, indent=1), what="the sweep manifest",
                error=SweepError)
+
+
+def _file_name(cfg, runs: Path) -> str:
+    """The trial's file: the one already in `runs` (today's name or the one without the
+    engine, climb/trialnames.py), else the name a new recording gets."""
+    from climb.sweep.jobs import finished_trial_file, trial_file_name
+
+    found = finished_trial_file(cfg, runs)
+    return found.name if found is not None else trial_file_name(cfg)
 
 
 def _record(experiment: Experiment, args: argparse.Namespace):
@@ -148,18 +157,30 @@ def _one_sweep_per_folder(args: argparse.Namespace):
     return FolderLock(args.out / "runs")
 
 
+def warn_swept_overrides(experiment: Experiment, set_items: list[str], command: str) -> list[str]:
+    """One warning line on stderr per ``--set FIELD=VALUE`` whose field the experiment
+    sweeps (its [grid] or [random] values are used, not the --set one); returns the fields."""
+    swept = set(experiment.swept_fields)
+    where = "its grid" if experiment.source == "climb paper" else experiment.source
+    hit = []
+    for item in set_items or []:
+        path = item.partition("=")[0].strip()
+        if path in swept and path not in hit:
+            hit.append(path)
+            print(f"climb {command}: warning: --set {item} is ignored: {path} is swept by "
+                  f"{where}, whose values are used", file=sys.stderr)
+    return hit
+
+
 def cmd_sweep(args: argparse.Namespace) -> int:
     t0 = time.monotonic()
     experiment = load_experiment(args.experiment, parse_set(args.set), samples=args.samples)
+    warn_swept_overrides(experiment, args.set, "sweep")
     if args.dry_run:
         lines = [f"{experiment.source}: {experiment.name!r}, {len(experiment)} trials, "
                  f"swept: {', '.join(experiment.swept_fields)}"]
         lines += [cfg.file_stem for cfg in experiment.configs]
-        try:
-            sys.stdout.write("\n".join(lines) + "\n")
-            sys.stdout.flush()
-        except BrokenPipeError:  # `| head`
-            sys.stderr.close()
+        sys.stdout.write("\n".join(lines) + "\n")  # `| head`: climb/cli.py stops quietly
         return 0
     with _one_sweep_per_folder(args):
         return _sweep(experiment, args, t0)
@@ -183,6 +204,7 @@ def cmd_paper(args: argparse.Namespace) -> int:
 
     t0 = time.monotonic()
     experiment = paper_experiment(parse_set(args.set))
+    warn_swept_overrides(experiment, args.set, "paper")
     with _one_sweep_per_folder(args):
         return _paper(experiment, args, t0)
 
