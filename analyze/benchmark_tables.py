@@ -301,7 +301,7 @@ def binned_figure(trials: pl.DataFrame, fields: list[str]) -> bytes:
 
 
 def label(strategy: str) -> str:
-    from climb.strategy import strategy_label
+    from climb.strategies.registry import strategy_label
 
     return strategy_label(strategy)
 

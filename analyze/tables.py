@@ -105,7 +105,7 @@ def with_strategy_labels(df: pl.DataFrame) -> pl.DataFrame:
     names (`climb.strategy.strategy_label`: ``/a/b/my.py:Cls`` -> ``my.Cls``), so that a
     report names each strategy one way. For display only: trials.parquet keeps the full
     reference."""
-    from climb.strategy import strategy_label
+    from climb.strategies.registry import strategy_label
 
     cols = [c for c in ("strategy", STRATEGY) if c in df.columns and df.schema[c] == pl.String]
     return df.with_columns([pl.col(c).map_elements(strategy_label, return_dtype=pl.String)

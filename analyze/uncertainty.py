@@ -432,7 +432,7 @@ def _pts(x: float) -> str:
 
 def _label(strategy: str) -> str:
     try:
-        from climb.strategy import strategy_label
+        from climb.strategies.registry import strategy_label
     except ImportError:  # pragma: no cover
         return strategy
     return strategy_label(strategy)

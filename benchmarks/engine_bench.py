@@ -30,7 +30,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from climb.config import TrialConfig  # noqa: E402
-from climb.strategy import load_strategy  # noqa: E402
+from climb.strategies.loader import load_strategy  # noqa: E402
 from climb.trialfile import read_trial  # noqa: E402
 from climb.record.recorder import TrialRecorder  # noqa: E402
 from climb.record.engines import make_world  # noqa: E402

@@ -20,7 +20,7 @@ import statistics
 import tempfile
 from pathlib import Path
 
-from climb.strategy import Command
+from climb.strategies.contract import Command
 
 REPO = Path(__file__).resolve().parents[1]
 COMMANDS = [(-1, 0), (0, -1), (1, 0), (0, 1), (-1, 1), (1, -1), (1, 1), (-1, -1)]
@@ -56,7 +56,7 @@ def main() -> None:
     me = f"{Path(__file__).resolve()}:Const"
     import sys
 
-    from climb.strategy import load_strategy
+    from climb.strategies.loader import load_strategy
 
     log = sys.modules[load_strategy(me).cls.__module__].LOG  # the loaded copy's log
     for cl, cr in COMMANDS:

@@ -35,7 +35,7 @@ from climb.record.episode import StepRecord, control_substeps  # noqa: E402
 from climb.record.scene import draw_perturbation, settle  # noqa: E402
 from climb.record.sense import observe  # noqa: E402
 from climb.record.engines import make_world  # noqa: E402
-from climb.strategy import load_strategy  # noqa: E402
+from climb.strategies.loader import load_strategy  # noqa: E402
 
 STAGES = ("read poses", "read contacts", "contact window", "sense", "control", "build dicts", "encode (orjson)",
           "mcap add_message", "hand-over (process)", "physics")

@@ -15,13 +15,11 @@ strategy contract and the built-in strategies, and the MCAP trial file format
 
 __version__ = "0.1.0"
 
-# The built-in strategies register themselves on import (as Gymnasium's environments do).
-from climb import builtin_strategies as _builtin_strategies  # noqa: E402,F401
-from climb import family as _family  # noqa: E402,F401  (the tuned family)
-from climb import robust as _robust  # noqa: E402,F401  (`robust`, its built-in member)
 from climb.config import TrialConfig, load_config  # noqa: E402
 from climb.errors import ClimbError  # noqa: E402
-from climb.strategy import Command, Observation, load_strategy, register  # noqa: E402
+from climb.strategies.contract import Command, Observation  # noqa: E402
+from climb.strategies.loader import load_strategy  # noqa: E402
+from climb.strategies.registry import register  # noqa: E402
 from climb.trialfile import TrialWriter, read_trial  # noqa: E402
 
 __all__ = ["ClimbError", "Command", "Observation", "TrialConfig", "TrialWriter", "__version__",

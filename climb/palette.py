@@ -28,7 +28,7 @@ PAPER_COLOUR = "#7F7F7F"
 
 def label(name: str) -> str:
     """The short display name of a strategy (``/a/b/my.py:Cls`` -> ``my.Cls``)."""
-    from climb.strategy import strategy_label
+    from climb.strategies.registry import strategy_label
 
     return strategy_label(str(name))
 

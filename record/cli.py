@@ -73,7 +73,7 @@ FLAG_FIELDS = (("strategy", "control.strategy"), ("y0", "start.y0_m"), ("x0", "s
 def resolve_config(args: argparse.Namespace) -> TrialConfig:
     """Defaults, --config, --set, then the shorthand flags; an error names what the user
     typed (``--strategy 'edgesteer': ...``, ``--set: unknown config field ...``)."""
-    from climb.strategy import resolve_reference
+    from climb.strategies.registry import resolve_reference
 
     ov = parse_set(args.set)
     if isinstance(ov.get("control.strategy"), str):
@@ -143,7 +143,7 @@ def _record(args: argparse.Namespace, cfg, view, server) -> int:
     from climb.record.limits import TrialStop, WallLimit, request_stop
     from climb.record.runner import run_trial
 
-    from climb.strategy import load_strategy
+    from climb.strategies.loader import load_strategy
 
     loaded = load_strategy(cfg.control.strategy)  # a missing file / class: one line, nothing simulated
     legacy = Path(args.out) / f"{cfg.legacy_file_stem}.mcap"

@@ -23,7 +23,7 @@ from climb.errors import RecordError
 from climb.record.scene import EndConditions, StartPerturbation, settle
 from climb.record.sensor import ObstacleState, Quat, Reading, Sensor, Vec3, Window
 from climb.record.sense import RawContact
-from climb.strategy import Command, Observation
+from climb.strategies.contract import Command, Observation
 
 if TYPE_CHECKING:
     from climb.record.engines import Engine

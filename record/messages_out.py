@@ -14,7 +14,7 @@ import orjson
 from climb.geometry import quat_to_rpy
 from climb.record.sense import RawContact
 from climb.record.urdf import SIDES, RobotGeometry
-from climb.strategy import Observation
+from climb.strategies.contract import Observation
 
 LOG_INFO = 2
 LOG_WARNING = 3

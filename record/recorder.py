@@ -263,7 +263,7 @@ class TrialRecorder:
                  chunk_size: int = 512 * 1024, view: dict[str, Any] | None = None,
                  writer: str | None = None, lock: Any = None) -> None:
         from climb.record.sense import RawContact
-        from climb.strategy import Command, Observation
+        from climb.strategies.contract import Command, Observation
 
         self.mode = writer or os.environ.get(WRITER_ENV) or "process"
         if self.mode not in WRITER_MODES:
@@ -440,7 +440,7 @@ def _child() -> int:
     from climb.geometry import RobotFrame
     from climb.record.episode import StepRecord
     from climb.record.sense import RawContact
-    from climb.strategy import Command, Observation
+    from climb.strategies.contract import Command, Observation
 
     status = sys.stdout.buffer
     trial: _Writing | None = None

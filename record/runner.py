@@ -34,7 +34,8 @@ from climb import __version__
 from climb.config import TrialConfig
 from climb.engines import engine_spec
 from climb.errors import RecordError, StrategyError
-from climb.strategy import LoadedStrategy, Strategy, check_command, load_strategy
+from climb.strategies.contract import Strategy, check_command
+from climb.strategies.loader import LoadedStrategy, load_strategy
 from climb.record import messages_out as mo
 from climb.record.engines import Engine, make_world
 from climb.record.episode import Episode, control_substeps
@@ -251,7 +252,7 @@ def record_episode(episode: Episode, writer: TrialRecorder, loaded: LoadedStrate
             reason = stop.reason
             break
         except Exception as exc:
-            from climb.strategy import exception_line
+            from climb.strategies.contract import exception_line
 
             raise StrategyError(f"strategy {strategy!r} at t = {obs.t_s:.3f} s: step raised "
                                 f"{exception_line(exc)}") from exc

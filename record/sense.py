@@ -29,7 +29,7 @@ Contact points (documented choices, ``sense.*``; docs/sensing.md):
   contacts as `recent_contacts`, or as their (point, force) pairs, `recent_ground`, which
   is what `record.runner` does); with ``"last_step"`` only the last physics step's.
 - A missing point leaves S and D1 undefined (None / False) and the controller falls back
-  to its motion 0 (see climb/builtin_strategies.py). `Observation.left_on_ground` /
+  to its motion 0 (see climb/strategies/builtin.py). `Observation.left_on_ground` /
   `right_on_ground` say whether each crawler side has a force-carrying ground contact
   (same window), whatever the choice.
 
@@ -44,7 +44,8 @@ from typing import NamedTuple
 from climb.geometry import (LINE_SUPPORT, RobotFrame, Vec2, Vec3, in_d1, in_d2, quat_rotate,
                             support_hull_neighbours, tilt_rad)
 from climb.stability import force_angle, force_angle_line
-from climb.strategy import CRAWLER_MEAN, GROUND_POINTS, SUPPORT_HULL, Observation
+from climb.config.sections import CRAWLER_MEAN, GROUND_POINTS, SUPPORT_HULL
+from climb.strategies.contract import Observation
 
 __all__ = ["CRAWLER_MEAN", "GROUND_POINTS", "MIN_FORCE_N", "NO_SPHERE_CONTACT", "SUPPORT_HULL",
            "Observation", "RawContact", "contact_points", "ground_pairs", "hull_points", "most_loaded",

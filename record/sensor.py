@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING, Any
 
 from climb.config import TrialConfig
 from climb.record.sense import RawContact, ground_pairs, observe
-from climb.strategy import Observation
+from climb.strategies.contract import Observation
 
 if TYPE_CHECKING:
     from climb.record.engines import Engine

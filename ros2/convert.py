@@ -25,7 +25,7 @@ whose topics hold the JSON messages `climb record` writes (``/robot/state``,
   publishes between the control steps).
 - /stability is recomputed with the recorder's own sensing (`climb.record.sense.observe`),
   and /command's ``motion`` is Fig. 7's case for that sensed state (0: S undefined, 1, 2,
-  3), as `climb.builtin_strategies.PaperFA` decides it: what the bag's robot was in, not what
+  3), as `climb.strategies.builtin.PaperFA` decides it: what the bag's robot was in, not what
   its controller commanded (a bag does not say). ``c_left_rad_s`` / ``c_right_rad_s`` are
   the mapped commands (null without).
 """
@@ -261,7 +261,7 @@ def to_recording(bag_path: str | Path, msgs: dict[str, list[tuple[int, Any]]], t
     then incomplete or corrupt, as climb's reader says of a damaged recording; a bag that
     `climb doctor --recover` wrote is incomplete."""
     from climb.record import messages_out as mo
-    from climb.builtin_strategies import PaperFA
+    from climb.strategies.builtin import PaperFA
     from climb.record.sense import observe
     from climb.record.urdf import RobotGeometry
 

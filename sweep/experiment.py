@@ -303,7 +303,7 @@ def expand_random(base: TrialConfig, spec: RandomSpec, grids: list[dict[str, tup
 def _resolve_strategy_values(grid: dict[str, tuple[Any, ...]], base_dir: Path) -> dict[str, tuple[Any, ...]]:
     if "control.strategy" not in grid:
         return grid
-    from climb.strategy import resolve_reference
+    from climb.strategies.registry import resolve_reference
 
     out = dict(grid)
     out["control.strategy"] = tuple(resolve_reference(v, base_dir) if isinstance(v, str) else v
@@ -315,7 +315,7 @@ def check_strategies(configs: tuple[TrialConfig, ...], source: str) -> None:
     """Load every strategy of the experiment once (in this process), so a missing file or
     class stops the sweep before any trial runs."""
     from climb.errors import StrategyError
-    from climb.strategy import load_strategy
+    from climb.strategies.loader import load_strategy
 
     for name in dict.fromkeys(c.control.strategy for c in configs):
         try:
@@ -378,7 +378,7 @@ def experiment_from_dict(data: dict[str, Any], source: str,
     base_table = data.get("base", {})
     if not isinstance(base_table, dict):
         raise SweepError(f"{source}: [base] must be a table (a TrialConfig in TOML layout)")
-    from climb.strategy import resolve_reference
+    from climb.strategies.registry import resolve_reference
 
     base_dir = Path(source).parent if source not in ("built-in", "") else Path.cwd()
     try:

@@ -154,7 +154,7 @@ def current_provenance(cfg: TrialConfig) -> dict[str, str]:
     record/provenance.py); and, not recorded, ``strategy_unseen``: what the fingerprint
     cannot follow (one line each)."""
     from climb.record.provenance import model_sha256
-    from climb.strategy import load_strategy
+    from climb.strategies.loader import load_strategy
 
     try:
         loaded = load_strategy(cfg.control.strategy)

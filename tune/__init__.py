@@ -1,4 +1,4 @@
-"""tune: ``climb tune`` searches a strategy family (climb/family.py) with optuna on the
+"""tune: ``climb tune`` searches a strategy family (climb/strategies/family.py) with optuna on the
 tuning file's randomized worlds, every candidate evaluated by the sweep machinery
 (climb.sweep) and kept on disk (docs/tuning.md).
 

@@ -126,7 +126,8 @@ def _check_keys(table: Any, allowed: tuple[str, ...], where: str) -> dict[str, A
 
 
 def _load_family(name: Any, source: str) -> tuple[str, Any, str]:
-    from climb.strategy import load_strategy, resolve_reference
+    from climb.strategies.loader import load_strategy
+    from climb.strategies.registry import resolve_reference
 
     if not isinstance(name, str) or not name.strip():
         raise TuneError(f"{source}: family = {name!r}: give the family's strategy name or "
@@ -140,7 +141,7 @@ def _load_family(name: Any, source: str) -> tuple[str, Any, str]:
     if params is None or not hasattr(params, "__dataclass_fields__"):
         raise TuneError(f"{source}: family = {name!r}: {cls.__name__} is no family (a family "
                         "class has PARAMS, a dataclass of its parameters' defaults, and takes "
-                        "Cls(config, **params); see climb/family.py)")
+                        "Cls(config, **params); see climb/strategies/family.py)")
     try:
         from climb.record.provenance import code_digest
 

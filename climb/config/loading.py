@@ -93,7 +93,7 @@ def load_config(path: str | Path | None = None, overrides: dict[str, Any] | None
     if path is not None:
         cfg = TrialConfig.from_dict(load_toml(path), source=str(path))
         if ":" in cfg.control.strategy:
-            from climb.strategy import resolve_reference
+            from climb.strategies.registry import resolve_reference
 
             resolved = resolve_reference(cfg.control.strategy, Path(path).parent)
             if resolved != cfg.control.strategy:

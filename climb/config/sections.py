@@ -39,14 +39,19 @@ from climb.config.fields import as_dict, build, field_names, type_hints
 from climb.engines import ENGINES as ENGINE_SPECS
 from climb.engines import engine_spec
 from climb.errors import ConfigError, StrategyError
-from climb.strategy import BUILTIN, GROUND_POINTS, check_name, strategy_label
+from climb.strategies.registry import BUILTIN, check_name, strategy_label
 
-#: The built-in strategies' names, as they registered themselves (climb/builtin_strategies.py:
+#: The built-in strategies' names, as they registered themselves (climb/strategies/builtin.py:
 #: `fa` is the paper's Fig. 7 exactly as written, `baseline` drives both tracks forward,
-#: `fa_dwell`, `edge_steer` and `robust` (climb/family.py, found by climb tune) are ours). ``control.strategy`` also accepts a name
+#: `fa_dwell`, `edge_steer` and `robust` (climb/strategies/family.py, found by climb tune) are ours). ``control.strategy`` also accepts a name
 #: registered by a package (entry point group ``climb.strategies``) and a reference
 #: ``FILE.py:Class`` or ``package.module:Class`` (see climb/strategy.py).
 STRATEGIES = tuple(BUILTIN)
+#: How sensing chooses P1 and P3 (``sense.ground_points``, the strategies'
+#: `Observation.ground_points`; record/sense.py implements both rules, docs/sensing.md).
+SUPPORT_HULL = "support_hull"
+CRAWLER_MEAN = "crawler_mean"
+GROUND_POINTS = (SUPPORT_HULL, CRAWLER_MEAN)
 FRICTION_MODELS = ("pyramid", "cone")
 #: Physics engines behind the same recording contract: the names of `climb.engines.ENGINES`.
 ENGINES = tuple(ENGINE_SPECS)
@@ -620,7 +625,7 @@ class ControlConfig:
 @dataclass(frozen=True)
 class SenseConfig:
     """How the controller's sensing turns the contact set into P1, P2, P3 (record/sense.py;
-    the choices `climb.strategy.GROUND_POINTS`)."""
+    the choices `GROUND_POINTS`)."""
 
     ground_points: str = "support_hull"
     """"support_hull" (default): P1, P3 = P2's two neighbours on the support polygon, the

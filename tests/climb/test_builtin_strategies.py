@@ -1,10 +1,10 @@
-"""The built-in strategies (climb/builtin_strategies.py) on hand-made observations: the
+"""The built-in strategies (climb/strategies/builtin.py) on hand-made observations: the
 paper's Fig. 7, the dwell, EdgeSteer on both sides; constructed from the config and
 registered under their names."""
 
 import pytest
 
-from climb.builtin_strategies import Baseline, DwellFA, EdgeSteer, PaperFA
+from climb.strategies.builtin import Baseline, DwellFA, EdgeSteer, PaperFA
 from climb.config import STRATEGIES, TrialConfig
 from climb.geometry import RobotFrame
 from climb.strategy import BUILTIN, Observation, load_strategy
@@ -73,7 +73,7 @@ def test_fa_is_stateless_as_written():
 
 
 def test_the_builtins_register_themselves_and_the_config_lists_them():
-    from climb.robust import Robust
+    from climb.strategies.robust import Robust
 
     classes = {"baseline": Baseline, "fa": PaperFA, "fa_dwell": DwellFA, "edge_steer": EdgeSteer,
                "robust": Robust}

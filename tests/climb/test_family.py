@@ -1,4 +1,4 @@
-"""The tuned strategy family (climb/family.py) on synthetic Observations: pure functions,
+"""The tuned strategy family (climb/strategies/family.py) on synthetic Observations: pure functions,
 no engine. With the defaults it drives as edge_steer; each behaviour it adds (the paper's
 motions, the time budget, rocking, backing off, turning, re-approaching) is switched on by
 its parameters, and the variant without the sphere's centre reads contacts only."""
@@ -7,11 +7,11 @@ from __future__ import annotations
 
 import pytest
 
-from climb.builtin_strategies import EdgeSteer
+from climb.strategies.builtin import EdgeSteer
 from climb.config import TrialConfig
 from climb.errors import StrategyError
-from climb.family import ClimbFamily, FamilyParams, fields_used
-from climb.robust import Robust
+from climb.strategies.family import ClimbFamily, FamilyParams, fields_used
+from climb.strategies.robust import Robust
 from climb.strategy import BUILTIN, Observation, RobotFrame, load_strategy
 
 CFG = TrialConfig()
@@ -45,10 +45,10 @@ def test_defaults_drive_as_edge_steer():
 def test_robust_is_a_builtin_member_of_the_family_with_the_studys_parameters():
     from pathlib import Path
 
-    from climb.robust import RobustContacts
+    from climb.strategies.robust import RobustContacts
     from climb.tune.spec import load_tuning
 
-    assert BUILTIN["robust"] == "climb.robust:Robust"
+    assert BUILTIN["robust"] == "climb.strategies.robust:Robust"
     assert load_strategy("robust").cls is Robust
     assert load_strategy("family").cls is ClimbFamily
     # its docstring names the tuning file's first [[candidates]] table: the same parameters

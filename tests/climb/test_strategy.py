@@ -68,10 +68,10 @@ def test_module_reference(tmp_path, monkeypatch):
 def test_entry_point_names_are_registered(monkeypatch):
     import importlib.metadata as md
 
-    ep = md.EntryPoint(name="cautious", value="climb.builtin_strategies:Baseline", group="climb.strategies")
+    ep = md.EntryPoint(name="cautious", value="climb.strategies.builtin:Baseline", group="climb.strategies")
     monkeypatch.setattr(md, "entry_points", lambda group=None: [ep] if group == "climb.strategies" else [])
     assert ControlConfig(strategy="cautious").strategy == "cautious"
-    assert load_strategy("cautious").reference == "climb.builtin_strategies:Baseline"
+    assert load_strategy("cautious").reference == "climb.strategies.builtin:Baseline"
     with pytest.raises(ConfigError, match="not a registered strategy"):
         ControlConfig(strategy="reckless")
 

@@ -45,7 +45,7 @@ def test_file_strategy_records_reference_and_sha256(tmp_path):
 
 def test_builtin_records_its_module_source(tmp_path):
     meta = read_trial(run_trial(_cfg("baseline"), tmp_path).path, topics=set()).trial_meta
-    assert meta["strategy_reference"] == "climb.builtin_strategies:Baseline"
+    assert meta["strategy_reference"] == "climb.strategies.builtin:Baseline"
     assert len(meta["strategy_sha256"]) == 64
 
 
@@ -131,4 +131,4 @@ def test_a_misspelt_class_gets_the_closest_names(tmp_path):
     with pytest.raises(StrategyError, match=r"defines no Cautios; did you mean Cautious\?"):
         run_trial(_cfg(f"{EXAMPLE}:Cautios"), tmp_path)
     with pytest.raises(StrategyError, match=r"defines no baseline; did you mean Baseline\?"):
-        run_trial(_cfg("climb.builtin_strategies:baseline"), tmp_path)
+        run_trial(_cfg("climb.strategies.builtin:baseline"), tmp_path)

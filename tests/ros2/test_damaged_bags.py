@@ -22,7 +22,7 @@ REPO = Path(__file__).resolve().parents[2]
 SAMPLE_BAG = REPO / "data" / "samples" / "ros2" / "fa_y-0.1425_s1_c3cb9fd32d1f"
 MAP = SAMPLE_BAG / "climb_map.toml"
 STORAGE = "fa_y-0.1425_s1_c3cb9fd32d1f.mcap"
-SAMPLE = REPO / "data" / "samples" / "fa_y-0.1425_s1_c3cb9fd32d1f.mcap"
+SAMPLE = REPO / "data" / "samples" / "fa_pybullet_y-0.1425_s1_c3cb9fd32d1f.mcap"
 
 
 def _cut(tmp_path: Path, keep: float | int, name: str = "bag") -> Path:

@@ -127,10 +127,10 @@ def test_what_the_fingerprint_cannot_follow_is_said_on_resume(package: Path, tmp
 def test_builtin_fingerprints_stay_meaningful() -> None:
     """fa and baseline import only climb's strategy API (in model_sha256): their
     fingerprint stays their file's SHA-256 (recordings made before keep matching);
-    robust builds on climb.family, so a change there now counts."""
+    robust builds on climb.strategies.family, so a change there now counts."""
     for name in ("fa", "baseline", "family"):
         loaded = load_strategy(name)
         assert len(loaded.sources) == 1
         assert loaded.source_sha256 == hashlib.sha256(Path(loaded.source_path).read_bytes()).hexdigest()
     robust = load_strategy("robust")
-    assert [label for label, _ in robust.sources] == ["climb/robust.py", "climb/family.py"]
+    assert [label for label, _ in robust.sources] == ["climb/strategies/robust.py", "climb/strategies/family.py"]

@@ -42,7 +42,7 @@ def write(tmp_path, text: str) -> Path:
 
 def test_a_good_file_loads(tmp_path):
     spec = load_tuning(write(tmp_path, GOOD))
-    assert spec.family == "climb.family:ClimbFamily"
+    assert spec.family == "climb.strategies.family:ClimbFamily"
     assert [p.name for p in spec.params] == ["steer_inner", "recoveries", "turn_outward"]
     assert spec.fixed == {"use_sphere_centre": False}
     assert spec.stages == (1, 2) and spec.samples == 2 and spec.trials_per_world == 1

@@ -40,7 +40,7 @@ def test_score_rows_counts_only_climbed_as_success():
 
 def test_a_candidate_file_is_the_family_with_its_parameters(tmp_path):
     from climb.config import TrialConfig
-    from climb.family import ClimbFamily
+    from climb.strategies.family import ClimbFamily
 
     sp = spec()
     params = {**sp.defaults(), "steer_inner": -0.25, "recoveries": 2}

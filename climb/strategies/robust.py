@@ -1,4 +1,4 @@
-"""`robust`: the built-in member of the strategy family `ClimbFamily` (climb/family.py)
+"""`robust`: the built-in member of the strategy family `ClimbFamily` (climb/strategies/family.py)
 that a `climb tune` study chose; its own module, so that the family's code, which a study's
 fingerprint hashes, stays the same when the winner's parameters are written here.
 
@@ -11,13 +11,11 @@ from __future__ import annotations
 
 from dataclasses import replace
 
-from climb.family import ClimbFamily, FamilyParams
-from climb.strategy import register
+from climb.strategies.family import ClimbFamily, FamilyParams
 
 __all__ = ["Robust", "RobustContacts"]
 
 
-@register("robust", builtin=True)
 class Robust(ClimbFamily):
     """`edge_steer` plus a recovery: back off the sphere when it lies near the centre line.
 
@@ -44,7 +42,6 @@ class Robust(ClimbFamily):
                      approach_s=1.5)
 
 
-@register("robust_contacts")
 class RobustContacts(Robust):
     """`robust` without the sphere's centre (``use_sphere_centre = False``): where P2 is
     missing it drives forward instead of steering on the sphere's position."""

@@ -1,8 +1,7 @@
 """The built-in strategies, pure: an `Observation` in, a `Command` out. No engine.
 
-Each class takes ``Cls(config)`` (the resolved `TrialConfig`), as a user's strategy does,
-and registers itself under its name (`climb.strategy.register`); importing `climb`
-imports this module. c_right / c_left are the right / left sprocket angular velocities
+Each class takes ``Cls(config)`` (the resolved `TrialConfig`), as a user's strategy does;
+its name is in the registry's table (`climb.strategies.registry.BUILTIN`). c_right / c_left are the right / left sprocket angular velocities
 (rad/s), v the configured ``control.omega_rad_s``.
 
 - `Baseline` (``baseline``, "without the proposed method"): c_r = c_l = v always.
@@ -28,13 +27,12 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-from climb.strategy import Command, Observation, register
+from climb.strategies.contract import Command, Observation
 
 if TYPE_CHECKING:
     from climb.config import TrialConfig
 
 
-@register("baseline", builtin=True)
 class Baseline:
     """"Without the proposed method": c_r = c_l = v always."""
 
@@ -46,7 +44,6 @@ class Baseline:
         return Command(0, self.v, self.v, "baseline: both tracks forward")
 
 
-@register("fa", builtin=True)
 class PaperFA:
     """The paper's Fig. 7, as written."""
 
@@ -74,7 +71,6 @@ class PaperFA:
         return self.decide(obs)
 
 
-@register("fa_dwell", builtin=True)
 class DwellFA(PaperFA):
     """Fig. 7 with a minimum dwell (``control.dwell_s``) per motion (ours)."""
 
@@ -101,7 +97,6 @@ class DwellFA(PaperFA):
                        f"dwell: keep motion {cur.motion} ({held:.2f} s < {self.dwell_s} s); wanted {wanted.motion}")
 
 
-@register("edge_steer", builtin=True)
 class EdgeSteer:
     """Ours: steer the sphere toward its nearer outer edge, then drive over (both sides).
 

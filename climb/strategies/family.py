@@ -1,5 +1,5 @@
 """The strategy family `climb tune` searches (`ClimbFamily`); `robust`, its built-in member,
-is in climb/robust.py (so that fixing its parameters leaves this module's code, which a
+is in climb/strategies/robust.py (so that fixing its parameters leaves this module's code, which a
 study's fingerprint hashes, unchanged).
 
 Pure, as the built-ins are: an `Observation` in, a `Command` out, no engine. A family is a
@@ -51,7 +51,7 @@ from dataclasses import asdict, dataclass, fields, replace
 from typing import TYPE_CHECKING, Any
 
 from climb.errors import StrategyError
-from climb.strategy import Command, Observation, register
+from climb.strategies.contract import Command, Observation
 
 if TYPE_CHECKING:
     from climb.config import TrialConfig
@@ -148,7 +148,6 @@ def fields_used(p: FamilyParams) -> list[str]:
     return out
 
 
-@register("family")
 class ClimbFamily:
     """The family `climb tune` searches (module docstring); ``ClimbFamily(config, **params)``."""
 
