@@ -58,6 +58,11 @@ class Engine(Protocol):
         """Obstacle i at rest on the ground, over ground-frame (x, y), turned by yaw."""
         ...
 
+    def set_obstacle_velocity(self, i: int, linear_m_s: Vec3, angular_rad_s: Vec3) -> None:
+        """Obstacle i's world-frame linear and angular velocity from now (validation rigs:
+        record/validation.py's `free_roll`)."""
+        ...
+
     def hold_obstacle(self, i: int) -> Any:
         """Fix obstacle i where it is; returns a handle for `release`."""
         ...
@@ -138,7 +143,8 @@ class EngineContractError(RecordError):
 
 #: What `check_engine` calls and reads (every member of `Engine`).
 CONTRACT = ("cfg", "geom", "engine_name", "engine_version", "obstacle_names", "ground_q",
-            "attachments", "place_robot", "place_obstacle", "hold_obstacle", "hold_robot_vertical",
+            "attachments", "place_robot", "place_obstacle", "set_obstacle_velocity", "hold_obstacle",
+            "hold_robot_vertical",
             "release", "set_tracks", "push_robot", "step", "robot_com", "robot_velocity",
             "obstacle_pose", "obstacle_velocity", "contacts", "ground_contacts", "ground_points",
             "to_world", "close", "__enter__", "__exit__")

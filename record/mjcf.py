@@ -32,8 +32,9 @@ docs/engines.md; in short:
   touch isotropically (sphere–box frames are not aligned with the belt either): the one
   place where MuJoCo's model differs from pybullet's, whose per-link anisotropy also
   lowers the belt's lateral friction against the sphere.
-- Obstacle rolling friction (``rolling_friction``, m, as Bullet's): condim 6 on the
-  obstacle–ground pair when > 0 (torsional 0, as Bullet's spinningFriction 0).
+- Obstacle rolling resistance (``rolling_friction``, m): not MuJoCo's condim-6 rolling
+  friction, which creeps under the default soft pyramid, but the couple that
+  record/mujoco_world.py applies (record/rolling.py); every pair stays condim 3.
 - Obstacles (docs/scenarios.md; the paper's world is one sphere): every
   obstacle of ``cfg.obstacle_list`` is a free body named as in pybullet ("sphere" for the
   first, then "obstacle_1", ...) with one geom of that name (sphere, cylinder with its
@@ -223,11 +224,8 @@ def _scenario_bodies(cfg: TrialConfig, out: list[str], geoms: "_Geoms") -> None:
             out.append(f'    <pair geom1="{robot_geom}" geom2="{name}" friction="{_v(mu_s, mu_s, 0, 0, 0)}"/>')
     for i, (name, ob) in enumerate(zip(names, obstacles)):
         mu = ob.friction * cfg.ground.friction
-        if ob.rolling_friction > 0:
-            rf = ob.rolling_friction
-            out.append(f'    <pair geom1="{name}" geom2="ground" condim="6" friction="{_v(mu, mu, 0, rf, rf)}"/>')
-        else:
-            out.append(f'    <pair geom1="{name}" geom2="ground" friction="{_v(mu, mu, 0, 0, 0)}"/>')
+        # rolling resistance is the world's couple (record/rolling.py), not condim 6
+        out.append(f'    <pair geom1="{name}" geom2="ground" friction="{_v(mu, mu, 0, 0, 0)}"/>')
         for other, ob2 in zip(names[i + 1:], obstacles[i + 1:]):
             mu2 = ob.friction * ob2.friction
             out.append(f'    <pair geom1="{name}" geom2="{other}" friction="{_v(mu2, mu2, 0, 0, 0)}"/>')

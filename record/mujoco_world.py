@@ -34,6 +34,7 @@ from climb.record.mjcf import SPROCKETS, drive_joints, geom_links, obstacle_body
 from climb.record.bodies import CYLINDER_Q, GROUND, ROBOT, belt_wrap_m
 from climb.record.bodies import obstacle_rank as _rank
 from climb.record.engines import Engine
+from climb.record.rolling import couple, ground_normal_of, rolling_bodies
 from climb.record.sense import MIN_FORCE_N, RawContact
 from climb.record.urdf import SIDES, RobotGeometry, robot_urdf
 
@@ -114,6 +115,12 @@ class MujocoWorld(Engine):
         self._hold_eq = {k: self._id(mujoco.mjtObj.mjOBJ_EQUALITY, f"hold_{k}") for k in held}
         self._mocap = {k: int(m.body_mocapid[self._body(f"{k}_holder")]) for k in held}
         self._hold_q = {**dict(zip(self.obstacle_names, self._ob_q)), "robot": self._robot_q}
+        # rolling resistance (record/rolling.py): (body, geom, index, rho, inertia) each; none by default
+        ground_geom = self._id(mujoco.mjtObj.mjOBJ_GEOM, "ground")
+        self._rolling = [(self._body(self.obstacle_names[b.index]),
+                          self._id(mujoco.mjtObj.mjOBJ_GEOM, self.obstacle_names[b.index]), b.index, b.rho_m,
+                          b.inertia_kg_m2) for b in rolling_bodies(cfg)]
+        self._ground_geom, self._normal = ground_geom, ground_normal_of(cfg)
         self.set_tracks(0.0, 0.0)
 
     # ----------------------------------------------------------------- lug taper
@@ -229,6 +236,14 @@ class MujocoWorld(Engine):
         d.qvel[:] = 0.0
         d.qacc_warmstart[:] = 0.0
 
+    def set_obstacle_velocity(self, i: int, linear_m_s, angular_rad_s) -> None:
+        """Obstacle i's world-frame linear and angular velocity from now (validation only;
+        MuJoCo's free joint holds the angular velocity in the body frame)."""
+        a, v = self._ob_q[i], self._ob_v[i]
+        w, x, y, z = self.data.qpos[a + 3:a + 7].tolist()
+        self.data.qvel[v:v + 3] = linear_m_s
+        self.data.qvel[v + 3:v + 6] = _rotate_wxyz((w, -x, -y, -z), angular_rad_s)
+
     def _hold(self, kind: str) -> int:
         """Activate the weld of `kind` (an obstacle's body name or "robot") to its mocap holder, placed
         at the body's current pose."""
@@ -270,6 +285,8 @@ class MujocoWorld(Engine):
         d = self.data
         if d.eq_active[self._hold_eq["robot"]]:
             d.mocap_pos[self._mocap["robot"], 2] = d.qpos[self._robot_q + 2]
+        if self._rolling:
+            self._roll()
         self._mj.mj_step(self.model, d)
         pitch = self.geom.grouser_pitch_m
         qpos = self.data.qpos
@@ -281,6 +298,17 @@ class MujocoWorld(Engine):
                 self._target[self._belt_j[s]] -= shift
         if self._taper:
             self._apply_taper()
+
+    def _roll(self) -> None:
+        """Each rolling obstacle's rolling-resistance couple (record/rolling.py) for the next
+        step, from its ground contacts of the last one (xfrc_applied: world frame, at the CoM)."""
+        d, ground = self.data, self._ground_geom
+        geoms = d.contact.geom[:d.ncon].tolist()
+        dt = self.model.opt.timestep
+        for body, geom, i, rho, inertia in self._rolling:
+            rows = [k for k, (g1, g2) in enumerate(geoms) if (g1 == geom and g2 == ground) or (g1 == ground and g2 == geom)]
+            n_force = sum(abs(f) for f in self._forces(rows)[0]) if rows else 0.0
+            d.xfrc_applied[body, 3:6] = couple(rho, n_force, self.obstacle_velocity(i)[1], self._normal, inertia, dt)
 
     # ----------------------------------------------------------------- named readers
     def _pose(self, a: int):

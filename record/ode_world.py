@@ -86,6 +86,8 @@ NEAR_MARGIN_M = 0.005
 #: Robot geom kinds: what moves at a contact's surface.
 _CHASSIS, _BELT, _SPROCKET = 0, 1, 2
 _COL = ode.contact_columns()
+#: ODE's spinning-friction coefficient on a rolling contact (m): none, but positive (`_build_pairs`).
+RHO_N_M = 1e-9
 
 
 def _cross(a, b):
@@ -330,6 +332,10 @@ class OdeWorld(Engine):
         surf[:, _COL["mu"]], surf[:, _COL["mu2"]] = self._pair_mu, self._pair_mu2
         surf[:, _COL["soft_erp"]], surf[:, _COL["soft_cfm"]] = self._soft_erp, self._soft_cfm
         surf[:, _COL["rho"]] = surf[:, _COL["rho2"]] = self._pair_rho
+        # ODE 0.16 counts a spinning row whenever rhoN >= 0 with dContactMu2 but fills it only
+        # for rhoN > 0 (joints/contact.cpp getInfo1 vs getInfo2): a zero rhoN leaves a row
+        # uninitialised and blows the step up. A spinning limit of 1e-9 m x N is none.
+        surf[:, _COL["rhoN"]] = np.where(self._pair_rho > 0, RHO_N_M, 0.0)
         mode = np.full(n_pairs, ode.CONTACT_APPROX1 | ode.CONTACT_MU2 | ode.CONTACT_SOFT_ERP | ode.CONTACT_SOFT_CFM,
                        dtype=np.int32)
         mode[self._pair_robot] |= self._robot_mode
@@ -473,6 +479,11 @@ class OdeWorld(Engine):
         if self._slope:
             q, pos = quat_mul(self.ground_q, q), quat_rotate(self.ground_q, pos)
         self._set_pose(self.ob_bodies[i], pos, q)
+
+    def set_obstacle_velocity(self, i: int, linear_m_s, angular_rad_s) -> None:
+        """Obstacle i's world-frame linear and angular velocity from now (validation only)."""
+        self._ode.dBodySetLinearVel(self.ob_bodies[i], *(float(v) for v in linear_m_s))
+        self._ode.dBodySetAngularVel(self.ob_bodies[i], *(float(v) for v in angular_rad_s))
 
     def hold_obstacle(self, i: int):
         """Fix obstacle i to the world where it is (a fixed joint; a handle for `release`)."""

@@ -36,6 +36,7 @@ from climb.errors import RecordError
 from climb.geometry import ground_quat, quat_mul, quat_rotate, yaw_quat
 from climb.record.bodies import CYLINDER_Q, GROUND, ROBOT, belt_wrap_m, obstacle_inertia, obstacle_name
 from climb.record.engines import Engine
+from climb.record.rolling import couple, ground_normal_of, rolling_bodies
 from climb.record.sense import MIN_FORCE_N, RawContact
 from climb.record.urdf import OBSTACLE_TWIN_SUFFIX, SIDES, RobotGeometry, link_of, robot_urdf
 
@@ -163,6 +164,9 @@ class PybulletWorld(Engine):
         self._push = (0.0, 0.0)
         self._belt_list = list(self.belt_joints.values())  # `step` reads both belts in one call
         self._track_plan: list | None = None  # `set_tracks`' joints, built at its first call
+        # rolling resistance (record/rolling.py): (obstacle body, rho, inertia) each; none by default
+        self._rolling = [(self.obstacle_ids[b.index], b.rho_m, b.inertia_kg_m2) for b in rolling_bodies(cfg)]
+        self._normal = ground_normal_of(cfg)
         self.set_tracks(0.0, 0.0)
 
     def _make_obstacle(self, ob: ObstacleConfig) -> int:
@@ -181,7 +185,8 @@ class PybulletWorld(Engine):
                 shape = p.createCollisionShape(p.GEOM_BOX, halfExtents=half, physicsClientId=c)
             body = p.createMultiBody(ob.mass_kg, shape, -1, basePosition=[0, 0, ob.rest_height_m],
                                      physicsClientId=c)
-        p.changeDynamics(body, -1, lateralFriction=ob.friction, rollingFriction=ob.rolling_friction,
+        # rollingFriction 0: Bullet's own would act at the robot's contacts too (record/rolling.py)
+        p.changeDynamics(body, -1, lateralFriction=ob.friction, rollingFriction=0.0,
                          spinningFriction=0.0, restitution=0.0, localInertiaDiagonal=obstacle_inertia(ob),
                          linearDamping=0.0, angularDamping=0.0, physicsClientId=c)
         return body
@@ -240,6 +245,11 @@ class PybulletWorld(Engine):
             pos = self.to_world(pos)
         p.resetBasePositionAndOrientation(body, pos, q, physicsClientId=c)
         p.resetBaseVelocity(body, [0, 0, 0], [0, 0, 0], physicsClientId=c)
+
+    def set_obstacle_velocity(self, i: int, linear_m_s, angular_rad_s) -> None:
+        """Obstacle i's world-frame linear and angular velocity from now (validation only)."""
+        self._p.resetBaseVelocity(self.obstacle_ids[i], list(linear_m_s), list(angular_rad_s),
+                                  physicsClientId=self.client)
 
     def hold_obstacle(self, i: int) -> int:
         """Fix obstacle i to the world where it is (a constraint id for `release`)."""
@@ -302,6 +312,8 @@ class PybulletWorld(Engine):
             com, _ = p.getBasePositionAndOrientation(self.robot_id, physicsClientId=c)
             p.applyExternalForce(self.robot_id, -1, [self._push[0], self._push[1], 0.0], com, p.WORLD_FRAME,
                                  physicsClientId=c)
+        if self._rolling:
+            self._roll()
         p.stepSimulation(physicsClientId=c)
         belts = self._belt_list
         if not belts:
@@ -311,6 +323,16 @@ class PybulletWorld(Engine):
             shift = belt_wrap_m(q, pitch)
             if shift:
                 p.resetJointState(self.robot_id, j, q - shift, qd, physicsClientId=c)
+
+    def _roll(self) -> None:
+        """Each rolling obstacle's rolling-resistance couple (record/rolling.py) for the next
+        step, from its ground contacts of the last one."""
+        p, c, dt = self._p, self.client, self.cfg.physics.timestep_s
+        for body, rho, inertia in self._rolling:
+            n_force = sum(k[9] for k in p.getContactPoints(bodyA=body, bodyB=self.ground_id, physicsClientId=c))
+            tau = couple(rho, n_force, p.getBaseVelocity(body, physicsClientId=c)[1], self._normal, inertia, dt)
+            if tau != (0.0, 0.0, 0.0):
+                p.applyExternalTorque(body, -1, tau, p.WORLD_FRAME, physicsClientId=c)
 
     # ----------------------------------------------------------------- named readers
     def robot_com(self) -> tuple[tuple[float, float, float], tuple[float, float, float, float]]:

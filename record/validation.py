@@ -19,6 +19,14 @@ Both run in the engine of ``cfg.physics.engine`` (record/engines.py).
    (its lugs on the box's top), pushed along or across its tracks: the belt against an
    obstacle is isotropic (robot.friction x the obstacle's friction in both directions;
    the lateral ratio k acts against the ground only), in both engines.
+6. `free_roll`: the first obstacle (the paper's sphere) launched rolling without slip on
+   level ground at a given speed, the robot far away: with rolling resistance rho
+   (``sphere.rolling_friction``, record/rolling.py) it decelerates at g rho / (R (1 + k))
+   (5/7 g rho / R for a sphere), the same in every engine.
+7. `slope_roll`: the same obstacle released at rest on an incline: below atan(rho / R)
+   rolling resistance holds it (ODE's constraint exactly; pybullet's and MuJoCo's couple,
+   a step late, lets it creep a little), above it it rolls down at
+   g (sin a - rho / R cos a) / (1 + k).
 `skid_steer` is the kinematic reference: a skid-steer vehicle with track gauge B and
 longitudinal track slips s_l, s_r.
 """
@@ -251,3 +259,106 @@ def slope_hold(cfg: TrialConfig, slope_deg: float, yaw_deg: float = 0.0, settle_
         (x2, y2, z2), _ = w.robot_com()
     return SlopeHold(slope_deg, yaw_deg, math.degrees(math.atan(mu_dir)),
                      math.sqrt((x2 - x1) ** 2 + (y2 - y1) ** 2 + (z2 - z1) ** 2))
+
+
+@dataclass(frozen=True)
+class FreeRoll:
+    speed_m_s: float
+    """The launch speed (rolling without slip)."""
+    rho_m: float
+    """The rolling-resistance lever arm (``rolling_friction`` of the first obstacle)."""
+    deceleration_m_s2: float
+    """Measured: minus the slope of a straight line fitted to the centre's speed from the
+    launch while the speed is above 30 % of the launch speed."""
+    predicted_m_s2: float
+    """g rho / (R (1 + k)) (`climb.record.rolling.rolling_deceleration_m_s2`)."""
+    stopped_after_s: float
+    """When the centre's speed first fell below 1 mm/s (inf if it did not within the run)."""
+    final_speed_m_s: float
+    """The centre's speed at the end of the run (a body at rest stays at rest)."""
+
+    @property
+    def ratio(self) -> float:
+        """measured / predicted (nan without rolling resistance)."""
+        return self.deceleration_m_s2 / self.predicted_m_s2 if self.predicted_m_s2 > 0 else math.nan
+
+
+def free_roll(cfg: TrialConfig, speed_m_s: float = 0.3, settle_s: float = 0.3,
+              run_s: float | None = None) -> FreeRoll:
+    """Launch the first obstacle (a sphere or lying cylinder) rolling without slip along
+    world x on level ground (module docstring, 6); `run_s` defaults to 1.5 x the predicted
+    time to stop (at most 10 s; 2 s without rolling resistance)."""
+    from climb.record.rolling import rolling_deceleration_m_s2
+
+    ob = cfg.obstacle_list[0]
+    if cfg.ground.slope_deg != 0.0:
+        raise ValueError("free_roll runs on level ground (ground.slope_deg = 0)")
+    predicted = rolling_deceleration_m_s2(ob)
+    if run_s is None:
+        run_s = min(10.0, 1.5 * speed_m_s / predicted) if predicted > 0 else 2.0
+    dt, radius = cfg.physics.timestep_s, ob.radius_m
+    # a sphere rolls about world y; a lying cylinder placed at yaw 0 has its axis on world y too
+    times, speeds = [], []
+    with make_world(cfg) as w:
+        w.place_robot(50.0, 50.0, 0.0, 0.001)  # out of the way
+        w.place_obstacle(0, 0.0, 0.0, 0.0)
+        for _ in range(round(settle_s / dt)):
+            w.step()
+        w.set_obstacle_velocity(0, (speed_m_s, 0.0, 0.0), (0.0, speed_m_s / radius, 0.0))
+        for k in range(round(run_s / dt)):
+            w.step()
+            (vx, vy, _), _ = w.obstacle_velocity(0)
+            times.append((k + 1) * dt)
+            speeds.append(math.hypot(vx, vy))
+    import numpy as np
+
+    t, v = np.array(times), np.array(speeds)
+    keep = v > 0.3 * speed_m_s
+    if predicted > 0 and keep.sum() >= 5:
+        decel = -float(np.polyfit(t[keep], v[keep], 1)[0])
+    else:
+        decel = (speed_m_s - float(v[-1])) / float(t[-1])
+    below = np.nonzero(v < 1e-3)[0]
+    return FreeRoll(speed_m_s, ob.rolling_friction, decel, predicted,
+                    float(t[below[0]]) if below.size else math.inf, float(v[-1]))
+
+
+@dataclass(frozen=True)
+class SlopeRoll:
+    slope_deg: float
+    rho_m: float
+    holds: bool
+    """atan(rho / R) >= the slope: rolling resistance should hold the body at rest."""
+    mean_speed_m_s: float
+    """Distance travelled over the run / its duration."""
+    acceleration_m_s2: float
+    """2 d / t^2 over the run (d the distance travelled)."""
+    predicted_m_s2: float
+    """g (sin a - rho / R cos a) / (1 + k), or 0 where it holds."""
+
+
+def slope_roll(cfg: TrialConfig, slope_deg: float, settle_s: float = 0.3, run_s: float = 2.0) -> SlopeRoll:
+    """Release the first obstacle (sphere or lying cylinder) at rest on ground inclined by
+    `slope_deg` (module docstring, 7), the robot far away; how far it rolls in `run_s`."""
+    from climb.record.rolling import rolling_inertia_factor
+
+    cfg = cfg.with_overrides({"ground.slope_deg": slope_deg})
+    ob = cfg.obstacle_list[0]
+    a = math.radians(slope_deg)
+    one_plus_k = rolling_inertia_factor(ob)
+    holds = math.atan(ob.rolling_friction / ob.radius_m) >= a
+    predicted = 0.0 if holds else 9.81 * (math.sin(a) - ob.rolling_friction / ob.radius_m * math.cos(a)) / one_plus_k
+    dt = cfg.physics.timestep_s
+    with make_world(cfg) as w:
+        w.place_robot(50.0, 50.0, 0.0, 0.001)
+        w.place_obstacle(0, 0.0, 0.0, 0.0)
+        hold = w.hold_obstacle(0)
+        for _ in range(round(settle_s / dt)):
+            w.step()
+        w.release(hold)
+        p0, _ = w.obstacle_pose(0)
+        for _ in range(round(run_s / dt)):
+            w.step()
+        p1, _ = w.obstacle_pose(0)
+    d = math.dist(p0, p1)
+    return SlopeRoll(slope_deg, ob.rolling_friction, holds, d / run_s, 2 * d / run_s ** 2, predicted)

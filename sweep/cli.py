@@ -109,7 +109,8 @@ def _write_manifest(experiment: Experiment, out: Path, backend_desc: str) -> Non
         "grids": [{k: list(v) for k, v in g.items()} for g in experiment.grids],
         "random": None if experiment.random is None else {
             "samples": experiment.random.samples, "seed": experiment.random.seed,
-            "fields": {k: {d.kind: list(d.params), **({"clip": list(d.clip)} if d.clip else {})}
+            "fields": {k: {d.kind: list(d.params), **({"clip": list(d.clip)} if d.clip else {}),
+                           **({"stream": d.stream} if d.stream else {})}
                        for k, d in experiment.random.fields.items()}},
         "backend": backend_desc,
         "trials": [{"trial_id": c.trial_id, "file": _file_name(c, out / "runs"),

@@ -147,6 +147,11 @@ class Distribution:
     """The engines in which this unknown exists (``engines = [...]``); in the others the
     field keeps its base value (the draw is still made, so the other fields' draws do not
     move). None: every engine."""
+    stream: int = 0
+    """``stream = N`` (N >= 1): drawn from world i's own generator for that stream,
+    ``default_rng([seed, i, N])``, instead of the world's main one: a field added to an
+    experiment later moves no other field's draw nor the world's trial seed (0: the main
+    generator, fields in file order, then the seed)."""
 
     def draw(self, rng: Any) -> Any:
         if self.kind == "uniform":
@@ -177,7 +182,15 @@ class RandomSpec:
         import numpy as np
 
         rng = np.random.default_rng([self.seed, i])
-        out = {path: dist.draw(rng) for path, dist in self.fields.items()}
+        streams: dict[int, Any] = {}
+        out = {}
+        for path, dist in self.fields.items():
+            if dist.stream:
+                if dist.stream not in streams:
+                    streams[dist.stream] = np.random.default_rng([self.seed, i, dist.stream])
+                out[path] = dist.draw(streams[dist.stream])
+            else:
+                out[path] = dist.draw(rng)
         if self.draws_trial_seed:
             out["seed"] = int(rng.integers(0, 2**31 - 1))
         return out
@@ -230,7 +243,8 @@ def _check_random(raw: Any, source: str, grid_fields: set[str]) -> RandomSpec:
                              f"{{ uniform = [low, high] }}, {{ loguniform = [low, high] }}, "
                              f"{{ normal = [mean, sd] }}, {{ choice = [a, b, ...] }}")
         kind = next(k for k in DISTRIBUTIONS if k in spec)
-        extra = set(spec) - {kind, "clip", "engines"} if kind == "normal" else set(spec) - {kind, "engines"}
+        common = {kind, "engines", "stream"}
+        extra = set(spec) - common - {"clip"} if kind == "normal" else set(spec) - common
         if extra:
             raise SweepError(f"{where} {path}: unknown key(s) {', '.join(sorted(extra))} "
                              f"({'clip = [low, high] only with normal' if 'clip' in extra else 'not a distribution parameter'})")
@@ -268,7 +282,11 @@ def _check_random(raw: Any, source: str, grid_fields: set[str]) -> RandomSpec:
             if path == "physics.engine":
                 raise SweepError(f"{where} {path}: engines = ... cannot limit the engine itself")
             engines = tuple(e)
-        fields_[path] = Distribution(kind, tuple(params), clip, engines)
+        stream = spec.get("stream", 0)
+        if isinstance(stream, bool) or not isinstance(stream, int) or stream < 0:
+            raise SweepError(f"{where} {path}: stream = {stream!r}: give an integer >= 1 (the "
+                             "field's own generator), or leave it out")
+        fields_[path] = Distribution(kind, tuple(params), clip, engines, stream)
     return RandomSpec(samples=samples, seed=seed, fields=fields_,
                       draws_trial_seed="seed" not in grid_fields and "seed" not in fields_)
 

@@ -252,7 +252,10 @@ class SphereConfig:
     friction: float = 1.0
     """Sphere friction coefficient (robot contact = robot.friction x this)."""
     rolling_friction: float = 0.0
-    """Bullet rolling-friction coefficient of the sphere (m); 0 = ideal rolling."""
+    """Rolling resistance on the ground (m): the lever arm rho of the ground's normal force N,
+    a couple rho N against the sphere's rolling (C_rr = rho / radius_m; on level ground it
+    decelerates at 5/7 g rho / R); its contacts with the robot roll freely. The same in
+    every engine (record/rolling.py). 0 = ideal rolling."""
 
     def __post_init__(self) -> None:
         _finite_fields(self, "sphere")
@@ -319,7 +322,9 @@ class ObstacleConfig:
     friction: float = 1.0
     """Friction coefficient (robot contact = robot.friction x this, as for the sphere)."""
     rolling_friction: float = 0.0
-    """Bullet rolling-friction coefficient (m); 0 = ideal rolling."""
+    """Rolling resistance on the ground (m): a couple rho N against the obstacle's rolling,
+    N the ground's normal force (as ``sphere.rolling_friction``, record/rolling.py);
+    0 = ideal rolling."""
     x_m: float = 0.0
     """Offset along the robot's x axis from the start anchor (start.x0_m)."""
     y_m: float = 0.0

@@ -85,12 +85,12 @@ def test_every_pair_carries_the_product_of_the_two_coefficients():
             assert f[:2] == pytest.approx([mu_g, mu_g])
 
 
-def test_sphere_rolling_friction_needs_condim_6():
-    plain = [p for p in _pairs(TrialConfig().with_overrides(MJ)) if p["geom1"] == "sphere"]
-    rolling = [p for p in _pairs(TrialConfig().with_overrides({**MJ, "sphere.rolling_friction": 0.001}))
-               if p["geom1"] == "sphere"]
-    assert "condim" not in plain[0]
-    assert rolling[0]["condim"] == "6" and rolling[0]["friction"].split()[3:] == ["0.001", "0.001"]
+def test_sphere_rolling_resistance_is_the_worlds_couple_not_condim_6():
+    """MuJoCo's condim-6 rolling friction creeps under the soft pyramid (record/rolling.py):
+    the MJCF is the same with and without rolling resistance, which the world applies."""
+    plain = world_mjcf(TrialConfig().with_overrides(MJ))
+    rolling = world_mjcf(TrialConfig().with_overrides({**MJ, "sphere.rolling_friction": 0.001}))
+    assert rolling == plain and 'condim="6"' not in rolling
 
 
 def test_mjcf_follows_the_robot_geometry():

@@ -197,6 +197,39 @@ def test_shipped_uncertainty_experiment():
     assert {c.physics.friction_model for c in exp.configs if c.physics.engine != "ode"} == {"pyramid", "cone"}
 
 
+def test_a_field_in_its_own_stream_moves_no_other_draw(tmp_path):
+    """`stream = N`: the field is drawn from its own generator, so adding it keeps every
+    other field's draws and every world's trial seed (how uncertainty.toml got rolling
+    resistance)."""
+    before = load_experiment(write(tmp_path, BODY.format(samples=12, seed=5)))
+    added = BODY.format(samples=12, seed=5).replace(
+        "[grid]", '"sphere.rolling_friction" = { loguniform = [0.0005, 0.005], stream = 1 }\n[grid]')
+    after = load_experiment(write(tmp_path, added))
+    for a, b in zip(before.random.worlds(), after.random.worlds()):
+        assert {k: v for k, v in b.items() if k != "sphere.rolling_friction"} == a
+        assert 0.0005 <= b["sphere.rolling_friction"] <= 0.005
+    with pytest.raises(SweepError, match="stream = -1: give an integer >= 1"):
+        load_experiment(write(tmp_path, added.replace("stream = 1", "stream = -1")))
+
+
+def test_the_uncertainty_prior_keeps_its_draws_with_rolling_resistance():
+    """The shipped prior's 12 draws are the ones they were before rolling resistance
+    entered it (data/experiments/uncertainty.toml, `stream = 1`), in every field and seed."""
+    exp = load_experiment(EXPERIMENTS / "uncertainty.toml")
+    dist = exp.random.fields["sphere.rolling_friction"]
+    assert dist.kind == "loguniform" and dist.params == (0.0005, 0.005) and dist.stream == 1
+    spec = exp.random
+    import dataclasses
+
+    without = dataclasses.replace(spec, fields={k: v for k, v in spec.fields.items()
+                                                if k != "sphere.rolling_friction"})
+    for a, b in zip(without.worlds(), spec.worlds()):
+        assert {k: v for k, v in b.items() if k != "sphere.rolling_friction"} == a
+    # two of the 2026-12-18 draws, as they were (docs/results.md's models)
+    assert spec.world(0)["seed"] == without.world(0)["seed"]
+    assert {c.sphere.rolling_friction for c in exp.configs} == {w["sphere.rolling_friction"] for w in spec.worlds()}
+
+
 def test_sweep_with_a_missing_strategy_file_stops_before_running(tmp_path):
     with pytest.raises(SweepError, match="no such file"):
         load_experiment(write(tmp_path, 'name = "r"\n[grid]\n"control.strategy" = ["fa", "nope.py:X"]\n'))

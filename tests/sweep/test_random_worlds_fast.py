@@ -16,7 +16,7 @@ import pytest
 import climb.config.fields as fields_mod
 from climb.config import TrialConfig
 from climb.errors import ConfigError
-from climb.sweep.experiment import experiment_from_dict, load_experiment
+from climb.sweep.experiment import experiment_from_dict
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -30,10 +30,21 @@ IDS_16D7ABF = {
 }
 
 
+#: Fields added to a shipped experiment after 16d7abf (each in its own `stream`, so the
+#: other draws stay): without them the first worlds are 16d7abf's.
+ADDED_SINCE = {"uncertainty.toml": ("sphere.rolling_friction",)}
+
+
 @pytest.mark.parametrize("name", list(IDS_16D7ABF))
 def test_the_first_worlds_keep_their_trial_ids(name):
+    from climb.config import load_toml
+
     n, first, last, digest = IDS_16D7ABF[name]
-    ids = load_experiment(REPO / "data" / "experiments" / name, samples=3).trial_ids
+    path = REPO / "data" / "experiments" / name
+    data = load_toml(path)
+    data["random"] = {k: v for k, v in data["random"].items() if k not in ADDED_SINCE.get(name, ())}
+    data["random"]["samples"] = 3
+    ids = experiment_from_dict(data, str(path)).trial_ids
     assert (len(ids), ids[:4], ids[-2:]) == (n, first, last)
     assert hashlib.sha256("\n".join(ids).encode()).hexdigest()[:16] == digest
 
