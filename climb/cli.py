@@ -22,7 +22,7 @@ from climb.errors import ClimbError
 #: The entry point group of the subcommands (name -> ``module:add_parser``).
 COMMAND_GROUP = "climb.commands"
 #: The order `climb --help` lists them in (others follow, sorted).
-COMMAND_ORDER = ("record", "analyze", "replay", "sweep", "tune", "doctor", "ros2", "config")
+COMMAND_ORDER = ("record", "analyze", "replay", "sweep", "tune", "calibrate", "doctor", "ros2", "config")
 
 
 def clean(text: str) -> str:
@@ -77,6 +77,7 @@ OUTPUTS: dict[str, dict[str, str]] = {
     "paper": {"out": "folder"},
     "sweep": {"out": "folder"},
     "tune": {"out": "folder"},
+    "calibrate": {"out": "folder"},
     "analyze": {"out": "folder"},
     "replay": {"save": "file"},
     "doctor": {"out": "any"},

@@ -46,3 +46,8 @@ class Ros2Error(ClimbError):
 class TuneError(ClimbError):
     """A tuning file or a study is invalid, or a study cannot go on (tune/; names the file,
     field and value)."""
+
+
+class CalibrateError(ClimbError):
+    """A calibration's space file, data or study is invalid, or a calibration cannot go on
+    (calibrate/; names the file, field and value)."""

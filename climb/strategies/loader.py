@@ -17,7 +17,7 @@ from typing import Any
 from climb.errors import StrategyError
 from climb.strategies.contract import Strategy, exception_line
 from climb.strategies.fingerprint import _fingerprint, _sha256_file, strategy_sources
-from climb.strategies.registry import _is_file_target, check_name, is_reference, lookup
+from climb.strategies.registry import _is_file_target, check_name, is_reference, is_replay, lookup
 from climb.typos import did_you_mean
 
 __all__ = ["LoadedStrategy", "load_strategy"]
@@ -113,10 +113,18 @@ def _get_class(name: str, module: Any, attr: str, where: str) -> type:
 
 
 def load_strategy(name: str) -> LoadedStrategy:
-    """Find the class for a registered name or reference; raises a one-line `StrategyError`
-    naming the strategy (missing file / module / class, no ``step``)."""
+    """Find the class for a registered name or reference (or ``replay:FILE``, whose file is
+    read now); raises a one-line `StrategyError` naming the strategy (missing file / module
+    / class, no ``step``; a recording without commands to replay)."""
     check_name(name)
     reference = lookup(name)
+    if is_replay(name):  # the playback of a recording: its file is checked now, in one line
+        from climb.strategies.replay import Replay, fingerprint
+
+        digest, sources = fingerprint(name)
+        return LoadedStrategy(name=name, reference=reference, cls=Replay,
+                              source_path=str(Path(__file__).with_name("replay.py")),
+                              source_sha256=digest, sources=sources)
     if not is_reference(reference):
         raise StrategyError(f"strategy {name!r}: registered as {reference!r}, expected module:Class")
     target, _, attr = reference.rpartition(":")

@@ -10,7 +10,9 @@ Naming a strategy (``control.strategy``, ``climb record --strategy``, a sweep's 
   (``[project.entry-points."climb.strategies"] cautious = "mypkg.strategies:Cautious"``),
   or one given to `register` in this process;
 - ``path/to/file.py:Class``: a Python file (relative paths: see `resolve_reference`);
-- ``package.module:Class``: an importable module.
+- ``package.module:Class``: an importable module;
+- ``replay:FILE.mcap``: the built-in playback of a recording's track commands, open loop
+  (climb/strategies/replay.py; `climb calibrate` re-simulates recordings with it).
 
 A registered name is looked up to a ``module:Class`` reference, so built-ins go through
 the same loader (climb/strategies/loader.py) as everyone's. Nothing here imports a
@@ -26,10 +28,14 @@ from typing import TypeVar
 from climb.errors import StrategyError
 from climb.typos import did_you_mean
 
-__all__ = ["BUILTIN", "CLIMB", "ENTRY_POINT_GROUP", "check_name", "is_reference", "register",
-           "registered_names", "resolve_reference", "strategy_label"]
+__all__ = ["BUILTIN", "CLIMB", "ENTRY_POINT_GROUP", "REPLAY", "REPLAY_PREFIX", "check_name",
+           "is_reference", "is_replay", "register", "registered_names", "resolve_reference",
+           "strategy_label"]
 
 ENTRY_POINT_GROUP = "climb.strategies"
+#: ``replay:FILE.mcap`` (climb/strategies/replay.py) and the class that plays it.
+REPLAY_PREFIX = "replay:"
+REPLAY = "climb.strategies.replay:Replay"
 
 #: climb's built-in strategies, the ones every study runs: name -> ``module:Class``
 #: (tests/climb/test_builtin_strategies.py checks that each resolves to its class).
@@ -65,8 +71,16 @@ def register(name: str) -> Callable[[_C], _C]:
     return deco
 
 
+def is_replay(name: object) -> bool:
+    """True for ``replay:FILE`` (the playback of a recording, climb/strategies/replay.py)."""
+    return isinstance(name, str) and name.startswith(REPLAY_PREFIX)
+
+
 def is_reference(name: str) -> bool:
-    """True for ``something:Class`` (a file or module reference), False for a plain name."""
+    """True for ``something:Class`` (a file or module reference) and ``replay:FILE``,
+    False for a plain name."""
+    if is_replay(name):
+        return True
     target, sep, attr = name.rpartition(":")
     return bool(sep and target and attr)
 
@@ -94,6 +108,9 @@ def check_name(name: str) -> None:
     ``target:Class`` reference. Raises `StrategyError`."""
     if not isinstance(name, str) or not name.strip():
         raise StrategyError(f"control.strategy = {name!r}: give a strategy name or FILE.py:Class")
+    if is_replay(name) and not name[len(REPLAY_PREFIX):].strip():
+        raise StrategyError(f"control.strategy = {name!r}: name the recording to replay, "
+                            "replay:FILE.mcap")
     if is_reference(name) or name in _REGISTRY:
         return
     names = registered_names()
@@ -110,6 +127,13 @@ def resolve_reference(name: str, base_dir: str | Path | None = None) -> str:
     current directory). `climb record` and ``--set`` resolve against the current directory,
     an experiment file's [base]/[grid] against the experiment file's folder, a ``--config``
     TOML against its folder."""
+    if is_replay(name):
+        if not name[len(REPLAY_PREFIX):].strip():
+            return name  # check_name says what is missing
+        p = Path(name[len(REPLAY_PREFIX):]).expanduser()
+        if not p.is_absolute():
+            p = Path(base_dir or Path.cwd()) / p
+        return f"{REPLAY_PREFIX}{p.resolve()}"
     if not is_reference(name):
         return name
     target, _, attr = name.rpartition(":")
@@ -122,8 +146,11 @@ def resolve_reference(name: str, base_dir: str | Path | None = None) -> str:
 
 
 def strategy_label(name: str) -> str:
-    """Short display name: ``/a/b/my.py:Cautious`` -> ``my.py:Cautious``; names unchanged.
-    Safe in file names (no path separators or colons)."""
+    """Short display name: ``/a/b/my.py:Cautious`` -> ``my.Cautious``, ``replay:/a/b/X.mcap``
+    -> ``replay.X``; names unchanged. Safe in file names (no path separators or colons)."""
+    if is_replay(name):
+        stem = Path(name[len(REPLAY_PREFIX):]).name
+        return "replay." + (stem[:-5] if stem.endswith(".mcap") else stem).replace(":", ".")
     if not is_reference(name):
         return name
     target, _, attr = name.rpartition(":")
@@ -133,9 +160,12 @@ def strategy_label(name: str) -> str:
 
 
 def lookup(name: str) -> str:
-    """The ``module:Class`` of a registered name (a reference is returned as it is); a
+    """The ``module:Class`` of a registered name (a reference is returned as it is,
+    ``replay:FILE`` gives the playback's class `REPLAY`); a
     registered name needs no look at the installed entry points (a scan of every
     distribution's metadata: ~10 ms)."""
+    if is_replay(name):
+        return REPLAY
     if is_reference(name):
         return name
     return _REGISTRY.get(name) or registered_names()[name]
