@@ -66,6 +66,9 @@ def add_parser(subparsers: Any) -> None:
     p.add_argument("--seed", type=int, default=0, help="the sampler's seed")
     p.add_argument("--fd-step", type=float, default=0.02, metavar="U",
                    help="lsq: finite-difference step, as a share of each field's range")
+    p.add_argument("--start-from", type=Path, default=None, metavar="RESULT.json",
+                   help="lsq: start from another calibration's best values (an optuna search's "
+                        "result.json: a global search polished by least squares; default: the base model)")
     p.add_argument("--workers", type=int, default=None, metavar="N",
                    help="local worker processes (default: one per CPU; 1 runs in this process)")
     p.add_argument("--ray", metavar="ADDRESS", default=None,
@@ -128,6 +131,21 @@ def _fingerprint(space: Any, data: list[Any], extra: str) -> str:
     return hashlib.sha256("\n".join(parts).encode()).hexdigest()[:16]
 
 
+def _start_from(args: argparse.Namespace, space: Any) -> dict[str, Any] | None:
+    """--start-from RESULT.json: its ``best`` values of this space's fields."""
+    if args.start_from is None:
+        return None
+    try:
+        best = json.loads(args.start_from.read_text())["best"]
+    except (OSError, ValueError, KeyError, TypeError):
+        raise CalibrateError(f"--start-from {args.start_from}: not a calibration's result.json "
+                             "(it holds no \"best\" values)") from None
+    missing = [f.path for f in space.fields if f.path not in best]
+    if missing:
+        raise CalibrateError(f"--start-from {args.start_from}: has no value for {', '.join(missing)}")
+    return {f.path: best[f.path] for f in space.fields}
+
+
 def cmd_calibrate(args: argparse.Namespace) -> int:
     t0 = time.monotonic()
     if args.trials is not None and args.trials < 1:
@@ -138,6 +156,8 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
         raise CalibrateError(f"--fd-step {args.fd_step}: give a share of the range in (0, 0.5)")
     space = _space(args)
     out = args.out or Path("data/calibrate") / space.name
+    if args.start_from is not None and args.method != "lsq":
+        raise CalibrateError("--start-from is for --method lsq (optuna starts from the base model)")
     if args.target_outcomes is not None:
         if args.data:
             raise CalibrateError("--target-outcomes fits an outcome table: give no DATA (the trials are "
@@ -209,7 +229,7 @@ def _trajectories(args: argparse.Namespace, space: Any, out: Path, t0: float) ->
                 from climb.calibrate.lsq import run_lsq
 
                 lsq = run_lsq(space, data, out, backend, max_iter=budget, fingerprint=fingerprint, attrs=attrs,
-                              resume=args.resume, fd_step=args.fd_step)
+                              resume=args.resume, fd_step=args.fd_step, x0=_start_from(args, space))
                 study, best_values = lsq.study, lsq.x
             else:
                 batch = args.batch or max(1, backend.workers)
@@ -232,8 +252,9 @@ def _trajectories(args: argparse.Namespace, space: Any, out: Path, t0: float) ->
                 boot = bootstrap_intervals(cands, space, seed=args.seed)
                 if boot is not None:
                     intervals = boot
-                    method = (f"bootstrap over the {len(data)} recordings (2000 resamples, the best of the "
-                              f"{len(cands)} evaluated candidates each; 2.5-97.5 percentiles)")
+                    method = (f"paired bootstrap over the {len(data)} recordings: the range of the candidates "
+                              f"(of {len(cands)} evaluated) whose mean-square excess over the best has a "
+                              "one-sided 95 % lower bound <= 0 (2000 resamples)")
                 else:
                     intervals = near_optimal_ranges(cands, space)
                     method = ("near-optimal range: the candidates within 10 % of the best RMS (not a "

@@ -2,12 +2,14 @@
 
 From the candidates a search evaluated (their values and every recording's sum of squares):
 
-- `bootstrap_intervals`: the bootstrap over recordings (with at least `MIN_BOOTSTRAP`
-  recordings): resample the recordings with replacement, take the best candidate under the
-  resampled objective, and report the 2.5 and 97.5 percentiles of its values. The
-  recordings are the independent units (a recording's residuals are a correlated time
-  series, so resampling samples would be far too optimistic); the minimum is taken over
-  the candidates evaluated (no new simulations), so the interval is as fine as the search.
+- `bootstrap_intervals`: the candidates the data cannot tell from the best, by a paired
+  bootstrap over recordings (with at least `MIN_BOOTSTRAP` recordings): for each candidate
+  the mean over recordings of its mean-square error minus the best's, resampled over
+  recordings 2000 times; a candidate whose one-sided 95 % lower bound is <= 0 is kept, and
+  each field's interval is its range over the kept candidates. The recordings are the
+  independent units (a recording's residuals are a correlated time series, so resampling
+  samples would be far too optimistic); only evaluated candidates can be kept (no new
+  simulations), so the interval is as wide as the search saw and no finer.
 - `near_optimal_ranges`: with fewer recordings, the range of each field over the
   candidates within `NEAR` of the best RMS: not a confidence interval (named so).
 - `gauss_newton_intervals` (the least-squares search): the linearised 95 % interval from
@@ -62,29 +64,31 @@ def candidates_of(study: Any) -> list[Candidate]:
 
 def bootstrap_intervals(cands: list[Candidate], space: CalibrationSpace, *, draws: int = BOOTSTRAP_DRAWS,
                         seed: int = 0) -> dict[str, tuple[Any, Any]] | None:
-    """Per continuous field the 95 % percentile interval of the bootstrap's best candidate
-    (module docstring); None when fewer than `MIN_BOOTSTRAP` recordings or candidates."""
+    """Per field the range over the candidates the recordings cannot tell from the best
+    (module docstring): a candidate is kept when the one-sided 95 % bootstrap bound (over
+    recordings) of its mean per-recording MSE excess over the best is <= 0. None when
+    fewer than `MIN_BOOTSTRAP` recordings or two candidates."""
     usable = [c for c in cands if c.sse and len(c.sse) == len(cands[0].sse)] if cands else []
     if not usable or len(usable[0].sse) < MIN_BOOTSTRAP or len(usable) < 2:
         return None
-    sse = np.array([c.sse for c in usable])       # candidates x recordings
-    n = np.array([c.n for c in usable], dtype=float)
+    mse = np.array([[s / n for s, n in zip(c.sse, c.n)] for c in usable])   # candidates x recordings
+    best = int(np.argmin([c.rms_m for c in usable]))
+    excess = mse - mse[best]
     rng = np.random.default_rng(seed)
-    r = sse.shape[1]
-    picks = []
-    for _ in range(draws):
-        idx = rng.integers(0, r, size=r)
-        counts = np.bincount(idx, minlength=r)
-        value = (sse @ counts) / (n @ counts)
-        picks.append(int(np.argmin(value)))
+    r = mse.shape[1]
+    counts = np.stack([np.bincount(rng.integers(0, r, size=r), minlength=r) for _ in range(draws)])
+    means = excess @ counts.T / r                                               # candidates x draws
+    keep = np.percentile(means, 5.0, axis=1) <= 0.0
+    keep[best] = True
+    kept = [c for c, k in zip(usable, keep) if k]
     out: dict[str, tuple[Any, Any]] = {}
     for f in space.fields:
-        vals = [usable[i].values[f.path] for i in picks]
+        vals = [c.values[f.path] for c in kept]
         if f.continuous:
-            out[f.path] = (float(np.percentile(vals, 2.5)), float(np.percentile(vals, 97.5)))
+            out[f.path] = (float(min(vals)), float(max(vals)))
         else:
-            seen = sorted(set(vals), key=lambda v: list(f.values).index(v))
-            out[f.path] = (seen[0], seen[-1])
+            order = sorted(set(vals), key=lambda v: list(f.values).index(v))
+            out[f.path] = (order[0], order[-1])
     return out
 
 
@@ -184,7 +188,12 @@ def identifiability(space: CalibrationSpace, cands: list[Candidate],
         _, ys = profile(cands, f)
         rise = (max(ys) - min(ys)) / max(ys) if ys and max(ys) > 0 else 0.0
         ok = width <= 0.5 and rise >= FLAT
-        if ok:
+        if lo is not None and lo == hi and f.continuous:
+            ok = False
+            note = ("unresolved: no other evaluated candidate is as good as the best on these "
+                    "recordings (the search is too coarse near it); evaluate more candidates "
+                    "(--resume with a larger --trials, or --method lsq --start-from)")
+        elif ok:
             note = f"pinned down: interval {100 * width:.0f} % of its range, the profile rises {100 * rise:.0f} %"
         elif rise < FLAT:
             note = (f"not identifiable from this data: the profile changes by {100 * rise:.1f} % "

@@ -148,7 +148,7 @@ def build_trajectory_report(space: CalibrationSpace, result: dict[str, Any], can
         lo, hi = result["interval"].get(f.path, (None, None))
         rows.append([f.path, f.text(), _fmt(result["base"].get(f.path)), _fmt(result["best"][f.path]),
                      f"[{_fmt(lo)}, {_fmt(hi)}]" if lo is not None else "-"])
-    secs: list[Section] = [Section("Best values", (Table.of(["field", "range", "base model", "best", "95 % interval"],
+    secs: list[Section] = [Section("Best values", (Table.of(["field", "range", "base model", "best", "interval (method above)"],
                                                               rows),))]
     per_b = err["before"].get("per_recording_m", {})
     per_a = err["after"].get("per_recording_m", {})

@@ -84,6 +84,11 @@ def test_every_shipped_experiment_is_accepted(path: Path):
 
         load_tuning(path)
         return
+    if "space" in load_toml(path):  # a calibration's space file (docs/calibration.md)
+        from climb.calibrate.space import load_space
+
+        assert load_space(path).fields
+        return
     from climb.sweep.experiment import load_experiment
 
     assert len(load_experiment(path)) > 0
