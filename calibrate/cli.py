@@ -41,10 +41,10 @@ def add_parser(subparsers: Any) -> None:
                     "Writes OUT/result.json, OUT/calibrated.toml (a --config file), OUT/report.md "
                     "and report.html; the study is OUT/study.db (--resume continues it).",
         epilog=examples(
-            "climb calibrate data/runs --space data/experiments/calibrate-ground.toml --engine mujoco",
+            "climb calibrate data/runs --space data/experiments/calibrate-recovery-space.toml --engine mujoco",
             "climb calibrate data/runs --space SPACE.toml --method lsq --trials 8 --workers 1",
-            "climb calibrate data/samples/ros2 --ros2-map data/samples/ros2/*/climb_map.toml --space SPACE.toml",
-            "climb calibrate --target-outcomes paper --space data/experiments/calibrate-paper-outcomes.toml",
+            "climb calibrate data/samples/ros2 --ros2-map data/samples/ros2/fa_y-0.1425_s1_c3cb9fd32d1f/climb_map.toml --space SPACE.toml",
+            "climb calibrate --target-outcomes paper --space data/experiments/calibrate-paper-outcomes-pybullet.toml",
             "climb calibrate data/runs --space SPACE.toml --resume --trials 80   # continue, a larger budget"))
     p.add_argument("data", nargs="*", type=Path, metavar="DATA",
                    help="recordings (.mcap), folders of them, or ROS 2 bags (with --ros2-map)")
