@@ -25,6 +25,10 @@ _Q = pl.Struct({"x": pl.Float64, "y": pl.Float64, "z": pl.Float64, "w": pl.Float
 BODY_DTYPE = pl.Struct({"pose": pl.Struct({"position": _V3, "orientation": _Q})})
 VELOCITY_DTYPE = pl.Struct({"pose": pl.Struct({"orientation": _Q}), "linear_velocity_m_s": _V3,
                             "angular_velocity_rad_s": _V3})
+#: A body state's fields both `body_frame` and `velocity_frame` read: its topic is decoded
+#: once per recording.
+STATE_DTYPE = pl.Struct({"pose": pl.Struct({"position": _V3, "orientation": _Q}),
+                         "linear_velocity_m_s": _V3, "angular_velocity_rad_s": _V3})
 STABILITY_DTYPE = pl.Struct({"s_rad": pl.Float64, "p1_robot": _V2, "p2_robot": _V2,
                              "p3_robot": _V2, "p_robot": _V2, "in_d2": pl.Boolean,
                              "in_d1_d2": pl.Boolean})
@@ -110,9 +114,20 @@ def _dedup(df: pl.DataFrame) -> pl.DataFrame:
     return df
 
 
+def _decoded_state(td: TopicData, topic: str) -> pl.DataFrame:
+    """A body state topic decoded once (`STATE_DTYPE`) and kept on `td`."""
+    key = (topic, len(td))
+    cached = td.__dict__.get("_climb_state")
+    if cached is not None and cached[0] == key:
+        return cached[1]
+    raw = _decode(td, topic, STATE_DTYPE)
+    td.__dict__["_climb_state"] = (key, raw)
+    return raw
+
+
 def body_frame(td: TopicData, topic: str) -> pl.DataFrame:
     """/robot/state or /sphere/state -> t_ns, t_s, x_m, y_m, z_m, qx, qy, qz, qw (world)."""
-    raw = _decode(td, topic, BODY_DTYPE)
+    raw = _decoded_state(td, topic)
     pose = raw.get_column("pose").struct
     pos = pose.field("position").struct
     ori = pose.field("orientation").struct
@@ -131,7 +146,7 @@ def velocity_frame(td: TopicData, topic: str = "/robot/state") -> pl.DataFrame:
     """/robot/state -> t_ns, t_s, qx, qy, qz, qw, vx_m_s, vy_m_s, vz_m_s (the base's
     centre-of-mass velocity), wx_rad_s, wy_rad_s, wz_rad_s (world frame). Not required:
     a message without velocities gives nulls there (callers skip them)."""
-    raw = _decode(td, topic, VELOCITY_DTYPE)
+    raw = _decoded_state(td, topic)
     ori = raw.get_column("pose").struct.field("orientation").struct
     lin = raw.get_column("linear_velocity_m_s").struct
     ang = raw.get_column("angular_velocity_rad_s").struct

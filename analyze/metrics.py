@@ -421,8 +421,7 @@ def content_digest(rec: TrialRecording) -> str:
     for topic in sorted(rec.topics):
         td = rec.topics[topic]
         h.update(topic.encode() + b"\0" + np.asarray(td.log_time_ns, dtype=np.int64).tobytes())
-        for raw in td.data:
-            h.update(raw)
+        h.update(b"".join(td.data))  # the same digest as one update per message, in one call
     h.update(repr(sorted((rec.metadata.get("trial") or {}).items())).encode())
     return h.hexdigest()
 

@@ -148,7 +148,17 @@ def steps_frame(cmd: pl.DataFrame, stab: pl.DataFrame, vel: pl.DataFrame | None 
 def _num(steps: pl.DataFrame, name: str) -> np.ndarray:
     if name not in steps.columns:
         return np.full(steps.height, np.nan)
-    return steps.get_column(name).cast(pl.Float64).fill_null(np.nan).to_numpy()
+    return _f64(steps.get_column(name))
+
+
+def _f64(col: pl.Series) -> np.ndarray:
+    """A numeric column as float64 with NaN for null (what ``cast(Float64).fill_null(nan)``
+    gives, without the three expression evaluations: it runs for every column of every trial)."""
+    if col.dtype == pl.Float64:
+        out = col.to_numpy()
+    else:
+        out = col.cast(pl.Float64).to_numpy()
+    return np.asarray(out, dtype=float)
 
 
 def _finite(a: np.ndarray) -> np.ndarray:
@@ -162,10 +172,8 @@ def trial_motion_columns(steps: pl.DataFrame, mass_kg: float,
     n = steps.height
     motion = steps.get_column("motion").to_numpy()
     t = steps.get_column("t_s").to_numpy().astype(float)
-    px = steps.get_column("p2_x_m").cast(pl.Float64).fill_null(np.nan).to_numpy()
-    py = steps.get_column("p2_y_m").cast(pl.Float64).fill_null(np.nan).to_numpy()
-    p3x = steps.get_column("p3_x_m").cast(pl.Float64).fill_null(np.nan).to_numpy()
-    p3y = steps.get_column("p3_y_m").cast(pl.Float64).fill_null(np.nan).to_numpy()
+    px, py = _f64(steps.get_column("p2_x_m")), _f64(steps.get_column("p2_y_m"))
+    p3x, p3y = _f64(steps.get_column("p3_x_m")), _f64(steps.get_column("p3_y_m"))
     # P2 rates over consecutive step pairs (motion of the earlier step)
     if n >= 2:
         dt = np.diff(t)
@@ -182,9 +190,9 @@ def trial_motion_columns(steps: pl.DataFrame, mass_kg: float,
     # yaw rate and ICR (robot frame)
     yaw = icr_x = icr_y = None
     if "wz_rad_s" in steps.columns:
-        q = steps.select("qx", "qy", "qz", "qw").cast(pl.Float64).fill_null(np.nan).to_numpy()
-        v = steps.select("vx_m_s", "vy_m_s", "vz_m_s").cast(pl.Float64).fill_null(np.nan).to_numpy()
-        w = steps.select("wx_rad_s", "wy_rad_s", "wz_rad_s").cast(pl.Float64).fill_null(np.nan).to_numpy()
+        q = np.column_stack([_f64(steps.get_column(c)) for c in ("qx", "qy", "qz", "qw")])
+        v = np.column_stack([_f64(steps.get_column(c)) for c in ("vx_m_s", "vy_m_s", "vz_m_s")])
+        w = np.column_stack([_f64(steps.get_column(c)) for c in ("wx_rad_s", "wy_rad_s", "wz_rad_s")])
         good = np.all(np.isfinite(q), axis=1) & np.all(np.isfinite(v), axis=1) & np.all(np.isfinite(w), axis=1)
         yaw = np.full(n, np.nan)
         v_rx = np.full(n, np.nan)
@@ -219,7 +227,7 @@ def trial_motion_columns(steps: pl.DataFrame, mass_kg: float,
     fric = _num(steps, "sphere_friction_h_n") / weight
     load = None
     if "sphere_load_n" in steps.columns and mass_kg > 0:
-        load = steps.get_column("sphere_load_n").cast(pl.Float64).fill_null(np.nan).to_numpy()
+        load = _f64(steps.get_column("sphere_load_n"))
         load = load / (mass_kg * GRAVITY_M_S2)
     for k in MOTIONS:
         pre = f"m{k}_"
@@ -289,7 +297,7 @@ TABLE_COLUMNS = ("strategy", "motion", "n_trials", "n_steps", "share", "n_pairs"
 def _col(df: pl.DataFrame, name: str) -> np.ndarray:
     if name not in df.columns:
         return np.full(df.height, np.nan)
-    return df.get_column(name).cast(pl.Float64).fill_null(np.nan).to_numpy()
+    return _f64(df.get_column(name))
 
 
 def _verdict(k: int, row: dict[str, Any]) -> str:

@@ -325,10 +325,29 @@ class _Scanner:
 
     def _count(self, found: list[tuple[int, int, int, int, bytes]], ordered) -> None:
         s = self.s
+        channels = s.channels
+        by: dict[int, list[tuple[int, int, int, int, bytes]]] = {}
+        for rec in found:  # one chunk's messages by channel, each channel's in file order
+            by.setdefault(rec[0], []).append(rec)
+        if all(cid in channels for cid in by):  # the usual case: no orphan in this chunk
+            keep, counts, spans = self.keep, s.message_counts, s.time_span_ns
+            for cid, recs in by.items():
+                counts[cid] = counts.get(cid, 0) + len(recs)
+                logs = [r[2] for r in recs]
+                lo, hi = min(logs), max(logs)
+                span = spans.get(cid)
+                spans[cid] = (lo, hi) if span is None else (min(span[0], lo), max(span[1], hi))
+                td = keep.get(cid)
+                if td is not None:
+                    td.log_time_ns.extend(logs)
+                    td.data.extend([r[4] for r in recs])
+            if ordered is not None:
+                ordered.extend(found)
+            return
         keep, counts, spans = self.keep, s.message_counts, s.time_span_ns
         for rec in found:
             cid, _seq, log_ns, _pub, data = rec
-            if cid not in s.channels:
+            if cid not in channels:
                 s.orphan_messages += 1
                 self.pending.setdefault(cid, []).append(rec)
                 if ordered is not None:
