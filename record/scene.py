@@ -18,7 +18,9 @@ End conditions, checked every control step (docs/scenarios.md):
 - ``tipped_over``: the robot's z axis more than `TIP_ANGLE_DEG` from the ground's normal;
 - ``climbed_over``: for `CLIMBED_HOLD_S`: no robot–obstacle contact, every obstacle in the
   path (`in_path`, judged at t = 0) wholly behind the rear idler (`behind`), both
-  crawlers on the ground and the robot within `LEVEL_DEG` of the ground's normal.
+  crawlers on the ground and the robot within `LEVEL_DEG` of the ground's normal;
+- ``riding_steady`` (``stop_rules``, on by default; one sphere on level ground): the robot
+  has ridden the sphere in a steady state for `RIDING_STEADY_S` (`RidingSteady`).
 """
 
 from __future__ import annotations
@@ -40,6 +42,13 @@ TIP_ANGLE_DEG = 60.0
 LEVEL_DEG = 10.0
 CLIMBED_HOLD_S = 0.5
 DROP_CLEARANCE_M = 0.002
+#: `RidingSteady`: how long the robot must ride the sphere in a steady state, how little
+#: the sphere may move under it meanwhile (robot frame, each of x and y), and the load that
+#: makes it ride (analyze's ``ClassifyConfig.riding_load_n``: the classifier's own
+#: "carrying weight", tests/record/test_scene.py keeps them equal).
+RIDING_STEADY_S = 3.0
+RIDING_STEADY_TOL_M = 0.02
+RIDING_LOAD_N = 20.0
 
 
 @dataclass(frozen=True)
@@ -161,12 +170,58 @@ class ClimbedOver:
         return False
 
 
+class RidingSteady:
+    """A heuristic rule, measured before it was adopted (docs/benchmarks.md, "Trials that
+    end when their outcome is decided": 1500 trials of the tuning worlds in three engines
+    and five strategies, outcome and failure mode unchanged in 99.9 %): the robot has
+    ridden the sphere for `RIDING_STEADY_S` (at every step the sphere's centre under the
+    footprint, |x| <= L/2 and |y| <= W/2 in the robot frame, carrying at least
+    `RIDING_LOAD_N`: the classifier's ``riding_sphere``) and meanwhile the sphere has moved
+    under it by at most `RIDING_STEADY_TOL_M` along each of x and y. Such a robot is stuck
+    high-centred; its trial would end ``riding_sphere`` at the time limit. The worlds it
+    was measured on are one sphere on level ground: it applies to those only."""
+
+    name = "riding_steady"
+
+    def __init__(self, cfg: TrialConfig, period_s: float) -> None:
+        from collections import deque
+
+        self._applies = len(cfg.obstacle_list) == 1 and cfg.ground.slope_deg == 0.0
+        self._n = round(RIDING_STEADY_S / period_s) + 1  # samples in the window, both ends
+        self._half_l, self._half_w = cfg.robot.length_m / 2, cfg.robot.width_m / 2
+        self._xs: deque[float] = deque(maxlen=self._n)
+        self._ys: deque[float] = deque(maxlen=self._n)
+
+    def check(self, obs: Any, q, states: list[ObstacleState]) -> bool:
+        if not self._applies:
+            return False
+        x, y, _ = obs.sphere_robot
+        load = 0.0
+        for body, f in obs.obstacle_loads_n:
+            if body == states[0][0]:
+                load = f
+        if not (abs(x) <= self._half_l and abs(y) <= self._half_w and load >= RIDING_LOAD_N):
+            self._xs.clear()
+            self._ys.clear()
+            return False
+        xs, ys = self._xs, self._ys
+        xs.append(x)
+        ys.append(y)
+        return (len(xs) == self._n and max(xs) - min(xs) <= RIDING_STEADY_TOL_M
+                and max(ys) - min(ys) <= RIDING_STEADY_TOL_M)
+
+
+#: The heuristic rules by name (``stop_rules``), besides the two every trial has.
+HEURISTIC_RULES = {"riding_steady": RidingSteady}
+
+
 class EndConditions:
     """The recorder's end conditions (module docstring), in order: the first rule that
     fires ends the trial; `check` once per control step from t = 0."""
 
     def __init__(self, cfg: TrialConfig, period_s: float) -> None:
         self.rules: list[EndRule] = [TippedOver(cfg), ClimbedOver(cfg, period_s)]
+        self.rules += [HEURISTIC_RULES[name](cfg, period_s) for name in cfg.stop_rule_names]
 
     def check(self, obs: Any, q, states: list[ObstacleState]) -> str | None:
         """The termination reason of the first rule that fires at this step, or None (go on),

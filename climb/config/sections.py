@@ -39,6 +39,7 @@ from climb.config.fields import as_dict, build, field_names, type_hints
 from climb.engines import ENGINES as ENGINE_SPECS
 from climb.engines import engine_spec
 from climb.errors import ConfigError, StrategyError
+from climb.typos import did_you_mean
 from climb.strategies.registry import BUILTIN, check_name, strategy_label
 
 #: The built-in strategies' names, as they registered themselves (climb/strategies/builtin.py:
@@ -47,6 +48,9 @@ from climb.strategies.registry import BUILTIN, check_name, strategy_label
 #: registered by a package (entry point group ``climb.strategies``) and a reference
 #: ``FILE.py:Class`` or ``package.module:Class`` (see climb/strategy.py).
 STRATEGIES = tuple(BUILTIN)
+#: The recorder's heuristic end rules (record/scene.py), and the ones in force by default.
+STOP_RULES = ("riding_steady",)
+STOP_RULES_DEFAULT = "riding_steady"
 #: How sensing chooses P1 and P3 (``sense.ground_points``, the strategies'
 #: `Observation.ground_points`; record/sense.py implements both rules, docs/sensing.md).
 SUPPORT_HULL = "support_hull"
@@ -723,7 +727,13 @@ class TrialConfig:
     duration_s: float = 20.0
     """Cap on simulated time after t = 0."""
     stop_early: bool = True
-    """Stop before duration_s on a documented end condition (see record/runner.py)."""
+    """Stop before duration_s on a documented end condition (record/scene.py): the robot
+    tipped over or climbed over, and the measured heuristic rules of `stop_rules`."""
+    stop_rules: str = "riding_steady"
+    """With stop_early: the heuristic end rules in force besides tipped_over and
+    climbed_over, comma-separated ("" = none): ``riding_steady`` ends a trial whose robot
+    has ridden the sphere in a steady state for 3 s (record/scene.py; validated on 1500
+    trials: docs/benchmarks.md). Enters the trial id only when changed."""
     wall_limit_s: float = 0.0
     """Time limit of one trial (s, from the start of `run_trial`), counted in the CPU time
     of the trial's process so that a loaded machine does not cut trials short (with a
@@ -758,12 +768,25 @@ class TrialConfig:
                               "the sphere as an [[obstacles]] entry (shape = \"sphere\") and drop [sphere]")
         if not isinstance(self.scenario, str):
             raise ConfigError(f"scenario = {self.scenario!r}: expected a string")
+        if not isinstance(self.stop_rules, str):
+            raise ConfigError(f"stop_rules = {self.stop_rules!r}: expected a comma-separated string")
+        bad = [r for r in self.stop_rule_names if r not in STOP_RULES]
+        if bad:
+            hint = did_you_mean(bad[0], list(STOP_RULES))
+            raise ConfigError(f"stop_rules = {self.stop_rules!r}: no end rule {bad[0]!r}"
+                              + (f" ({hint})" if hint else "")
+                              + f"; the rules are {', '.join(STOP_RULES)} (\"\" for none)")
         if not (isinstance(self.wall_limit_s, (int, float)) and math.isfinite(self.wall_limit_s)
                 and self.wall_limit_s >= 0):
             raise ConfigError(f"wall_limit_s = {self.wall_limit_s!r}: must be a number >= 0 "
                               "(0 = the default limit)")
         _check_rate(self.control.rate_hz, self.physics.timestep_s)
         _bounded(self, "")
+
+    @property
+    def stop_rule_names(self) -> tuple[str, ...]:
+        """`stop_rules` as names (none for "")."""
+        return tuple(r.strip() for r in self.stop_rules.split(",") if r.strip())
 
     @property
     def wall_limit_used_s(self) -> float:
@@ -808,6 +831,8 @@ class TrialConfig:
                 del d["ground"][key]
         if d["wall_limit_s"] == 0.0:
             del d["wall_limit_s"]
+        if d["stop_rules"] == STOP_RULES_DEFAULT:
+            del d["stop_rules"]  # added after the ids were in use: the default keeps them
         return d
 
     def canonical_json(self) -> str:

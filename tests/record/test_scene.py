@@ -16,9 +16,10 @@ LEVEL = (0.0, 0.0, 0.0, 1.0)
 PERIOD_S = 1 / 60
 
 
-def _obs(q=LEVEL, contact=False, left=True, right=True):
+def _obs(q=LEVEL, contact=False, left=True, right=True, sphere_robot=(1.0, 0.0, 0.05), loads=()):
     return SimpleNamespace(frame=RobotFrame((0.0, 0.0, 0.0), q), sphere_contact=contact,
-                           left_on_ground=left, right_on_ground=right)
+                           left_on_ground=left, right_on_ground=right, sphere_robot=sphere_robot,
+                           obstacle_loads_n=loads)
 
 
 def _state(x, y=0.0, body="sphere", size=(0.1, 0.1, 0.1)):
@@ -92,3 +93,43 @@ def test_settle_places_every_obstacle_relative_to_the_robot_and_drops_onto_the_h
     assert [a for n, a in w.calls if n == "release"] == [("hold_obstacle",), ("hold_obstacle",)]
     names = [n for n, _ in w.calls]
     assert names.index("release") > names.index("place_robot")
+
+
+def _ride(end, xs, load=100.0):
+    """`end.check` for one riding step per x (the sphere under the footprint, loaded)."""
+    return [end.check(_obs(contact=True, sphere_robot=(x, 0.01, 0.05), loads=(("sphere", load),)),
+                      LEVEL, [_state(x)]) for x in xs]
+
+
+def test_riding_steady_fires_after_three_seconds_of_a_steady_ride():
+    from climb.record.scene import RIDING_STEADY_S, RIDING_STEADY_TOL_M
+
+    n = round(RIDING_STEADY_S / PERIOD_S) + 1  # the window holds both ends
+    got = _ride(EndConditions(TrialConfig(), PERIOD_S), [0.01 + 0.5 * RIDING_STEADY_TOL_M * (k % 2) for k in range(n)])
+    assert got[:-1] == [None] * (n - 1) and got[-1] == "riding_steady"
+    # the sphere moving under the robot by more than the tolerance: no
+    drift = [0.01 + 1.5 * RIDING_STEADY_TOL_M * k / n for k in range(2 * n)]
+    assert set(_ride(EndConditions(TrialConfig(), PERIOD_S), drift)) == {None}
+    # not carrying weight (the classifier's riding load), or off the footprint: no
+    assert set(_ride(EndConditions(TrialConfig(), PERIOD_S), [0.01] * 2 * n, load=19.0)) == {None}
+    assert set(_ride(EndConditions(TrialConfig(), PERIOD_S), [0.3] * 2 * n)) == {None}
+    # a step off the ride restarts the window
+    end = EndConditions(TrialConfig(), PERIOD_S)
+    assert set(_ride(end, [0.01] * (n - 1))) == {None}
+    assert end.check(_obs(), LEVEL, [_state(0.01)]) is None
+    assert set(_ride(end, [0.01] * (n - 1))) == {None} and _ride(end, [0.01]) == ["riding_steady"]
+
+
+def test_riding_steady_is_off_without_it_in_stop_rules_and_beyond_one_sphere_on_level_ground():
+    n = 2 * round(3.0 / PERIOD_S)
+    for cfg in (TrialConfig().with_overrides({"stop_rules": ""}),
+                TrialConfig().with_overrides({"ground.slope_deg": 5.0}),
+                TrialConfig(obstacles=(ObstacleConfig(radius_m=0.05), ObstacleConfig(radius_m=0.05, y_m=0.5)))):
+        assert set(_ride(EndConditions(cfg, PERIOD_S), [0.01] * n)) == {None}
+
+
+def test_the_riding_load_is_the_classifiers():
+    from climb.analyze.classify import ClassifyConfig
+    from climb.record.scene import RIDING_LOAD_N
+
+    assert RIDING_LOAD_N == ClassifyConfig().riding_load_n
