@@ -24,6 +24,7 @@ Notes on the mapping:
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import Any
 
@@ -35,6 +36,9 @@ from climb.record.bodies import CYLINDER_Q, GROUND, ROBOT, belt_wrap_m
 from climb.record.bodies import obstacle_rank as _rank
 from climb.record.engines import Engine
 from climb.record.sense import MIN_FORCE_N, RawContact
+
+#: One contact from its 12 fields as a tuple (no argument parsing: built per contact point).
+_make_contact = functools.partial(tuple.__new__, RawContact)
 from climb.record.urdf import SIDES, RobotGeometry, robot_urdf
 
 
@@ -333,9 +337,10 @@ class MujocoWorld(Engine):
         f0s: list[float] = []
         f1s: list[float] = []
         f2s: list[float] = []
+        tolist = f.tolist
         for i in rows:
             contact_force(m, d, i, f)
-            a, b, c = f[0:3].tolist()
+            a, b, c, *_ = tolist()
             f0s.append(a)
             f1s.append(b)
             f2s.append(c)
@@ -352,7 +357,15 @@ class MujocoWorld(Engine):
         (``sense.contact_window``; MuJoCo reads its contact arrays at once, so this filters)."""
         if self.data.ncon == 0:
             return []
-        return [c for c in self._contact_rows(self._ground_rows()) if c.normal_force_n > MIN_FORCE_N]
+        rows = self._ground_rows()
+        if not rows:
+            return []
+        forces = self._forces(rows)
+        keep = [j for j, f0 in enumerate(forces[0]) if abs(f0) > MIN_FORCE_N]
+        if not keep:
+            return []
+        return self._contact_rows([rows[j] for j in keep],
+                                  tuple([forces[c][j] for j in keep] for c in range(3)))
 
     def ground_points(self) -> list[tuple[tuple[float, float, float], float]]:
         """`ground_contacts` as (point, normal force) pairs, all sensing reads of them
@@ -376,34 +389,35 @@ class MujocoWorld(Engine):
         ground and between obstacles."""
         return self._contact_rows(range(self.data.ncon))
 
-    def _contact_rows(self, rows) -> list[RawContact]:
-        """The contacts of MuJoCo's contact rows `rows` (indices into ``data.contact``)."""
+    def _contact_rows(self, rows, forces=None) -> list[RawContact]:
+        """The contacts of MuJoCo's contact rows `rows` (indices into ``data.contact``);
+        `forces`: their `_forces` if already read."""
         d = self.data
-        n = d.ncon
-        if n == 0 or not rows:
+        if d.ncon == 0 or not rows:
             return []
-        con = d.contact  # struct of arrays: one numpy read per field, not per contact
+        n = d.ncon
+        con = d.contact  # struct of arrays: one read per field (as lists: cheaper than an index)
         geoms = con.geom[:n].tolist()
         frames = con.frame[:n].tolist()
         pos = con.pos[:n].tolist()
         dist = con.dist[:n].tolist()
+        if not isinstance(rows, range):
+            geoms, frames = [geoms[i] for i in rows], [frames[i] for i in rows]
+            pos, dist = [pos[i] for i in rows], [dist[i] for i in rows]
         owner = self._geom_owner
-        rows = list(rows)
-        f0s, f1s, f2s = self._forces(rows)
+        f0s, f1s, f2s = forces if forces is not None else self._forces(rows)
+        make = _make_contact
         out = []
-        for i, f0, f1, f2 in zip(rows, f0s, f1s, f2s):
-            g1, g2 = geoms[i]
+        for (g1, g2), fr, p, dd, f0, f1, f2 in zip(geoms, frames, pos, dist, f0s, f1s, f2s):
             (b1, l1), (b2, l2) = owner[g1], owner[g2]
-            fr = frames[i]
             t1 = (fr[3], fr[4], fr[5])
             t2 = (fr[6], fr[7], fr[8])
             if b1 == ROBOT or (b2 == GROUND and b1 != GROUND) or (
                     b1 != GROUND and b2 != ROBOT and _rank(b1) < _rank(b2)):
                 # A = geom1, B = geom2: the normal on B towards A is minus MuJoCo's (geom1 -> geom2)
-                ba, la, bb, lb, nb = b1, l1, b2, l2, (-fr[0], -fr[1], -fr[2])
+                out.append(make((b1, l1, b2, l2, tuple(p), (-fr[0], -fr[1], -fr[2]), dd, abs(f0), f1, t1, f2, t2)))
             else:
-                ba, la, bb, lb, nb = b2, l2, b1, l1, (fr[0], fr[1], fr[2])
-            out.append(RawContact(ba, la, bb, lb, tuple(pos[i]), nb, dist[i], abs(f0), f1, t1, f2, t2))
+                out.append(make((b2, l2, b1, l1, tuple(p), (fr[0], fr[1], fr[2]), dd, abs(f0), f1, t1, f2, t2)))
         return out
 
     def to_world(self, p_ground):
