@@ -62,6 +62,7 @@ handed over from the ctypes binding so that it builds without ODE.
 from __future__ import annotations
 
 import ctypes
+import functools
 import math
 
 import numpy as np
@@ -86,6 +87,8 @@ NEAR_MARGIN_M = 0.005
 #: Robot geom kinds: what moves at a contact's surface.
 _CHASSIS, _BELT, _SPROCKET = 0, 1, 2
 _COL = ode.contact_columns()
+#: One contact from its 12 fields as a tuple (no argument parsing: built per contact point).
+_make_contact = functools.partial(tuple.__new__, RawContact)
 
 
 def _cross(a, b):
@@ -581,7 +584,7 @@ class OdeWorld(Engine):
         return self._read_pair[:m].tolist(), self._read_out[:m].tolist()
 
     def _raw(self, only_ground: bool) -> list[RawContact]:
-        make, heads = RawContact._make, self._heads
+        make, heads = _make_contact, self._heads
         pairs, rows = self._read_rows(only_ground)
         return [make((*heads[k], (v[0], v[1], v[2]), (v[3], v[4], v[5]), v[6], v[7], v[8], (v[9], v[10], v[11]),
                       v[12], (v[13], v[14], v[15]))) for k, v in zip(pairs, rows)]
