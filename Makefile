@@ -22,7 +22,7 @@ demo: install
 # Lint and type checks first (pyproject.toml: [tool.ruff], [tool.mypy]); any failure stops.
 lint: install
 	$(PY) -m ruff check
-	$(PY) -m mypy
+	$(PY) tools/typecheck.py
 
 test: lint
 	$(PY) -m pytest -q

@@ -13,6 +13,8 @@ Public API (imported on first use; nothing here imports pybullet): `analyze_path
 `analyze_recording`, `write_report`, `Section`, `ClassifyConfig`, `wilson_interval`.
 """
 
+from typing import TYPE_CHECKING
+
 from climb.lazy import lazy_exports
 
 _HOME = {
@@ -25,4 +27,12 @@ _HOME = {
 }
 __all__ = ["ClassifyConfig", "Section", "analyze_paths", "analyze_recording",
            "wilson_interval", "write_report"]
-__getattr__, __dir__ = lazy_exports(__name__, _HOME)
+if TYPE_CHECKING:  # the checker sees the names themselves, so a misspelt one fails lint
+    from climb.analyze.batch import analyze_paths
+    from climb.analyze.classify import ClassifyConfig
+    from climb.analyze.document import Section
+    from climb.analyze.metrics import analyze_recording
+    from climb.analyze.report import write_report
+    from climb.analyze.stats import wilson_interval
+else:
+    __getattr__, __dir__ = lazy_exports(__name__, _HOME)

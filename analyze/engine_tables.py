@@ -219,20 +219,22 @@ def engine_tables(trials: pl.DataFrame, experiment: SweptDesign) -> list[Section
             for k in sorted(by_offset)]
     tables.append(_table("Per offset (base config)", "Climbed / trials per initial offset y0.", header, rows))
     # 3. time to climb
-    b = with_success(base)
+    base_rows = with_success(base)
     header = ["strategy", *(f"{e}: median (min–max) s, n" for e in engines)]
     rows = []
-    for s in sorted(b[STRATEGY].unique().to_list()):
+    for s in sorted(base_rows[STRATEGY].unique().to_list()):
         row = [s]
         for e in engines:
-            t = b.filter((pl.col(STRATEGY) == s) & (pl.col(ENGINE) == e) & pl.col("success"))["t_outcome_s"]
+            t = base_rows.filter((pl.col(STRATEGY) == s) & (pl.col(ENGINE) == e) & pl.col("success"))["t_outcome_s"]
             t = t.drop_nulls()
-            row.append("–" if t.len() == 0 else f"{t.median():.2f} ({t.min():.2f}–{t.max():.2f}), {t.len()}")
+            # t_outcome_s is a float column: its median, min and max are floats, never bytes
+            row.append("–" if t.len() == 0 else
+                       f"{t.median():.2f} ({t.min():.2f}–{t.max():.2f}), {t.len()}")  # type: ignore[str-bytes-safe]
         rows.append(row)
     tables.append(_table("Time to climb (base config)",
                    "analyze's t_outcome_s over the trials that climbed.", header, rows))
     # 4. failure modes
-    nf = b.filter(~pl.col("success")).with_columns(
+    nf = base_rows.filter(~pl.col("success")).with_columns(
         pl.coalesce(pl.col("failure_mode"), pl.col("outcome"), pl.lit("undecided")).alias("mode"))
     header = ["strategy", "failure mode", *engines]
     counts = nf.group_by([STRATEGY, "mode", ENGINE]).agg(pl.len().alias("n"))
@@ -245,7 +247,7 @@ def engine_tables(trials: pl.DataFrame, experiment: SweptDesign) -> list[Section
     header = ["engine", "strategy", "outcome", "n", "sphere load, final (N, median)", "sphere travel (m)",
               "robot travel (m)", "max tilt (deg)", "motion switches", "motion 1 / 2 / 3 share"]
     rows = []
-    agg = (b.with_columns(pl.col("outcome").fill_null("undecided"))
+    agg = (base_rows.with_columns(pl.col("outcome").fill_null("undecided"))
            .group_by([ENGINE, STRATEGY, "outcome"])
            .agg(pl.len().alias("n"), pl.col("final_sphere_load_n").median().alias("load"),
                 pl.col("sphere_travel_m").median().alias("st"), pl.col("robot_travel_m").median().alias("rt"),

@@ -6,6 +6,8 @@ Public API: `run_trial` (one trial from a `TrialConfig` -> `TrialResult`), `make
 (the writer). Imported on first use: ``import climb.record.sense`` loads no engine.
 """
 
+from typing import TYPE_CHECKING
+
 from climb.lazy import lazy_exports
 
 _HOME = {
@@ -22,4 +24,11 @@ _HOME = {
 }
 __all__ = ["Engine", "Episode", "RawContact", "StepRecord", "TrialRecorder", "TrialResult", "check_engine",
            "make_world", "observe", "run_trial"]
-__getattr__, __dir__ = lazy_exports(__name__, _HOME)
+if TYPE_CHECKING:  # the checker sees the names themselves, so a misspelt one fails lint
+    from climb.record.engines import Engine, check_engine, make_world
+    from climb.record.episode import Episode, StepRecord
+    from climb.record.recorder import TrialRecorder
+    from climb.record.runner import TrialResult, run_trial
+    from climb.record.sense import RawContact, observe
+else:
+    __getattr__, __dir__ = lazy_exports(__name__, _HOME)

@@ -4,6 +4,8 @@ Public API (imported on first use): `load_replay` (MCAP -> `ReplayData`), `log_r
 `write_rrd`, `build_blueprint`, `ReplayOptions`, `LiveView` (the recorder's live view).
 """
 
+from typing import TYPE_CHECKING
+
 from climb.lazy import lazy_exports
 
 _HOME = {
@@ -17,4 +19,10 @@ _HOME = {
 }
 __all__ = ["LiveView", "ReplayData", "ReplayOptions", "build_blueprint", "load_replay",
            "log_replay", "write_rrd"]
-__getattr__, __dir__ = lazy_exports(__name__, _HOME)
+if TYPE_CHECKING:  # the checker sees the names themselves, so a misspelt one fails lint
+    from climb.replay.columns import ReplayData
+    from climb.replay.live import LiveView
+    from climb.replay.load import load_replay
+    from climb.replay.rerun_io import ReplayOptions, build_blueprint, log_replay, write_rrd
+else:
+    __getattr__, __dir__ = lazy_exports(__name__, _HOME)

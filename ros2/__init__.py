@@ -21,6 +21,8 @@ Public API (imported on first use): `BagMap`, `load_map`, `bag_info`, `is_bag`,
 `analyze_bags`, `load_bag`, `export_recording`, `export_paths`.
 """
 
+from typing import TYPE_CHECKING
+
 from climb.lazy import lazy_exports
 
 _HOME = {
@@ -35,4 +37,10 @@ _HOME = {
 }
 __all__ = ["BagMap", "analyze_bags", "bag_info", "export_paths", "export_recording", "is_bag",
            "load_bag", "load_map"]
-__getattr__, __dir__ = lazy_exports(__name__, _HOME)
+if TYPE_CHECKING:  # the checker sees the names themselves, so a misspelt one fails lint
+    from climb.ros2.analysis import analyze_bags, load_bag
+    from climb.ros2.bag import bag_info, is_bag
+    from climb.ros2.bagmap import BagMap, load_map
+    from climb.ros2.export import export_paths, export_recording
+else:
+    __getattr__, __dir__ = lazy_exports(__name__, _HOME)

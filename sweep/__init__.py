@@ -5,6 +5,8 @@ Public API (imported on first use): `load_experiment`, `Experiment`, `paper_expe
 `run_sweep`, `LocalBackend`, `RayBackend`, `analyze_sweep`, `analyze_paper`.
 """
 
+from typing import TYPE_CHECKING
+
 from climb.lazy import lazy_exports
 
 _HOME = {
@@ -19,4 +21,10 @@ _HOME = {
 }
 __all__ = ["Experiment", "LocalBackend", "RayBackend", "analyze_paper", "analyze_sweep",
            "load_experiment", "paper_experiment", "run_sweep"]
-__getattr__, __dir__ = lazy_exports(__name__, _HOME)
+if TYPE_CHECKING:  # the checker sees the names themselves, so a misspelt one fails lint
+    from climb.sweep.analysis import analyze_paper, analyze_sweep
+    from climb.sweep.backends import LocalBackend, RayBackend
+    from climb.sweep.experiment import Experiment, load_experiment, paper_experiment
+    from climb.sweep.runner import run_sweep
+else:
+    __getattr__, __dir__ = lazy_exports(__name__, _HOME)

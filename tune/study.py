@@ -455,9 +455,9 @@ def evaluate(trial, spec: TuningSpec, out: Path, backend, progress: TuneProgress
                                   f"{r.file_name or r.trial_id}: {r.error}")
         frame = analyze_paths(outcome.paths, workers=1)
         world_of = {c.trial_id: experiment.worlds[c.trial_id] for c in configs}
-        for r in frame.select([c for c in RESULT_COLUMNS if c in frame.columns]).iter_rows(named=True):
-            r["world"] = world_of.get(r.get("trial_id"))
-            rows.append(r)
+        for row in frame.select([c for c in RESULT_COLUMNS if c in frame.columns]).iter_rows(named=True):
+            row["world"] = world_of.get(row.get("trial_id"))
+            rows.append(row)
         score = score_rows(rows)
         _write_result(out, number, params, rows, score, spec, state="running" if i + 1 < len(spec.stages) else "complete")
         trial.set_user_attr("score", {"climbed": score.climbed, "n": score.n, "worlds": hi,

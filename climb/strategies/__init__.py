@@ -13,6 +13,8 @@
 re-exports the contract and the loader. Names here are imported on first use.
 """
 
+from typing import TYPE_CHECKING
+
 from climb.lazy import lazy_exports
 
 _HOME = {
@@ -35,4 +37,10 @@ _HOME = {
 __all__ = ["BUILTIN", "Command", "ENTRY_POINT_GROUP", "LoadedStrategy", "Observation", "Strategy",
            "check_command", "check_name", "exception_line", "is_reference", "load_strategy",
            "register", "registered_names", "resolve_reference", "strategy_label"]
-__getattr__, __dir__ = lazy_exports(__name__, _HOME)
+if TYPE_CHECKING:  # the checker sees the names themselves, so a misspelt one fails lint
+    from climb.strategies.contract import Command, Observation, Strategy, check_command, exception_line
+    from climb.strategies.loader import LoadedStrategy, load_strategy
+    from climb.strategies.registry import (BUILTIN, ENTRY_POINT_GROUP, check_name, is_reference, register,
+                                           registered_names, resolve_reference, strategy_label)
+else:
+    __getattr__, __dir__ = lazy_exports(__name__, _HOME)

@@ -1,0 +1,6 @@
+"""The compiled step encoder's types (record/msgjson.c; record/messages_out.py calls it)."""
+
+from climb.record.episode import StepRecord
+
+def step(rec: StepRecord, /) -> list[tuple[str, bytes]]: ...
+def dumps(value: float | int | bool | str | None, /) -> bytes: ...
