@@ -303,7 +303,8 @@ def run(paths: list[str], *, recover: bool = False, out: str | None = None,
     stderr = stderr or sys.stderr
     files = expand_paths(paths)
     out_path = Path(out) if out else None
-    if out and out.endswith(("/", os.sep)) and recover:  # `--out dir/`: a folder, never a file
+    # `--out dir/`: a folder, never a file
+    if out_path is not None and out and out.endswith(("/", os.sep)) and recover:
         try:
             out_path.mkdir(parents=True, exist_ok=True)
         except OSError as exc:

@@ -39,7 +39,7 @@ def describe_os_error(exc: OSError) -> str:
     return f"{text}; {hint}" if hint else text
 
 
-def write_output(path: str | Path, write: Callable[[Path], None], *, what: str,
+def write_output(path: str | Path, write: Callable[[Path], object], *, what: str,
                  error: type[ClimbError] = ClimbError) -> Path:
     """Call ``write(tmp_path)`` to write the file, then rename it to `path`; on any failure
     remove the temporary file and raise `error` (one line) for an OSError or a library

@@ -94,7 +94,7 @@ def field_infos(cls: type | None = None, prefix: str = "") -> list[FieldInfo]:
         if f.name == "obstacles":
             continue  # a list of tables (docs/scenarios.md), not one field
         t = hints[f.name]
-        if dataclasses.is_dataclass(t):
+        if isinstance(t, type) and dataclasses.is_dataclass(t):
             out.extend(field_infos(t, f"{prefix}{f.name}."))
         else:
             out.append(FieldInfo(path=f"{prefix}{f.name}", default=getattr(default, f.name),

@@ -47,8 +47,9 @@ def _item_type(expected: Any) -> type | None:
     """X for a field typed ``tuple[X, ...]`` with X a dataclass, else None."""
     if get_origin(expected) is tuple:
         args = get_args(expected)
-        if len(args) == 2 and args[1] is Ellipsis and dataclasses.is_dataclass(args[0]):
-            return args[0]
+        item = args[0] if len(args) == 2 and args[1] is Ellipsis else None
+        if isinstance(item, type) and dataclasses.is_dataclass(item):
+            return item
     return None
 
 
@@ -72,7 +73,7 @@ def as_dict(obj: Any) -> Any:
     """`dataclasses.asdict` for the config dataclasses (fields of scalars, nested
     dataclasses and tuples of them), without its deep copies of immutable values: the
     same dicts, values and tuple/list types."""
-    t = type(obj)
+    t: type = type(obj)
     if t in _SCALARS:
         return obj
     names = field_names(t)
@@ -119,7 +120,7 @@ def build(cls: type, data: Any, prefix: str = "", source: str = "config",
             kwargs[f.name] = tuple(build(item, o, prefix=f"{f.name}.{i}.", source=source,
                                          list_name=f.name) for i, o in enumerate(value))
             continue
-        if dataclasses.is_dataclass(expected):
+        if isinstance(expected, type) and dataclasses.is_dataclass(expected):
             kwargs[f.name] = build(expected, value, prefix=f"{prefix}{f.name}.", source=source)
             continue
         ok, coerced = _type_ok(expected, value)

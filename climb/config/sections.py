@@ -33,7 +33,7 @@ import json
 import math
 from dataclasses import dataclass, field
 from functools import lru_cache
-from typing import Any
+from typing import Any, cast
 
 from climb.config.fields import as_dict, build, field_names, type_hints
 from climb.engines import ENGINES as ENGINE_SPECS
@@ -169,7 +169,8 @@ def _density(name: str, value: float) -> None:
 
 
 def _finite_fields(obj: Any, prefix: str) -> None:
-    for name in field_names(type(obj)) or ():
+    cls: type = type(obj)
+    for name in field_names(cls) or ():
         v = getattr(obj, name)
         if isinstance(v, float) and not math.isfinite(v):
             raise ConfigError(f"{prefix}.{name} = {v!r}: must be a finite number")
@@ -357,24 +358,32 @@ class ObstacleConfig:
         _non_negative("obstacles.rolling_friction", self.rolling_friction)
         _bounded(self, "obstacles")
 
+    def _sizes(self) -> tuple[float, float, float, float]:
+        """radius, length, width, height: the ones the shape takes are floats once
+        __post_init__ has passed (the others are None, never read for that shape)."""
+        return (cast(float, self.radius_m), cast(float, self.length_m), cast(float, self.width_m),
+                cast(float, self.height_m))
+
     @property
     def volume_m3(self) -> float:
+        r, length, width, height = self._sizes()
         if self.shape == "sphere":
-            return 4.0 / 3.0 * math.pi * self.radius_m ** 3
+            return 4.0 / 3.0 * math.pi * r ** 3
         if self.shape == "cylinder":
-            return math.pi * self.radius_m ** 2 * self.length_m
-        return self.length_m * self.width_m * self.height_m
+            return math.pi * r ** 2 * length
+        return length * width * height
 
     @property
     def mass_kg(self) -> float:
         if self.shape == "sphere":  # the same float as SphereConfig.mass_kg
-            return self.density_kg_m3 * 4.0 / 3.0 * math.pi * self.radius_m ** 3
+            return self.density_kg_m3 * 4.0 / 3.0 * math.pi * self._sizes()[0] ** 3
         return self.density_kg_m3 * self.volume_m3
 
     @property
     def rest_height_m(self) -> float:
         """Height of the obstacle's centre above the ground when it rests."""
-        return self.height_m / 2 if self.shape == "box" else self.radius_m
+        r, _, _, height = self._sizes()
+        return height / 2 if self.shape == "box" else r
 
     @property
     def top_m(self) -> float:
@@ -385,20 +394,22 @@ class ObstacleConfig:
     def size_m(self) -> tuple[float, float, float]:
         """Full extents in the body's own frame (a cylinder's axis is its body z axis, as in
         pybullet and Foxglove; placed lying, that axis is horizontal)."""
+        r, length, width, height = self._sizes()
         if self.shape == "sphere":
-            return (2 * self.radius_m,) * 3
+            return (2 * r,) * 3
         if self.shape == "cylinder":
-            return (2 * self.radius_m, 2 * self.radius_m, self.length_m)
-        return (self.length_m, self.width_m, self.height_m)
+            return (2 * r, 2 * r, length)
+        return (length, width, height)
 
     @property
     def footprint_radius_m(self) -> float:
         """Radius of the circle (seen from above) that holds the obstacle at any yaw."""
+        r, length, width, _ = self._sizes()
         if self.shape == "sphere":
-            return self.radius_m
+            return r
         if self.shape == "cylinder":
-            return math.hypot(self.radius_m, self.length_m / 2)
-        return math.hypot(self.length_m / 2, self.width_m / 2)
+            return math.hypot(r, length / 2)
+        return math.hypot(length / 2, width / 2)
 
     @classmethod
     def from_sphere(cls, sc: "SphereConfig") -> "ObstacleConfig":

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import Any
 
 from climb.config import TrialConfig
 from climb.trialfile import TrialWriter
@@ -104,7 +105,7 @@ def _contact(a: str, b: str, x: float, y: float, z: float, force_n: float) -> Co
                         friction_2_dir=_v3(0, 1, 0), distance_m=-0.0001)
 
 
-def frame_messages(i: int, n: int, cfg: TrialConfig) -> dict[str, dict]:
+def frame_messages(i: int, n: int, cfg: TrialConfig) -> dict[str, Any]:
     """Every per-step message of frame `i` of `n` (JSON-ready dicts by topic)."""
     t_ns = int(round(i * 1e9 / RATE_HZ))
     t = Time.from_ns(t_ns)

@@ -25,7 +25,7 @@ import json
 import math
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Sequence
+from typing import Any, Sequence
 
 import numpy as np
 
@@ -75,8 +75,9 @@ class SyntheticTrial:
         return len(self.t_s)
 
     def copy(self) -> "SyntheticTrial":
-        return replace(self, **{k: np.array(v, copy=True) for k, v in vars(self).items()
-                                if isinstance(v, np.ndarray)})
+        arrays: dict[str, Any] = {k: np.array(v, copy=True) for k, v in vars(self).items()
+                                  if isinstance(v, np.ndarray)}
+        return replace(self, **arrays)
 
 
 # ------------------------------------------------------------------ maths helpers
