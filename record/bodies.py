@@ -8,6 +8,7 @@ ode_world.py) builds its bodies from these so that recordings name and weigh the
 from __future__ import annotations
 
 import math
+from typing import cast
 
 from climb.config import ObstacleConfig
 
@@ -36,12 +37,12 @@ def obstacle_inertia(ob: ObstacleConfig) -> list[float]:
     """Principal moments (kg m^2) in the collision shape's frame (cylinder axis = z)."""
     m = ob.mass_kg
     if ob.shape == "sphere":
-        return [0.4 * m * ob.radius_m ** 2] * 3
+        return [0.4 * m * cast(float, ob.radius_m) ** 2] * 3
     if ob.shape == "cylinder":
-        r, h = ob.radius_m, ob.length_m
+        r, h = cast(float, ob.radius_m), cast(float, ob.length_m)
         t = m * (3 * r * r + h * h) / 12.0
         return [t, t, 0.5 * m * r * r]
-    a, b, c = ob.length_m, ob.width_m, ob.height_m
+    a, b, c = cast(tuple[float, float, float], (ob.length_m, ob.width_m, ob.height_m))
     return [m * (b * b + c * c) / 12.0, m * (a * a + c * c) / 12.0, m * (a * a + b * b) / 12.0]
 
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import signal
 import sys
+from typing import Any
 from pathlib import Path
 
 from climb.cliargs import (
@@ -151,7 +152,7 @@ def _record(args: argparse.Namespace, cfg, view, server) -> int:
         raise RecordError(f"{legacy}: a recording of this trial (same trial id) is already "
                           "there; it is kept: delete it to record the trial again, or choose "
                           "another --out")
-    stop = {"flag": False, "signal": None}
+    stop: dict[str, Any] = {"flag": False, "signal": None}
 
     def on_signal(signum, frame):  # finish the file cleanly, reason "interrupted"
         stop["flag"] = True

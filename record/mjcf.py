@@ -45,6 +45,7 @@ docs/engines.md; in short:
 
 from __future__ import annotations
 
+from typing import cast
 from xml.sax.saxutils import quoteattr
 
 from climb.config import ObstacleConfig, TrialConfig
@@ -195,8 +196,9 @@ def _shape(ob: ObstacleConfig) -> str:
     if ob.shape == "sphere":
         return f'type="sphere" size="{ob.radius_m:.6g}"'
     if ob.shape == "cylinder":
-        return f'type="cylinder" size="{_v(ob.radius_m, ob.length_m / 2)}"'
-    return f'type="box" size="{_v(ob.length_m / 2, ob.width_m / 2, ob.height_m / 2)}"'
+        return f'type="cylinder" size="{_v(cast(float, ob.radius_m), cast(float, ob.length_m) / 2)}"'
+    a, b, c = cast(tuple[float, float, float], (ob.length_m, ob.width_m, ob.height_m))
+    return f'type="box" size="{_v(a / 2, b / 2, c / 2)}"'
 
 
 def _scenario_bodies(cfg: TrialConfig, out: list[str], geoms: "_Geoms") -> None:

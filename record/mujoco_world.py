@@ -125,7 +125,8 @@ class MujocoWorld(Engine):
         np, m, g = self._np, self.model, self.geom
         self._taper: list[tuple[int, Any, Any, Any, Any]] = []  # (belt qpos address, xs, boxes, feet, (hz, g))
         self._taper_moving: list[tuple[int, float, int, int]] = []
-        self._taper_all = None  # the same for both sides at once (`_apply_taper`)
+        # the same for both sides at once (`_apply_taper`)
+        self._taper_all: tuple[float, float, float, float, float] | None = None
         xs = g.lug_positions_x()
         if g.grouser_height_m <= 0 or not xs:
             return
@@ -229,7 +230,7 @@ class MujocoWorld(Engine):
         d.qvel[:] = 0.0
         d.qacc_warmstart[:] = 0.0
 
-    def _hold(self, kind: str) -> int:
+    def _hold(self, kind: str) -> str:
         """Activate the weld of `kind` (an obstacle's body name or "robot") to its mocap holder, placed
         at the body's current pose."""
         d, m = self.data, self.model

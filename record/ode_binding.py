@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import ctypes
 import importlib.util
+import typing
 from ctypes import POINTER, Structure, c_double, c_int, c_int32, c_int64, c_uint, c_void_p
 
 from climb.engines import ODE_INSTALL_HINT, ODE_LIBRARY, ode_version
@@ -174,7 +175,7 @@ def contact_columns() -> dict[str, int]:
     numpy (numpy cannot convert these nested ctypes structures itself)."""
     geom, surf = Contact.geom.offset, Contact.surface.offset
     cols = {name: (surf + getattr(SurfaceParameters, name).offset) // 8
-            for name, _ in SurfaceParameters._fields_ if name != "mode"}
+            for name, *_ in SurfaceParameters._fields_ if name != "mode"}
     cols.update(pos=(geom + ContactGeom.pos.offset) // 8, normal=(geom + ContactGeom.normal.offset) // 8,
                 depth=(geom + ContactGeom.depth.offset) // 8, g1=(geom + ContactGeom.g1.offset) // 8,
                 g2=(geom + ContactGeom.g2.offset) // 8, fdir1=Contact.fdir1.offset // 8,
@@ -269,4 +270,4 @@ def load_step() -> ctypes.CDLL:
 
 def address(fn) -> int:
     """A ctypes function's address (for `StepApi`)."""
-    return ctypes.cast(fn, c_void_p).value
+    return typing.cast(int, ctypes.cast(fn, c_void_p).value)

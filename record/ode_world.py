@@ -63,6 +63,7 @@ from __future__ import annotations
 
 import ctypes
 import math
+from typing import Any, cast
 
 import numpy as np
 
@@ -196,7 +197,7 @@ class OdeWorld(Engine):
         self._build_step()
 
     # ----------------------------------------------------------------- construction
-    def _body(self, mass_kg: float, inertia: tuple[float, float, float]):
+    def _body(self, mass_kg: float, inertia: tuple[float, ...]):
         lib = self._ode
         body = lib.dBodyCreate(self.world)
         m = ode.Mass()
@@ -281,8 +282,10 @@ class OdeWorld(Engine):
         mu_r, k = rc.friction, rc.lateral_friction_ratio
         ground = (cfg.ground.friction, cfg.ground.friction)
         # (g1, g2, body1, body2, name_a, link_a, name_b, kind, side, centre, mu, mu2, rolling)
-        self._robot_pairs, self._other_pairs = [], []
-        others = [(self.ground_geom, None, GROUND, ground, None)]
+        self._robot_pairs: list[tuple[Any, ...]] = []
+        self._other_pairs: list[tuple[Any, ...]] = []
+        others: list[tuple[Any, Any, str, tuple[float, float], int | None]] = [
+            (self.ground_geom, None, GROUND, ground, None)]
         others += [(geom, body, name, (ob.friction, ob.friction), i)
                    for i, (geom, body, name, ob) in enumerate(zip(self.ob_geoms, self.ob_bodies,
                                                                   self.obstacle_names, self.obstacle_cfgs))]
@@ -350,9 +353,11 @@ class OdeWorld(Engine):
         half = np.array(self._geom_half, dtype=float).reshape(-1, 3)
         geom_r = np.sqrt((half ** 2).sum(axis=1))
         self._ground_m = np.hstack([off, half])  # . (R^T n, -|R^T n|) = a geom's lowest point over the plane
-        ob_r = [ob.radius_m if ob.shape == "sphere"
-                else math.hypot(ob.radius_m, ob.length_m / 2) if ob.shape == "cylinder"
-                else math.sqrt(ob.length_m ** 2 + ob.width_m ** 2 + ob.height_m ** 2) / 2
+        ob_r = [cast(float, ob.radius_m) if ob.shape == "sphere"
+                else math.hypot(cast(float, ob.radius_m), cast(float, ob.length_m) / 2)
+                if ob.shape == "cylinder"
+                else math.sqrt(cast(float, ob.length_m) ** 2 + cast(float, ob.width_m) ** 2
+                               + cast(float, ob.height_m) ** 2) / 2
                 for ob in self.obstacle_cfgs]
         # |off - q|^2 < reach^2  <=>  (off, |off|^2 - reach^2) . (-2 q, 1) < -|q|^2
         self._ob_m = [np.hstack([off, ((off ** 2).sum(axis=1) - (geom_r + r_o + NEAR_MARGIN_M) ** 2)[:, None]])
@@ -377,7 +382,8 @@ class OdeWorld(Engine):
             arr = ((ctypes.c_void_p * max(1, len(values)))(*values) if dtype is None
                    else np.ascontiguousarray(values, dtype=dtype))
             keep.append(arr)
-            return ctypes.addressof(arr) if dtype is None else arr.ctypes.data
+            return (ctypes.addressof(cast(ctypes.Array, arr)) if dtype is None
+                    else cast(np.ndarray, arr).ctypes.data)
 
         pairs, ng = self._pairs, self._n_geoms
         st.world, st.group, st.robot = self.world, self.group, self.robot

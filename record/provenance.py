@@ -15,6 +15,8 @@ written is ignored.
 
 from __future__ import annotations
 
+from typing import cast
+
 import ast
 import hashlib
 import json
@@ -29,7 +31,7 @@ _RECORD = Path(__file__).resolve().parent
 def _package_dir(name: str) -> Path:
     import importlib
 
-    return Path(importlib.import_module(name).__file__).resolve().parent
+    return Path(cast(str, importlib.import_module(name).__file__)).resolve().parent
 
 
 #: Modules outside record/ whose code decides what a recording holds.

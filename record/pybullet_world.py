@@ -31,6 +31,7 @@ import functools
 import math
 import os
 import tempfile
+from typing import cast
 from climb.config import ObstacleConfig, TrialConfig
 from climb.errors import RecordError
 from climb.geometry import ground_quat, quat_mul, quat_rotate, yaw_quat
@@ -177,7 +178,8 @@ class PybulletWorld(Engine):
                 shape = p.createCollisionShape(p.GEOM_CYLINDER, radius=ob.radius_m, height=ob.length_m,
                                                physicsClientId=c)
             else:
-                half = [ob.length_m / 2, ob.width_m / 2, ob.height_m / 2]
+                a, b, h = cast(tuple[float, float, float], (ob.length_m, ob.width_m, ob.height_m))
+                half = [a / 2, b / 2, h / 2]
                 shape = p.createCollisionShape(p.GEOM_BOX, halfExtents=half, physicsClientId=c)
             body = p.createMultiBody(ob.mass_kg, shape, -1, basePosition=[0, 0, ob.rest_height_m],
                                      physicsClientId=c)
@@ -188,7 +190,9 @@ class PybulletWorld(Engine):
 
     def to_world(self, p_ground: tuple[float, float, float]) -> tuple[float, float, float]:
         """A point given in the ground's frame, in the world (identity on level ground)."""
-        return quat_rotate(self.ground_q, p_ground) if self._slope else tuple(p_ground)
+        if self._slope:
+            return quat_rotate(self.ground_q, p_ground)
+        return cast(tuple[float, float, float], tuple(p_ground))
 
     def close(self) -> None:
         if self.client is not None:
@@ -230,7 +234,7 @@ class PybulletWorld(Engine):
         ob, body = self.obstacle_cfgs[i], self.obstacle_ids[i]
         pos = (x_m, y_m, ob.rest_height_m)
         if ob.shape == "sphere":
-            q = (0, 0, 0, 1)
+            q: tuple[float, float, float, float] = (0, 0, 0, 1)
         else:
             q = yaw_quat(yaw_rad)
             if ob.shape == "cylinder":

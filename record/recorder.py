@@ -43,7 +43,7 @@ import time
 from collections import namedtuple
 from operator import attrgetter
 from pathlib import Path
-from typing import Any
+from typing import IO, Any, cast
 
 from climb.errors import TrialFileError
 from climb.trialfile import PART_SUFFIX
@@ -72,7 +72,7 @@ WINDOW_TOPIC = "/contacts/window"
 #: The `RawContact` fields /contacts/window keeps (all `messages_out.contact_window_msg`
 #: reads): only these cross the pipe.
 _GROUND_FIELDS = ("link_a", "position_on_b", "normal_on_b", "normal_force_n")
-_GroundRow = namedtuple("_GroundRow", _GROUND_FIELDS)
+_GroundRow = namedtuple("_GroundRow", _GROUND_FIELDS)  # type: ignore[misc]  # mypy wants a literal list
 
 
 def _fields(cls) -> tuple[str, ...]:
@@ -97,7 +97,7 @@ class _Child:
         self.proc = subprocess.Popen([sys.executable, "-m", "climb.record.recorder", "--child"],
                                      stdin=subprocess.PIPE, stdout=subprocess.PIPE, close_fds=True,
                                      env=env)
-        self.fd = self.proc.stdin.fileno()
+        self.fd = cast(IO[bytes], self.proc.stdin).fileno()  # both pipes exist (PIPE)
         try:
             import fcntl
 
@@ -112,11 +112,11 @@ class _Child:
 
     def status(self) -> str:
         """The child's answer to CLOSE / ABORT (one line), or why there is none."""
-        line = self.proc.stdout.readline().decode(errors="replace").strip()
+        line = cast(IO[bytes], self.proc.stdout).readline().decode(errors="replace").strip()
         return line or self.stop()
 
     def stop(self) -> str:
-        for f in (self.proc.stdin, self.proc.stdout):
+        for f in cast(tuple[IO[bytes], IO[bytes]], (self.proc.stdin, self.proc.stdout)):
             try:
                 f.close()
             except OSError:
@@ -160,7 +160,7 @@ def prestart() -> None:
 
 def _forget_after_fork() -> None:  # a forked worker must not share its parent's children
     for child in _idle:
-        for f in (child.proc.stdin, child.proc.stdout):
+        for f in cast(tuple[IO[bytes], IO[bytes]], (child.proc.stdin, child.proc.stdout)):
             try:
                 os.close(f.fileno())
             except OSError:
@@ -173,7 +173,7 @@ def _close_idle() -> None:
     with _idle_lock:
         for child in _idle:
             try:
-                child.proc.stdin.close()  # EOF while idle: the child exits
+                cast(IO[bytes], child.proc.stdin).close()  # EOF while idle: the child exits
             except OSError:
                 pass
         _idle.clear()
@@ -258,6 +258,8 @@ class TrialRecorder:
     `climb.locks.PartLock`, if the caller took it already (else it is taken here); the
     recorder releases it once the file is renamed or left as a ``.part``.
     """
+
+    _inline: _Writing | None  # the writer itself in inline mode, else None
 
     def __init__(self, path: str | Path, *, flush_interval_s: float = 1.0,
                  chunk_size: int = 512 * 1024, view: dict[str, Any] | None = None,
@@ -443,7 +445,7 @@ def _child() -> int:
     from climb.strategies.contract import Command, Observation
 
     status = sys.stdout.buffer
-    trial: _Writing | None = None
+    trial: _Writing | None = None  # set by SPEC, which comes before any other op of a trial
     obs_fields: tuple[str, ...] = ()
     try:
         while True:
@@ -462,21 +464,22 @@ def _child() -> int:
                     obs = Observation(frame=RobotFrame(origin, q), **dict(zip(obs_fields, obs_row)))
                     if window is not None:
                         window = [(t, [_GroundRow(*r) for r in cs]) for t, cs in window]
-                    trial.step(StepRecord(t_ns, origin, q, lin, ang, states, [RawContact(*r) for r in rows],
-                                          window or [], obs, Command(*cmd_row), strategy, slope_deg))
+                    cast(_Writing, trial).step(StepRecord(
+                        t_ns, origin, q, lin, ang, states, [RawContact(*r) for r in rows],
+                        window or [], obs, Command(*cmd_row), strategy, slope_deg))
                 elif kind == _MSG:
-                    trial.emit(op[1], op[2], op[3])
+                    cast(_Writing, trial).emit(op[1], op[2], op[3])
                 elif kind == _SPEC:
                     spec = op[1]
                     obs_fields = tuple(spec["obs_fields"])
                     trial = _Writing(spec["path"], spec["flush_interval_s"], spec["chunk_size"],
                                      spec.get("view"))
                 elif kind == _META:
-                    trial.metadata(op[1], op[2])
+                    cast(_Writing, trial).metadata(op[1], op[2])
                 elif kind == _ATTACH:
-                    trial.attachment(op[1], op[2], op[3], op[4])
+                    cast(_Writing, trial).attachment(op[1], op[2], op[3], op[4])
                 elif kind in (_CLOSE, _ABORT):
-                    path = trial.end(close=kind == _CLOSE)
+                    path = cast(_Writing, trial).end(close=kind == _CLOSE)
                     trial = None
                     status.write(f"ok {path}\n".encode())
                     status.flush()

@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Protocol
+from typing import TYPE_CHECKING, Any, Protocol, cast
 
 import numpy as np
 
@@ -99,11 +99,12 @@ def behind(frame: RobotFrame, state: ObstacleState, ob: ObstacleConfig, rc: Robo
 def half_extent_x(q_robot, q_obstacle, ob: ObstacleConfig) -> float:
     """Half of the obstacle's extent along the robot's x axis (its oriented box projected)."""
     if ob.shape == "sphere":
-        return ob.radius_m
+        return cast(float, ob.radius_m)
     rel = quat_mul(quat_conj(q_robot), q_obstacle)
     if ob.shape == "cylinder":  # axis a (body z): |a_x| L/2 + R sqrt(1 - a_x^2)
         ax = quat_rotate(rel, (0.0, 0.0, 1.0))[0]
-        return abs(ax) * ob.length_m / 2 + ob.radius_m * math.sqrt(max(0.0, 1.0 - ax * ax))
+        r, length = cast(float, ob.radius_m), cast(float, ob.length_m)
+        return abs(ax) * length / 2 + r * math.sqrt(max(0.0, 1.0 - ax * ax))
     half = [v / 2 for v in ob.size_m]
     return sum(abs(quat_rotate(rel, axis)[0]) * half[k]
                for k, axis in enumerate(((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))))

@@ -66,7 +66,7 @@ class Sensor:
     def __init__(self, world: "Engine", cfg: TrialConfig, *, keep_window: bool = True) -> None:
         self.world = world
         rc, cc = cfg.robot, cfg.control
-        self._observe_kw = dict(com_height_m=world.geom.com_height_m, length_m=rc.length_m,
+        self._observe_kw: dict[str, Any] = dict(com_height_m=world.geom.com_height_m, length_m=rc.length_m,
                                 width_m=rc.width_m, region_b_m=cc.region_b_m,
                                 ground_points=cfg.sense.ground_points)
         self._held: dict | None = {} if cc.missing_point == "hold" else None

@@ -144,8 +144,8 @@ def belt_roll(cfg: TrialConfig, omega_rad_s: float = 3.0, side: str = "left",
         for _ in range(n):
             w.step()
             spins.append(w.obstacle_velocity(0)[1][1])
-        x2, q_end = w.obstacle_pose(0)
-        x2 = x2[0]
+        p_end, q_end = w.obstacle_pose(0)
+        x2 = p_end[0]
         pen = max([-c.distance_m for c in w.contacts() if "sphere" in (c.body_a, c.body_b)] + [0.0])
         w.release(hold)
     belt = omega_rad_s * rc.sprocket_radius_m
