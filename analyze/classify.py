@@ -56,10 +56,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
-from climb.geometry import ground_quat, quat_conj, quat_mul, quat_rotate
+from climb import geometry
+from climb.geometry import ground_quat
 
 OUTCOMES = ("climbed", "carried_back", "slid", "tipped")
 #: The status of a trial whose poses no physical world allows (`impossible`): no outcome,
@@ -184,7 +186,14 @@ class ObstacleTrack:
 
 
 # ------------------------------------------------------------------- pose maths
-# climb.geometry's quaternion functions, applied column-wise to (n, 4) / (n, 3) arrays.
+# climb.geometry's quaternion functions, applied column-wise to (n, 4) / (n, 3) arrays: written
+# for floats, numpy's elementwise operators carry them over to columns, which their float
+# annotations cannot say (so typed Any here).
+quat_conj: Any = geometry.quat_conj
+quat_mul: Any = geometry.quat_mul
+quat_rotate: Any = geometry.quat_rotate
+
+
 def _cols(a: np.ndarray) -> tuple[np.ndarray, ...]:
     return tuple(a.T)
 
@@ -355,9 +364,9 @@ def classify(t_s: np.ndarray, robot_xyz: np.ndarray, robot_q: np.ndarray,
     behind = [r[:, 0] + (half_extent_x(q, o) - o.rest_height_m) < -half_l - cfg.rear_margin_m
               for r, o in zip(rel, obstacles)]
     all_behind = np.ones(n, dtype=bool)
-    for b, on in zip(behind, in_path):
+    for behind_k, on in zip(behind, in_path):
         if on:
-            all_behind &= b
+            all_behind &= behind_k
 
     t_tip = None
     tipped = tilt > cfg.tip_angle_rad

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import math
+from typing import cast
 
 import numpy as np
 import polars as pl
@@ -90,7 +91,7 @@ def _require(df: pl.DataFrame, td: TopicData, topic: str, columns: dict[str, str
     for col, field_path in columns.items():
         nulls = df.get_column(col).is_null()
         if nulls.any():
-            i = int(nulls.arg_max())
+            i = int(cast(int, nulls.arg_max()))  # some null: an index
             raise AnalyzeError(
                 f"{topic}: message {i} (t = {td.log_time_ns[i] / 1e9:.3f} s) lacks a value at "
                 f"{field_path} (missing, null or wrong type; schema {td.schema_name or '?'})")
@@ -146,7 +147,7 @@ def _require_finite(df: pl.DataFrame, td: TopicData, topic: str, names: dict[str
     for col, field_path in names.items():
         bad = ~df.get_column(col).is_finite()
         if bad.any():
-            i = int(bad.arg_max())
+            i = int(cast(int, bad.arg_max()))
             raise AnalyzeError(f"{topic}: message {i} (t = {td.log_time_ns[i] / 1e9:.3f} s): "
                                f"non-finite number at {field_path}")
 
@@ -183,7 +184,7 @@ def check_objects(td: TopicData, topic: str) -> None:
     s = pl.Series(td.data, dtype=pl.Binary)
     bad = ~(s.bin.starts_with(b"{") & s.bin.ends_with(b"}"))
     if bad.any():
-        i = int(bad.arg_max())
+        i = int(cast(int, bad.arg_max()))
         raise AnalyzeError(f"{topic}: message {i} (t = {td.log_time_ns[i] / 1e9:.3f} s) is not a "
                            f"JSON object, does not match {td.schema_name or 'its schema'}")
 

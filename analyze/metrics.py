@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 import polars as pl
@@ -57,7 +57,7 @@ CONFIG_COLUMNS: tuple[str, ...] = tuple(field_paths())
 _PY_DTYPE = {float: pl.Float64, int: pl.Int64, bool: pl.Boolean, str: pl.String}
 
 #: Row columns (name -> polars dtype), in order; config columns follow (dotted paths).
-COLUMNS: dict[str, pl.DataType] = {
+COLUMNS: dict[str, pl.DataType | type[pl.DataType]] = {
     "file": pl.String,                 # path of the recording
     "trial_id": pl.String,
     "strategy": pl.String,
@@ -153,7 +153,7 @@ def engine_version(meta: dict[str, Any], engine: str | None) -> str | None:
     return next((str(meta[k]) for k in keys if meta.get(k)), None)
 
 
-def _coerce(value: Any, dtype: pl.DataType) -> Any:
+def _coerce(value: Any, dtype: pl.DataType | type[pl.DataType]) -> Any:
     if value is None:
         return None
     try:
@@ -291,11 +291,10 @@ def _analyze_into(rec: TrialRecording, row: dict[str, Any], flat: dict[str, Any]
                 energy = _energy_inputs(rec, flat)
                 if energy is not None and len(energy[1]) != len(scene[0]):
                     energy = None  # the obstacles recorded are not the config's
-                row[_DIVERGED_KEY] = impossible(
-                    t, rxyz, q, scene[0], slope_deg=scene[1], cfg=cfg,
-                    **({} if energy is None else {"robot_mass_kg": energy[0],
-                                                  "obstacle_masses_kg": energy[1],
-                                                  "power_w": energy[2]}))
+                inputs: dict[str, Any] = ({} if energy is None else {"robot_mass_kg": energy[0],
+                                                                     "obstacle_masses_kg": energy[1],
+                                                                     "power_w": energy[2]})
+                row[_DIVERGED_KEY] = impossible(t, rxyz, q, scene[0], slope_deg=scene[1], cfg=cfg, **inputs)
             out = classify(t, rxyz, q, scene[0], length_m=dims["length_m"], width_m=dims["width_m"],
                            slope_deg=scene[1], complete=is_finished(rec), cfg=cfg)
             row["outcome"], row["failure_mode"] = out.outcome, out.failure_mode
@@ -361,7 +360,7 @@ def _obstacle_tracks(rec: TrialRecording, t_ns: pl.Series, cfg: ClassifyConfig
     slope = float(df.get_column("ground_slope_deg")[0])
     bodies = df.get_column("body").unique(maintain_order=True).to_list()
     keys = pl.DataFrame({"t_ns": t_ns})
-    t_end = float(t_ns.max()) / 1e9
+    t_end = float(cast(int, t_ns.max())) / 1e9
     tracks = []
     for b in bodies:
         d = keys.join(df.filter(pl.col("body") == b).unique(subset="t_ns", keep="first"), on="t_ns", how="left")
@@ -369,10 +368,13 @@ def _obstacle_tracks(rec: TrialRecording, t_ns: pl.Series, cfg: ClassifyConfig
             raise AnalyzeError(f"/obstacles/state: obstacle {b!r} missing at some /robot/state times")
         win = d.filter(pl.col("t_s") >= t_end - cfg.final_window_s)
         tracks.append(ObstacleTrack(b, d.get_column("shape")[0],
-                                    tuple(float(d.get_column(c)[0]) for c in ("size_x_m", "size_y_m", "size_z_m")),
+                                    cast(tuple[float, float, float],
+                                         tuple(float(d.get_column(c)[0])
+                                               for c in ("size_x_m", "size_y_m", "size_z_m"))),
                                     d.select("x_m", "y_m", "z_m").to_numpy(),
                                     d.select("qx", "qy", "qz", "qw").to_numpy(),
-                                    float(win.get_column("load_n").median()) if win.height else None))
+                                    float(cast(float, win.get_column("load_n").median()))
+                                    if win.height else None))
     return tracks, slope
 
 

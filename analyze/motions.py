@@ -78,8 +78,9 @@ _STATS = ("n_steps", "n_pairs", "dx_mm_s", "dy_mm_s", "yaw_rate_rad_s", "icr_n",
 _INT_STATS = {"n_steps", "n_pairs", "icr_n"}
 
 #: Per-trial columns (name -> dtype) this module adds to trials.parquet.
-COLUMNS: dict[str, pl.DataType] = {"s_undefined_share": pl.Float64, "n_sphere_contact_steps": pl.Int64,
-                                   "s_line_support_share": pl.Float64, "s_ccw_share": pl.Float64}
+COLUMNS: dict[str, pl.DataType | type[pl.DataType]] = {
+    "s_undefined_share": pl.Float64, "n_sphere_contact_steps": pl.Int64,
+    "s_line_support_share": pl.Float64, "s_ccw_share": pl.Float64}
 for _k in MOTIONS:
     for _s in _STATS:
         COLUMNS[f"m{_k}_{_s}"] = pl.Int64 if _s in _INT_STATS else pl.Float64
@@ -180,7 +181,7 @@ def trial_motion_columns(steps: pl.DataFrame, mass_kg: float,
         rx = ry = np.zeros(0)
         m_pair = np.zeros(0, motion.dtype)
     # yaw rate and ICR (robot frame)
-    yaw = icr_x = icr_y = None
+    yaw: np.ndarray | None = None  # v_rx, v_ry, icr_x, icr_y are set with it and read only when it is
     if "wz_rad_s" in steps.columns:
         q = steps.select("qx", "qy", "qz", "qw").cast(pl.Float64).fill_null(np.nan).to_numpy()
         v = steps.select("vx_m_s", "vy_m_s", "vz_m_s").cast(pl.Float64).fill_null(np.nan).to_numpy()

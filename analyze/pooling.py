@@ -17,7 +17,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, cast
 
 import polars as pl
 
@@ -139,7 +139,7 @@ def pooling(trials: pl.DataFrame, sampled: Sequence[str] = ()) -> Pooling:
             continue
         within = (view.filter(pl.col(f).is_not_null()).group_by(split).agg(pl.col(f).n_unique())
                   if split else view.select(pl.col(f).drop_nulls().n_unique()))
-        if within.height and int(within.get_column(f).max() or 0) > 1:
+        if within.height and int(cast(int, within.get_column(f).max() or 0)) > 1:
             pooled.append((f, len(vals)))
     return Pooling(tuple(split), tuple(pooled), tuple((f, tuple(varying[f])) for f in split))
 

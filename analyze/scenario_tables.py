@@ -16,6 +16,8 @@ experiment's order:
 
 from __future__ import annotations
 
+from typing import cast
+
 import polars as pl
 
 from climb.analyze.classify import FAILURE_MODES
@@ -96,7 +98,7 @@ def mechanism_table(trials: pl.DataFrame, experiment: SweptDesign | None = None)
                 if v is None:
                     row.append("–")
                 elif fmt == "deg":
-                    row.append(f"{math.degrees(v):.0f}")
+                    row.append(f"{math.degrees(cast(float, v)):.0f}")
                 else:
                     row.append(fmt.format(v))
             rows.append(row)

@@ -80,7 +80,8 @@ class RateCI:
     """The effective sample size the interval used (clusters <= n_eff <= n)."""
 
 
-def cluster_rate_ci(k: Sequence[float], n: Sequence[float], z: float = Z_95) -> RateCI:
+def cluster_rate_ci(k: Sequence[float] | np.ndarray, n: Sequence[float] | np.ndarray,
+                    z: float = Z_95) -> RateCI:
     """Pooled rate sum(k) / sum(n) over clusters (k_i successes of n_i trials in cluster i)
     and its cluster-robust Wilson interval (module docstring). Clusters with n_i = 0 are
     ignored; no trials -> rate 0, interval (0, 1)."""
@@ -367,8 +368,8 @@ def by_sampled_field(trials: pl.DataFrame, keys: Sequence[str], field: str,
             continue
         entry: dict[str, Any] = {"field": field, "value": label, "models": len(group)}
         for s in strategies:
-            ks = [kn.get((tuple(r[c] for c in keys), s)) for r in group]
-            ks = [x for x in ks if x is not None]
+            found = [kn.get((tuple(r[c] for c in keys), s)) for r in group]
+            ks = [x for x in found if x is not None]
             entry[s] = (sum(x[0] for x in ks), sum(x[1] for x in ks))
             if s != baseline and baseline in strategies:
                 pairs = [(r[s], r[baseline]) for r in group if r.get(s) and r.get(baseline)]

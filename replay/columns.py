@@ -34,7 +34,7 @@ def _obstacle_as_sphere(body: Any) -> Any:
     return "sphere" if isinstance(body, str) and body.startswith("obstacle_") else body
 
 #: foxglove.LogLevel -> rerun text-log level name.
-_LEVELS = {0: "INFO", 1: "DEBUG", 2: "INFO", 3: "WARN", 4: "ERROR", 5: "CRITICAL"}
+_LEVELS: dict[Any, str] = {0: "INFO", 1: "DEBUG", 2: "INFO", 3: "WARN", 4: "ERROR", 5: "CRITICAL"}
 
 
 @dataclass(frozen=True)

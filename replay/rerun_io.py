@@ -134,6 +134,7 @@ def _log_shapes(rec: rr.RecordingStream, shapes: list[Shape], paths: dict[str, s
         colors = [s.rgba for s in items]
         half = np.asarray([s.size_m for s in items], np.float64) / 2
         solid = rr.components.FillMode.Solid
+        arch: rr.Boxes3D | rr.Cylinders3D | rr.Ellipsoids3D
         if kind == "box":
             arch = rr.Boxes3D(centers=centers, half_sizes=half, quaternions=quats, colors=colors,
                               fill_mode=solid)

@@ -104,8 +104,9 @@ def urdf_shapes(urdf: bytes | str, frame: str = "robot") -> list[Shape]:
     materials: dict[str, tuple[int, int, int, int]] = {}
     for mat in root.findall("material"):
         col = mat.find("color")
-        if col is not None and mat.get("name"):
-            materials[mat.get("name")] = _urdf_rgba(col.get("rgba"))
+        name = mat.get("name")
+        if col is not None and name:
+            materials[name] = _urdf_rgba(col.get("rgba"))
     parent_of: dict[str, tuple[str, tuple[Vec3, Quat]]] = {}
     for joint in root.findall("joint"):
         p, c = joint.find("parent"), joint.find("child")
@@ -128,10 +129,11 @@ def urdf_shapes(urdf: bytes | str, frame: str = "robot") -> list[Shape]:
                 continue
             center, rot = _compose(pose, _origin(vis.find("origin")))
             rgba = (150, 150, 160, 255)
-            mat = vis.find("material")
-            if mat is not None:
-                col = mat.find("color")
-                rgba = _urdf_rgba(col.get("rgba")) if col is not None else materials.get(mat.get("name", ""), rgba)
+            material = vis.find("material")
+            if material is not None:
+                col = material.find("color")
+                rgba = (_urdf_rgba(col.get("rgba")) if col is not None
+                        else materials.get(material.get("name", ""), rgba))
             box, cyl, sph = geom.find("box"), geom.find("cylinder"), geom.find("sphere")
             if box is not None:
                 sx, sy, sz = (float(v) for v in (box.get("size") or "0 0 0").split())

@@ -148,7 +148,8 @@ def bag_replay_data(path: str | Path, bag_map: BagMap, *, with_analysis: bool = 
     from climb.replay.columns import replay_data
 
     conv = load_bag(path, bag_map)
-    analysis, note = None, "not requested (--no-analysis)"
+    analysis: dict[str, Any] | None = None
+    note: str | None = "not requested (--no-analysis)"
     if with_analysis:
         row = analyze_conversion(conv)
         analysis, note = (row, None) if row.get("status") != "error" else (None, row.get("error"))
@@ -199,9 +200,10 @@ def doctor_text(path: str | Path, bag_map: BagMap | None = None) -> tuple[str, b
                      f"({(info.end_ns - info.start_ns) / 1e9:.3f} s)")
     width = max((len(t) for t in info.topics), default=5)
     lines.append(f"  {'topic':{width}s}  {'type':38s} {'count':>7s} {'rate':>9s}")
-    for t, s in sorted(info.topics.items()):
-        rate = f"{s.rate_hz:.1f} Hz" if s.rate_hz is not None else "-"
-        lines.append(f"  {t:{width}s}  {s.msgtype or '(several types)':38s} {s.count:7d} {rate:>9s}")
+    for t, summary in sorted(info.topics.items()):
+        rate = f"{summary.rate_hz:.1f} Hz" if summary.rate_hz is not None else "-"
+        kind = summary.msgtype or '(several types)'
+        lines.append(f"  {t:{width}s}  {kind:38s} {summary.count:7d} {rate:>9s}")
     names = _collision_names(path, info)
     for topic, found in names.items():
         lines += name_lines(topic, found)

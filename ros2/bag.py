@@ -426,9 +426,9 @@ class ScannedBag:
         conns = {t: c for t, c in self.connections().items() if t in wanted}
         messages = self.messages()
         present = {m[0] for m in messages}
-        for c in conns.values():
-            if c.msgtype not in store.types and c.topic in present:
-                _register_from_bag(store, c, self.path)
+        for conn in conns.values():
+            if conn.msgtype not in store.types and conn.topic in present:
+                _register_from_bag(store, conn, self.path)
         out: dict[str, list[tuple[int, Any]]] = {t: [] for t in wanted}
         for topic, t_ns, raw in messages:
             c = conns.get(topic)

@@ -37,14 +37,14 @@ import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import orjson
 
 from climb.errors import Ros2Error
 from climb.geometry import quat_mul, quat_rotate
 from climb.ros2 import msgdefs
-from climb.ros2.bagmap import BagMap, PoseSource
+from climb.ros2.bagmap import BagMap, CommandSource, ContactsSource, PoseSource
 from climb.trialfile import TopicData, TrialRecording
 
 Vec3 = tuple[float, float, float]
@@ -121,11 +121,12 @@ def pose_samples(msgs: list[tuple[int, Any]], src: PoseSource, msgtype: str, bag
     use_log = bag_map.time == "log"
     out: list[PoseSample] = []
     if msgtype == msgdefs.TF_MESSAGE:
+        parent, child = cast(str, src.parent), cast(str, src.child)  # set for a TFMessage (bagmap)
         seen: set[tuple[str, str]] = set()
         for log_ns, m in msgs:
             for tf in m.transforms:
                 pair = (tf.header.frame_id.lstrip("/"), tf.child_frame_id.lstrip("/"))
-                if pair == (src.parent.lstrip("/"), src.child.lstrip("/")):
+                if pair == (parent.lstrip("/"), child.lstrip("/")):
                     out.append(PoseSample(log_ns if use_log else stamp_ns(tf.header.stamp),
                                           _v(tf.transform.translation), _q(tf.transform.rotation)))
                 elif len(seen) < 50:
@@ -134,7 +135,7 @@ def pose_samples(msgs: list[tuple[int, Any]], src: PoseSource, msgtype: str, bag
             pairs = ", ".join(f"{a} -> {b}" for a, b in sorted(seen)[:8]) or "none"
             raise Ros2Error(f"{bag}: {role}: no transform {src.parent} -> {src.child} on {src.topic} "
                             f"(frames seen: {pairs}); fix {role}.parent / {role}.child in the map")
-        if src.parent.lstrip("/") != bag_map.world_frame.lstrip("/"):
+        if parent.lstrip("/") != bag_map.world_frame.lstrip("/"):
             raise Ros2Error(f"{bag}: {role}: parent frame {src.parent!r} is not the map's world_frame "
                             f"{bag_map.world_frame!r}; climb reads poses in one world frame")
     else:
@@ -188,7 +189,8 @@ def contact_sets(msgs: list[tuple[int, Any]], bag_map: BagMap, bag: str) -> tupl
     dropped = 0
     for log_ns, m in msgs:
         if not _frame_ok(m.header.frame_id, bag_map):
-            raise Ros2Error(f"{bag}: contacts: {bag_map.contacts.topic} is in frame "
+            topic = cast(ContactsSource, bag_map.contacts).topic  # called for a map with contacts
+            raise Ros2Error(f"{bag}: contacts: {topic} is in frame "
                             f"{m.header.frame_id!r}, not the world_frame {bag_map.world_frame!r} "
                             "(set the bumper plugin's frame to the world frame)")
         pts = []
@@ -224,7 +226,8 @@ def command_samples(msgs: list[tuple[int, Any]], msgtype: str, bag_map: BagMap,
     for log_ns, m in msgs:
         if msgtype == msgdefs.FLOAT64_ARRAY:
             if len(m.data) < 2:
-                raise Ros2Error(f"{bag}: command: {bag_map.command.topic} holds {len(m.data)} value(s) at "
+                topic = cast(CommandSource, bag_map.command).topic  # called for a map with a command
+                raise Ros2Error(f"{bag}: command: {topic} holds {len(m.data)} value(s) at "
                                 f"log time {log_ns / 1e9:.3f} s; expected [left, right] in rad/s")
             out.append((log_ns, float(m.data[0]), float(m.data[1])))
             continue

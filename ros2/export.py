@@ -243,7 +243,8 @@ def _export_locked(src: Path, out: Path) -> Exported:
     store = msgdefs.typestore()
     meta = rec.trial_meta
     final = rec.metadata.get("trial", {})
-    trial = {k: (final.get(k) or meta.get(k)) for k in _TRIAL_KEYS if final.get(k) or meta.get(k)}
+    trial: dict[str, Any] = {k: (final.get(k) or meta.get(k)) for k in _TRIAL_KEYS
+                             if final.get(k) or meta.get(k)}
     from climb.config import TrialConfig
     try:
         rc = TrialConfig.from_dict({"robot": (rec.config or {}).get("robot", {})}).robot
@@ -306,7 +307,7 @@ def _export_locked(src: Path, out: Path) -> Exported:
     except Exception as exc:  # rosbags' WriterError and serialisation errors
         raise Ros2Error(f"{src}: export failed ({type(exc).__name__}: {' '.join(str(exc).split())[:160]}); "
                         f"the unfinished {part} is kept") from exc
-    warnings = ()
+    warnings: tuple[str, ...] = ()
     if (bag_map.config.sense.contact_window == "control_period" and not len(rec.topic(WINDOW))
             and len(rec.topic("/contacts")) > 1):
         warnings = (WINDOW_WARNING,)

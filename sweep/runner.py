@@ -18,7 +18,7 @@ import time
 from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable, TextIO
+from typing import Callable, TextIO, cast
 
 from climb.config import TrialConfig
 from climb.sweep.backends import Backend, Job
@@ -199,5 +199,5 @@ def _run_sweep(experiment, runs_dir, backend, trial_fn, progress_stream, tty, ke
     for r in outcome.failed:
         progress.message(f"  failed: {r.file_name or r.trial_id}: {r.error}")
     if outcome.interrupted:
-        raise stopped_by
+        raise cast(KeyboardInterrupt, stopped_by)  # set with interrupted
     return outcome

@@ -15,7 +15,7 @@ import math
 import sys
 from dataclasses import dataclass, field, fields
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeGuard
 
 from climb.config import load_toml
 from climb.config.catalog import did_you_mean
@@ -112,7 +112,7 @@ def _number(v: Any) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
 
 
-def _int(v: Any) -> bool:
+def _int(v: Any) -> TypeGuard[int]:
     return isinstance(v, int) and not isinstance(v, bool)
 
 
@@ -272,7 +272,7 @@ def tuning_from_dict(data: dict[str, Any], source: str) -> TuningSpec:
     if not params:
         raise TuneError(f"{source}: [params] fixes every parameter: give at least one a range")
 
-    worlds_table = {k: data[k] for k in ("base", "random", "grid") if k in data}
+    worlds_table: dict[str, Any] = {k: data[k] for k in ("base", "random", "grid") if k in data}
     if "random" not in worlds_table:
         raise TuneError(f"{source}: missing [random]: the tuning worlds (samples = N, seed = S, "
                         "field = { uniform = [low, high] }, ...; as data/experiments/benchmark.toml)")

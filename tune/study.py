@@ -334,7 +334,7 @@ def open_study(spec: TuningSpec, out: Path, resume: bool, budget: int | None):
         return study
     study = optuna.create_study(storage=storage, study_name=spec.name, direction="maximize",
                                 sampler=make_sampler(spec), pruner=make_pruner(spec))
-    attrs = {"fingerprint": spec.fingerprint(), "source": spec.source, "family": spec.family,
+    attrs: dict[str, Any] = {"fingerprint": spec.fingerprint(), "source": spec.source, "family": spec.family,
              "stages": list(spec.stages), "samples": spec.samples,
              "trials_per_world": spec.trials_per_world, "duration_s": spec.duration_s,
              "objective": f"{spec.metric}, ties: {spec.tie_break}",

@@ -23,10 +23,12 @@ def test_make_lint_type_checks_through_the_tree():
 
 def test_a_wrong_import_or_call_in_every_package_fails_lint(tmp_path):
     """One probe module: for every package of package-dir a name it does not have, a call
-    with a keyword the function does not take, and one correct import (no error)."""
+    with a keyword the function does not take, one with an argument of the wrong type, and
+    one correct import (no error)."""
     packages = sorted(typecheck.package_dirs())
     bad = [f"from {p} import no_such_name_{i}" for i, p in enumerate(packages)]
     bad.append("from climb.analyze import stats\nstats.wilson_interval(3, 4, no_such_keyword=1)")
+    bad.append('wilson_interval("3", 4)')
     probe = tmp_path / "lint_probe.py"
     probe.write_text("from climb.analyze.stats import wilson_interval\n" + "\n".join(bad) + "\n")
     out = subprocess.run([sys.executable, "tools/typecheck.py", str(probe)], cwd=ROOT,
@@ -36,7 +38,8 @@ def test_a_wrong_import_or_call_in_every_package_fails_lint(tmp_path):
     for i, p in enumerate(packages):
         assert f'Module "{p}" has no attribute "no_such_name_{i}"' in errors.get(i + 2, ""), out.stdout
     assert 'Unexpected keyword argument "no_such_keyword"' in errors.get(len(packages) + 3, ""), out.stdout
-    assert 1 not in errors and len(errors) == len(packages) + 1, out.stdout
+    assert 'incompatible type "str"; expected "int"' in errors.get(len(packages) + 4, ""), out.stdout
+    assert 1 not in errors and len(errors) == len(packages) + 2, out.stdout
 
 
 def test_a_package_added_to_package_dir_is_in_the_tree(tmp_path):
