@@ -15,8 +15,6 @@ written is ignored.
 
 from __future__ import annotations
 
-from typing import cast
-
 import ast
 import hashlib
 import json
@@ -24,6 +22,7 @@ import os
 import sys
 from functools import lru_cache
 from pathlib import Path
+from typing import cast
 
 _RECORD = Path(__file__).resolve().parent
 
