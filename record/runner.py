@@ -41,7 +41,7 @@ from climb.record.engines import Engine, make_world
 from climb.record.episode import Episode, control_substeps
 from climb.record.limits import TrialStop, WallLimit, abandoned_trial, interruptible
 from climb.record.limits import pending as stop_pending
-from climb.record.provenance import model_sha256
+from climb.record.model_hash import model_sha256
 from climb.record.recorder import TrialRecorder
 from climb.record.recorder import prestart as prestart_writer
 from climb.record.scene import StartPerturbation, draw_perturbation

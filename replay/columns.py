@@ -19,7 +19,7 @@ from orjson import loads as _loads
 from climb.config import TrialConfig
 from climb.geometry import d1_triangle
 from climb.trialfile import TrialRecording
-from climb.replay.scene import Shape, config_shapes, scene_shapes, urdf_shapes
+from climb.replay.shapes import Shape, config_shapes, scene_shapes, urdf_shapes
 
 #: Contact pair kinds (index into CONTACT_KINDS), by the two body names. In a scenario
 #: (docs/scenarios.md) every obstacle ("sphere" = obstacle 0, "obstacle_1", ...) counts

@@ -29,7 +29,7 @@ import rerun.blueprint as rrb
 from climb.errors import ReplayError
 from climb.replay import layout as L
 from climb.replay.columns import CONTACT_KINDS, ReplayData
-from climb.replay.scene import Shape
+from climb.replay.shapes import Shape
 
 APP_ID = "climb"
 

@@ -151,9 +151,9 @@ def current_provenance(cfg: TrialConfig) -> dict[str, str]:
     """What a new recording of `cfg` would carry: ``strategy_sha256`` (the strategy's
     fingerprint now: its source and the modules it imports, climb/strategy.py),
     ``strategy_sources`` (their list) and ``model_sha256`` (climb's model code now,
-    record/provenance.py); and, not recorded, ``strategy_unseen``: what the fingerprint
+    record/model_hash.py); and, not recorded, ``strategy_unseen``: what the fingerprint
     cannot follow (one line each)."""
-    from climb.record.provenance import model_sha256
+    from climb.record.model_hash import model_sha256
     from climb.strategies.loader import load_strategy
 
     try:

@@ -59,7 +59,7 @@ class TuningSpec:
     """The family's strategy reference as loaded (``module:Class`` or ``/abs/file.py:Class``)."""
     family_cls: Any
     family_code_sha256: str
-    """SHA-256 of the family's module code without docstrings (`climb.record.provenance`)."""
+    """SHA-256 of the family's module code without docstrings (`climb.record.model_hash`)."""
     params: tuple[ParamSpec, ...]
     fixed: dict[str, Any]
     """Parameters set to one value in [params] (not tuned)."""
@@ -143,7 +143,7 @@ def _load_family(name: Any, source: str) -> tuple[str, Any, str]:
                         "class has PARAMS, a dataclass of its parameters' defaults, and takes "
                         "Cls(config, **params); see climb/strategies/family.py)")
     try:
-        from climb.record.provenance import code_digest
+        from climb.record.model_hash import code_digest
 
         text = Path(loaded.source_path).read_text() if loaded.source_path else ""
         code = hashlib.sha256(code_digest(text)).hexdigest() if text else ""

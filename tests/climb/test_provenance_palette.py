@@ -38,35 +38,35 @@ def test_one_colour_per_strategy_whatever_its_spelling():
 def test_model_sha256_cache_on_disk_follows_the_files(tmp_path, monkeypatch) -> None:
     """The on-disk cache returns the hash without reading the code, and any write to a
     model file (new times) makes it compute the hash again."""
-    from climb.record import provenance
+    from climb.record import model_hash
 
     src = tmp_path / "src"
     src.mkdir()
     files = [src / "a.py", src / "b.py"]
     files[0].write_text("x = 1\n")
     files[1].write_text("def f():\n    return 2\n")
-    monkeypatch.setattr(provenance, "model_files", lambda: list(files))
-    monkeypatch.setenv(provenance.CACHE_ENV, str(tmp_path / "cache"))
-    provenance.model_sha256.cache_clear()
-    first = provenance.model_sha256()
-    assert first == provenance.compute_model_sha256(files)
+    monkeypatch.setattr(model_hash, "model_files", lambda: list(files))
+    monkeypatch.setenv(model_hash.CACHE_ENV, str(tmp_path / "cache"))
+    model_hash.model_sha256.cache_clear()
+    first = model_hash.model_sha256()
+    assert first == model_hash.compute_model_sha256(files)
     assert (tmp_path / "cache" / "model_sha256.json").is_file()
 
-    real = provenance.compute_model_sha256
-    monkeypatch.setattr(provenance, "compute_model_sha256", lambda *a: pytest.fail("not cached"))
-    provenance.model_sha256.cache_clear()
-    assert provenance.model_sha256() == first
+    real = model_hash.compute_model_sha256
+    monkeypatch.setattr(model_hash, "compute_model_sha256", lambda *a: pytest.fail("not cached"))
+    model_hash.model_sha256.cache_clear()
+    assert model_hash.model_sha256() == first
 
-    monkeypatch.setattr(provenance, "compute_model_sha256", real)
+    monkeypatch.setattr(model_hash, "compute_model_sha256", real)
     files[0].write_text("x = 3\n")
-    provenance.model_sha256.cache_clear()
-    changed = provenance.model_sha256()
+    model_hash.model_sha256.cache_clear()
+    changed = model_hash.model_sha256()
     assert changed != first and changed == real(files)
 
-    monkeypatch.setenv(provenance.CACHE_ENV, "")  # switched off: computed every time
-    provenance.model_sha256.cache_clear()
-    assert provenance.cache_path() is None and provenance.model_sha256() == changed
-    provenance.model_sha256.cache_clear()
+    monkeypatch.setenv(model_hash.CACHE_ENV, "")  # switched off: computed every time
+    model_hash.model_sha256.cache_clear()
+    assert model_hash.cache_path() is None and model_hash.model_sha256() == changed
+    model_hash.model_sha256.cache_clear()
 
 
 def test_ode_version_comes_from_the_debian_library_not_pip():

@@ -85,13 +85,13 @@ def test_an_old_part_file_is_redone_under_the_new_name(tmp_path):
 
 
 def test_old_stale_recordings_are_put_aside_and_re_recorded(tmp_path, monkeypatch):
-    import climb.record.provenance as provenance
+    import climb.record.model_hash as model_hash
 
     monkeypatch.setenv("CLIMB_FAKE_PROVENANCE", "1")
     exp, runs = _experiment(), tmp_path / "runs"
     run_sweep(exp, runs, LocalBackend(1), trial_fn=FAKE, progress_stream=io.StringIO())
     _to_legacy_names(exp, runs)
-    monkeypatch.setattr(provenance, "model_sha256", lambda: "0" * 64)
+    monkeypatch.setattr(model_hash, "model_sha256", lambda: "0" * 64)
     err = io.StringIO()
     out = run_sweep(exp, runs, LocalBackend(1), trial_fn=FAKE, progress_stream=err)
     assert "4 finished trials are stale" in err.getvalue() and len(out.results) == 4

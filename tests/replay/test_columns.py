@@ -13,7 +13,7 @@ from climb.trialfile import read_trial
 from climb.replay import load
 from climb.replay.columns import (CommandColumns, LogEntry, analysis_entries, motion_switches,
                             replay_data)
-from climb.replay.scene import config_shapes, rpy_to_quat, scene_shapes, urdf_shapes
+from climb.replay.shapes import config_shapes, rpy_to_quat, scene_shapes, urdf_shapes
 from climb.testing import replay_trial as trialgen
 from .conftest import N_FRAMES
 

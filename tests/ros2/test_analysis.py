@@ -148,7 +148,7 @@ def test_cli_bag_without_a_map_says_what_to_do(foreign_bag, tmp_path, capsys):
 
 def test_replay_puts_a_bags_urdf_on_the_pose_frame(foreign_bag, tmp_path):
     from climb.ros2.analysis import POSE_CHILD_FRAME, _urdf_in_pose_frame
-    from climb.replay.scene import Shape
+    from climb.replay.shapes import Shape
     from types import SimpleNamespace
 
     data = SimpleNamespace(poses={}, shapes=[Shape("robot", "chassis", "box", (0, 0, 0), (0, 0, 0, 1),

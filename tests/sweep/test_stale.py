@@ -71,16 +71,16 @@ def test_keep_stale_keeps_them_and_says_so(setup):
 
 def test_a_change_of_climb_model_code_makes_trials_stale(setup, monkeypatch):
     exp, runs, _ = setup
-    import climb.record.provenance as provenance
+    import climb.record.model_hash as model_hash
 
-    monkeypatch.setattr(provenance, "model_sha256", lambda: "0" * 64)
+    monkeypatch.setattr(model_hash, "model_sha256", lambda: "0" * 64)
     out, err = _again(exp, runs)
     assert "4 finished trials are stale (climb's model code changed: 4)" in err
     assert len(out.results) == 4
 
 
 def test_model_hash_ignores_docstrings_and_comments_not_code():
-    from climb.record.provenance import code_digest
+    from climb.record.model_hash import code_digest
 
     a = 'def f(x):\n    """Doc."""\n    return x + 1  # one\n'
     b = 'def f(x):\n    """Other doc."""\n    # a comment\n    return x + 1\n'
@@ -89,7 +89,7 @@ def test_model_hash_ignores_docstrings_and_comments_not_code():
 
 
 def test_a_real_recording_carries_the_model_hash(short_fa_recording):
-    from climb.record.provenance import model_sha256
+    from climb.record.model_hash import model_sha256
     from climb.trialfile import read_trial
 
     meta = read_trial(short_fa_recording, topics=set()).metadata["trial"]
