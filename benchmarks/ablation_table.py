@@ -17,7 +17,7 @@ every engine that ran it, one row:
   Fig. 6 wants it negative), Motion 2's P2 rate along (dx, mm/s; Fig. 6 wants it
   negative), and the weight on the sphere over Motions 1-3.
 
-With ``--turning``, two flat-ground columns per row from record/validation.py (the robot
+With ``--turning``, two flat-ground columns per row from tests/record/validation.py (the robot
 alone, heading 0 and 30 deg): the pivot (c_r, c_l) = (0, -v) and the spin (v, -v) yaw
 rates (deg/s) and the pivot's turning centre y (m), in the row's config.
 
@@ -38,7 +38,7 @@ import polars as pl
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from climb.analyze.motions import motions_table  # noqa: E402
-from climb.record.validation import flat_drive  # noqa: E402
+from tests.record.validation import flat_drive  # noqa: E402
 from climb.analyze.engine_tables import ENGINE, parameter_slices  # noqa: E402
 from climb.sweep.experiment import load_experiment  # noqa: E402
 from climb.analyze.render import markdown_table  # noqa: E402

@@ -14,9 +14,12 @@
 
 import math
 import sys
+from pathlib import Path
 
-from climb.config import ObstacleConfig, TrialConfig
-from climb.record.validation import belt_roll, slope_hold
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from climb.config import ObstacleConfig, TrialConfig  # noqa: E402
+from tests.record.validation import belt_roll, slope_hold  # noqa: E402
 
 
 def main(engines: list[str]) -> None:

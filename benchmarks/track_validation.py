@@ -21,7 +21,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from climb.config import TrialConfig  # noqa: E402
 from climb.record.cli import parse_set  # noqa: E402
-from climb.record.validation import (belt_roll, flat_drive, friction_slide, obstacle_slide, skid_steer,  # noqa: E402
+from tests.record.validation import (belt_roll, flat_drive, friction_slide, obstacle_slide, skid_steer,  # noqa: E402
                                      track_gauge_m)
 
 

@@ -266,7 +266,7 @@ def _engines_with_known_failure(which: str, strict: bool = True):
 @pytest.mark.parametrize("engine", _engines_with_known_failure("cylinder slips under the left belt", strict=False))
 @pytest.mark.parametrize("side", ["left", "right"])
 def test_cylinder_under_running_belt_rolls_without_slip(side, engine):
-    from climb.record.validation import belt_roll
+    from tests.record.validation import belt_roll
 
     cyl = TrialConfig(obstacles=(ObstacleConfig(shape="cylinder", radius_m=0.05, length_m=0.06,
                                                 density_kg_m3=700.0),)).with_overrides({"physics.engine": engine})
@@ -281,7 +281,7 @@ def test_box_under_running_belt_does_not_roll(engine):
     """Its spin stays ~0 and it barely turns (a rolling body would spin at v r / (2R) =
     1.125 rad/s); pybullet holds it nearly still, MuJoCo's soft friction lets the belt drag
     it along at about half the rolling body's speed (docs/scenarios.md)."""
-    from climb.record.validation import belt_roll
+    from tests.record.validation import belt_roll
 
     box = TrialConfig(obstacles=(ObstacleConfig(shape="box", length_m=0.1, width_m=0.06, height_m=0.1,
                                                 density_kg_m3=2000.0),)).with_overrides({"physics.engine": engine})
@@ -296,7 +296,7 @@ def test_box_under_running_belt_does_not_roll(engine):
 def test_braked_robot_holds_below_the_friction_angle_and_slides_above(yaw_deg, engine):
     """Ground friction 0.3: mu = 0.85 x 0.3 = 0.255 along the tracks (atan = 14.3 deg),
     x k = 0.5 across them (7.3 deg)."""
-    from climb.record.validation import slope_hold
+    from tests.record.validation import slope_hold
 
     low = TrialConfig().with_overrides({"ground.friction": 0.3, "physics.engine": engine})
     if engine == "ode":  # Bullet's rule (the product), which this test's coefficients assume

@@ -1,5 +1,5 @@
 """Track-model validation (issue: each a test), the same acceptance in every engine
-(pybullet, MuJoCo and ODE). See record/validation.py for the set-ups, docs/engines.md for
+(pybullet, MuJoCo and ODE). See tests/record/validation.py for the set-ups, docs/engines.md for
 the MuJoCo and ODE numbers."""
 
 import math
@@ -7,7 +7,7 @@ import math
 import pytest
 
 from climb.config import TrialConfig
-from climb.record.validation import (belt_roll, flat_drive, friction_slide, obstacle_slide, skid_steer,
+from tests.record.validation import (belt_roll, flat_drive, friction_slide, obstacle_slide, skid_steer,
                                      track_gauge_m)
 from tests.conftest import ENGINES
 

@@ -1,5 +1,8 @@
 """Track-model validation experiments (used by tests/record/test_tracks.py and
-benchmarks/track_validation.py, which prints the table docs/model.md quotes).
+test_scenarios.py, and by benchmarks/track_validation.py, scenario_validation.py and
+ablation_table.py, which print the tables docs/model.md and docs/engines.md quote). Test
+set-ups, not part of the installed package: ``from tests.record.validation import ...``
+with the repository's root on sys.path (pytest and the benchmarks put it there).
 
 1. `flat_drive`: the robot alone on flat ground, sprocket commands (c_left, c_right),
    started at a given heading; measures forward speed, yaw rate and the turning centre
