@@ -14,7 +14,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from climb.cli import clean
+from climb.terminal import printable
 from climb.cliargs import HelpFormatter, examples
 from climb.errors import AnalyzeError
 from climb.formats import format_of, selected_by
@@ -64,22 +64,22 @@ def run(args: argparse.Namespace) -> int:
     if found.partial:
         print(f"note: skipped {len(found.partial)} unfinished *.mcap.part file(s) (a recorder "
               f"still writing, or one that crashed); name one explicitly to analyse it: "
-              f"{clean(', '.join(str(p) for p in found.partial[:5]))}"
+              f"{printable(', '.join(str(p) for p in found.partial[:5]), lines=True)}"
               f"{' ...' if len(found.partial) > 5 else ''}", file=sys.stderr)
     if not found.files:
-        raise AnalyzeError(clean("no recordings (*.mcap) found in "
+        raise AnalyzeError(printable("no recordings (*.mcap) found in "
                                  + ", ".join(str(p) for p in args.paths)
                                  + "; give recordings or folders holding them (climb record "
-                                   "writes them into data/runs)"))
+                                   "writes them into data/runs)", lines=True))
     analysis = analyze_tree(found.files, workers=args.workers)
     trials = analysis.trials
     for note in analysis.duplicate_notes():
-        print(clean(f"note: {note}"), file=sys.stderr)
+        print(printable(f"note: {note}", lines=True), file=sys.stderr)
     single = trials.height == 1 and args.out is None and not args.paths[0].is_dir()
     if single:
-        print(clean(metrics_text(trials.row(0, named=True))))
+        print(printable(metrics_text(trials.row(0, named=True)), lines=True))
     else:
-        print(clean(summary_table_text(trials, verdict=True)))
+        print(printable(summary_table_text(trials, verdict=True), lines=True))
     if args.out is not None:
         report = write_report(trials, args.out, title=args.title,
                               fig11_files=[str(f) for f in args.fig11] if args.fig11 else None)
@@ -90,6 +90,7 @@ def run(args: argparse.Namespace) -> int:
         copies = analysis.damaged_copy_of()
         for r in bad.select("file", "status", "error").iter_rows(named=True):
             also = f" ({copies[r['file']]})" if r["file"] in copies else ""
-            print(clean(f"  {r['file']}: {r['status']}: {r['error']}{also}"), file=sys.stderr)
+            print(printable(f"  {r['file']}: {r['status']}: {r['error']}{also}", lines=True),
+                  file=sys.stderr)
         return 1
     return 0

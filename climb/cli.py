@@ -18,17 +18,12 @@ from pathlib import Path
 
 from climb import __version__
 from climb.errors import ClimbError
+from climb.terminal import printable
 
 #: The entry point group of the subcommands (name -> ``module:add_parser``).
 COMMAND_GROUP = "climb.commands"
 #: The order `climb --help` lists them in (others follow, sorted).
 COMMAND_ORDER = ("record", "analyze", "replay", "sweep", "tune", "doctor", "ros2", "config")
-
-
-def clean(text: str) -> str:
-    """Make file-derived text safe for a terminal: control characters become \\xNN."""
-    return "".join(c if c in "\n\t" or (ord(c) >= 0x20 and ord(c) != 0x7F) else f"\\x{ord(c):02x}"
-                   for c in text)
 
 
 def command_entry_points() -> list:
@@ -109,13 +104,6 @@ def check_paths(args: argparse.Namespace) -> None:
             raise ClimbError(f"{label} {printable(str(path))[:80]}...: the name "
                              f"{printable(part)[:40]}... is {len(part)} characters long; file "
                              f"names can be at most {NAME_MAX}: choose a shorter one")
-
-
-def printable(text: str) -> str:
-    """`text` with control characters (ESC, newlines, ...) escaped: safe for a terminal."""
-    if text.isprintable():
-        return text
-    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
 
 
 def check_outputs(args: argparse.Namespace) -> None:

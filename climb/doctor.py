@@ -41,6 +41,7 @@ from typing import Any, Callable, TextIO
 from climb.cliargs import HelpFormatter, examples
 from climb.errors import TrialFileError
 from climb.mcapscan import Scan, scan_mcap
+from climb.terminal import printable
 from climb.trialfile import PART_SUFFIX, RECOVERED_METADATA
 
 @dataclass
@@ -262,13 +263,6 @@ def expand_paths(paths: list[str]) -> list[Path]:
 
 
 # ------------------------------------------------------------------------ output
-def printable(text: str) -> str:
-    """Escape control and other non-printable characters (no terminal escapes from files)."""
-    if text.isprintable():
-        return text
-    return "".join(ch if ch.isprintable() else ascii(ch)[1:-1] for ch in text)
-
-
 def _fmt(v: float | None, spec: str) -> str:
     return "-" if v is None else format(v, spec)
 

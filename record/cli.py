@@ -140,7 +140,7 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _record(args: argparse.Namespace, cfg, view, server) -> int:
-    from climb.cli import printable
+    from climb.terminal import printable
     from climb.record.limits import TrialStop, WallLimit, request_stop
     from climb.record.runner import run_trial
 

@@ -14,7 +14,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from climb.cli import clean
+from climb.terminal import printable
 from climb.cliargs import HelpFormatter, examples
 from climb.errors import Ros2Error
 from climb.formats import ForeignFormat, register_format
@@ -60,17 +60,17 @@ def analyze(args: argparse.Namespace) -> int:
     result = analyze_bags(args.paths, bag_map)
     trials = result.trials
     if trials.height == 1 and args.out is None:
-        print(clean(metrics_text(trials.row(0, named=True))))
+        print(printable(metrics_text(trials.row(0, named=True)), lines=True))
     else:
-        print(clean(summary_table_text(trials)))
+        print(printable(summary_table_text(trials), lines=True))
     for note in result.notes():
-        print(clean(f"note: {note}"), file=sys.stderr)
+        print(printable(f"note: {note}", lines=True), file=sys.stderr)
     if args.out is not None:
         report = write_bag_report(result, args.out, args.title)
         print(f"wrote {args.out}/trials.parquet, trials.csv, summary.md, figures/ and {report}")
     bad = trials.filter(trials.get_column("status") != "ok")
     for r in bad.select("file", "status", "error").iter_rows(named=True):
-        print(clean(f"  {r['file']}: {r['status']}: {r['error']}"), file=sys.stderr)
+        print(printable(f"  {r['file']}: {r['status']}: {r['error']}", lines=True), file=sys.stderr)
     return 1 if bad.height else 0
 
 
@@ -103,7 +103,7 @@ def doctor(paths: list[str], map_path: str | None, *, recover: bool = False,
         except Ros2Error as exc:
             msg = str(exc)
             text, good = (msg if msg.startswith(str(p)) else f"{p}: {msg}"), False
-        print(clean(text))
+        print(printable(text, lines=True))
         ok = ok and good
         if not recover or good:
             continue
@@ -115,12 +115,12 @@ def doctor(paths: list[str], map_path: str | None, *, recover: bool = False,
                 dst = Path(out) / default_recovered(Path(p)).name if Path(out).is_dir() else Path(out)
             res = recover_bag(p, dst)
         except Ros2Error as exc:
-            print(clean(f"climb doctor: error: {exc}"), file=sys.stderr)
+            print(printable(f"climb doctor: error: {exc}", lines=True), file=sys.stderr)
             continue
         lost = ("how many were lost is unknown" if res.messages_lost is None
                 else f"{res.messages_lost} lost")
-        print(clean(f"recovered  {res.output}/  ({res.messages_saved} messages saved, {lost}; "
-                    f"from {p})"))
+        print(printable(f"recovered  {res.output}/  ({res.messages_saved} messages saved, {lost}; "
+                    f"from {p})", lines=True))
     return 0 if ok else 1
 
 
