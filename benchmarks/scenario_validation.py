@@ -1,6 +1,6 @@
 """Scenario validation (docs/scenarios.md): prints the numbers the doc quotes.
 
-    .venv/bin/python benchmarks/scenario_validation.py            # both engines
+    .venv/bin/python benchmarks/scenario_validation.py            # pybullet and MuJoCo
     .venv/bin/python benchmarks/scenario_validation.py pybullet   # one
 
 1. The first obstacle between a running belt (3 rad/s, 0.1125 m/s) and the ground, robot

@@ -2,15 +2,17 @@
 
 Data flow::
 
-    config (TOML/CLI) -> record (pybullet) -> one MCAP per trial
-                                   |-> analyze (polars) -> trials.parquet, report.html
-                                   |-> replay (rerun)   -> viewer / .rrd / web viewer
+    config (TOML/CLI) -> record (pybullet, MuJoCo or ODE) -> one MCAP per trial
+                                                |-> analyze (polars) -> trials.parquet, report.html
+                                                |-> replay (rerun)   -> viewer / .rrd / web viewer
 
-`climb` is the ground floor, importing nothing above it: the error root, the validated
-configuration, the pure geometry (robot frame, regions D1/D2, Force-Angle stability), the
-strategy contract and the built-in strategies, and the MCAP trial file format
-(`climb.trialfile`). The packages above: `climb.record`, `climb.analyze`, `climb.replay`,
-`climb.sweep`, and `climb.schemas` (the message schemas) beside it.
+`climb` is the ground floor, importing nothing above it (only `climb.schemas`, the message
+schemas): the error root, the validated configuration, the engine registry (names only),
+the pure geometry (robot frame, regions D1/D2, Force-Angle stability), the strategies
+(`climb.strategies`: the contract, the registry, the built-ins), and the MCAP trial file
+format (`climb.trialfile`). The packages above (`climb.record`, `climb.analyze`,
+`climb.replay`, `climb.sweep`, `climb.tune`, `climb.ros2`) and what each may import:
+docs/development.md.
 """
 
 __version__ = "0.1.0"

@@ -1,6 +1,6 @@
 """The trial's world as MJCF (MuJoCo's model format), generated from the same
-`RobotGeometry` and config as the URDF (record/urdf.py), so both engines simulate the
-same robot. Attached to MuJoCo recordings as ``robot.xml``; loads with
+`RobotGeometry` and config as the URDF (record/urdf.py) and ODE's bodies, so every engine
+simulates the same robot. Attached to MuJoCo recordings as ``robot.xml``; loads with
 ``mujoco.MjModel.from_xml_string``. Every modelling decision is explained in
 docs/engines.md; in short:
 

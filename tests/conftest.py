@@ -22,7 +22,7 @@ ENGINES = ("pybullet", "mujoco", ODE)
 @pytest.fixture(scope="session", params=ENGINES)
 def short_fa_recording(request, tmp_path_factory):
     """A 1.5 s `fa` trial at the paper's y0 = -0.1425 (real physics, real MCAP), once per
-    engine: every test using it checks both engines' recordings the same way."""
+    engine: every test using it checks every engine's recording the same way."""
     from climb.record.runner import run_trial
 
     cfg = TrialConfig().with_overrides({"control.strategy": "fa", "start.y0_m": -0.1425, "duration_s": 1.5,

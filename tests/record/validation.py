@@ -21,7 +21,7 @@ Both run in the engine of ``cfg.physics.engine`` (record/engines.py).
 5. `obstacle_slide`: the braked robot resting its whole weight on a wide box held fixed
    (its lugs on the box's top), pushed along or across its tracks: the belt against an
    obstacle is isotropic (robot.friction x the obstacle's friction in both directions;
-   the lateral ratio k acts against the ground only), in both engines.
+   the lateral ratio k acts against the ground only), in every engine.
 `skid_steer` is the kinematic reference: a skid-steer vehicle with track gauge B and
 longitudinal track slips s_l, s_r.
 """
