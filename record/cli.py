@@ -9,7 +9,6 @@ from typing import Any
 from pathlib import Path
 
 from climb.cliargs import (
-    EXIT_FAILED,
     HelpFormatter,
     add_config_option,
     add_set_option,
@@ -178,7 +177,7 @@ def _record(args: argparse.Namespace, cfg, view, server) -> int:
             # the trial ran and failed: exit 1 (a trial failed), not 2 (nothing done)
             print(f"climb record: error: {printable(str(exc))}; the recording up to the "
                   f"error is kept as {part} (termination: error)", file=sys.stderr)
-            return EXIT_FAILED
+            return 1
     finally:
         for s, h in old.items():
             signal.signal(s, h)

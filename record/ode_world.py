@@ -311,7 +311,6 @@ class OdeWorld(Engine):
         self._fb = (ode.JointFeedback * cap)()
         # ctypes arrays are buffers; numpy's stubs do not list them
         self._rows = np.frombuffer(self._buf, dtype=np.float64).reshape(cap, _COL["width"])  # type: ignore[call-overload]
-        self._fb_rows = np.frombuffer(self._fb, dtype=np.float64).reshape(cap, 16)  # type: ignore[call-overload]
         self._pair_of = np.zeros(cap, dtype=np.int64)  # each contact's pair
         self._robot_mode = ode.CONTACT_FDIR1 | ode.CONTACT_MOTION1
         if self.cfg.ode.track_model == "surface_motion":

@@ -67,8 +67,6 @@ WRITER_MODES = ("process", "inline")
 _HEADER = struct.Struct("<I")
 _SPEC, _STEP, _MSG, _META, _ATTACH, _CLOSE, _ABORT = range(7)
 
-#: The topic of the control period's earlier physics steps' ground contacts (sense.contact_window).
-WINDOW_TOPIC = "/contacts/window"
 #: The `RawContact` fields /contacts/window keeps (all `messages_out.contact_window_msg`
 #: reads): only these cross the pipe.
 _GROUND_FIELDS = ("link_a", "position_on_b", "normal_on_b", "normal_force_n")
