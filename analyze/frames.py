@@ -32,9 +32,6 @@ STABILITY_DTYPE = pl.Struct({"s_rad": pl.Float64, "p1_robot": _V2, "p2_robot": _
 COMMAND_DTYPE = pl.Struct({"motion": pl.Int64, "c_left_rad_s": pl.Float64, "c_right_rad_s": pl.Float64})
 CONTACTS_DTYPE = pl.Struct({"contacts": pl.List(pl.Struct({
     "body_a": pl.String, "body_b": pl.String, "normal_force_n": pl.Float64}))})
-GROUND_CONTACTS_DTYPE = pl.Struct({"contacts": pl.List(pl.Struct({
-    "body_a": pl.String, "body_b": pl.String, "normal_force_n": pl.Float64,
-    "position_robot": _V3}))})
 
 
 def _decode(td: TopicData, topic: str, dtype: pl.Struct) -> pl.DataFrame:
@@ -223,10 +220,6 @@ def ground_contact_frame(td: TopicData, robot_body: str, ground_body: str = "gro
     return _dedup(out.drop("msg"))
 
 
-SPHERE_CONTACTS_DTYPE = pl.Struct({"contacts": pl.List(pl.Struct({
-    "body_a": pl.String, "body_b": pl.String, "normal_force_n": pl.Float64,
-    "friction_1_n": pl.Float64, "friction_1_dir": _V3, "friction_2_n": pl.Float64,
-    "friction_2_dir": _V3}))})
 #: Every /contacts field the readers below use: the topic is decoded once per recording.
 ALL_CONTACTS_DTYPE = pl.Struct({"contacts": pl.List(pl.Struct({
     "body_a": pl.String, "body_b": pl.String, "normal_force_n": pl.Float64,

@@ -17,8 +17,6 @@ from typing import Any
 
 from climb.errors import ConfigError
 
-EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED, EXIT_TERMINATED = 0, 1, 2, 130, 143
-
 SET_HELP = ("override one config field (repeatable), e.g. --set robot.lateral_friction_ratio=0.7 "
             "or --set physics.engine=mujoco; values are TOML (a bare word is a string); "
             "`climb config` lists every field with its default and unit")

@@ -162,10 +162,6 @@ class Scan:
     def message_count(self) -> int:
         return sum(self.message_counts.values())
 
-    def topic_of(self, channel_id: int) -> str | None:
-        ch = self.channels.get(channel_id)
-        return ch.topic if ch else None
-
 
 # ------------------------------------------------------------------- small parsers
 class _Cursor:

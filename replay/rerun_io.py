@@ -41,7 +41,6 @@ assert len(CONTACT_RGBA) == len(CONTACT_KINDS)
 #: P2 colour by region: neither, D2 only, D1 only, D1 ∩ D2 (the target).
 P2_RGBA = np.array([[220, 30, 30, 255], [250, 200, 0, 255], [0, 200, 220, 255],
                     [30, 200, 60, 255]], np.uint8)
-P2_REGION_NAMES = ("outside D1 and D2", "in D2 only", "in D1 only", "in D1 ∩ D2")
 
 TRAJECTORY_RGBA = {"robot": (230, 130, 30), "sphere": (120, 90, 60)}
 

@@ -25,7 +25,6 @@ NO_CONTACTS_NOTE = ("Region entry times, S and the motion table are empty for ba
 MOTION_NOTE = ("In a ROS 2 bag the motion column is Fig. 7's case of the sensed state (0: S "
                "undefined, 1, 2, 3), as the paper's controller decides it; a bag does not say "
                "what its own controller commanded.")
-_CONTACT_TOPICS = ("/stability", "/command", "/contacts")
 
 
 def check_bags(bags: Sequence[Path], bag_map: BagMap) -> dict[Path, tuple[BagInfo, dict[str, str]]]:

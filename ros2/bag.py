@@ -319,16 +319,6 @@ def _register_from_bag(store, conn, path: Path) -> None:
                         f"{conn.msgtype} ({' '.join(str(exc).split())[:120]})") from exc
 
 
-def read_string_topic(path: str | Path, topic: str) -> str | None:
-    """The last std_msgs/msg/String on `topic` (e.g. /robot_description), None if absent."""
-    info = bag_info(path, times=False)
-    ts = info.topics.get(topic)
-    if ts is None or ts.msgtype != "std_msgs/msg/String":
-        return None
-    msgs = read_topics(path, [topic]).get(topic) or []
-    return msgs[-1][1].data if msgs else None
-
-
 # ------------------------------------------------------------------ damaged bags
 @dataclass
 class _Conn:
