@@ -496,6 +496,13 @@ def run_study(spec: TuningSpec, out: Path, backend, *, budget: int | None = None
         return _run_study(spec, out, backend, budget, resume, progress_stream, tty, trial_fn)
 
 
+def _trial_id(optuna, out: Path, study_name: str, number: int) -> int:
+    """The storage's id of candidate `number` (to continue it), by optuna's public storage
+    API: the frozen trial's own id is a private attribute."""
+    storage = optuna.storages.RDBStorage(storage_url(out))
+    return storage.get_trial_id_from_study_id_trial_number(storage.get_study_id_from_name(study_name), number)
+
+
 def _run_study(spec, out, backend, budget, resume, progress_stream, tty, trial_fn) -> StudyOutcome:
     optuna = _quiet_optuna()
     from optuna.trial import TrialState
@@ -525,7 +532,7 @@ def _run_study(spec, out, backend, budget, resume, progress_stream, tty, trial_f
                 break
             if leftovers:
                 frozen = leftovers.pop(0)
-                trial = optuna.trial.Trial(study, frozen._trial_id)
+                trial = optuna.trial.Trial(study, _trial_id(optuna, out, spec.name, frozen.number))
                 reported = dict(frozen.intermediate_values)
             else:
                 trial, reported = study.ask(), {}

@@ -366,10 +366,7 @@ def write_trial(path: str | Path, trial: SyntheticTrial, *,
                                           "name": "controller", "file": "", "line": 0})
             prev_motion = m
         for topic, t_ns, data in extra_messages:  # raw bytes: bypass the writer's encoder
-            import contextlib
-            with getattr(w, "_lock", None) or contextlib.nullcontext():
-                w._writer.add_message(channel_id=w._channels[topic], log_time=t_ns, data=data,
-                                      publish_time=t_ns, sequence=0)
+            w.write_encoded(t_ns, [(topic, data)])
         if metadata:
             final = dict(meta, termination_reason=termination_reason,
                          start_pose=json.dumps({"x": float(trial.robot_xyz[0][0]),
