@@ -19,9 +19,15 @@ from typing import Any, get_type_hints
 
 from climb.typos import closest, did_you_mean  # noqa: F401  (re-exported: the names' old home)
 
-#: Unit suffixes of field names, longest first (the naming rule of docs/development.md).
-UNIT_SUFFIXES = (("_rad_s", "rad/s"), ("_kg_m3", "kg/m^3"), ("_deg", "deg"), ("_hz", "Hz"),
-                 ("_kg", "kg"), ("_n", "N"), ("_m", "m"), ("_s", "s"))
+#: Unit suffixes of field names (units in names: ``radius_m``, ``omega_rad_s``): a compound
+#: unit is its tokens in order, the last one dividing (``_n_m`` N/m, ``_m_s`` m/s,
+#: ``_n_s_m`` N s/m, ``_kg_m3`` kg/m^3). `unit_of` takes the longest suffix that matches.
+UNIT_SUFFIXES = (("_n_s_m", "N s/m"), ("_kg_m3", "kg/m^3"), ("_rad_s", "rad/s"), ("_n_m", "N/m"),
+                 ("_m_s", "m/s"), ("_deg", "deg"), ("_hz", "Hz"), ("_kg", "kg"), ("_n", "N"),
+                 ("_m", "m"), ("_s", "s"))
+#: The tokens a unit suffix is made of (tests/climb/test_help.py: no field's name ends in
+#: one that its unit leaves out).
+UNIT_TOKENS = frozenset({"n", "m", "s", "kg", "m3", "rad", "deg", "hz"})
 
 #: Where the user can see every field (used in error messages).
 LIST_HINT = "`climb config` lists every field"
@@ -51,10 +57,9 @@ class FieldInfo:
 
 
 def unit_of(name: str) -> str:
-    for suffix, unit in UNIT_SUFFIXES:
-        if name.endswith(suffix):
-            return unit
-    return ""
+    """The unit a field's name ends in ("" for none), the longest suffix that matches."""
+    found = [(len(suffix), unit) for suffix, unit in UNIT_SUFFIXES if name.endswith(suffix)]
+    return max(found)[1] if found else ""
 
 
 @cache

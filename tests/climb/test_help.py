@@ -150,8 +150,30 @@ def test_every_config_field_is_documented():
 
 def test_units_come_from_the_names():
     assert [unit_of(n) for n in ("radius_m", "omega_rad_s", "density_kg_m3", "slope_deg",
-                                 "max_track_force_n", "rate_hz", "seed")] == \
-        ["m", "rad/s", "kg/m^3", "deg", "N", "Hz", ""]
+                                 "max_track_force_n", "rate_hz", "seed", "contact_stiffness_n_m",
+                                 "contact_max_correcting_vel_m_s", "contact_kd_n_s_m")] == \
+        ["m", "rad/s", "kg/m^3", "deg", "N", "Hz", "", "N/m", "m/s", "N s/m"]
+
+
+def test_every_field_shows_the_whole_unit_its_name_ends_in():
+    """The unit of every field of `climb config` covers all the unit tokens its name ends
+    in: ``contact_kp_n_m`` is N/m, not m (a compound unit missing from UNIT_SUFFIXES)."""
+    from climb.config.catalog import UNIT_SUFFIXES, UNIT_TOKENS
+
+    units = dict(UNIT_SUFFIXES)
+    wrong = []
+    for info in field_infos():
+        tokens = info.path.rsplit(".", 1)[-1].split("_")
+        k = len(tokens)
+        while k > 1 and tokens[k - 1] in UNIT_TOKENS:
+            k -= 1
+        suffix = "_" + "_".join(tokens[k:]) if k < len(tokens) else ""
+        if info.unit != units.get(suffix, ""):
+            wrong.append((info.path, info.unit, suffix))
+    assert wrong == []
+    shown = {i.path: i.unit for i in field_infos()}
+    assert (shown["pybullet.contact_stiffness_n_m"], shown["ode.contact_max_correcting_vel_m_s"],
+            shown["ode.contact_kp_n_m"], shown["ode.contact_kd_n_s_m"]) == ("N/m", "m/s", "N/m", "N s/m")
 
 
 def test_replay_save_prints_how_to_open_the_file(tmp_path, capsys):
