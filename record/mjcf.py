@@ -71,10 +71,11 @@ class _Geoms:
         self.link: dict[str, str] = {}     # geom name -> link name (as pybullet's)
 
 
-def world_mjcf(cfg: TrialConfig) -> str:
-    """MJCF text of ground + robot + obstacles + contact pairs + drive constraints for `cfg`."""
+def world_mjcf(cfg: TrialConfig, geom: RobotGeometry | None = None) -> str:
+    """MJCF text of ground + robot + obstacles + contact pairs + drive constraints for `cfg`
+    (`geom`: the robot's geometry, when the world has built it)."""
     rc, mj, ph = cfg.robot, cfg.mujoco, cfg.physics
-    g = RobotGeometry.from_config(rc)
+    g = geom if geom is not None else RobotGeometry.from_config(rc)
     L, W, H = g.length_m, g.width_m, g.height_m
     hz = g.com_height_m  # chassis body frame = robot frame point (0, 0, H/2)
     m = rc.mass_kg
@@ -240,11 +241,12 @@ def drive_joints() -> list[str]:
     return [f"{side}_belt" for side in SIDES] + [f"{side}_{w}" for side in SIDES for w in SPROCKETS]
 
 
-def geom_links(cfg: TrialConfig) -> dict[str, str]:
-    """Geom name -> link name (as pybullet names the URDF's links) for the robot's geoms."""
+def geom_links(cfg: TrialConfig, geom: RobotGeometry | None = None) -> dict[str, str]:
+    """Geom name -> link name (as pybullet names the URDF's links) for the robot's geoms
+    (`geom`: the robot's geometry, when the world has built it)."""
     # Regenerate the bookkeeping without the text (cheap; one call per world).
     rc = cfg.robot
-    g = RobotGeometry.from_config(rc)
+    g = geom if geom is not None else RobotGeometry.from_config(rc)
     links = {"chassis": "chassis"}
     for side in SIDES:
         link = f"{side}_belt"

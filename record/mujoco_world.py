@@ -62,8 +62,8 @@ class MujocoWorld(Engine):
         self.geom = RobotGeometry.from_config(cfg.robot)
         if self.geom.track_model != "belt":
             raise RecordError(f"robot.track_model = {self.geom.track_model!r} is not modelled in MuJoCo")
-        self.urdf_text = robot_urdf(cfg.robot)
-        self.mjcf_text = world_mjcf(cfg)
+        self.urdf_text = robot_urdf(cfg.robot, self.geom)  # the geometry built once per world
+        self.mjcf_text = world_mjcf(cfg, self.geom)
         try:
             self.model = mujoco.MjModel.from_xml_string(self.mjcf_text)
         except ValueError as exc:  # pragma: no cover - guards the MJCF generator
@@ -93,7 +93,7 @@ class MujocoWorld(Engine):
         self._target = np.zeros(len(self._joints))
         self._belt_j = {s: self._joints.index(f"{s}_belt") for s in SIDES}
         self._wheel_j = {s: [self._joints.index(f"{s}_{w}") for w in SPROCKETS] for s in SIDES}
-        links = geom_links(cfg)
+        links = geom_links(cfg, self.geom)
         # geom id -> (body name, link name)
         self._geom_owner: dict[int, tuple[str, str]] = {}
         for gid in range(m.ngeom):

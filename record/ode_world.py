@@ -156,7 +156,7 @@ class OdeWorld(Engine):
         self.geom = g = RobotGeometry.from_config(cfg.robot)
         if g.track_model != "belt":
             raise RecordError(f"robot.track_model = {g.track_model!r} is not modelled in ODE")
-        self.urdf_text = robot_urdf(cfg.robot)
+        self.urdf_text = robot_urdf(cfg.robot, g)
         oc = cfg.ode
         lib.dRandSetSeed(0)  # QuickStep reorders rows with ODE's global generator: same run, same result
         self.world = lib.dWorldCreate()

@@ -63,7 +63,7 @@ class PybulletWorld(Engine):
         self.engine_version = version("pybullet")
         self.cfg = cfg
         self.geom = RobotGeometry.from_config(cfg.robot)
-        self.urdf_text = robot_urdf(cfg.robot)
+        self.urdf_text = robot_urdf(cfg.robot, self.geom)
         self.client = None
         while _IDLE_CLIENTS and self.client is None:
             c = _IDLE_CLIENTS.pop()

@@ -110,9 +110,10 @@ def _inertial(mass: float, xyz: tuple[float, float, float], ixx: float, iyy: flo
             f'<inertia ixx="{ixx:.8f}" ixy="0" ixz="0" iyy="{iyy:.8f}" iyz="0" izz="{izz:.8f}"/></inertial>')
 
 
-def robot_urdf(rc: RobotConfig) -> str:
-    """The robot's URDF text. Mass and inertia are explicit (URDF defaults are not the paper's)."""
-    g = RobotGeometry.from_config(rc)
+def robot_urdf(rc: RobotConfig, geom: RobotGeometry | None = None) -> str:
+    """The robot's URDF text. Mass and inertia are explicit (URDF defaults are not the paper's).
+    `geom`: ``RobotGeometry.from_config(rc)``, when the caller (a world) has built it."""
+    g = geom if geom is not None else RobotGeometry.from_config(rc)
     L, W, H = g.length_m, g.width_m, g.height_m
     if g.track_model == "wheels":
         chassis_mass = rc.mass_kg - 2 * g.road_wheels * WHEEL_MASS_KG

@@ -31,6 +31,25 @@ def test_every_registered_engine_keeps_the_contract(name):
         assert type(w) is world_class(name) and w.engine_name == name
 
 
+@pytest.mark.parametrize("name", list(ENGINES))
+def test_a_world_builds_the_robot_geometry_once(name, monkeypatch):
+    """The world, its URDF and (MuJoCo) its MJCF and geom links share one RobotGeometry."""
+    if not _available(name):
+        pytest.skip("libode8 is not installed (apt-get install -y libode8)")
+    from climb.record.urdf import RobotGeometry
+
+    built = []
+    real = RobotGeometry.from_config.__func__
+
+    def counted(cls, rc):
+        built.append(rc)
+        return real(cls, rc)
+
+    monkeypatch.setattr(RobotGeometry, "from_config", classmethod(counted))
+    with make_world(TrialConfig().with_overrides({"physics.engine": name})) as w:
+        assert len(built) == 1 and w.geom == real(RobotGeometry, w.cfg.robot)
+
+
 class _BrokenWorld(PybulletWorld):
     """pybullet, with three members that break the contract."""
 
