@@ -204,7 +204,7 @@ def _raw_16d7abf(w, only_ground: bool) -> list:
         return []
     rows, pk = w._rows[:n], w._pair_of[:n]
     nrm = rows[:, _COL["normal"]:_COL["normal"] + 3]
-    f1 = w._fb_rows[:n, 0:3]
+    f1 = np.frombuffer(w._fb, dtype=np.float64).reshape(-1, 16)[:n, 0:3]  # the joint feedback rows
     fn = np.einsum("ij,ij->i", f1, nrm)
     t1 = rows[:, _COL["fdir1"]:_COL["fdir1"] + 3].copy()
     unset = ~w._pair_robot[pk]
