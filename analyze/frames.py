@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import math
+from typing import cast
 
 import numpy as np
 import polars as pl
@@ -35,9 +36,6 @@ STABILITY_DTYPE = pl.Struct({"s_rad": pl.Float64, "p1_robot": _V2, "p2_robot": _
 COMMAND_DTYPE = pl.Struct({"motion": pl.Int64, "c_left_rad_s": pl.Float64, "c_right_rad_s": pl.Float64})
 CONTACTS_DTYPE = pl.Struct({"contacts": pl.List(pl.Struct({
     "body_a": pl.String, "body_b": pl.String, "normal_force_n": pl.Float64}))})
-GROUND_CONTACTS_DTYPE = pl.Struct({"contacts": pl.List(pl.Struct({
-    "body_a": pl.String, "body_b": pl.String, "normal_force_n": pl.Float64,
-    "position_robot": _V3}))})
 
 
 def _decode(td: TopicData, topic: str, dtype: pl.Struct) -> pl.DataFrame:
@@ -94,7 +92,7 @@ def _require(df: pl.DataFrame, td: TopicData, topic: str, columns: dict[str, str
     for col, field_path in columns.items():
         nulls = df.get_column(col).is_null()
         if nulls.any():
-            i = int(nulls.arg_max())
+            i = int(cast(int, nulls.arg_max()))  # some null: an index
             raise AnalyzeError(
                 f"{topic}: message {i} (t = {td.log_time_ns[i] / 1e9:.3f} s) lacks a value at "
                 f"{field_path} (missing, null or wrong type; schema {td.schema_name or '?'})")
@@ -161,7 +159,7 @@ def _require_finite(df: pl.DataFrame, td: TopicData, topic: str, names: dict[str
     for col, field_path in names.items():
         bad = ~df.get_column(col).is_finite()
         if bad.any():
-            i = int(bad.arg_max())
+            i = int(cast(int, bad.arg_max()))
             raise AnalyzeError(f"{topic}: message {i} (t = {td.log_time_ns[i] / 1e9:.3f} s): "
                                f"non-finite number at {field_path}")
 
@@ -198,7 +196,7 @@ def check_objects(td: TopicData, topic: str) -> None:
     s = pl.Series(td.data, dtype=pl.Binary)
     bad = ~(s.bin.starts_with(b"{") & s.bin.ends_with(b"}"))
     if bad.any():
-        i = int(bad.arg_max())
+        i = int(cast(int, bad.arg_max()))
         raise AnalyzeError(f"{topic}: message {i} (t = {td.log_time_ns[i] / 1e9:.3f} s) is not a "
                            f"JSON object, does not match {td.schema_name or 'its schema'}")
 
@@ -237,10 +235,6 @@ def ground_contact_frame(td: TopicData, robot_body: str, ground_body: str = "gro
     return _dedup(out.drop("msg"))
 
 
-SPHERE_CONTACTS_DTYPE = pl.Struct({"contacts": pl.List(pl.Struct({
-    "body_a": pl.String, "body_b": pl.String, "normal_force_n": pl.Float64,
-    "friction_1_n": pl.Float64, "friction_1_dir": _V3, "friction_2_n": pl.Float64,
-    "friction_2_dir": _V3}))})
 #: Every /contacts field the readers below use: the topic is decoded once per recording.
 ALL_CONTACTS_DTYPE = pl.Struct({"contacts": pl.List(pl.Struct({
     "body_a": pl.String, "body_b": pl.String, "normal_force_n": pl.Float64,

@@ -66,8 +66,8 @@ class MujocoWorld(Engine):
         self.geom = RobotGeometry.from_config(cfg.robot)
         if self.geom.track_model != "belt":
             raise RecordError(f"robot.track_model = {self.geom.track_model!r} is not modelled in MuJoCo")
-        self.urdf_text = robot_urdf(cfg.robot)
-        self.mjcf_text = world_mjcf(cfg)
+        self.urdf_text = robot_urdf(cfg.robot, self.geom)  # the geometry built once per world
+        self.mjcf_text = world_mjcf(cfg, self.geom)
         try:
             self.model = mujoco.MjModel.from_xml_string(self.mjcf_text)
         except ValueError as exc:  # pragma: no cover - guards the MJCF generator
@@ -97,7 +97,7 @@ class MujocoWorld(Engine):
         self._target = np.zeros(len(self._joints))
         self._belt_j = {s: self._joints.index(f"{s}_belt") for s in SIDES}
         self._wheel_j = {s: [self._joints.index(f"{s}_{w}") for w in SPROCKETS] for s in SIDES}
-        links = geom_links(cfg)
+        links = geom_links(cfg, self.geom)
         # geom id -> (body name, link name)
         self._geom_owner: dict[int, tuple[str, str]] = {}
         for gid in range(m.ngeom):
@@ -129,7 +129,8 @@ class MujocoWorld(Engine):
         np, m, g = self._np, self.model, self.geom
         self._taper: list[tuple[int, Any, Any, Any, Any]] = []  # (belt qpos address, xs, boxes, feet, (hz, g))
         self._taper_moving: list[tuple[int, float, int, int]] = []
-        self._taper_all = None  # the same for both sides at once (`_apply_taper`)
+        # the same for both sides at once (`_apply_taper`)
+        self._taper_all: tuple[float, float, float, float, float] | None = None
         xs = g.lug_positions_x()
         if g.grouser_height_m <= 0 or not xs:
             return
@@ -233,7 +234,7 @@ class MujocoWorld(Engine):
         d.qvel[:] = 0.0
         d.qacc_warmstart[:] = 0.0
 
-    def _hold(self, kind: str) -> int:
+    def _hold(self, kind: str) -> str:
         """Activate the weld of `kind` (an obstacle's body name or "robot") to its mocap holder, placed
         at the body's current pose."""
         d, m = self.data, self.model

@@ -64,6 +64,7 @@ from __future__ import annotations
 import ctypes
 import functools
 import math
+from typing import Any, cast
 
 import numpy as np
 
@@ -158,7 +159,7 @@ class OdeWorld(Engine):
         self.geom = g = RobotGeometry.from_config(cfg.robot)
         if g.track_model != "belt":
             raise RecordError(f"robot.track_model = {g.track_model!r} is not modelled in ODE")
-        self.urdf_text = robot_urdf(cfg.robot)
+        self.urdf_text = robot_urdf(cfg.robot, g)
         oc = cfg.ode
         lib.dRandSetSeed(0)  # QuickStep reorders rows with ODE's global generator: same run, same result
         self.world = lib.dWorldCreate()
@@ -199,7 +200,7 @@ class OdeWorld(Engine):
         self._build_step()
 
     # ----------------------------------------------------------------- construction
-    def _body(self, mass_kg: float, inertia: tuple[float, float, float]):
+    def _body(self, mass_kg: float, inertia: tuple[float, ...]):
         lib = self._ode
         body = lib.dBodyCreate(self.world)
         m = ode.Mass()
@@ -284,8 +285,10 @@ class OdeWorld(Engine):
         mu_r, k = rc.friction, rc.lateral_friction_ratio
         ground = (cfg.ground.friction, cfg.ground.friction)
         # (g1, g2, body1, body2, name_a, link_a, name_b, kind, side, centre, mu, mu2, rolling)
-        self._robot_pairs, self._other_pairs = [], []
-        others = [(self.ground_geom, None, GROUND, ground, None)]
+        self._robot_pairs: list[tuple[Any, ...]] = []
+        self._other_pairs: list[tuple[Any, ...]] = []
+        others: list[tuple[Any, Any, str, tuple[float, float], int | None]] = [
+            (self.ground_geom, None, GROUND, ground, None)]
         others += [(geom, body, name, (ob.friction, ob.friction), i)
                    for i, (geom, body, name, ob) in enumerate(zip(self.ob_geoms, self.ob_bodies,
                                                                   self.obstacle_names, self.obstacle_cfgs))]
@@ -309,8 +312,8 @@ class OdeWorld(Engine):
         cap = MAX_CONTACTS_PER_PAIR * len(self._pairs)
         self._buf = (ode.Contact * cap)()
         self._fb = (ode.JointFeedback * cap)()
-        self._rows = np.frombuffer(self._buf, dtype=np.float64).reshape(cap, _COL["width"])
-        self._fb_rows = np.frombuffer(self._fb, dtype=np.float64).reshape(cap, 16)
+        # ctypes arrays are buffers; numpy's stubs do not list them
+        self._rows = np.frombuffer(self._buf, dtype=np.float64).reshape(cap, _COL["width"])  # type: ignore[call-overload]
         self._pair_of = np.zeros(cap, dtype=np.int64)  # each contact's pair
         self._robot_mode = ode.CONTACT_FDIR1 | ode.CONTACT_MOTION1
         if self.cfg.ode.track_model == "surface_motion":
@@ -352,9 +355,11 @@ class OdeWorld(Engine):
         half = np.array(self._geom_half, dtype=float).reshape(-1, 3)
         geom_r = np.sqrt((half ** 2).sum(axis=1))
         self._ground_m = np.hstack([off, half])  # . (R^T n, -|R^T n|) = a geom's lowest point over the plane
-        ob_r = [ob.radius_m if ob.shape == "sphere"
-                else math.hypot(ob.radius_m, ob.length_m / 2) if ob.shape == "cylinder"
-                else math.sqrt(ob.length_m ** 2 + ob.width_m ** 2 + ob.height_m ** 2) / 2
+        ob_r = [cast(float, ob.radius_m) if ob.shape == "sphere"
+                else math.hypot(cast(float, ob.radius_m), cast(float, ob.length_m) / 2)
+                if ob.shape == "cylinder"
+                else math.sqrt(cast(float, ob.length_m) ** 2 + cast(float, ob.width_m) ** 2
+                               + cast(float, ob.height_m) ** 2) / 2
                 for ob in self.obstacle_cfgs]
         # |off - q|^2 < reach^2  <=>  (off, |off|^2 - reach^2) . (-2 q, 1) < -|q|^2
         self._ob_m = [np.hstack([off, ((off ** 2).sum(axis=1) - (geom_r + r_o + NEAR_MARGIN_M) ** 2)[:, None]])
@@ -379,7 +384,8 @@ class OdeWorld(Engine):
             arr = ((ctypes.c_void_p * max(1, len(values)))(*values) if dtype is None
                    else np.ascontiguousarray(values, dtype=dtype))
             keep.append(arr)
-            return ctypes.addressof(arr) if dtype is None else arr.ctypes.data
+            return (ctypes.addressof(cast(ctypes.Array, arr)) if dtype is None
+                    else cast(np.ndarray, arr).ctypes.data)
 
         pairs, ng = self._pairs, self._n_geoms
         st.world, st.group, st.robot = self.world, self.group, self.robot

@@ -29,7 +29,7 @@ import rerun.blueprint as rrb
 from climb.errors import ReplayError
 from climb.replay import layout as L
 from climb.replay.columns import CONTACT_KINDS, ReplayData
-from climb.replay.scene import Shape
+from climb.replay.shapes import Shape
 
 APP_ID = "climb"
 
@@ -41,7 +41,6 @@ assert len(CONTACT_RGBA) == len(CONTACT_KINDS)
 #: P2 colour by region: neither, D2 only, D1 only, D1 ∩ D2 (the target).
 P2_RGBA = np.array([[220, 30, 30, 255], [250, 200, 0, 255], [0, 200, 220, 255],
                     [30, 200, 60, 255]], np.uint8)
-P2_REGION_NAMES = ("outside D1 and D2", "in D2 only", "in D1 only", "in D1 ∩ D2")
 
 TRAJECTORY_RGBA = {"robot": (230, 130, 30), "sphere": (120, 90, 60)}
 
@@ -134,6 +133,7 @@ def _log_shapes(rec: rr.RecordingStream, shapes: list[Shape], paths: dict[str, s
         colors = [s.rgba for s in items]
         half = np.asarray([s.size_m for s in items], np.float64) / 2
         solid = rr.components.FillMode.Solid
+        arch: rr.Boxes3D | rr.Cylinders3D | rr.Ellipsoids3D
         if kind == "box":
             arch = rr.Boxes3D(centers=centers, half_sizes=half, quaternions=quats, colors=colors,
                               fill_mode=solid)

@@ -25,7 +25,6 @@ NO_CONTACTS_NOTE = ("Region entry times, S and the motion table are empty for ba
 MOTION_NOTE = ("In a ROS 2 bag the motion column is Fig. 7's case of the sensed state (0: S "
                "undefined, 1, 2, 3), as the paper's controller decides it; a bag does not say "
                "what its own controller commanded.")
-_CONTACT_TOPICS = ("/stability", "/command", "/contacts")
 
 
 def check_bags(bags: Sequence[Path], bag_map: BagMap) -> dict[Path, tuple[BagInfo, dict[str, str]]]:
@@ -148,7 +147,8 @@ def bag_replay_data(path: str | Path, bag_map: BagMap, *, with_analysis: bool = 
     from climb.replay.columns import replay_data
 
     conv = load_bag(path, bag_map)
-    analysis, note = None, "not requested (--no-analysis)"
+    analysis: dict[str, Any] | None = None
+    note: str | None = "not requested (--no-analysis)"
     if with_analysis:
         row = analyze_conversion(conv)
         analysis, note = (row, None) if row.get("status") != "error" else (None, row.get("error"))
@@ -199,9 +199,10 @@ def doctor_text(path: str | Path, bag_map: BagMap | None = None) -> tuple[str, b
                      f"({(info.end_ns - info.start_ns) / 1e9:.3f} s)")
     width = max((len(t) for t in info.topics), default=5)
     lines.append(f"  {'topic':{width}s}  {'type':38s} {'count':>7s} {'rate':>9s}")
-    for t, s in sorted(info.topics.items()):
-        rate = f"{s.rate_hz:.1f} Hz" if s.rate_hz is not None else "-"
-        lines.append(f"  {t:{width}s}  {s.msgtype or '(several types)':38s} {s.count:7d} {rate:>9s}")
+    for t, summary in sorted(info.topics.items()):
+        rate = f"{summary.rate_hz:.1f} Hz" if summary.rate_hz is not None else "-"
+        kind = summary.msgtype or '(several types)'
+        lines.append(f"  {t:{width}s}  {kind:38s} {summary.count:7d} {rate:>9s}")
     names = _collision_names(path, info)
     for topic, found in names.items():
         lines += name_lines(topic, found)

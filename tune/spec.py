@@ -15,7 +15,7 @@ import math
 import sys
 from dataclasses import dataclass, field, fields
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeGuard
 
 from climb.config import load_toml
 from climb.config.catalog import did_you_mean
@@ -59,7 +59,7 @@ class TuningSpec:
     """The family's strategy reference as loaded (``module:Class`` or ``/abs/file.py:Class``)."""
     family_cls: Any
     family_code_sha256: str
-    """SHA-256 of the family's module code without docstrings (`climb.record.provenance`)."""
+    """SHA-256 of the family's module code without docstrings (`climb.record.model_hash`)."""
     params: tuple[ParamSpec, ...]
     fixed: dict[str, Any]
     """Parameters set to one value in [params] (not tuned)."""
@@ -112,7 +112,7 @@ def _number(v: Any) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
 
 
-def _int(v: Any) -> bool:
+def _int(v: Any) -> TypeGuard[int]:
     return isinstance(v, int) and not isinstance(v, bool)
 
 
@@ -143,7 +143,7 @@ def _load_family(name: Any, source: str) -> tuple[str, Any, str]:
                         "class has PARAMS, a dataclass of its parameters' defaults, and takes "
                         "Cls(config, **params); see climb/strategies/family.py)")
     try:
-        from climb.record.provenance import code_digest
+        from climb.record.model_hash import code_digest
 
         text = Path(loaded.source_path).read_text() if loaded.source_path else ""
         code = hashlib.sha256(code_digest(text)).hexdigest() if text else ""
@@ -272,7 +272,7 @@ def tuning_from_dict(data: dict[str, Any], source: str) -> TuningSpec:
     if not params:
         raise TuneError(f"{source}: [params] fixes every parameter: give at least one a range")
 
-    worlds_table = {k: data[k] for k in ("base", "random", "grid") if k in data}
+    worlds_table: dict[str, Any] = {k: data[k] for k in ("base", "random", "grid") if k in data}
     if "random" not in worlds_table:
         raise TuneError(f"{source}: missing [random]: the tuning worlds (samples = N, seed = S, "
                         "field = { uniform = [low, high] }, ...; as data/experiments/benchmark.toml)")

@@ -334,7 +334,7 @@ def open_study(spec: TuningSpec, out: Path, resume: bool, budget: int | None):
         return study
     study = optuna.create_study(storage=storage, study_name=spec.name, direction="maximize",
                                 sampler=make_sampler(spec), pruner=make_pruner(spec))
-    attrs = {"fingerprint": spec.fingerprint(), "source": spec.source, "family": spec.family,
+    attrs: dict[str, Any] = {"fingerprint": spec.fingerprint(), "source": spec.source, "family": spec.family,
              "stages": list(spec.stages), "samples": spec.samples,
              "trials_per_world": spec.trials_per_world, "duration_s": spec.duration_s,
              "objective": f"{spec.metric}, ties: {spec.tie_break}",
@@ -455,9 +455,9 @@ def evaluate(trial, spec: TuningSpec, out: Path, backend, progress: TuneProgress
                                   f"{r.file_name or r.trial_id}: {r.error}")
         frame = analyze_paths(outcome.paths, workers=1)
         world_of = {c.trial_id: experiment.worlds[c.trial_id] for c in configs}
-        for r in frame.select([c for c in RESULT_COLUMNS if c in frame.columns]).iter_rows(named=True):
-            r["world"] = world_of.get(r.get("trial_id"))
-            rows.append(r)
+        for row in frame.select([c for c in RESULT_COLUMNS if c in frame.columns]).iter_rows(named=True):
+            row["world"] = world_of.get(row.get("trial_id"))
+            rows.append(row)
         score = score_rows(rows)
         _write_result(out, number, params, rows, score, spec, state="running" if i + 1 < len(spec.stages) else "complete")
         trial.set_user_attr("score", {"climbed": score.climbed, "n": score.n, "worlds": hi,
@@ -496,6 +496,13 @@ def run_study(spec: TuningSpec, out: Path, backend, *, budget: int | None = None
         return _run_study(spec, out, backend, budget, resume, progress_stream, tty, trial_fn)
 
 
+def _trial_id(optuna, out: Path, study_name: str, number: int) -> int:
+    """The storage's id of candidate `number` (to continue it), by optuna's public storage
+    API: the frozen trial's own id is a private attribute."""
+    storage = optuna.storages.RDBStorage(storage_url(out))
+    return storage.get_trial_id_from_study_id_trial_number(storage.get_study_id_from_name(study_name), number)
+
+
 def _run_study(spec, out, backend, budget, resume, progress_stream, tty, trial_fn) -> StudyOutcome:
     optuna = _quiet_optuna()
     from optuna.trial import TrialState
@@ -525,7 +532,7 @@ def _run_study(spec, out, backend, budget, resume, progress_stream, tty, trial_f
                 break
             if leftovers:
                 frozen = leftovers.pop(0)
-                trial = optuna.trial.Trial(study, frozen._trial_id)
+                trial = optuna.trial.Trial(study, _trial_id(optuna, out, spec.name, frozen.number))
                 reported = dict(frozen.intermediate_values)
             else:
                 trial, reported = study.ask(), {}

@@ -25,7 +25,7 @@ import json
 import math
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Sequence
+from typing import Any, Sequence
 
 import numpy as np
 
@@ -75,8 +75,9 @@ class SyntheticTrial:
         return len(self.t_s)
 
     def copy(self) -> "SyntheticTrial":
-        return replace(self, **{k: np.array(v, copy=True) for k, v in vars(self).items()
-                                if isinstance(v, np.ndarray)})
+        arrays: dict[str, Any] = {k: np.array(v, copy=True) for k, v in vars(self).items()
+                                  if isinstance(v, np.ndarray)}
+        return replace(self, **arrays)
 
 
 # ------------------------------------------------------------------ maths helpers
@@ -365,10 +366,7 @@ def write_trial(path: str | Path, trial: SyntheticTrial, *,
                                           "name": "controller", "file": "", "line": 0})
             prev_motion = m
         for topic, t_ns, data in extra_messages:  # raw bytes: bypass the writer's encoder
-            import contextlib
-            with getattr(w, "_lock", None) or contextlib.nullcontext():
-                w._writer.add_message(channel_id=w._channels[topic], log_time=t_ns, data=data,
-                                      publish_time=t_ns, sequence=0)
+            w.write_encoded(t_ns, [(topic, data)])
         if metadata:
             final = dict(meta, termination_reason=termination_reason,
                          start_pose=json.dumps({"x": float(trial.robot_xyz[0][0]),

@@ -22,6 +22,7 @@ import os
 import sys
 from functools import lru_cache
 from pathlib import Path
+from typing import cast
 
 _RECORD = Path(__file__).resolve().parent
 
@@ -29,7 +30,7 @@ _RECORD = Path(__file__).resolve().parent
 def _package_dir(name: str) -> Path:
     import importlib
 
-    return Path(importlib.import_module(name).__file__).resolve().parent
+    return Path(cast(str, importlib.import_module(name).__file__)).resolve().parent
 
 
 #: Modules outside record/ whose code decides what a recording holds.

@@ -1,5 +1,8 @@
 """Track-model validation experiments (used by tests/record/test_tracks.py and
-benchmarks/track_validation.py, which prints the table docs/model.md quotes).
+test_scenarios.py, and by benchmarks/track_validation.py, scenario_validation.py and
+ablation_table.py, which print the tables docs/model.md and docs/engines.md quote). Test
+set-ups, not part of the installed package: ``from tests.record.validation import ...``
+with the repository's root on sys.path (pytest and the benchmarks put it there).
 
 1. `flat_drive`: the robot alone on flat ground, sprocket commands (c_left, c_right),
    started at a given heading; measures forward speed, yaw rate and the turning centre
@@ -18,7 +21,7 @@ Both run in the engine of ``cfg.physics.engine`` (record/engines.py).
 5. `obstacle_slide`: the braked robot resting its whole weight on a wide box held fixed
    (its lugs on the box's top), pushed along or across its tracks: the belt against an
    obstacle is isotropic (robot.friction x the obstacle's friction in both directions;
-   the lateral ratio k acts against the ground only), in both engines.
+   the lateral ratio k acts against the ground only), in every engine.
 `skid_steer` is the kinematic reference: a skid-steer vehicle with track gauge B and
 longitudinal track slips s_l, s_r.
 """
@@ -144,8 +147,8 @@ def belt_roll(cfg: TrialConfig, omega_rad_s: float = 3.0, side: str = "left",
         for _ in range(n):
             w.step()
             spins.append(w.obstacle_velocity(0)[1][1])
-        x2, q_end = w.obstacle_pose(0)
-        x2 = x2[0]
+        p_end, q_end = w.obstacle_pose(0)
+        x2 = p_end[0]
         pen = max([-c.distance_m for c in w.contacts() if "sphere" in (c.body_a, c.body_b)] + [0.0])
         w.release(hold)
     belt = omega_rad_s * rc.sprocket_radius_m
