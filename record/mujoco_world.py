@@ -37,9 +37,10 @@ from climb.record.bodies import obstacle_rank as _rank
 from climb.record.engines import Engine
 from climb.record.sense import MIN_FORCE_N, RawContact
 
+from climb.record.urdf import SIDES, RobotGeometry, robot_urdf
+
 #: One contact from its 12 fields as a tuple (no argument parsing: built per contact point).
 _make_contact = functools.partial(tuple.__new__, RawContact)
-from climb.record.urdf import SIDES, RobotGeometry, robot_urdf
 
 
 def _rotate_wxyz(q, v) -> tuple[float, float, float]:
