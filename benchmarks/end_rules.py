@@ -1,6 +1,6 @@
 """Validate the recorder's heuristic end rules on recordings made without them.
 
-    python benchmarks/end_rules.py FOLDER... [--workers 2] [--list]
+    python benchmarks/end_rules.py FOLDER... [--workers 2] [--list] [--ended]
 
 Every recording is stepped through the rules of record/scene.py (`RidingSteady`, the
 objects the recorder itself uses, fed the recorded poses and loads: the same floats the
@@ -8,9 +8,10 @@ recorder's sensing had), and where a rule fires before the recording's end the r
 is cut there (every topic up to that step, as a trial the rule had ended would hold) and
 classified again with `climb analyze`'s own classifier (`analyze_recording`). Printed: per
 engine and strategy, the trials, how many a rule ends early, how many of those change
-outcome or failure mode, and the simulated time saved; `--list`: every disagreement. A
-recording that the recorder's rules ended (climbed_over / tipped_over) is compared as it
-is: the heuristic rule can only end it sooner.
+outcome or failure mode, and the simulated time saved; `--list`: every disagreement;
+`--ended`: every trial a rule ends early. A recording that the recorder's rules ended
+(climbed_over / tipped_over) is compared as it is: the heuristic rule can only end it
+sooner.
 """
 
 from __future__ import annotations
@@ -77,6 +78,7 @@ def main() -> None:
     ap.add_argument("folders", nargs="+")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--list", action="store_true", help="print every disagreement")
+    ap.add_argument("--ended", action="store_true", help="print every trial a rule ends early")
     args = ap.parse_args()
     files = sorted(f for d in args.folders for f in glob.glob(str(Path(d) / "**" / "*.mcap"), recursive=True))
     with Pool(args.workers) as pool:
@@ -107,6 +109,12 @@ def main() -> None:
         for r in bad:
             print(f"- {Path(r['file']).name}: {r['full']} to t = {r['t_end_s']:.2f} s, "
                   f"{r['cut']} cut at {r['t_stop_s']:.2f} s ({r['rule']})")
+    if args.ended:
+        for r in rows:
+            if r["rule"]:
+                print(f"- {Path(r['file']).name}: ended at {r['t_stop_s']:.2f} s of {r['t_end_s']:.2f} s "
+                      f"({r['rule']}), {r['full'][0]}/{r['full'][1]} "
+                      f"{'unchanged' if r['cut'] == r['full'] else 'CHANGED to ' + str(r['cut'])}")
 
 
 if __name__ == "__main__":
