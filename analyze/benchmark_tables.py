@@ -433,8 +433,11 @@ def benchmark(ctx: ReportContext) -> tuple[list[Block], list[str]] | None:
     if d is None or d.samples is None or d.uncertainty:
         return None
     grid = d.grid_fields
+    n_worlds = d.samples or 0
+    if d.stop is not None and WORLD in ctx.trials.columns:  # a [stop] design: the worlds it ran
+        n_worlds = ctx.trials[WORLD].drop_nulls().n_unique()
     return ctx.once("benchmark", lambda: benchmark_blocks(
-        ctx.trials, d.sampled_fields, d.samples or 0,
+        ctx.trials, d.sampled_fields, n_worlds,
         group_fields=[f for f in grid if f not in INDEX_FIELDS],
         pair_fields=[f for f in grid if f != STRATEGY]))
 

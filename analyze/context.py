@@ -18,6 +18,7 @@ from typing import Any, TypeVar
 import polars as pl
 
 from climb.analyze.document import Section
+from climb.analyze.sequential import StopSpec
 from climb.analyze.pooling import Pooling, pooling
 from climb.config import TrialConfig
 from climb.provenance import Provenance
@@ -48,6 +49,8 @@ class SweepDesign:
     """`climb paper`: the paper's own grid."""
     prior: Mapping[str, str] = field(default_factory=dict)
     """field -> its distribution as written in [random]."""
+    stop: StopSpec | None = None
+    """The [stop] table of a sequential design (analyze/sequential.py), None without."""
 
     @property
     def grid_fields(self) -> list[str]:
@@ -59,6 +62,9 @@ class SweepDesign:
         what = (f"{self.samples} sampled models" if self.uncertainty else
                 f"{self.samples} sampled worlds" if self.samples is not None else
                 f"swept {', '.join(self.swept_fields)}")
+        if self.stop is not None:
+            what += (f", run in looks of {self.stop.batch} until decided (at most "
+                     f"{self.stop.max_worlds}: [stop])")
         return (f"Experiment {self.name!r} ({self.source}): {self.n_trials} trials, {what}. "
                 f"{self.description}").strip()
 

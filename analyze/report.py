@@ -34,6 +34,7 @@ from climb.analyze.paper import agreement_section, paper_section
 from climb.analyze.pooling import ENGINE, sort_split
 from climb.analyze.render import markdown_table, to_html, to_markdown
 from climb.analyze.scenario_tables import scenario_section
+from climb.analyze.stop_tables import stop_section
 from climb.analyze.tables import with_strategy_labels
 from climb.analyze.uncertainty import uncertainty_section
 from climb.analyze.verdict import verdict_line
@@ -50,6 +51,7 @@ SECTIONS: tuple[SectionFn, ...] = (
     sections.fig9_paper_section,   # the paper's grid was run: Fig. 9 beside the paper's
     paper_section,                 # climb paper: the Fig. 9 / Fig. 11 tables
     uncertainty_section,           # an uncertainty experiment
+    stop_section,                  # a [stop] design: when and why it stopped
     benchmark_section,             # a [random] benchmark
     engine_section,                # a grid sweep over physics.engine
     scenario_section,              # a grid sweep over scenario
