@@ -22,6 +22,7 @@ from climb.analyze.benchmark_tables import benchmark
 from climb.analyze.context import SweepDesign
 from climb.analyze.paper import counts_lines
 from climb.analyze.report import report_context, write_report
+from climb.analyze.stop_tables import stop_lines, stop_report
 from climb.analyze.tables import STRATEGY, fmt_rate, success_table, with_strategy_labels
 from climb.analyze.uncertainty import headline_lines, uncertainty
 from climb.config import field_value
@@ -77,7 +78,7 @@ def design_of(experiment: Experiment, paper: bool = False) -> SweepDesign:
         sampled_fields=tuple(experiment.sampled_fields) if rnd is not None else (),
         samples=rnd.samples if rnd is not None else None,
         uncertainty=rnd is not None and is_uncertainty_experiment(experiment),
-        paper=paper, prior=prior_descriptions(experiment))
+        paper=paper, prior=prior_descriptions(experiment), stop=experiment.stop)
 
 
 def strategy_lines(trials: pl.DataFrame) -> list[str]:
@@ -99,13 +100,18 @@ def analyze_sweep(experiment: Experiment, paths: list[Path], out_dir: Path,
     ctx = report_context(trials, title=f"climb sweep: {experiment.name}", design=design)
     report = write_report(trials, out_dir, context=ctx)
     unc, bench = uncertainty(ctx), benchmark(ctx)
+    stop = stop_report(ctx)
     if unc is not None:
         text = [f"{trials.height} trials analysed ({design.samples} sampled models):",
                 *(f"  {ln}" for ln in headline_lines(unc[1]))]
     elif bench is not None:
-        text = [f"{trials.height} trials analysed ({design.samples} worlds):", *bench[1]]
+        worlds = (trials["world"].drop_nulls().n_unique() if stop is not None
+                  and "world" in trials.columns else design.samples)
+        text = [f"{trials.height} trials analysed ({worlds} worlds):", *bench[1]]
     else:
         text = [f"{trials.height} trials analysed:", *strategy_lines(ctx.trials)]
+    if stop is not None:
+        text += stop_lines(stop)
     return SweepAnalysis(trials, report, "\n".join(text), time.monotonic() - t0)
 
 

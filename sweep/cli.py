@@ -6,6 +6,7 @@ Output folder layout (``--out DIR``)::
     DIR/runs/*.mcap       one recording per trial (NAME = cfg.file_stem; .part while running)
     DIR/trials.parquet    one row per trial (analyze/ columns + every swept field)
     DIR/report.md|.html   the analysis report (paper comparison / heat maps up front)
+    DIR/stop.json         with [stop]: the stopping rule's state after every look
 
 Re-running the same command resumes: finished trials are skipped, partial ones redone;
 a finished trial made by another strategy source or climb model code (``strategy_sha256``,
@@ -63,8 +64,10 @@ def add_parser(subparsers) -> None:
         formatter_class=HelpFormatter,
         description="Record every trial of an experiment file (the cartesian product of its "
                     "[grid] lists over [base], or [random] worlds) in parallel, resumably, then "
-                    "analyse them. --set changes the base config; a swept field keeps the "
-                    "grid's values (with a warning naming the field).",
+                    "analyse them; with a [stop] table the worlds run in batches until every "
+                    "comparison it names is decided (docs/sweeps.md). --set changes the base "
+                    "config; a swept field keeps the grid's values (with a warning naming the "
+                    "field).",
         epilog=examples(
             "climb sweep data/experiments/smoke.toml --out data/smoke",
             "climb sweep data/experiments/paper.toml --set physics.engine=mujoco --out data/paper-mujoco",
@@ -112,6 +115,10 @@ def _write_manifest(experiment: Experiment, out: Path, backend_desc: str) -> Non
             "fields": {k: {d.kind: list(d.params), **({"clip": list(d.clip)} if d.clip else {})}
                        for k, d in experiment.random.fields.items()}},
         "backend": backend_desc,
+        **({"stop": {"compare": [list(p) for p in experiment.stop.compare],
+                     "margin": experiment.stop.margin, "alpha": experiment.stop.alpha,
+                     "batch": experiment.stop.batch, "max": experiment.stop.max_worlds}}
+           if experiment.stop is not None else {}),
         "trials": [{"trial_id": c.trial_id, "file": _file_name(c, out / "runs"),
                     **({"world": experiment.worlds[c.trial_id]} if experiment.worlds else {})}
                    for c in experiment.configs],
@@ -135,12 +142,29 @@ def _record(experiment: Experiment, args: argparse.Namespace):
     backend = make_backend(args)
     try:
         _write_manifest(experiment, args.out, backend.description)
+        if experiment.stop is not None:
+            return _record_sequential(experiment, args, backend)
         return run_sweep(experiment, args.out / "runs", backend, trial_fn=args.trial_fn,
                          keep_stale=args.keep_stale, folder_locked=True)
     finally:
         close = getattr(backend, "close", None)
         if close:
             close()
+
+
+def _record_sequential(experiment: Experiment, args: argparse.Namespace, backend):
+    """A [stop] experiment: batches of worlds until decided (climb/sweep/sequential.py);
+    OUT/stop.json holds the rule's state after every look."""
+    from climb.outfiles import write_text
+    from climb.sweep.sequential import run_sequential
+
+    def save(report) -> None:
+        write_text(args.out / "stop.json", json.dumps(report.to_dict(), indent=1),
+                   what="the stopping rule's state", error=SweepError)
+
+    return run_sequential(experiment, args.out / "runs", backend, trial_fn=args.trial_fn,
+                          keep_stale=args.keep_stale, folder_locked=True,
+                          workers=args.workers, on_look=save).sweep
 
 
 def _one_sweep_per_folder(args: argparse.Namespace):
@@ -175,10 +199,15 @@ def warn_swept_overrides(experiment: Experiment, set_items: list[str], command: 
 def cmd_sweep(args: argparse.Namespace) -> int:
     t0 = time.monotonic()
     experiment = load_experiment(args.experiment, parse_set(args.set), samples=args.samples)
+    if experiment.stop is not None:  # worlds past [stop] max never run
+        experiment = experiment.world_configs(0, experiment.stop.max_worlds)
     warn_swept_overrides(experiment, args.set, "sweep")
     if args.dry_run:
         lines = [f"{experiment.source}: {experiment.name!r}, {len(experiment)} trials, "
                  f"swept: {', '.join(experiment.swept_fields)}"]
+        if experiment.stop is not None:
+            lines.append(f"[stop]: {experiment.stop.describe()} (the trials below are run "
+                         "in batches of worlds until decided)")
         lines += [cfg.file_stem for cfg in experiment.configs]
         sys.stdout.write("\n".join(lines) + "\n")  # `| head`: climb/cli.py stops quietly
         return 0

@@ -7,6 +7,9 @@ list of trials (the format: docs/sweeps.md, "Experiment files").
 - ``[random]``: `samples` worlds, world i drawn from ``numpy.random.default_rng([seed,
   i])`` (fields in file order, so adding samples keeps the earlier worlds), each run with
   every grid point: a paired design (`Experiment.worlds`: trial id -> world index);
+- ``[stop]`` (with [random]): run the worlds in batches and stop when every comparison it
+  names is decided (`Experiment.stop`, analyze/sequential.py; run by
+  climb/sweep/sequential.py); a run control, not part of any trial's config;
 - strategy references resolve against the experiment file's folder, scenario names
   against data/scenarios/ (`climb.config.find_scenario`).
 
@@ -21,7 +24,7 @@ import itertools
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from climb.engines import ENGINES
 from climb.config import PAPER_Y0_M, TrialConfig, apply_scenario, field_paths, find_scenario, load_toml
@@ -29,7 +32,11 @@ from climb.config.catalog import did_you_mean, unknown_field_message
 from climb.config.fields import flatten_dotted
 from climb.errors import ConfigError, SweepError
 
-TOP_LEVEL_KEYS = ("name", "description", "base", "grid", "random")
+if TYPE_CHECKING:  # analyze/sequential.py imports numpy and polars: only when a [stop] is read
+    from climb.analyze.sequential import StopSpec
+
+TOP_LEVEL_KEYS = ("name", "description", "base", "grid", "random", "stop")
+STOP_KEYS = ("compare", "margin", "alpha", "batch", "max")
 DISTRIBUTIONS = ("uniform", "choice", "normal", "loguniform")
 
 #: The paper's Fig. 9 grid: 9 offsets x seeds 0, 1, 2 x {baseline, fa} = 54 trials on the
@@ -56,6 +63,18 @@ class Experiment:
     random: "RandomSpec | None" = None
     worlds: dict[str, int] = field(default_factory=dict)
     """trial id -> index of its sampled world (only with [random])."""
+    stop: StopSpec | None = None
+    """The [stop] table: run the worlds in batches and stop when every comparison is
+    decided (climb/sweep/sequential.py). A run control, not a config field: it never
+    enters a trial id."""
+
+    def world_configs(self, lo: int, hi: int) -> "Experiment":
+        """The same experiment with only the trials of worlds lo <= i < hi (a batch)."""
+        from dataclasses import replace
+
+        configs = tuple(c for c in self.configs if lo <= self.worlds.get(c.trial_id, -1) < hi)
+        return replace(self, configs=configs,
+                       worlds={c.trial_id: self.worlds[c.trial_id] for c in configs})
 
     @property
     def sampled_fields(self) -> list[str]:
@@ -273,6 +292,78 @@ def _check_random(raw: Any, source: str, grid_fields: set[str]) -> RandomSpec:
                       draws_trial_seed="seed" not in grid_fields and "seed" not in fields_)
 
 
+def _check_stop(raw: Any, source: str, grids: list[dict[str, tuple[Any, ...]]],
+                spec: "RandomSpec | None", base_dir: Path) -> "StopSpec":
+    """The [stop] table (docs/sweeps.md, "Studies that stop when decided")."""
+    where = f"{source}: [stop]"
+    if not isinstance(raw, dict):
+        raise SweepError(f"{where} must be a table: compare = [[\"robust\", \"best_other\"]], "
+                         "margin = 0.10, alpha = 0.05, batch = 20, max = 400")
+    for key in raw:
+        if key not in STOP_KEYS:
+            raise SweepError(f"{where} {unknown_key_message(key, STOP_KEYS, 'it takes')}")
+    if spec is None:
+        raise SweepError(f"{where} needs [random] worlds: the rule adds worlds in batches "
+                         "(samples = N, seed = S, field = { uniform = [low, high] }, ...)")
+    from climb.analyze.sequential import BEST_OTHER, StopSpec
+    from climb.strategies.registry import resolve_reference
+
+    strategies = list(dict.fromkeys(v for g in grids for v in g.get("control.strategy", ())))
+    if len(strategies) < 2:
+        raise SweepError(f"{where} compares strategies: list two or more in [grid] "
+                         "\"control.strategy\" = [...]")
+    compare = raw.get("compare")
+    example = 'e.g. compare = [["robust", "best_other"], ["robust", "fa"]]'
+    if not isinstance(compare, list) or not compare:
+        raise SweepError(f"{where} compare = {compare!r}: give a list of [A, B] pairs of the "
+                         f"grid's strategies, B may be \"{BEST_OTHER}\" ({example})")
+    pairs: list[tuple[str, str]] = []
+    for item in compare:
+        if (not isinstance(item, list) or len(item) != 2
+                or not all(isinstance(v, str) and v for v in item)):
+            raise SweepError(f"{where} compare: {item!r} is not a pair [A, B] of strategy names "
+                             f"({example})")
+        names = []
+        for pos, v in enumerate(item):
+            if v == BEST_OTHER:
+                if pos == 0:
+                    raise SweepError(f"{where} compare: {item!r}: \"{BEST_OTHER}\" is the second "
+                                     "of a pair (A against the per-world best of the others)")
+                names.append(v)
+                continue
+            name = resolve_reference(v, base_dir)
+            if name not in strategies:
+                shown = [str(x) for x in strategies]
+                hint = did_you_mean(v, shown + [BEST_OTHER])
+                raise SweepError(f"{where} compare: {v!r} is not a strategy of [grid] "
+                                 f"control.strategy; {hint + ' ' if hint else ''}"
+                                 f"(its strategies: {', '.join(shown)}; or {BEST_OTHER})")
+            names.append(name)
+        if names[0] == names[1]:
+            raise SweepError(f"{where} compare: {item!r} compares a strategy with itself")
+        if tuple(names) in pairs:
+            raise SweepError(f"{where} compare: {item!r} is listed twice")
+        pairs.append((names[0], names[1]))
+    margin = raw.get("margin", 0.0)
+    if not _number(margin) or not 0 <= margin < 1:
+        raise SweepError(f"{where} margin = {margin!r}: the difference in climb rate that "
+                         "matters, a number in [0, 1) (0.10 = 10 points; 0: only a direction decides)")
+    alpha = raw.get("alpha", 0.05)
+    if not _number(alpha) or not 0 < alpha < 1:
+        raise SweepError(f"{where} alpha = {alpha!r}: the error rate of each comparison, "
+                         "a number in (0, 1), e.g. 0.05")
+    batch = raw.get("batch", 20)
+    if isinstance(batch, bool) or not isinstance(batch, int) or batch < 1:
+        raise SweepError(f"{where} batch = {batch!r}: worlds per look, an integer >= 1")
+    most = raw.get("max", spec.samples)
+    if isinstance(most, bool) or not isinstance(most, int) or most < 1:
+        raise SweepError(f"{where} max = {most!r}: the most worlds to run, an integer >= 1")
+    if most > spec.samples:
+        raise SweepError(f"{where} max = {most}: more than [random] samples = {spec.samples}; "
+                         f"raise samples too (world i is the same world whatever samples is)")
+    return StopSpec(tuple(pairs), float(margin), float(alpha), batch, most)
+
+
 def expand_random(base: TrialConfig, spec: RandomSpec, grids: list[dict[str, tuple[Any, ...]]],
                   source: str) -> tuple[tuple[TrialConfig, ...], dict[str, int]]:
     """World by world: every grid point (in `expand` order) applied to the sampled world.
@@ -414,11 +505,14 @@ def experiment_from_dict(data: dict[str, Any], source: str,
         configs, worlds = expand_random(base, random_spec, grids, source)
     else:
         configs = expand(base, grids, source)
+    stop = None
+    if "stop" in data:
+        stop = _check_stop(data["stop"], source, grids, random_spec, base_dir)
     check_strategies(configs, source)
     return Experiment(name=name.strip(), source=source, base=base, grids=tuple(grids),
                       configs=configs, description=description.strip(),
                       base_overrides=dict(base_overrides or {}), random=random_spec,
-                      worlds=worlds)
+                      worlds=worlds, stop=stop)
 
 
 def load_experiment(path: str | Path, base_overrides: dict[str, Any] | None = None,
@@ -427,7 +521,8 @@ def load_experiment(path: str | Path, base_overrides: dict[str, Any] | None = No
 
     `samples` (``climb sweep --samples N``): only the first N of the [random] worlds; world
     i is drawn from its own generator, so these are the file's worlds 0..N-1, and a later
-    run of the whole file in the same folder keeps their trials."""
+    run of the whole file in the same folder keeps their trials. A [stop] ``max`` above N
+    becomes N."""
     try:
         data = load_toml(path)
     except ConfigError as exc:
@@ -440,6 +535,9 @@ def load_experiment(path: str | Path, base_overrides: dict[str, Any] | None = No
         if not isinstance(samples, int) or samples < 1 or (isinstance(have, int) and samples > have):
             raise SweepError(f"--samples {samples}: give 1 to {have} ({path}: [random] samples = {have})")
         data = {**data, "random": {**table, "samples": samples}}
+        stop = data.get("stop")
+        if isinstance(stop, dict) and isinstance(stop.get("max"), int) and stop["max"] > samples:
+            data["stop"] = {**stop, "max": samples}  # --samples N: at most N worlds
     return experiment_from_dict(data, str(path), base_overrides)
 
 

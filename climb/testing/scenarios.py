@@ -25,7 +25,7 @@ import json
 import math
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Sequence
+from typing import Mapping, Sequence
 
 import numpy as np
 
@@ -270,7 +270,8 @@ def write_trial(path: str | Path, trial: SyntheticTrial, *,
                 recorder_outcome: str | None = None,
                 omit_topics: Sequence[str] = (),
                 metadata: bool = True,
-                extra_messages: Sequence[tuple[str, int, bytes]] = ()) -> Path:
+                extra_messages: Sequence[tuple[str, int, bytes]] = (),
+                metadata_over: Mapping[str, str] | None = None) -> Path:
     """Write `trial` as a finished trial MCAP at `path` (returns it) via TrialWriter.
 
     ground_points_per_side: robot-ground contact points per crawler per step (the
@@ -279,6 +280,9 @@ def write_trial(path: str | Path, trial: SyntheticTrial, *,
     must not trust it). omit_topics: topics to leave out entirely. metadata=False writes
     neither ``trial_config`` nor ``trial``. extra_messages: raw (topic, log_time_ns,
     bytes) appended after the regular messages, e.g. a message that breaks its schema.
+    metadata_over: keys laid over both metadata records, e.g. the config's own
+    ``trial_id`` and the provenance hashes, so that a sweep test's stand-in trial is
+    resumed as a recorder's would be (tests/sweep/sweep_fakes.py `outcome_trial`).
     """
     cfg = trial.config
     L, W, b = cfg.robot.length_m, cfg.robot.width_m, cfg.control.region_b_m
@@ -290,6 +294,7 @@ def write_trial(path: str | Path, trial: SyntheticTrial, *,
             "climb_version": CLIMB_VERSION, "pybullet_version": "synthetic",
             "physics_step_s": repr(cfg.physics.timestep_s),
             "control_rate_hz": repr(cfg.control.rate_hz), "log_rate_hz": repr(cfg.control.rate_hz)}
+    meta.update(metadata_over or {})
     skip = set(omit_topics)
     out = Path(path)
     with TrialWriter(out) as w:

@@ -7,7 +7,8 @@ when N finished recordings are in its folder writes its first message and then w
 to ten minutes, until the sweep stops it), so an interrupt test knows how many trials
 finished whatever the machine's speed. CLIMB_FAKE_REASON forces the termination reason,
 CLIMB_FAKE_PROVENANCE writes the strategy and model hashes as the recorder does; seed 13
-raises.
+raises. `outcome_trial` writes a synthetic trial (climb.testing) whose analysed outcome is
+a known function of the config, with the config's trial id and today's provenance.
 """
 
 from __future__ import annotations
@@ -64,3 +65,36 @@ def env_trial(cfg: TrialConfig, out_dir: Path) -> Path:
     """Raise with the worker's thread settings in the message (read back by a test)."""
     raise RuntimeError("env " + ",".join(f"{k}={os.environ.get(k)}" for k in
                                         ("OPENBLAS_NUM_THREADS", "POLARS_MAX_THREADS")))
+
+
+#: `outcome_trial`: a strategy climbs a world when its sphere is smaller than this radius
+#: (m); [random] "sphere.radius_m" = { uniform = [0.04, 0.07] } makes the climb rates known
+#: (robust 5/6, edge_steer 1/2, baseline 1/3, fa 1/6); MuJoCo's fa climbs below 0.05 (1/3).
+CLIMB_BELOW_M = {"robust": 0.065, "edge_steer": 0.055, "baseline": 0.05, "fa": 0.045}
+
+
+def climbs(cfg: TrialConfig) -> bool:
+    limit = CLIMB_BELOW_M[cfg.control.strategy]
+    if cfg.control.strategy == "fa" and cfg.physics.engine == "mujoco":
+        limit = 0.05
+    return cfg.sphere.radius_m < limit
+
+
+def outcome_trial(cfg: TrialConfig, out_dir: Path) -> Path:
+    """A synthetic recording (climb.testing) that analyze classifies as climbed when
+    `climbs(cfg)`, else as riding the sphere: the outcome is a known function of the
+    strategy, the engine and the world (for the [stop] tests)."""
+    from climb.testing import scenario, write_trial
+
+    from climb.sweep.jobs import current_provenance
+
+    kind = "climbed" if climbs(cfg) else "riding_sphere"
+    trial = scenario(kind, duration_s=cfg.duration_s, rate_hz=cfg.control.rate_hz, config=cfg)
+    if cfg.control.strategy not in _PROVENANCE:
+        _PROVENANCE[cfg.control.strategy] = {k: v for k, v in current_provenance(cfg).items()
+                                             if k != "strategy_unseen"}
+    return write_trial(Path(out_dir) / (cfg.file_stem + ".mcap"), trial,
+                       metadata_over={"trial_id": cfg.trial_id, **_PROVENANCE[cfg.control.strategy]})
+
+
+_PROVENANCE: dict[str, dict[str, str]] = {}  # strategy -> its hashes (one load per process)
