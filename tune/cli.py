@@ -90,6 +90,11 @@ def _space_lines(spec) -> list[str]:
              f"  per candidate: {spec.samples} worlds x {spec.trials_per_world} = "
              f"{spec.samples * spec.trials_per_world} trials of {spec.duration_s:g} s, stages "
              f"{', '.join(map(str, spec.stages))} worlds"]
+    if spec.race is not None:
+        looks = spec.race.looks(spec.samples)
+        lines.append(f"  [stop]: raced against the incumbent after "
+                     f"{', '.join(map(str, looks)) or 'no'} worlds (alpha {spec.race.alpha:g}, "
+                     f"margin {spec.race.margin:g})")
     lines += [f"  {p.name}: {_range(p)}" for p in spec.params]
     lines += [f"  {k} = {v!r} (fixed)" for k, v in spec.fixed.items()]
     return lines

@@ -52,8 +52,11 @@ def history_figure(trials: list[Any]) -> bytes:
 
     fig, ax = plt.subplots(figsize=(7, 3.6))
     done = [(t.number, t.value) for t in trials if t.state == TrialState.COMPLETE]
+    stopped = [t for t in trials if t.state == TrialState.PRUNED and t.intermediate_values]
     pruned = [(t.number, t.intermediate_values[max(t.intermediate_values)])
-              for t in trials if t.state == TrialState.PRUNED and t.intermediate_values]
+              for t in stopped if "raced" not in t.user_attrs]
+    raced = [(t.number, t.intermediate_values[max(t.intermediate_values)])
+             for t in stopped if "raced" in t.user_attrs]
     if done:
         ax.plot(*zip(*done), "o", color="#0072B2", label="evaluated on every world (value)")
         best, line = -1.0, []
@@ -63,6 +66,9 @@ def history_figure(trials: list[Any]) -> bytes:
         ax.step(*zip(*line), where="post", color="#D55E00", label="best so far")
     if pruned:
         ax.plot(*zip(*pruned), "x", color="#7F7F7F", label="pruned (climb rate when pruned)")
+    if raced:
+        ax.plot(*zip(*raced), "v", color="#009E73", ms=4,
+                label="raced out ([stop]; climb rate when stopped)")
     ax.set_xlabel("candidate (optuna trial number)")
     ax.set_ylabel("climb rate (+ tie break)")
     ax.set_ylim(-0.02, 1.05)
@@ -186,7 +192,8 @@ def write_report(spec: TuningSpec, out: Path, study) -> Path:
                   f"(ties broken by {spec.tie_break.replace('_', ' ')}: value = k/n + (1 - mean time "
                   f"to climb / duration) / 2n)."),
         Paragraph(f"Candidates: {len(trials)} ("
-                  + ", ".join(f"{n} {s}" for s, n in sorted(states.items())) + ").")]
+                  + ", ".join(f"{n} {s}" for s, n in sorted(states.items())) + ")."),
+        Paragraph(cost_text(spec, trials))]
     try:
         best = study.best_trial
     except ValueError:
@@ -216,6 +223,34 @@ def write_report(spec: TuningSpec, out: Path, study) -> Path:
     path = out / REPORT
     write_text(path, to_markdown(doc), what="the tuning report", error=TuneError)
     return path
+
+
+def study_cost(spec: TuningSpec, trials: list[Any]) -> tuple[int, int, int, int]:
+    """(trials run, trials a full evaluation of every candidate takes, candidates raced
+    out, candidates pruned by optuna's pruner); trials run from each candidate's score."""
+    from optuna.trial import TrialState
+
+    run = sum(int((t.user_attrs.get("score") or {}).get("n", 0)) for t in trials)
+    full = len(trials) * spec.samples * spec.trials_per_world
+    raced = sum(1 for t in trials if "raced" in t.user_attrs)
+    pruned = sum(1 for t in trials if t.state == TrialState.PRUNED) - raced
+    return run, full, raced, pruned
+
+
+def cost_text(spec: TuningSpec, trials: list[Any]) -> str:
+    """How many trials the study ran against evaluating every candidate on every world."""
+    run, full, raced, pruned = study_cost(spec, trials)
+    share = f" ({100 * run / full:.0f} %)" if full else ""
+    text = (f"Trials run: {run} of the {full} that evaluating every candidate on every world "
+            f"takes{share}; {pruned} candidate(s) pruned by optuna's {spec.pruner} pruner")
+    r = spec.race
+    if r is None:
+        return text + "."
+    what = "below 0 (decided worse)" if r.margin == 0 else f"below {100 * r.margin:g} points"
+    return (text + f", {raced} raced out ([stop]: stopped once the anytime-valid "
+            f"{100 * (1 - r.alpha):g} % interval of its climb rate minus the incumbent's on the "
+            f"same worlds lay {what}, a look every {r.batch} worlds; betting confidence "
+            "sequence, Waudby-Smith & Ramdas 2024).")
 
 
 def _read_result(folder: Path) -> dict[str, Any] | None:

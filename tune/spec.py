@@ -1,6 +1,9 @@
 """Tuning files: the family, its parameters' ranges, the worlds, the objective, the budget
 and the pruning stages (the format: docs/tuning.md, "The tuning file").
 
+A ``[stop]`` table (`RaceSpec`) races each candidate against the incumbent with the
+stopping rule of analyze/sequential.py (tune/race.py).
+
 ``load_tuning(path)`` validates everything before anything runs: a bad key, range or value
 stops with one `TuneError` line naming the file, the field and the value (the worlds'
 tables, [base] / [random] / [grid], are an experiment file's and give `SweepError`'s lines,
@@ -23,7 +26,7 @@ from climb.errors import ConfigError, StrategyError, SweepError, TuneError
 from climb.sweep.experiment import unknown_key_message
 
 TOP_LEVEL_KEYS = ("name", "description", "family", "study", "objective", "pruning", "params",
-                  "candidates", "base", "random", "grid")
+                  "candidates", "stop", "base", "random", "grid")
 SAMPLERS = ("tpe", "cmaes")
 PRUNERS = ("median", "percentile", "none")
 METRICS = ("climb_rate",)
@@ -32,6 +35,7 @@ KINDS = ("uniform", "loguniform", "int", "choice")
 STUDY_KEYS = ("sampler", "seed", "startup_trials", "trials", "hours")
 OBJECTIVE_KEYS = ("metric", "tie_break")
 PRUNING_KEYS = ("pruner", "stages", "startup_trials", "percentile")
+STOP_KEYS = ("alpha", "batch", "margin")
 
 
 @dataclass(frozen=True)
@@ -48,6 +52,27 @@ class ParamSpec:
         if self.kind == "choice":
             return any(v == c and type(v) is type(c) for c in self.values)
         return self.values[0] <= v <= self.values[1]
+
+
+@dataclass(frozen=True)
+class RaceSpec:
+    """The [stop] table of a tuning file: race each candidate against the incumbent (the
+    best candidate evaluated on every world so far) with the stopping rule of
+    analyze/sequential.py, beside optuna's pruner (tune/race.py)."""
+
+    alpha: float = 0.05
+    """Error rate of each race: the chance that a candidate at least as good as the
+    incumbent (by `margin`) is stopped, under every look."""
+    batch: int = 5
+    """Worlds per look (every engine of each world)."""
+    margin: float = 0.0
+    """A candidate stops when the anytime-valid interval of its climb rate minus the
+    incumbent's lies below `margin` (0: it is decided worse; 0.05: it cannot be better
+    by 5 points or more)."""
+
+    def looks(self, samples: int) -> list[int]:
+        """The numbers of worlds after which a candidate is raced (before the last world)."""
+        return list(range(self.batch, samples, self.batch))
 
 
 @dataclass(frozen=True)
@@ -84,6 +109,9 @@ class TuningSpec:
     """[[candidates]]: parameter sets evaluated first, after the family's defaults (each
     complete over the tuned parameters: the ones a table leaves out keep their defaults).
     Not part of `fingerprint`: they choose what is tried, not what a value means."""
+    race: RaceSpec | None = None
+    """[stop]: race candidates against the incumbent. Not part of `fingerprint`: like the
+    pruner it decides which candidates are evaluated on every world, not what a value means."""
 
     def defaults(self) -> dict[str, Any]:
         """Every family parameter at its default, then the fixed ones."""
@@ -313,11 +341,28 @@ def tuning_from_dict(data: dict[str, Any], source: str) -> TuningSpec:
     if not _number(percentile) or not 0 < percentile < 100:
         raise TuneError(f"{source}: [pruning] percentile = {percentile!r}: must be in (0, 100)")
     candidates = _check_candidates(data.get("candidates", []), spec, ranges, source)
+    race = _check_race(data["stop"], source) if "stop" in data else None
     from dataclasses import replace
 
-    return replace(spec, candidates=candidates, pruner=pruner, stages=tuple(stages), prune_startup_trials=prune_startup,
+    return replace(spec, candidates=candidates, race=race, pruner=pruner, stages=tuple(stages), prune_startup_trials=prune_startup,
                    percentile=float(percentile), samples=samples, trials_per_world=per_world,
                    duration_s=float(experiment.base.duration_s))
+
+
+def _check_race(raw: Any, source: str) -> RaceSpec:
+    """The [stop] table of a tuning file (docs/tuning.md, "Racing candidates")."""
+    where = f"{source}: [stop]"
+    table = _check_keys(raw, STOP_KEYS, where)
+    alpha = table.get("alpha", 0.05)
+    if not _number(alpha) or not 0 < alpha < 1:
+        raise TuneError(f"{where} alpha = {alpha!r}: the error rate of each race, a number in "
+                        "(0, 1), e.g. 0.05")
+    batch = _positive_int(table, "batch", 5, where)
+    margin = table.get("margin", 0.0)
+    if not _number(margin) or not 0 <= margin < 1:
+        raise TuneError(f"{where} margin = {margin!r}: a difference in climb rate in [0, 1) "
+                        "(0: stop a candidate decided worse than the incumbent)")
+    return RaceSpec(float(alpha), batch, float(margin))
 
 
 def _check_candidates(raw: Any, spec: TuningSpec, ranges: dict[str, Any],

@@ -15,6 +15,10 @@
   optuna as the intermediate value (step = worlds so far); the pruner stops a candidate
   that is clearly worse; a candidate evaluated on every world gets its value
   (`Score.value`: the climb rate, ties broken by the time to climb);
+- with a ``[stop]`` table, a candidate is also raced against the incumbent (the best
+  candidate evaluated on every world) after every ``batch`` worlds: it stops, told to
+  optuna as pruned, as soon as the anytime-valid interval of its climb rate minus the
+  incumbent's on the same worlds lies below the margin (tune/race.py);
 - a candidate interrupted (Ctrl-C, a crash) stays RUNNING in the study and is continued
   first on ``--resume``, with the same number, folder and finished recordings.
 """
@@ -136,6 +140,9 @@ class TuneState:
     stage_done: int = 0
     stage_total: int = 0
     started_s: float = field(default_factory=time.monotonic)
+    racing: bool = False
+    """The study races candidates ([stop]): the line shows how many were raced out."""
+    raced: int = 0
 
     def eta_s(self, now_s: float) -> float | None:
         done = self.finished - self.at_start
@@ -147,7 +154,8 @@ class TuneState:
 def format_tune_line(s: TuneState, now_s: float) -> str:
     """``[12/200 candidates] pruned 3 failed 0 | best #7 climbed 41/60 (68.3 %) | #12 stage
     2/3 23/54 trials | 14m10s, ETA 3h05m``."""
-    line = (f"[{s.finished}/{s.budget} candidates] pruned {s.pruned} failed {s.failed} | "
+    raced = f" raced {s.raced}" if s.racing else ""
+    line = (f"[{s.finished}/{s.budget} candidates] pruned {s.pruned}{raced} failed {s.failed} | "
             f"best {s.best}")
     if s.current is not None:
         line += (f" | #{s.current} stage {s.stage}/{s.stages} "
@@ -395,6 +403,10 @@ class CandidateFailed(Exception):
     pass
 
 
+class Raced(Exception):
+    """A candidate stopped by the race ([stop], tune/race.py): told to optuna as pruned."""
+
+
 @dataclass
 class StudyOutcome:
     study: Any
@@ -438,10 +450,17 @@ def evaluate(trial, spec: TuningSpec, out: Path, backend, progress: TuneProgress
     experiment = spec.experiment(reference)
     runs = candidate_dir(out, number) / "runs"
     rows: list[dict[str, Any]] = []
+    slot = _slots(experiment)
+    incumbent = incumbent_rows(trial.study, out) if spec.race is not None else None
+    looks = set(spec.race.looks(spec.samples)) if spec.race is not None and incumbent else set()
+    if incumbent:
+        trial.set_user_attr("incumbent", incumbent[0])
+    stages = set(spec.stages)
+    steps = sorted(stages | looks)
     lo = 0
     st = progress.state
-    st.current, st.stages = number, len(spec.stages)
-    for i, hi in enumerate(spec.stages):
+    st.current, st.stages = number, len(steps)
+    for i, hi in enumerate(steps):
         configs = tuple(c for c in experiment.configs if lo <= experiment.worlds[c.trial_id] < hi)
         st.stage, st.stage_done, st.stage_total = i + 1, 0, len(configs)
         progress.draw()
@@ -457,19 +476,59 @@ def evaluate(trial, spec: TuningSpec, out: Path, backend, progress: TuneProgress
         world_of = {c.trial_id: experiment.worlds[c.trial_id] for c in configs}
         for r in frame.select([c for c in RESULT_COLUMNS if c in frame.columns]).iter_rows(named=True):
             r["world"] = world_of.get(r.get("trial_id"))
+            r["slot"] = slot.get(r.get("trial_id"))
             rows.append(r)
         score = score_rows(rows)
-        _write_result(out, number, params, rows, score, spec, state="running" if i + 1 < len(spec.stages) else "complete")
+        last = hi == steps[-1]
+        _write_result(out, number, params, rows, score, spec, state="complete" if last else "running")
         trial.set_user_attr("score", {"climbed": score.climbed, "n": score.n, "worlds": hi,
                                       "mean_t_climb_s": score.mean_t_climb_s})
-        if hi not in reported:
+        if hi in stages and hi not in reported:
             trial.report(score.rate, step=hi)
             reported[hi] = score.rate
-        if i + 1 < len(spec.stages) and trial.should_prune():
+        if hi in stages and not last and trial.should_prune():
             _write_result(out, number, params, rows, score, spec, state="pruned")
             raise optuna.TrialPruned(f"climb rate {score.rate:.3f} after {hi} worlds")
+        if hi in looks and incumbent is not None and spec.race is not None:
+            from climb.tune.race import race
+
+            verdict = race(rows, incumbent[1], spec.race, hi)
+            if verdict.stop:
+                _write_result(out, number, params, rows, score, spec, state="raced")
+                trial.set_user_attr("raced", verdict.to_dict(incumbent[0]))
+                if hi not in reported:
+                    trial.report(score.rate, step=hi)
+                    reported[hi] = score.rate
+                raise Raced(verdict.text(incumbent[0], spec.race.margin))
         lo = hi
     return score.value(spec.duration_s, spec.tie_break)
+
+
+def _slots(experiment) -> dict[str, int]:
+    """trial id -> its place among its world's trials (the same for every candidate: the
+    worlds' configs differ only in the strategy), which pairs two candidates' trials."""
+    seen: dict[int, int] = {}
+    out = {}
+    for c in experiment.configs:
+        w = experiment.worlds[c.trial_id]
+        out[c.trial_id] = seen.get(w, 0)
+        seen[w] = out[c.trial_id] + 1
+    return out
+
+
+def incumbent_rows(study, out: Path) -> tuple[int, list[dict[str, Any]]] | None:
+    """(number, per-trial rows) of the best candidate evaluated on every world (optuna's
+    best trial), from its ``result.json``; None before the first one (or if its result
+    is missing)."""
+    try:
+        best = study.best_trial
+    except ValueError:
+        return None
+    try:
+        doc = json.loads((candidate_dir(out, best.number) / "result.json").read_text())
+    except (OSError, ValueError):
+        return None
+    return best.number, list(doc.get("trials") or [])
 
 
 def _write_result(out: Path, number: int, params: dict[str, Any], rows: list[dict[str, Any]],
@@ -481,6 +540,14 @@ def _write_result(out: Path, number: int, params: dict[str, Any], rows: list[dic
     tmp = path.with_name("result.json.part")
     tmp.write_text(json.dumps(doc, indent=1, default=str))
     tmp.replace(path)
+
+
+def _race_text(spec: TuningSpec) -> str:
+    r = spec.race
+    if r is None:
+        return ""
+    return (f", raced against the incumbent every {r.batch} worlds ([stop] alpha {r.alpha:g}"
+            f"{f', margin {r.margin:g}' if r.margin else ''})")
 
 
 def run_study(spec: TuningSpec, out: Path, backend, *, budget: int | None = None,
@@ -505,15 +572,17 @@ def _run_study(spec, out, backend, budget, resume, progress_stream, tty, trial_f
     write_manifest(spec, out, backend.description)
     total = int(study.user_attrs.get("budget", spec.trials))
     finished, complete, pruned, failed = _counts(study)
+    raced = sum(1 for t in study.get_trials(deepcopy=False) if "raced" in t.user_attrs)
     state = TuneState(budget=total, finished=finished, at_start=finished, complete=complete,
-                      pruned=pruned, failed=failed, best=_best_text(study))
+                      pruned=pruned - raced, failed=failed, best=_best_text(study),
+                      racing=spec.race is not None, raced=raced)
     progress = TuneProgress(state, progress_stream, tty)
     result = StudyOutcome(study)
     leftovers = [t for t in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,))]
     progress.message(f"tune {spec.name!r}: {spec.samples} worlds x {spec.trials_per_world} "
                      f"trials per candidate (stages {', '.join(map(str, spec.stages))} worlds), "
                      f"{len(spec.params)} parameters, {spec.sampler} sampler, {spec.pruner} "
-                     f"pruner; {finished} of {total} candidates done"
+                     f"pruner{_race_text(spec)}; {finished} of {total} candidates done"
                      + (f", continuing #{', #'.join(str(t.number) for t in leftovers)}"
                         if leftovers and finished < total else "")
                      + f" ({backend.description}) -> {out}")
@@ -531,6 +600,10 @@ def _run_study(spec, out, backend, budget, resume, progress_stream, tty, trial_f
                 trial, reported = study.ask(), {}
             try:
                 value = evaluate(trial, spec, out, backend, progress, reported, trial_fn)
+            except Raced as exc:
+                study.tell(trial, state=TrialState.PRUNED)
+                state.raced += 1
+                what = f"#{trial.number} raced out after {max(reported)} worlds: {exc}"
             except optuna.TrialPruned:
                 study.tell(trial, state=TrialState.PRUNED)
                 state.pruned += 1

@@ -4,6 +4,8 @@
 writes a synthetic recording (climb.testing) that `climb analyze` classifies as climbed
 when ``steer_inner > 10 y0`` and as riding the sphere otherwise, so the climb rate is a
 known function of the candidate's parameters and the worlds; ``steer_inner < -0.9`` raises.
+The recording carries the config's trial id and today's provenance, as the recorder's
+does (so its world is known and a resume keeps it).
 """
 
 from __future__ import annotations
@@ -12,6 +14,7 @@ from pathlib import Path
 
 from climb.config import TrialConfig
 from climb.strategy import load_strategy
+from climb.sweep.jobs import current_provenance
 from climb.testing import scenario, write_trial
 
 
@@ -26,4 +29,11 @@ def fake_tune_trial(cfg: TrialConfig, out_dir: Path) -> Path:
         raise RuntimeError("steer_inner < -0.9 breaks the fake")
     kind = "climbed" if fake_climbs(inner, cfg.start.y0_m) else "riding_sphere"
     trial = scenario(kind, duration_s=cfg.duration_s, rate_hz=cfg.control.rate_hz, config=cfg)
-    return write_trial(Path(out_dir) / (cfg.file_stem + ".mcap"), trial)
+    if cfg.control.strategy not in _PROVENANCE:
+        _PROVENANCE[cfg.control.strategy] = {k: v for k, v in current_provenance(cfg).items()
+                                             if k != "strategy_unseen"}
+    return write_trial(Path(out_dir) / (cfg.file_stem + ".mcap"), trial,
+                       metadata_over={"trial_id": cfg.trial_id, **_PROVENANCE[cfg.control.strategy]})
+
+
+_PROVENANCE: dict[str, dict[str, str]] = {}  # strategy -> its hashes (one load per process)
