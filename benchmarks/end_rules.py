@@ -112,7 +112,7 @@ def main() -> None:
     if args.ended:
         for r in rows:
             if r["rule"]:
-                print(f"- {Path(r['file']).name}: ended at {r['t_stop_s']:.2f} s of {r['t_end_s']:.2f} s "
+                print(f"- {r['engine']} {Path(r['file']).name}: ended at {r['t_stop_s']:.2f} s of {r['t_end_s']:.2f} s "
                       f"({r['rule']}), {r['full'][0]}/{r['full'][1]} "
                       f"{'unchanged' if r['cut'] == r['full'] else 'CHANGED to ' + str(r['cut'])}")
 
