@@ -5,7 +5,7 @@
 
 For each engine, rolling-resistance lever arm rho (``sphere.rolling_friction``, m) and
 launch speed: the paper's sphere launched rolling without slip on level ground
-(record/validation.py `free_roll`), its measured deceleration beside 5/7 g rho / R, the
+(tests/record/validation.py `free_roll`), its measured deceleration beside 5/7 g rho / R, the
 ratio, when it stopped and its speed at the end, and the largest deviation of any ratio
 from 1 (tests/record/test_rolling.py holds it within 5 %). Then the sphere released at
 rest on inclines of 3 deg (rolling resistance of 0.005 m holds it) and 8 deg (it rolls).
@@ -22,7 +22,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from climb.cliargs import parse_set  # noqa: E402
 from climb.config import TrialConfig  # noqa: E402
-from climb.record.validation import free_roll, slope_roll  # noqa: E402
+from tests.record.validation import free_roll, slope_roll  # noqa: E402
 
 
 def _floats(text: str) -> list[float]:

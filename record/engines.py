@@ -60,7 +60,7 @@ class Engine(Protocol):
 
     def set_obstacle_velocity(self, i: int, linear_m_s: Vec3, angular_rad_s: Vec3) -> None:
         """Obstacle i's world-frame linear and angular velocity from now (validation rigs:
-        record/validation.py's `free_roll`)."""
+        tests/record/validation.py's `free_roll`)."""
         ...
 
     def hold_obstacle(self, i: int) -> Any:

@@ -62,7 +62,9 @@ handed over from the ctypes binding so that it builds without ODE.
 from __future__ import annotations
 
 import ctypes
+import functools
 import math
+from typing import Any, cast
 
 import numpy as np
 
@@ -88,6 +90,8 @@ _CHASSIS, _BELT, _SPROCKET = 0, 1, 2
 _COL = ode.contact_columns()
 #: ODE's spinning-friction coefficient on a rolling contact (m): none, but positive (`_build_pairs`).
 RHO_N_M = 1e-9
+#: One contact from its 12 fields as a tuple (no argument parsing: built per contact point).
+_make_contact = functools.partial(tuple.__new__, RawContact)
 
 
 def _cross(a, b):
@@ -157,7 +161,7 @@ class OdeWorld(Engine):
         self.geom = g = RobotGeometry.from_config(cfg.robot)
         if g.track_model != "belt":
             raise RecordError(f"robot.track_model = {g.track_model!r} is not modelled in ODE")
-        self.urdf_text = robot_urdf(cfg.robot)
+        self.urdf_text = robot_urdf(cfg.robot, g)
         oc = cfg.ode
         lib.dRandSetSeed(0)  # QuickStep reorders rows with ODE's global generator: same run, same result
         self.world = lib.dWorldCreate()
@@ -198,7 +202,7 @@ class OdeWorld(Engine):
         self._build_step()
 
     # ----------------------------------------------------------------- construction
-    def _body(self, mass_kg: float, inertia: tuple[float, float, float]):
+    def _body(self, mass_kg: float, inertia: tuple[float, ...]):
         lib = self._ode
         body = lib.dBodyCreate(self.world)
         m = ode.Mass()
@@ -283,8 +287,10 @@ class OdeWorld(Engine):
         mu_r, k = rc.friction, rc.lateral_friction_ratio
         ground = (cfg.ground.friction, cfg.ground.friction)
         # (g1, g2, body1, body2, name_a, link_a, name_b, kind, side, centre, mu, mu2, rolling)
-        self._robot_pairs, self._other_pairs = [], []
-        others = [(self.ground_geom, None, GROUND, ground, None)]
+        self._robot_pairs: list[tuple[Any, ...]] = []
+        self._other_pairs: list[tuple[Any, ...]] = []
+        others: list[tuple[Any, Any, str, tuple[float, float], int | None]] = [
+            (self.ground_geom, None, GROUND, ground, None)]
         others += [(geom, body, name, (ob.friction, ob.friction), i)
                    for i, (geom, body, name, ob) in enumerate(zip(self.ob_geoms, self.ob_bodies,
                                                                   self.obstacle_names, self.obstacle_cfgs))]
@@ -308,8 +314,8 @@ class OdeWorld(Engine):
         cap = MAX_CONTACTS_PER_PAIR * len(self._pairs)
         self._buf = (ode.Contact * cap)()
         self._fb = (ode.JointFeedback * cap)()
-        self._rows = np.frombuffer(self._buf, dtype=np.float64).reshape(cap, _COL["width"])
-        self._fb_rows = np.frombuffer(self._fb, dtype=np.float64).reshape(cap, 16)
+        # ctypes arrays are buffers; numpy's stubs do not list them
+        self._rows = np.frombuffer(self._buf, dtype=np.float64).reshape(cap, _COL["width"])  # type: ignore[call-overload]
         self._pair_of = np.zeros(cap, dtype=np.int64)  # each contact's pair
         self._robot_mode = ode.CONTACT_FDIR1 | ode.CONTACT_MOTION1
         if self.cfg.ode.track_model == "surface_motion":
@@ -355,9 +361,11 @@ class OdeWorld(Engine):
         half = np.array(self._geom_half, dtype=float).reshape(-1, 3)
         geom_r = np.sqrt((half ** 2).sum(axis=1))
         self._ground_m = np.hstack([off, half])  # . (R^T n, -|R^T n|) = a geom's lowest point over the plane
-        ob_r = [ob.radius_m if ob.shape == "sphere"
-                else math.hypot(ob.radius_m, ob.length_m / 2) if ob.shape == "cylinder"
-                else math.sqrt(ob.length_m ** 2 + ob.width_m ** 2 + ob.height_m ** 2) / 2
+        ob_r = [cast(float, ob.radius_m) if ob.shape == "sphere"
+                else math.hypot(cast(float, ob.radius_m), cast(float, ob.length_m) / 2)
+                if ob.shape == "cylinder"
+                else math.sqrt(cast(float, ob.length_m) ** 2 + cast(float, ob.width_m) ** 2
+                               + cast(float, ob.height_m) ** 2) / 2
                 for ob in self.obstacle_cfgs]
         # |off - q|^2 < reach^2  <=>  (off, |off|^2 - reach^2) . (-2 q, 1) < -|q|^2
         self._ob_m = [np.hstack([off, ((off ** 2).sum(axis=1) - (geom_r + r_o + NEAR_MARGIN_M) ** 2)[:, None]])
@@ -382,7 +390,8 @@ class OdeWorld(Engine):
             arr = ((ctypes.c_void_p * max(1, len(values)))(*values) if dtype is None
                    else np.ascontiguousarray(values, dtype=dtype))
             keep.append(arr)
-            return ctypes.addressof(arr) if dtype is None else arr.ctypes.data
+            return (ctypes.addressof(cast(ctypes.Array, arr)) if dtype is None
+                    else cast(np.ndarray, arr).ctypes.data)
 
         pairs, ng = self._pairs, self._n_geoms
         st.world, st.group, st.robot = self.world, self.group, self.robot
@@ -592,7 +601,7 @@ class OdeWorld(Engine):
         return self._read_pair[:m].tolist(), self._read_out[:m].tolist()
 
     def _raw(self, only_ground: bool) -> list[RawContact]:
-        make, heads = RawContact._make, self._heads
+        make, heads = _make_contact, self._heads
         pairs, rows = self._read_rows(only_ground)
         return [make((*heads[k], (v[0], v[1], v[2]), (v[3], v[4], v[5]), v[6], v[7], v[8], (v[9], v[10], v[11]),
                       v[12], (v[13], v[14], v[15]))) for k, v in zip(pairs, rows)]

@@ -10,7 +10,7 @@ inertia k m R^2 rolling on level ground decelerates at g rho / (R (1 + k)): 5/7 
 for a solid sphere; the dimensionless rolling-resistance coefficient is C_rr = rho / R.
 
 How each engine applies it (docs/engine-models.md, "Rolling resistance"; measured by
-`record.validation.free_roll`, benchmarks/rolling_validation.py):
+`tests.record.validation.free_roll`, benchmarks/rolling_validation.py):
 
 - ODE: natively, ``dContactRolling`` on the obstacle–ground contacts (rho about both
   tangent axes, limits proportional to the normal force: ``dContactApprox1_N``), a

@@ -8,7 +8,7 @@ import pytest
 
 from climb.config import ObstacleConfig, TrialConfig
 from climb.record.rolling import couple, rolling_bodies, rolling_deceleration_m_s2
-from climb.record.validation import free_roll
+from tests.record.validation import free_roll
 
 UP = (0.0, 0.0, 1.0)
 
@@ -56,7 +56,7 @@ def test_rolling_deceleration_of_the_shapes():
 @pytest.mark.parametrize("engine", ["pybullet", "mujoco", "ode"])
 @pytest.mark.parametrize("rho_m", [0.002, 0.005])
 def test_a_rolled_sphere_decelerates_at_the_same_rate_in_every_engine(engine, rho_m):
-    """The rig (record/validation.py `free_roll`): within 5 % of 5/7 g rho / R in each
+    """The rig (tests/record/validation.py `free_roll`): within 5 % of 5/7 g rho / R in each
     engine, and at rest afterwards (benchmarks/rolling_validation.py prints the table)."""
     cfg = TrialConfig().with_overrides({"physics.engine": engine, "sphere.rolling_friction": rho_m})
     r = free_roll(cfg, speed_m_s=0.3)
