@@ -72,7 +72,7 @@ def run_lsq(space: CalibrationSpace, data: list[Recording], out: Path, backend: 
                        {**attrs, "method": "lsq"})
     dists = distributions(space)
     fields = list(space.fields)
-    cache: dict[tuple[float, ...], tuple[np.ndarray | None, float]] = {}
+    cache: dict[tuple[float, ...], tuple[np.ndarray, float]] = {}
     n_res = None
     for t in study.get_trials(deepcopy=False):
         if t.value is not None and "residual" in t.user_attrs:
@@ -104,7 +104,7 @@ def run_lsq(space: CalibrationSpace, data: list[Recording], out: Path, backend: 
                 out_doc.new += 1
         out_doc.evaluations += cols.shape[1]
         vecs = [cache[key][0] for key in keys]
-        m = {v.size for v in vecs if v is not None}
+        m = {v.size for v in vecs}
         if len(m) != 1:
             raise CalibrateError("--method lsq: the residual changed length between candidates")
         if n_res is None:

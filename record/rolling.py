@@ -39,6 +39,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import cast
 
 from climb.config import ObstacleConfig, TrialConfig
 from climb.geometry import ground_normal
@@ -107,4 +108,5 @@ def rolling_inertia_factor(ob: ObstacleConfig) -> float:
 def rolling_deceleration_m_s2(ob: ObstacleConfig, gravity_m_s2: float = 9.81) -> float:
     """The deceleration (m/s^2) of `ob` rolling freely on level ground with its rolling
     resistance: g rho / (R (1 + k)) (`rolling_inertia_factor`)."""
-    return gravity_m_s2 * ob.rolling_friction / (ob.radius_m * rolling_inertia_factor(ob))
+    radius_m = cast(float, ob.radius_m)  # set for the shapes that roll (rolling_inertia_factor)
+    return gravity_m_s2 * ob.rolling_friction / (radius_m * rolling_inertia_factor(ob))

@@ -119,9 +119,10 @@ def load_strategy(name: str) -> LoadedStrategy:
     check_name(name)
     reference = lookup(name)
     if is_replay(name):  # the playback of a recording: its file is checked now, in one line
-        from climb.strategies.replay import Replay, fingerprint
+        from climb.strategies.replay import Replay
+        from climb.strategies.replay import fingerprint as replay_fingerprint
 
-        digest, sources = fingerprint(name)
+        digest, sources = replay_fingerprint(name)
         return LoadedStrategy(name=name, reference=reference, cls=Replay,
                               source_path=str(Path(__file__).with_name("replay.py")),
                               source_sha256=digest, sources=sources)
