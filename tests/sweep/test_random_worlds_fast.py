@@ -44,6 +44,7 @@ def test_the_first_worlds_keep_their_trial_ids(name):
     data = load_toml(path)
     data["random"] = {k: v for k, v in data["random"].items() if k not in ADDED_SINCE.get(name, ())}
     data["random"]["samples"] = 3
+    data.pop("stop", None)  # a run control, in no trial id (its max would exceed 3 samples)
     ids = experiment_from_dict(data, str(path)).trial_ids
     assert (len(ids), ids[:4], ids[-2:]) == (n, first, last)
     assert hashlib.sha256("\n".join(ids).encode()).hexdigest()[:16] == digest
