@@ -1,6 +1,7 @@
 """Validate the recorder's heuristic end rules on recordings made without them.
 
     python benchmarks/end_rules.py FOLDER... [--workers 2] [--list] [--ended]
+        [--hold-s 3] [--tol-m 0.02]
 
 Every recording is stepped through the rules of record/scene.py (`RidingSteady`, the
 objects the recorder itself uses, fed the recorded poses and loads: the same floats the
@@ -11,7 +12,9 @@ engine and strategy, the trials, how many a rule ends early, how many of those c
 outcome or failure mode, and the simulated time saved; `--list`: every disagreement;
 `--ended`: every trial a rule ends early. A recording that the recorder's rules ended
 (climbed_over / tipped_over) is compared as it is: the heuristic rule can only end it
-sooner.
+sooner. `--hold-s` / `--tol-m` try `riding_steady` with another hold time or tolerance
+(``--tol-m inf``: no tolerance), the exploration its settings were chosen by
+(docs/benchmarks.md).
 """
 
 from __future__ import annotations
@@ -39,6 +42,14 @@ def _cut(rec, t_ns: int):
                               td.data[:sum(1 for t in td.log_time_ns if t <= t_ns)])
               for name, td in rec.topics.items()}
     return dataclasses.replace(rec, topics=topics)
+
+
+def _set_rule(hold_s: float | None, tol_m: float | None) -> None:
+    from climb.record import scene
+    if hold_s is not None:
+        scene.RIDING_STEADY_S = hold_s
+    if tol_m is not None:
+        scene.RIDING_STEADY_TOL_M = tol_m
 
 
 def one(path: str) -> dict | None:
@@ -79,9 +90,11 @@ def main() -> None:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--list", action="store_true", help="print every disagreement")
     ap.add_argument("--ended", action="store_true", help="print every trial a rule ends early")
+    ap.add_argument("--hold-s", type=float, help="riding_steady's hold time (default: the recorder's)")
+    ap.add_argument("--tol-m", type=float, help="riding_steady's tolerance (inf: none)")
     args = ap.parse_args()
     files = sorted(f for d in args.folders for f in glob.glob(str(Path(d) / "**" / "*.mcap"), recursive=True))
-    with Pool(args.workers) as pool:
+    with Pool(args.workers, initializer=_set_rule, initargs=(args.hold_s, args.tol_m)) as pool:
         rows = [r for r in pool.imap(one, files, chunksize=8) if r]
     table: dict = defaultdict(lambda: [0, 0, 0, 0.0, 0.0])
     bad = []
@@ -97,7 +110,8 @@ def main() -> None:
                     t[2] += 1
         if r["rule"] and r["cut"] != r["full"]:
             bad.append(r)
-    print(f"{len(rows)} trials ({len(files)} files) in {', '.join(args.folders)}")
+    print(f"{len(rows)} trials ({len(files)} files) in {', '.join(args.folders)}"
+          + (f"; riding_steady with hold {args.hold_s} s, tolerance {args.tol_m} m" if args.hold_s or args.tol_m else ""))
     print("| engine | strategy | trials | ended early | outcome or failure mode changed | simulated time saved |")
     print("|---|---|---|---|---|---|")
     for (engine, strategy), (n, early, changed, saved, total) in sorted(table.items()):
