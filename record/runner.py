@@ -47,7 +47,7 @@ from climb.record.recorder import prestart as prestart_writer
 from climb.record.scene import StartPerturbation, draw_perturbation
 from climb.schemas.messages import SCHEMA_VERSION
 
-__all__ = ["TrialResult", "control_substeps", "record_episode", "run_trial"]
+__all__ = ["EpisodeLog", "TrialResult", "control_substeps", "record_episode", "run_trial"]
 
 
 @dataclass(frozen=True)
@@ -220,31 +220,74 @@ def _finalise_error(writer: TrialRecorder, cfg: TrialConfig, period_s: float,
         writer.abort()
 
 
+class EpisodeLog:
+    """`record_episode`'s writing, a step at a time, for a driver of its own (`climb.env`):
+    constructing it writes the start (the ``trial_config`` metadata, the attachments,
+    /scene); `step` writes one control step (its topics, the /events start and motion
+    lines); `finish` the /events end line, and returns the summary for the final
+    ``trial`` metadata (its "trial_config" entry is the metadata written at the start)."""
+
+    def __init__(self, episode: Episode, writer: TrialRecorder, loaded: LoadedStrategy,
+                 pert: StartPerturbation) -> None:
+        world, cfg = episode.world, episode.cfg
+        self.episode, self.writer, self.pert = episode, writer, pert
+        self.meta = _trial_meta(cfg, episode.period_s, loaded, world)
+        writer.add_metadata("trial_config", self.meta)
+        for name, media_type, data in world.attachments():
+            writer.add_attachment(name, media_type, data)
+        writer.write("/scene", 0, mo.scene_update(0, world.geom, cfg.sphere.radius_m, cfg.control.region_b_m,
+                                                  episode.sensor.shapes, world.ground_q))
+        self.strategy = cfg.control.strategy
+        self.last_motion: int | None = None
+        self.switches = 0
+        self.start_pose: dict[str, Any] | None = None
+
+    def step(self, reading: Any, cmd: Any) -> None:
+        """The current step (`reading`, the episode's) with the command chosen for it."""
+        t_ns, obs, write = reading.t_ns, reading.obs, self.writer.write
+        if self.start_pose is None:
+            s_pos, pert = reading.states[0][3], self.pert
+            self.start_pose = {"robot_origin_m": list(obs.frame.origin), "robot_orientation_xyzw": list(reading.q),
+                               "sphere_center_m": list(s_pos), "sphere_robot_m": list(obs.sphere_robot),
+                               "dx0_m": pert.dx_m, "dyaw_rad": pert.dyaw_rad}
+            write("/events", t_ns, mo.log_msg(t_ns, f"start: sphere at robot-frame ({obs.sphere_robot[0]:.4f}, "
+                                                    f"{obs.sphere_robot[1]:.4f}) m; strategy {self.strategy}"))
+        self.writer.step(self.episode.record(cmd))  # /contacts/window, /tf, the states, /contacts, /stability, /command
+        if cmd.motion != self.last_motion:
+            if self.last_motion is not None:
+                self.switches += 1
+            write("/events", t_ns, mo.log_msg(t_ns, f"motion {self.last_motion} -> {cmd.motion}: {cmd.reason}"))
+            self.last_motion = cmd.motion
+
+    def finish(self, reason: str, t_end_ns: int, guard_fired: Any = 0) -> dict[str, Any]:
+        """The end line at `t_end_ns` (the last step's time); the summary."""
+        cfg = self.episode.cfg
+        self.writer.write("/events", t_end_ns, mo.log_msg(t_end_ns, f"end: {reason} at t = {t_end_ns * 1e-9:.3f} s"))
+        recorder_outcome = {"climbed_over": "climbed", "tipped_over": "tipped",
+                            "interrupted": "none", "timeout": "none"}.get(reason, "not_climbed")
+        return {"trial_config": self.meta, "start_pose": json.dumps(self.start_pose),
+                "sim_duration_s": f"{t_end_ns * 1e-9:.6f}",
+                "wall_limit_s": f"{cfg.wall_limit_used_s:g}",
+                "recorder_outcome": recorder_outcome, "motion_switches": str(self.switches),
+                "front_guard_fired": str(guard_fired)}
+
+
 def record_episode(episode: Episode, writer: TrialRecorder, loaded: LoadedStrategy,
                    controller: Strategy, pert: StartPerturbation, *,
                    should_stop: Callable[[], bool] | None = None, wall: WallLimit | None = None
                    ) -> tuple[str, dict[str, Any]]:
-    """Drive a settled `episode` with a strategy from t = 0 and write every step; return the
-    termination reason and the summary for the final `trial` metadata (its "trial_config"
-    entry is the metadata written at the start)."""
-    world, cfg = episode.world, episode.cfg
-    meta = _trial_meta(cfg, episode.period_s, loaded, world)
-    writer.add_metadata("trial_config", meta)
-    for name, media_type, data in world.attachments():
-        writer.add_attachment(name, media_type, data)
+    """Drive a settled `episode` with a strategy from t = 0 and write every step (`EpisodeLog`);
+    return the termination reason and the summary for the final `trial` metadata (its
+    "trial_config" entry is the metadata written at the start)."""
+    cfg = episode.cfg
+    log = EpisodeLog(episode, writer, loaded, pert)
     strategy = cfg.control.strategy
     limit_rad_s = cfg.control.omega_rad_s
-    shapes = episode.sensor.shapes
-    writer.write("/scene", 0, mo.scene_update(0, world.geom, cfg.sphere.radius_m, cfg.control.region_b_m,
-                                              shapes, world.ground_q))
-    last_motion: int | None = None
-    switches = 0
     reason = "duration"
-    start_pose = None
-    write, step = writer.write, writer.step
+    log_step = log.step
     reading = episode.start()
     while True:
-        t_ns, obs = reading.t_ns, reading.obs
+        obs = reading.obs
         try:
             with interruptible():  # a step that never returns is stopped (record/limits.py)
                 raw_cmd = controller.step(obs)
@@ -257,19 +300,7 @@ def record_episode(episode: Episode, writer: TrialRecorder, loaded: LoadedStrate
             raise StrategyError(f"strategy {strategy!r} at t = {obs.t_s:.3f} s: step raised "
                                 f"{exception_line(exc)}") from exc
         cmd = check_command(raw_cmd, strategy, obs.t_s, limit_rad_s)
-        if start_pose is None:
-            s_pos = reading.states[0][3]
-            start_pose = {"robot_origin_m": list(obs.frame.origin), "robot_orientation_xyzw": list(reading.q),
-                          "sphere_center_m": list(s_pos), "sphere_robot_m": list(obs.sphere_robot),
-                          "dx0_m": pert.dx_m, "dyaw_rad": pert.dyaw_rad}
-            write("/events", t_ns, mo.log_msg(t_ns, f"start: sphere at robot-frame ({obs.sphere_robot[0]:.4f}, "
-                                                    f"{obs.sphere_robot[1]:.4f}) m; strategy {strategy}"))
-        step(episode.record(cmd))  # /contacts/window, /tf, the states, /contacts, /stability, /command
-        if cmd.motion != last_motion:
-            if last_motion is not None:
-                switches += 1
-            write("/events", t_ns, mo.log_msg(t_ns, f"motion {last_motion} -> {cmd.motion}: {cmd.reason}"))
-            last_motion = cmd.motion
+        log_step(reading, cmd)
         # ---- end conditions
         if (should_stop is not None and should_stop()) or stop_pending() == "interrupted":
             reason = "interrupted"
@@ -283,12 +314,4 @@ def record_episode(episode: Episode, writer: TrialRecorder, loaded: LoadedStrate
         if episode.done:
             break
         reading = episode.advance(cmd)
-    t_end_ns = reading.t_ns
-    write("/events", t_end_ns, mo.log_msg(t_end_ns, f"end: {reason} at t = {t_end_ns * 1e-9:.3f} s"))
-    recorder_outcome = {"climbed_over": "climbed", "tipped_over": "tipped",
-                        "interrupted": "none", "timeout": "none"}.get(reason, "not_climbed")
-    return reason, {"trial_config": meta, "start_pose": json.dumps(start_pose),
-                    "sim_duration_s": f"{t_end_ns * 1e-9:.6f}",
-                    "wall_limit_s": f"{cfg.wall_limit_used_s:g}",
-                    "recorder_outcome": recorder_outcome, "motion_switches": str(switches),
-                    "front_guard_fired": str(getattr(controller, "guard_fired", 0))}
+    return reason, log.finish(reason, reading.t_ns, getattr(controller, "guard_fired", 0))
