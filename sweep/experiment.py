@@ -273,27 +273,45 @@ def _check_random(raw: Any, source: str, grid_fields: set[str]) -> RandomSpec:
                       draws_trial_seed="seed" not in grid_fields and "seed" not in fields_)
 
 
+def _apply_world(cfg: TrialConfig, values: dict[str, Any], i: int, world: dict[str, Any],
+                 source: str) -> TrialConfig:
+    try:
+        return cfg.with_overrides(values, source=source)
+    except ConfigError as exc:
+        raise SweepError(f"{exc} ([random] world {i}: "
+                         + ", ".join(f"{p}={v!r}" for p, v in world.items())
+                         + "; narrow the distribution)") from None
+
+
+def _engine_fields(spec: RandomSpec, world: dict[str, Any], engine: str) -> dict[str, Any]:
+    """The draws of the fields limited to some engines (``engines = [...]``) that `engine` has."""
+    return {p: world[p] for p, d in spec.fields.items() if d.engines is not None and engine in d.engines}
+
+
+def world_config(base: TrialConfig, spec: RandomSpec, i: int, source: str) -> TrialConfig:
+    """World i of `spec` on `base`, in base's engine: the trial `climb sweep` runs for world
+    i at the grid point `base` already holds (`expand_random`'s config; `climb.env`'s
+    ``world=``)."""
+    world = spec.world(i)
+    cfg = _apply_world(base, {p: v for p, v in world.items()
+                              if p not in spec.fields or spec.fields[p].engines is None}, i, world, source)
+    here = _engine_fields(spec, world, cfg.physics.engine)
+    return _apply_world(cfg, here, i, world, source) if here else cfg
+
+
 def expand_random(base: TrialConfig, spec: RandomSpec, grids: list[dict[str, tuple[Any, ...]]],
                   source: str) -> tuple[tuple[TrialConfig, ...], dict[str, int]]:
     """World by world: every grid point (in `expand` order) applied to the sampled world.
     Returns the configs and trial id -> world index."""
     configs: list[TrialConfig] = []
     worlds: dict[str, int] = {}
-    limited = {p: d.engines for p, d in spec.fields.items() if d.engines is not None}
+    limited = {p for p, d in spec.fields.items() if d.engines is not None}
     for i, world in enumerate(spec.worlds()):
-        def apply(cfg: TrialConfig, values: dict[str, Any]) -> TrialConfig:
-            try:
-                return cfg.with_overrides(values, source=source)
-            except ConfigError as exc:
-                raise SweepError(f"{exc} ([random] world {i}: "
-                                 + ", ".join(f"{p}={v!r}" for p, v in world.items())
-                                 + "; narrow the distribution)") from None
-
-        world_base = apply(base, {p: v for p, v in world.items() if p not in limited})
+        world_base = _apply_world(base, {p: v for p, v in world.items() if p not in limited}, i, world, source)
         for cfg in (expand(world_base, grids, source) if grids else (world_base,)):
-            here = {p: world[p] for p, engines in limited.items() if cfg.physics.engine in engines}
+            here = _engine_fields(spec, world, cfg.physics.engine)
             if here:
-                cfg = apply(cfg, here)
+                cfg = _apply_world(cfg, here, i, world, source)
             if cfg.trial_id not in worlds:
                 worlds[cfg.trial_id] = i
                 configs.append(cfg)
