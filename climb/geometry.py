@@ -106,6 +106,18 @@ class RobotFrame:
         self.q = q
         self.q_inv = quat_conj(q)
 
+    def __eq__(self, other: object) -> bool:
+        """Frames compare by value (so do the `Observation`s that hold them)."""
+        if not isinstance(other, RobotFrame):
+            return NotImplemented
+        return self.origin == other.origin and self.q == other.q
+
+    def __hash__(self) -> int:
+        return hash((self.origin, self.q))
+
+    def __repr__(self) -> str:
+        return f"RobotFrame(origin={self.origin!r}, q={self.q!r})"
+
     def to_robot(self, p: Vec3) -> Vec3:
         o = self.origin
         return quat_rotate(self.q_inv, (p[0] - o[0], p[1] - o[1], p[2] - o[2]))
