@@ -2,7 +2,7 @@
 policy of examples/linear_policy.py, trained in the environment on the tuning worlds.
 
     nice -n 10 python examples/learn_linear_policy.py --minutes 40 --workers 2 --out data/learn
-    climb sweep examples/benchmark-linear.toml --samples 30 --out data/bench-linear --workers 2
+    nice -n 10 climb sweep examples/benchmark-linear.toml --samples 40 --out data/bench-linear --workers 2
 
 Training: each generation draws a batch of (world, engine) pairs from the worlds of
 ``--worlds`` (default data/experiments/tune.toml: the worlds `robust` was tuned on, never
