@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import math
+from typing import cast
 
 import numpy as np
 import polars as pl
@@ -25,15 +26,16 @@ _Q = pl.Struct({"x": pl.Float64, "y": pl.Float64, "z": pl.Float64, "w": pl.Float
 BODY_DTYPE = pl.Struct({"pose": pl.Struct({"position": _V3, "orientation": _Q})})
 VELOCITY_DTYPE = pl.Struct({"pose": pl.Struct({"orientation": _Q}), "linear_velocity_m_s": _V3,
                             "angular_velocity_rad_s": _V3})
+#: A body state's fields both `body_frame` and `velocity_frame` read: its topic is decoded
+#: once per recording.
+STATE_DTYPE = pl.Struct({"pose": pl.Struct({"position": _V3, "orientation": _Q}),
+                         "linear_velocity_m_s": _V3, "angular_velocity_rad_s": _V3})
 STABILITY_DTYPE = pl.Struct({"s_rad": pl.Float64, "p1_robot": _V2, "p2_robot": _V2,
                              "p3_robot": _V2, "p_robot": _V2, "in_d2": pl.Boolean,
                              "in_d1_d2": pl.Boolean})
 COMMAND_DTYPE = pl.Struct({"motion": pl.Int64, "c_left_rad_s": pl.Float64, "c_right_rad_s": pl.Float64})
 CONTACTS_DTYPE = pl.Struct({"contacts": pl.List(pl.Struct({
     "body_a": pl.String, "body_b": pl.String, "normal_force_n": pl.Float64}))})
-GROUND_CONTACTS_DTYPE = pl.Struct({"contacts": pl.List(pl.Struct({
-    "body_a": pl.String, "body_b": pl.String, "normal_force_n": pl.Float64,
-    "position_robot": _V3}))})
 
 
 def _decode(td: TopicData, topic: str, dtype: pl.Struct) -> pl.DataFrame:
@@ -90,7 +92,7 @@ def _require(df: pl.DataFrame, td: TopicData, topic: str, columns: dict[str, str
     for col, field_path in columns.items():
         nulls = df.get_column(col).is_null()
         if nulls.any():
-            i = int(nulls.arg_max())
+            i = int(cast(int, nulls.arg_max()))  # some null: an index
             raise AnalyzeError(
                 f"{topic}: message {i} (t = {td.log_time_ns[i] / 1e9:.3f} s) lacks a value at "
                 f"{field_path} (missing, null or wrong type; schema {td.schema_name or '?'})")
@@ -110,9 +112,20 @@ def _dedup(df: pl.DataFrame) -> pl.DataFrame:
     return df
 
 
+def _decoded_state(td: TopicData, topic: str) -> pl.DataFrame:
+    """A body state topic decoded once (`STATE_DTYPE`) and kept on `td`."""
+    key = (topic, len(td))
+    cached = td.__dict__.get("_climb_state")
+    if cached is not None and cached[0] == key:
+        return cached[1]
+    raw = _decode(td, topic, STATE_DTYPE)
+    td.__dict__["_climb_state"] = (key, raw)
+    return raw
+
+
 def body_frame(td: TopicData, topic: str) -> pl.DataFrame:
     """/robot/state or /sphere/state -> t_ns, t_s, x_m, y_m, z_m, qx, qy, qz, qw (world)."""
-    raw = _decode(td, topic, BODY_DTYPE)
+    raw = _decoded_state(td, topic)
     pose = raw.get_column("pose").struct
     pos = pose.field("position").struct
     ori = pose.field("orientation").struct
@@ -131,7 +144,7 @@ def velocity_frame(td: TopicData, topic: str = "/robot/state") -> pl.DataFrame:
     """/robot/state -> t_ns, t_s, qx, qy, qz, qw, vx_m_s, vy_m_s, vz_m_s (the base's
     centre-of-mass velocity), wx_rad_s, wy_rad_s, wz_rad_s (world frame). Not required:
     a message without velocities gives nulls there (callers skip them)."""
-    raw = _decode(td, topic, VELOCITY_DTYPE)
+    raw = _decoded_state(td, topic)
     ori = raw.get_column("pose").struct.field("orientation").struct
     lin = raw.get_column("linear_velocity_m_s").struct
     ang = raw.get_column("angular_velocity_rad_s").struct
@@ -146,7 +159,7 @@ def _require_finite(df: pl.DataFrame, td: TopicData, topic: str, names: dict[str
     for col, field_path in names.items():
         bad = ~df.get_column(col).is_finite()
         if bad.any():
-            i = int(bad.arg_max())
+            i = int(cast(int, bad.arg_max()))
             raise AnalyzeError(f"{topic}: message {i} (t = {td.log_time_ns[i] / 1e9:.3f} s): "
                                f"non-finite number at {field_path}")
 
@@ -183,7 +196,7 @@ def check_objects(td: TopicData, topic: str) -> None:
     s = pl.Series(td.data, dtype=pl.Binary)
     bad = ~(s.bin.starts_with(b"{") & s.bin.ends_with(b"}"))
     if bad.any():
-        i = int(bad.arg_max())
+        i = int(cast(int, bad.arg_max()))
         raise AnalyzeError(f"{topic}: message {i} (t = {td.log_time_ns[i] / 1e9:.3f} s) is not a "
                            f"JSON object, does not match {td.schema_name or 'its schema'}")
 
@@ -222,10 +235,6 @@ def ground_contact_frame(td: TopicData, robot_body: str, ground_body: str = "gro
     return _dedup(out.drop("msg"))
 
 
-SPHERE_CONTACTS_DTYPE = pl.Struct({"contacts": pl.List(pl.Struct({
-    "body_a": pl.String, "body_b": pl.String, "normal_force_n": pl.Float64,
-    "friction_1_n": pl.Float64, "friction_1_dir": _V3, "friction_2_n": pl.Float64,
-    "friction_2_dir": _V3}))})
 #: Every /contacts field the readers below use: the topic is decoded once per recording.
 ALL_CONTACTS_DTYPE = pl.Struct({"contacts": pl.List(pl.Struct({
     "body_a": pl.String, "body_b": pl.String, "normal_force_n": pl.Float64,

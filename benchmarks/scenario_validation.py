@@ -1,6 +1,6 @@
 """Scenario validation (docs/scenarios.md): prints the numbers the doc quotes.
 
-    .venv/bin/python benchmarks/scenario_validation.py            # both engines
+    .venv/bin/python benchmarks/scenario_validation.py            # pybullet and MuJoCo
     .venv/bin/python benchmarks/scenario_validation.py pybullet   # one
 
 1. The first obstacle between a running belt (3 rad/s, 0.1125 m/s) and the ground, robot
@@ -14,9 +14,12 @@
 
 import math
 import sys
+from pathlib import Path
 
-from climb.config import ObstacleConfig, TrialConfig
-from climb.record.validation import belt_roll, slope_hold
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from climb.config import ObstacleConfig, TrialConfig  # noqa: E402
+from tests.record.validation import belt_roll, slope_hold  # noqa: E402
 
 
 def main(engines: list[str]) -> None:

@@ -30,7 +30,7 @@ import math
 import time
 from dataclasses import replace
 from pathlib import Path
-from typing import Any, Callable
+from typing import TYPE_CHECKING, Any, Callable, cast
 
 import gymnasium as gym
 import numpy as np
@@ -42,9 +42,13 @@ from climb.env.policy import AGENT
 from climb.env.sinks import MemorySink, Tee
 from climb.strategies.contract import Command
 
+if TYPE_CHECKING:
+    from climb.record.recorder import TrialRecorder
+    from climb.sweep.experiment import RandomSpec
+
 __all__ = ["CrossSphereEnv", "EnvError", "progress_reward"]
 
-#: The environment's id (registered by ``import climb.env`` and by the entry point).
+#: The environment's id (registered by ``import climb.env``; Gymnasium 1.x has no entry points).
 ENV_ID = "climb/CrossSphere-v0"
 #: Trial seeds drawn by an unseeded reset without ``world=``: below this.
 SEED_LIMIT = 2**31 - 1
@@ -104,10 +108,13 @@ def _load_world(world: Any, overrides: dict[str, Any]) -> tuple[TrialConfig, Any
     else:
         raise EnvError(f"world = {world!r}: give an experiment file's path or its [random] table")
     samples = table.get("samples")
-    # climb sweep's validation of the file, on its first world only (not all of them)
+    counted = isinstance(samples, int) and not isinstance(samples, bool) and samples >= 1
+    # climb sweep's validation of the file, on its first world only (not all of them); a
+    # bad or missing `samples` goes through as it is, for climb sweep's line
     exp = experiment_from_dict({**data, "name": data.get("name", "world"),
-                                "random": {**table, "samples": 1}}, source, overrides)
-    spec = replace(exp.random, samples=samples)
+                                "random": {**table, "samples": 1 if counted else samples}},
+                               source, overrides)
+    spec = replace(cast("RandomSpec", exp.random), samples=cast(int, samples))
     if "control.omega_rad_s" in spec.fields:
         raise EnvError(f"{source}: [random] draws control.omega_rad_s, which bounds the action "
                        "space: keep it fixed")
@@ -155,6 +162,10 @@ class CrossSphereEnv(gym.Env):
         self._recorder: Any = None
         self._world: Any = None
         self._episode: Any = None
+        self._log: Any = None
+        self._memory: Any = None
+        self._reading: Any = None
+        self._vector: Any = None
         self._over = True
         self.trial_config: TrialConfig | None = None
         """The current episode's config (None before the first reset)."""
@@ -262,7 +273,8 @@ class CrossSphereEnv(gym.Env):
         self._wall0 = time.perf_counter()
         pert = draw_perturbation(cfg)
         # as run_trial: the trial's lock first, the writer once the world has settled
-        lock = self._claim(cfg) if self._record_dir is not None else None
+        record_dir = self._record_dir
+        lock = self._claim(record_dir / f"{cfg.file_stem}.mcap") if record_dir is not None else None
         recorder = None
         try:
             world = self._world = make_world(cfg)
@@ -271,10 +283,10 @@ class CrossSphereEnv(gym.Env):
             if lock is not None:
                 from climb.record.recorder import TrialRecorder
 
-                recorder = TrialRecorder(self._record_dir / f"{cfg.file_stem}.mcap", lock=lock)
+                recorder = TrialRecorder(cast(Path, record_dir) / f"{cfg.file_stem}.mcap", lock=lock)
             self._memory = MemorySink()
             writer = self._memory if recorder is None else Tee(recorder, self._memory)
-            self._log = EpisodeLog(episode, writer, loaded, pert)
+            self._log = EpisodeLog(episode, cast("TrialRecorder", writer), loaded, pert)  # its write/add_* calls
             self._reading = episode.start()
         except BaseException:
             if recorder is not None:
@@ -287,17 +299,17 @@ class CrossSphereEnv(gym.Env):
         self._episode, self._over = episode, False
         self._vector = ov.ObservationVector(cfg.ground.slope_deg)
         rc = cfg.robot
-        self._behind_x_m = -(rc.length_m / 2 + rc.sprocket_radius_m + cfg.obstacle_list[0].radius_m)
+        self._behind_x_m = -(rc.length_m / 2 + rc.sprocket_radius_m + cfg.obstacle_list[0].footprint_radius_m)
         frame = self._reading.obs.frame
         fx, fy, _ = _heading(frame.q, cfg.ground.slope_deg)
         self._start_xy, self._start_dir = self._ground_xy(frame.origin, cfg), (fx, fy)
 
-    def _claim(self, cfg: TrialConfig) -> Any:
+    def _claim(self, path: Path) -> Any:
         """The trial's lock in the recording folder (`climb.record.runner`'s: one line when
         the folder holds this trial already)."""
         from climb.record.runner import _claim
 
-        return _claim(self._record_dir / f"{cfg.file_stem}.mcap")
+        return _claim(path)
 
     def _command(self, action: Any) -> Command:
         carried = getattr(action, "command", None)
@@ -327,7 +339,7 @@ class CrossSphereEnv(gym.Env):
         return p[0], p[1]
 
     def _advance_m(self, obs: Any) -> float:
-        x, y = self._ground_xy(obs.frame.origin, self.trial_config)
+        x, y = self._ground_xy(obs.frame.origin, cast(TrialConfig, self.trial_config))
         return (x - self._start_xy[0]) * self._start_dir[0] + (y - self._start_xy[1]) * self._start_dir[1]
 
     def _progress(self, prev: Any, obs: Any) -> dict[str, float]:

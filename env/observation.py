@@ -105,8 +105,8 @@ class ObservationVector:
         rpy = _rpy(q)
         prev, self._prev = self._prev, (obs.t_s, origin, rpy)
         if prev is None or not obs.t_s > prev[0]:
-            vel = (0.0, 0.0, 0.0)
-            rates = (0.0, 0.0, 0.0)
+            vel: tuple[float, ...] = (0.0, 0.0, 0.0)
+            rates: tuple[float, ...] = (0.0, 0.0, 0.0)
         else:
             dt = obs.t_s - prev[0]
             vel = tuple((a - b) / dt for a, b in zip(origin, prev[1]))

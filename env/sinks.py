@@ -16,7 +16,7 @@ tests/env/test_outcome.py checks that it agrees with `climb analyze` of the reco
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, cast
 
 
 class MemorySink:
@@ -62,7 +62,7 @@ class MemorySink:
         for k, first in enumerate(recs[0].states):
             body = first[0]
             load = np.array([dict(r.obs.obstacle_loads_n).get(body, 0.0) for r in recs])
-            tracks.append(ObstacleTrack(body, first[1], tuple(float(v) for v in first[2]),
+            tracks.append(ObstacleTrack(body, first[1], cast(tuple[float, float, float], tuple(float(v) for v in first[2])),
                                         np.array([r.states[k][3] for r in recs], dtype=np.float64),
                                         np.array([r.states[k][4] for r in recs], dtype=np.float64),
                                         float(np.median(load[win])) if win.any() else None))

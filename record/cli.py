@@ -5,10 +5,10 @@ from __future__ import annotations
 import argparse
 import signal
 import sys
+from typing import Any
 from pathlib import Path
 
 from climb.cliargs import (
-    EXIT_FAILED,
     HelpFormatter,
     add_config_option,
     add_set_option,
@@ -139,7 +139,7 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _record(args: argparse.Namespace, cfg, view, server) -> int:
-    from climb.cli import printable
+    from climb.terminal import printable
     from climb.record.limits import TrialStop, WallLimit, request_stop
     from climb.record.runner import run_trial
 
@@ -151,7 +151,7 @@ def _record(args: argparse.Namespace, cfg, view, server) -> int:
         raise RecordError(f"{legacy}: a recording of this trial (same trial id) is already "
                           "there; it is kept: delete it to record the trial again, or choose "
                           "another --out")
-    stop = {"flag": False, "signal": None}
+    stop: dict[str, Any] = {"flag": False, "signal": None}
 
     def on_signal(signum, frame):  # finish the file cleanly, reason "interrupted"
         stop["flag"] = True
@@ -177,7 +177,7 @@ def _record(args: argparse.Namespace, cfg, view, server) -> int:
             # the trial ran and failed: exit 1 (a trial failed), not 2 (nothing done)
             print(f"climb record: error: {printable(str(exc))}; the recording up to the "
                   f"error is kept as {part} (termination: error)", file=sys.stderr)
-            return EXIT_FAILED
+            return 1
     finally:
         for s, h in old.items():
             signal.signal(s, h)

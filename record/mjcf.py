@@ -1,6 +1,6 @@
 """The trial's world as MJCF (MuJoCo's model format), generated from the same
-`RobotGeometry` and config as the URDF (record/urdf.py), so both engines simulate the
-same robot. Attached to MuJoCo recordings as ``robot.xml``; loads with
+`RobotGeometry` and config as the URDF (record/urdf.py) and ODE's bodies, so every engine
+simulates the same robot. Attached to MuJoCo recordings as ``robot.xml``; loads with
 ``mujoco.MjModel.from_xml_string``. Every modelling decision is explained in
 docs/engines.md; in short:
 
@@ -45,6 +45,7 @@ docs/engines.md; in short:
 
 from __future__ import annotations
 
+from typing import cast
 from xml.sax.saxutils import quoteattr
 
 from climb.config import ObstacleConfig, TrialConfig
@@ -70,10 +71,11 @@ class _Geoms:
         self.link: dict[str, str] = {}     # geom name -> link name (as pybullet's)
 
 
-def world_mjcf(cfg: TrialConfig) -> str:
-    """MJCF text of ground + robot + obstacles + contact pairs + drive constraints for `cfg`."""
+def world_mjcf(cfg: TrialConfig, geom: RobotGeometry | None = None) -> str:
+    """MJCF text of ground + robot + obstacles + contact pairs + drive constraints for `cfg`
+    (`geom`: the robot's geometry, when the world has built it)."""
     rc, mj, ph = cfg.robot, cfg.mujoco, cfg.physics
-    g = RobotGeometry.from_config(rc)
+    g = geom if geom is not None else RobotGeometry.from_config(rc)
     L, W, H = g.length_m, g.width_m, g.height_m
     hz = g.com_height_m  # chassis body frame = robot frame point (0, 0, H/2)
     m = rc.mass_kg
@@ -195,8 +197,9 @@ def _shape(ob: ObstacleConfig) -> str:
     if ob.shape == "sphere":
         return f'type="sphere" size="{ob.radius_m:.6g}"'
     if ob.shape == "cylinder":
-        return f'type="cylinder" size="{_v(ob.radius_m, ob.length_m / 2)}"'
-    return f'type="box" size="{_v(ob.length_m / 2, ob.width_m / 2, ob.height_m / 2)}"'
+        return f'type="cylinder" size="{_v(cast(float, ob.radius_m), cast(float, ob.length_m) / 2)}"'
+    a, b, c = cast(tuple[float, float, float], (ob.length_m, ob.width_m, ob.height_m))
+    return f'type="box" size="{_v(a / 2, b / 2, c / 2)}"'
 
 
 def _scenario_bodies(cfg: TrialConfig, out: list[str], geoms: "_Geoms") -> None:
@@ -238,11 +241,12 @@ def drive_joints() -> list[str]:
     return [f"{side}_belt" for side in SIDES] + [f"{side}_{w}" for side in SIDES for w in SPROCKETS]
 
 
-def geom_links(cfg: TrialConfig) -> dict[str, str]:
-    """Geom name -> link name (as pybullet names the URDF's links) for the robot's geoms."""
+def geom_links(cfg: TrialConfig, geom: RobotGeometry | None = None) -> dict[str, str]:
+    """Geom name -> link name (as pybullet names the URDF's links) for the robot's geoms
+    (`geom`: the robot's geometry, when the world has built it)."""
     # Regenerate the bookkeeping without the text (cheap; one call per world).
     rc = cfg.robot
-    g = RobotGeometry.from_config(rc)
+    g = geom if geom is not None else RobotGeometry.from_config(rc)
     links = {"chassis": "chassis"}
     for side in SIDES:
         link = f"{side}_belt"

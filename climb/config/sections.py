@@ -33,12 +33,13 @@ import json
 import math
 from dataclasses import dataclass, field
 from functools import lru_cache
-from typing import Any
+from typing import Any, cast
 
 from climb.config.fields import as_dict, build, field_names, type_hints
 from climb.engines import ENGINES as ENGINE_SPECS
 from climb.engines import engine_spec
 from climb.errors import ConfigError, StrategyError
+from climb.typos import did_you_mean
 from climb.strategies.registry import BUILTIN, check_name, strategy_label
 
 #: The built-in strategies' names, as they registered themselves (climb/strategies/builtin.py:
@@ -47,6 +48,9 @@ from climb.strategies.registry import BUILTIN, check_name, strategy_label
 #: registered by a package (entry point group ``climb.strategies``) and a reference
 #: ``FILE.py:Class`` or ``package.module:Class`` (see climb/strategy.py).
 STRATEGIES = tuple(BUILTIN)
+#: The recorder's heuristic end rules (record/scene.py), and the ones in force by default.
+STOP_RULES = ("riding_steady",)
+STOP_RULES_DEFAULT = "riding_steady"
 #: How sensing chooses P1 and P3 (``sense.ground_points``, the strategies'
 #: `Observation.ground_points`; record/sense.py implements both rules, docs/sensing.md).
 SUPPORT_HULL = "support_hull"
@@ -169,7 +173,8 @@ def _density(name: str, value: float) -> None:
 
 
 def _finite_fields(obj: Any, prefix: str) -> None:
-    for name in field_names(type(obj)) or ():
+    cls: type = type(obj)
+    for name in field_names(cls) or ():
         v = getattr(obj, name)
         if isinstance(v, float) and not math.isfinite(v):
             raise ConfigError(f"{prefix}.{name} = {v!r}: must be a finite number")
@@ -357,24 +362,32 @@ class ObstacleConfig:
         _non_negative("obstacles.rolling_friction", self.rolling_friction)
         _bounded(self, "obstacles")
 
+    def _sizes(self) -> tuple[float, float, float, float]:
+        """radius, length, width, height: the ones the shape takes are floats once
+        __post_init__ has passed (the others are None, never read for that shape)."""
+        return (cast(float, self.radius_m), cast(float, self.length_m), cast(float, self.width_m),
+                cast(float, self.height_m))
+
     @property
     def volume_m3(self) -> float:
+        r, length, width, height = self._sizes()
         if self.shape == "sphere":
-            return 4.0 / 3.0 * math.pi * self.radius_m ** 3
+            return 4.0 / 3.0 * math.pi * r ** 3
         if self.shape == "cylinder":
-            return math.pi * self.radius_m ** 2 * self.length_m
-        return self.length_m * self.width_m * self.height_m
+            return math.pi * r ** 2 * length
+        return length * width * height
 
     @property
     def mass_kg(self) -> float:
         if self.shape == "sphere":  # the same float as SphereConfig.mass_kg
-            return self.density_kg_m3 * 4.0 / 3.0 * math.pi * self.radius_m ** 3
+            return self.density_kg_m3 * 4.0 / 3.0 * math.pi * self._sizes()[0] ** 3
         return self.density_kg_m3 * self.volume_m3
 
     @property
     def rest_height_m(self) -> float:
         """Height of the obstacle's centre above the ground when it rests."""
-        return self.height_m / 2 if self.shape == "box" else self.radius_m
+        r, _, _, height = self._sizes()
+        return height / 2 if self.shape == "box" else r
 
     @property
     def top_m(self) -> float:
@@ -385,20 +398,22 @@ class ObstacleConfig:
     def size_m(self) -> tuple[float, float, float]:
         """Full extents in the body's own frame (a cylinder's axis is its body z axis, as in
         pybullet and Foxglove; placed lying, that axis is horizontal)."""
+        r, length, width, height = self._sizes()
         if self.shape == "sphere":
-            return (2 * self.radius_m,) * 3
+            return (2 * r,) * 3
         if self.shape == "cylinder":
-            return (2 * self.radius_m, 2 * self.radius_m, self.length_m)
-        return (self.length_m, self.width_m, self.height_m)
+            return (2 * r, 2 * r, length)
+        return (length, width, height)
 
     @property
     def footprint_radius_m(self) -> float:
         """Radius of the circle (seen from above) that holds the obstacle at any yaw."""
+        r, length, width, _ = self._sizes()
         if self.shape == "sphere":
-            return self.radius_m
+            return r
         if self.shape == "cylinder":
-            return math.hypot(self.radius_m, self.length_m / 2)
-        return math.hypot(self.length_m / 2, self.width_m / 2)
+            return math.hypot(r, length / 2)
+        return math.hypot(length / 2, width / 2)
 
     @classmethod
     def from_sphere(cls, sc: "SphereConfig") -> "ObstacleConfig":
@@ -723,7 +738,13 @@ class TrialConfig:
     duration_s: float = 20.0
     """Cap on simulated time after t = 0."""
     stop_early: bool = True
-    """Stop before duration_s on a documented end condition (see record/runner.py)."""
+    """Stop before duration_s on a documented end condition (record/scene.py): the robot
+    tipped over or climbed over, and the measured heuristic rules of `stop_rules`."""
+    stop_rules: str = "riding_steady"
+    """With stop_early: the heuristic end rules in force besides tipped_over and
+    climbed_over, comma-separated ("" = none): ``riding_steady`` ends a trial whose robot
+    has ridden the sphere in a steady state for 3 s (record/scene.py; validated on 1500
+    trials: docs/benchmarks.md). Enters the trial id only when changed."""
     wall_limit_s: float = 0.0
     """Time limit of one trial (s, from the start of `run_trial`), counted in the CPU time
     of the trial's process so that a loaded machine does not cut trials short (with a
@@ -758,12 +779,25 @@ class TrialConfig:
                               "the sphere as an [[obstacles]] entry (shape = \"sphere\") and drop [sphere]")
         if not isinstance(self.scenario, str):
             raise ConfigError(f"scenario = {self.scenario!r}: expected a string")
+        if not isinstance(self.stop_rules, str):
+            raise ConfigError(f"stop_rules = {self.stop_rules!r}: expected a comma-separated string")
+        bad = [r for r in self.stop_rule_names if r not in STOP_RULES]
+        if bad:
+            hint = did_you_mean(bad[0], list(STOP_RULES))
+            raise ConfigError(f"stop_rules = {self.stop_rules!r}: no end rule {bad[0]!r}"
+                              + (f" ({hint})" if hint else "")
+                              + f"; the rules are {', '.join(STOP_RULES)} (\"\" for none)")
         if not (isinstance(self.wall_limit_s, (int, float)) and math.isfinite(self.wall_limit_s)
                 and self.wall_limit_s >= 0):
             raise ConfigError(f"wall_limit_s = {self.wall_limit_s!r}: must be a number >= 0 "
                               "(0 = the default limit)")
         _check_rate(self.control.rate_hz, self.physics.timestep_s)
         _bounded(self, "")
+
+    @property
+    def stop_rule_names(self) -> tuple[str, ...]:
+        """`stop_rules` as names (none for "")."""
+        return tuple(r.strip() for r in self.stop_rules.split(",") if r.strip())
 
     @property
     def wall_limit_used_s(self) -> float:
@@ -808,6 +842,8 @@ class TrialConfig:
                 del d["ground"][key]
         if d["wall_limit_s"] == 0.0:
             del d["wall_limit_s"]
+        if d["stop_rules"] == STOP_RULES_DEFAULT:
+            del d["stop_rules"]  # added after the ids were in use: the default keeps them
         return d
 
     def canonical_json(self) -> str:

@@ -25,7 +25,7 @@ import json
 import math
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Sequence
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 
@@ -75,8 +75,9 @@ class SyntheticTrial:
         return len(self.t_s)
 
     def copy(self) -> "SyntheticTrial":
-        return replace(self, **{k: np.array(v, copy=True) for k, v in vars(self).items()
-                                if isinstance(v, np.ndarray)})
+        arrays: dict[str, Any] = {k: np.array(v, copy=True) for k, v in vars(self).items()
+                                  if isinstance(v, np.ndarray)}
+        return replace(self, **arrays)
 
 
 # ------------------------------------------------------------------ maths helpers
@@ -270,7 +271,8 @@ def write_trial(path: str | Path, trial: SyntheticTrial, *,
                 recorder_outcome: str | None = None,
                 omit_topics: Sequence[str] = (),
                 metadata: bool = True,
-                extra_messages: Sequence[tuple[str, int, bytes]] = ()) -> Path:
+                extra_messages: Sequence[tuple[str, int, bytes]] = (),
+                metadata_over: Mapping[str, str] | None = None) -> Path:
     """Write `trial` as a finished trial MCAP at `path` (returns it) via TrialWriter.
 
     ground_points_per_side: robot-ground contact points per crawler per step (the
@@ -279,6 +281,9 @@ def write_trial(path: str | Path, trial: SyntheticTrial, *,
     must not trust it). omit_topics: topics to leave out entirely. metadata=False writes
     neither ``trial_config`` nor ``trial``. extra_messages: raw (topic, log_time_ns,
     bytes) appended after the regular messages, e.g. a message that breaks its schema.
+    metadata_over: keys laid over both metadata records, e.g. the config's own
+    ``trial_id`` and the provenance hashes, so that a sweep test's stand-in trial is
+    resumed as a recorder's would be (tests/sweep/sweep_fakes.py `outcome_trial`).
     """
     cfg = trial.config
     L, W, b = cfg.robot.length_m, cfg.robot.width_m, cfg.control.region_b_m
@@ -290,6 +295,7 @@ def write_trial(path: str | Path, trial: SyntheticTrial, *,
             "climb_version": CLIMB_VERSION, "pybullet_version": "synthetic",
             "physics_step_s": repr(cfg.physics.timestep_s),
             "control_rate_hz": repr(cfg.control.rate_hz), "log_rate_hz": repr(cfg.control.rate_hz)}
+    meta.update(metadata_over or {})
     skip = set(omit_topics)
     out = Path(path)
     with TrialWriter(out) as w:
@@ -365,10 +371,7 @@ def write_trial(path: str | Path, trial: SyntheticTrial, *,
                                           "name": "controller", "file": "", "line": 0})
             prev_motion = m
         for topic, t_ns, data in extra_messages:  # raw bytes: bypass the writer's encoder
-            import contextlib
-            with getattr(w, "_lock", None) or contextlib.nullcontext():
-                w._writer.add_message(channel_id=w._channels[topic], log_time=t_ns, data=data,
-                                      publish_time=t_ns, sequence=0)
+            w.write_encoded(t_ns, [(topic, data)])
         if metadata:
             final = dict(meta, termination_reason=termination_reason,
                          start_pose=json.dumps({"x": float(trial.robot_xyz[0][0]),

@@ -40,6 +40,10 @@ def test_bad_world_and_strategy_are_one_line_errors(tmp_path):
         make(world=tmp_path / "missing.toml")
     with pytest.raises(SweepError, match=r"\[random\]"):
         make(world={"samples": 3, "seed": 1, "sphere.radius_m": {"uniform": [0.07, 0.04]}})
+    for samples in (None, 0, True, "3"):  # climb sweep's line: the world count is needed
+        table = {"seed": 1, "sphere.radius_m": {"uniform": [0.04, 0.07]}}
+        with pytest.raises(SweepError, match="samples = .*give the number of worlds"):
+            make(world=table if samples is None else {**table, "samples": samples})
     with pytest.raises((ConfigError, StrategyError), match="not a registered strategy"):
         make({"control.strategy": "robustt"})
 
