@@ -13,8 +13,9 @@ runs; only who chooses the commands differs (an agent's actions, not a strategy)
 - observation: float32, `climb.env.observation.FIELDS` (units there); ``info["observation"]``
   is the full `climb.strategy.Observation`.
 - one ``step`` = one control period (``control.rate_hz``); ``terminated`` when an end
-  condition of the scene fires (``climbed_over``, ``tipped_over``; ``info
-  ["termination_reason"]``), ``truncated`` at ``duration_s``. The last info holds
+  condition of the scene fires (``climbed_over``, ``tipped_over``, the ``stop_rules``
+  such as ``riding_steady``; ``info["termination_reason"]``), ``truncated`` at
+  ``duration_s``. The last info holds
   ``outcome``, ``failure_mode``, ``t_outcome_s``, ``status`` and ``outcome_reason``:
   `climb analyze`'s classification of the episode (`climb.env.sinks.MemorySink.outcome`).
 - ``reset(seed=s)``: the trial of `climb record --seed s`; with ``world=`` (a [random]

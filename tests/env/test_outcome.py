@@ -1,5 +1,5 @@
 """Episode semantics: terminated at an end condition with `climb analyze`'s outcome (with
-or without a recording), truncated at duration_s, an abandoned episode recorded as
+or without a recording) and at a heuristic end rule, truncated at duration_s, an abandoned episode recorded as
 interrupted, the agent's recordings named ``agent``, a taken trial refused."""
 
 from __future__ import annotations
@@ -60,6 +60,25 @@ def test_truncated_at_duration_and_terminated_flags():
     finally:
         env.close()
 
+
+RIDES = {"start.y0_m": -0.05, "duration_s": 10.0, "physics.engine": "mujoco"}  # baseline's drive rides (seed 0)
+
+
+@pytest.mark.slow
+def test_the_heuristic_end_rules_terminate_as_in_climb_record():
+    """stop_rules (riding_steady by default) ends the episode as it ends `climb record`'s
+    trial: terminated, its name the reason; with stop_rules = "" it runs to duration_s."""
+    infos = {}
+    for rules in ("riding_steady", ""):
+        env = make({**RIDES, "stop_rules": rules})
+        try:
+            infos[rules] = run_episode(env)[0]  # both tracks forward: the baseline's command
+        finally:
+            env.close()
+    ridden, full = infos["riding_steady"], infos[""]
+    assert ridden["termination_reason"] == "riding_steady" and ridden["t_s"] < RIDES["duration_s"]
+    assert full["termination_reason"] == "duration" and abs(full["t_s"] - RIDES["duration_s"]) < 1e-6
+    assert ridden["outcome"] == full["outcome"] == "slid" and ridden["failure_mode"] == "riding_sphere"
 
 def test_agent_recordings_and_abandoned_episodes(tmp_path):
     env = RecordTrial(make({"duration_s": 0.6}), tmp_path)
