@@ -44,6 +44,7 @@ bench: install
 	$(PY) benchmarks/analyze_bench.py
 	$(PY) benchmarks/replay_bench.py
 	$(PY) benchmarks/sequential_bench.py
+	$(PY) benchmarks/env_bench.py --engine pybullet mujoco ode
 	$(MAKE) bench-end-rules
 
 # The heuristic end rule's validation (record/scene.py; docs/benchmarks.md): the tuning
