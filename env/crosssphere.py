@@ -308,9 +308,9 @@ class CrossSphereEnv(gym.Env):
     def _claim(self, path: Path) -> Any:
         """The trial's lock in the recording folder (`climb.record.runner`'s: one line when
         the folder holds this trial already)."""
-        from climb.record.runner import _claim
+        from climb.record.runner import claim_output
 
-        return _claim(path)
+        return claim_output(path)
 
     def _command(self, action: Any) -> Command:
         carried = getattr(action, "command", None)

@@ -115,7 +115,7 @@ def run_trial(cfg: TrialConfig, out_dir: str | Path, *, should_stop: Callable[[]
         loaded = load_strategy(cfg.control.strategy)
     control_substeps(cfg)  # a rate the physics cannot run: one line before anything is built
     with WallLimit(cfg.wall_limit_used_s) as wall:
-        lock = _claim(out)
+        lock = claim_output(out)
         wall.on_abandon(lambda reason: lock.discard())  # a strategy that never returns: limits.py
         try:
             with interruptible():
@@ -188,7 +188,7 @@ def run_trial(cfg: TrialConfig, out_dir: str | Path, *, should_stop: Callable[[]
         return TrialResult(Path(path), reason, {k: str(v) for k, v in meta.items()})
 
 
-def _claim(out: Path):
+def claim_output(out: Path):
     """Take the trial's lock (climb/locks.py) before anything is built; refuse at once if
     another process records this trial or its finished file is already there."""
     from climb.locks import PartLock
