@@ -92,9 +92,11 @@ def test_beyond_experiment_expands_scenarios():
     from climb.sweep.experiment import load_experiment
 
     exp = load_experiment(ROOT / "data" / "experiments" / "beyond.toml")
-    assert len(exp) == 10 * 3 * 9 * 8
+    assert len(exp) == 10 * 5 * 3 * 9 * 2
     by = {c.scenario for c in exp.configs}
     assert len(by) == 10
+    assert {c.physics.engine for c in exp.configs} == {"pybullet", "mujoco", "ode"}
+    assert {c.control.strategy for c in exp.configs} == {"baseline", "fa", "fa_dwell", "edge_steer", "robust"}
     log30 = next(c for c in exp.configs if c.scenario == "log-30deg")
     assert log30.obstacle_list[0].shape == "cylinder" and log30.obstacle_list[0].yaw_deg == 30.0
 
