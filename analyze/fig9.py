@@ -35,7 +35,9 @@ def _order(strategies: list[str]) -> list[str]:
 def fig9_png(counts: pl.DataFrame, *, paper: bool) -> bytes:
     """`counts`: one row per (strategy, y0_m) with n_analysed, climbed, rate, ci_low,
     ci_high (`analyze.report.counts_table`); y0_m a number, or a bin's label (string) for
-    sampled offsets. `paper`: the paper's grid was run, so draw its outcome beside ours."""
+    sampled offsets. `paper`: the paper's grid was run, so draw its outcome beside ours
+    (only against numeric offsets: a set whose offsets were binned, e.g. sampled worlds
+    pooled with the paper's grid, is drawn without the paper's bars)."""
     counts = counts.filter(pl.col("strategy").is_not_null() & pl.col("y0_m").is_not_null())
     if counts.height == 0:
         fig, ax = plt.subplots(figsize=(6, 1.5))
@@ -46,6 +48,7 @@ def fig9_png(counts: pl.DataFrame, *, paper: bool) -> bytes:
     strategies = _order(counts.get_column("strategy").unique().to_list())
     colours = strategy_colours(strategies)
     numeric = counts.schema["y0_m"] != pl.String
+    paper = paper and numeric
     keys = sorted(counts.get_column("y0_m").unique().to_list(),
                   key=lambda v: float(v) if numeric else float(v.strip("[").split(",")[0]))
     if paper and numeric:

@@ -161,3 +161,19 @@ def test_real_trials_of_three_engines_carry_their_own_engine_version(tmp_path):
     head = (tmp_path / "r" / "summary.md").read_text().split("## ", 1)[0]
     assert (f"engines of the recordings: pybullet {got['pybullet']} (1 trial), mujoco {got['mujoco']} "
             f"(1 trial), ode {got['ode']} (1 trial)") in head
+
+
+def test_fig9_of_binned_offsets_with_the_paper_grid_among_them_is_drawn():
+    """A group whose trials cover the paper's grid but whose offsets the report binned
+    (sampled worlds pooled with the grid, e.g. a folder of a benchmark and an engines sweep)
+    is drawn without the paper's bars, not a KeyError (found on 6000 recordings)."""
+    from climb.analyze.fig9 import fig9_png
+
+    counts = pl.DataFrame({
+        "strategy": ["baseline", "baseline", "fa", "fa"],
+        "y0_m": ["[-0.165, -0.05)", "[-0.05, 0.165]", "[-0.165, -0.05)", "[-0.05, 0.165]"],
+        "n_analysed": [10, 12, 10, 12], "climbed": [3, 4, 1, 2],
+        "rate": [0.3, 0.33, 0.1, 0.17], "ci_low": [0.1, 0.1, 0.02, 0.05],
+        "ci_high": [0.6, 0.6, 0.4, 0.45]})
+    png = fig9_png(counts, paper=True)
+    assert png.startswith(b"\x89PNG")
