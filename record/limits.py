@@ -139,11 +139,16 @@ class Watchdog:
         self._thread.start()
 
     def stop(self) -> None:
+        """Stop watching, and wait for the thread to end: a watchdog that outlived its
+        limit could otherwise set a stale ``timeout`` into the next trial of the process
+        (a sweep worker's), stopping that trial's constructor at once."""
         self._done.set()
+        if self._thread.is_alive() and threading.current_thread() is not self._thread:
+            self._thread.join()
 
     def _watch(self) -> None:
         while not self._done.wait(WATCH_S):
-            if _state.pending is None and self.limit.expired():
+            if _state.pending is None and not self._done.is_set() and self.limit.expired():
                 _state.pending = "timeout"  # even with the signals blocked: the loop sees it too
             if _state.pending is None:
                 continue

@@ -132,7 +132,8 @@ class FakeClocks:
         self.wall_s = 1000.0
 
     def as_time_module(self) -> SimpleNamespace:
-        return SimpleNamespace(process_time=lambda: self.cpu_s, perf_counter=lambda: self.wall_s)
+        return SimpleNamespace(process_time=lambda: self.cpu_s, perf_counter=lambda: self.wall_s,
+                               monotonic=time.monotonic)  # the watchdog's grace period
 
 
 @pytest.fixture
@@ -236,3 +237,18 @@ def test_signals_stop_climb_record_inside_a_hanging_step(tmp_path, hanging, sig,
     path = Path(stdout.strip().splitlines()[-1])
     assert read_trial(path).complete
     assert read_trial(path).metadata["trial"]["termination_reason"] == "interrupted"
+
+
+def test_no_watchdog_outlives_its_limit(clocks):
+    """After a limit that expired, its watchdog has ended when the ``with`` block is left,
+    so it cannot set a stale timeout into the next trial of the same process (a sweep
+    worker's next trial had its constructor stopped at once on a loaded machine)."""
+    from climb.record.limits import pending
+
+    for _ in range(20):
+        with WallLimit(1.0) as lim:
+            clocks.cpu_s += 2.0  # expired: the watchdog sets the timeout at its next look
+            lim.watchdog._done.wait(2 * limits.WATCH_S)
+        assert not lim.watchdog._thread.is_alive()
+        with WallLimit(1.0):
+            assert pending() is None
