@@ -81,9 +81,15 @@ def bootstrap_intervals(cands: list[Candidate], space: CalibrationSpace, *, draw
     keep = np.percentile(means, 5.0, axis=1) <= 0.0
     keep[best] = True
     kept = [c for c, k in zip(usable, keep) if k]
+    return field_ranges(kept, space)
+
+
+def field_ranges(cands: list[Candidate], space: CalibrationSpace) -> dict[str, tuple[Any, Any]]:
+    """Per field of `space`, the (low, high) of its values over `cands`: min and max of a
+    continuous field, the first and last value present in a choice field's order."""
     out: dict[str, tuple[Any, Any]] = {}
     for f in space.fields:
-        vals = [c.values[f.path] for c in kept]
+        vals = [c.values[f.path] for c in cands]
         if f.continuous:
             out[f.path] = (float(min(vals)), float(max(vals)))
         else:
@@ -98,15 +104,7 @@ def near_optimal_ranges(cands: list[Candidate], space: CalibrationSpace, near: f
         return {}
     best = min(c.rms_m for c in cands)
     close = [c for c in cands if c.rms_m <= best * (1 + near)]
-    out: dict[str, tuple[Any, Any]] = {}
-    for f in space.fields:
-        vals = [c.values[f.path] for c in close]
-        if f.continuous:
-            out[f.path] = (float(min(vals)), float(max(vals)))
-        else:
-            order = sorted(set(vals), key=lambda v: list(f.values).index(v))
-            out[f.path] = (order[0], order[-1])
-    return out
+    return field_ranges(close, space)
 
 
 def t_quantile(p: float, dof: int) -> float:
