@@ -34,6 +34,7 @@ from typing import Any, Callable, TextIO
 
 from climb.calibrate.space import CalibrationSpace
 from climb.errors import CalibrateError
+from climb.tune.study import StudyOutcome as SearchOutcome  # what a search did: climb tune's
 
 STUDY_DB = "study.db"
 RUNS = "runs"
@@ -141,15 +142,6 @@ def open_study(name: str, out: Path, fingerprint: str, resume: bool, sampler: An
     for k, v in attrs.items():
         study.set_user_attr(k, v)
     return study
-
-
-@dataclass
-class SearchOutcome:
-    study: Any
-    new: int = 0
-    failed: list[str] = field(default_factory=list)
-    interrupted: bool = False
-    wall_s: float = 0.0
 
 
 def _best(study: Any) -> Any | None:
