@@ -84,11 +84,16 @@ def outcome_trial(cfg: TrialConfig, out_dir: Path) -> Path:
     """A synthetic recording (climb.testing) that analyze classifies as climbed when
     `climbs(cfg)`, else as riding the sphere: the outcome is a known function of the
     strategy, the engine and the world (for the [stop] tests)."""
+    return write_scenario_trial(cfg, "climbed" if climbs(cfg) else "riding_sphere", out_dir)
+
+
+def write_scenario_trial(cfg: TrialConfig, kind: str, out_dir: Path) -> Path:
+    """A synthetic recording of `kind` (climb.testing's scenarios) for `cfg`, carrying its
+    trial id and today's provenance as the recorder's does (so a resume keeps it)."""
     from climb.testing import scenario, write_trial
 
     from climb.sweep.jobs import current_provenance
 
-    kind = "climbed" if climbs(cfg) else "riding_sphere"
     trial = scenario(kind, duration_s=cfg.duration_s, rate_hz=cfg.control.rate_hz, config=cfg)
     if cfg.control.strategy not in _PROVENANCE:
         _PROVENANCE[cfg.control.strategy] = {k: v for k, v in current_provenance(cfg).items()

@@ -14,8 +14,7 @@ from pathlib import Path
 
 from climb.config import TrialConfig
 from climb.strategy import load_strategy
-from climb.sweep.jobs import current_provenance
-from climb.testing import scenario, write_trial
+from tests.sweep.sweep_fakes import write_scenario_trial
 
 
 def fake_climbs(steer_inner: float, y0_m: float) -> bool:
@@ -28,12 +27,4 @@ def fake_tune_trial(cfg: TrialConfig, out_dir: Path) -> Path:
     if inner < -0.9:
         raise RuntimeError("steer_inner < -0.9 breaks the fake")
     kind = "climbed" if fake_climbs(inner, cfg.start.y0_m) else "riding_sphere"
-    trial = scenario(kind, duration_s=cfg.duration_s, rate_hz=cfg.control.rate_hz, config=cfg)
-    if cfg.control.strategy not in _PROVENANCE:
-        _PROVENANCE[cfg.control.strategy] = {k: v for k, v in current_provenance(cfg).items()
-                                             if k != "strategy_unseen"}
-    return write_trial(Path(out_dir) / (cfg.file_stem + ".mcap"), trial,
-                       metadata_over={"trial_id": cfg.trial_id, **_PROVENANCE[cfg.control.strategy]})
-
-
-_PROVENANCE: dict[str, dict[str, str]] = {}  # strategy -> its hashes (one load per process)
+    return write_scenario_trial(cfg, kind, out_dir)
