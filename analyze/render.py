@@ -11,8 +11,10 @@ import base64
 import html
 import re
 from collections.abc import Sequence
+from pathlib import Path
 
 from climb.analyze.document import Block, Bullets, Document, Figure, Paragraph, Section, Table
+from climb.errors import ClimbError
 
 _CODE = re.compile(r"`([^`\n]+)`")
 
@@ -123,3 +125,19 @@ def blocks_markdown(blocks: Sequence[Block], level: int = 2) -> str:
 def blocks_html(blocks: Sequence[Block], level: int = 2) -> str:
     """Blocks as an HTML fragment, sections at <h`level`>."""
     return "\n".join(_html_blocks(blocks, level))
+
+
+def write_document(doc: Document, out_dir: str | Path, *, md_name: str, md_what: str,
+                   html_what: str, error: type[ClimbError]) -> Path:
+    """Write `doc` into `out_dir`: figures/NAME.png, `md_name` (Markdown) and report.html,
+    each whole or not at all (climb/outfiles.py; `error` with `md_what` / `html_what` names
+    a failure). Returns report.html's path."""
+    from climb.outfiles import write_bytes, write_text
+
+    out_dir = Path(out_dir)
+    for fig in doc.figures():
+        write_bytes(out_dir / "figures" / f"{fig.name}.png", fig.png, what="a figure", error=error)
+    write_text(out_dir / md_name, to_markdown(doc), what=md_what, error=error)
+    report = out_dir / "report.html"
+    write_text(report, to_html(doc), what=html_what, error=error)
+    return report

@@ -32,14 +32,14 @@ from climb.analyze.heatmaps import heat_map_section
 from climb.analyze.metrics import NOT_TRIALS
 from climb.analyze.paper import agreement_section, paper_section
 from climb.analyze.pooling import ENGINE, sort_split
-from climb.analyze.render import markdown_table, to_html, to_markdown
+from climb.analyze.render import markdown_table, write_document
 from climb.analyze.scenario_tables import scenario_section
 from climb.analyze.stop_tables import stop_section
 from climb.analyze.tables import with_strategy_labels
 from climb.analyze.uncertainty import uncertainty_section
 from climb.analyze.verdict import verdict_line
 from climb.errors import AnalyzeError
-from climb.outfiles import describe_os_error, write_bytes, write_output, write_text
+from climb.outfiles import describe_os_error, write_output
 from climb.provenance import Provenance, provenance_lines
 from climb.provenance import provenance as make_provenance
 
@@ -178,9 +178,5 @@ def write_report(trials: pl.DataFrame, out_dir: Path, *, title: str = DEFAULT_TI
     motions = sections.motion_table(ctx)
     write_output(out_dir / "motions.csv", motions.write_csv, what="the motions table",
                  error=AnalyzeError)
-    for fig in doc.figures():
-        write_bytes(out_dir / "figures" / f"{fig.name}.png", fig.png, what="a figure", error=AnalyzeError)
-    write_text(out_dir / "summary.md", to_markdown(doc), what="the summary", error=AnalyzeError)
-    report = out_dir / "report.html"
-    write_text(report, to_html(doc), what="the report", error=AnalyzeError)
-    return report
+    return write_document(doc, out_dir, md_name="summary.md", md_what="the summary",
+                          html_what="the report", error=AnalyzeError)

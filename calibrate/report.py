@@ -19,12 +19,11 @@ from typing import Any
 import numpy as np
 
 from climb.analyze.document import Block, Bullets, Document, Figure, Paragraph, Section, Table
-from climb.analyze.render import to_html, to_markdown
+from climb.analyze.render import write_document
 from climb.calibrate.intervals import Candidate, profile
 from climb.calibrate.residual import Track
 from climb.calibrate.space import CalibrationSpace, FittedField
 from climb.errors import CalibrateError
-from climb.outfiles import write_bytes, write_text
 
 DATA_COLOUR, BASE_COLOUR, BEST_COLOUR = "#222222", "#999999", "#D55E00"
 
@@ -222,9 +221,5 @@ def build_outcome_report(space: CalibrationSpace, result: dict[str, Any], cands:
 
 def write_report(doc: Document, out: Path) -> Path:
     """report.md, report.html and figures/*.png (each whole or not at all)."""
-    for fig in doc.figures():
-        write_bytes(out / "figures" / f"{fig.name}.png", fig.png, what="a figure", error=CalibrateError)
-    write_text(out / "report.md", to_markdown(doc), what="the calibration report", error=CalibrateError)
-    path = out / "report.html"
-    write_text(path, to_html(doc), what="the calibration report", error=CalibrateError)
-    return path
+    return write_document(doc, out, md_name="report.md", md_what="the calibration report",
+                          html_what="the calibration report", error=CalibrateError)
