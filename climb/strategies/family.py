@@ -31,8 +31,12 @@ carried by a sphere near its centre line), as phases of one state machine; motio
       back off the sphere (both tracks at -``backoff_speed`` v for ``backoff_s``), 6 turn on
       the spot for ``turn_s`` at ``turn_speed`` v (``turn_outward``: the way that moves the
       sphere further toward its side's crawler edge, else the other way), 7 re-approach
-      with the sphere under that crawler's edge (outer v, inner ``approach_inner`` v for
-      ``approach_s``); then the steering and edge budgets start again
+      with the sphere under that crawler's edge (outer ``approach_outer`` v, inner
+      ``approach_inner`` v for ``approach_s``); then the steering and edge budgets start
+      again. The back-off may end early, with the front still on the sphere
+      (``backoff_until_x_m``) or once it is off (``backoff_until_release``), and the turn
+      once the sphere is under a crawler's edge (``turn_until_y_m``): a partial recovery
+      that keeps the sphere under the robot instead of squeezing it out (issue 32)
 ====  =========================================================================================
 
 A phase of zero duration is skipped. What it reads of `Observation`: ``t_s``,
@@ -95,10 +99,23 @@ class FamilyParams:
     rock_speed: float = 1.0
     backoff_s: float = 0.6
     backoff_speed: float = 1.0
+    backoff_until_x_m: float = 0.0
+    """A partial back-off (0: off, the back-off lasts ``backoff_s``): it ends early once the
+    sphere, still touching the robot, is this far forward in the robot frame (x of P2 or
+    its centre; the front end is at about 0.2 m), so the robot stops with its front on the
+    sphere instead of dropping off it and squeezing it out."""
+    backoff_until_release: bool = False
+    """The back-off ends early once the robot no longer touches the sphere."""
     turn_s: float = 0.5
     turn_speed: float = 1.0
     turn_outward: bool = True
+    turn_until_y_m: float = 0.0
+    """The turn ends early once the sphere (touching the robot) is at least this far out
+    toward its side, |y| of P2 or its centre (0: off, the turn lasts ``turn_s``): the sphere
+    pushed under a crawler's edge while the robot keeps contact."""
     approach_s: float = 1.0
+    approach_outer: float = 1.0
+    """The re-approach's outer track (on the sphere's side), as a fraction of v."""
     approach_inner: float = 0.5
     give_up_s: float = 20.0
     """The time budget: from here on both tracks forward, nothing else."""
@@ -113,9 +130,9 @@ PARAM_RANGES: dict[str, tuple[float, float]] = {
     "recoveries": (0, 20), "stuck_s": (0.05, 10.0), "stuck_dx_m": (0.0, 0.2),
     "carried_band_m": (0.0, 0.3), "recover_after_s": (0.0, 30.0),
     "rock_cycles": (0, 20), "rock_period_s": (0.05, 5.0), "rock_speed": (0.0, 1.0),
-    "backoff_s": (0.0, 5.0), "backoff_speed": (0.0, 1.0),
-    "turn_s": (0.0, 5.0), "turn_speed": (0.0, 1.0),
-    "approach_s": (0.0, 5.0), "approach_inner": (-1.0, 1.0),
+    "backoff_s": (0.0, 5.0), "backoff_speed": (0.0, 1.0), "backoff_until_x_m": (0.0, 0.5),
+    "turn_s": (0.0, 5.0), "turn_speed": (0.0, 1.0), "turn_until_y_m": (0.0, 0.3),
+    "approach_s": (0.0, 5.0), "approach_outer": (-1.0, 1.0), "approach_inner": (-1.0, 1.0),
     "give_up_s": (0.0, 1e6),
 }
 
@@ -227,10 +244,32 @@ class ClimbFamily:
                          f"turn {'right' if d < 0 else 'left'} on the spot"))
         if p.approach_s > 0:
             at += p.approach_s
-            outer, inner = v, p.approach_inner * v
+            outer, inner = p.approach_outer * v, p.approach_inner * v
             cl, cr = (outer, inner) if s > 0 else (inner, outer)
             plan.append((7, at, cl, cr, f"re-approach, the sphere under the {'left' if s > 0 else 'right'} edge"))
         self.plan = plan
+
+    def _phase_done(self, obs: Observation) -> bool:
+        """The back-off or the turn under way has reached its goal before its time
+        (``backoff_until_x_m``, ``backoff_until_release``, ``turn_until_y_m``)."""
+        p, motion = self.p, self.plan[0][0]
+        if motion == 5:
+            if p.backoff_until_release and not obs.sphere_contact:
+                return True
+            if p.backoff_until_x_m > 0 and obs.sphere_contact:
+                xy = self.sphere_xy(obs)
+                return xy is not None and xy[0] >= p.backoff_until_x_m
+        elif motion == 6 and p.turn_until_y_m > 0 and obs.sphere_contact:
+            xy = self.sphere_xy(obs)
+            return xy is not None and abs(xy[1]) >= p.turn_until_y_m
+        return False
+
+    def _end_phase(self, t: float) -> None:
+        """End the plan's current phase now; the phases after it keep their durations."""
+        early = self.plan[0][1] - t
+        self.plan = [(m, until - early, cl, cr, why) for m, until, cl, cr, why in self.plan[1:]]
+        if not self.plan:
+            self.steer_s = self.edge_s = 0.0
 
     # ------------------------------------------------------------- the step
     def step(self, obs: Observation) -> Command:
@@ -239,6 +278,8 @@ class ClimbFamily:
         self.last_t_s = t
         if t >= p.give_up_s:
             return Command(3, v, v, f"t = {t:.1f} s >= give_up_s: drive forward")
+        if self.plan and self._phase_done(obs):
+            self._end_phase(t)
         while self.plan and t >= self.plan[0][1]:
             self.plan.pop(0)
             if not self.plan:   # the recovery is over: new steering and edge budgets

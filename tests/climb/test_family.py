@@ -162,3 +162,54 @@ def test_without_the_sphere_centre_it_reads_contacts_only():
     assert (c.motion, speeds(c)) == (0, (V, V)) and "no P2" in c.reason
     assert "sphere_robot" not in fields_used(without.p)
     assert fields_used(FamilyParams(use_force_angle=True))[-2:] == ["sphere_robot", "s_rad"]
+
+
+def test_a_partial_backoff_ends_with_the_front_on_the_sphere_and_the_rest_keeps_its_durations():
+    kw = dict(recoveries=1, stuck_s=0.5, stuck_dx_m=0.2, recover_after_s=0.0, backoff_s=3.0,
+              turn_s=0.5, approach_s=0.5, steer_max_s=0.0)
+    full = ClimbFamily(CFG, **kw)
+    part = ClimbFamily(CFG, backoff_until_x_m=0.17, **kw)
+    # carried at 0.5 s; while backing off the sphere moves forward in the robot frame
+    def o(i):
+        t = 0.05 * i
+        x = 0.10 if t < 0.5 else min(0.10 + 0.1 * (t - 0.5), 0.3)
+        return obs(t=t, p2=(x, -0.01))
+    m_full = [full.step(o(i)).motion for i in range(120)]
+    m_part = [part.step(o(i)).motion for i in range(120)]
+    assert m_full.count(5) == 60                       # 3 s of back-off
+    start = m_part.index(5)
+    # x reaches 0.17 m at t = 1.2 s: the back-off ends there, then 0.5 s turn, 0.5 s approach
+    assert m_part[start:].index(6) * 0.05 == pytest.approx(1.2 - 0.5, abs=0.051)
+    assert m_part.count(6) == m_full.count(6) == 10 and m_part.count(7) == m_full.count(7) == 10
+    # the early end does not fire where the sphere no longer touches the robot
+    off = ClimbFamily(CFG, backoff_until_x_m=0.17, **kw)
+    m_off = [off.step(obs(t=0.05 * i, p2=(0.1 if i < 12 else 0.25, -0.01), contact=i < 12)).motion
+             for i in range(120)]
+    assert m_off.count(5) == 60
+
+
+def test_a_backoff_until_release_and_a_turn_until_the_sphere_is_under_an_edge():
+    kw = dict(recoveries=1, stuck_s=0.5, stuck_dx_m=0.2, recover_after_s=0.0, backoff_s=3.0,
+              turn_s=2.0, approach_s=0.5, steer_max_s=0.0)
+    fam = ClimbFamily(CFG, backoff_until_release=True, turn_until_y_m=0.1, **kw)
+    ms = []
+    for i in range(120):
+        t = 0.05 * i
+        contact = not 1.0 <= t < 1.5          # off the sphere during 1.0-1.5 s
+        y = -0.01 if t < 1.5 else -0.01 - 0.1 * (t - 1.5)   # the turn moves it out
+        ms.append(fam.step(obs(t=t, p2=(0.1, y), contact=contact)).motion)
+    start = ms.index(5)
+    assert ms[start:].index(6) * 0.05 == pytest.approx(0.5, abs=0.051)   # released at 1.0 s
+    turn = ms.count(6) * 0.05
+    assert turn < 2.0 and turn == pytest.approx(0.9 + 0.5, abs=0.11)    # |y| = 0.1 at 2.4 s
+
+
+def test_the_reapproach_outer_track_and_the_new_defaults_leave_robust_as_it_was():
+    fam = ClimbFamily(CFG, recoveries=1, stuck_s=0.5, recover_after_s=0.0, backoff_s=0.0,
+                      turn_s=0.0, approach_s=1.0, approach_outer=0.4, approach_inner=0.1)
+    run = carried_run(fam, t_end=2.0)
+    assert {s for _, m, s in run if m == 7} == {(round(0.1 * V, 9), round(0.4 * V, 9))}
+    p = FamilyParams()
+    assert (p.backoff_until_x_m, p.backoff_until_release, p.turn_until_y_m,
+            p.approach_outer) == (0.0, False, 0.0, 1.0)
+    assert Robust.PARAMS.backoff_until_x_m == 0.0 and Robust.PARAMS.approach_outer == 1.0
