@@ -26,6 +26,7 @@
 from __future__ import annotations
 
 import dataclasses
+import errno
 import io
 import json
 import sys
@@ -36,6 +37,7 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from climb.errors import TuneError
+from climb.outfiles import disk_is_full, os_error_hint
 from climb.sweep.jobs import DEFAULT_TRIAL_FN, TrialResult
 from climb.sweep.progress import format_duration
 from climb.tune.spec import TuningSpec
@@ -561,7 +563,34 @@ def run_study(spec: TuningSpec, out: Path, backend, *, budget: int | None = None
     from climb.locks import FolderLock
 
     with FolderLock(out, what="climb tune"):
-        return _run_study(spec, out, backend, budget, resume, progress_stream, tty, trial_fn)
+        try:
+            return _run_study(spec, out, backend, budget, resume, progress_stream, tty, trial_fn)
+        except storage_errors() as exc:   # the study database could not be written
+            raise TuneError(storage_failed(out, exc)) from None
+
+
+_KEPT = ("the study keeps every candidate told so far and this one as running: free some "
+         "space, then run the same command with --resume")
+
+
+def storage_errors() -> tuple[type[BaseException], ...]:
+    """What optuna's SQLite storage raises when the study cannot be written (a full disk, a
+    locked or damaged file)."""
+    import sqlite3
+
+    import optuna
+    import sqlalchemy.exc
+
+    return (optuna.exceptions.StorageInternalError, sqlalchemy.exc.SQLAlchemyError, sqlite3.Error)
+
+
+def storage_failed(out: Path, exc: BaseException) -> str:
+    """The one line for a study database that could not be written."""
+    cause = exc.__cause__ or exc
+    text = " ".join(str(getattr(cause, "orig", None) or cause).split())[:160]
+    if disk_is_full(out):
+        text = os_error_hint(OSError(errno.ENOSPC, ""))
+    return f"{out / 'study.db'}: the study could not be written ({text}); {_KEPT}"
 
 
 def _trial_id(optuna, out: Path, study_name: str, number: int) -> int:
@@ -617,6 +646,8 @@ def _run_study(spec, out, backend, budget, resume, progress_stream, tty, trial_f
                 state.pruned += 1
                 what = f"#{trial.number} pruned after {max(reported)} worlds: climb rate {reported[max(reported)]:.3f}"
             except CandidateFailed as exc:
+                if disk_is_full(out):   # every next candidate would fail the same way
+                    raise TuneError(f"candidate #{trial.number}: {exc}; {_KEPT}") from None
                 trial.set_user_attr("error", str(exc))
                 study.tell(trial, state=TrialState.FAIL)
                 state.failed += 1

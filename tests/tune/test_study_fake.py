@@ -138,3 +138,51 @@ def test_the_report_counts_the_budget(tmp_path):
         "the family's defaults", "[[candidates]] #1 of the tuning file", None]
     report = write_report(spec, tmp_path / "out", res.study).read_text()
     assert "Candidates: 3 (3 complete)." in report
+
+
+def test_a_full_disk_stops_the_study_in_one_line_and_a_resume_goes_on(tmp_path, monkeypatch):
+    """The study's SQLite file cannot be written (optuna wraps sqlite's "database or disk is
+    full"), or a candidate failed because the disk is full: one TuneError line that says
+    what to do, no traceback, and the study keeps what it had (a resume continues)."""
+    import sqlite3
+
+    import optuna
+    from optuna.trial import TrialState
+
+    from climb.errors import TuneError
+    from climb.tune import study as study_mod
+
+    d = doc(trials=2, startup_trials=0)
+    spec = tuning_from_dict(d, str(tmp_path / "fake.toml"))
+    real_tell = optuna.Study.tell
+
+    def full_tell(self, *a, **k):
+        try:
+            raise sqlite3.OperationalError("database or disk is full")
+        except sqlite3.OperationalError as exc:
+            raise optuna.exceptions.StorageInternalError("An exception is raised during the commit.") from exc
+
+    monkeypatch.setattr(optuna.Study, "tell", full_tell)
+    with pytest.raises(TuneError) as err:
+        run_study(spec, tmp_path / "out", InProcess(1), progress_stream=io.StringIO(),
+                  tty=False, trial_fn=FAKE)
+    line = str(err.value)
+    assert "\n" not in line and "study.db: the study could not be written" in line
+    assert "database or disk is full" in line and "--resume" in line
+    monkeypatch.setattr(optuna.Study, "tell", real_tell)
+    res = run_study(spec, tmp_path / "out", InProcess(1), progress_stream=io.StringIO(),
+                    tty=False, trial_fn=FAKE, resume=True)
+    assert [t.state for t in res.study.trials] == [TrialState.COMPLETE] * 2
+
+    # a candidate whose trials failed while the disk is full stops the study (it is kept
+    # running, not told as failed: the next candidates would fail the same way)
+    d["params"] = {"steer_inner": {"uniform": [-1.0, -0.95]}}     # the fake's failing range
+    d["name"] = "fake2"
+    spec2 = tuning_from_dict(d, str(tmp_path / "fake2.toml"))
+    monkeypatch.setattr(study_mod, "disk_is_full", lambda folder: True)
+    with pytest.raises(TuneError, match=r"candidate #0: .*breaks the fake.*--resume"):
+        run_study(spec2, tmp_path / "out2", InProcess(1), progress_stream=io.StringIO(),
+                  tty=False, trial_fn=FAKE)
+    states = [t.state for t in optuna.load_study(study_name="fake2",
+                                                 storage=f"sqlite:///{tmp_path / 'out2' / 'study.db'}").trials]
+    assert states == [TrialState.RUNNING]
