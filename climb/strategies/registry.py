@@ -5,7 +5,7 @@ Naming a strategy (``control.strategy``, ``climb record --strategy``, a sweep's 
 
 - a registered name: the built-ins `BUILTIN` (``baseline``, ``fa``, ``fa_dwell``,
   ``edge_steer``, ``robust``: climb/strategies/builtin.py and robust.py) and climb's other
-  named classes (``family``, ``robust_contacts``), or a name a package registers in the
+  named classes (``family``, ``robust_contacts``, ``robust_wide``), or a name a package registers in the
   entry point group ``climb.strategies``
   (``[project.entry-points."climb.strategies"] cautious = "mypkg.strategies:Cautious"``),
   or one given to `register` in this process;
@@ -50,7 +50,8 @@ BUILTIN: dict[str, str] = {
 #: parameters from the config's tuning fields) and ``robust_contacts`` (robust without the
 #: sphere's centre).
 CLIMB: dict[str, str] = {**BUILTIN, "family": "climb.strategies.family:ClimbFamily",
-                         "robust_contacts": "climb.strategies.robust:RobustContacts"}
+                         "robust_contacts": "climb.strategies.robust:RobustContacts",
+                         "robust_wide": "climb.strategies.robust:RobustWide"}
 #: Every registered name -> ``module:Class`` (`register`; entry points are added by
 #: `registered_names`).
 _REGISTRY: dict[str, str] = dict(CLIMB)

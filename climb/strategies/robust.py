@@ -4,7 +4,8 @@ fingerprint hashes, stays the same when the winner's parameters are written here
 
 `robust_contacts` (registered, not a built-in) is the same strategy without the sphere's
 centre: it reads contacts, P2 and the time only (issue 23 asks for the variant because a
-real robot senses contacts and tilt more easily than where the sphere is).
+real robot senses contacts and tilt more easily than where the sphere is). `robust_wide`
+(registered, not a built-in) is the winner of the widened family's study (issue 32).
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ from dataclasses import replace
 
 from climb.strategies.family import ClimbFamily, FamilyParams
 
-__all__ = ["Robust", "RobustContacts"]
+__all__ = ["Robust", "RobustContacts", "RobustWide"]
 
 
 class Robust(ClimbFamily):
@@ -47,3 +48,22 @@ class RobustContacts(Robust):
     missing it drives forward instead of steering on the sphere's position."""
 
     PARAMS = replace(Robust.PARAMS, use_sphere_centre=False)
+
+
+class RobustWide(Robust):
+    """The winner of the widened family's study (issue 32): `robust`'s recovery with longer
+    phases, not the partial recovery the widening added.
+
+    Candidate #73 of ``data/tune/wide`` (``climb tune data/experiments/tune-wide.toml
+    --workers 2``, main at 960419e; docs/tuning.md, "The widened family"), its parameters
+    rounded to two decimals: on the study's 40 worlds x 3 engines it climbed 91/120 against
+    `robust`'s 88/120. It backs off at 0.98 v for 3.58 s whenever the sphere has stayed within
+    0.12 m of the centre line for 0.78 s (at most twice), turns for 0.94 s and re-approaches
+    for 2.76 s with the outer track at 0.97 v and the inner at 0.68 v; it steers for at most
+    2.23 s and pushes at the edge for at most 3.46 s. Whether it replaces `robust`:
+    docs/strategies.md, "The widened family" (measured on the evaluation worlds).
+    """
+
+    PARAMS = replace(Robust.PARAMS, steer_max_s=2.23, edge_max_s=3.46, stuck_s=0.78,
+                     carried_band_m=0.12, backoff_s=3.58, backoff_speed=0.98, turn_s=0.94,
+                     turn_speed=0.97, approach_s=2.76, approach_outer=0.97, approach_inner=0.68)

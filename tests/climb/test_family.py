@@ -213,3 +213,20 @@ def test_the_reapproach_outer_track_and_the_new_defaults_leave_robust_as_it_was(
     assert (p.backoff_until_x_m, p.backoff_until_release, p.turn_until_y_m,
             p.approach_outer) == (0.0, False, 0.0, 1.0)
     assert Robust.PARAMS.backoff_until_x_m == 0.0 and Robust.PARAMS.approach_outer == 1.0
+
+
+def test_robust_wide_is_registered_not_built_in_and_is_robusts_recovery_with_longer_phases():
+    from climb.strategies.robust import RobustWide
+
+    assert "robust_wide" not in BUILTIN and load_strategy("robust_wide").cls is RobustWide
+    p = RobustWide.PARAMS
+    assert (p.recoveries, p.recover_after_s, p.stuck_dx_m) == (2, 0.0, 0.2)   # robust's
+    assert (p.backoff_until_x_m, p.backoff_until_release, p.turn_until_y_m) == (0.0, False, 0.0)
+    assert "#73" in RobustWide.__doc__ and "data/tune/wide" in RobustWide.__doc__
+    fam = RobustWide(CFG)
+    run = carried_run(fam, t_end=9.0, p2=(0.05, -0.01))
+    motions = [m for _, m, _ in run]
+    first = motions.index(5)
+    backoff = motions[first:].index(6)                 # the first back-off, in 0.1 s steps
+    assert backoff == pytest.approx(36, abs=1)          # 3.58 s
+    assert {s for _, m, s in run if m == 7} == {(round(0.68 * V, 9), round(0.97 * V, 9))}

@@ -307,3 +307,13 @@ def test_samples_takes_the_files_first_worlds_and_refuses_what_it_cannot(tmp_pat
     assert main(["sweep", str(smoke), "--samples", "2", "--out", str(tmp_path / "o")]) == 2
     assert "has no [random] worlds" in capsys.readouterr().err
     assert not (tmp_path / "o").exists()
+
+
+def test_the_widened_familys_benchmark_has_the_evaluation_worlds_and_the_builtins_trials():
+    from climb.config import load_toml
+
+    ev, wide = (load_toml(EXPERIMENTS / n) for n in ("benchmark.toml", "benchmark-wide.toml"))
+    assert (wide["base"], wide["random"]) == (ev["base"], ev["random"])
+    builtin = {c.trial_id for c in load_experiment(EXPERIMENTS / "benchmark.toml", samples=3).configs}
+    both = {c.trial_id for c in load_experiment(EXPERIMENTS / "benchmark-wide.toml", samples=3).configs}
+    assert builtin < both and len(both - builtin) == 9     # 3 worlds x 3 engines of robust_wide
