@@ -265,11 +265,11 @@ class ClimbFamily:
         return False
 
     def _end_phase(self, t: float) -> None:
-        """End the plan's current phase now; the phases after it keep their durations."""
-        early = self.plan[0][1] - t
-        self.plan = [(m, until - early, cl, cr, why) for m, until, cl, cr, why in self.plan[1:]]
-        if not self.plan:
-            self.steer_s = self.edge_s = 0.0
+        """Move the plan forward so that its current phase ends now (`step` then pops it as
+        any phase whose time is up); the phases after it keep their durations."""
+        (motion, until, cl, cr, why), rest = self.plan[0], self.plan[1:]
+        early = until - t
+        self.plan = [(motion, t, cl, cr, why)] + [(m, u - early, a, b, w) for m, u, a, b, w in rest]
 
     # ------------------------------------------------------------- the step
     def step(self, obs: Observation) -> Command:
